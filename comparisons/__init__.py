@@ -1,0 +1,1 @@
+"""Comparisons of the reduced and thin-film models, and the multiring command line."""

@@ -1,0 +1,69 @@
+"""The ring table: one entry per stick phase of a time series (any model's)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+from .dataset import STATE_STICK, make_dataset
+
+
+def stick_phases(state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """First and last sample index of each contiguous run of stick samples."""
+    stick = np.asarray(state) == STATE_STICK
+    edges = np.diff(stick.astype(np.int8), prepend=0, append=0)
+    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+
+
+def ring_table(ds: xr.Dataset) -> xr.Dataset:
+    """One entry per stick phase: where and when the line pinned and depinned.
+
+    Works on the time series of any model that has the shared variables ``state``,
+    ``contact_radius``, ``volume``, ``deposited_fraction`` and the coordinate ``time``.
+
+    Returns a Dataset over ``ring`` (outermost first) with ``radius_pin``, ``radius_depin``,
+    ``time_pin``, ``time_depin``, ``volume_pin``, ``volume_depin``, ``solute_fraction`` (the
+    solute deposited during the stick phase, fraction of the initial mass) and ``spacing``
+    (Delta L = radius_pin of this ring minus that of the next one, NaN for the innermost);
+    and the scalars ``innermost_ring_radius`` (R_S, where the rings end and the solid circle
+    begins: the limit of an accumulation of switching events when the run found one, else
+    the innermost ring's pinning radius) and ``ring_count``.
+    """
+    first, last = stick_phases(ds["state"].values)
+    radius = ds["contact_radius"].values
+    time = ds["time"].values
+    volume = ds["volume"].values
+    deposited = ds["deposited_fraction"].values
+    radius_pin = radius[first]
+    spacing = np.full(radius_pin.shape, np.nan)
+    spacing[:-1] = radius_pin[:-1] - radius_pin[1:]
+
+    r_s = float(ds.attrs.get("accumulation_radius", math.nan))
+    if math.isnan(r_s) and first.size:
+        r_s = float(radius_pin[-1])
+
+    def ring_var(values, units, long_name):
+        return (("ring",), values, {"units": units, "long_name": long_name})
+
+    data_vars = {
+        "radius_pin": ring_var(radius_pin, "R0", "contact radius when the line pins"),
+        "radius_depin": ring_var(radius[last], "R0", "contact radius when the line depins"),
+        "time_pin": ring_var(time[first], "tau_ev", "time of pinning"),
+        "time_depin": ring_var(time[last], "tau_ev", "time of depinning"),
+        "volume_pin": ring_var(volume[first], "V0", "drop volume at pinning"),
+        "volume_depin": ring_var(volume[last], "V0", "drop volume at depinning"),
+        "solute_fraction": ring_var(
+            deposited[last] - deposited[first], "1", "solute deposited during the stick phase"
+        ),
+        "spacing": ring_var(spacing, "R0", "inter-ring spacing Delta L to the next ring inwards"),
+        "innermost_ring_radius": (
+            (),
+            r_s,
+            {"units": "R0", "long_name": "innermost ring radius R_S (solid circle inside)"},
+        ),
+        "ring_count": ((), first.size, {"units": "1", "long_name": "number of stick phases"}),
+    }
+    coords = {"ring": (("ring",), np.arange(first.size), {"long_name": "ring index, outermost first"})}
+    return make_dataset(data_vars, coords, dict(ds.attrs))

@@ -1,0 +1,153 @@
+"""The scene: the dimensionless physics of one drying drop.
+
+Units throughout the package follow the paper: lengths in units of the initial contact
+radius R0, volumes in units of the initial volume V0, times in units of the evaporation
+time tau_ev = V0 / |dV/dt(0)|.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Literal
+
+FRICTION_RULES = ("two-state", "constant")
+
+#: The paper gives no value for C = ln(R / 2 epsilon) - 1; this default is an assumption
+#: (R0 / epsilon ~ 1e5, a millimetre drop and a nanometre cut-off, gives C ~ 10).
+DEFAULT_C = 10.0
+
+
+def check_range(
+    name: str,
+    value,
+    low: float = -math.inf,
+    high: float = math.inf,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+    allow_inf: bool = False,
+) -> float:
+    """Return `value` as a float, or raise a ValueError naming `name`, the value and the range.
+
+    This is the one validation helper of the project: scenes and numerics of every model
+    use it, so that all bad input is reported in the same words.
+    """
+    left = "(" if low_open else "["
+    right = ")" if high_open else "]"
+    allowed = f"{left}{low:g}, {high:g}{right}"
+    if isinstance(value, bool):
+        raise ValueError(f"{name}={value!r} must be a number in {allowed}")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}={value!r} must be a number in {allowed}") from None
+    if math.isnan(number):
+        raise ValueError(f"{name}={value!r} is NaN; allowed range is {allowed}")
+    if math.isinf(number) and not (allow_inf and number == high == math.inf):
+        raise ValueError(f"{name}={value!r} is not finite; allowed range is {allowed}")
+    too_low = number <= low if low_open else number < low
+    too_high = number >= high if high_open else number > high
+    if too_low or too_high:
+        raise ValueError(f"{name}={value!r} is outside the allowed range {allowed}")
+    return number
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Scene:
+    """Dimensionless parameters of a drying drop (Wu, Man & Doi, Eqs. 2, 3, 9, 10).
+
+    Parameters
+    ----------
+    theta_0 : float
+        Initial contact angle (rad), 0 < theta_0 <= theta_e. A drop that starts above its
+        equilibrium angle would advance, and the two-state friction has no advancing angle.
+    theta_e : float
+        Equilibrium contact angle (rad), 0 < theta_e < 1 (the small-angle model).
+    theta_r : float
+        Receding contact angle (rad), 0 <= theta_r <= theta_e. theta_r = 0 never depins
+        (coffee ring), theta_r = theta_e never pins (mountain).
+    k_ev : float
+        Dimensionless evaporation rate tau_re / tau_ev with tau_re = eta V0^(1/3) /
+        (gamma theta_e^3), k_ev > 0.
+    C : float
+        ln(R / 2 epsilon) - 1, the logarithmic factor of the hydrodynamic friction,
+        C > 0. The paper leaves it open; the default 10 is an assumption.
+    alpha : float
+        Contact-line friction k_cl in the stick state, alpha >= 0; ``float("inf")`` is a
+        truly pinned line.
+    friction : {"two-state", "constant"}
+        "two-state" is Eq. 10 (k_cl = alpha in stick, 0 in slip); "constant" keeps
+        k_cl = alpha at all times (the earlier Man-Doi ring-to-mountain model).
+    """
+
+    theta_0: float = 0.4
+    theta_e: float = 0.4
+    theta_r: float = 0.2
+    k_ev: float = 1e-3
+    C: float = DEFAULT_C
+    alpha: float = 100.0
+    friction: Literal["two-state", "constant"] = "two-state"
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        theta_e = check_range("theta_e", self.theta_e, 0.0, 1.0, low_open=True, high_open=True)
+        set_(self, "theta_e", theta_e)
+        theta_0 = check_range("theta_0", self.theta_0, 0.0, 1.0, low_open=True, high_open=True)
+        if theta_0 > theta_e:
+            raise ValueError(
+                f"theta_0={self.theta_0!r} is outside the allowed range (0, theta_e={theta_e:g}]:"
+                " a drop above its equilibrium angle advances, which the model does not describe"
+            )
+        set_(self, "theta_0", theta_0)
+        set_(self, "theta_r", check_range("theta_r", self.theta_r, 0.0, theta_e))
+        set_(self, "k_ev", check_range("k_ev", self.k_ev, 0.0, low_open=True))
+        set_(self, "C", check_range("C", self.C, 0.0, low_open=True))
+        if self.friction not in FRICTION_RULES:
+            raise ValueError(f"friction={self.friction!r} must be one of {FRICTION_RULES}")
+        set_(
+            self,
+            "alpha",
+            check_range("alpha", self.alpha, 0.0, allow_inf=self.friction == "two-state"),
+        )
+
+    # derived quantities ------------------------------------------------------------------
+    @property
+    def volume_factor(self) -> float:
+        """V0 / R0^3 = pi theta_0 / 4 (Eq. 2)."""
+        return math.pi * self.theta_0 / 4.0
+
+    @property
+    def capillary_speed(self) -> float:
+        """gamma tau_ev / (6 C eta R0): the factor of theta (theta^2 - theta_e^2) in Eq. 9.
+
+        With tau_re = eta V0^(1/3) / (gamma theta_e^3) this is
+        (V0/R0^3)^(1/3) / (6 C theta_e^3 k_ev).
+        """
+        return self.volume_factor ** (1.0 / 3.0) / (6.0 * self.C * self.theta_e**3 * self.k_ev)
+
+    @property
+    def theta_c(self) -> float:
+        """The angle at which g(theta) of Eq. 19 is smallest, theta_e / sqrt(2)."""
+        return self.theta_e / math.sqrt(2.0)
+
+    def replace(self, **changes) -> "Scene":
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def as_attrs(self, prefix: str = "scene_") -> dict:
+        """The scene as netCDF-safe attributes."""
+        return {prefix + f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    @classmethod
+    def from_attrs(cls, attrs, prefix: str = "scene_") -> "Scene":
+        """Rebuild the scene recorded in a result's attributes."""
+        names = [f.name for f in dataclasses.fields(cls)]
+        return cls(**{n: attrs[prefix + n] for n in names if prefix + n in attrs})
+
+    @classmethod
+    def from_physical(cls, **quantities) -> "Scene":
+        """The dimensionless scene of a drop given in SI units; see `PhysicalDrop`."""
+        from .physical import PhysicalDrop
+
+        return PhysicalDrop(**quantities).scene()

@@ -1,0 +1,1 @@
+"""Axisymmetric thin-film (lubrication) check of the reduced model."""
