@@ -34,7 +34,7 @@ def check_range(
     use it, so that all bad input is reported in the same words.
     """
     left = "(" if low_open else "["
-    right = ")" if high_open else "]"
+    right = ")" if high_open or (high == math.inf and not allow_inf) else "]"
     allowed = f"{left}{low:g}, {high:g}{right}"
     if isinstance(value, bool):
         raise ValueError(f"{name}={value!r} must be a number in {allowed}")
