@@ -1,0 +1,86 @@
+"""Numerical settings of the reduced model, kept apart from the physics (the scene)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from .scene import check_range
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Numerics:
+    """How the reduced model is integrated.
+
+    The model is integrated in s = ln V (the volume in units of V0, falling from 0) with
+    state ln R and t, where it is smooth to the end of drying (V ~ 1e-25).
+
+    Parameters
+    ----------
+    rtol, atol : float
+        Relative and absolute tolerances of the embedded 8(5,3) Runge-Kutta pair on
+        (ln R, t); since ln R is integrated, atol bounds the relative error of R.
+    max_step : float
+        Largest step in ln V; it also bounds the spacing of the stored samples from which
+        the deposit profile is interpolated.
+    solute_tol : float
+        The run ends when all but this fraction of the solute is deposited.
+    accumulation_rtol : float
+        Near the innermost ring the stick-slip cycles shrink geometrically towards an
+        accumulation point (infinitely many switches in finite time). Once a full cycle
+        moves the line by less than accumulation_rtol * R, the limit R_S is extrapolated
+        (Aitken) from the last three cycles and the run goes on in slip.
+    max_steps, max_events : int
+        Limits on accepted steps and switching events; reaching one ends the run as a
+        failure that keeps what it computed.
+    throw : bool
+        Raise `SimulationError` on failure (True) or return the partial result with its
+        outcome recorded in the attributes (False).
+    """
+
+    rtol: float = 1e-10
+    atol: float = 1e-12
+    max_step: float = 1.0
+    solute_tol: float = 1e-12
+    accumulation_rtol: float = 1e-7
+    max_steps: int = 200_000
+    max_events: int = 20_000
+    throw: bool = True
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "rtol", check_range("rtol", self.rtol, 1e-15, 1e-2))
+        set_(self, "atol", check_range("atol", self.atol, 1e-300, 1e-2))
+        set_(self, "max_step", check_range("max_step", self.max_step, 0.0, 100.0, low_open=True))
+        set_(self, "solute_tol", check_range("solute_tol", self.solute_tol, 1e-15, 0.1))
+        set_(
+            self,
+            "accumulation_rtol",
+            check_range("accumulation_rtol", self.accumulation_rtol, 1e-14, 0.1),
+        )
+        for name in ("max_steps", "max_events"):
+            value = getattr(self, name)
+            check_range(name, value, 1, 1e9)
+            if int(value) != value:
+                raise ValueError(f"{name}={value!r} must be an integer in [1, 1e9]")
+            set_(self, name, int(value))
+        if not isinstance(self.throw, bool):
+            raise ValueError(f"throw={self.throw!r} must be True or False")
+
+    @property
+    def final_volume(self) -> float:
+        """V/V0 at which the undeposited solute, 2 sqrt(V) - V, equals solute_tol."""
+        root = self.solute_tol / (1.0 + math.sqrt(1.0 - self.solute_tol))  # 1 - sqrt(1 - tol)
+        return root * root
+
+    def as_attrs(self, prefix: str = "numerics_") -> dict:
+        """The settings as netCDF-safe attributes."""
+        out = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            out[prefix + f.name] = int(value) if isinstance(value, bool) else value
+        return out
+
+    def replace(self, **changes) -> "Numerics":
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)

@@ -1,0 +1,219 @@
+"""`simulate`: one run of the reduced model, returned as an xarray Dataset over time."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+from . import _core
+from .dataset import STATE_ATTRS, attrs_of, make_dataset
+from .numerics import Numerics
+from .scene import DEFAULT_C, Scene
+
+
+class SimulationError(RuntimeError):
+    """A run that could not reach the end of drying.
+
+    Attributes
+    ----------
+    dataset : xarray.Dataset
+        Everything computed up to the failure, with the outcome in its attributes.
+    time, contact_radius, volume : float
+        Where the run stopped (paper units).
+    """
+
+    def __init__(self, message: str, dataset: xr.Dataset):
+        super().__init__(message)
+        self.dataset = dataset
+        self.time = float(dataset["time"].values[-1])
+        self.contact_radius = float(dataset["contact_radius"].values[-1])
+        self.volume = float(dataset["volume"].values[-1])
+
+
+def kernel_inputs(scene: Scene, numerics: Numerics) -> tuple[np.ndarray, np.ndarray]:
+    """The parameter and numerics vectors of the compiled kernel."""
+    p = np.empty(_core.N_PARAMS)
+    p[_core.P_THETA0] = scene.theta_0
+    p[_core.P_THETAE2] = scene.theta_e**2
+    p[_core.P_LOG_THETA0] = math.log(scene.theta_0)
+    p[_core.P_LOG_THETAR] = math.log(scene.theta_r) if scene.theta_r > 0 else -math.inf
+    p[_core.P_B] = scene.capillary_speed / scene.theta_0
+    p[_core.P_W_STICK] = 0.0 if math.isinf(scene.alpha) else 1.0 / (1.0 + scene.alpha)
+    p[_core.P_ALPHA_INF] = float(math.isinf(scene.alpha))
+    p[_core.P_FRICTION] = 0.0 if scene.friction == "two-state" else 1.0
+    q = np.empty(_core.N_NUMERICS)
+    q[_core.Q_RTOL] = numerics.rtol
+    q[_core.Q_ATOL] = numerics.atol
+    q[_core.Q_MAX_STEP] = numerics.max_step
+    q[_core.Q_SIGMA_END] = -math.log(numerics.final_volume)
+    q[_core.Q_ACC_RTOL] = numerics.accumulation_rtol
+    q[_core.Q_MAX_STEPS] = numerics.max_steps
+    q[_core.Q_MAX_EVENTS] = numerics.max_events
+    return p, q
+
+
+def run_kernel(scene: Scene, numerics: Numerics | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The raw sample table and info vector of one run, without any Dataset wrapping.
+
+    This is the entry point for code that runs many scenes (sweeps); see `_core` for the
+    column layout.
+    """
+    numerics = Numerics() if numerics is None else numerics
+    return _core.integrate(*kernel_inputs(scene, numerics))
+
+
+def outcome_message(info: np.ndarray, table: np.ndarray) -> str:
+    """A sentence saying how a run ended."""
+    code = int(info[_core.I_OUTCOME])
+    sigma, rho, time = table[-1, _core.COL_SIGMA], table[-1, _core.COL_RHO], table[-1, _core.COL_TIME]
+    where = f"at t={time:.6g}, V={math.exp(-sigma):.3g}, R={math.exp(rho):.6g}"
+    if code == _core.COMPLETED:
+        return f"completed: dried {where}"
+    if code == _core.ACCUMULATED:
+        return (
+            f"completed: stick-slip switches accumulated at R_S={info[_core.I_R_ACC]:.8g}"
+            f" (t={info[_core.I_T_ACC]:.6g}); the line slipped from there and dried {where}"
+        )
+    return (
+        f"{_core.OUTCOME_NAMES[code]} after {int(info[_core.I_STEPS])} steps and"
+        f" {int(info[_core.I_EVENTS])} switching events, {where}"
+    )
+
+
+def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **options) -> xr.Dataset:
+    """Integrate the reduced model (Eqs. 2, 3, 9, 10) from deposition to the end of drying.
+
+    Parameters
+    ----------
+    scene : Scene, optional
+        The drop; the default is the paper's Fig. 2 scene.
+    numerics : Numerics, optional
+        Integrator settings; keyword `options` override single fields of it
+        (``simulate(scene, rtol=1e-12)``).
+
+    Returns
+    -------
+    xarray.Dataset
+        Over dim ``t``: coordinate ``time`` and variables ``contact_radius``,
+        ``contact_angle``, ``volume``, ``height``, ``state``, ``deposited_fraction``, and the
+        slopes ``dlnR_dlnV``, ``d2lnR_dlnV2`` from which the deposit profile is interpolated.
+        The attributes record every scene and numerics field, the package version and the
+        outcome. At each switch two samples share a time: the old state's and the new one's.
+
+    Raises
+    ------
+    SimulationError
+        If the run fails and ``numerics.throw`` is True; the error carries the partial
+        dataset.
+    """
+    scene = Scene() if scene is None else scene
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene={scene!r} must be a reduced.Scene")
+    numerics = Numerics() if numerics is None else numerics
+    if options:
+        numerics = numerics.replace(**options)
+    table, info = run_kernel(scene, numerics)
+    ds = to_dataset(scene, numerics, table, info)
+    if int(info[_core.I_OUTCOME]) > _core.ACCUMULATED and numerics.throw:
+        raise SimulationError(ds.attrs["outcome_message"], ds)
+    return ds
+
+
+def to_dataset(scene: Scene, numerics: Numerics, table: np.ndarray, info: np.ndarray) -> xr.Dataset:
+    """Wrap a kernel result as the model's Dataset."""
+    from . import __version__
+
+    sigma = table[:, _core.COL_SIGMA]
+    volume = np.exp(-sigma)
+    radius = np.exp(table[:, _core.COL_RHO])
+    angle = scene.theta_0 * volume / radius**3
+    sqrt_v = np.sqrt(volume)
+    t = ("t",)
+    data_vars = {
+        "contact_radius": (t, radius, attrs_of("contact_radius")),
+        "contact_angle": (t, angle, attrs_of("contact_angle")),
+        "volume": (t, volume, attrs_of("volume")),
+        "height": (t, 0.5 * angle * radius, attrs_of("height")),
+        "state": (t, table[:, _core.COL_STATE].astype(np.int8), STATE_ATTRS),
+        "deposited_fraction": (t, (1.0 - sqrt_v) ** 2, attrs_of("deposited_fraction")),
+        "dlnR_dlnV": (
+            t,
+            -table[:, _core.COL_DRHO],
+            {"units": "1", "long_name": "d ln R / d ln V in the sample's state"},
+        ),
+        "d2lnR_dlnV2": (
+            t,
+            table[:, _core.COL_D2RHO],
+            {"units": "1", "long_name": "d2 ln R / d (ln V)2 in the sample's state"},
+        ),
+    }
+    coords = {"time": (t, table[:, _core.COL_TIME], attrs_of("time"))}
+    code = int(info[_core.I_OUTCOME])
+    attrs = {
+        "model": "reduced",
+        "title": "Wu-Man-Doi Onsager model of a drying drop with stick-slip friction",
+        "multiring_version": __version__,
+        **scene.as_attrs(),
+        "C_source": "assumed default (the paper gives no value)" if scene.C == DEFAULT_C else "given",
+        **numerics.as_attrs(),
+        "outcome": code,
+        "outcome_name": _core.OUTCOME_NAMES[code],
+        "outcome_message": outcome_message(info, table),
+        "steps": int(info[_core.I_STEPS]),
+        "rejected_steps": int(info[_core.I_REJECTED]),
+        "switching_events": int(info[_core.I_EVENTS]),
+        "rhs_evaluations": int(info[_core.I_RHS_EVALS]),
+        "accumulation_radius": float(info[_core.I_R_ACC]),
+        "accumulation_time": float(info[_core.I_T_ACC]),
+        "drying_time": float(table[-1, _core.COL_TIME]),
+        "units": "lengths in R0, volumes in V0, times in tau_ev = V0/|dV/dt(0)|",
+    }
+    return make_dataset(data_vars, coords, attrs)
+
+
+def sample_table(ds: xr.Dataset) -> np.ndarray:
+    """The kernel's sample table recovered from a reduced-model Dataset."""
+    missing = [n for n in ("volume", "contact_radius", "dlnR_dlnV", "d2lnR_dlnV2") if n not in ds]
+    if missing or ds.attrs.get("model") != "reduced":
+        raise ValueError(
+            f"ds has model={ds.attrs.get('model')!r} and lacks {missing}: the closed-form"
+            " deposit needs a dataset returned by reduced.simulate"
+        )
+    table = np.empty((ds.sizes["t"], _core.N_COLS))
+    table[:, _core.COL_SIGMA] = -np.log(ds["volume"].values)
+    table[:, _core.COL_RHO] = np.log(ds["contact_radius"].values)
+    table[:, _core.COL_TIME] = ds["time"].values
+    table[:, _core.COL_STATE] = ds["state"].values
+    table[:, _core.COL_DRHO] = -ds["dlnR_dlnV"].values
+    table[:, _core.COL_D2RHO] = ds["d2lnR_dlnV2"].values
+    return table
+
+
+def run_summary(scene: Scene, numerics: Numerics | None = None) -> dict:
+    """Rings and outcome of one run as plain numbers, without Dataset wrapping (for sweeps).
+
+    Keys: ``outcome`` (code), ``outcome_message``, ``ring_count``, ``radius_pin`` and
+    ``solute_fraction`` (arrays, outermost ring first), ``innermost_ring_radius``,
+    ``drying_time``. Failures are reported in ``outcome``, never raised.
+    """
+    from .rings import stick_phases
+
+    table, info = run_kernel(scene, numerics)
+    first, last = stick_phases(table[:, _core.COL_STATE])
+    radius_pin = np.exp(table[first, _core.COL_RHO])
+    sqrt_v = np.exp(-0.5 * table[:, _core.COL_SIGMA])
+    deposited = (1.0 - sqrt_v) ** 2
+    r_s = float(info[_core.I_R_ACC])
+    if math.isnan(r_s) and first.size:
+        r_s = float(radius_pin[-1])
+    return {
+        "outcome": int(info[_core.I_OUTCOME]),
+        "outcome_message": outcome_message(info, table),
+        "ring_count": int(first.size),
+        "radius_pin": radius_pin,
+        "solute_fraction": deposited[last] - deposited[first],
+        "innermost_ring_radius": r_s,
+        "drying_time": float(table[-1, _core.COL_TIME]),
+    }

@@ -1,0 +1,103 @@
+"""The paper's analytic results as functions of a scene (lengths in units of R0).
+
+All of them rest on the same step: Eq. 9 rewritten for the contact angle (Eq. 16),
+
+    (1 + k_cl) tau_re dtheta/dt = -k_ev (1 + 4 k_cl) V0 / (pi R0 R^2)
+                                  + V0^(1/3) theta^2 (theta_e^2 - theta^2) / (2 C theta_e^3 R),
+
+whose slip-state (k_cl = 0) zero is the curve R = g(theta) (Eq. 19).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .scene import Scene
+
+
+def ring_spacing(scene: Scene, r):
+    """Inter-ring spacing Delta L at ring radius r (Eq. 15): r (1 - (theta_R/theta_e)^(1/3)).
+
+    Assumes the line jumps from theta_R to theta_e at fixed volume (slow evaporation).
+    """
+    return np.asarray(r, dtype=float) * (1.0 - (scene.theta_r / scene.theta_e) ** (1.0 / 3.0))
+
+
+def _g_prefactor(scene: Scene) -> float:
+    # 2 C theta_e^3 V0^(2/3) k_ev / (pi R0), in units of R0 (V0/R0^3 = pi theta_0/4)
+    return 2.0 * scene.C * scene.theta_e**3 * scene.volume_factor ** (2.0 / 3.0) * scene.k_ev / math.pi
+
+
+def g(scene: Scene, theta):
+    """The slip-state boundary R = g(theta) where dtheta/dt = 0 (Eq. 19), in units of R0.
+
+    Above it (R > g) a slipping line's angle grows, so the line pins again; below it the
+    angle keeps falling. Infinite at theta = 0 and theta = theta_e.
+    """
+    theta = np.asarray(theta, dtype=float)
+    with np.errstate(divide="ignore"):
+        return _g_prefactor(scene) / (theta**2 * (scene.theta_e**2 - theta**2))
+
+
+def theta_c(scene: Scene) -> float:
+    """The angle at which g(theta) is smallest: theta_e / sqrt(2)."""
+    return scene.theta_c
+
+
+def critical_k_ev(scene: Scene) -> float:
+    """The largest k_ev that still forms a second ring (Eq. 17 with equality).
+
+    theta_R^2 (theta_e^2 - theta_R^2) = C (theta_0/sqrt(2 pi))^(2/3) theta_e^3 k_ev, from
+    dtheta/dt >= 0 at the first depinning (R = R0, theta = theta_R, k_cl = 0). Zero for
+    theta_R = 0 and theta_R = theta_e, which never form a second ring.
+    """
+    tr, te = scene.theta_r, scene.theta_e
+    return tr**2 * (te**2 - tr**2) / (scene.C * (scene.theta_0 / math.sqrt(2 * math.pi)) ** (2 / 3) * te**3)
+
+
+def multiring_possible(scene: Scene) -> bool:
+    """Eq. 17: whether the line pins again after its first depinning (multi-ring)."""
+    return 0.0 < scene.theta_r < scene.theta_e and scene.k_ev <= critical_k_ev(scene)
+
+
+def innermost_ring_radius(scene: Scene) -> float:
+    """R_S, the radius where rings end and the solid circle begins (Eqs. 20, 21).
+
+    For theta_R > theta_c the state leaves the oscillatory region through the corner
+    (theta_R, g(theta_R)): R_S = g(theta_R) (Eq. 20). For theta_R <= theta_c the estimate is
+    the minimum of g, R_S ~ g(theta_c) = 8 C V0^(2/3) k_ev / (pi R0 theta_e) (Eq. 21).
+    NaN where Eq. 17 forbids a second ring.
+    """
+    if not multiring_possible(scene):
+        return math.nan
+    if scene.theta_r > scene.theta_c:
+        return float(g(scene, scene.theta_r))
+    return 8.0 * scene.C * scene.volume_factor ** (2.0 / 3.0) * scene.k_ev / (math.pi * scene.theta_e)
+
+
+def alpha_pinning_threshold(scene: Scene, theta=None) -> float:
+    """Smallest alpha for which the stick state keeps dtheta/dt < 0 at R = R0 (from Eq. 16).
+
+    In stick, dtheta/dt < 0 needs (1 + 4 alpha) k_ev V0/(pi R0^3) > V0^(1/3) theta^2
+    (theta_e^2 - theta^2) / (2 C theta_e^3 R0), i.e. 1 + 4 alpha > R0 / g(theta). Below this
+    the "stuck" line creeps and the rings smear out. `theta` defaults to the worst angle
+    passed during a stick phase (theta_c if theta_R < theta_c, else theta_R).
+    """
+    if theta is None:
+        theta = scene.theta_c if scene.theta_r < scene.theta_c else scene.theta_r
+    return max(0.0, (1.0 / float(g(scene, theta)) - 1.0) / 4.0)
+
+
+def predictions(scene: Scene) -> dict:
+    """All analytic predictions for a scene, by name."""
+    return {
+        "ring_spacing_at_R0": float(ring_spacing(scene, 1.0)),
+        "critical_k_ev": critical_k_ev(scene),
+        "multiring_possible": multiring_possible(scene),
+        "theta_c": theta_c(scene),
+        "g_at_theta_r": float(g(scene, scene.theta_r)),
+        "innermost_ring_radius": innermost_ring_radius(scene),
+        "alpha_pinning_threshold": alpha_pinning_threshold(scene),
+    }
