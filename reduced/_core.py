@@ -69,7 +69,7 @@ N_INFO = 7
 COL_SIGMA, COL_RHO, COL_TIME, COL_STATE, COL_DRHO, COL_D2RHO = range(6)
 N_COLS = 6
 
-_jit = numba.njit(cache=True, fastmath=False, nogil=True)
+_jit = numba.njit(cache=True, nogil=True)
 
 
 @_jit
@@ -87,9 +87,20 @@ def _terms(sigma, rho, p):
 @_jit
 def _drho(sigma, rho, w, p):
     """d rho / d sigma for the friction factor w = 1 / (1 + k_cl)."""
-    theta = p[P_THETA0] * math.exp(-sigma - 3.0 * rho)
+    big_r = math.exp(rho)
+    theta = p[P_THETA0] * math.exp(-sigma - rho) / (big_r * big_r)
     t2 = theta * theta
-    return -(0.25 + p[P_B] * t2 * (p[P_THETAE2] - t2) * math.exp(rho)) * w
+    return -(0.25 + p[P_B] * t2 * (p[P_THETAE2] - t2) * big_r) * w
+
+
+@_jit
+def _rhs(sigma, rho, w, p):
+    """(d rho / d sigma, d t / d sigma) with two exponentials."""
+    big_r = math.exp(rho)
+    v_over_r = math.exp(-sigma - rho)
+    theta = p[P_THETA0] * v_over_r / (big_r * big_r)
+    t2 = theta * theta
+    return -(0.25 + p[P_B] * t2 * (p[P_THETAE2] - t2) * big_r) * w, v_over_r
 
 
 @_jit
@@ -105,10 +116,7 @@ def _rk_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t):
             d_t += _A[s, j] * k_t[j]
         sg = sigma + _C[s] * h
         r = rho + h * d_rho
-        k_rho[s] = _drho(sg, r, w, p)
-        k_t[s] = math.exp(-sg - r)
-    new_rho = rho
-    new_t = tt
+        k_rho[s], k_t[s] = _rhs(sg, r, w, p)
     acc_rho = 0.0
     acc_t = 0.0
     for s in range(_N_STAGES):
@@ -116,8 +124,7 @@ def _rk_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t):
         acc_t += _B[s] * k_t[s]
     new_rho = rho + h * acc_rho
     new_t = tt + h * acc_t
-    new_f_rho = _drho(sigma + h, new_rho, w, p)
-    new_f_t = math.exp(-sigma - h - new_rho)
+    new_f_rho, new_f_t = _rhs(sigma + h, new_rho, w, p)
     k_rho[_N_STAGES] = new_f_rho
     k_t[_N_STAGES] = new_f_t
     return new_rho, new_t, new_f_rho, new_f_t
@@ -158,15 +165,73 @@ def _switching(kind, sigma, rho, p):
 
 
 @_jit
-def _locate(kind, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1):
-    """Step length tau in (0, h] at which switching function `kind` vanishes (Illinois)."""
+def _illinois_step(lo, hi, g_lo, g_hi, tau, g, side):
+    """Update of an Illinois (modified regula falsi) bracket with the new point (tau, g)."""
+    if (g > 0.0) == (g_lo > 0.0):
+        lo = tau
+        g_lo = g
+        if side == -1:
+            g_hi *= 0.5
+        side = -1
+    else:
+        hi = tau
+        g_hi = g
+        if side == 1:
+            g_lo *= 0.5
+        side = 1
+    return lo, hi, g_lo, g_hi, side
+
+
+@_jit
+def _locate(kind, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho):
+    """Step length tau in (0, h] at which switching function `kind` vanishes.
+
+    A first guess comes from the quintic Hermite interpolant of rho over the step (no
+    right-hand-side calls); it is then refined by Illinois iterations on the re-taken
+    Runge-Kutta step inside a narrow bracket around the guess, widening to the whole
+    step only if the guess does not bracket the root.
+    """
+    d0 = f_rho
+    s0 = _second_derivative(sigma, rho, w, p)
+    d1 = _drho(sigma + h, new_rho, w, p)
+    s1 = _second_derivative(sigma + h, new_rho, w, p)
     lo = 0.0
-    hi = h
+    hi = 1.0
     g_lo = g0
     g_hi = g1
     side = 0
-    tau = h
+    u = 1.0
+    for _ in range(60):
+        u = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        if not (lo < u < hi):
+            u = 0.5 * (lo + hi)
+        value, _slope = _hermite5(u, h, rho, d0, s0, new_rho, d1, s1)
+        g = _switching(kind, sigma + u * h, value, p)
+        if g == 0.0 or hi - lo < 1e-12:
+            break
+        lo, hi, g_lo, g_hi, side = _illinois_step(lo, hi, g_lo, g_hi, u, g, side)
+    guess = u * h
+    # refine on the true step, starting from a bracket of +-1e-9 h around the guess
+    r, _t, _fr, _ft = _rk_step(sigma, rho, tt, f_rho, f_t, guess, w, p, k_rho, k_t)
+    g_guess = _switching(kind, sigma + guess, r, p)
+    if g_guess == 0.0:
+        return guess
+    delta = 1e-9 * h
+    other = guess + delta if (g_guess > 0.0) == (g0 > 0.0) else guess - delta
+    other = min(max(other, 0.0), h)
+    r, _t, _fr, _ft = _rk_step(sigma, rho, tt, f_rho, f_t, other, w, p, k_rho, k_t)
+    g_other = _switching(kind, sigma + other, r, p)
+    if (g_other > 0.0) != (g_guess > 0.0):
+        if other > guess:
+            lo, hi, g_lo, g_hi = guess, other, g_guess, g_other
+        else:
+            lo, hi, g_lo, g_hi = other, guess, g_other, g_guess
+    else:
+        lo, hi, g_lo, g_hi = 0.0, h, g0, g1
+    side = 0
     for _ in range(100):
+        if hi - lo <= 2e-14 * max(1.0, sigma + hi):
+            break
         tau = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
         if not (lo < tau < hi):
             tau = 0.5 * (lo + hi)
@@ -174,20 +239,7 @@ def _locate(kind, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1):
         g = _switching(kind, sigma + tau, r, p)
         if g == 0.0:
             return tau
-        if (g > 0.0) == (g_lo > 0.0):
-            lo = tau
-            g_lo = g
-            if side == -1:
-                g_hi *= 0.5
-            side = -1
-        else:
-            hi = tau
-            g_hi = g
-            if side == 1:
-                g_lo *= 0.5
-            side = 1
-        if hi - lo <= 4e-16 * max(1.0, abs(sigma) + hi):
-            break
+        lo, hi, g_lo, g_hi, side = _illinois_step(lo, hi, g_lo, g_hi, tau, g, side)
     return hi
 
 
@@ -266,6 +318,7 @@ def integrate(p, q):
     rejected = 0
     evals = 0
     h = min(1e-3, max_step)
+    h_of_state = np.full(3, h)  # last accepted step of each state, to restart a phase with
     pin_allowed = True
     depins = np.zeros(3)  # radii of the last three depinnings
     n_depins = 0
@@ -312,6 +365,7 @@ def integrate(p, q):
                     if step_rejected:
                         factor = min(1.0, factor)
                     h_next = h * factor
+                    h_of_state[state] = h
                     break
                 rejected += 1
                 step_rejected = True
@@ -333,14 +387,14 @@ def integrate(p, q):
                     g0 = _switching(0, sigma, rho, p)
                     g1 = _switching(0, sigma + h, new_rho, p)
                     if g0 > 0.0 and g1 <= 0.0:
-                        tau = _locate(0, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1)
+                        tau = _locate(0, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho)
                         if tau < tau_hit:
                             tau_hit = tau
                             kind_hit = 0
                 g0 = _switching(1, sigma, rho, p)
                 g1 = _switching(1, sigma + h, new_rho, p)
                 if g0 <= 0.0 and g1 > 0.0:
-                    tau = _locate(1, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1)
+                    tau = _locate(1, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho)
                     if tau < tau_hit:
                         tau_hit = tau
                         kind_hit = 1
@@ -348,7 +402,7 @@ def integrate(p, q):
                 g0 = _switching(2, sigma, rho, p)
                 g1 = _switching(2, sigma + h, new_rho, p)
                 if g0 > 0.0 and g1 <= 0.0:
-                    tau = _locate(2, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1)
+                    tau = _locate(2, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho)
                     r_at, _t_at, _a, _b = _rk_step(sigma, rho, tt, f_rho, f_t, tau, w, p, k_rho, k_t)
                     if (not has_theta_r) or _switching(0, sigma + tau, r_at, p) > 0.0:
                         tau_hit = tau
@@ -358,7 +412,6 @@ def integrate(p, q):
                     sigma, rho, tt, f_rho, f_t, tau_hit, w, p, k_rho, k_t
                 )
                 sigma = sigma + tau_hit
-                h = max(tau_hit, h_next * 0.5)
             else:
                 sigma = sigma + h
                 h = h_next
@@ -391,6 +444,7 @@ def integrate(p, q):
             else:
                 state = STICK
                 w = w_stick
+            h = h_of_state[state]
             table, n = _record(table, n, sigma, rho, tt, state, w, p)
 
     info[I_OUTCOME] = outcome
@@ -478,12 +532,13 @@ def sigma_at_radius(table, log_r):
                 u_lo = u
             else:
                 u_hi = u
-            if abs(res) < 1e-15 * (1.0 + abs(target)):
+            if abs(res) < 1e-14 * (1.0 + abs(target)):
                 break
             u_new = u - res / slope if slope != 0.0 else 0.5 * (u_lo + u_hi)
             if not (u_lo < u_new < u_hi):
                 u_new = 0.5 * (u_lo + u_hi)
-            if u_hi - u_lo < 1e-16:
+            if u_hi - u_lo < 1e-14 or abs(u_new - u) < 1e-14:
+                u = u_new
                 break
             u = u_new
         out[i] = s0 + u * h

@@ -40,17 +40,27 @@ def attrs_of(name: str) -> dict:
 def make_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
     """Build a Dataset from ``name: (dims, values, attrs)`` tuples, cheaply.
 
+    Coordinates must not share a dimension's name: they carry no index (the models'
+    coordinates, such as ``time`` over ``t``, are not unique at switching events anyway).
+
     The public constructor spends ~0.3 ms aligning and validating, which dominates a run of
     the reduced model; the inputs here are already aligned numpy arrays, so the
     Dataset is assembled directly from `xarray.Variable` objects. Where that internal
     constructor is missing the public one is used; `tests/test_dataset.py` checks both agree.
     """
-    variables = {name: xr.Variable(*spec) for name, spec in {**coords, **data_vars}.items()}
+    # fastpath: the values are numpy arrays or scalars already
+    variables = {
+        name: xr.Variable(spec[0], np.asarray(spec[1]), spec[2], fastpath=True)
+        for name, spec in {**coords, **data_vars}.items()
+    }
     construct = getattr(xr.Dataset, "_construct_direct", None)
     if construct is None:  # pragma: no cover - depends on the xarray version
         return xr.Dataset(
             {k: variables[k] for k in data_vars}, coords={k: variables[k] for k in coords}, attrs=attrs
         )
+    clash = set(coords) & {d for spec in {**coords, **data_vars}.values() for d in spec[0]}
+    if clash:
+        raise ValueError(f"coordinates {sorted(clash)} share a dimension's name")
     dims: dict = {}
     for var in variables.values():
         for dim, size in zip(var.dims, var.shape):
@@ -71,3 +81,13 @@ def netcdf_safe(attrs: dict) -> dict:
             raise TypeError(f"attribute {key!r} is a dict, which netCDF cannot store")
         out[key] = value
     return out
+
+
+def make_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:
+    """Build a DataArray from ``(dims, values, attrs)`` specs, cheaply (see `make_dataset`)."""
+    variable = xr.Variable(*spec)
+    coord_vars = {k: xr.Variable(*v) for k, v in coords.items()}
+    construct = getattr(xr.DataArray, "_construct_direct", None)
+    if construct is None or set(coords) & set(variable.dims):  # pragma: no cover
+        return xr.DataArray(variable, coords=coord_vars, name=name)
+    return construct(variable, coord_vars, name, {})

@@ -25,7 +25,7 @@ import numpy as np
 import xarray as xr
 
 from . import _core
-from .dataset import STATE_SLIP
+from .dataset import STATE_SLIP, make_dataarray
 from .simulate import sample_table
 
 
@@ -61,8 +61,8 @@ def deposit_profile(ds: xr.Dataset, edges) -> xr.DataArray:
     between the first and last edge (1 when they span [0, 1]). Annulus means stay finite
     where a pinned line leaves a ring of zero width.
 
-    Returns a DataArray over ``r`` (the annulus midpoints) with the edges as ``r_edge_low``
-    and ``r_edge_high``.
+    Returns a DataArray over ``r`` with coordinates ``radius`` (annulus midpoints),
+    ``r_edge_low`` and ``r_edge_high``.
     """
     edges = np.asarray(edges, dtype=float)
     if edges.ndim != 1 or edges.size < 2:
@@ -72,19 +72,14 @@ def deposit_profile(ds: xr.Dataset, edges) -> xr.DataArray:
     inside = _fraction_inside(sample_table(ds), edges)
     area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
     mu = np.diff(inside) / area
-    mid = 0.5 * (edges[1:] + edges[:-1])
-    return xr.DataArray(
-        mu,
-        dims=("r",),
-        coords={
-            "r": ("r", mid, {"units": "R0", "long_name": "annulus mid radius"}),
-            "r_edge_low": ("r", edges[:-1], {"units": "R0"}),
-            "r_edge_high": ("r", edges[1:], {"units": "R0"}),
-        },
-        name="deposit_density",
-        attrs={
-            "units": "1/R0^2",
-            "long_name": "deposit density (initial solute mass per area, annulus mean)",
+    r = ("r",)
+    return make_dataarray(
+        "deposit_density",
+        (r, mu, {"units": "1/R0^2", "long_name": "deposit density, initial solute mass per area (annulus mean)"}),
+        {
+            "radius": (r, 0.5 * (edges[1:] + edges[:-1]), {"units": "R0", "long_name": "annulus mid radius"}),
+            "r_edge_low": (r, edges[:-1], {"units": "R0", "long_name": "annulus inner radius"}),
+            "r_edge_high": (r, edges[1:], {"units": "R0", "long_name": "annulus outer radius"}),
         },
     )
 
@@ -109,10 +104,11 @@ def track_particles(ds: xr.Dataset, n_particles: int = 20_000, final_volume: flo
     from .scene import Scene
 
     scene = Scene.from_attrs(ds.attrs)
-    state = ds["state"].values
-    time = ds["time"].values
-    radius = ds["contact_radius"].values
-    volume = ds["volume"].values
+    var = ds.variables
+    state = var["state"].values
+    time = var["time"].values
+    radius = var["contact_radius"].values
+    volume = var["volume"].values
     edges = np.linspace(0.0, 1.0, n_particles + 1)
     mass = np.diff(2 * edges**2 - edges**4)
     targets = -np.log(0.5 * (edges[1:] + edges[:-1]))  # I at which each particle meets the line

@@ -23,7 +23,7 @@ def ring_table(ds: xr.Dataset) -> xr.Dataset:
     Works on the time series of any model that has the shared variables ``state``,
     ``contact_radius``, ``volume``, ``deposited_fraction`` and the coordinate ``time``.
 
-    Returns a Dataset over ``ring`` (outermost first) with ``radius_pin``, ``radius_depin``,
+    Returns a Dataset over ``ring`` (index 0 is the outermost ring) with ``radius_pin``, ``radius_depin``,
     ``time_pin``, ``time_depin``, ``volume_pin``, ``volume_depin``, ``solute_fraction`` (the
     solute deposited during the stick phase, fraction of the initial mass) and ``spacing``
     (Delta L = radius_pin of this ring minus that of the next one, NaN for the innermost);
@@ -31,11 +31,12 @@ def ring_table(ds: xr.Dataset) -> xr.Dataset:
     begins: the limit of an accumulation of switching events when the run found one, else
     the innermost ring's pinning radius) and ``ring_count``.
     """
-    first, last = stick_phases(ds["state"].values)
-    radius = ds["contact_radius"].values
-    time = ds["time"].values
-    volume = ds["volume"].values
-    deposited = ds["deposited_fraction"].values
+    var = ds.variables  # plain Variables: no DataArray is built per access
+    first, last = stick_phases(var["state"].values)
+    radius = var["contact_radius"].values
+    time = var["time"].values
+    volume = var["volume"].values
+    deposited = var["deposited_fraction"].values
     radius_pin = radius[first]
     spacing = np.full(radius_pin.shape, np.nan)
     spacing[:-1] = radius_pin[:-1] - radius_pin[1:]
@@ -65,5 +66,4 @@ def ring_table(ds: xr.Dataset) -> xr.Dataset:
         ),
         "ring_count": ((), first.size, {"units": "1", "long_name": "number of stick phases"}),
     }
-    coords = {"ring": (("ring",), np.arange(first.size), {"long_name": "ring index, outermost first"})}
-    return make_dataset(data_vars, coords, dict(ds.attrs))
+    return make_dataset(data_vars, {}, dict(ds.attrs))

@@ -181,13 +181,14 @@ def sample_table(ds: xr.Dataset) -> np.ndarray:
             f"ds has model={ds.attrs.get('model')!r} and lacks {missing}: the closed-form"
             " deposit needs a dataset returned by reduced.simulate"
         )
+    var = ds.variables
     table = np.empty((ds.sizes["t"], _core.N_COLS))
-    table[:, _core.COL_SIGMA] = -np.log(ds["volume"].values)
-    table[:, _core.COL_RHO] = np.log(ds["contact_radius"].values)
-    table[:, _core.COL_TIME] = ds["time"].values
-    table[:, _core.COL_STATE] = ds["state"].values
-    table[:, _core.COL_DRHO] = -ds["dlnR_dlnV"].values
-    table[:, _core.COL_D2RHO] = ds["d2lnR_dlnV2"].values
+    table[:, _core.COL_SIGMA] = -np.log(var["volume"].values)
+    table[:, _core.COL_RHO] = np.log(var["contact_radius"].values)
+    table[:, _core.COL_TIME] = var["time"].values
+    table[:, _core.COL_STATE] = var["state"].values
+    table[:, _core.COL_DRHO] = -var["dlnR_dlnV"].values
+    table[:, _core.COL_D2RHO] = var["d2lnR_dlnV2"].values
     return table
 
 
