@@ -27,14 +27,14 @@ import math
 
 import numba
 import numpy as np
-from scipy.integrate import DOP853
 
-# Coefficients of the Dormand-Prince 8(5,3) pair, as scipy tabulates them.
-_A = np.ascontiguousarray(DOP853.A, dtype=np.float64)
-_B = np.ascontiguousarray(DOP853.B, dtype=np.float64)
-_C = np.ascontiguousarray(DOP853.C, dtype=np.float64)
-_E3 = np.ascontiguousarray(DOP853.E3, dtype=np.float64)
-_E5 = np.ascontiguousarray(DOP853.E5, dtype=np.float64)
+from . import _dop853
+
+_A = np.ascontiguousarray(_dop853.A, dtype=np.float64)
+_B = np.ascontiguousarray(_dop853.B, dtype=np.float64)
+_C = np.ascontiguousarray(_dop853.C, dtype=np.float64)
+_E3 = np.ascontiguousarray(_dop853.E3, dtype=np.float64)
+_E5 = np.ascontiguousarray(_dop853.E5, dtype=np.float64)
 _N_STAGES = 12
 
 SLIP, STICK, CONSTANT = 0, 1, 2
