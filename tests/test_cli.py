@@ -1,0 +1,75 @@
+"""The multiring command line: outputs, and one line with exit status 2 on bad input."""
+
+import subprocess
+import sys
+
+import pytest
+import xarray as xr
+
+from comparisons.cli import main
+
+
+def run_cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "comparisons.cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_run_writes_table_netcdf_and_figure(tmp_path, capsys):
+    assert main(["run", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "R_pin/R0" in out and "innermost ring radius" in out
+    for name in ("run.nc", "rings.nc", "profile.nc", "run.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    with xr.open_dataset(tmp_path / "rings.nc", engine="h5netcdf") as rings:
+        assert int(rings.ring_count) == 8
+        assert rings.attrs["scene_C"] == 10.0
+    # the table printed is the table written
+    assert f"{float(xr.open_dataset(tmp_path / 'rings.nc', engine='h5netcdf').radius_pin[1]):.7f}" in out
+
+
+def test_run_every_scene_option(tmp_path):
+    code = main(["run", "--theta-0", "0.3", "--theta-e", "0.5", "--theta-r", "0.25", "--k-ev", "1e-4",
+                 "--C", "12", "--alpha", "inf", "--out", str(tmp_path), "--no-figure"])
+    assert code == 0
+    with xr.open_dataset(tmp_path / "run.nc", engine="h5netcdf") as ds:
+        assert ds.attrs["scene_theta_0"] == 0.3 and ds.attrs["scene_alpha"] == float("inf")
+        assert ds.attrs["C_source"] == "given"
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["run", "--theta-r", "0.5"], "theta_r=0.5"),
+        (["run", "--theta-e", "1.2"], "theta_e=1.2"),
+        (["run", "--k-ev", "0"], "k_ev=0.0"),
+        (["run", "--C", "-1"], "C=-1.0"),
+        (["run", "--alpha", "-3"], "alpha=-3.0"),
+        (["run", "--alpha", "nan"], "alpha=nan"),
+        (["run", "--bins", "1"], "bins=1"),
+        (["run", "--rtol", "0"], "rtol=0.0"),
+        (["run", "--bogus"], "unrecognized arguments"),
+        (["run", "--theta-r", "abc"], "invalid float value"),
+        (["theory", "--theta-0", "-0.1"], "theta_0=-0.1"),
+        (["nonsense"], "invalid choice"),
+    ],
+)
+def test_bad_input_is_one_line_and_status_2(args, words, tmp_path):
+    result = run_cli(*args, "--out", str(tmp_path)) if args[0] == "run" else run_cli(*args)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert words in lines[0]
+    assert "Traceback" not in result.stderr
+
+
+def test_theory_prints_the_predictions(capsys):
+    assert main(["theory", "--theta-r", "0.3", "--k-ev", "0.01"]) == 0
+    out = capsys.readouterr().out
+    assert "0.298873" in out  # Eq. 20 for this scene (see test_theory)
+    assert "Eq. 17" in out
+
+
+def test_help_documents_units():
+    result = run_cli("run", "--help")
+    assert result.returncode == 0
+    for words in ("(rad)", "tau_re/tau_ev", "R0", "assumption"):
+        assert words in result.stdout

@@ -1,0 +1,213 @@
+"""The reduced model against exact solutions, the paper's analytic results and its limits."""
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import reduced
+from reduced import Numerics, Scene, ring_table, run_summary, simulate, theory
+
+TIGHT = Numerics(rtol=1e-13, atol=1e-15, max_step=0.2)
+
+
+def test_dataset_contract():
+    ds = simulate()
+    for name in ("contact_radius", "contact_angle", "volume", "height", "state", "deposited_fraction"):
+        assert ds[name].dims == ("t",)
+        assert "units" in ds[name].attrs and "long_name" in ds[name].attrs
+    assert ds["time"].attrs["units"] == "tau_ev"
+    for key in ("scene_theta_r", "scene_k_ev", "scene_C", "numerics_rtol", "multiring_version", "outcome_message"):
+        assert key in ds.attrs
+    assert ds.attrs["C_source"].startswith("assumed")
+    # Eq. 2 holds at every sample; H = theta R / 2 for the parabola
+    theta = 4 * ds.volume * ds.attrs["scene_theta_0"] / 4 / ds.contact_radius**3
+    np.testing.assert_allclose(ds.contact_angle, theta, rtol=1e-13)
+    np.testing.assert_allclose(ds.height, ds.contact_angle * ds.contact_radius / 2, rtol=1e-13)
+    assert ds.attrs["outcome"] == 0
+    assert ds.volume.values[-1] < 1e-24  # dried until 1e-12 of the solute is left
+
+
+def test_netcdf_round_trip(tmp_path):
+    ds = simulate(Scene(alpha=math.inf))
+    ds.to_netcdf(tmp_path / "run.nc", engine="h5netcdf")
+    with xr.open_dataset(tmp_path / "run.nc", engine="h5netcdf") as back:
+        xr.testing.assert_identical(back.load(), ds)
+        # the deposit can be computed from the file alone
+        edges = np.linspace(0, 1, 11)
+        np.testing.assert_array_equal(reduced.deposit_profile(back, edges), reduced.deposit_profile(ds, edges))
+
+
+def test_pinned_coffee_ring_is_exact():
+    # alpha = inf, theta_R = 0: R = R0, dV/dt = -1, so V = 1 - t and theta = theta_0 (1 - t)
+    ds = simulate(Scene(theta_r=0.0, alpha=math.inf))
+    np.testing.assert_allclose(ds.contact_radius, 1.0, rtol=0, atol=0)
+    np.testing.assert_allclose(ds.volume, 1.0 - ds.time, rtol=0, atol=1e-15)
+    assert ds.attrs["drying_time"] == pytest.approx(1.0 - Numerics().final_volume, abs=1e-15)
+    rings = ring_table(ds)
+    assert int(rings.ring_count) == 1
+    assert float(rings.radius_pin[0]) == 1.0
+    assert float(rings.solute_fraction[0]) == pytest.approx(1.0 - 1e-12, abs=1e-13)
+
+
+def test_slip_only_matches_scipy_reference():
+    # theta_R = theta_e: the line never pins (mountain); compare with an independent
+    # solve_ivp integration of Eqs. 3 and 9 in time (k_cl = 0) at V = 0.5 and V = 0.1
+    from scipy.integrate import solve_ivp
+
+    scene = Scene(theta_r=0.4, k_ev=1e-2)
+    ds = simulate(scene)
+    assert int(ring_table(ds).ring_count) == 0
+    a = scene.capillary_speed
+
+    def rhs(t, y):
+        v, r = y
+        th = scene.theta_0 * v / r**3
+        return [-r, -r * r / (4 * v) + a * th * (th * th - scene.theta_e**2)]
+
+    # the reference in time, evaluated at the model's own sample times down to V = 1e-3
+    keep = ds.volume.values > 1e-3
+    times = ds.time.values[keep]
+    sol = solve_ivp(rhs, (0, times[-1]), [1.0, 1.0], method="DOP853", rtol=1e-12, atol=1e-14, t_eval=times)
+    np.testing.assert_allclose(ds.volume.values[keep], sol.y[0], rtol=1e-8)
+    np.testing.assert_allclose(ds.contact_radius.values[keep], sol.y[1], rtol=1e-8)
+    assert keep.sum() > 10
+
+
+@pytest.mark.parametrize(
+    "scene",
+    [Scene(), Scene(alpha=math.inf), Scene(theta_r=0.32), Scene(theta_r=0.08, k_ev=1e-4), Scene(theta_r=0.3, k_ev=0.01)],
+    ids=["default", "pinned", "theta_r=0.32", "k_ev=1e-4", "accumulating"],
+)
+def test_ring_radii_converge(scene):
+    # default tolerances against a tight-tolerance run: 1e-6 relative
+    default = run_summary(scene)
+    tight = run_summary(scene, TIGHT)
+    n = min(default["ring_count"], tight["ring_count"])
+    assert n >= 3
+    assert abs(default["ring_count"] - tight["ring_count"]) <= 1
+    np.testing.assert_allclose(default["radius_pin"][:n], tight["radius_pin"][:n], rtol=1e-6, atol=0)
+    assert default["innermost_ring_radius"] == pytest.approx(tight["innermost_ring_radius"], rel=1e-6)
+
+
+def test_tolerance_controls_the_error():
+    # the error shrinks with rtol: a loose run is measurably worse than the default
+    scene = Scene(theta_r=0.32)
+    tight = run_summary(scene, TIGHT)["radius_pin"]
+    errors = []
+    for rtol in (1e-5, 1e-7, 1e-9):
+        radii = run_summary(scene, Numerics(rtol=rtol))["radius_pin"]
+        n = min(radii.size, tight.size)
+        errors.append(np.max(np.abs(radii[:n] / tight[:n] - 1)))
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[2] < 1e-7
+
+
+@pytest.mark.parametrize("alpha", [100.0, math.inf])
+def test_innermost_ring_radius_matches_eq_20(alpha):
+    # theta_R = 0.3 > theta_c = 0.283: R_S = g(theta_R) (Eq. 20), within 0.5 %
+    scene = Scene(k_ev=0.01, theta_r=0.3, alpha=alpha)
+    assert scene.theta_r > scene.theta_c
+    r_s = float(ring_table(simulate(scene))["innermost_ring_radius"])
+    assert r_s == pytest.approx(theory.innermost_ring_radius(scene), rel=5e-3)
+
+
+@pytest.mark.parametrize("theta_r", [0.1, 0.2, 0.3, 0.35])
+@pytest.mark.parametrize("alpha", [100.0, math.inf])
+def test_phase_boundary_of_eq_17(theta_r, alpha):
+    # just below the critical k_ev of Eq. 17 the line pins again (>= 2 rings), just above not
+    scene = Scene(theta_r=theta_r, alpha=alpha)
+    k_c = theory.critical_k_ev(scene)
+    assert run_summary(scene.replace(k_ev=0.97 * k_c))["ring_count"] >= 2
+    assert run_summary(scene.replace(k_ev=1.03 * k_c))["ring_count"] == 1
+
+
+def test_pinned_boundary_is_sharp():
+    # with alpha = inf the first depinning is exactly at R0, so Eq. 17 holds to 1e-6
+    scene = Scene(theta_r=0.2, alpha=math.inf)
+    k_c = theory.critical_k_ev(scene)
+    assert run_summary(scene.replace(k_ev=k_c * (1 - 1e-6)))["ring_count"] >= 2
+    assert run_summary(scene.replace(k_ev=k_c * (1 + 1e-6)))["ring_count"] == 1
+
+
+def test_coffee_ring_and_mountain_limits():
+    coffee = ring_table(simulate(Scene(theta_r=0.0)))
+    assert int(coffee.ring_count) == 1 and float(coffee.radius_pin[0]) == 1.0
+    assert float(coffee.solute_fraction[0]) > 0.999
+    mountain = simulate(Scene(theta_r=0.4))
+    assert int(ring_table(mountain).ring_count) == 0
+    assert np.all(mountain.state.values == reduced.STATE_SLIP)
+
+
+def test_more_rings_and_smaller_spacing_as_theta_r_grows():
+    counts, spacings = [], []
+    for theta_r in (0.08, 0.16, 0.24, 0.32):
+        rings = ring_table(simulate(Scene(theta_r=theta_r)))
+        counts.append(int(rings.ring_count))
+        spacings.append(float(rings.spacing[0]))  # the outermost spacing
+    assert counts == sorted(counts) and counts[0] < counts[-1]
+    assert spacings == sorted(spacings, reverse=True) and spacings[0] > 2 * spacings[-1]
+
+
+@pytest.mark.parametrize("theta_r", [0.16, 0.24, 0.32])
+def test_spacing_grows_with_radius(theta_r):
+    rings = ring_table(simulate(Scene(theta_r=theta_r)))
+    spacing = rings.spacing.values[:-1]
+    # Delta L increases with r (Fig. 4), away from the innermost rings
+    outer = spacing[: max(3, spacing.size // 2)]
+    assert np.all(np.diff(outer) < 0)
+
+
+def test_spacing_approaches_eq_15_for_slow_evaporation():
+    # Eq. 15 assumes the volume change during a slip is negligible (k_ev -> 0) and a pinned
+    # line: the first spacing converges to R0 (1 - (theta_R/theta_e)^(1/3)) as k_ev shrinks
+    errors = []
+    for k_ev in (1e-3, 1e-4, 1e-5):
+        scene = Scene(theta_r=0.2, k_ev=k_ev, alpha=math.inf)
+        rings = ring_table(simulate(scene))
+        errors.append(abs(float(rings.spacing[0]) / float(theory.ring_spacing(scene, 1.0)) - 1))
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[2] < 0.01
+
+
+def test_constant_friction_has_no_switching():
+    ds = simulate(Scene(friction="constant", alpha=5.0))
+    assert np.all(ds.state.values == reduced.STATE_CONSTANT)
+    assert int(ring_table(ds).ring_count) == 0
+    assert ds.attrs["switching_events"] == 0
+
+
+def test_accumulation_ends_cleanly():
+    # the Zeno point of the innermost ring: the run ends with a stated outcome, not a loop
+    ds = simulate(Scene(theta_r=0.36, k_ev=3e-3), accumulation_rtol=1e-4)
+    assert ds.attrs["outcome"] in (0, 1)
+    if ds.attrs["outcome"] == 1:
+        assert "accumulated" in ds.attrs["outcome_message"]
+        rings = ring_table(ds)
+        assert float(rings.innermost_ring_radius) == pytest.approx(ds.attrs["accumulation_radius"])
+    assert ds.volume.values[-1] < 1e-24
+
+
+def test_failure_keeps_what_was_computed():
+    with pytest.raises(reduced.SimulationError) as info:
+        simulate(Scene(), max_steps=20)
+    err = info.value
+    assert "max_steps" in str(err) and "t=" in str(err)
+    assert err.dataset.sizes["t"] > 5 and err.dataset.attrs["outcome"] == 2
+    assert 0 < err.time < 1.4
+    partial = simulate(Scene(), max_steps=20, throw=False)
+    assert partial.attrs["outcome_name"].startswith("failed")
+    assert partial.sizes["t"] == err.dataset.sizes["t"]
+
+
+def test_same_inputs_same_outputs():
+    a, b = simulate(Scene(theta_r=0.24)), simulate(Scene(theta_r=0.24))
+    xr.testing.assert_identical(a, b)
+
+
+def test_bad_simulate_arguments():
+    with pytest.raises(ValueError, match="reduced.Scene"):
+        simulate({"theta_r": 0.2})
+    with pytest.raises(TypeError):
+        simulate(Scene(), bogus=1)
