@@ -1,0 +1,202 @@
+"""The paper's Figs. 2-6, redrawn from simulations with the captions' parameters.
+
+All figures use theta_0 = theta_e = 0.4 and alpha = 100 as the paper does, and C = 10,
+the assumed default (the paper gives no value of C). Fig. 3's caption also says R0 = 4;
+in the paper's dimensionless units R0 drops out, so the profiles are drawn against r/R0.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+
+from . import theory
+from .deposit import deposit_profile
+from .plotting import pyplot
+from .rings import ring_table
+from .scene import Scene
+from .simulate import run_summary, simulate
+
+PAPER_SCENE = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.2, k_ev=1e-3, C=10.0, alpha=100.0)
+FIG3_THETA_R = (0.0, 0.08, 0.16, 0.24, 0.32, 0.4)
+FIG4A_THETA_R = (0.08, 0.16, 0.24, 0.32)
+FIG4B_K_EV = (5e-4, 1e-3, 2e-3, 5e-3, 1e-2)
+FIG5_THETA_E = (0.2, 0.4, 0.6)
+
+
+def _caption(fig, text):
+    fig.text(0.5, 0.005, text, ha="center", va="bottom", fontsize=8, color="0.3", wrap=True)
+
+
+def fig2_motion(path):
+    """Fig. 2: stick-slip R(t) and theta(t) (k_ev = 1e-3, theta_R = 0.2)."""
+    plt = pyplot()
+    ds = simulate(PAPER_SCENE)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    a.plot(ds.time, ds.contact_radius, color="C0")
+    a.set(xlabel=r"$t/\tau_{ev}$", ylabel=r"$R(t)/R_0$", title="(a) contact line")
+    b.plot(ds.time, ds.contact_angle, color="C1")
+    b.axhline(PAPER_SCENE.theta_r, ls="--", color="0.5", lw=1, label=r"$\theta_R$")
+    b.axhline(PAPER_SCENE.theta_e, ls=":", color="0.5", lw=1, label=r"$\theta_e$")
+    b.set(xlabel=r"$t/\tau_{ev}$", ylabel=r"$\theta$ (rad)", title="(b) contact angle")
+    b.legend()
+    fig.suptitle(r"Fig. 2: $k_{ev}=10^{-3}$, $\theta_R=0.2$, $\theta_0=\theta_e=0.4$, $\alpha=100$, $C=10$")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def fig3_patterns(path):
+    """Fig. 3: deposit profiles for theta_R from 0 (coffee ring) to 0.4 (mountain)."""
+    plt = pyplot()
+    edges = np.linspace(0.0, 1.0, 501)
+    fig, axes = plt.subplots(2, 3, figsize=(12, 6.5), constrained_layout=True, sharex=True)
+    for ax, theta_r, letter in zip(axes.flat, FIG3_THETA_R, "abcdef"):
+        ds = simulate(PAPER_SCENE.replace(theta_r=theta_r))
+        mu = deposit_profile(ds, edges)
+        ax.fill_between(mu.radius, mu.values, step="mid", color="0.35")
+        ax.set_yscale("log")
+        ax.set_ylim(1e-3, max(float(mu.max()) * 2, 1.0))
+        n = int(ring_table(ds).ring_count)
+        ax.set_title(rf"({letter}) $\theta_R={theta_r:.2f}$: {n} ring{'s' if n != 1 else ''}", fontsize=10)
+        ax.set(xlabel=r"$r/R_0$", ylabel=r"deposit density $\mu$ (per $R_0^2$)")
+    fig.suptitle(r"Fig. 3: deposit profiles, $k_{ev}=10^{-3}$, $\theta_0=\theta_e=0.4$ (annulus means, 500 bins)")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _spacing_panel(ax, scenes, labels, title):
+    for i, (scene, label) in enumerate(zip(scenes, labels)):
+        rings = ring_table(simulate(scene))
+        r, dl = rings.radius_pin.values[:-1], rings.spacing.values[:-1]
+        ax.plot(r, dl, "o-", ms=4, color=f"C{i}", label=label)
+        grid = np.linspace(0, 1, 50)
+        ax.plot(grid, theory.ring_spacing(scene, grid), ls=":", color=f"C{i}", lw=1)
+        if rings.sizes["ring"]:
+            r_s = float(rings.innermost_ring_radius)
+            ax.annotate("", xy=(r_s, 0), xytext=(r_s, 0.05), arrowprops={"arrowstyle": "->", "color": f"C{i}"})
+    ax.set(xlabel=r"$r/R_0$", ylabel=r"$\Delta L/R_0$", title=title, xlim=(0, 1.02), ylim=(0, None))
+    ax.legend(fontsize=8, title="dots: simulation; dotted: Eq. 15", title_fontsize=8)
+
+
+def fig4_spacing(path):
+    """Fig. 4: inter-ring spacing against radius, for theta_R (a) and k_ev (b), with Eq. 15."""
+    plt = pyplot()
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
+    _spacing_panel(a, [PAPER_SCENE.replace(theta_r=t) for t in FIG4A_THETA_R],
+                   [rf"$\theta_R={t}$" for t in FIG4A_THETA_R], r"(a) $k_{ev}=10^{-3}$")
+    _spacing_panel(b, [PAPER_SCENE.replace(theta_r=0.3, k_ev=k) for k in FIG4B_K_EV],
+                   [rf"$k_{{ev}}={k:g}$" for k in FIG4B_K_EV], r"(b) $\theta_R=0.3$")
+    fig.suptitle(r"Fig. 4: $\Delta L$ against $r$; arrows: innermost ring $R_S$; $\theta_0=\theta_e=0.4$")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def phase_map(theta_e: float, ratios: np.ndarray, k_evs: np.ndarray, progress=None) -> np.ndarray:
+    """Ring counts over (theta_R/theta_e, k_ev) for theta_0 = theta_e (rows: k_ev)."""
+    counts = np.zeros((k_evs.size, ratios.size), dtype=int)
+    base = PAPER_SCENE.replace(theta_0=theta_e, theta_e=theta_e, theta_r=0.0)
+    for j, k_ev in enumerate(k_evs):
+        for i, ratio in enumerate(ratios):
+            counts[j, i] = run_summary(base.replace(theta_r=ratio * theta_e, k_ev=k_ev))["ring_count"]
+            if progress is not None:
+                progress.update()
+    return counts
+
+
+def fig5_phase_diagram(path, n_ratio=61, n_k=61, progress=True):
+    """Fig. 5: multi-ring against single ring from simulations, with Eq. 17's boundary."""
+    from matplotlib.colors import ListedColormap
+    from tqdm.auto import tqdm
+
+    plt = pyplot()
+    ratios = np.linspace(0.0, 1.0, n_ratio)
+    k_evs = np.geomspace(1e-5, 1e-1, n_k)
+    fig, axes = plt.subplots(1, 4, figsize=(16, 4.2), constrained_layout=True)
+    cmap = ListedColormap(["#d9d9d9", "#4a90c2"])
+    fine = np.linspace(1e-3, 1 - 1e-3, 400)
+    bar = tqdm(total=len(FIG5_THETA_E) * n_ratio * n_k, desc="Fig. 5 phase diagram", disable=None if progress else True)
+    for i, (ax, theta_e) in enumerate(zip(axes, FIG5_THETA_E)):
+        counts = phase_map(theta_e, ratios, k_evs, bar)
+        ax.pcolormesh(ratios, k_evs, (counts >= 2).astype(int), cmap=cmap, vmin=0, vmax=1, shading="nearest")
+        boundary = [theory.critical_k_ev(Scene(theta_0=theta_e, theta_e=theta_e, theta_r=x * theta_e)) for x in fine]
+        ax.plot(fine, boundary, color="C3", lw=1.5, label="Eq. 17")
+        ax.set(yscale="log", xlabel=r"$\theta_R/\theta_e$", ylabel=r"$k_{ev}$", ylim=(1e-5, 1e-1),
+               title=rf"({'abc'[i]}) $\theta_e=\theta_0={theta_e}$: simulated")
+        ax.legend(loc="upper right", fontsize=8)
+        axes[3].plot(fine, boundary, color=f"C{i}", label=rf"$\theta_e={theta_e}$")
+    bar.close()
+    axes[3].set(yscale="log", xlabel=r"$\theta_R/\theta_e$", ylabel=r"$k_{ev}$", ylim=(1e-5, 1e-1),
+                title="(d) Eq. 17 boundaries (multi-ring below)")
+    axes[3].legend(fontsize=8)
+    fig.suptitle(r"Fig. 5: blue = at least two rings (multi-ring), grey = one ring or none; $\alpha=100$, $C=10$")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def fig6_phase_space(path):
+    """Fig. 6: (theta, R/R0) phase space, g(theta), trajectories and R_S (Eqs. 19-21)."""
+    plt = pyplot()
+    fig = plt.figure(figsize=(14, 7), constrained_layout=True)
+    grid = fig.add_gridspec(2, 3)
+    ax = fig.add_subplot(grid[:, 0])
+    theta = np.linspace(0.005, 0.3995, 800)
+    for k_ev, color in ((1e-2, "C0"), (1e-3, "C1")):
+        g = theory.g(PAPER_SCENE.replace(k_ev=k_ev), theta)
+        ax.plot(theta, g, color=color, label=rf"$R=g(\theta)$, $k_{{ev}}={k_ev:g}$")
+        ax.fill_between(theta, g, 1.0, where=g < 1.0, color=color, alpha=0.15)
+    ax.axvline(PAPER_SCENE.theta_c, color="0.5", ls=":", lw=1, label=r"$\theta_c=\theta_e/\sqrt{2}$")
+    ax.set(xlabel=r"$\theta$ (rad)", ylabel=r"$R/R_0$", ylim=(0, 1), xlim=(0, 0.4),
+           title=r"(a) shaded: $\dot\theta>0$ in slip (the line pins again)")
+    ax.legend(fontsize=8)
+    edges = np.linspace(0.0, 1.0, 401)
+    for row, (k_ev, theta_r, eq) in enumerate(((0.01, 0.3, "Eq. 20"), (0.005, 0.2, "Eq. 21"))):
+        scene = PAPER_SCENE.replace(k_ev=k_ev, theta_r=theta_r)
+        ds = simulate(scene)
+        traj = fig.add_subplot(grid[row, 1])
+        traj.plot(ds.contact_angle, ds.contact_radius, "--", color="C3", lw=1, label="trajectory")
+        traj.plot(theta, theory.g(scene, theta), color="k", lw=1, label=r"$R=g(\theta)$")
+        traj.axvline(theta_r, color="0.4", lw=1, label=r"$\theta=\theta_R$")
+        traj.set(xlabel=r"$\theta$ (rad)", ylabel=r"$R/R_0$", ylim=(0, 1.02), xlim=(0, 0.42),
+                 title=rf"({'bd'[row]}) $k_{{ev}}={k_ev}$, $\theta_R={theta_r}$")
+        traj.legend(fontsize=8)
+        dep = fig.add_subplot(grid[row, 2])
+        mu = deposit_profile(ds, edges)
+        dep.fill_between(mu.radius, mu.values, step="mid", color="0.35")
+        dep.set_yscale("log")
+        r_s = theory.innermost_ring_radius(scene)
+        r_sim = float(ring_table(ds).innermost_ring_radius)
+        top = float(mu.max())
+        dep.annotate(f"{eq}: $R_S$={r_s:.3f}", xy=(r_s, top * 0.3), xytext=(r_s, top * 3),
+                     arrowprops={"arrowstyle": "->", "color": "C3"}, color="C3", ha="center", fontsize=8)
+        dep.axvline(r_sim, color="C2", ls=":", lw=1, label=f"simulated innermost ring {r_sim:.3f}")
+        dep.set(xlabel=r"$r/R_0$", ylabel=r"$\mu$ (per $R_0^2$)", ylim=(1e-3, top * 10),
+                title=f"({'ce'[row]}) deposit")
+        dep.legend(fontsize=8, loc="lower left")
+    fig.suptitle(r"Fig. 6: phase space of the model; $\theta_0=\theta_e=0.4$, $\alpha=100$, $C=10$")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+FIGURES = {
+    "fig2_motion.png": fig2_motion,
+    "fig3_patterns.png": fig3_patterns,
+    "fig4_spacing.png": fig4_spacing,
+    "fig5_phase_diagram.png": fig5_phase_diagram,
+    "fig6_phase_space.png": fig6_phase_space,
+}
+
+
+def draw_all(out: pathlib.Path, progress: bool = True) -> list[pathlib.Path]:
+    """Draw every figure into `out`; returns the paths written."""
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, draw in FIGURES.items():
+        path = out / name
+        if draw is fig5_phase_diagram:
+            draw(path, progress=progress)
+        else:
+            draw(path)
+        paths.append(path)
+    return paths
