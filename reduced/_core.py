@@ -481,65 +481,82 @@ def _hermite5(u, h, y0, d0, s0, y1, d1, s1):
 
 
 @_jit
-def sigma_at_radius(table, log_r):
-    """Smallest sigma = -ln V at which ln R <= log_r, for each query (ln R is non-increasing).
+def _sigma_at(table, target):
+    """Smallest sigma = -ln V at which ln R <= target (ln R is non-increasing in sigma).
 
     Between stored samples ln R is the quintic Hermite interpolant of the samples' values
-    and first two derivatives; queries above R0 give 0, below the final radius give inf.
+    and first two derivatives, inverted by bracketed Newton iterations.
     """
     n = table.shape[0]
-    out = np.empty(log_r.size)
-    rho = table[:, COL_RHO]
-    for i in range(log_r.size):
-        target = log_r[i]
-        if target >= rho[0]:
-            out[i] = 0.0
-            continue
-        if target < rho[n - 1]:
-            out[i] = np.inf
-            continue
-        # first index k with rho[k] <= target (rho non-increasing)
-        lo = 0
-        hi = n - 1
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if rho[mid] <= target:
-                hi = mid
-            else:
-                lo = mid
-        k = hi
-        a = k - 1
-        s0 = table[a, COL_SIGMA]
-        s1 = table[k, COL_SIGMA]
-        y0 = rho[a]
-        y1 = rho[k]
-        h = s1 - s0
-        if h <= 0.0 or y0 == y1:
-            out[i] = s1 if y1 <= target else s0
-            continue
-        # Newton on the interpolant, bracketed in u
-        u_lo = 0.0
-        u_hi = 1.0
-        u = (y0 - target) / (y0 - y1)
-        d0 = table[a, COL_DRHO]
-        dd0 = table[a, COL_D2RHO]
-        d1 = table[k, COL_DRHO]
-        dd1 = table[k, COL_D2RHO]
-        for _ in range(60):
-            value, slope = _hermite5(u, h, y0, d0, dd0, y1, d1, dd1)
-            res = value - target
-            if res > 0.0:
-                u_lo = u
-            else:
-                u_hi = u
-            if abs(res) < 1e-14 * (1.0 + abs(target)):
-                break
-            u_new = u - res / slope if slope != 0.0 else 0.5 * (u_lo + u_hi)
-            if not (u_lo < u_new < u_hi):
-                u_new = 0.5 * (u_lo + u_hi)
-            if u_hi - u_lo < 1e-14 or abs(u_new - u) < 1e-14:
-                u = u_new
-                break
+    if target >= table[0, COL_RHO]:
+        return 0.0
+    if target < table[n - 1, COL_RHO]:
+        return np.inf
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:  # first index hi with rho[hi] <= target
+        mid = (lo + hi) // 2
+        if table[mid, COL_RHO] <= target:
+            hi = mid
+        else:
+            lo = mid
+    a = hi - 1
+    s0 = table[a, COL_SIGMA]
+    y0 = table[a, COL_RHO]
+    y1 = table[hi, COL_RHO]
+    h = table[hi, COL_SIGMA] - s0
+    if h <= 0.0 or y0 == y1:
+        return table[hi, COL_SIGMA] if y1 <= target else s0
+    d0 = table[a, COL_DRHO]
+    dd0 = table[a, COL_D2RHO]
+    d1 = table[hi, COL_DRHO]
+    dd1 = table[hi, COL_D2RHO]
+    u_lo = 0.0
+    u_hi = 1.0
+    u = (y0 - target) / (y0 - y1)
+    for _ in range(60):
+        value, slope = _hermite5(u, h, y0, d0, dd0, y1, d1, dd1)
+        res = value - target
+        if res > 0.0:
+            u_lo = u
+        else:
+            u_hi = u
+        u_new = u - res / slope if slope < 0.0 else 0.5 * (u_lo + u_hi)
+        if not (u_lo <= u_new <= u_hi):
+            u_new = 0.5 * (u_lo + u_hi)
+        if abs(u_new - u) < 1e-12 or u_hi - u_lo < 1e-12:
             u = u_new
-        out[i] = s0 + u * h
+            break
+        u = u_new
+    return s0 + u * h
+
+
+@_jit
+def sigma_at_radius(table, log_r):
+    """`_sigma_at` for each query; queries above R0 give 0, below the final radius inf."""
+    out = np.empty(log_r.size)
+    for i in range(log_r.size):
+        out[i] = _sigma_at(table, log_r[i])
+    return out
+
+
+@_jit
+def fraction_inside(table, radii):
+    """Solute fraction deposited inside each radius: F(r) = 2 sqrt(V*) - V* (see deposit.py).
+
+    Radii below the final wetted radius get the undeposited remainder spread uniformly over
+    the final disc, so F(0) = 0.
+    """
+    n = table.shape[0]
+    r_end = math.exp(table[n - 1, COL_RHO])
+    v_end = math.exp(-table[n - 1, COL_SIGMA])
+    rest = 2.0 * math.sqrt(v_end) - v_end
+    out = np.empty(radii.size)
+    for i in range(radii.size):
+        r = radii[i]
+        if r < r_end:
+            out[i] = rest * (r / r_end) ** 2
+            continue
+        v_star = math.exp(-_sigma_at(table, math.log(r)))
+        out[i] = 2.0 * math.sqrt(v_star) - v_star
     return out

@@ -29,23 +29,11 @@ from .dataset import STATE_SLIP, make_dataarray
 from .simulate import sample_table
 
 
-def _fraction_inside(table: np.ndarray, radii: np.ndarray) -> np.ndarray:
+def _fraction_inside(table: np.ndarray, radii) -> np.ndarray:
     radii = np.asarray(radii, dtype=float)
-    if np.any(~np.isfinite(radii)) or np.any(radii < 0):
+    if radii.size and not (np.isfinite(radii.max()) and radii.min() >= 0):  # NaN fails too
         raise ValueError("radii must be finite and >= 0 (in units of R0)")
-    flat = radii.ravel()
-    inside = np.zeros(flat.shape)
-    positive = flat > 0
-    sigma = _core.sigma_at_radius(table, np.log(flat[positive]))
-    v_star = np.exp(-sigma)
-    inside[positive] = 2.0 * np.sqrt(v_star) - v_star
-    # the solute still in the drop at the end, spread over the final wetted disc
-    r_end = np.exp(table[-1, _core.COL_RHO])
-    v_end = np.exp(-table[-1, _core.COL_SIGMA])
-    rest = 2.0 * np.sqrt(v_end) - v_end
-    small = flat < r_end
-    inside[small] = rest * (flat[small] / r_end) ** 2
-    return inside.reshape(radii.shape)
+    return _core.fraction_inside(table, radii.ravel()).reshape(radii.shape)
 
 
 def cumulative_deposit(ds: xr.Dataset, radii) -> np.ndarray:
