@@ -27,8 +27,10 @@ class PhysicalDrop:
     evaporation_rate : float, optional
         Initial rate of volume loss |dV/dt(0)| (m^3/s).
     drying_time : float, optional
-        tau_ev = V0 / |dV/dt(0)| (s): the time the drop takes to dry if its contact line
-        stays pinned at R0 (Eq. 3 then gives a constant rate).
+        Total time the drop takes to dry (s). Since dV/dt ~ R (Eq. 3), this depends on how
+        the line moves, so tau_ev = V0/|dV/dt(0)| is solved for such that the reduced
+        model's drying time, t_end(k_ev) tau_ev, equals it (a pinned drop has
+        t_end = tau_ev).
     cutoff_length : float
         Molecular cut-off epsilon (m) of the contact-line dissipation; C = ln(R0/2 eps) - 1.
     alpha : float
@@ -72,9 +74,24 @@ class PhysicalDrop:
     @property
     def evaporation_time(self) -> float:
         """tau_ev = V0 / |dV/dt(0)| (s)."""
-        if self.drying_time is not None:
-            return float(self.drying_time)
-        return self.volume / self.evaporation_rate
+        if self.drying_time is None:
+            return self.volume / self.evaporation_rate
+        return self._evaporation_time_from_drying_time()
+
+    def _evaporation_time_from_drying_time(self) -> float:
+        # tau_ev = drying_time / T(k_ev) with k_ev = tau_re / tau_ev and T the dimensionless
+        # drying time of the model; T varies slowly with k_ev, so fixed-point iteration on
+        # tau_ev converges in a few steps.
+        from .simulate import run_summary
+
+        tau_ev = float(self.drying_time)
+        for _ in range(50):
+            scene = self._scene_for(self.relaxation_time / tau_ev)
+            new = float(self.drying_time) / run_summary(scene)["drying_time"]
+            if abs(new - tau_ev) <= 1e-12 * tau_ev:
+                return new
+            tau_ev = new
+        raise ValueError(f"drying_time={self.drying_time!r}: no consistent evaporation time found")
 
     @property
     def relaxation_time(self) -> float:
@@ -91,13 +108,24 @@ class PhysicalDrop:
         """ln(R0 / 2 epsilon) - 1 (dimensionless)."""
         return math.log(self.radius / (2.0 * self.cutoff_length)) - 1.0
 
+    def _scene_for(self, k_ev: float) -> Scene:
+        return Scene(
+            theta_0=self.theta_0, theta_e=self.theta_e, theta_r=self.theta_r,
+            k_ev=k_ev, C=self.C, alpha=self.alpha,
+        )
+
     def scene(self) -> Scene:
         """The dimensionless scene of this drop."""
-        return Scene(
-            theta_0=self.theta_0,
-            theta_e=self.theta_e,
-            theta_r=self.theta_r,
-            k_ev=self.k_ev,
-            C=self.C,
-            alpha=self.alpha,
-        )
+        return self._scene_for(self.k_ev)
+
+    def summary(self) -> dict:
+        """The derived quantities, by name (SI units; k_ev and C dimensionless)."""
+        tau_ev = self.evaporation_time
+        return {
+            "volume_m3": self.volume,
+            "evaporation_time_s": tau_ev,
+            "relaxation_time_s": self.relaxation_time,
+            "initial_evaporation_rate_m3_per_s": self.volume / tau_ev,
+            "k_ev": self.relaxation_time / tau_ev,
+            "C": self.C,
+        }

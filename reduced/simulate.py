@@ -113,6 +113,10 @@ def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **opt
         raise ValueError(f"scene={scene!r} must be a reduced.Scene")
     numerics = Numerics() if numerics is None else numerics
     if options:
+        known = {f for f in Numerics.__dataclass_fields__}
+        unknown = sorted(set(options) - known)
+        if unknown:
+            raise ValueError(f"unknown option {unknown[0]!r}; the options are the Numerics fields {sorted(known)}")
         numerics = numerics.replace(**options)
     table, info = run_kernel(scene, numerics)
     ds = to_dataset(scene, numerics, table, info)

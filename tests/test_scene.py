@@ -89,7 +89,7 @@ def test_final_volume_leaves_the_stated_solute():
 
 
 def test_physical_drop_gives_the_paper_numbers():
-    # a 1 mm water drop: eta = 1e-3 Pa s, gamma = 0.072 N/m, dried in 600 s, epsilon = 1 nm
+    # a 1 mm water drop: eta = 1e-3 Pa s, gamma = 0.072 N/m, dries in 600 s, epsilon = 1 nm
     drop = PhysicalDrop(
         radius=1e-3, theta_0=0.4, theta_e=0.4, theta_r=0.2, viscosity=1e-3,
         surface_tension=0.072, cutoff_length=1e-9, drying_time=600.0,
@@ -97,14 +97,19 @@ def test_physical_drop_gives_the_paper_numbers():
     v0 = math.pi * 0.4 * 1e-9 / 4
     tau_re = 1e-3 * v0 ** (1 / 3) / (0.072 * 0.4**3)
     assert drop.volume == pytest.approx(v0, rel=1e-14)
-    assert drop.k_ev == pytest.approx(tau_re / 600.0, rel=1e-14)
+    assert drop.relaxation_time == pytest.approx(tau_re, rel=1e-14)
     assert drop.C == pytest.approx(math.log(1e-3 / 2e-9) - 1, rel=1e-14)
+    # the total drying time is the model's: tau_ev * t_end(k_ev) = 600 s
+    t_end = reduced.run_summary(drop.scene())["drying_time"]
+    assert drop.evaporation_time * t_end == pytest.approx(600.0, rel=1e-10)
+    assert 1.0 < t_end < 2.0  # a receding line slows evaporation (dV/dt ~ R)
     scene = Scene.from_physical(
         radius=1e-3, theta_0=0.4, theta_e=0.4, theta_r=0.2, viscosity=1e-3,
-        surface_tension=0.072, cutoff_length=1e-9, evaporation_rate=v0 / 600.0,
+        surface_tension=0.072, cutoff_length=1e-9, evaporation_rate=v0 / drop.evaporation_time,
     )
     assert scene.k_ev == pytest.approx(drop.k_ev, rel=1e-12)
     assert scene.C == pytest.approx(drop.C)
+    assert drop.summary()["k_ev"] == pytest.approx(drop.k_ev)
 
 
 def test_physical_drop_bad_input():
