@@ -69,7 +69,9 @@ N_INFO = 7
 COL_SIGMA, COL_RHO, COL_TIME, COL_STATE, COL_DRHO, COL_D2RHO = range(6)
 N_COLS = 6
 
-_jit = numba.njit(cache=True, nogil=True)
+# error_model="numpy": a trial step that overshoots gives inf or NaN (and is rejected by the
+# step-size control) instead of raising ZeroDivisionError inside the kernel.
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 
 @_jit
@@ -202,7 +204,7 @@ def _locate(kind, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_r
     side = 0
     u = 1.0
     for _ in range(60):
-        u = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        u = (lo * g_hi - hi * g_lo) / (g_hi - g_lo) if g_hi != g_lo else 0.5 * (lo + hi)
         if not (lo < u < hi):
             u = 0.5 * (lo + hi)
         value, _slope = _hermite5(u, h, rho, d0, s0, new_rho, d1, s1)
@@ -232,7 +234,7 @@ def _locate(kind, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_r
     for _ in range(100):
         if hi - lo <= 2e-14 * max(1.0, sigma + hi):
             break
-        tau = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        tau = (lo * g_hi - hi * g_lo) / (g_hi - g_lo) if g_hi != g_lo else 0.5 * (lo + hi)
         if not (lo < tau < hi):
             tau = 0.5 * (lo + hi)
         r, _t, _fr, _ft = _rk_step(sigma, rho, tt, f_rho, f_t, tau, w, p, k_rho, k_t)
@@ -369,7 +371,7 @@ def integrate(p, q):
                     break
                 rejected += 1
                 step_rejected = True
-                h *= max(0.2, 0.9 * err ** (-1.0 / 8.0))
+                h *= max(0.2, 0.9 * err ** (-1.0 / 8.0)) if math.isfinite(err) else 0.2
                 if h < 1e-14 * max(1.0, sigma):
                     break
             if err >= 1.0:
