@@ -1,0 +1,162 @@
+"""The result of a thin-film run as an xarray Dataset with the names of the reduced model."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+import reduced
+from reduced.dataset import STATE_ATTRS, attrs_of, make_dataset, netcdf_safe
+
+MODEL_NAME = "thinfilm"
+
+
+def deposit_density(run, final_state) -> tuple[np.ndarray, np.ndarray]:
+    """Solute on the substrate per unit area, on a fixed radial grid of n_cells bins.
+
+    What reached the line between two integrator steps is spread evenly over the radii
+    the line swept in that step (in place when pinned); what is still in the liquid when
+    the run ends is laid down where it is (the remaining film dries in place).
+    Returns the bin edges (R0) and the density (fraction of the initial mass per R0^2).
+    """
+    film = run.film
+    edges = np.linspace(0.0, 1.0, film.n + 1)
+    mass = np.zeros(film.n)
+    radius = np.asarray(run.track_radius)
+    deposit = np.asarray(run.track_deposit)
+
+    def lay(r_from, r_to, amount):
+        lo, hi = min(r_from, r_to), max(r_from, r_to)
+        if hi - lo < 1e-12:
+            mass[min(film.n - 1, int(lo * film.n))] += amount
+            return
+        overlap = np.clip(np.minimum(edges[1:], hi) - np.maximum(edges[:-1], lo), 0.0, None)
+        mass[:] += amount * overlap / (hi - lo)
+
+    lay(radius[0], radius[0], deposit[0])
+    for k in range(1, radius.size):
+        lay(radius[k - 1], radius[k], deposit[k] - deposit[k - 1])
+    if final_state is not None:
+        r_cells = film.xi * final_state[film.i_radius]
+        solute = final_state[film.sl_m]
+        np.add.at(mass, np.minimum(film.n - 1, (r_cells[:-1] * film.n).astype(int)), solute)
+    ring_area = math.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
+    return edges, mass / ring_area
+
+
+def build_dataset(run, *, wall_time: float, failure=None) -> xr.Dataset:
+    """Time series, profiles, diagnostics and the deposit of a `Run`.
+
+    Dimensions ``t`` (output samples; two at every stick/slip switch, as in the reduced
+    model), ``xi`` (cell centres of the mapped coordinate r/R), ``xi_face`` (interior
+    faces) and ``r_deposit`` (substrate bins). Variables shared with the reduced model:
+    ``contact_radius``, ``contact_angle`` (the angle that drives the line), ``volume``,
+    ``height``, ``deposited_fraction``, ``state``. Own variables: ``film_height``,
+    ``concentration`` and the coordinate ``r`` on (t, xi); the three angle measures
+    ``contact_angle_volume``, ``contact_angle_fit``, ``contact_angle_local``; the
+    deviation of the film from the parabola of the same volume and radius
+    (``profile_deviation_max``, ``profile_deviation_l2``, relative to its height); the
+    film's velocity ``film_velocity`` on the faces, the velocity of Eq. 11
+    ``eq11_velocity`` and their relative RMS difference ``velocity_deviation`` over
+    xi <= 0.9; the conservation errors; and ``deposit`` on ``r_deposit``.
+    """
+    from .solver import friction_of
+
+    film = run.film
+    scene, numerics = run.scene, run.numerics
+    t = np.asarray(run.samples_t)
+    ys = np.asarray(run.samples_y)
+    states = np.asarray(run.samples_state, dtype=np.int8)
+    n_t = t.size
+    radius = ys[:, film.i_radius]
+    volume = ys[:, film.sl_w].sum(axis=1)
+    h = ys[:, film.sl_w] * film.cell_factor / radius[:, None] ** 2
+    conc = np.zeros_like(h)
+    conc[:, :-1] = ys[:, film.sl_m] / ys[:, 0 : film.nz - 1 : 2]
+    theta_volume = np.array([film.angle_volume(y) for y in ys])
+    theta_fit = np.array([film.angle_fit(y) for y in ys])
+    theta_local = np.array([film.angle_local(y) for y in ys])
+    theta = {"volume": theta_volume, "fit": theta_fit, "local": theta_local}[numerics.angle]
+    centre = (9.0 * h[:, 0] - h[:, 1]) / 8.0  # h = a + b xi^2 through the two inner cells
+    # the parabola of the same volume and radius, averaged over the cells like h
+    top = 2.0 * volume * film.v0 / (math.pi * radius**2)
+    parabola = top[:, None] * film.parabola_shape[None, :]
+    dev = h - parabola
+    dev_max = np.max(np.abs(dev), axis=1) / top
+    dev_l2 = np.sqrt((dev**2 @ film.area) / (parabola**2 @ film.area))
+    velocity = np.empty((n_t, film.n - 1))
+    eq11 = np.empty((n_t, film.n - 1))
+    xf = film.xi_face[1:-1]
+    for k, y in enumerate(ys):
+        k_cl = friction_of(scene, int(states[k]))
+        velocity[k] = film.film_velocity(y, k_cl)
+        speed = film.line_speed(y, k_cl)[0]
+        eq11[k] = xf * (speed + radius[k] ** 2 / (4.0 * y[film.i_volume]))  # Eq. 11, dV/dt = -R
+    inner = xf <= 0.9
+    scale = np.max(np.abs(eq11[:, inner]), axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vel_dev = np.sqrt(np.mean((velocity[:, inner] - eq11[:, inner]) ** 2, axis=1)) / scale
+    volume_error = np.abs(volume + ys[:, film.i_evaporated] - 1.0)
+    solute_error = np.abs(ys[:, film.sl_m].sum(axis=1) + ys[:, film.i_deposit] - 1.0)
+    final_state = ys[-1] if failure is None else None
+    edges, density = deposit_density(run, final_state)
+
+    def series(name, values):
+        return (("t",), values, attrs_of(name))
+
+    def var(dims, values, units, long_name):
+        return (dims, values, {"units": units, "long_name": long_name})
+
+    data_vars = {
+        "contact_radius": series("contact_radius", radius),
+        "contact_angle": series("contact_angle", theta),
+        "volume": series("volume", volume),
+        "height": series("height", centre),
+        "deposited_fraction": series("deposited_fraction", ys[:, film.i_deposit]),
+        "state": (("t",), states, dict(STATE_ATTRS)),
+        "contact_angle_volume": var(("t",), theta_volume, "rad", "apparent angle theta_0 V / R^3 (Eq. 2)"),
+        "contact_angle_fit": var(("t",), theta_fit, "rad", "angle of the parabola fitted to the interior"),
+        "contact_angle_local": var(("t",), theta_local, "rad", "slope of the film at the line"),
+        "film_height": var(("t", "xi"), h, "R0", "film height h(r, t), cell mean"),
+        "concentration": var(("t", "xi"), conc, "1", "depth-averaged solute concentration / initial"),
+        "profile_deviation_max": var(("t",), dev_max, "1", "max |h - parabola| / parabola height"),
+        "profile_deviation_l2": var(("t",), dev_l2, "1", "L2 norm of h - parabola relative to the parabola"),
+        "film_velocity": var(("t", "xi_face"), velocity, "R0/tau_ev", "depth-averaged film velocity q/h"),
+        "eq11_velocity": var(("t", "xi_face"), eq11, "R0/tau_ev", "velocity of Eq. 11, r (R'/R - V'/4V)"),
+        "velocity_deviation": var(
+            ("t",), vel_dev, "1", "RMS(film velocity - Eq. 11) / max |Eq. 11| over xi <= 0.9"
+        ),
+        "volume_error": var(("t",), volume_error, "1", "|V + evaporated - 1|, liquid volume conservation"),
+        "solute_error": var(("t",), solute_error, "1", "|solute in liquid + deposited - 1|"),
+        "deposit": var(
+            ("r_deposit",), density, "R0^-2", "solute deposited per unit area, fraction of the initial mass"
+        ),
+    }
+    coords = {
+        "time": (("t",), t, attrs_of("time")),
+        "xi": (("xi",), film.xi, {"units": "1", "long_name": "mapped radius r/R(t), cell centres"}),
+        "xi_face": (("xi_face",), xf, {"units": "1", "long_name": "mapped radius r/R(t), cell faces"}),
+        "r": (("t", "xi"), film.xi[None, :] * radius[:, None], {"units": "R0", "long_name": "radius r"}),
+        "r_deposit": (
+            ("r_deposit",),
+            0.5 * (edges[1:] + edges[:-1]),
+            {"units": "R0", "long_name": "radius on the substrate, bin centres"},
+        ),
+    }
+    attrs = {
+        "model": MODEL_NAME,
+        "model_version": reduced.__version__,
+        **scene.as_attrs(),
+        **numerics.as_attrs(),
+        "outcome": "completed" if failure is None else "failed",
+        "message": "reached volume_end" if failure is None else str(failure),
+        "n_steps": run.n_steps,
+        "n_rejected_steps": run.n_rejected,
+        "n_switches": run.n_switches,
+        "wall_time": wall_time,
+        "max_volume_error": float(volume_error.max()),
+        "max_solute_error": float(solute_error.max()),
+    }
+    return make_dataset(data_vars, coords, netcdf_safe(attrs))

@@ -1,0 +1,256 @@
+r"""The right-hand side of the axisymmetric thin-film model on the mapped coordinate xi = r/R(t).
+
+Physics (units R0 = 1, tau_ev = 1, volumes in V0 = pi theta_0 R0^3 / 4 where named so):
+
+.. math::
+
+    \partial_t h = -\frac{1}{r}\partial_r (r q) - J, \qquad
+    q = \frac{\gamma}{3\eta} h^3 \partial_r \kappa, \qquad
+    \kappa = \frac{1}{r}\partial_r (r \partial_r h),
+
+on 0 <= r <= R(t) with h(R) = 0 and no flux through the line. The ratio gamma/eta follows
+from the scene: k_ev = tau_re/tau_ev with tau_re = eta V0^(1/3) / (gamma theta_e^3), so
+gamma/eta = V0^(1/3) / (theta_e^3 k_ev). The line moves by the force balance of Eq. 9,
+
+.. math::
+
+    (1 + k_{cl}) \dot R = \frac{R \dot V}{4 V} + \frac{\gamma}{6 C \eta} \theta (\theta^2 - \theta_e^2),
+
+with theta measured on the film (`ThinFilmNumerics.angle`) and k_cl from the two-state rule
+(Eq. 10). Eq. 9 already holds the hydrodynamic friction of the flow into the wedge at the
+line, 3 C eta / theta with C = ln(R / 2 epsilon) - 1, which a no-slip film cannot resolve on a
+grid (its own friction would grow like ln(R / dr) instead); so Eq. 9 is the contact-line law
+and the film carries the volume and the solute inside the moving boundary.
+
+Discretisation. The moving line is handled by the map xi = r / R(t) with R a true unknown:
+the domain is fixed, the line is a grid face, and the grid motion is one more flux term.
+The alternative, a precursor film on a fixed grid, puts a disjoining pressure in place of
+Eq. 9 and would need a resolved precursor (cells far below the film height) near the line:
+the map keeps Eq. 9 as the line law, which is what the comparison with the reduced model
+asks for, and keeps every cell inside the drop. In conservative finite-volume form the
+state is the liquid volume w_i of each cell (units V0) and its solute mass m_i (units of
+the initial mass); the flux through the face at xi (volume per time, units V0) is
+
+.. math::
+
+    \Phi(\xi) = \frac{2\pi R \xi}{V_0} \left(q - \xi \dot R h\right),
+
+written on the faces, so that the sum of the w_i changes only by evaporation, exactly.
+The outermost cell is the line region: solute that enters it is deposited on the
+substrate at R(t) (the fluid there moves towards the line faster than the line, Eq. 11),
+and the solute it held initially, a fraction O(1/n_cells^2), is laid down at R0 at t = 0.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.sparse as sp
+
+from reduced import Scene
+
+from .numerics import ThinFilmNumerics
+
+
+from . import kernels
+
+
+class ThinFilmPDE:
+    """The film, its solute and its contact line as one ODE system y' = f(y; k_cl).
+
+    The state vector is ``[z, R, V, E, D]`` with ``z = [w_0, m_0, ..., m_{n-2}, w_{n-1}]``:
+    cell volumes (V0) interleaved with the solute masses of all but the line cell (initial
+    mass), then the contact radius (R0), the volume (V0, carried separately so that the
+    line law sees it without reading every cell; the sum of the w_i equals it to
+    round-off), the evaporated volume E (V0) and the deposited solute D (initial mass).
+    The right-hand side depends on the time only through the state.
+    """
+
+    def __init__(self, scene: Scene, numerics: ThinFilmNumerics):
+        self.scene = scene
+        self.numerics = numerics
+        n = self.n = numerics.n_cells
+        self.dxi = 1.0 / n
+        self.xi_face = np.linspace(0.0, 1.0, n + 1)
+        self.xi = 0.5 * (self.xi_face[:-1] + self.xi_face[1:])
+        self.area = 0.5 * (self.xi_face[1:] ** 2 - self.xi_face[:-1] ** 2)  # int xi dxi per cell
+        self.v0 = scene.volume_factor
+        self.cell_factor = self.v0 / (2.0 * math.pi * self.area)  # h_i = w_i cell_factor_i / R^2
+        # gamma / (3 eta) in units R0/tau_ev, from k_ev = tau_re / tau_ev
+        self.mobility = self.v0 ** (1.0 / 3.0) / (3.0 * scene.theta_e**3 * scene.k_ev)
+        self.capillary_speed = scene.capillary_speed  # gamma / (6 C eta)
+        if numerics.evaporation == "uniform":
+            self.flux_weight = self.area.copy()
+        else:  # int xi (1 - xi^2)^(-1/2) dxi over each cell, exactly
+            self.flux_weight = np.sqrt(1.0 - self.xi_face[:-1] ** 2) - np.sqrt(1.0 - self.xi_face[1:] ** 2)
+        self.cutoff = numerics.cutoff_height
+        self.diffusion = 0.0 if math.isinf(numerics.peclet) else 1.0 / numerics.peclet
+        # the parabola h = H (1 - xi^2) averaged over each cell with weight xi
+        self.parabola_shape = 1.0 - 0.5 * (self.xi_face[:-1] ** 2 + self.xi_face[1:] ** 2)
+        # weighted least squares h ~ H - c xi^2 over the interior cells, a 2 x n_fit operator
+        self.n_fit = max(3, int(np.count_nonzero(self.xi <= numerics.fit_extent)))
+        basis = np.stack([np.ones(self.n_fit), -self.xi[: self.n_fit] ** 2], axis=1)
+        weight = self.area[: self.n_fit]
+        self.fit_operator = np.linalg.solve(basis.T @ (weight[:, None] * basis), basis.T * weight)
+        nz = self.nz = 2 * n - 1
+        self.sl_w = slice(0, nz, 2)
+        self.sl_m = slice(1, nz, 2)
+        self.i_radius, self.i_volume, self.i_evaporated, self.i_deposit = nz, nz + 1, nz + 2, nz + 3
+        self.size = nz + 4
+        self.n_evaluations = 0
+
+    # ---------------------------------------------------------------------------- state
+    def initial_state(self) -> np.ndarray:
+        """The parabolic cap of the scene: R = 1, V = 1, uniform concentration."""
+        y = np.zeros(self.size)
+        height = 0.5 * self.scene.theta_0  # H0 = theta_0 R0 / 2
+        w = 2.0 * math.pi * height * self.parabola_shape * self.area / self.v0
+        w /= w.sum()  # exact up to round-off already; make the sum 1 to the last bit
+        y[self.sl_w] = w
+        y[self.sl_m] = w[:-1]
+        y[self.i_radius] = 1.0
+        y[self.i_volume] = 1.0
+        y[self.i_deposit] = w[-1]
+        return y
+
+    def heights(self, y) -> np.ndarray:
+        """Cell-mean film height h_i (R0)."""
+        radius = y[self.i_radius]
+        return y[self.sl_w] * self.cell_factor / (radius * radius)
+
+    def concentrations(self, y) -> np.ndarray:
+        """Depth-averaged solute concentration (initial = 1); 0 in the line cell."""
+        conc = np.zeros(self.n)
+        conc[:-1] = y[self.sl_m] / y[0 : self.nz - 1 : 2]
+        return conc
+
+    # ---------------------------------------------------------------------------- angles
+    def angle_volume(self, y) -> float:
+        """theta = theta_0 V / R^3: the parabola of the same volume and radius (Eq. 2)."""
+        return self.scene.theta_0 * y[self.i_volume] / y[self.i_radius] ** 3
+
+    def angle_fit(self, y) -> float:
+        """Slope at its root of the parabola h = H - c r^2 fitted to the interior film."""
+        radius = y[self.i_radius]
+        h = y[0 : 2 * self.n_fit : 2] * self.cell_factor[: self.n_fit] / (radius * radius)
+        top, curvature = self.fit_operator @ h
+        if top <= 0.0 or curvature <= 0.0:
+            return math.nan
+        return 2.0 * math.sqrt(top * curvature) / radius
+
+    def angle_local(self, y) -> float:
+        """Slope of the film at the line, from the line cell (h = 0 at the line)."""
+        radius = y[self.i_radius]
+        h_last = y[self.nz - 1] * self.cell_factor[-1] / (radius * radius)
+        return 2.0 * h_last / (radius * self.dxi)
+
+    def angle(self, y) -> float:
+        """The contact angle that drives the line (`ThinFilmNumerics.angle`)."""
+        measure = self.numerics.angle
+        if measure == "volume":
+            return self.angle_volume(y)
+        if measure == "fit":
+            return self.angle_fit(y)
+        return self.angle_local(y)
+
+    # ---------------------------------------------------------------------------- line
+    def line_speed(self, y, k_cl: float) -> tuple[float, float, float]:
+        """dR/dt from Eq. 9 with dV/dt = -R (Eq. 3), and its derivatives in R and V.
+
+        The film-measured angles depend on the cells too; that dependence is left out of
+        the derivatives (the integrator needs a good, not an exact, Jacobian there).
+        """
+        if math.isinf(k_cl):
+            return 0.0, 0.0, 0.0
+        radius, volume = y[self.i_radius], y[self.i_volume]
+        theta = self.angle(y)
+        theta_e = self.scene.theta_e
+        a = self.capillary_speed
+        friction = 1.0 + k_cl
+        speed = (-radius * radius / (4.0 * volume) + a * theta * (theta * theta - theta_e**2)) / friction
+        dspeed_dtheta = a * (3.0 * theta * theta - theta_e**2) / friction
+        # every measure scales as theta ~ R^-3 at fixed cell volumes
+        dspeed_dradius = -radius / (2.0 * volume) / friction - 3.0 * theta / radius * dspeed_dtheta
+        dspeed_dvolume = radius * radius / (4.0 * volume * volume) / friction
+        if self.numerics.angle == "volume":
+            dspeed_dvolume += dspeed_dtheta * theta / volume
+        return speed, dspeed_dradius, dspeed_dvolume
+
+    def angle_rate(self, y, k_cl: float) -> float:
+        """d theta / dt along the solution, for the switching rule (Eq. 10)."""
+        radius, volume = y[self.i_radius], y[self.i_volume]
+        if self.numerics.angle == "volume":
+            speed = self.line_speed(y, k_cl)[0]
+            return self.scene.theta_0 * (-1.0 / radius**2 - 3.0 * volume * speed / radius**4)
+        # the film-measured angles: a directional derivative along the flow
+        f = self.rhs(y, k_cl)
+        w = y[self.sl_w]
+        rate = np.max(np.abs(f[self.sl_w]) / w)
+        delta = 1e-7 / max(rate, 1.0)
+        return (self.angle(y + delta * f) - self.angle(y - delta * f)) / (2.0 * delta)
+
+    # ---------------------------------------------------------------------------- rhs
+    def evaluate(self, y, k_cl: float, want_jac: bool, work=None):
+        """f(y) and, if asked, the Jacobian pieces (see `kernels.evaluate`)."""
+        self.n_evaluations += 1
+        speed, ds_dr, ds_dv = self.line_speed(y, k_cl)
+        if work is None:
+            work = self.workspace()
+        f, band, col_r, col_v, u, v, row_d, phi = work
+        ok, dep_dr, dep_dv = kernels.evaluate(
+            y[: self.nz], y[self.i_radius], speed, ds_dr, ds_dv,
+            self.xi, self.xi_face, self.dxi, self.cell_factor, self.mobility, self.v0,
+            self.flux_weight, self.cutoff, self.diffusion,
+            want_jac, f, band, col_r, col_v, u, v, row_d, phi,
+        )  # fmt: skip
+        if not ok:
+            raise FloatingPointError("the whole film is thinner than the evaporation cut-off")
+        return f, (speed, ds_dr, ds_dv, dep_dr, dep_dv)
+
+    def workspace(self):
+        """Arrays the kernel fills: f, band, dfz/dR, dfz/dV, rank-one u and v, dD'/dz, Phi."""
+        nz = self.nz
+        return (
+            np.zeros(self.size), np.zeros((kernels.BAND_ROWS, nz)), np.zeros(nz), np.zeros(nz),
+            np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(self.n + 1),
+        )  # fmt: skip
+
+    def rhs(self, y, k_cl: float) -> np.ndarray:
+        """dy/dt."""
+        return self.evaluate(y, k_cl, False)[0].copy()
+
+    def dense_jacobian(self, y, k_cl: float) -> np.ndarray:
+        """The Jacobian the integrator uses, as a dense matrix (for tests and checks)."""
+        work = self.workspace()
+        _, (speed, ds_dr, ds_dv, dep_dr, dep_dv) = self.evaluate(y, k_cl, True, work)
+        _, band, col_r, col_v, u, v, row_d, _ = work
+        nz, size = self.nz, self.size
+        jac = np.zeros((size, size))
+        ku = kernels.KU
+        for j in range(nz):
+            for i in range(max(0, j - ku), min(nz, j + kernels.KL + 1)):
+                jac[i, j] = band[ku + i - j, j]
+        jac[:nz, :nz] += np.outer(u, v)
+        jac[:nz, self.i_radius] = col_r
+        jac[:nz, self.i_volume] = col_v
+        jac[self.i_radius, self.i_radius] = ds_dr
+        jac[self.i_radius, self.i_volume] = ds_dv
+        jac[self.i_volume, self.i_radius] = -1.0
+        jac[self.i_evaporated, self.i_radius] = 1.0
+        jac[self.i_deposit, :nz] = row_d
+        jac[self.i_deposit, self.i_radius] = dep_dr
+        jac[self.i_deposit, self.i_volume] = dep_dv
+        return jac
+
+    def film_velocity(self, y, k_cl: float) -> np.ndarray:
+        """Depth-averaged velocity q/h of the film on the interior faces (R0/tau_ev, lab frame)."""
+        work = self.workspace()
+        _, (speed, *_) = self.evaluate(y, k_cl, False, work)
+        phi = work[-1][1 : self.n]
+        radius = y[self.i_radius]
+        xf = self.xi_face[1 : self.n]
+        h = self.heights(y)
+        h_face = 0.5 * (h[1:] + h[:-1])
+        q = phi * self.v0 / (2.0 * math.pi * radius * xf) + xf * speed * h_face
+        return q / h_face

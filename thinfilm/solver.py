@@ -1,0 +1,228 @@
+"""`simulate`: one thin-film run of a scene, with the two-state contact line switched by events."""
+
+from __future__ import annotations
+
+import math
+import time as _time
+
+import numpy as np
+from scipy.optimize import brentq
+
+from reduced import STATE_CONSTANT, STATE_SLIP, STATE_STICK, Scene
+
+from .film import ThinFilmPDE
+from .integrator import RosenbrockIntegrator, StepFailure
+from .numerics import ThinFilmNumerics
+
+
+class ThinFilmError(RuntimeError):
+    """A run that could not go on; `dataset` holds what was computed up to `time`."""
+
+    def __init__(self, message, *, time, state, dataset=None):
+        super().__init__(message)
+        self.time = time
+        self.state = state
+        self.dataset = dataset
+
+
+def friction_of(scene: Scene, state: int) -> float:
+    """k_cl of a contact-line state (Eq. 10)."""
+    if state == STATE_SLIP:
+        return 0.0
+    return scene.alpha
+
+
+class Run:
+    """Bookkeeping of one run: output samples, step records and the switching rule."""
+
+    def __init__(self, scene: Scene, numerics: ThinFilmNumerics):
+        self.scene = scene
+        self.numerics = numerics
+        self.film = ThinFilmPDE(scene, numerics)
+        self.samples_t: list[float] = []
+        self.samples_y: list[np.ndarray] = []
+        self.samples_state: list[int] = []
+        self.track_t: list[float] = []
+        self.track_radius: list[float] = []
+        self.track_deposit: list[float] = []
+        self.n_steps = 0
+        self.n_rejected = 0
+        self.n_switches = 0
+
+    def switch_function(self, y, state: int) -> float:
+        """min(theta - theta_R, -dtheta/dt): positive exactly where Eq. 10 says stick.
+
+        The rate is that of the current state's dynamics; a stick phase ends when this
+        crosses zero downwards, a slip phase when it crosses zero upwards.
+        """
+        film = self.film
+        k_cl = friction_of(self.scene, state)
+        theta = film.angle(y)
+        return min(theta - self.scene.theta_r, -film.angle_rate(y, k_cl))
+
+    def sample(self, t, y, state):
+        self.samples_t.append(float(t))
+        self.samples_y.append(np.array(y))
+        self.samples_state.append(int(state))
+
+    def track(self, t, y):
+        film = self.film
+        self.track_t.append(float(t))
+        self.track_radius.append(float(y[film.i_radius]))
+        self.track_deposit.append(float(y[film.i_deposit]))
+
+    def initial_state_code(self, y) -> int:
+        if self.scene.friction == "constant":
+            return STATE_CONSTANT
+        return STATE_STICK if self.switch_function(y, STATE_STICK) > 0.0 else STATE_SLIP
+
+    def describe(self, t, y, state) -> str:
+        film = self.film
+        names = {STATE_SLIP: "slip", STATE_STICK: "stick", STATE_CONSTANT: "constant friction"}
+        return (
+            f"t={t:.6g} tau_ev, R={y[film.i_radius]:.6g} R0, V={y[film.i_volume]:.6g} V0,"
+            f" theta={film.angle(y):.6g} rad, state {names[state]}"
+        )
+
+    def run(self, progress_bar=None):
+        """Integrate to volume_end; raises ThinFilmError (with .dataset unset) on failure."""
+        film, numerics = self.film, self.numerics
+        y = film.initial_state()
+        t = 0.0
+        state = self.initial_state_code(y)
+        self.sample(t, y, state)
+        self.track(t, y)
+        next_output = numerics.output_interval
+        volume_end = numerics.volume_end
+        first_step = None
+        while True:
+            integrator = RosenbrockIntegrator(
+                film, y, t, friction_of(self.scene, state), numerics.rtol, numerics.atol, first_step
+            )
+            switching = state != STATE_CONSTANT
+            g_old = self.switch_function(y, state) if switching else 0.0
+            event = None
+            while event is None:
+                if self.n_steps >= numerics.max_steps:
+                    raise ThinFilmError(
+                        f"no end after max_steps={numerics.max_steps} steps at "
+                        + self.describe(integrator.t, integrator.y, state),
+                        time=integrator.t,
+                        state=integrator.y,
+                    )
+                try:
+                    t_new = integrator.step()
+                except StepFailure as exc:
+                    self.n_rejected += integrator.n_rejected
+                    raise ThinFilmError(
+                        f"the integrator failed ({exc}) at " + self.describe(integrator.t, integrator.y, state),
+                        time=integrator.t,
+                        state=integrator.y,
+                    ) from None
+                self.n_steps += 1
+                y_new = integrator.y
+                if not np.all(np.isfinite(y_new)):
+                    raise ThinFilmError(
+                        "the state is not finite at " + self.describe(t_new, y_new, state),
+                        time=t_new,
+                        state=y_new,
+                    )
+                candidates = []
+                if y_new[film.i_volume] <= volume_end:
+                    t_end = brentq(
+                        lambda s: integrator.dense(s, film.i_volume) - volume_end, integrator.t_old, t_new,
+                        xtol=1e-14, rtol=4 * np.finfo(float).eps,
+                    )  # fmt: skip
+                    candidates.append((t_end, "end"))
+                if switching:
+                    g_new = self.switch_function(y_new, state)
+                    crossed = (g_old > 0.0 >= g_new) if state == STATE_STICK else (g_old < 0.0 <= g_new)
+                    if crossed:
+                        t_switch = brentq(
+                            lambda s: self.switch_function(integrator.dense(s), state),
+                            integrator.t_old, t_new, xtol=1e-14, rtol=4 * np.finfo(float).eps,
+                        )  # fmt: skip
+                        candidates.append((t_switch, "switch"))
+                    g_old = g_new
+                t_stop = t_new
+                if candidates:
+                    t_stop, kind = min(candidates)
+                    event = kind
+                while next_output < t_stop or (event is None and next_output == t_stop):
+                    self.sample(next_output, integrator.dense(next_output), state)
+                    next_output += numerics.output_interval
+                if event is None:
+                    self.track(t_new, y_new)
+                    if progress_bar is not None:
+                        progress_bar.n = round(1000 * (1.0 - y_new[film.i_volume]) / (1.0 - volume_end))
+                        progress_bar.refresh() if progress_bar.n % 50 == 0 else None
+            y_event = integrator.dense(t_stop) if t_stop < integrator.t else integrator.y.copy()
+            self.n_rejected += integrator.n_rejected
+            first_step = integrator.h
+            self.track(t_stop, y_event)
+            self.sample(t_stop, y_event, state)
+            t, y = t_stop, y_event
+            if event == "end":
+                return
+            state = STATE_SLIP if state == STATE_STICK else STATE_STICK
+            self.n_switches += 1
+            self.sample(t, y, state)
+
+
+def simulate(
+    scene: Scene,
+    *,
+    numerics: ThinFilmNumerics | None = None,
+    progress: bool = True,
+    throw: bool = True,
+    **numerics_fields,
+):
+    """Run the thin-film model of `scene` until V/V0 reaches `volume_end`.
+
+    Parameters
+    ----------
+    scene : reduced.Scene
+        The physics, shared with the reduced model.
+    numerics : ThinFilmNumerics, optional
+        The numerical choices; or give its fields as keywords (``n_cells=100, ...``).
+    progress : bool
+        Show a progress bar (in volume evaporated) for runs that last more than 2 s.
+    throw : bool
+        On failure, raise `ThinFilmError` (its ``dataset`` holds the run so far) if True;
+        else return that partial dataset with ``attrs["outcome"] = "failed"``.
+
+    Returns
+    -------
+    xarray.Dataset
+        See `thinfilm.dataset.build_dataset`.
+    """
+    from .dataset import build_dataset
+
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene={scene!r} must be a reduced.Scene")
+    if numerics is None:
+        numerics = ThinFilmNumerics(**numerics_fields)
+    elif numerics_fields:
+        numerics = numerics.replace(**numerics_fields)
+    run = Run(scene, numerics)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=1000, delay=2.0, desc="thinfilm", unit="‰ evaporated", leave=False)
+    start = _time.perf_counter()
+    failure = None
+    try:
+        run.run(bar)
+    except ThinFilmError as exc:
+        failure = exc
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = _time.perf_counter() - start
+    ds = build_dataset(run, wall_time=wall, failure=failure)
+    if failure is not None:
+        failure.dataset = ds
+        if throw:
+            raise failure
+    return ds
