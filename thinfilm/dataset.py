@@ -50,17 +50,18 @@ def build_dataset(run, *, wall_time: float, failure=None) -> xr.Dataset:
     """Time series, profiles, diagnostics and the deposit of a `Run`.
 
     Dimensions ``t`` (output samples; two at every stick/slip switch, as in the reduced
-    model), ``xi`` (cell centres of the mapped coordinate r/R), ``xi_face`` (interior
-    faces) and ``r_deposit`` (substrate bins). Variables shared with the reduced model:
+    model), ``cell`` (coordinate ``xi``, cell centres of the mapped coordinate r/R, and
+    ``r`` on (t, cell)), ``face`` (coordinate ``xi_face``, interior faces) and ``bin``
+    (coordinate ``r_deposit``, substrate bins). Variables shared with the reduced model:
     ``contact_radius``, ``contact_angle`` (the angle that drives the line), ``volume``,
     ``height``, ``deposited_fraction``, ``state``. Own variables: ``film_height``,
-    ``concentration`` and the coordinate ``r`` on (t, xi); the three angle measures
+    ``concentration``; the three angle measures
     ``contact_angle_volume``, ``contact_angle_fit``, ``contact_angle_local``; the
     deviation of the film from the parabola of the same volume and radius
     (``profile_deviation_max``, ``profile_deviation_l2``, relative to its height); the
     film's velocity ``film_velocity`` on the faces, the velocity of Eq. 11
     ``eq11_velocity`` and their relative RMS difference ``velocity_deviation`` over
-    xi <= 0.9; the conservation errors; and ``deposit`` on ``r_deposit``.
+    xi <= 0.9; the conservation errors; and ``deposit`` on ``bin``.
     """
     from .solver import friction_of
 
@@ -119,44 +120,48 @@ def build_dataset(run, *, wall_time: float, failure=None) -> xr.Dataset:
         "contact_angle_volume": var(("t",), theta_volume, "rad", "apparent angle theta_0 V / R^3 (Eq. 2)"),
         "contact_angle_fit": var(("t",), theta_fit, "rad", "angle of the parabola fitted to the interior"),
         "contact_angle_local": var(("t",), theta_local, "rad", "slope of the film at the line"),
-        "film_height": var(("t", "xi"), h, "R0", "film height h(r, t), cell mean"),
-        "concentration": var(("t", "xi"), conc, "1", "depth-averaged solute concentration / initial"),
+        "film_height": var(("t", "cell"), h, "R0", "film height h(r, t), cell mean"),
+        "concentration": var(("t", "cell"), conc, "1", "depth-averaged solute concentration / initial"),
         "profile_deviation_max": var(("t",), dev_max, "1", "max |h - parabola| / parabola height"),
         "profile_deviation_l2": var(("t",), dev_l2, "1", "L2 norm of h - parabola relative to the parabola"),
-        "film_velocity": var(("t", "xi_face"), velocity, "R0/tau_ev", "depth-averaged film velocity q/h"),
-        "eq11_velocity": var(("t", "xi_face"), eq11, "R0/tau_ev", "velocity of Eq. 11, r (R'/R - V'/4V)"),
+        "film_velocity": var(("t", "face"), velocity, "R0/tau_ev", "depth-averaged film velocity q/h"),
+        "eq11_velocity": var(("t", "face"), eq11, "R0/tau_ev", "velocity of Eq. 11, r (R'/R - V'/4V)"),
         "velocity_deviation": var(
             ("t",), vel_dev, "1", "RMS(film velocity - Eq. 11) / max |Eq. 11| over xi <= 0.9"
         ),
         "volume_error": var(("t",), volume_error, "1", "|V + evaporated - 1|, liquid volume conservation"),
         "solute_error": var(("t",), solute_error, "1", "|solute in liquid + deposited - 1|"),
         "deposit": var(
-            ("r_deposit",), density, "R0^-2", "solute deposited per unit area, fraction of the initial mass"
+            ("bin",), density, "R0^-2", "solute deposited per unit area, fraction of the initial mass"
         ),
     }
     coords = {
         "time": (("t",), t, attrs_of("time")),
-        "xi": (("xi",), film.xi, {"units": "1", "long_name": "mapped radius r/R(t), cell centres"}),
-        "xi_face": (("xi_face",), xf, {"units": "1", "long_name": "mapped radius r/R(t), cell faces"}),
-        "r": (("t", "xi"), film.xi[None, :] * radius[:, None], {"units": "R0", "long_name": "radius r"}),
+        "xi": (("cell",), film.xi, {"units": "1", "long_name": "mapped radius r/R(t), cell centres"}),
+        "xi_face": (("face",), xf, {"units": "1", "long_name": "mapped radius r/R(t), cell faces"}),
+        "r": (("t", "cell"), film.xi[None, :] * radius[:, None], {"units": "R0", "long_name": "radius r"}),
         "r_deposit": (
-            ("r_deposit",),
+            ("bin",),
             0.5 * (edges[1:] + edges[:-1]),
             {"units": "R0", "long_name": "radius on the substrate, bin centres"},
         ),
     }
     attrs = {
         "model": MODEL_NAME,
-        "model_version": reduced.__version__,
+        "title": "axisymmetric thin-film (lubrication) drop with a two-state contact line",
+        "multiring_version": reduced.__version__,
         **scene.as_attrs(),
         **numerics.as_attrs(),
-        "outcome": "completed" if failure is None else "failed",
-        "message": "reached volume_end" if failure is None else str(failure),
-        "n_steps": run.n_steps,
-        "n_rejected_steps": run.n_rejected,
-        "n_switches": run.n_switches,
+        "outcome_name": "completed" if failure is None else "failed",
+        "outcome_message": (
+            f"completed: V = volume_end at t={t[-1]:.6g}, R={radius[-1]:.6g}" if failure is None else str(failure)
+        ),
+        "steps": run.n_steps,
+        "rejected_steps": run.n_rejected,
+        "switching_events": run.n_switches,
         "wall_time": wall_time,
         "max_volume_error": float(volume_error.max()),
         "max_solute_error": float(solute_error.max()),
+        "units": "lengths in R0, volumes in V0, times in tau_ev = V0/|dV/dt(0)|",
     }
     return make_dataset(data_vars, coords, netcdf_safe(attrs))

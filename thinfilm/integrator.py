@@ -34,6 +34,10 @@ from scipy.linalg.lapack import dgbtrf, dgbtrs
 from . import kernels
 
 GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
+#: R and V are held to a 10x tighter tolerance than the cells: the ring radii are the
+#: results compared with the reduced model, and they integrate the line's error over
+#: every step (measured: at rtol=1e-5 this weight takes their error from 5e-4 to 1.5e-4).
+LINE_WEIGHT = 10.0
 
 
 class StepFailure(RuntimeError):
@@ -157,8 +161,10 @@ class RosenbrockIntegrator:
             y_new = self.y + h * (1.5 * k1 + 0.5 * k2)
             err = 0.5 * h * (k1 + k2)
             scale = self.atol + self.rtol * np.maximum(np.abs(self.y), np.abs(y_new))
+            # RMS over the cells, but R and V each on their own: diluted among the cells the
+            # line position would be far less accurate than asked
             ratio = err[: film.nz + 2] / scale[: film.nz + 2]
-            err_norm = math.sqrt(np.mean(ratio**2))
+            err_norm = max(math.sqrt(np.mean(ratio[: film.nz] ** 2)), abs(ratio[film.nz]) * LINE_WEIGHT, abs(ratio[film.nz + 1]) * LINE_WEIGHT)
             if not np.isfinite(err_norm):
                 self._reject(0.25)
                 continue

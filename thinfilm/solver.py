@@ -189,7 +189,7 @@ def simulate(
         Show a progress bar (in volume evaporated) for runs that last more than 2 s.
     throw : bool
         On failure, raise `ThinFilmError` (its ``dataset`` holds the run so far) if True;
-        else return that partial dataset with ``attrs["outcome"] = "failed"``.
+        else return that partial dataset with ``attrs["outcome_name"] = "failed"``.
 
     Returns
     -------
