@@ -13,7 +13,7 @@ This integrator uses the two-stage, L-stable, second-order Rosenbrock method ROS
     (I - \\gamma h J) k_2 = f(y_n + h k_1) - 2 k_1, \\quad
     y_{n+1} = y_n + \\tfrac32 h k_1 + \\tfrac12 h k_2, \\quad \\gamma = 1 + 1/\\sqrt{2},
 
-with the analytic Jacobian of `thinfilm.kernels`: one banded LU (LAPACK gbtrf) per step,
+with the analytic Jacobian of `thinfilm.kernels`: one banded LU per step,
 no Newton iteration, a first-order embedded solution y_n + h k_1 for the error estimate,
 and cubic Hermite interpolation between steps for output and event location. Because the
 Jacobian's column sums over the cells vanish to round-off, each stage conserves the
@@ -29,7 +29,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from . import kernels
 
@@ -42,6 +41,10 @@ LINE_WEIGHT = 10.0
 
 class StepFailure(RuntimeError):
     """The integrator could not make a step (the step size fell below its floor)."""
+
+
+class _SmallPivot(Exception):
+    """The unpivoted banded LU met a small pivot: the step is retried shorter."""
 
 
 class RosenbrockIntegrator:
@@ -71,6 +74,8 @@ class RosenbrockIntegrator:
         self.t = float(t0)
         self.y = np.array(y0, dtype=float)
         self.work = film.workspace()
+        self._lu_film = np.zeros((5, film.n))
+        self._lu_solute = np.zeros((3, film.n - 1))
         self.f, self.extras = self._evaluate(self.y, True)
         self.h = first_step if first_step is not None else self._initial_step()
         self.h_min = 1e-14 * max(1.0, abs(self.t))
@@ -95,37 +100,34 @@ class RosenbrockIntegrator:
         film = self.film
         _, band, col_r, col_v, u, v, row_d, _ = self.work
         gh = GAMMA * h
-        kl, ku = kernels.KL, kernels.KU
-        ab = np.zeros((2 * kl + ku + 1, film.nz))
-        ab[kl:, :] = -gh * band
-        ab[kl + ku, :] += 1.0
-        lu, piv, info = dgbtrf(ab, kl, ku, overwrite_ab=True)
-        if info != 0:
-            raise StepFailure(f"singular iteration matrix (gbtrf info={info})")
+        if not kernels.factor(band, gh, self._lu_film, self._lu_solute):
+            raise _SmallPivot
         speed, ds_dr, ds_dv, dep_dr, dep_dv = self.extras
-        # a B-solve of [u, dfz/dR, dfz/dV] once per step
-        rhs = np.stack([gh * u, col_r, col_v], axis=1)
-        sol, info = dgbtrs(lu, kl, ku, rhs, piv)
-        self._lu = (lu, piv)
         self._gh = gh
-        self._bu, self._b_r, self._b_v = sol[:, 0], sol[:, 1], sol[:, 2]
+        self._band = band
+        self._bu = self._apply_b_inverse(gh * u)
+        self._b_r = self._apply_b_inverse(col_r)
+        self._b_v = self._apply_b_inverse(col_v)
         self._sm_denominator = 1.0 - v @ self._bu
         # 2x2 block of R and V:  [[1 - gh dR'/dR, -gh dR'/dV], [gh, 1]]
-        self._rv = np.array([[1.0 - gh * ds_dr, -gh * ds_dv], [gh, 1.0]])
+        self._rv = (1.0 - gh * ds_dr, -gh * ds_dv, gh)
         self._v = v
         self._row_d = row_d
         self._dep = (dep_dr, dep_dv)
 
     def _apply_b_inverse(self, r):
-        lu, piv = self._lu
-        x, info = dgbtrs(lu, kernels.KL, kernels.KU, r, piv)
-        return x
+        out = np.empty(self.film.nz)
+        kernels.solve(self._band, self._gh, self._lu_film, self._lu_solute, r, out)
+        return out
 
     def _solve(self, r):
         film = self.film
         nz = film.nz
         gh = self._gh
-        d_r, d_v = np.linalg.solve(self._rv, r[nz : nz + 2])
+        a, b, c = self._rv
+        r_r, r_v = r[nz], r[nz + 1]
+        d_r = (r_r - b * r_v) / (a - b * c)
+        d_v = r_v - c * d_r
         # B^-1 of (r_z + gh (dfz/dR dR + dfz/dV dV)), then Sherman-Morrison for -gh u v^T
         x = self._apply_b_inverse(r[:nz]) + gh * (d_r * self._b_r + d_v * self._b_v)
         x += self._bu * ((self._v @ x) / self._sm_denominator)
@@ -146,7 +148,11 @@ class RosenbrockIntegrator:
             h = self.h
             if h < self.h_min:
                 raise StepFailure(f"step size {h:.3g} fell below {self.h_min:.3g}")
-            self._factor(h)
+            try:
+                self._factor(h)
+            except _SmallPivot:
+                self._reject(0.5)
+                continue
             k1 = self._solve(self.f)
             y1 = self.y + h * k1
             if not self._admissible(y1):

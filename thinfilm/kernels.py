@@ -240,3 +240,89 @@ def evaluate(
     f[nz + 1] = -radius
     f[nz + 2] = radius
     return True, dep_dradius, dep_dvolume
+
+
+@njit(cache=True)
+def factor(band, gh, lu_film, lu_solute):
+    """LU factors of the diagonal blocks of B = I - gh J_zz; False if a pivot is too small.
+
+    The film does not depend on the solute, so B is block lower triangular in (w, m): a
+    pentadiagonal film block (lu_film, rows KU2 + i - k, KU2 = 2) and a tridiagonal solute
+    block (lu_solute, rows 1 + i - k), each factored without pivoting. The solute block
+    is an upwind transport operator (an M-matrix); the film block is I plus a fourth-order
+    diffusion, whose pivots stay near its diagonal; a pivot below 1e-10 of its row is
+    reported so that the caller can shorten the step.
+    """
+    nz = band.shape[1]
+    n = (nz + 1) // 2
+    lu_film[:, :] = 0.0
+    lu_solute[:, :] = 0.0
+    for i in range(n):
+        for k in range(max(0, i - 2), min(n, i + 3)):
+            value = -gh * band[KU + 2 * i - 2 * k, 2 * k]
+            if i == k:
+                value += 1.0
+            lu_film[2 + i - k, k] = value
+    for i in range(n - 1):
+        for k in range(max(0, i - 1), min(n - 1, i + 2)):
+            value = -gh * band[KU + 2 * i - 2 * k, 2 * k + 1]
+            if i == k:
+                value += 1.0
+            lu_solute[1 + i - k, k] = value
+    if not _lu_inplace(lu_film, n, 2, 2):
+        return False
+    return _lu_inplace(lu_solute, n - 1, 1, 1)
+
+
+@njit(cache=True)
+def _lu_inplace(a, n, kl, ku):
+    for k in range(n - 1):
+        pivot = a[ku, k]
+        scale = 0.0
+        for j in range(k, min(n, k + ku + 1)):
+            scale = max(scale, abs(a[ku + k - j, j]))
+        if not abs(pivot) > 1e-10 * scale:
+            return False
+        for i in range(k + 1, min(n, k + kl + 1)):
+            factor_ = a[ku + i - k, k] / pivot
+            a[ku + i - k, k] = factor_
+            for j in range(k + 1, min(n, k + ku + 1)):
+                a[ku + i - j, j] -= factor_ * a[ku + k - j, j]
+    return abs(a[ku, n - 1]) > 0.0
+
+
+@njit(cache=True)
+def _lu_solve(a, n, kl, ku, x):
+    for k in range(n):
+        for i in range(k + 1, min(n, k + kl + 1)):
+            x[i] -= a[ku + i - k, k] * x[k]
+    for k in range(n - 1, -1, -1):
+        value = x[k]
+        for j in range(k + 1, min(n, k + ku + 1)):
+            value -= a[ku + k - j, j] * x[j]
+        x[k] = value / a[ku, k]
+
+
+@njit(cache=True)
+def solve(band, gh, lu_film, lu_solute, rhs, out):
+    """out = B^-1 rhs for the z block (block forward substitution: film, then solute)."""
+    nz = band.shape[1]
+    n = (nz + 1) // 2
+    w = np.empty(n)
+    for i in range(n):
+        w[i] = rhs[2 * i]
+    _lu_solve(lu_film, n, 2, 2, w)
+    m = np.empty(n - 1)
+    for i in range(n - 1):
+        value = rhs[2 * i + 1]
+        # + gh J_mw w: solute rows depend on the film cells within KL/KU of the band
+        row = 2 * i + 1
+        for col in range(max(0, row - KL), min(nz, row + KU + 1)):
+            if col % 2 == 0:
+                value += gh * band[KU + row - col, col] * w[col // 2]
+        m[i] = value
+    _lu_solve(lu_solute, n - 1, 1, 1, m)
+    for i in range(n):
+        out[2 * i] = w[i]
+    for i in range(n - 1):
+        out[2 * i + 1] = m[i]

@@ -154,8 +154,9 @@ class Run:
                 if event is None:
                     self.track(t_new, y_new)
                     if progress_bar is not None:
-                        progress_bar.n = round(1000 * (1.0 - y_new[film.i_volume]) / (1.0 - volume_end))
-                        progress_bar.refresh() if progress_bar.n % 50 == 0 else None
+                        done = int(1000 * (1.0 - y_new[film.i_volume]) / (1.0 - volume_end))
+                        if done > progress_bar.n:
+                            progress_bar.update(done - progress_bar.n)
             y_event = integrator.dense(t_stop) if t_stop < integrator.t else integrator.y.copy()
             self.n_rejected += integrator.n_rejected
             first_step = integrator.h
