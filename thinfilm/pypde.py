@@ -1,0 +1,47 @@
+"""The pinned film as a py-pde PDE, to run py-pde's own solvers on it (and see them fail).
+
+The field is the cell volume w_i (units V0) on a `pde.PolarSymGrid` of xi = r/R0 with the
+line pinned at R = R0; `evolution_rate` is the film part of `ThinFilmPDE.rhs`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pde
+
+from reduced import Scene
+
+from .film import ThinFilmPDE
+from .numerics import ThinFilmNumerics
+
+
+class PinnedFilmPDE(pde.PDEBase):
+    """d w_i / dt of a film pinned at R = R0 (alpha = inf), in py-pde's form."""
+
+    def __init__(self, scene: Scene, numerics: ThinFilmNumerics):
+        super().__init__()
+        self.film = ThinFilmPDE(scene, numerics)
+        self.grid = pde.PolarSymGrid(1.0, numerics.n_cells)
+        self._y = self.film.initial_state()
+
+    def initial_field(self) -> pde.ScalarField:
+        """The parabolic cap of the scene as a field of cell volumes."""
+        return pde.ScalarField(self.grid, self._y[self.film.sl_w].copy(), label="w")
+
+    def _state_vector(self, w):
+        y = self._y.copy()
+        y[self.film.sl_w] = w
+        y[self.film.i_volume] = float(np.sum(w))
+        return y
+
+    def evolution_rate(self, state, t=0):
+        y = self._state_vector(state.data)
+        rate = self.film.rhs(y, math.inf)[self.film.sl_w]
+        return pde.ScalarField(self.grid, rate, label="dw/dt")
+
+    def largest_rate(self) -> float:
+        """Largest |eigenvalue| (1/tau_ev) of the film operator at the initial state."""
+        jac = self.film.dense_jacobian(self._y, math.inf)[self.film.sl_w, self.film.sl_w]
+        return float(np.max(np.abs(np.linalg.eigvals(jac))))
