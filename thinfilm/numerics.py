@@ -52,8 +52,8 @@ class ThinFilmNumerics:
     angle: str = "volume"
     fit_extent: float = 0.6
     peclet: float = math.inf
-    rtol: float = 1e-6
-    atol: float = 1e-10
+    rtol: float = 1e-5
+    atol: float = 1e-9
     volume_end: float = 0.01
     output_interval: float = 0.005
     max_steps: int = 200_000
