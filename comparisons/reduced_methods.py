@@ -1,0 +1,204 @@
+"""Integrators of the reduced model side by side: work-precision and where each one fails.
+
+The errors are those of the ring radii (the product's main number), relative, against a
+tight-tolerance run of the reduced kernel (rtol 1e-13); that reference is itself checked in
+the tests against the exact pinned solution, an independent scipy integration and Eq. 20.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import xarray as xr
+
+import reduced
+from reduced import Numerics, Scene, theory
+
+from .benchmarks import REFERENCE_NUMERICS, median_time, ring_error
+from .scipy_baseline import solve_ivp_rings
+
+SCIPY_METHODS = ("RK45", "LSODA", "Radau", "BDF")
+OURS = "reduced (DOP853 in ln V)"
+
+# outcome codes of the failure map
+OK, WRONG, FAILED, STALLED = 0, 1, 2, 3
+OUTCOMES = "ok wrong failed stalled"
+
+
+def _ours(scene, rtol):
+    summary = reduced.run_summary(scene, Numerics(rtol=rtol, atol=min(1e-12, rtol * 1e-2)))
+    return summary["radius_pin"], summary["outcome"] <= 1
+
+
+def work_precision(scene: Scene | None = None, our_rtols=None, scipy_rtols=None, methods=SCIPY_METHODS,
+                   repeats: int = 5, timeout: float = 20.0) -> xr.Dataset:
+    """Ring-radius error against wall time for our integrator and scipy's, one point per rtol."""
+    scene = Scene() if scene is None else scene
+    our_rtols = np.geomspace(1e-4, 1e-12, 9) if our_rtols is None else np.asarray(our_rtols)
+    scipy_rtols = np.geomspace(1e-4, 1e-10, 7) if scipy_rtols is None else np.asarray(scipy_rtols)
+    reference = reduced.run_summary(scene, REFERENCE_NUMERICS)["radius_pin"]
+    rows = []
+    for rtol in our_rtols:
+        radii, _ok = _ours(scene, rtol)
+        seconds = median_time(lambda: _ours(scene, rtol), repeats=max(repeats, 20))
+        rows.append((OURS, rtol, ring_error(radii, reference), seconds))
+    for method in methods:
+        for rtol in scipy_rtols:
+            start = time.perf_counter()
+            result = solve_ivp_rings(scene, method=method, rtol=rtol, atol=1e-14, timeout=timeout)
+            first = time.perf_counter() - start
+            if result["status"] != "completed":
+                rows.append((method, rtol, math.inf, first))
+                continue
+            seconds = first if first > 1.0 else median_time(
+                lambda: solve_ivp_rings(scene, method=method, rtol=rtol, atol=1e-14), repeats=repeats, warmup=0)
+            rows.append((method, rtol, ring_error(result["radius_pin"], reference), seconds))
+    method, rtol, error, seconds = map(np.array, zip(*rows))
+    point = ("point",)
+    return xr.Dataset(
+        {
+            "error": (point, error, {"units": "1", "long_name": "largest relative error of the ring radii"}),
+            "wall_time": (point, seconds, {"units": "s", "long_name": "median wall time of one run"}),
+        },
+        coords={"method": (point, method), "rtol": (point, rtol, {"units": "1"})},
+        attrs={**scene.as_attrs(), "reference": "reduced kernel at rtol=1e-13, atol=1e-15, max_step=0.2"},
+    )
+
+
+def analytic_points(scene: Scene | None = None) -> list[dict]:
+    """The analytic results as zero-cost points: their error against the simulation, and cost.
+
+    Eq. 15: ring radii from r_(n+1) = r_n (theta_R/theta_e)^(1/3) starting at R0;
+    Eq. 17: the critical k_ev against the simulated one (bisection on the ring count);
+    Eq. 20 / 21: R_S against the simulated innermost ring.
+    """
+    scene = Scene() if scene is None else scene
+    points = []
+    reference = reduced.run_summary(scene, REFERENCE_NUMERICS)
+    radii = reference["radius_pin"]
+    n = min(radii.size, 4)
+    predicted = (scene.theta_r / scene.theta_e) ** (np.arange(n) / 3.0)
+    seconds = median_time(lambda: theory.ring_spacing(scene, 1.0), repeats=200)
+    points.append({"formula": "Eq. 15 ring radii", "error": float(np.max(np.abs(predicted / radii[:n] - 1))),
+                   "wall_time": seconds})
+    k_sim = simulated_critical_k_ev(scene)
+    seconds = median_time(lambda: theory.critical_k_ev(scene), repeats=200)
+    points.append({"formula": "Eq. 17 critical k_ev",
+                   "error": abs(theory.critical_k_ev(scene) / k_sim - 1), "wall_time": seconds})
+    eq = "Eq. 20" if scene.theta_r > scene.theta_c else "Eq. 21"
+    seconds = median_time(lambda: theory.innermost_ring_radius(scene), repeats=200)
+    points.append({"formula": f"{eq} R_S",
+                   "error": abs(theory.innermost_ring_radius(scene) / reference["innermost_ring_radius"] - 1),
+                   "wall_time": seconds})
+    return points
+
+
+def simulated_critical_k_ev(scene: Scene, rtol: float = 1e-6) -> float:
+    """The largest k_ev at which a run still forms two rings, by bisection in log k_ev."""
+    k_c = theory.critical_k_ev(scene)
+    lo, hi = 0.5 * k_c, 2.0 * k_c
+
+    def multiring(k_ev):
+        return reduced.run_summary(scene.replace(k_ev=k_ev))["ring_count"] >= 2
+
+    if not multiring(lo) or multiring(hi):
+        raise ValueError("the simulated boundary is not within a factor 2 of Eq. 17")
+    while hi / lo - 1 > rtol:
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if multiring(mid) else (lo, mid)
+    return math.sqrt(lo * hi)
+
+
+def failure_map(k_evs=None, theta_rs=(0.1, 0.2, 0.3), methods=(OURS,) + SCIPY_METHODS, rtol: float = 1e-8,
+                timeout: float = 5.0, r_cut: float = 0.01, wrong_above: float = 1e-4, alpha: float = 100.0,
+                progress=None) -> xr.Dataset:
+    """Where each integrator fails, stalls or goes wrong, over k_ev and theta_R.
+
+    Every method runs at the same rtol. Rings inside `r_cut` are ignored (the time-based
+    baselines stop at V = 1e-8). A run is "wrong" if its ring count outside r_cut differs
+    from the reference or a radius errs by more than `wrong_above`; "stalled" if it hit the
+    timeout or its step limit; "failed" if the integrator gave up.
+    """
+    k_evs = np.geomspace(1e-8, 1e-1, 8) if k_evs is None else np.asarray(k_evs)
+    outcome = np.zeros((len(methods), k_evs.size, len(theta_rs)), dtype=np.int8)
+    seconds = np.zeros(outcome.shape)
+    for j, k_ev in enumerate(k_evs):
+        for k, theta_r in enumerate(theta_rs):
+            scene = Scene(k_ev=k_ev, theta_r=theta_r, alpha=alpha)
+            ref = reduced.run_summary(scene, REFERENCE_NUMERICS.replace(max_steps=10**7))["radius_pin"]
+            ref = ref[ref > r_cut]
+            for i, method in enumerate(methods):
+                start = time.perf_counter()
+                if method == OURS:
+                    summary = reduced.run_summary(scene, Numerics(rtol=rtol, max_steps=10**6))
+                    radii, status = summary["radius_pin"], ("completed" if summary["outcome"] <= 1 else "stalled")
+                else:
+                    result = solve_ivp_rings(scene, method=method, rtol=rtol, atol=1e-14, timeout=timeout)
+                    radii, status = result["radius_pin"], result["status"]
+                seconds[i, j, k] = time.perf_counter() - start
+                if status == "timeout" or "max_events" in status:
+                    outcome[i, j, k] = STALLED
+                elif status != "completed":
+                    outcome[i, j, k] = FAILED
+                elif ring_error(radii[radii > r_cut], ref) > wrong_above:
+                    outcome[i, j, k] = WRONG
+                if progress is not None:
+                    progress.update()
+    dims = ("method", "k_ev", "theta_r")
+    return xr.Dataset(
+        {
+            "outcome": (dims, outcome, {"long_name": "run outcome", "flag_values": np.arange(4, dtype=np.int8),
+                                        "flag_meanings": OUTCOMES}),
+            "wall_time": (dims, seconds, {"units": "s", "long_name": "wall time of the run"}),
+        },
+        coords={"method": list(methods), "k_ev": k_evs, "theta_r": list(theta_rs)},
+        attrs={"rtol": rtol, "timeout_s": timeout, "r_cut": r_cut, "wrong_above": wrong_above, "alpha": alpha},
+    )
+
+
+def alpha_threshold_study(scene: Scene | None = None, alphas=None) -> xr.Dataset:
+    """Does the stick state pin? First depinning angle and ring width against alpha.
+
+    With finite alpha the "stuck" line creeps, dR/dt = (...)/(1 + alpha). Eq. 16 says the
+    angle can only fall in stick while 1 + 4 alpha > R0 / g(theta); below that threshold the
+    stick phase ends by dtheta/dt reaching 0 above theta_R, the line creeps instead of
+    pinning and the rings smear. Returns, per alpha, the angle at the first depinning, the
+    relative creep of the first stick phase (1 - R_depin/R_pin) and the ring count.
+    """
+    scene = Scene(k_ev=1e-5, theta_r=0.2) if scene is None else scene
+    threshold = theory.alpha_pinning_threshold(scene)
+    alphas = np.geomspace(threshold / 30, threshold * 30, 41) if alphas is None else np.asarray(alphas)
+    first_angle = np.full(alphas.size, np.nan)
+    creep = np.full(alphas.size, np.nan)
+    count = np.zeros(alphas.size, dtype=int)
+    for i, alpha in enumerate(alphas):
+        ds = reduced.simulate(scene.replace(alpha=alpha), max_steps=10**6)
+        rings = reduced.ring_table(ds)
+        count[i] = int(rings.ring_count)
+        if count[i]:
+            depin = float(rings.time_depin[0])
+            after = np.flatnonzero(ds.time.values == depin)[0]
+            first_angle[i] = float(ds.contact_angle[after])
+            creep[i] = 1.0 - float(rings.radius_depin[0] / rings.radius_pin[0])
+    return xr.Dataset(
+        {
+            "first_depinning_angle": ("alpha", first_angle, {"units": "rad", "long_name": "angle at the first depinning"}),
+            "first_ring_creep": ("alpha", creep, {"units": "1", "long_name": "1 - R_depin/R_pin of the first stick"}),
+            "ring_count": ("alpha", count, {"units": "1"}),
+        },
+        coords={"alpha": ("alpha", alphas, {"units": "1", "long_name": "stick friction k_cl"})},
+        attrs={**scene.as_attrs(), "alpha_threshold_eq16": threshold},
+    )
+
+
+def simulated_alpha_threshold(study: xr.Dataset, tolerance: float = 1e-6) -> float:
+    """The smallest alpha of a study at which the first depinning happens at theta_R."""
+    theta_r = study.attrs["scene_theta_r"]
+    pins = np.abs(study.first_depinning_angle.values - theta_r) <= tolerance * max(theta_r, 1e-300)
+    alphas = study.alpha.values
+    if not pins.any() or pins.all():
+        return math.nan
+    first = np.flatnonzero(pins)[0]
+    return float(math.sqrt(alphas[first - 1] * alphas[first])) if first else float(alphas[0])
