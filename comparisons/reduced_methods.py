@@ -159,46 +159,58 @@ def failure_map(k_evs=None, theta_rs=(0.1, 0.2, 0.3), methods=(OURS,) + SCIPY_ME
 
 
 def alpha_threshold_study(scene: Scene | None = None, alphas=None) -> xr.Dataset:
-    """Does the stick state pin? First depinning angle and ring width against alpha.
+    """How far the "stuck" line creeps during its first stick phase, against alpha.
 
-    With finite alpha the "stuck" line creeps, dR/dt = (...)/(1 + alpha). Eq. 16 says the
-    angle can only fall in stick while 1 + 4 alpha > R0 / g(theta); below that threshold the
-    stick phase ends by dtheta/dt reaching 0 above theta_R, the line creeps instead of
-    pinning and the rings smear. Returns, per alpha, the angle at the first depinning, the
-    relative creep of the first stick phase (1 - R_depin/R_pin) and the ring count.
+    With finite alpha the line moves in stick too, dR/dt = (...)/(1 + alpha). Eq. 16 says
+    the angle falls in stick only while 1 + 4 alpha > R0 / g(theta): below the threshold
+    alpha* = (R0/g(theta) - 1)/4 (theta_c or theta_R, whichever the stick passes) the line
+    creeps at nearly constant angle instead of pinning and the first ring smears across the
+    drop. Integrating Eq. 9 over a stick phase at R ~ R0 (B X = R / 12 g(theta)) gives the
+    creep for alpha >> alpha*:
+
+        ln(R_pin / R_depin) ~ (alpha* / (3 (1 + alpha))) (1 - (theta_R/theta_e)^2)^2
+
+    (for theta_R < theta_c). Returns, per alpha, the creep ln(R_pin/R_depin) of the first
+    stick phase, this estimate, and the ring count.
     """
     scene = Scene(k_ev=1e-5, theta_r=0.2) if scene is None else scene
     threshold = theory.alpha_pinning_threshold(scene)
-    alphas = np.geomspace(threshold / 30, threshold * 30, 41) if alphas is None else np.asarray(alphas)
-    first_angle = np.full(alphas.size, np.nan)
+    alphas = np.geomspace(threshold / 30, threshold * 100, 31) if alphas is None else np.asarray(alphas)
     creep = np.full(alphas.size, np.nan)
     count = np.zeros(alphas.size, dtype=int)
     for i, alpha in enumerate(alphas):
-        ds = reduced.simulate(scene.replace(alpha=alpha), max_steps=10**6)
-        rings = reduced.ring_table(ds)
+        summary_ds = reduced.simulate(scene.replace(alpha=alpha), max_steps=10**6)
+        rings = reduced.ring_table(summary_ds)
         count[i] = int(rings.ring_count)
         if count[i]:
-            depin = float(rings.time_depin[0])
-            after = np.flatnonzero(ds.time.values == depin)[0]
-            first_angle[i] = float(ds.contact_angle[after])
-            creep[i] = 1.0 - float(rings.radius_depin[0] / rings.radius_pin[0])
+            creep[i] = float(np.log(rings.radius_pin[0] / rings.radius_depin[0]))
+    x = scene.theta_r / scene.theta_e
+    estimate = threshold / (3.0 * (1.0 + alphas)) * (1.0 - x * x) ** 2
     return xr.Dataset(
         {
-            "first_depinning_angle": ("alpha", first_angle, {"units": "rad", "long_name": "angle at the first depinning"}),
-            "first_ring_creep": ("alpha", creep, {"units": "1", "long_name": "1 - R_depin/R_pin of the first stick"}),
-            "ring_count": ("alpha", count, {"units": "1"}),
+            "first_ring_creep": ("alpha", creep, {"units": "1", "long_name": "ln(R_pin/R_depin) of the first stick"}),
+            "creep_estimate": ("alpha", estimate, {"units": "1", "long_name": "small-creep estimate from Eq. 16"}),
+            "ring_count": ("alpha", count, {"units": "1", "long_name": "number of stick phases"}),
         },
         coords={"alpha": ("alpha", alphas, {"units": "1", "long_name": "stick friction k_cl"})},
-        attrs={**scene.as_attrs(), "alpha_threshold_eq16": threshold},
+        attrs={**scene.as_attrs(), "alpha_threshold_eq16": threshold,
+               "ring_spacing_eq15": float(theory.ring_spacing(scene, 1.0))},
     )
 
 
-def simulated_alpha_threshold(study: xr.Dataset, tolerance: float = 1e-6) -> float:
-    """The smallest alpha of a study at which the first depinning happens at theta_R."""
-    theta_r = study.attrs["scene_theta_r"]
-    pins = np.abs(study.first_depinning_angle.values - theta_r) <= tolerance * max(theta_r, 1e-300)
-    alphas = study.alpha.values
-    if not pins.any() or pins.all():
+def simulated_alpha_threshold(study: xr.Dataset) -> float:
+    """The alpha below which the first stick phase creeps further than a ring spacing.
+
+    "Further than a ring spacing": R_pin - R_depin > Delta L of Eq. 15 at R0, i.e. the first
+    ring overlaps the next. Interpolated in log alpha; NaN if not bracketed.
+    """
+    spacing = study.attrs["ring_spacing_eq15"]
+    creep = 1.0 - np.exp(-study.first_ring_creep.values)  # (R_pin - R_depin) / R_pin
+    log_alpha = np.log(study.alpha.values)
+    above = creep > spacing
+    crossings = np.flatnonzero(above[:-1] & ~above[1:])
+    if crossings.size == 0:
         return math.nan
-    first = np.flatnonzero(pins)[0]
-    return float(math.sqrt(alphas[first - 1] * alphas[first])) if first else float(alphas[0])
+    i = crossings[0]
+    frac = (creep[i] - spacing) / (creep[i] - creep[i + 1])
+    return float(np.exp(log_alpha[i] + frac * (log_alpha[i + 1] - log_alpha[i])))
