@@ -112,7 +112,7 @@ def simulated_critical_k_ev(scene: Scene, rtol: float = 1e-6) -> float:
 
 
 def failure_map(k_evs=None, theta_rs=(0.1, 0.2, 0.3), methods=(OURS,) + SCIPY_METHODS, rtol: float = 1e-8,
-                timeout: float = 5.0, r_cut: float = 0.01, wrong_above: float = 1e-4, alpha: float = 100.0,
+                timeout: float = 5.0, r_cut: float = 0.01, wrong_above: float = 1e-4, alpha: float = math.inf,
                 progress=None) -> xr.Dataset:
     """Where each integrator fails, stalls or goes wrong, over k_ev and theta_R.
 
@@ -120,6 +120,11 @@ def failure_map(k_evs=None, theta_rs=(0.1, 0.2, 0.3), methods=(OURS,) + SCIPY_ME
     baselines stop at V = 1e-8). A run is "wrong" if its ring count outside r_cut differs
     from the reference or a radius errs by more than `wrong_above`; "stalled" if it hit the
     timeout or its step limit; "failed" if the integrator gave up.
+
+    The default is a pinned line (alpha = inf): with finite alpha and small k_ev the stuck
+    line creeps along dtheta/dt ~ 0 (see `alpha_threshold_study`) and the switching becomes
+    a grazing problem whose outcome depends on the tolerance for every integrator; that is a
+    limit of the model, mapped separately.
     """
     k_evs = np.geomspace(1e-8, 1e-1, 8) if k_evs is None else np.asarray(k_evs)
     outcome = np.zeros((len(methods), k_evs.size, len(theta_rs)), dtype=np.int8)

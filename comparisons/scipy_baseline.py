@@ -40,7 +40,11 @@ def solve_ivp_rings(
         theta = theta_0 * v / r**3
         return (-(r * r) / (4.0 * v) + a_cap * theta * (theta * theta - theta_e2)) * w
 
+    deadline = _time.perf_counter() + timeout
+
     def rhs(t, y, w):
+        if _time.perf_counter() > deadline:
+            raise _Timeout
         return [-y[1], drdt(y[0], y[1], w)]
 
     def dtheta_sign(y, w):
@@ -79,12 +83,8 @@ def solve_ivp_rings(
         stick = theta > theta_r and dtheta_sign(y, w_stick) <= 0
     radius_pin = [1.0] if stick else []
     nfev = 0
-    start = _time.perf_counter()
     status = "completed"
     for _ in range(max_events):
-        if _time.perf_counter() - start > timeout:
-            status = "timeout"
-            break
         if not two_state:
             w, events = 1.0 / (1.0 + scene.alpha), [dried]
         elif stick:
@@ -94,7 +94,15 @@ def solve_ivp_rings(
             w, events = 1.0, [slip_rate_turns, dried]
         if w == 0.0:
             w = 1e-300  # pinned: dR/dt = 0 (keeps the same code path)
-        sol = solve_ivp(rhs, (t, math.inf), y, method=method, rtol=rtol, atol=atol, events=events, args=(w,))
+        try:
+            with np.errstate(all="ignore"):
+                sol = solve_ivp(rhs, (t, math.inf), y, method=method, rtol=rtol, atol=atol, events=events, args=(w,))
+        except _Timeout:
+            status = "timeout"
+            break
+        except (ValueError, RuntimeError, ZeroDivisionError, FloatingPointError) as err:
+            status = f"failed: {err}"
+            break
         nfev += sol.nfev
         if sol.status == -1:
             status = f"failed: {sol.message}"
@@ -127,6 +135,10 @@ def solve_ivp_rings(
         "status": status,
         "method": method,
     }
+
+
+class _Timeout(Exception):
+    """Raised from the right-hand side when a run exceeds its wall-time budget."""
 
 
 def _nudge(rhs, t, y, w):

@@ -201,7 +201,7 @@ def _locate(kind, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_r
     hi = 1.0
     g_lo = g0
     g_hi = g1
-    side = 0
+    side = kind - kind  # 0, typed int64 (see integrate)
     u = 1.0
     for _ in range(60):
         u = (lo * g_hi - hi * g_lo) / (g_hi - g_lo) if g_hi != g_lo else 0.5 * (lo + hi)
@@ -230,7 +230,7 @@ def _locate(kind, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_r
             lo, hi, g_lo, g_hi = other, guess, g_other, g_guess
     else:
         lo, hi, g_lo, g_hi = 0.0, h, g0, g1
-    side = 0
+    side = kind - kind
     for _ in range(100):
         if hi - lo <= 2e-14 * max(1.0, sigma + hi):
             break
@@ -258,7 +258,9 @@ def _record(table, n, sigma, rho, tt, state, w, p):
     """Append a sample (growing the table when full) and return the table and new count."""
     if n == table.shape[0]:
         bigger = np.empty((2 * table.shape[0], N_COLS))
-        bigger[:n] = table[:n]
+        for i in range(n):  # element loops: a slice assignment here costs seconds of compiling
+            for j in range(N_COLS):
+                bigger[i, j] = table[i, j]
         table = bigger
     table[n, COL_SIGMA] = sigma
     table[n, COL_RHO] = rho
@@ -293,11 +295,16 @@ def integrate(p, q):
     two_state = p[P_FRICTION] == 0.0
     has_theta_r = p[P_LOG_THETAR] > -1e300
 
+    # Integer constants passed to jitted functions are typed as literals, and each literal
+    # value compiles its own specialisation (three _locate's cost seconds): take the
+    # switching kinds and the zero count from an array, which numba types as int64.
+    kinds = np.arange(3)
+    ANGLE, STICK_RATE, SLIP_RATE = kinds[0], kinds[1], kinds[2]
     info = np.zeros(N_INFO)
     info[I_R_ACC] = np.nan
     info[I_T_ACC] = np.nan
     table = np.empty((256, N_COLS))
-    n = 0
+    n = kinds[0]
     k_rho = np.empty(_N_STAGES + 1)
     k_t = np.empty(_N_STAGES + 1)
 
@@ -306,9 +313,9 @@ def integrate(p, q):
     tt = 0.0
     if not two_state:
         state = CONSTANT
-    elif has_theta_r and _switching(0, 0.0, 0.0, p) <= 0.0:
+    elif has_theta_r and _switching(ANGLE, 0.0, 0.0, p) <= 0.0:
         state = SLIP
-    elif _switching(1, 0.0, 0.0, p) > 0.0:
+    elif _switching(STICK_RATE, 0.0, 0.0, p) > 0.0:
         state = SLIP
     else:
         state = STICK
@@ -386,27 +393,27 @@ def integrate(p, q):
             kind_hit = -1
             if state == STICK:
                 if has_theta_r:
-                    g0 = _switching(0, sigma, rho, p)
-                    g1 = _switching(0, sigma + h, new_rho, p)
+                    g0 = _switching(ANGLE, sigma, rho, p)
+                    g1 = _switching(ANGLE, sigma + h, new_rho, p)
                     if g0 > 0.0 and g1 <= 0.0:
-                        tau = _locate(0, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho)
+                        tau = _locate(ANGLE, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho)
                         if tau < tau_hit:
                             tau_hit = tau
                             kind_hit = 0
-                g0 = _switching(1, sigma, rho, p)
-                g1 = _switching(1, sigma + h, new_rho, p)
+                g0 = _switching(STICK_RATE, sigma, rho, p)
+                g1 = _switching(STICK_RATE, sigma + h, new_rho, p)
                 if g0 <= 0.0 and g1 > 0.0:
-                    tau = _locate(1, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho)
+                    tau = _locate(STICK_RATE, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho)
                     if tau < tau_hit:
                         tau_hit = tau
                         kind_hit = 1
             elif state == SLIP and pin_allowed:
-                g0 = _switching(2, sigma, rho, p)
-                g1 = _switching(2, sigma + h, new_rho, p)
+                g0 = _switching(SLIP_RATE, sigma, rho, p)
+                g1 = _switching(SLIP_RATE, sigma + h, new_rho, p)
                 if g0 > 0.0 and g1 <= 0.0:
-                    tau = _locate(2, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho)
+                    tau = _locate(SLIP_RATE, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho)
                     r_at, _t_at, _a, _b = _rk_step(sigma, rho, tt, f_rho, f_t, tau, w, p, k_rho, k_t)
-                    if (not has_theta_r) or _switching(0, sigma + tau, r_at, p) > 0.0:
+                    if (not has_theta_r) or _switching(ANGLE, sigma + tau, r_at, p) > 0.0:
                         tau_hit = tau
                         kind_hit = 2
             if kind_hit >= 0:

@@ -1,0 +1,96 @@
+"""The numbers the validation report states, asserted through the same code paths."""
+
+import math
+
+import numpy as np
+import pytest
+
+import reduced
+from comparisons import predict, reduced_methods
+from comparisons.cli import main
+from reduced import Scene, theory
+
+
+def test_our_integrator_is_left_of_every_scipy_method_below_1e_6():
+    wp = reduced_methods.work_precision(our_rtols=[1e-8, 1e-10, 1e-12], scipy_rtols=[1e-8, 1e-9, 1e-10],
+                                        repeats=2, timeout=20.0)
+    ours = wp.method.values == reduced_methods.OURS
+    accurate = wp.error.values <= 1e-6
+    assert np.all(accurate[ours])  # every tolerance of ours reaches 1e-6
+    slowest_ours = wp.wall_time.values[ours & accurate].max()
+    fastest_scipy = wp.wall_time.values[~ours & accurate].min()
+    assert slowest_ours < fastest_scipy / 10
+    # and scipy's methods do converge to the same reference (the error is real, not a mismatch)
+    for method in reduced_methods.SCIPY_METHODS:
+        assert wp.error.values[wp.method.values == method].min() < 1e-5
+
+
+def test_alpha_threshold_of_eq_16():
+    study = reduced_methods.alpha_threshold_study()
+    alpha_star = study.attrs["alpha_threshold_eq16"]
+    # simulated threshold (the first ring creeps past one Eq. 15 spacing) is alpha* to within 2x
+    ratio = reduced_methods.simulated_alpha_threshold(study) / alpha_star
+    assert 1.0 <= ratio <= 2.0
+    # the small-creep estimate from Eq. 16 holds for alpha >> alpha*
+    big = study.alpha.values >= 10 * alpha_star
+    rel = np.abs(study.first_ring_creep.values[big] / study.creep_estimate.values[big] - 1)
+    assert big.sum() >= 5 and rel.max() < 0.12
+    # and far below it the first "ring" spreads over most of the drop
+    assert study.first_ring_creep.values[0] > 1.0
+
+
+def test_failure_map_reduced_integrator_survives_where_scipy_fails():
+    fmap = reduced_methods.failure_map(k_evs=[1e-8, 1e-3], theta_rs=[0.2], timeout=2.0)
+    outcome = fmap.outcome.values  # (method, k_ev, theta_r); ours is the first method
+    assert list(fmap.method.values).index(reduced_methods.OURS) == 0
+    assert np.all(outcome[0] == reduced_methods.OK)
+    assert np.any(outcome[1:, 0] != reduced_methods.OK)  # some scipy method fails at k_ev = 1e-8
+    assert np.all(outcome[:, 1] == reduced_methods.OK)  # all agree at the paper's k_ev
+
+
+def test_simulated_critical_k_ev_matches_eq_17():
+    for alpha, bound in ((math.inf, 1e-5), (100.0, 5e-3)):
+        scene = Scene(theta_r=0.2, alpha=alpha)
+        k_sim = reduced_methods.simulated_critical_k_ev(scene)
+        assert k_sim == pytest.approx(theory.critical_k_ev(scene), rel=bound)
+
+
+def test_predict_uses_the_cheapest_valid_model():
+    p = predict.predict(Scene(), "multiring", 1e-2)
+    assert p.model == "Eq. 17" and p.answer is True
+    p = predict.predict(Scene(k_ev=0.01, theta_r=0.3), "innermost_ring_radius", 1e-2)
+    assert p.model == "Eq. 20"
+    assert p.answer == pytest.approx(float(reduced.ring_table(reduced.simulate(Scene(k_ev=0.01, theta_r=0.3))).innermost_ring_radius), rel=1e-6)
+    # Eq. 21 is an estimate: a tight tolerance needs the simulation
+    p = predict.predict(Scene(), "innermost_ring_radius", 1e-2)
+    assert p.model == "reduced"
+    # at the boundary the formula is not trusted
+    k_c = theory.critical_k_ev(Scene())
+    assert predict.predict(Scene(k_ev=k_c * 1.001), "multiring", 1e-2).model == "reduced"
+    with pytest.raises(ValueError, match="question"):
+        predict.predict(Scene(), "colour", 1e-2)
+    with pytest.raises(ValueError, match="tolerance"):
+        predict.predict(Scene(), "multiring", 0.0)
+
+
+def test_predict_command(capsys):
+    assert main(["predict", "--question", "multiring", "--k-ev", "0.01", "--theta-r", "0.3"]) == 0
+    out = capsys.readouterr().out
+    assert "model: Eq. 17" in out and "why:" in out
+
+
+def test_report_builds_in_quick_mode(tmp_path):
+    from comparisons.report import build_report
+
+    path = build_report(tmp_path, quick=True, progress=False)
+    text = path.read_text()
+    for section in ("1. Ring positions", "2. The parabolic-profile check", "3. Speed against accuracy",
+                    "4. Where methods fail", "5. Model no more than a scene needs", "py-pde"):
+        assert section in text
+    for png in ("rings_overlay.png", "validity_map.png", "work_precision_reduced.png", "failure_map.png",
+                "alpha_threshold.png", "work_precision_thinfilm.png"):
+        assert (tmp_path / png).stat().st_size > 10_000
+    numbers = build_report.last_numbers
+    assert numbers["seconds"] < 180
+    alpha_star, alpha_sim = numbers["alpha_threshold"]
+    assert 1.0 <= alpha_sim / alpha_star <= 2.0
