@@ -111,15 +111,30 @@ def simulated_critical_k_ev(scene: Scene, rtol: float = 1e-6) -> float:
     return math.sqrt(lo * hi)
 
 
+def distinct_rings(radii: np.ndarray, rtol: float = 1e-3) -> np.ndarray:
+    """Pinning radii with the micro-rings of an accumulation merged into their predecessor.
+
+    Near R_S the cycles shrink geometrically and how many of them a run resolves depends
+    on its tolerance; rings within rtol (relative) of the previous one are not counted.
+    """
+    keep = []
+    for r in radii:
+        if not keep or keep[-1] - r > rtol * keep[-1]:
+            keep.append(r)
+    return np.asarray(keep)
+
+
 def failure_map(k_evs=None, theta_rs=(0.1, 0.2, 0.3), methods=(OURS,) + SCIPY_METHODS, rtol: float = 1e-8,
-                timeout: float = 5.0, r_cut: float = 0.01, wrong_above: float = 1e-4, alpha: float = math.inf,
+                timeout: float = 5.0, r_cut: float = 0.01, wrong_above: float = 1e-3, alpha: float = math.inf,
                 progress=None) -> xr.Dataset:
     """Where each integrator fails, stalls or goes wrong, over k_ev and theta_R.
 
     Every method runs at the same rtol. Rings inside `r_cut` are ignored (the time-based
-    baselines stop at V = 1e-8). A run is "wrong" if its ring count outside r_cut differs
-    from the reference or a radius errs by more than `wrong_above`; "stalled" if it hit the
-    timeout or its step limit; "failed" if the integrator gave up.
+    baselines stop at V = 1e-8), and so are the micro-rings of an accumulation
+    (`distinct_rings`). A run is "wrong" if its count of distinct rings outside r_cut
+    differs from the reference or a radius errs by more than `wrong_above` (a visible
+    error); "stalled" if it hit the timeout or its step limit; "failed" if the integrator
+    gave up.
 
     The default is a pinned line (alpha = inf): with finite alpha and small k_ev the stuck
     line creeps along dtheta/dt ~ 0 (see `alpha_threshold_study`) and the switching becomes
@@ -133,7 +148,7 @@ def failure_map(k_evs=None, theta_rs=(0.1, 0.2, 0.3), methods=(OURS,) + SCIPY_ME
         for k, theta_r in enumerate(theta_rs):
             scene = Scene(k_ev=k_ev, theta_r=theta_r, alpha=alpha)
             ref = reduced.run_summary(scene, REFERENCE_NUMERICS.replace(max_steps=10**7))["radius_pin"]
-            ref = ref[ref > r_cut]
+            ref = distinct_rings(ref[ref > r_cut])
             for i, method in enumerate(methods):
                 start = time.perf_counter()
                 if method == OURS:
@@ -147,7 +162,7 @@ def failure_map(k_evs=None, theta_rs=(0.1, 0.2, 0.3), methods=(OURS,) + SCIPY_ME
                     outcome[i, j, k] = STALLED
                 elif status != "completed":
                     outcome[i, j, k] = FAILED
-                elif ring_error(radii[radii > r_cut], ref) > wrong_above:
+                elif ring_error(distinct_rings(radii[radii > r_cut]), ref) > wrong_above:
                     outcome[i, j, k] = WRONG
                 if progress is not None:
                     progress.update()

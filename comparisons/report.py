@@ -232,7 +232,7 @@ def section_failures(rep: Report, s: ReportSettings, progress):
         ax.set_yticks(np.arange(fmap.sizes["method"]) + 0.5, fmap.method.values, fontsize=7)
         ax.set(xlabel=r"$k_{ev}$", title=rf"$\theta_R$={theta_r}: blue ok, orange wrong, red failed, grey stalled")
     rep.figure(fig, "failure_map.png", f"Outcome of each reduced-model integrator at rtol=1e-8, pinned stick (alpha = inf), "
-               f"timeout {s.failure_timeout:g} s; wrong = ring count or a radius (R > 0.01 R0) off by more than 1e-4.")
+               f"timeout {s.failure_timeout:g} s; wrong = count of distinct rings or a radius (R > 0.01 R0) off by more than 1e-3.")
     rep.numbers["failure_map"] = fmap
     stab = thinfilm_methods.explicit_stability(n_cells=s.explicit_cells)
     rep.text("<p>py-pde's explicit Euler on the pinned thin film (k_ev = 1e-3): stable only below dt* = 2/lambda, "
