@@ -36,7 +36,9 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     from matplotlib.colors import LogNorm
 
     plt = pyplot()
-    fig, axes = plt.subplots(2, 2, figsize=(10, 8), constrained_layout=True)
+    # fixed margins: constrained layout would cost more than the whole run
+    fig, axes = plt.subplots(2, 2, figsize=(10, 8))
+    fig.subplots_adjust(left=0.08, right=0.95, bottom=0.07, top=0.92, wspace=0.3, hspace=0.3)
     time = ds["time"].values
     ax = axes[0, 0]
     ax.plot(time, ds["contact_radius"].values, color="C0")
@@ -72,6 +74,6 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     )
     fig.suptitle(f"multiring reduced model: {scene}", fontsize=10)
     if path is not None:
-        fig.savefig(path, dpi=120)
+        fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})
         plt.close(fig)
     return fig
