@@ -253,3 +253,75 @@ def test_command_line_writes_dataset_and_figure(tmp_path, capsys):
     bad = parser.parse_args(["thinfilm", "--n-cells", "4", "--out", str(tmp_path)])
     with pytest.raises(ValueError, match="n_cells"):
         bad.func(bad)
+
+
+# ------------------------------------------------------------------------- film-measured angles
+@pytest.mark.parametrize("measure", ["fit", "local"])
+def test_angle_rate_is_the_derivative_along_the_flow(measure):
+    """grad theta . f (analytic) against a central difference of theta along f.
+
+    Reference: central differences theta(y +- d f), d small; relative error ~1e-6."""
+    film = ThinFilmPDE(reduced.Scene(k_ev=1e-3), ThinFilmNumerics(n_cells=32, angle=measure))
+    y = film.initial_state()
+    rng = np.random.default_rng(2)
+    y[: film.nz : 2] *= 1 + 0.01 * rng.standard_normal(film.n)
+    f = film.rhs(y, 0.0)
+    delta = 1e-8
+    numeric = (film.angle(y + delta * f) - film.angle(y - delta * f)) / (2 * delta)
+    assert abs(film.angle_rate(y, 0.0) - numeric) < 1e-5 * max(1.0, abs(numeric))
+
+
+@pytest.mark.parametrize("alpha", [100.0, math.inf])
+def test_fit_angle_stick_slip_gives_clean_rings_near_reduced(alpha):
+    """angle="fit": the line is driven by the parabola fitted to the interior, so the ring
+    radii test the parabolic assumption instead of repeating the reduced model's ODE.
+
+    Before the switching rule read the apparent angle in its rising-angle stick branch,
+    this run unpinned just after every pinning (rings 6e-5 R0 apart). Reference:
+    `reduced.simulate` of the same scene at k_ev = 1e-3. Measured first-four-ring
+    differences 9.0e-3 (n_cells = 100) and 8.7e-3 (n_cells = 200) for alpha = 100, 9.2e-3
+    for alpha = inf: converged to 3e-4, so the bound 1.5e-2 holds with margin, while the
+    spurious rings missed it by 30 %.
+    """
+    scene = reduced.Scene(k_ev=1e-3, alpha=alpha)
+    ds = thinfilm.simulate(scene, n_cells=100, angle="fit", progress=False)
+    radii = ring_radii(ds, 6)
+    reference = ring_radii(reduced.simulate(scene), 4)
+    assert radii.size >= 4
+    assert np.min(-np.diff(radii)) > 0.05  # no bursts of near-coincident rings
+    assert np.max(np.abs(radii[:4] / reference - 1.0)) < 1.5e-2
+    assert np.max(np.abs(radii[:4] / reference - 1.0)) > 1e-3  # not the reduced ODE itself
+    assert ds.attrs["max_volume_error"] < 1e-9 and ds.attrs["max_solute_error"] < 1e-9
+
+
+def test_fit_angle_agreement_improves_as_k_ev_shrinks():
+    """The second ring of angle="fit" against reduced: 0.197 off at k_ev = 1e-2 (the film is
+    far from a parabola), 3.3e-4 at 1e-3 (measured, n_cells = 100)."""
+    error = []
+    for k_ev in (1e-2, 1e-3):
+        scene = reduced.Scene(k_ev=k_ev)
+        ds = thinfilm.simulate(scene, n_cells=100, angle="fit", progress=False)
+        radii = ring_radii(ds, 2)
+        reference = ring_radii(reduced.simulate(scene), 2)
+        error.append(abs(radii[1] / reference[1] - 1.0))
+    assert error[0] > 0.1
+    assert error[1] < 2e-3
+    assert error[1] < error[0] / 50
+
+
+# ------------------------------------------------------------------------- deposit profile
+def test_deposit_profile_has_reduced_normalisation(pinned_run):
+    """`thinfilm.deposit_profile` integrates to the solute mass over [0, 1] (1e-9) and
+    to the partial sums of the dataset's own bins on coarser edges, like reduced's."""
+    edges = np.linspace(0.0, 1.0, 9)
+    mu = thinfilm.deposit_profile(pinned_run, edges)
+    area = math.pi * np.diff(edges**2)
+    assert abs(float((mu * area).sum()) - 1.0) < 1e-9
+    reference = reduced.deposit_profile(reduced.simulate(PINNED), edges)
+    assert mu.dims == reference.dims and mu.name == reference.name
+    np.testing.assert_allclose(mu["radius"].values, reference["radius"].values)
+    bins = pinned_run["deposit"].values
+    bin_area = math.pi * np.diff(np.linspace(0.0, 1.0, bins.size + 1) ** 2)
+    per_edge = bins.size // 8
+    coarse = (bins * bin_area).reshape(8, per_edge).sum(axis=1) / area
+    np.testing.assert_allclose(mu.values, coarse, rtol=1e-12)

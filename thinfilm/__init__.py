@@ -11,7 +11,15 @@ r/R(t) with a two-state (stick/slip) contact line driven by Eq. 9 of Wu, Man & D
 
 from reduced import ring_table
 
+from .deposit import cumulative_deposit, deposit_profile
 from .numerics import ThinFilmNumerics
 from .solver import ThinFilmError, simulate
 
-__all__ = ["ThinFilmNumerics", "ThinFilmError", "simulate", "ring_table"]
+__all__ = [
+    "ThinFilmNumerics",
+    "ThinFilmError",
+    "simulate",
+    "ring_table",
+    "deposit_profile",
+    "cumulative_deposit",
+]

@@ -177,18 +177,35 @@ class ThinFilmPDE:
             dspeed_dvolume += dspeed_dtheta * theta / volume
         return speed, dspeed_dradius, dspeed_dvolume
 
-    def angle_rate(self, y, k_cl: float) -> float:
-        """d theta / dt along the solution, for the switching rule (Eq. 10)."""
-        radius, volume = y[self.i_radius], y[self.i_volume]
-        if self.numerics.angle == "volume":
-            speed = self.line_speed(y, k_cl)[0]
-            return self.scene.theta_0 * (-1.0 / radius**2 - 3.0 * volume * speed / radius**4)
-        # the film-measured angles: a directional derivative along the flow
-        f = self.rhs(y, k_cl)
-        w = y[self.sl_w]
-        rate = np.max(np.abs(f[self.sl_w]) / w)
-        delta = 1e-7 / max(rate, 1.0)
-        return (self.angle(y + delta * f) - self.angle(y - delta * f)) / (2.0 * delta)
+    def angle_rate(self, y, k_cl: float, ydot=None, measure=None) -> float:
+        """d theta / dt along the semi-discrete solution, grad theta(y) . dy/dt (Eq. 10's rule).
+
+        ``ydot`` is the state's time derivative; by default f(y; k_cl). Between integrator
+        steps the solver passes the derivative of its interpolant instead: f evaluated at an
+        interpolated state carries the interpolation error times the film's stiffest rates
+        (~1e10), which made this rate wrong by tens of per cent (measured at n_cells = 100);
+        the interpolant's derivative equals f at the step ends and is smooth between.
+        ``measure`` overrides `ThinFilmNumerics.angle`.
+        """
+        if ydot is None:
+            ydot = self.rhs(y, k_cl)
+        radius = y[self.i_radius]
+        measure = measure or self.numerics.angle
+        theta = {"volume": self.angle_volume, "fit": self.angle_fit, "local": self.angle_local}[measure](y)
+        # every measure scales as R^-3 at fixed cell volumes (h_i = w_i c_i / R^2)
+        rate = -3.0 * theta / radius * ydot[self.i_radius]
+        if measure == "volume":
+            return rate + theta / y[self.i_volume] * ydot[self.i_volume]
+        if measure == "local":
+            w_last = y[self.nz - 1]
+            return rate + theta / w_last * ydot[self.nz - 1]
+        # theta = 2 sqrt(top c) / R with (top, c) = F h over the fitted cells
+        scale = self.cell_factor[: self.n_fit] / (radius * radius)
+        h = y[0 : 2 * self.n_fit : 2] * scale
+        hdot = ydot[0 : 2 * self.n_fit : 2] * scale
+        top, curvature = self.fit_operator @ h
+        top_dot, curvature_dot = self.fit_operator @ hdot
+        return rate + 0.5 * theta * (top_dot / top + curvature_dot / curvature)
 
     # ---------------------------------------------------------------------------- rhs
     def evaluate(self, y, k_cl: float, want_jac: bool, work=None):

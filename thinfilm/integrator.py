@@ -214,3 +214,20 @@ class RosenbrockIntegrator:
             + h01 * self.y[components]
             + h * h11 * self.f[components]
         )
+
+    def dense_derivative(self, t, components=slice(None)):
+        """Time derivative of the cubic Hermite interpolant at t (equals f at the step ends)."""
+        h = self.t - self.t_old
+        if h <= 0.0:
+            return self.f[components].copy()
+        s = (t - self.t_old) / h
+        d00 = 6.0 * s * (s - 1.0) / h
+        d10 = (1.0 - s) * (1.0 - 3.0 * s)
+        d01 = -d00
+        d11 = s * (3.0 * s - 2.0)
+        return (
+            d00 * self.y_old[components]
+            + d10 * self.f_old[components]
+            + d01 * self.y[components]
+            + d11 * self.f[components]
+        )

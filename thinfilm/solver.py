@@ -49,16 +49,28 @@ class Run:
         self.n_rejected = 0
         self.n_switches = 0
 
-    def switch_function(self, y, state: int) -> float:
+    def switch_function(self, y, state: int, ydot=None) -> float:
         """min(theta - theta_R, -dtheta/dt): positive exactly where Eq. 10 says stick.
 
-        The rate is that of the current state's dynamics; a stick phase ends when this
-        crosses zero downwards, a slip phase when it crosses zero upwards.
+        The rate is that of the current state's dynamics (``ydot``, by default f(y)); a
+        stick phase ends when this crosses zero downwards, a slip phase when it crosses
+        zero upwards. theta is the measured angle (`ThinFilmNumerics.angle`) throughout,
+        except in the rising-angle branch of the stick state, which reads the apparent
+        angle theta_0 V / R^3. That branch stands for a line that creeps inwards faster
+        than the drop drains; the apparent angle sees exactly that. The film-measured
+        angles also carry the film's capillary relaxation after every change of state
+        and after the start, a damped oscillation of relative size ~1e-5 about their
+        trend: read by that branch, it unpinned the line just after every pinning
+        (measured with angle="fit": bursts of rings 6e-5 R0 apart, and one at t = 1e-4).
         """
         film = self.film
         k_cl = friction_of(self.scene, state)
         theta = film.angle(y)
-        return min(theta - self.scene.theta_r, -film.angle_rate(y, k_cl))
+        if state == STATE_STICK and film.numerics.angle != "volume":
+            rate = film.angle_rate(y, k_cl, ydot, measure="volume")
+        else:
+            rate = film.angle_rate(y, k_cl, ydot)
+        return min(theta - self.scene.theta_r, -rate)
 
     def sample(self, t, y, state):
         self.samples_t.append(float(t))
@@ -135,11 +147,11 @@ class Run:
                     )  # fmt: skip
                     candidates.append((t_end, "end"))
                 if switching:
-                    g_new = self.switch_function(y_new, state)
+                    g_new = self.switch_function(y_new, state, integrator.f)
                     crossed = (g_old > 0.0 >= g_new) if state == STATE_STICK else (g_old < 0.0 <= g_new)
                     if crossed:
                         t_switch = brentq(
-                            lambda s: self.switch_function(integrator.dense(s), state),
+                            lambda s: self.switch_function(integrator.dense(s), state, integrator.dense_derivative(s)),
                             integrator.t_old, t_new, xtol=1e-14, rtol=4 * np.finfo(float).eps,
                         )  # fmt: skip
                         candidates.append((t_switch, "switch"))
