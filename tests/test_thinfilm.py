@@ -13,7 +13,7 @@ from thinfilm.film import ThinFilmPDE
 from thinfilm.numerics import ThinFilmNumerics
 
 PINNED = reduced.Scene(k_ev=1e-3, alpha=math.inf, theta_r=0.0)
-FAST = dict(n_cells=64, rtol=1e-5, atol=1e-9, progress=False)
+FAST = dict(n_cells=64, rtol=1e-5, atol=1e-9, progress=False, angle="volume")
 
 
 @pytest.fixture(autouse=True)
@@ -325,3 +325,17 @@ def test_deposit_profile_has_reduced_normalisation(pinned_run):
     per_edge = bins.size // 8
     coarse = (bins * bin_area).reshape(8, per_edge).sum(axis=1) / area
     np.testing.assert_allclose(mu.values, coarse, rtol=1e-12)
+
+
+@pytest.mark.parametrize("alpha", [100.0, math.inf])
+def test_fit_angle_rings_within_two_percent_at_small_k_ev(alpha):
+    """Issue check: at k_ev = 1e-4 the first four ring radii of angle="fit" agree with
+    `reduced.simulate` within 2 %. Measured 9.6e-3 (alpha = 100; 9.6e-3 at n_cells = 200
+    too) and 8.6e-3 (alpha = inf). Without the pin margin the first slip re-pinned 3e-3 R0
+    inside the ring it had left (a 27 % miss on ring two)."""
+    scene = reduced.Scene(k_ev=1e-4, alpha=alpha)
+    ds = thinfilm.simulate(scene, n_cells=100, progress=False)
+    radii = ring_radii(ds, 4)
+    reference = ring_radii(reduced.simulate(scene), 4)
+    assert radii.size == 4
+    assert np.max(np.abs(radii / reference - 1.0)) < 0.02

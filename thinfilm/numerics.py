@@ -25,14 +25,22 @@ class ThinFilmNumerics:
         total rate stays dV/dt = -R exactly. 0 applies the flux right up to the line.
     evaporation : {"uniform", "diffusion-limited"}
         Shape of the flux: the paper's uniform J (Eq. 4), or J ~ (1 - r^2/R^2)^(-1/2).
-    angle : {"volume", "fit", "local"}
-        The contact angle that drives the line through Eq. 9: "volume" is the apparent
-        angle theta_0 V / R^3 of the film's own volume and radius (Eq. 2), "fit" the angle
-        at the root of a parabola fitted to the interior xi <= fit_extent, "local" the slope
-        of the film at the line (it depends on the grid: the lubrication flow near a moving
-        line is singular).
+    angle : {"fit", "volume", "local"}
+        The contact angle that drives the line through Eq. 9 and the switching rule
+        (Eq. 10): "fit" (the default) the angle at the root of a parabola fitted to the
+        interior xi <= fit_extent; "volume" the apparent angle theta_0 V / R^3 of the film's
+        own volume and radius (Eq. 2); "local" the slope of the film at the line (grid
+        dependent: the lubrication flow near a moving line is singular). With "volume" the
+        line obeys exactly the reduced model's equations and the ring radii agree with it
+        by construction (measured 2e-4 at n_cells = 200); "fit" measures the angle on the
+        film, so the comparison can fail (measured: 0.9 % on the first four rings at
+        k_ev = 1e-3 and 1e-4, 20 % at 1e-2), at 1.5 times the cost.
     fit_extent : float
         Outer end (in xi) of the interior region fitted by angle="fit", in (0, 1].
+    pin_margin : float
+        A slip phase ends at a maximum of the angle (Eq. 10) only when the angle is more
+        than this (rad) above theta_R, in [0, 0.1]. The film-measured angles wiggle by
+        ~1e-4 rad just after depinning; the reduced model's maxima are near theta_e.
     peclet : float
         Peclet number R0^2 / (D tau_ev) of the solute; ``inf`` (the default) is no diffusion.
     rtol, atol : float
@@ -49,8 +57,9 @@ class ThinFilmNumerics:
     n_cells: int = 200
     cutoff_height: float = 1e-3
     evaporation: str = "uniform"
-    angle: str = "volume"
+    angle: str = "fit"
     fit_extent: float = 0.6
+    pin_margin: float = 1e-3
     peclet: float = math.inf
     rtol: float = 1e-5
     atol: float = 1e-9
@@ -69,6 +78,7 @@ class ThinFilmNumerics:
         if self.angle not in ANGLE_MEASURES:
             raise ValueError(f"angle={self.angle!r} must be one of {ANGLE_MEASURES}")
         set_(self, "fit_extent", check_range("fit_extent", self.fit_extent, 0.0, 1.0, low_open=True))
+        set_(self, "pin_margin", check_range("pin_margin", self.pin_margin, 0.0, 0.1))
         set_(self, "peclet", check_range("peclet", self.peclet, 0.0, low_open=True, allow_inf=True))
         set_(self, "rtol", check_range("rtol", self.rtol, 1e-13, 1e-2))
         set_(self, "atol", check_range("atol", self.atol, 0.0, 1e-2, low_open=True))

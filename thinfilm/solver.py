@@ -62,15 +62,21 @@ class Run:
         and after the start, a damped oscillation of relative size ~1e-5 about their
         trend: read by that branch, it unpinned the line just after every pinning
         (measured with angle="fit": bursts of rings 6e-5 R0 apart, and one at t = 1e-4).
+        Right after depinning the fitted angle also dips: at k_ev = 1e-4 it first rises
+        4e-5 rad above theta_R, falls and only then recovers, and that first maximum
+        pinned the line 3e-3 R0 inside the ring it had just left. A slip phase therefore
+        ends only at a maximum above theta_R + pin_margin (`ThinFilmNumerics`); the
+        reduced model's maxima lie near theta_e, far above, and are not moved.
         """
         film = self.film
         k_cl = friction_of(self.scene, state)
         theta = film.angle(y)
-        if state == STATE_STICK and film.numerics.angle != "volume":
-            rate = film.angle_rate(y, k_cl, ydot, measure="volume")
-        else:
-            rate = film.angle_rate(y, k_cl, ydot)
-        return min(theta - self.scene.theta_r, -rate)
+        if state == STATE_STICK:
+            measure = "volume" if film.numerics.angle != "volume" else None
+            return min(theta - self.scene.theta_r, -film.angle_rate(y, k_cl, ydot, measure=measure))
+        # a slip phase ends at a maximum of the angle at least pin_margin above theta_R
+        margin = film.numerics.pin_margin
+        return min(theta - self.scene.theta_r - margin, -film.angle_rate(y, k_cl, ydot))
 
     def sample(self, t, y, state):
         self.samples_t.append(float(t))
