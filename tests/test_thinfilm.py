@@ -339,3 +339,59 @@ def test_fit_angle_rings_within_two_percent_at_small_k_ev(alpha):
     reference = ring_radii(reduced.simulate(scene), 4)
     assert radii.size == 4
     assert np.max(np.abs(radii / reference - 1.0)) < 0.02
+
+
+# ------------------------------------------------------------------------- convergence
+def pinned_profile(n_cells, cutoff_height, rtol=1e-8):
+    """Cell-mean film height of the pinned drop at t = 0.5 (an output time exactly)."""
+    ds = thinfilm.simulate(
+        PINNED, n_cells=n_cells, cutoff_height=cutoff_height, rtol=rtol, atol=1e-12,
+        volume_end=0.45, output_interval=0.1, progress=False,
+    )  # fmt: skip
+    k = int(np.argmin(np.abs(ds["time"].values - 0.5)))
+    assert abs(ds["time"].values[k] - 0.5) < 1e-12
+    return ds["film_height"].values[k]
+
+
+def restrict(h_fine, n_cells):
+    """Cell means of a fine profile on the coarser, nested grid (weight xi, as the cells)."""
+    n_fine = h_fine.size
+    xi_face = np.linspace(0.0, 1.0, n_fine + 1)
+    area = 0.5 * np.diff(xi_face**2)
+    f = n_fine // n_cells
+    return (h_fine * area).reshape(n_cells, f).sum(axis=1) / area.reshape(n_cells, f).sum(axis=1)
+
+
+def test_profile_converges_at_second_order_in_space():
+    """Profile error max|h_N - h_256| / H (cell means, t = 0.5) for N = 32, 64, 128: the
+    fitted order is 2 (measured 2.02, 2.07 against N = 512).
+
+    The errors compare cell means of nested grids, so no interpolation enters; rtol = 1e-8
+    keeps the time error below 1e-7 of H. The cut-off height is 2e-2, so that the taper
+    (where h < cutoff, a band 0.1 R0 wide here) spans several cells on every grid: with the
+    default 1e-3 the band is thinner than one cell, each refinement moves the line cell
+    across it, and the errors were not monotone (4.7e-4, 1.2e-4, 1.2e-4 at N = 32, 64, 128).
+    """
+    cutoff = 2e-2
+    reference = pinned_profile(256, cutoff)
+    sizes = np.array([32, 64, 128])
+    errors = np.array([np.max(np.abs(pinned_profile(n, cutoff) - restrict(reference, n))) for n in sizes])
+    errors /= reference.max()
+    order = -np.polyfit(np.log(sizes), np.log(errors), 1)[0]
+    assert np.all(np.diff(errors) < 0)
+    assert 1.7 < order < 2.6
+    assert errors[-1] < 1e-4
+
+
+def test_profile_converges_as_the_cutoff_shrinks():
+    """Profile at t = 0.5 (N = 128) for cut-off heights 4e-2, 2e-2, 1e-2 against 5e-3: the
+    difference falls at first order in the cut-off (measured 3.7e-3, 2.1e-3, 1.1e-3
+    against 2.5e-3), as the tapered band's width does."""
+    reference = pinned_profile(128, 5e-3, rtol=1e-7)
+    cutoffs = np.array([4e-2, 2e-2, 1e-2])
+    errors = np.array([np.max(np.abs(pinned_profile(128, c, rtol=1e-7) - reference)) for c in cutoffs])
+    errors /= reference.max()
+    order = np.polyfit(np.log(cutoffs), np.log(errors), 1)[0]
+    assert np.all(np.diff(errors) < 0)
+    assert 0.6 < order < 1.6
+    assert errors[-1] < 2e-3
