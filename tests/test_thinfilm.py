@@ -395,3 +395,22 @@ def test_profile_converges_as_the_cutoff_shrinks():
     assert np.all(np.diff(errors) < 0)
     assert 0.6 < order < 1.6
     assert errors[-1] < 2e-3
+
+
+@pytest.mark.slow
+def test_ring_radii_converge_with_the_grid():
+    """Pinning radii of rings 2 and 3 (angle="fit", k_ev = 1e-3, cut-off 2e-2, rtol 1e-7)
+    against N = 400: errors 3.7e-5, 1.6e-5, 8.8e-6 (ring 2) and 5.4e-5, 2.7e-5, 1.3e-5
+    (ring 3) at N = 50, 100, 200 (measured), a fitted order near 1; the time error at
+    this rtol is below 1e-6. Runs about 2 minutes."""
+    scene = reduced.Scene(k_ev=1e-3)
+    numerics = dict(cutoff_height=2e-2, rtol=1e-7, atol=1e-12, volume_end=0.05, progress=False)
+    reference = ring_radii(thinfilm.simulate(scene, n_cells=400, **numerics), 3)
+    sizes = np.array([50, 100, 200])
+    errors = np.array(
+        [np.abs(ring_radii(thinfilm.simulate(scene, n_cells=n, **numerics), 3) - reference)[1:] for n in sizes]
+    )
+    for ring in range(2):
+        order = -np.polyfit(np.log(sizes), np.log(errors[:, ring]), 1)[0]
+        assert 0.7 < order < 2.5
+    assert np.max(errors[-1]) < 3e-5
