@@ -16,28 +16,16 @@ MODEL_NAME = "thinfilm"
 def deposit_density(run, final_state) -> tuple[np.ndarray, np.ndarray]:
     """Solute on the substrate per unit area, on a fixed radial grid of n_cells bins.
 
-    What reached the line between two integrator steps is spread evenly over the radii
-    the line swept in that step (in place when pinned); what is still in the liquid when
-    the run ends is laid down where it is (the remaining film dries in place).
-    Returns the bin edges (R0) and the density (fraction of the initial mass per R0^2).
+    The solute left on the substrate during the run is where the solver laid it
+    (`thinfilm.solver.Run.deposit_step`: at the faces where it was left, spread over
+    the radii they swept in each step). The rule for the end: what is still in the
+    liquid when the run ends (V = volume_end) dries where it is, each cell's solute in
+    the bin of its centre. Returns the bin edges (R0) and the density (fraction of the
+    initial mass per R0^2).
     """
     film = run.film
-    edges = np.linspace(0.0, 1.0, film.n + 1)
-    mass = np.zeros(film.n)
-    radius = np.asarray(run.track_radius)
-    deposit = np.asarray(run.track_deposit)
-
-    def lay(r_from, r_to, amount):
-        lo, hi = min(r_from, r_to), max(r_from, r_to)
-        if hi - lo < 1e-12:
-            mass[min(film.n - 1, int(lo * film.n))] += amount
-            return
-        overlap = np.clip(np.minimum(edges[1:], hi) - np.maximum(edges[:-1], lo), 0.0, None)
-        mass[:] += amount * overlap / (hi - lo)
-
-    lay(radius[0], radius[0], deposit[0])
-    for k in range(1, radius.size):
-        lay(radius[k - 1], radius[k], deposit[k] - deposit[k - 1])
+    edges = run.substrate_edges
+    mass = run.substrate.copy()
     if final_state is not None:
         r_cells = film.xi * final_state[film.i_radius]
         solute = final_state[film.sl_m]

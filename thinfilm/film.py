@@ -37,7 +37,9 @@ the initial mass); the flux through the face at xi (volume per time, units V0) i
 
 written on the faces, so that the sum of the w_i changes only by evaporation, exactly.
 The outermost cell is the line region: solute that enters it is deposited on the
-substrate at R(t) (the fluid there moves towards the line faster than the line, Eq. 11),
+substrate at R(t) (the fluid there moves towards the line faster than the line, Eq. 11);
+solute carried outwards into film thinner than the evaporation cut-off is left there in
+the smooth fraction 1 - T(h / cutoff) (`thinfilm.kernels.evaluate`),
 and the solute it held initially, a fraction O(1/n_cells^2), is laid down at R0 at t = 0.
 """
 
@@ -214,23 +216,24 @@ class ThinFilmPDE:
         speed, ds_dr, ds_dv = self.line_speed(y, k_cl)
         if work is None:
             work = self.workspace()
-        f, band, col_r, col_v, u, v, row_d, phi = work
+        f, band, col_r, col_v, u, v, row_d, phi, deposit = work
         ok, dep_dr, dep_dv = kernels.evaluate(
             y[: self.nz], y[self.i_radius], speed, ds_dr, ds_dv,
             self.xi, self.xi_face, self.dxi, self.cell_factor, self.mobility, self.v0,
             self.flux_weight, self.cutoff, self.diffusion,
-            want_jac, f, band, col_r, col_v, u, v, row_d, phi,
+            want_jac, f, band, col_r, col_v, u, v, row_d, phi, deposit,
         )  # fmt: skip
         if not ok:
             raise FloatingPointError("the whole film is thinner than the evaporation cut-off")
         return f, (speed, ds_dr, ds_dv, dep_dr, dep_dv)
 
     def workspace(self):
-        """Arrays the kernel fills: f, band, dfz/dR, dfz/dV, rank-one u and v, dD'/dz, Phi."""
+        """Arrays the kernel fills: f, band, dfz/dR, dfz/dV, rank-one u and v, dD'/dz, Phi,
+        and the deposition rate at each face."""
         nz = self.nz
         return (
             np.zeros(self.size), np.zeros((kernels.BAND_ROWS, nz)), np.zeros(nz), np.zeros(nz),
-            np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(self.n + 1),
+            np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(self.n + 1), np.zeros(self.n + 1),
         )  # fmt: skip
 
     def rhs(self, y, k_cl: float) -> np.ndarray:
@@ -241,7 +244,7 @@ class ThinFilmPDE:
         """The Jacobian the integrator uses, as a dense matrix (for tests and checks)."""
         work = self.workspace()
         _, (speed, ds_dr, ds_dv, dep_dr, dep_dv) = self.evaluate(y, k_cl, True, work)
-        _, band, col_r, col_v, u, v, row_d, _ = work
+        _, band, col_r, col_v, u, v, row_d, _, _ = work
         nz, size = self.nz, self.size
         jac = np.zeros((size, size))
         ku = kernels.KU
@@ -260,11 +263,18 @@ class ThinFilmPDE:
         jac[self.i_deposit, self.i_volume] = dep_dv
         return jac
 
+    def deposition_rates(self, y, k_cl: float) -> np.ndarray:
+        """Rate (initial mass per tau_ev) at which solute is left on the substrate at each
+        face xi_face (`thinfilm.kernels.evaluate`); it sums to dD/dt."""
+        work = self.workspace()
+        self.evaluate(y, k_cl, False, work)
+        return work[8].copy()
+
     def film_velocity(self, y, k_cl: float) -> np.ndarray:
         """Depth-averaged velocity q/h of the film on the interior faces (R0/tau_ev, lab frame)."""
         work = self.workspace()
         _, (speed, *_) = self.evaluate(y, k_cl, False, work)
-        phi = work[-1][1 : self.n]
+        phi = work[7][1 : self.n]
         radius = y[self.i_radius]
         xf = self.xi_face[1 : self.n]
         h = self.heights(y)

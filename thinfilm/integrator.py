@@ -77,6 +77,9 @@ class RosenbrockIntegrator:
         self._lu_film = np.zeros((5, film.n))
         self._lu_solute = np.zeros((3, film.n - 1))
         self.f, self.extras = self._evaluate(self.y, True)
+        #: deposition rates at the faces (`ThinFilmPDE.deposition_rates`) at t and t_old
+        self.deposit_rates = self.work[8].copy()
+        self.deposit_rates_old = self.deposit_rates
         self.h = first_step if first_step is not None else self._initial_step()
         self.h_min = 1e-14 * max(1.0, abs(self.t))
         self.n_steps = 0
@@ -98,7 +101,7 @@ class RosenbrockIntegrator:
     # --------------------------------------------------------------- the linear solve
     def _factor(self, h):
         film = self.film
-        _, band, col_r, col_v, u, v, row_d, _ = self.work
+        _, band, col_r, col_v, u, v, row_d, _, _ = self.work
         gh = GAMMA * h
         if not kernels.factor(band, gh, self._lu_film, self._lu_solute):
             raise _SmallPivot
@@ -183,6 +186,7 @@ class RosenbrockIntegrator:
                 self._reject(0.25)
                 continue
             self.t_old, self.y_old, self.f_old = self.t, self.y, self.f
+            self.deposit_rates_old, self.deposit_rates = self.deposit_rates, self.work[8].copy()
             self.t = self.t + h
             self.y, self.f, self.extras = y_new, f_new, extras
             self.n_steps += 1

@@ -38,7 +38,7 @@ def _taper(x):
 def evaluate(
     z, radius, speed, dspeed_dradius, dspeed_dvolume,
     xi, xi_face, dxi, cell_factor, mobility, v0, flux_weight, cutoff, diffusion,
-    want_jac, f, band, col_radius, col_volume, rank_u, rank_v, row_deposit, phi_out,
+    want_jac, f, band, col_radius, col_volume, rank_u, rank_v, row_deposit, phi_out, deposit_out,
 ):  # fmt: skip
     """Fill f (length 2n+2: z part, then dR, dV, dE, dD) and, if want_jac, the Jacobian.
 
@@ -49,7 +49,15 @@ def evaluate(
     Jacobian pieces: ``band[KU + i - j, j] = df_i/dz_j`` for the banded z block without
     the rank-one part of the evaporation rescaling, which is ``rank_u rank_v^T``;
     col_radius, col_volume are df_z/dR, df_z/dV; row_deposit is dD'/dz, and its R and V
-    derivatives are returned as a pair. phi_out receives the face volume fluxes Phi_j.
+    derivatives are returned as a pair. phi_out receives the face volume fluxes Phi_j,
+    deposit_out the rate at which solute is left on the substrate at each face.
+
+    Deposition: solute carried outwards through face j is left on the substrate there in
+    the fraction 1 - T(h_j / cutoff), with h_j the face height and T the taper of the
+    evaporation; through the last face (into the line cell) all of it. Where the film is
+    thinner than the cut-off it no longer evaporates and hardly flows (mobility h^3): it
+    stands for the drying edge of the drop, into which the solute of Eq. 11 is carried
+    and where it stays. The fraction is smooth in h, so the right-hand side stays smooth.
     """
     n = xi.shape[0]
     nz = 2 * n - 1
@@ -98,6 +106,9 @@ def evaluate(
     flux_scale = mobility / (r2 * radius * dxi)
     phi_out[0] = 0.0
     phi_out[n] = 0.0
+    for k in range(n + 1):
+        deposit_out[k] = 0.0
+    dadv_dz = np.zeros(8)
     dphi_dh = np.zeros(4)  # derivatives with respect to h_{j-2}, h_{j-1}, h_j, h_{j+1}
     dpsi_dz = np.zeros(8)  # with respect to z[2j-4 .. 2j+3]
     for j in range(1, n):
@@ -110,6 +121,18 @@ def evaluate(
         up = j - 1 if phi > 0.0 else j
         c_up = conc[up]
         psi = phi * c_up
+        # the fraction of the advected solute left on the substrate at this face
+        left = 0.0
+        dleft_dhf = 0.0
+        if j == n - 1:
+            left = 1.0
+        elif cutoff > 0.0 and phi > 0.0:
+            kept, kept_slope = _taper(hf / cutoff)
+            left = 1.0 - kept
+            dleft_dhf = -kept_slope / cutoff
+        psi_adv = psi
+        deposit = left * psi_adv
+        deposit_out[j] = deposit
         diff_coef = 0.0
         dc = 0.0
         if diffusion > 0.0 and j < n - 1:
@@ -121,9 +144,8 @@ def evaluate(
         f[2 * (j - 1)] -= phi
         f[2 * (j - 1) + 1] -= psi
         if j < n - 1:
-            f[2 * j + 1] += psi
-        else:
-            f[nz + 3] += psi
+            f[2 * j + 1] += psi - deposit
+        f[nz + 3] += deposit
         if not want_jac:
             continue
         # d phi / d h_k, k = j-2 .. j+1:  grad = K_j - K_{j-1}
@@ -164,6 +186,15 @@ def evaluate(
             b_w = 2 * (up - (j - 2))
             dpsi_dz[b_w] += -phi * c_up / z[2 * up]
             dpsi_dz[b_w + 1] += phi / z[2 * up]
+        # the deposit's derivatives: left * d psi_adv + psi_adv * d left
+        for b in range(8):
+            dadv_dz[b] = left * dpsi_dz[b]
+        ddep_dradius = left * dpsi_dradius
+        ddep_dvolume = left * dpsi_dvolume
+        if dleft_dhf != 0.0:
+            for k in (j - 1, j):
+                dadv_dz[2 * (k - (j - 2))] += psi_adv * dleft_dhf * 0.5 * cell_factor[k] / r2
+                ddep_dradius += psi_adv * dleft_dhf * 0.5 * (-2.0 * h[k] / radius)
         if diff_coef > 0.0:
             # psi_d = -diff_coef hf (c_j - c_{j-1})
             for k, sign in ((j - 1, -1.0), (j, 1.0)):
@@ -189,21 +220,19 @@ def evaluate(
         col_volume[2 * (j - 1)] -= dphi_dvolume
         for b in range(8):
             col = 2 * j - 4 + b
-            if col < 0 or col >= nz or dpsi_dz[b] == 0.0:
+            if col < 0 or col >= nz or (dpsi_dz[b] == 0.0 and dadv_dz[b] == 0.0):
                 continue
             band[KU + 2 * (j - 1) + 1 - col, col] -= dpsi_dz[b]
             if j < n - 1:
-                band[KU + 2 * j + 1 - col, col] += dpsi_dz[b]
-            else:
-                row_deposit[col] += dpsi_dz[b]
+                band[KU + 2 * j + 1 - col, col] += dpsi_dz[b] - dadv_dz[b]
+            row_deposit[col] += dadv_dz[b]
         col_radius[2 * (j - 1) + 1] -= dpsi_dradius
         col_volume[2 * (j - 1) + 1] -= dpsi_dvolume
         if j < n - 1:
-            col_radius[2 * j + 1] += dpsi_dradius
-            col_volume[2 * j + 1] += dpsi_dvolume
-        else:
-            dep_dradius += dpsi_dradius
-            dep_dvolume += dpsi_dvolume
+            col_radius[2 * j + 1] += dpsi_dradius - ddep_dradius
+            col_volume[2 * j + 1] += dpsi_dvolume - ddep_dvolume
+        dep_dradius += ddep_dradius
+        dep_dvolume += ddep_dvolume
 
     # evaporation: e_i = R T_i / S, T_i = weight_i taper(h_i / cutoff), sum e_i = R exactly
     total = 0.0

@@ -48,6 +48,39 @@ class Run:
         self.n_steps = 0
         self.n_rejected = 0
         self.n_switches = 0
+        #: solute left on the substrate, on n_cells bins of equal width over [0, R0]
+        self.substrate_edges = np.linspace(0.0, 1.0, numerics.n_cells + 1)
+        self.substrate = np.zeros(numerics.n_cells)
+        self._rates_old = None
+
+    def lay(self, r_from, r_to, amount):
+        """Spread `amount` of solute evenly over the radii between r_from and r_to."""
+        lo, hi = min(r_from, r_to), max(r_from, r_to)
+        edges = self.substrate_edges
+        if hi - lo < 1e-12:
+            self.substrate[min(edges.size - 2, int(lo * (edges.size - 1)))] += amount
+            return
+        overlap = np.clip(np.minimum(edges[1:], hi) - np.maximum(edges[:-1], lo), 0.0, None)
+        self.substrate += amount * overlap / (hi - lo)
+
+    def deposit_step(self, y_old, y_new, rates_old, rates_new):
+        """Lay the solute deposited during one step where it was left.
+
+        The step's deposit (the exact increment of D) is shared among the faces in
+        proportion to the trapezoidal mean of their deposition rates at the two ends,
+        and laid over the radii each face swept, xi_j R, during the step.
+        """
+        film = self.film
+        amount = y_new[film.i_deposit] - y_old[film.i_deposit]
+        weights = np.clip(0.5 * (rates_old + rates_new), 0.0, None)
+        total = weights.sum()
+        r_old, r_new = y_old[film.i_radius], y_new[film.i_radius]
+        if not total > 0.0:
+            self.lay(r_old, r_new, amount)
+            return
+        for j in np.flatnonzero(weights):
+            xi = film.xi_face[j]
+            self.lay(xi * r_old, xi * r_new, amount * weights[j] / total)
 
     def switch_function(self, y, state: int, ydot=None) -> float:
         """min(theta - theta_R, -dtheta/dt): positive exactly where Eq. 10 says stick.
@@ -84,6 +117,7 @@ class Run:
         self.samples_state.append(int(state))
 
     def track(self, t, y):
+        """Record a step's end (radius and deposit, for the record only)."""
         film = self.film
         self.track_t.append(float(t))
         self.track_radius.append(float(y[film.i_radius]))
@@ -110,6 +144,7 @@ class Run:
         state = self.initial_state_code(y)
         self.sample(t, y, state)
         self.track(t, y)
+        self.lay(1.0, 1.0, y[film.i_deposit])  # the line cell's initial solute, at R0
         next_output = numerics.output_interval
         volume_end = numerics.volume_end
         first_step = None
@@ -170,6 +205,7 @@ class Run:
                     self.sample(next_output, integrator.dense(next_output), state)
                     next_output += numerics.output_interval
                 if event is None:
+                    self.deposit_step(integrator.y_old, y_new, integrator.deposit_rates_old, integrator.deposit_rates)
                     self.track(t_new, y_new)
                     if progress_bar is not None:
                         done = int(1000 * (1.0 - y_new[film.i_volume]) / (1.0 - volume_end))
@@ -178,6 +214,7 @@ class Run:
             y_event = integrator.dense(t_stop) if t_stop < integrator.t else integrator.y.copy()
             self.n_rejected += integrator.n_rejected
             first_step = integrator.h
+            self.deposit_step(integrator.y_old, y_event, integrator.deposit_rates_old, integrator.deposit_rates)
             self.track(t_stop, y_event)
             self.sample(t_stop, y_event, state)
             t, y = t_stop, y_event
