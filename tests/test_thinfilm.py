@@ -414,3 +414,41 @@ def test_ring_radii_converge_with_the_grid():
         order = -np.polyfit(np.log(sizes), np.log(errors[:, ring]), 1)[0]
         assert 0.7 < order < 2.5
     assert np.max(errors[-1]) < 3e-5
+
+
+# ------------------------------------------------------------------------- deposit against Eq. 11
+def test_pinned_deposit_follows_eq11_while_the_drop_relaxes(pinned_run):
+    """Solute left at the pinned line against Eq. 11, by which the solute from r0 > V^(1/4)
+    has arrived: (1 - sqrt(V))^2 of it. Measured (n_cells = 64, k_ev = 1e-3): +5.6 %,
+    +1.7 %, +0.2 %, -4.9 % at V = 0.6, 0.5, 0.4, 0.3 (first-order upwind transport runs a
+    little ahead early on), then -34 % at V = 0.2: once the capillary relaxation time
+    k_ev (theta_e / theta)^3 reaches the drying time left, the film thins in place instead
+    of flowing to the line, and the reduced model's parabola no longer holds."""
+    volume = pinned_run["volume"].values
+    deposited = pinned_run["deposited_fraction"].values
+    for v, bound in ((0.6, 0.08), (0.5, 0.03), (0.4, 0.01), (0.3, 0.07)):
+        eq11 = (1.0 - math.sqrt(v)) ** 2
+        assert abs(np.interp(-v, -volume, deposited) / eq11 - 1.0) < bound
+    late = np.interp(-0.2, -volume, deposited) / (1.0 - math.sqrt(0.2)) ** 2 - 1.0
+    assert late < -0.25
+
+
+def test_pinned_deposit_approaches_reduced_as_k_ev_shrinks():
+    """Final deposit (V = 0.01, n_cells = 100) on ten annuli against `reduced.deposit_profile`,
+    which puts all the solute at the pinned line: the film's outer annulus holds 0.36, 0.50,
+    0.61 of it at k_ev = 1e-3, 1e-4, 1e-5 (measured; the rest dried inside, see above) and
+    the L1 difference of the annulus masses falls 1.27, 1.00, 0.79."""
+    edges = np.linspace(0.0, 1.0, 11)
+    area = math.pi * np.diff(edges**2)
+    outer, l1 = [], []
+    for k_ev in (1e-3, 1e-4, 1e-5):
+        scene = PINNED.replace(k_ev=k_ev)
+        film = thinfilm.deposit_profile(thinfilm.simulate(scene, n_cells=100, progress=False), edges)
+        reference = reduced.deposit_profile(reduced.simulate(scene), edges)
+        difference = film - reference  # same names and coordinates: a subtraction
+        assert difference.sizes == film.sizes
+        mass = float(film.values[-1] * area[-1])
+        outer.append(mass)
+        l1.append(float(np.sum(np.abs(difference.values) * area)))
+    assert np.all(np.diff(outer) > 0.08) and np.all(np.diff(l1) < -0.15)
+    assert 0.3 < outer[0] < 0.45 and outer[-1] > 0.55
