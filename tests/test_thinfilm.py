@@ -452,3 +452,30 @@ def test_pinned_deposit_approaches_reduced_as_k_ev_shrinks():
         l1.append(float(np.sum(np.abs(difference.values) * area)))
     assert np.all(np.diff(outer) > 0.08) and np.all(np.diff(l1) < -0.15)
     assert 0.3 < outer[0] < 0.45 and outer[-1] > 0.55
+
+
+# ------------------------------------------------------------------------- diagnostics
+def test_diagnostics_at_every_output_time_shrink_with_k_ev():
+    """Profile deviation from the same-volume parabola (max and L2), apparent against local
+    and fitted angle, and the film's velocity against Eq. 11, at every output time, for a
+    pinned drop while 0.5 <= V <= 0.9 (n_cells = 64). Measured at k_ev = 1e-3 / 1e-4:
+    velocity 1.5e-2 / 1.4e-3, deviation max 5.8e-3 / 4.7e-4, L2 4.5e-3 / 3.5e-4, local
+    angle 5.6e-2 / 5.5e-3, fitted angle 1.0e-2 / 8.2e-4 (relative): all O(k_ev), the
+    lubrication correction to the parabola. The velocity comes from the cell balances of
+    the interpolant (`ThinFilmPDE.film_velocity`); evaluated directly at interpolated
+    states it was off by 50 times Eq. 11 at k_ev = 1e-5."""
+    names = ("velocity_deviation", "profile_deviation_max", "profile_deviation_l2", "local", "fit")
+    measured = []
+    for k_ev in (1e-3, 1e-4):
+        ds = thinfilm.simulate(PINNED.replace(k_ev=k_ev), volume_end=0.45, **FAST)
+        for name in ("film_velocity", "eq11_velocity", "contact_angle_local", "profile_deviation_l2"):
+            assert ds[name].dims[0] == "t" and np.all(np.isfinite(ds[name].values))
+        volume = ds["volume"].values
+        inner = (volume <= 0.9) & (volume >= 0.5)
+        apparent = ds["contact_angle_volume"].values[inner]
+        row = [float(np.max(ds[name].values[inner])) for name in names[:3]]
+        row += [float(np.max(np.abs(ds[f"contact_angle_{m}"].values[inner] / apparent - 1.0))) for m in names[3:]]
+        measured.append(row)
+    coarse, fine = np.array(measured)
+    np.testing.assert_array_less(coarse, [0.02, 8e-3, 6e-3, 7e-2, 1.3e-2])
+    np.testing.assert_array_less(fine, coarse / 6)

@@ -80,7 +80,7 @@ def build_dataset(run, *, wall_time: float, failure=None) -> xr.Dataset:
     xf = film.xi_face[1:-1]
     for k, y in enumerate(ys):
         k_cl = friction_of(scene, int(states[k]))
-        velocity[k] = film.film_velocity(y, k_cl)
+        velocity[k] = film.film_velocity(y, k_cl, run.samples_ydot[k])
         speed = film.line_speed(y, k_cl)[0]
         eq11[k] = xf * (speed + radius[k] ** 2 / (4.0 * y[film.i_volume]))  # Eq. 11, dV/dt = -R
     inner = xf <= 0.9

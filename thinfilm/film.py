@@ -270,12 +270,25 @@ class ThinFilmPDE:
         self.evaluate(y, k_cl, False, work)
         return work[8].copy()
 
-    def film_velocity(self, y, k_cl: float) -> np.ndarray:
-        """Depth-averaged velocity q/h of the film on the interior faces (R0/tau_ev, lab frame)."""
+    def film_velocity(self, y, k_cl: float, ydot=None) -> np.ndarray:
+        """Depth-averaged velocity q/h of the film on the interior faces (R0/tau_ev, lab frame).
+
+        With ``ydot`` (the solver's interpolant derivative at an output time) the face fluxes
+        are recovered from the cell balances, Phi_j = -sum_{i<j} (dw_i/dt + e_i), with the
+        evaporation e_i of the state: at an interpolated state the fluxes evaluated directly
+        carry the interpolation error times the film's stiffest rates (measured: errors 50
+        times Eq. 11's velocity at k_ev = 1e-5), the balances do not.
+        """
         work = self.workspace()
-        _, (speed, *_) = self.evaluate(y, k_cl, False, work)
-        phi = work[7][1 : self.n]
+        f, (speed, *_) = self.evaluate(y, k_cl, False, work)
+        phi_all = work[7]
         radius = y[self.i_radius]
+        if ydot is not None:
+            # e_i = Phi_i - Phi_{i+1} - f_w,i of the evaluation, a smooth function of h
+            evaporation = phi_all[:-1] - phi_all[1:] - f[self.sl_w]
+            phi_all = np.concatenate([[0.0], -np.cumsum(ydot[self.sl_w] + evaporation)])
+            speed = ydot[self.i_radius]
+        phi = phi_all[1 : self.n]
         xf = self.xi_face[1 : self.n]
         h = self.heights(y)
         h_face = 0.5 * (h[1:] + h[:-1])

@@ -42,6 +42,7 @@ class Run:
         self.samples_t: list[float] = []
         self.samples_y: list[np.ndarray] = []
         self.samples_state: list[int] = []
+        self.samples_ydot: list[np.ndarray] = []
         self.track_t: list[float] = []
         self.track_radius: list[float] = []
         self.track_deposit: list[float] = []
@@ -111,7 +112,9 @@ class Run:
         margin = film.numerics.pin_margin
         return min(theta - self.scene.theta_r - margin, -film.angle_rate(y, k_cl, ydot))
 
-    def sample(self, t, y, state):
+    def sample(self, t, y, state, ydot):
+        """Record an output sample; ydot is the interpolant's derivative there (diagnostics)."""
+        self.samples_ydot.append(np.array(ydot))
         self.samples_t.append(float(t))
         self.samples_y.append(np.array(y))
         self.samples_state.append(int(state))
@@ -142,7 +145,7 @@ class Run:
         y = film.initial_state()
         t = 0.0
         state = self.initial_state_code(y)
-        self.sample(t, y, state)
+        self.sample(t, y, state, film.rhs(y, friction_of(self.scene, state)))
         self.track(t, y)
         self.lay(1.0, 1.0, y[film.i_deposit])  # the line cell's initial solute, at R0
         next_output = numerics.output_interval
@@ -202,7 +205,9 @@ class Run:
                     t_stop, kind = min(candidates)
                     event = kind
                 while next_output < t_stop or (event is None and next_output == t_stop):
-                    self.sample(next_output, integrator.dense(next_output), state)
+                    self.sample(
+                        next_output, integrator.dense(next_output), state, integrator.dense_derivative(next_output)
+                    )
                     next_output += numerics.output_interval
                 if event is None:
                     self.deposit_step(integrator.y_old, y_new, integrator.deposit_rates_old, integrator.deposit_rates)
@@ -216,13 +221,15 @@ class Run:
             first_step = integrator.h
             self.deposit_step(integrator.y_old, y_event, integrator.deposit_rates_old, integrator.deposit_rates)
             self.track(t_stop, y_event)
-            self.sample(t_stop, y_event, state)
+            ydot_event = integrator.dense_derivative(t_stop)
+            self.sample(t_stop, y_event, state, ydot_event)
             t, y = t_stop, y_event
             if event == "end":
                 return
             state = STATE_SLIP if state == STATE_STICK else STATE_STICK
             self.n_switches += 1
-            self.sample(t, y, state)
+            # the film's lab-frame flux is continuous through a switch: same derivative
+            self.sample(t, y, state, ydot_event)
 
 
 def simulate(
