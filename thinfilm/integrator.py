@@ -69,6 +69,7 @@ class RosenbrockIntegrator:
     def __init__(self, film, y0, t0, k_cl, rtol, atol, first_step=None):
         self.film = film
         self.k_cl = k_cl
+        self._pinned = math.isinf(k_cl)
         self.rtol = rtol
         self.atol = atol
         self.t = float(t0)
@@ -109,8 +110,10 @@ class RosenbrockIntegrator:
         self._gh = gh
         self._band = band
         self._bu = self._apply_b_inverse(gh * u)
-        self._b_r = self._apply_b_inverse(col_r)
-        self._b_v = self._apply_b_inverse(col_v)
+        # a pinned line (k_cl = inf) has dR/dt = 0 identically: the stages' R and V parts
+        # do not feed back into the cells through R, and V enters only through the speed
+        self._b_r = None if self._pinned else self._apply_b_inverse(col_r)
+        self._b_v = None if self._pinned else self._apply_b_inverse(col_v)
         self._sm_denominator = 1.0 - v @ self._bu
         # 2x2 block of R and V:  [[1 - gh dR'/dR, -gh dR'/dV], [gh, 1]]
         self._rv = (1.0 - gh * ds_dr, -gh * ds_dv, gh)
@@ -132,7 +135,9 @@ class RosenbrockIntegrator:
         d_r = (r_r - b * r_v) / (a - b * c)
         d_v = r_v - c * d_r
         # B^-1 of (r_z + gh (dfz/dR dR + dfz/dV dV)), then Sherman-Morrison for -gh u v^T
-        x = self._apply_b_inverse(r[:nz]) + gh * (d_r * self._b_r + d_v * self._b_v)
+        x = self._apply_b_inverse(r[:nz])
+        if not self._pinned:
+            x += gh * (d_r * self._b_r + d_v * self._b_v)
         x += self._bu * ((self._v @ x) / self._sm_denominator)
         k = np.empty_like(r)
         k[:nz] = x
@@ -168,12 +173,9 @@ class RosenbrockIntegrator:
                 continue
             k2 = self._solve(f1 - 2.0 * k1)
             y_new = self.y + h * (1.5 * k1 + 0.5 * k2)
-            err = 0.5 * h * (k1 + k2)
-            scale = self.atol + self.rtol * np.maximum(np.abs(self.y), np.abs(y_new))
             # RMS over the cells, but R and V each on their own: diluted among the cells the
             # line position would be far less accurate than asked
-            ratio = err[: film.nz + 2] / scale[: film.nz + 2]
-            err_norm = max(math.sqrt(np.mean(ratio[: film.nz] ** 2)), abs(ratio[film.nz]) * LINE_WEIGHT, abs(ratio[film.nz + 1]) * LINE_WEIGHT)
+            err_norm = kernels.error_norm(self.y, y_new, k1, k2, h, self.rtol, self.atol, film.nz, LINE_WEIGHT)
             if not np.isfinite(err_norm):
                 self._reject(0.25)
                 continue
@@ -196,7 +198,7 @@ class RosenbrockIntegrator:
 
     def _admissible(self, y):
         film = self.film
-        return bool(np.all(y[film.sl_w] > 0.0) and y[film.i_radius] > 0.0 and y[film.i_volume] > 0.0)
+        return bool(y[film.sl_w].min() > 0.0 and y[film.i_radius] > 0.0 and y[film.i_volume] > 0.0)
 
     def _reject(self, factor):
         self.n_rejected += 1

@@ -355,3 +355,56 @@ def solve(band, gh, lu_film, lu_solute, rhs, out):
         out[2 * i] = w[i]
     for i in range(n - 1):
         out[2 * i + 1] = m[i]
+
+
+@njit(cache=True)
+def lay_faces(substrate, xi_face, weights, amount, radius_old, radius_new):
+    """Share `amount` among the faces by `weights` and spread each share evenly over the
+    radii xi_j R swept in the step, on the equal bins of `substrate` over [0, 1]."""
+    n_bins = substrate.shape[0]
+    total = 0.0
+    for j in range(weights.shape[0]):
+        if weights[j] > 0.0:
+            total += weights[j]
+    for j in range(weights.shape[0]):
+        if total > 0.0:
+            if not weights[j] > 0.0:
+                continue
+            share = amount * weights[j] / total
+            a = xi_face[j] * radius_old
+            b = xi_face[j] * radius_new
+        else:  # nothing flows anywhere: the step's deposit (if any) goes to the line
+            if j > 0:
+                break
+            share = amount
+            a = radius_old
+            b = radius_new
+        lo = min(a, b)
+        hi = max(a, b)
+        if hi - lo < 1e-12:
+            substrate[min(n_bins - 1, int(lo * n_bins))] += share
+            continue
+        first = int(lo * n_bins)
+        last = min(n_bins - 1, int(hi * n_bins))
+        for k in range(first, last + 1):
+            overlap = min((k + 1.0) / n_bins, hi) - max(k / n_bins, lo)
+            if overlap > 0.0:
+                substrate[k] += share * overlap / (hi - lo)
+
+
+@njit(cache=True)
+def error_norm(y, y_new, k1, k2, h, rtol, atol, nz, line_weight):
+    """Scaled error of a ROS2 step (embedded first-order solution y + h k1): RMS over
+    the cells, and R and V (indices nz, nz + 1) each on their own times line_weight."""
+    total = 0.0
+    for i in range(nz):
+        scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
+        e = 0.5 * h * (k1[i] + k2[i]) / scale
+        total += e * e
+    norm = math.sqrt(total / nz)
+    for i in (nz, nz + 1):
+        scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
+        e = abs(0.5 * h * (k1[i] + k2[i]) / scale) * line_weight
+        if not e <= norm:  # also when e or norm is NaN
+            norm = e if not math.isnan(norm) else norm
+    return norm if math.isfinite(norm) else math.inf

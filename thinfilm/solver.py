@@ -10,6 +10,7 @@ from scipy.optimize import brentq
 
 from reduced import STATE_CONSTANT, STATE_SLIP, STATE_STICK, Scene
 
+from . import kernels
 from .film import ThinFilmPDE
 from .integrator import RosenbrockIntegrator, StepFailure
 from .numerics import ThinFilmNumerics
@@ -52,17 +53,6 @@ class Run:
         #: solute left on the substrate, on n_cells bins of equal width over [0, R0]
         self.substrate_edges = np.linspace(0.0, 1.0, numerics.n_cells + 1)
         self.substrate = np.zeros(numerics.n_cells)
-        self._rates_old = None
-
-    def lay(self, r_from, r_to, amount):
-        """Spread `amount` of solute evenly over the radii between r_from and r_to."""
-        lo, hi = min(r_from, r_to), max(r_from, r_to)
-        edges = self.substrate_edges
-        if hi - lo < 1e-12:
-            self.substrate[min(edges.size - 2, int(lo * (edges.size - 1)))] += amount
-            return
-        overlap = np.clip(np.minimum(edges[1:], hi) - np.maximum(edges[:-1], lo), 0.0, None)
-        self.substrate += amount * overlap / (hi - lo)
 
     def deposit_step(self, y_old, y_new, rates_old, rates_new):
         """Lay the solute deposited during one step where it was left.
@@ -72,16 +62,11 @@ class Run:
         and laid over the radii each face swept, xi_j R, during the step.
         """
         film = self.film
-        amount = y_new[film.i_deposit] - y_old[film.i_deposit]
-        weights = np.clip(0.5 * (rates_old + rates_new), 0.0, None)
-        total = weights.sum()
-        r_old, r_new = y_old[film.i_radius], y_new[film.i_radius]
-        if not total > 0.0:
-            self.lay(r_old, r_new, amount)
-            return
-        for j in np.flatnonzero(weights):
-            xi = film.xi_face[j]
-            self.lay(xi * r_old, xi * r_new, amount * weights[j] / total)
+        weights = 0.5 * (rates_old + rates_new)
+        kernels.lay_faces(
+            self.substrate, film.xi_face, weights, y_new[film.i_deposit] - y_old[film.i_deposit],
+            y_old[film.i_radius], y_new[film.i_radius],
+        )  # fmt: skip
 
     def switch_function(self, y, state: int, ydot=None) -> float:
         """min(theta - theta_R, -dtheta/dt): positive exactly where Eq. 10 says stick.
@@ -147,7 +132,7 @@ class Run:
         state = self.initial_state_code(y)
         self.sample(t, y, state, film.rhs(y, friction_of(self.scene, state)))
         self.track(t, y)
-        self.lay(1.0, 1.0, y[film.i_deposit])  # the line cell's initial solute, at R0
+        self.substrate[-1] += y[film.i_deposit]  # the line cell's initial solute, at R0
         next_output = numerics.output_interval
         volume_end = numerics.volume_end
         first_step = None
