@@ -479,3 +479,17 @@ def test_diagnostics_at_every_output_time_shrink_with_k_ev():
     coarse, fine = np.array(measured)
     np.testing.assert_array_less(coarse, [0.02, 8e-3, 6e-3, 7e-2, 1.3e-2])
     np.testing.assert_array_less(fine, coarse / 6)
+
+
+def test_ring_radii_helper_matches_the_ring_table():
+    """`thinfilm.ring_radii` is `simulate` + `ring_table` with coarse output: the events are
+    located exactly, so the radii are those of a finely sampled run to round-off; missing
+    rings are NaN and a failure is returned as its message, not raised."""
+    scene = reduced.Scene(k_ev=1e-3)
+    radii, message = thinfilm.ring_radii(scene, rings=4, n_cells=48, volume_end=0.2)
+    fine = ring_radii(thinfilm.simulate(scene, n_cells=48, volume_end=0.2, progress=False), 4)
+    assert message.startswith("completed")
+    np.testing.assert_allclose(radii[: fine.size], fine, rtol=1e-12)
+    assert np.all(np.isnan(radii[fine.size :])) and fine.size < 4
+    radii, message = thinfilm.ring_radii(PINNED, cutoff_height=0.0, n_cells=48)
+    assert "t=" in message and radii[0] == 1.0

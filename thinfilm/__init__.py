@@ -13,13 +13,14 @@ from reduced import ring_table
 
 from .deposit import cumulative_deposit, deposit_profile
 from .numerics import ThinFilmNumerics
-from .solver import ThinFilmError, simulate
+from .solver import ThinFilmError, ring_radii, simulate
 
 __all__ = [
     "ThinFilmNumerics",
     "ThinFilmError",
     "simulate",
     "ring_table",
+    "ring_radii",
     "deposit_profile",
     "cumulative_deposit",
 ]

@@ -274,3 +274,20 @@ def simulate(
         if throw:
             raise failure
     return ds
+
+
+def ring_radii(scene: Scene, *, rings: int = 4, n_cells: int = 100, angle: str = "fit", **numerics_fields):
+    """Pinning radii (R0) of the first `rings` rings of a thin-film run, NaN where missing.
+
+    A cheap call for comparisons: no progress bar, coarse output (the switching events
+    are located exactly whatever the output interval), and a failed run returns the rings
+    it reached. Returns (radii, outcome_message).
+    """
+    from reduced import ring_table
+
+    numerics_fields.setdefault("output_interval", 0.05)
+    ds = simulate(scene, n_cells=n_cells, angle=angle, progress=False, throw=False, **numerics_fields)
+    found = ring_table(ds)["radius_pin"].values[:rings]
+    radii = np.full(rings, np.nan)
+    radii[: found.size] = found
+    return radii, ds.attrs["outcome_message"]
