@@ -34,7 +34,7 @@ class ThinFilmNumerics:
         line obeys exactly the reduced model's equations and the ring radii agree with it
         by construction (measured 2e-4 at n_cells = 200); "fit" measures the angle on the
         film, so the comparison can fail (measured: 0.9 % on the first four rings at
-        k_ev = 1e-3 and 1e-4, 20 % at 1e-2), at 1.5 times the cost.
+        k_ev = 1e-3 and 1e-4, 20 % at 1e-2), at about twice the cost.
     fit_extent : float
         Outer end (in xi) of the interior region fitted by angle="fit", in (0, 1].
     pin_margin : float
