@@ -514,3 +514,18 @@ def test_speed_targets():
     assert int(thinfilm.ring_table(ds)["ring_count"]) >= 5
     assert pinned < 1.5
     assert stick_slip < 10.0
+
+
+def test_late_depinning_into_a_thin_film_completes():
+    """theta_R = 0.08, k_ev = 1e-3 (a scene of the paper's Fig. 3): the line depins when the
+    drop is thin (V ~ 0.17) and recedes fast over a film of h ~ 1e-4. The grid-motion
+    flux, limited to twice its donor cell's height, keeps the cells positive; unlimited,
+    the cell next to the line emptied and the run failed at t = 0.84. With the apparent
+    angle the second ring agrees with reduced (0.42149 both, measured)."""
+    scene = reduced.Scene(k_ev=1e-3, theta_r=0.08)
+    ds = thinfilm.simulate(scene, n_cells=100, angle="volume", progress=False)
+    assert ds.attrs["outcome_name"] == "completed"
+    radii = ring_radii(ds, 2)
+    reference = ring_radii(reduced.simulate(scene), 2)
+    assert radii.size == 2 and abs(radii[1] / reference[1] - 1.0) < 1e-3
+    assert ds.attrs["max_volume_error"] < 1e-9 and ds.attrs["max_solute_error"] < 1e-9

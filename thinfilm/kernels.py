@@ -116,7 +116,18 @@ def evaluate(
         grad = kap[j] - kap[j - 1]
         q = flux_scale * hf * hf * hf * grad
         xf = xi_face[j]
-        phi = prefactor * xf * (q - xf * speed * hf)
+        # the grid-motion flux carries the face height, but never more than twice the
+        # donor cell's (the cell it leaves, inner for a receding line): a cell emptied by
+        # a fast line over a thin film then stops draining instead of going negative
+        # (measured: theta_R = 0.08, k_ev = 1e-3 failed at V = 0.17 without it); on a
+        # smooth film the donor is never below half the face height, so nothing changes
+        donor = j - 1 if speed < 0.0 else j
+        h_grid = hf
+        dgrid_donor = 0.0
+        if 2.0 * h[donor] < hf:
+            h_grid = 2.0 * h[donor]
+            dgrid_donor = 2.0
+        phi = prefactor * xf * (q - xf * speed * h_grid)
         phi_out[j] = phi
         up = j - 1 if phi > 0.0 else j
         c_up = conc[up]
@@ -157,14 +168,19 @@ def evaluate(
         dgrad[0] -= lower[j - 1]
         dgrad[1] -= diag[j - 1]
         dgrad[2] -= upper[j - 1]
+        a_donor = 1 if donor == j - 1 else 2
         for a in range(4):
             dq = flux_scale * hf * hf * hf * dgrad[a]
             if a == 1 or a == 2:
                 dq += flux_scale * 1.5 * hf * hf * grad
-                dphi_dh[a] = prefactor * xf * (dq - 0.5 * xf * speed)
+                if dgrid_donor == 0.0:
+                    dh_grid = 0.5
+                else:
+                    dh_grid = dgrid_donor if a == a_donor else 0.0
+                dphi_dh[a] = prefactor * xf * (dq - dh_grid * xf * speed)
             else:
                 dphi_dh[a] = prefactor * xf * dq
-        dphi_dspeed = -prefactor * xf * xf * hf
+        dphi_dspeed = -prefactor * xf * xf * h_grid
         # R at fixed h and speed: prefactor ~ R, flux_scale ~ R^-3
         dphi_dradius = (phi - 3.0 * prefactor * xf * q) / radius
         for a in range(4):
