@@ -529,3 +529,18 @@ def test_late_depinning_into_a_thin_film_completes():
     reference = ring_radii(reduced.simulate(scene), 2)
     assert radii.size == 2 and abs(radii[1] / reference[1] - 1.0) < 1e-3
     assert ds.attrs["max_volume_error"] < 1e-9 and ds.attrs["max_solute_error"] < 1e-9
+
+
+@pytest.mark.parametrize("k_ev", [1e-4, 1e-3])
+def test_local_angle_rings_near_reduced(k_ev):
+    """angle="local" (slope at the line): first four rings against reduced, measured
+    9.1e-3 (k_ev = 1e-4) and 1.02e-2 (1e-3) at n_cells = 100; the angle is grid dependent,
+    so the bound is the issue's 2 %. Its switching rate is the step's secant: with
+    grad theta . f the line never re-pinned after the first ring."""
+    scene = reduced.Scene(k_ev=k_ev)
+    ds = thinfilm.simulate(scene, n_cells=100, angle="local", progress=False)
+    radii = ring_radii(ds, 4)
+    reference = ring_radii(reduced.simulate(scene), 4)
+    assert radii.size == 4
+    assert np.max(np.abs(radii / reference - 1.0)) < 0.02
+    assert np.min(-np.diff(radii)) > 0.05

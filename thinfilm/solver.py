@@ -97,6 +97,19 @@ class Run:
         margin = film.numerics.pin_margin
         return min(theta - self.scene.theta_r - margin, -film.angle_rate(y, k_cl, ydot))
 
+    def trajectory_rate(self, integrator, t):
+        """dy/dt of the computed trajectory in the last step, for the switching rule.
+
+        The interpolant's derivative (f at the step ends) for the fitted and apparent
+        angles; the secant of the step for the local angle: it reads the line cell, the
+        stiffest, where f at a computed state is biased by the stiff residual (measured:
+        grad theta . f = +0.23 rad/tau_ev while the local angle was flat, so a slip phase
+        never met its maximum).
+        """
+        if self.numerics.angle == "local" and integrator.t > integrator.t_old:
+            return (integrator.y - integrator.y_old) / (integrator.t - integrator.t_old)
+        return integrator.dense_derivative(t)
+
     def sample(self, t, y, state, ydot):
         """Record an output sample; ydot is the interpolant's derivative there (diagnostics)."""
         self.samples_ydot.append(np.array(ydot))
@@ -176,11 +189,11 @@ class Run:
                     )  # fmt: skip
                     candidates.append((t_end, "end"))
                 if switching:
-                    g_new = self.switch_function(y_new, state, integrator.f)
+                    g_new = self.switch_function(y_new, state, self.trajectory_rate(integrator, t_new))
                     crossed = (g_old > 0.0 >= g_new) if state == STATE_STICK else (g_old < 0.0 <= g_new)
                     if crossed:
                         t_switch = brentq(
-                            lambda s: self.switch_function(integrator.dense(s), state, integrator.dense_derivative(s)),
+                            lambda s: self.switch_function(integrator.dense(s), state, self.trajectory_rate(integrator, s)),
                             integrator.t_old, t_new, xtol=1e-14, rtol=4 * np.finfo(float).eps,
                         )  # fmt: skip
                         candidates.append((t_switch, "switch"))
