@@ -44,8 +44,8 @@ class ThinFilmNumerics:
     peclet : float
         Peclet number R0^2 / (D tau_ev) of the solute; ``inf`` (the default) is no diffusion.
     rtol, atol : float
-        Relative and absolute tolerances of the Rosenbrock (ROS2) integrator (atol in units of V0 per
-        cell volume and of the initial solute mass per cell).
+        Relative and absolute tolerances of the Rosenbrock (ROS2) integrator (atol in
+        units of V0 per cell volume and of the initial solute mass per cell).
     volume_end : float
         The run stops when V/V0 reaches this value, in (0, 1).
     output_interval : float
