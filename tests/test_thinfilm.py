@@ -13,7 +13,7 @@ from thinfilm.film import ThinFilmPDE
 from thinfilm.numerics import ThinFilmNumerics
 
 PINNED = reduced.Scene(k_ev=1e-3, alpha=math.inf, theta_r=0.0)
-FAST = dict(n_cells=64, rtol=1e-5, atol=1e-9, progress=False)
+FAST = dict(n_cells=64, rtol=1e-5, atol=1e-9, progress=False, angle="volume")
 
 
 @pytest.fixture(autouse=True)
@@ -253,3 +253,294 @@ def test_command_line_writes_dataset_and_figure(tmp_path, capsys):
     bad = parser.parse_args(["thinfilm", "--n-cells", "4", "--out", str(tmp_path)])
     with pytest.raises(ValueError, match="n_cells"):
         bad.func(bad)
+
+
+# ------------------------------------------------------------------------- film-measured angles
+@pytest.mark.parametrize("measure", ["fit", "local"])
+def test_angle_rate_is_the_derivative_along_the_flow(measure):
+    """grad theta . f (analytic) against a central difference of theta along f.
+
+    Reference: central differences theta(y +- d f), d small; relative error ~1e-6."""
+    film = ThinFilmPDE(reduced.Scene(k_ev=1e-3), ThinFilmNumerics(n_cells=32, angle=measure))
+    y = film.initial_state()
+    rng = np.random.default_rng(2)
+    y[: film.nz : 2] *= 1 + 0.01 * rng.standard_normal(film.n)
+    f = film.rhs(y, 0.0)
+    delta = 1e-8
+    numeric = (film.angle(y + delta * f) - film.angle(y - delta * f)) / (2 * delta)
+    assert abs(film.angle_rate(y, 0.0) - numeric) < 1e-5 * max(1.0, abs(numeric))
+
+
+@pytest.mark.parametrize("alpha", [100.0, math.inf])
+def test_fit_angle_stick_slip_gives_clean_rings_near_reduced(alpha):
+    """angle="fit": the line is driven by the parabola fitted to the interior, so the ring
+    radii test the parabolic assumption instead of repeating the reduced model's ODE.
+
+    Before the switching rule read the apparent angle in its rising-angle stick branch,
+    this run unpinned just after every pinning (rings 6e-5 R0 apart). Reference:
+    `reduced.simulate` of the same scene at k_ev = 1e-3. Measured first-four-ring
+    differences 9.0e-3 (n_cells = 100) and 8.7e-3 (n_cells = 200) for alpha = 100, 9.2e-3
+    for alpha = inf: converged to 3e-4, so the bound 1.5e-2 holds with margin, while the
+    spurious rings missed it by 30 %.
+    """
+    scene = reduced.Scene(k_ev=1e-3, alpha=alpha)
+    ds = thinfilm.simulate(scene, n_cells=100, angle="fit", progress=False)
+    radii = ring_radii(ds, 6)
+    reference = ring_radii(reduced.simulate(scene), 4)
+    assert radii.size >= 4
+    assert np.min(-np.diff(radii)) > 0.05  # no bursts of near-coincident rings
+    assert np.max(np.abs(radii[:4] / reference - 1.0)) < 1.5e-2
+    assert np.max(np.abs(radii[:4] / reference - 1.0)) > 1e-3  # not the reduced ODE itself
+    assert ds.attrs["max_volume_error"] < 1e-9 and ds.attrs["max_solute_error"] < 1e-9
+
+
+def test_fit_angle_agreement_improves_as_k_ev_shrinks():
+    """The second ring of angle="fit" against reduced: 0.197 off at k_ev = 1e-2 (the film is
+    far from a parabola), 3.3e-4 at 1e-3 (measured, n_cells = 100)."""
+    error = []
+    for k_ev in (1e-2, 1e-3):
+        scene = reduced.Scene(k_ev=k_ev)
+        ds = thinfilm.simulate(scene, n_cells=100, angle="fit", progress=False)
+        radii = ring_radii(ds, 2)
+        reference = ring_radii(reduced.simulate(scene), 2)
+        error.append(abs(radii[1] / reference[1] - 1.0))
+    assert error[0] > 0.1
+    assert error[1] < 2e-3
+    assert error[1] < error[0] / 50
+
+
+# ------------------------------------------------------------------------- deposit profile
+def test_deposit_profile_has_reduced_normalisation(pinned_run):
+    """`thinfilm.deposit_profile` integrates to the solute mass over [0, 1] (1e-9) and
+    to the partial sums of the dataset's own bins on coarser edges, like reduced's."""
+    edges = np.linspace(0.0, 1.0, 9)
+    mu = thinfilm.deposit_profile(pinned_run, edges)
+    area = math.pi * np.diff(edges**2)
+    assert abs(float((mu * area).sum()) - 1.0) < 1e-9
+    reference = reduced.deposit_profile(reduced.simulate(PINNED), edges)
+    assert mu.dims == reference.dims and mu.name == reference.name
+    np.testing.assert_allclose(mu["radius"].values, reference["radius"].values)
+    bins = pinned_run["deposit"].values
+    bin_area = math.pi * np.diff(np.linspace(0.0, 1.0, bins.size + 1) ** 2)
+    per_edge = bins.size // 8
+    coarse = (bins * bin_area).reshape(8, per_edge).sum(axis=1) / area
+    np.testing.assert_allclose(mu.values, coarse, rtol=1e-12)
+
+
+@pytest.mark.parametrize("alpha", [100.0, math.inf])
+def test_fit_angle_rings_within_two_percent_at_small_k_ev(alpha):
+    """Issue check: at k_ev = 1e-4 the first four ring radii of angle="fit" agree with
+    `reduced.simulate` within 2 %. Measured 9.6e-3 (alpha = 100; 9.6e-3 at n_cells = 200
+    too) and 8.6e-3 (alpha = inf). Without the pin margin the first slip re-pinned 3e-3 R0
+    inside the ring it had left (a 27 % miss on ring two)."""
+    scene = reduced.Scene(k_ev=1e-4, alpha=alpha)
+    ds = thinfilm.simulate(scene, n_cells=100, progress=False)
+    radii = ring_radii(ds, 4)
+    reference = ring_radii(reduced.simulate(scene), 4)
+    assert radii.size == 4
+    assert np.max(np.abs(radii / reference - 1.0)) < 0.02
+
+
+# ------------------------------------------------------------------------- convergence
+def pinned_profile(n_cells, cutoff_height, rtol=1e-8):
+    """Cell-mean film height of the pinned drop at t = 0.5 (an output time exactly)."""
+    ds = thinfilm.simulate(
+        PINNED, n_cells=n_cells, cutoff_height=cutoff_height, rtol=rtol, atol=1e-12,
+        volume_end=0.45, output_interval=0.1, progress=False,
+    )  # fmt: skip
+    k = int(np.argmin(np.abs(ds["time"].values - 0.5)))
+    assert abs(ds["time"].values[k] - 0.5) < 1e-12
+    return ds["film_height"].values[k]
+
+
+def restrict(h_fine, n_cells):
+    """Cell means of a fine profile on the coarser, nested grid (weight xi, as the cells)."""
+    n_fine = h_fine.size
+    xi_face = np.linspace(0.0, 1.0, n_fine + 1)
+    area = 0.5 * np.diff(xi_face**2)
+    f = n_fine // n_cells
+    return (h_fine * area).reshape(n_cells, f).sum(axis=1) / area.reshape(n_cells, f).sum(axis=1)
+
+
+def test_profile_converges_at_second_order_in_space():
+    """Profile error max|h_N - h_256| / H (cell means, t = 0.5) for N = 32, 64, 128: the
+    fitted order is 2 (measured 2.02, 2.07 against N = 512).
+
+    The errors compare cell means of nested grids, so no interpolation enters; rtol = 1e-8
+    keeps the time error below 1e-7 of H. The cut-off height is 2e-2, so that the taper
+    (where h < cutoff, a band 0.1 R0 wide here) spans several cells on every grid: with the
+    default 1e-3 the band is thinner than one cell, each refinement moves the line cell
+    across it, and the errors were not monotone (4.7e-4, 1.2e-4, 1.2e-4 at N = 32, 64, 128).
+    """
+    cutoff = 2e-2
+    reference = pinned_profile(256, cutoff)
+    sizes = np.array([32, 64, 128])
+    errors = np.array([np.max(np.abs(pinned_profile(n, cutoff) - restrict(reference, n))) for n in sizes])
+    errors /= reference.max()
+    order = -np.polyfit(np.log(sizes), np.log(errors), 1)[0]
+    assert np.all(np.diff(errors) < 0)
+    assert 1.7 < order < 2.6
+    assert errors[-1] < 1e-4
+
+
+def test_profile_converges_as_the_cutoff_shrinks():
+    """Profile at t = 0.5 (N = 128) for cut-off heights 4e-2, 2e-2, 1e-2 against 5e-3: the
+    difference falls at first order in the cut-off (measured 3.7e-3, 2.1e-3, 1.1e-3
+    against 2.5e-3), as the tapered band's width does."""
+    reference = pinned_profile(128, 5e-3, rtol=1e-7)
+    cutoffs = np.array([4e-2, 2e-2, 1e-2])
+    errors = np.array([np.max(np.abs(pinned_profile(128, c, rtol=1e-7) - reference)) for c in cutoffs])
+    errors /= reference.max()
+    order = np.polyfit(np.log(cutoffs), np.log(errors), 1)[0]
+    assert np.all(np.diff(errors) < 0)
+    assert 0.6 < order < 1.6
+    assert errors[-1] < 2e-3
+
+
+@pytest.mark.slow
+def test_ring_radii_converge_with_the_grid():
+    """Pinning radii of rings 2 and 3 (angle="fit", k_ev = 1e-3, cut-off 2e-2, rtol 1e-7)
+    against N = 400: errors 3.7e-5, 1.6e-5, 8.8e-6 (ring 2) and 5.4e-5, 2.7e-5, 1.3e-5
+    (ring 3) at N = 50, 100, 200 (measured), a fitted order near 1; the time error at
+    this rtol is below 1e-6. Runs about 2 minutes."""
+    scene = reduced.Scene(k_ev=1e-3)
+    numerics = dict(cutoff_height=2e-2, rtol=1e-7, atol=1e-12, volume_end=0.05, progress=False)
+    reference = ring_radii(thinfilm.simulate(scene, n_cells=400, **numerics), 3)
+    sizes = np.array([50, 100, 200])
+    errors = np.array(
+        [np.abs(ring_radii(thinfilm.simulate(scene, n_cells=n, **numerics), 3) - reference)[1:] for n in sizes]
+    )
+    for ring in range(2):
+        order = -np.polyfit(np.log(sizes), np.log(errors[:, ring]), 1)[0]
+        assert 0.7 < order < 2.5
+    assert np.max(errors[-1]) < 3e-5
+
+
+# ------------------------------------------------------------------------- deposit against Eq. 11
+def test_pinned_deposit_follows_eq11_while_the_drop_relaxes(pinned_run):
+    """Solute left at the pinned line against Eq. 11, by which the solute from r0 > V^(1/4)
+    has arrived: (1 - sqrt(V))^2 of it. Measured (n_cells = 64, k_ev = 1e-3): +5.6 %,
+    +1.7 %, +0.2 %, -4.9 % at V = 0.6, 0.5, 0.4, 0.3 (first-order upwind transport runs a
+    little ahead early on), then -34 % at V = 0.2: once the capillary relaxation time
+    k_ev (theta_e / theta)^3 reaches the drying time left, the film thins in place instead
+    of flowing to the line, and the reduced model's parabola no longer holds."""
+    volume = pinned_run["volume"].values
+    deposited = pinned_run["deposited_fraction"].values
+    for v, bound in ((0.6, 0.08), (0.5, 0.03), (0.4, 0.01), (0.3, 0.07)):
+        eq11 = (1.0 - math.sqrt(v)) ** 2
+        assert abs(np.interp(-v, -volume, deposited) / eq11 - 1.0) < bound
+    late = np.interp(-0.2, -volume, deposited) / (1.0 - math.sqrt(0.2)) ** 2 - 1.0
+    assert late < -0.25
+
+
+def test_pinned_deposit_approaches_reduced_as_k_ev_shrinks():
+    """Final deposit (V = 0.01, n_cells = 100) on ten annuli against `reduced.deposit_profile`,
+    which puts all the solute at the pinned line: the film's outer annulus holds 0.36, 0.50,
+    0.61 of it at k_ev = 1e-3, 1e-4, 1e-5 (measured; the rest dried inside, see above) and
+    the L1 difference of the annulus masses falls 1.27, 1.00, 0.79."""
+    edges = np.linspace(0.0, 1.0, 11)
+    area = math.pi * np.diff(edges**2)
+    outer, l1 = [], []
+    for k_ev in (1e-3, 1e-4, 1e-5):
+        scene = PINNED.replace(k_ev=k_ev)
+        film = thinfilm.deposit_profile(thinfilm.simulate(scene, n_cells=100, progress=False), edges)
+        reference = reduced.deposit_profile(reduced.simulate(scene), edges)
+        difference = film - reference  # same names and coordinates: a subtraction
+        assert difference.sizes == film.sizes
+        mass = float(film.values[-1] * area[-1])
+        outer.append(mass)
+        l1.append(float(np.sum(np.abs(difference.values) * area)))
+    assert np.all(np.diff(outer) > 0.08) and np.all(np.diff(l1) < -0.15)
+    assert 0.3 < outer[0] < 0.45 and outer[-1] > 0.55
+
+
+# ------------------------------------------------------------------------- diagnostics
+def test_diagnostics_at_every_output_time_shrink_with_k_ev():
+    """Profile deviation from the same-volume parabola (max and L2), apparent against local
+    and fitted angle, and the film's velocity against Eq. 11, at every output time, for a
+    pinned drop while 0.5 <= V <= 0.9 (n_cells = 64). Measured at k_ev = 1e-3 / 1e-4:
+    velocity 1.5e-2 / 1.4e-3, deviation max 5.8e-3 / 4.7e-4, L2 4.5e-3 / 3.5e-4, local
+    angle 5.6e-2 / 5.5e-3, fitted angle 1.0e-2 / 8.2e-4 (relative): all O(k_ev), the
+    lubrication correction to the parabola. The velocity comes from the cell balances of
+    the interpolant (`ThinFilmPDE.film_velocity`); evaluated directly at interpolated
+    states it was off by 50 times Eq. 11 at k_ev = 1e-5."""
+    names = ("velocity_deviation", "profile_deviation_max", "profile_deviation_l2", "local", "fit")
+    measured = []
+    for k_ev in (1e-3, 1e-4):
+        ds = thinfilm.simulate(PINNED.replace(k_ev=k_ev), volume_end=0.45, **FAST)
+        for name in ("film_velocity", "eq11_velocity", "contact_angle_local", "profile_deviation_l2"):
+            assert ds[name].dims[0] == "t" and np.all(np.isfinite(ds[name].values))
+        volume = ds["volume"].values
+        inner = (volume <= 0.9) & (volume >= 0.5)
+        apparent = ds["contact_angle_volume"].values[inner]
+        row = [float(np.max(ds[name].values[inner])) for name in names[:3]]
+        row += [float(np.max(np.abs(ds[f"contact_angle_{m}"].values[inner] / apparent - 1.0))) for m in names[3:]]
+        measured.append(row)
+    coarse, fine = np.array(measured)
+    np.testing.assert_array_less(coarse, [0.02, 8e-3, 6e-3, 7e-2, 1.3e-2])
+    np.testing.assert_array_less(fine, coarse / 6)
+
+
+def test_ring_radii_helper_matches_the_ring_table():
+    """`thinfilm.ring_radii` is `simulate` + `ring_table` with coarse output: the events are
+    located exactly, so the radii are those of a finely sampled run to round-off; missing
+    rings are NaN and a failure is returned as its message, not raised."""
+    scene = reduced.Scene(k_ev=1e-3)
+    radii, message = thinfilm.ring_radii(scene, rings=4, n_cells=48, volume_end=0.2)
+    fine = ring_radii(thinfilm.simulate(scene, n_cells=48, volume_end=0.2, progress=False), 4)
+    assert message.startswith("completed")
+    np.testing.assert_allclose(radii[: fine.size], fine, rtol=1e-12)
+    assert np.all(np.isnan(radii[fine.size :])) and fine.size < 4
+    radii, message = thinfilm.ring_radii(PINNED, cutoff_height=0.0, n_cells=48)
+    assert "t=" in message and radii[0] == 1.0
+
+
+# ------------------------------------------------------------------------- speed
+@pytest.mark.slow
+def test_speed_targets():
+    """Issue targets, measured side by side in one process: pinned drop at n_cells = 200 to
+    V = 0.01 within 1 s (measured 0.85-1.2 s with the two cores shared), and the default
+    stick-slip scene at n_cells = 200 through at least five rings within 10 s (measured
+    3.5-5.2 s, six rings, angle="fit"). The bounds carry 50 % for a loaded machine."""
+    import time
+
+    thinfilm.simulate(PINNED, n_cells=32, volume_end=0.5, progress=False)  # compiled kernels
+    start = time.perf_counter()
+    thinfilm.simulate(PINNED, n_cells=200, progress=False)
+    pinned = time.perf_counter() - start
+    start = time.perf_counter()
+    ds = thinfilm.simulate(reduced.Scene(), n_cells=200, volume_end=1e-3, progress=False)
+    stick_slip = time.perf_counter() - start
+    assert int(thinfilm.ring_table(ds)["ring_count"]) >= 5
+    assert pinned < 1.5
+    assert stick_slip < 10.0
+
+
+def test_late_depinning_into_a_thin_film_completes():
+    """theta_R = 0.08, k_ev = 1e-3 (a scene of the paper's Fig. 3): the line depins when the
+    drop is thin (V ~ 0.17) and recedes fast over a film of h ~ 1e-4. The grid-motion
+    flux, limited to twice its donor cell's height, keeps the cells positive; unlimited,
+    the cell next to the line emptied and the run failed at t = 0.84. With the apparent
+    angle the second ring agrees with reduced (0.42149 both, measured)."""
+    scene = reduced.Scene(k_ev=1e-3, theta_r=0.08)
+    ds = thinfilm.simulate(scene, n_cells=100, angle="volume", progress=False)
+    assert ds.attrs["outcome_name"] == "completed"
+    radii = ring_radii(ds, 2)
+    reference = ring_radii(reduced.simulate(scene), 2)
+    assert radii.size == 2 and abs(radii[1] / reference[1] - 1.0) < 1e-3
+    assert ds.attrs["max_volume_error"] < 1e-9 and ds.attrs["max_solute_error"] < 1e-9
+
+
+@pytest.mark.parametrize("k_ev", [1e-4, 1e-3])
+def test_local_angle_rings_near_reduced(k_ev):
+    """angle="local" (slope at the line): first four rings against reduced, measured
+    9.1e-3 (k_ev = 1e-4) and 1.02e-2 (1e-3) at n_cells = 100; the angle is grid dependent,
+    so the bound is the issue's 2 %. Its switching rate is the step's secant: with
+    grad theta . f the line never re-pinned after the first ring."""
+    scene = reduced.Scene(k_ev=k_ev)
+    ds = thinfilm.simulate(scene, n_cells=100, angle="local", progress=False)
+    radii = ring_radii(ds, 4)
+    reference = ring_radii(reduced.simulate(scene), 4)
+    assert radii.size == 4
+    assert np.max(np.abs(radii / reference - 1.0)) < 0.02
+    assert np.min(-np.diff(radii)) > 0.05

@@ -37,7 +37,9 @@ the initial mass); the flux through the face at xi (volume per time, units V0) i
 
 written on the faces, so that the sum of the w_i changes only by evaporation, exactly.
 The outermost cell is the line region: solute that enters it is deposited on the
-substrate at R(t) (the fluid there moves towards the line faster than the line, Eq. 11),
+substrate at R(t) (the fluid there moves towards the line faster than the line, Eq. 11);
+solute carried outwards into film thinner than the evaporation cut-off is left there in
+the smooth fraction 1 - T(h / cutoff) (`thinfilm.kernels.evaluate`),
 and the solute it held initially, a fraction O(1/n_cells^2), is laid down at R0 at t = 0.
 """
 
@@ -177,18 +179,35 @@ class ThinFilmPDE:
             dspeed_dvolume += dspeed_dtheta * theta / volume
         return speed, dspeed_dradius, dspeed_dvolume
 
-    def angle_rate(self, y, k_cl: float) -> float:
-        """d theta / dt along the solution, for the switching rule (Eq. 10)."""
-        radius, volume = y[self.i_radius], y[self.i_volume]
-        if self.numerics.angle == "volume":
-            speed = self.line_speed(y, k_cl)[0]
-            return self.scene.theta_0 * (-1.0 / radius**2 - 3.0 * volume * speed / radius**4)
-        # the film-measured angles: a directional derivative along the flow
-        f = self.rhs(y, k_cl)
-        w = y[self.sl_w]
-        rate = np.max(np.abs(f[self.sl_w]) / w)
-        delta = 1e-7 / max(rate, 1.0)
-        return (self.angle(y + delta * f) - self.angle(y - delta * f)) / (2.0 * delta)
+    def angle_rate(self, y, k_cl: float, ydot=None, measure=None) -> float:
+        """d theta / dt along the semi-discrete solution, grad theta(y) . dy/dt (Eq. 10's rule).
+
+        ``ydot`` is the state's time derivative; by default f(y; k_cl). Between integrator
+        steps the solver passes the derivative of its interpolant instead: f evaluated at an
+        interpolated state carries the interpolation error times the film's stiffest rates
+        (~1e10), which made this rate wrong by tens of per cent (measured at n_cells = 100);
+        the interpolant's derivative equals f at the step ends and is smooth between.
+        ``measure`` overrides `ThinFilmNumerics.angle`.
+        """
+        if ydot is None:
+            ydot = self.rhs(y, k_cl)
+        radius = y[self.i_radius]
+        measure = measure or self.numerics.angle
+        theta = {"volume": self.angle_volume, "fit": self.angle_fit, "local": self.angle_local}[measure](y)
+        # every measure scales as R^-3 at fixed cell volumes (h_i = w_i c_i / R^2)
+        rate = -3.0 * theta / radius * ydot[self.i_radius]
+        if measure == "volume":
+            return rate + theta / y[self.i_volume] * ydot[self.i_volume]
+        if measure == "local":
+            w_last = y[self.nz - 1]
+            return rate + theta / w_last * ydot[self.nz - 1]
+        # theta = 2 sqrt(top c) / R with (top, c) = F h over the fitted cells
+        scale = self.cell_factor[: self.n_fit] / (radius * radius)
+        h = y[0 : 2 * self.n_fit : 2] * scale
+        hdot = ydot[0 : 2 * self.n_fit : 2] * scale
+        top, curvature = self.fit_operator @ h
+        top_dot, curvature_dot = self.fit_operator @ hdot
+        return rate + 0.5 * theta * (top_dot / top + curvature_dot / curvature)
 
     # ---------------------------------------------------------------------------- rhs
     def evaluate(self, y, k_cl: float, want_jac: bool, work=None):
@@ -197,23 +216,24 @@ class ThinFilmPDE:
         speed, ds_dr, ds_dv = self.line_speed(y, k_cl)
         if work is None:
             work = self.workspace()
-        f, band, col_r, col_v, u, v, row_d, phi = work
+        f, band, col_r, col_v, u, v, row_d, phi, deposit = work
         ok, dep_dr, dep_dv = kernels.evaluate(
             y[: self.nz], y[self.i_radius], speed, ds_dr, ds_dv,
             self.xi, self.xi_face, self.dxi, self.cell_factor, self.mobility, self.v0,
             self.flux_weight, self.cutoff, self.diffusion,
-            want_jac, f, band, col_r, col_v, u, v, row_d, phi,
+            want_jac, f, band, col_r, col_v, u, v, row_d, phi, deposit,
         )  # fmt: skip
         if not ok:
             raise FloatingPointError("the whole film is thinner than the evaporation cut-off")
         return f, (speed, ds_dr, ds_dv, dep_dr, dep_dv)
 
     def workspace(self):
-        """Arrays the kernel fills: f, band, dfz/dR, dfz/dV, rank-one u and v, dD'/dz, Phi."""
+        """Arrays the kernel fills: f, band, dfz/dR, dfz/dV, rank-one u and v, dD'/dz, Phi,
+        and the deposition rate at each face."""
         nz = self.nz
         return (
             np.zeros(self.size), np.zeros((kernels.BAND_ROWS, nz)), np.zeros(nz), np.zeros(nz),
-            np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(self.n + 1),
+            np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(self.n + 1), np.zeros(self.n + 1),
         )  # fmt: skip
 
     def rhs(self, y, k_cl: float) -> np.ndarray:
@@ -224,7 +244,7 @@ class ThinFilmPDE:
         """The Jacobian the integrator uses, as a dense matrix (for tests and checks)."""
         work = self.workspace()
         _, (speed, ds_dr, ds_dv, dep_dr, dep_dv) = self.evaluate(y, k_cl, True, work)
-        _, band, col_r, col_v, u, v, row_d, _ = work
+        _, band, col_r, col_v, u, v, row_d, _, _ = work
         nz, size = self.nz, self.size
         jac = np.zeros((size, size))
         ku = kernels.KU
@@ -243,12 +263,32 @@ class ThinFilmPDE:
         jac[self.i_deposit, self.i_volume] = dep_dv
         return jac
 
-    def film_velocity(self, y, k_cl: float) -> np.ndarray:
-        """Depth-averaged velocity q/h of the film on the interior faces (R0/tau_ev, lab frame)."""
+    def deposition_rates(self, y, k_cl: float) -> np.ndarray:
+        """Rate (initial mass per tau_ev) at which solute is left on the substrate at each
+        face xi_face (`thinfilm.kernels.evaluate`); it sums to dD/dt."""
         work = self.workspace()
-        _, (speed, *_) = self.evaluate(y, k_cl, False, work)
-        phi = work[-1][1 : self.n]
+        self.evaluate(y, k_cl, False, work)
+        return work[8].copy()
+
+    def film_velocity(self, y, k_cl: float, ydot=None) -> np.ndarray:
+        """Depth-averaged velocity q/h of the film on the interior faces (R0/tau_ev, lab frame).
+
+        With ``ydot`` (the solver's interpolant derivative at an output time) the face fluxes
+        are recovered from the cell balances, Phi_j = -sum_{i<j} (dw_i/dt + e_i), with the
+        evaporation e_i of the state: at an interpolated state the fluxes evaluated directly
+        carry the interpolation error times the film's stiffest rates (measured: errors 50
+        times Eq. 11's velocity at k_ev = 1e-5), the balances do not.
+        """
+        work = self.workspace()
+        f, (speed, *_) = self.evaluate(y, k_cl, False, work)
+        phi_all = work[7]
         radius = y[self.i_radius]
+        if ydot is not None:
+            # e_i = Phi_i - Phi_{i+1} - f_w,i of the evaluation, a smooth function of h
+            evaporation = phi_all[:-1] - phi_all[1:] - f[self.sl_w]
+            phi_all = np.concatenate([[0.0], -np.cumsum(ydot[self.sl_w] + evaporation)])
+            speed = ydot[self.i_radius]
+        phi = phi_all[1 : self.n]
         xf = self.xi_face[1 : self.n]
         h = self.heights(y)
         h_face = 0.5 * (h[1:] + h[:-1])

@@ -69,6 +69,7 @@ class RosenbrockIntegrator:
     def __init__(self, film, y0, t0, k_cl, rtol, atol, first_step=None):
         self.film = film
         self.k_cl = k_cl
+        self._pinned = math.isinf(k_cl)
         self.rtol = rtol
         self.atol = atol
         self.t = float(t0)
@@ -77,6 +78,9 @@ class RosenbrockIntegrator:
         self._lu_film = np.zeros((5, film.n))
         self._lu_solute = np.zeros((3, film.n - 1))
         self.f, self.extras = self._evaluate(self.y, True)
+        #: deposition rates at the faces (`ThinFilmPDE.deposition_rates`) at t and t_old
+        self.deposit_rates = self.work[8].copy()
+        self.deposit_rates_old = self.deposit_rates
         self.h = first_step if first_step is not None else self._initial_step()
         self.h_min = 1e-14 * max(1.0, abs(self.t))
         self.n_steps = 0
@@ -98,7 +102,7 @@ class RosenbrockIntegrator:
     # --------------------------------------------------------------- the linear solve
     def _factor(self, h):
         film = self.film
-        _, band, col_r, col_v, u, v, row_d, _ = self.work
+        _, band, col_r, col_v, u, v, row_d, _, _ = self.work
         gh = GAMMA * h
         if not kernels.factor(band, gh, self._lu_film, self._lu_solute):
             raise _SmallPivot
@@ -106,8 +110,10 @@ class RosenbrockIntegrator:
         self._gh = gh
         self._band = band
         self._bu = self._apply_b_inverse(gh * u)
-        self._b_r = self._apply_b_inverse(col_r)
-        self._b_v = self._apply_b_inverse(col_v)
+        # a pinned line (k_cl = inf) has dR/dt = 0 identically: the stages' R and V parts
+        # do not feed back into the cells through R, and V enters only through the speed
+        self._b_r = None if self._pinned else self._apply_b_inverse(col_r)
+        self._b_v = None if self._pinned else self._apply_b_inverse(col_v)
         self._sm_denominator = 1.0 - v @ self._bu
         # 2x2 block of R and V:  [[1 - gh dR'/dR, -gh dR'/dV], [gh, 1]]
         self._rv = (1.0 - gh * ds_dr, -gh * ds_dv, gh)
@@ -129,7 +135,9 @@ class RosenbrockIntegrator:
         d_r = (r_r - b * r_v) / (a - b * c)
         d_v = r_v - c * d_r
         # B^-1 of (r_z + gh (dfz/dR dR + dfz/dV dV)), then Sherman-Morrison for -gh u v^T
-        x = self._apply_b_inverse(r[:nz]) + gh * (d_r * self._b_r + d_v * self._b_v)
+        x = self._apply_b_inverse(r[:nz])
+        if not self._pinned:
+            x += gh * (d_r * self._b_r + d_v * self._b_v)
         x += self._bu * ((self._v @ x) / self._sm_denominator)
         k = np.empty_like(r)
         k[:nz] = x
@@ -165,12 +173,9 @@ class RosenbrockIntegrator:
                 continue
             k2 = self._solve(f1 - 2.0 * k1)
             y_new = self.y + h * (1.5 * k1 + 0.5 * k2)
-            err = 0.5 * h * (k1 + k2)
-            scale = self.atol + self.rtol * np.maximum(np.abs(self.y), np.abs(y_new))
             # RMS over the cells, but R and V each on their own: diluted among the cells the
             # line position would be far less accurate than asked
-            ratio = err[: film.nz + 2] / scale[: film.nz + 2]
-            err_norm = max(math.sqrt(np.mean(ratio[: film.nz] ** 2)), abs(ratio[film.nz]) * LINE_WEIGHT, abs(ratio[film.nz + 1]) * LINE_WEIGHT)
+            err_norm = kernels.error_norm(self.y, y_new, k1, k2, h, self.rtol, self.atol, film.nz, LINE_WEIGHT)
             if not np.isfinite(err_norm):
                 self._reject(0.25)
                 continue
@@ -183,6 +188,7 @@ class RosenbrockIntegrator:
                 self._reject(0.25)
                 continue
             self.t_old, self.y_old, self.f_old = self.t, self.y, self.f
+            self.deposit_rates_old, self.deposit_rates = self.deposit_rates, self.work[8].copy()
             self.t = self.t + h
             self.y, self.f, self.extras = y_new, f_new, extras
             self.n_steps += 1
@@ -192,7 +198,7 @@ class RosenbrockIntegrator:
 
     def _admissible(self, y):
         film = self.film
-        return bool(np.all(y[film.sl_w] > 0.0) and y[film.i_radius] > 0.0 and y[film.i_volume] > 0.0)
+        return bool(y[film.sl_w].min() > 0.0 and y[film.i_radius] > 0.0 and y[film.i_volume] > 0.0)
 
     def _reject(self, factor):
         self.n_rejected += 1
@@ -213,4 +219,21 @@ class RosenbrockIntegrator:
             + h * h10 * self.f_old[components]
             + h01 * self.y[components]
             + h * h11 * self.f[components]
+        )
+
+    def dense_derivative(self, t, components=slice(None)):
+        """Time derivative of the cubic Hermite interpolant at t (equals f at the step ends)."""
+        h = self.t - self.t_old
+        if h <= 0.0:
+            return self.f[components].copy()
+        s = (t - self.t_old) / h
+        d00 = 6.0 * s * (s - 1.0) / h
+        d10 = (1.0 - s) * (1.0 - 3.0 * s)
+        d01 = -d00
+        d11 = s * (3.0 * s - 2.0)
+        return (
+            d00 * self.y_old[components]
+            + d10 * self.f_old[components]
+            + d01 * self.y[components]
+            + d11 * self.f[components]
         )

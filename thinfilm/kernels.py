@@ -38,7 +38,7 @@ def _taper(x):
 def evaluate(
     z, radius, speed, dspeed_dradius, dspeed_dvolume,
     xi, xi_face, dxi, cell_factor, mobility, v0, flux_weight, cutoff, diffusion,
-    want_jac, f, band, col_radius, col_volume, rank_u, rank_v, row_deposit, phi_out,
+    want_jac, f, band, col_radius, col_volume, rank_u, rank_v, row_deposit, phi_out, deposit_out,
 ):  # fmt: skip
     """Fill f (length 2n+2: z part, then dR, dV, dE, dD) and, if want_jac, the Jacobian.
 
@@ -49,7 +49,15 @@ def evaluate(
     Jacobian pieces: ``band[KU + i - j, j] = df_i/dz_j`` for the banded z block without
     the rank-one part of the evaporation rescaling, which is ``rank_u rank_v^T``;
     col_radius, col_volume are df_z/dR, df_z/dV; row_deposit is dD'/dz, and its R and V
-    derivatives are returned as a pair. phi_out receives the face volume fluxes Phi_j.
+    derivatives are returned as a pair. phi_out receives the face volume fluxes Phi_j,
+    deposit_out the rate at which solute is left on the substrate at each face.
+
+    Deposition: solute carried outwards through face j is left on the substrate there in
+    the fraction 1 - T(h_j / cutoff), with h_j the face height and T the taper of the
+    evaporation; through the last face (into the line cell) all of it. Where the film is
+    thinner than the cut-off it no longer evaporates and hardly flows (mobility h^3): it
+    stands for the drying edge of the drop, into which the solute of Eq. 11 is carried
+    and where it stays. The fraction is smooth in h, so the right-hand side stays smooth.
     """
     n = xi.shape[0]
     nz = 2 * n - 1
@@ -98,6 +106,9 @@ def evaluate(
     flux_scale = mobility / (r2 * radius * dxi)
     phi_out[0] = 0.0
     phi_out[n] = 0.0
+    for k in range(n + 1):
+        deposit_out[k] = 0.0
+    dadv_dz = np.zeros(8)
     dphi_dh = np.zeros(4)  # derivatives with respect to h_{j-2}, h_{j-1}, h_j, h_{j+1}
     dpsi_dz = np.zeros(8)  # with respect to z[2j-4 .. 2j+3]
     for j in range(1, n):
@@ -105,11 +116,34 @@ def evaluate(
         grad = kap[j] - kap[j - 1]
         q = flux_scale * hf * hf * hf * grad
         xf = xi_face[j]
-        phi = prefactor * xf * (q - xf * speed * hf)
+        # the grid-motion flux carries the face height, but never more than twice the
+        # donor cell's (the cell it leaves, inner for a receding line): a cell emptied by
+        # a fast line over a thin film then stops draining instead of going negative
+        # (measured: theta_R = 0.08, k_ev = 1e-3 failed at V = 0.17 without it); on a
+        # smooth film the donor is never below half the face height, so nothing changes
+        donor = j - 1 if speed < 0.0 else j
+        h_grid = hf
+        dgrid_donor = 0.0
+        if 2.0 * h[donor] < hf:
+            h_grid = 2.0 * h[donor]
+            dgrid_donor = 2.0
+        phi = prefactor * xf * (q - xf * speed * h_grid)
         phi_out[j] = phi
         up = j - 1 if phi > 0.0 else j
         c_up = conc[up]
         psi = phi * c_up
+        # the fraction of the advected solute left on the substrate at this face
+        left = 0.0
+        dleft_dhf = 0.0
+        if j == n - 1:
+            left = 1.0
+        elif cutoff > 0.0 and phi > 0.0:
+            kept, kept_slope = _taper(hf / cutoff)
+            left = 1.0 - kept
+            dleft_dhf = -kept_slope / cutoff
+        psi_adv = psi
+        deposit = left * psi_adv
+        deposit_out[j] = deposit
         diff_coef = 0.0
         dc = 0.0
         if diffusion > 0.0 and j < n - 1:
@@ -121,9 +155,8 @@ def evaluate(
         f[2 * (j - 1)] -= phi
         f[2 * (j - 1) + 1] -= psi
         if j < n - 1:
-            f[2 * j + 1] += psi
-        else:
-            f[nz + 3] += psi
+            f[2 * j + 1] += psi - deposit
+        f[nz + 3] += deposit
         if not want_jac:
             continue
         # d phi / d h_k, k = j-2 .. j+1:  grad = K_j - K_{j-1}
@@ -135,14 +168,19 @@ def evaluate(
         dgrad[0] -= lower[j - 1]
         dgrad[1] -= diag[j - 1]
         dgrad[2] -= upper[j - 1]
+        a_donor = 1 if donor == j - 1 else 2
         for a in range(4):
             dq = flux_scale * hf * hf * hf * dgrad[a]
             if a == 1 or a == 2:
                 dq += flux_scale * 1.5 * hf * hf * grad
-                dphi_dh[a] = prefactor * xf * (dq - 0.5 * xf * speed)
+                if dgrid_donor == 0.0:
+                    dh_grid = 0.5
+                else:
+                    dh_grid = dgrid_donor if a == a_donor else 0.0
+                dphi_dh[a] = prefactor * xf * (dq - dh_grid * xf * speed)
             else:
                 dphi_dh[a] = prefactor * xf * dq
-        dphi_dspeed = -prefactor * xf * xf * hf
+        dphi_dspeed = -prefactor * xf * xf * h_grid
         # R at fixed h and speed: prefactor ~ R, flux_scale ~ R^-3
         dphi_dradius = (phi - 3.0 * prefactor * xf * q) / radius
         for a in range(4):
@@ -164,6 +202,15 @@ def evaluate(
             b_w = 2 * (up - (j - 2))
             dpsi_dz[b_w] += -phi * c_up / z[2 * up]
             dpsi_dz[b_w + 1] += phi / z[2 * up]
+        # the deposit's derivatives: left * d psi_adv + psi_adv * d left
+        for b in range(8):
+            dadv_dz[b] = left * dpsi_dz[b]
+        ddep_dradius = left * dpsi_dradius
+        ddep_dvolume = left * dpsi_dvolume
+        if dleft_dhf != 0.0:
+            for k in (j - 1, j):
+                dadv_dz[2 * (k - (j - 2))] += psi_adv * dleft_dhf * 0.5 * cell_factor[k] / r2
+                ddep_dradius += psi_adv * dleft_dhf * 0.5 * (-2.0 * h[k] / radius)
         if diff_coef > 0.0:
             # psi_d = -diff_coef hf (c_j - c_{j-1})
             for k, sign in ((j - 1, -1.0), (j, 1.0)):
@@ -189,21 +236,19 @@ def evaluate(
         col_volume[2 * (j - 1)] -= dphi_dvolume
         for b in range(8):
             col = 2 * j - 4 + b
-            if col < 0 or col >= nz or dpsi_dz[b] == 0.0:
+            if col < 0 or col >= nz or (dpsi_dz[b] == 0.0 and dadv_dz[b] == 0.0):
                 continue
             band[KU + 2 * (j - 1) + 1 - col, col] -= dpsi_dz[b]
             if j < n - 1:
-                band[KU + 2 * j + 1 - col, col] += dpsi_dz[b]
-            else:
-                row_deposit[col] += dpsi_dz[b]
+                band[KU + 2 * j + 1 - col, col] += dpsi_dz[b] - dadv_dz[b]
+            row_deposit[col] += dadv_dz[b]
         col_radius[2 * (j - 1) + 1] -= dpsi_dradius
         col_volume[2 * (j - 1) + 1] -= dpsi_dvolume
         if j < n - 1:
-            col_radius[2 * j + 1] += dpsi_dradius
-            col_volume[2 * j + 1] += dpsi_dvolume
-        else:
-            dep_dradius += dpsi_dradius
-            dep_dvolume += dpsi_dvolume
+            col_radius[2 * j + 1] += dpsi_dradius - ddep_dradius
+            col_volume[2 * j + 1] += dpsi_dvolume - ddep_dvolume
+        dep_dradius += ddep_dradius
+        dep_dvolume += ddep_dvolume
 
     # evaporation: e_i = R T_i / S, T_i = weight_i taper(h_i / cutoff), sum e_i = R exactly
     total = 0.0
@@ -326,3 +371,56 @@ def solve(band, gh, lu_film, lu_solute, rhs, out):
         out[2 * i] = w[i]
     for i in range(n - 1):
         out[2 * i + 1] = m[i]
+
+
+@njit(cache=True)
+def lay_faces(substrate, xi_face, weights, amount, radius_old, radius_new):
+    """Share `amount` among the faces by `weights` and spread each share evenly over the
+    radii xi_j R swept in the step, on the equal bins of `substrate` over [0, 1]."""
+    n_bins = substrate.shape[0]
+    total = 0.0
+    for j in range(weights.shape[0]):
+        if weights[j] > 0.0:
+            total += weights[j]
+    for j in range(weights.shape[0]):
+        if total > 0.0:
+            if not weights[j] > 0.0:
+                continue
+            share = amount * weights[j] / total
+            a = xi_face[j] * radius_old
+            b = xi_face[j] * radius_new
+        else:  # nothing flows anywhere: the step's deposit (if any) goes to the line
+            if j > 0:
+                break
+            share = amount
+            a = radius_old
+            b = radius_new
+        lo = min(a, b)
+        hi = max(a, b)
+        if hi - lo < 1e-12:
+            substrate[min(n_bins - 1, int(lo * n_bins))] += share
+            continue
+        first = int(lo * n_bins)
+        last = min(n_bins - 1, int(hi * n_bins))
+        for k in range(first, last + 1):
+            overlap = min((k + 1.0) / n_bins, hi) - max(k / n_bins, lo)
+            if overlap > 0.0:
+                substrate[k] += share * overlap / (hi - lo)
+
+
+@njit(cache=True)
+def error_norm(y, y_new, k1, k2, h, rtol, atol, nz, line_weight):
+    """Scaled error of a ROS2 step (embedded first-order solution y + h k1): RMS over
+    the cells, and R and V (indices nz, nz + 1) each on their own times line_weight."""
+    total = 0.0
+    for i in range(nz):
+        scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
+        e = 0.5 * h * (k1[i] + k2[i]) / scale
+        total += e * e
+    norm = math.sqrt(total / nz)
+    for i in (nz, nz + 1):
+        scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
+        e = abs(0.5 * h * (k1[i] + k2[i]) / scale) * line_weight
+        if not e <= norm:  # also when e or norm is NaN
+            norm = e if not math.isnan(norm) else norm
+    return norm if math.isfinite(norm) else math.inf
