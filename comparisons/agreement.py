@@ -40,16 +40,7 @@ def ring_difference(red: xr.Dataset, film: xr.Dataset | None, rings: int = 4) ->
 
 def film_deposit_profile(film: xr.Dataset, edges: np.ndarray) -> np.ndarray:
     """The thin film's deposit as annulus means on `edges` (same normalisation as reduced)."""
-    if hasattr(thinfilm, "deposit_profile"):
-        return np.asarray(thinfilm.deposit_profile(film, edges))
-    # deposit density on the film's own bins, integrated and re-binned conservatively
-    r = film["r_deposit"].values
-    mu = film["deposit"].values
-    width = np.diff(np.concatenate([[0.0], 0.5 * (r[1:] + r[:-1]), [1.0]]))
-    low = np.concatenate([[0.0], np.cumsum(width)[:-1]])
-    mass = mu * np.pi * ((low + width) ** 2 - low**2)
-    cumulative = np.interp(edges, np.concatenate([[0.0], low + width]), np.concatenate([[0.0], np.cumsum(mass)]))
-    return np.diff(cumulative) / (np.pi * np.diff(edges**2))
+    return thinfilm.deposit_profile(film, edges).values
 
 
 def comparison_table(scenes: list[Scene], n_cells: int = 100, rings: int = 4, progress=None) -> xr.Dataset:

@@ -166,7 +166,9 @@ def section_profile(rep: Report, s: ReportSettings, progress):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
     for ax, name, title in zip(axes, ("max_profile_deviation", "ring_difference"),
                                ("max deviation from the parabola", "largest ring-radius difference")):
-        mesh = ax.pcolormesh(vmap.theta_r / 0.4, vmap.k_ev, np.log10(vmap[name]), shading="nearest", cmap="viridis")
+        values = vmap[name].values
+        shown = np.log10(np.where(values > 0, values, np.nan))  # zero (agreement) and NaN (no run) blank
+        mesh = ax.pcolormesh(vmap.theta_r / 0.4, vmap.k_ev, shown, shading="nearest", cmap="viridis")
         fig.colorbar(mesh, ax=ax, label=f"log10 {title}")
         if np.isfinite(vmap.ring_difference).sum() >= 4 and len(s.map_theta_r) >= 2 and len(s.map_k_ev) >= 2:
             ax.contour(vmap.theta_r / 0.4, vmap.k_ev, vmap.ring_difference, levels=[0.02], colors="C3")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from reduced.dataset import make_dataarray
+from reduced.deposit import check_radii, profile_from_cumulative
 
 
 def cumulative_deposit(ds: xr.Dataset, radii) -> np.ndarray:
@@ -14,9 +14,7 @@ def cumulative_deposit(ds: xr.Dataset, radii) -> np.ndarray:
     The film's deposit is a density held constant on each substrate bin of the dataset
     (variable ``deposit`` on ``bin``), so the mass inside r grows like r^2 within a bin.
     """
-    radii = np.asarray(radii, dtype=float)
-    if radii.size and not (np.isfinite(radii.max()) and radii.min() >= 0):  # NaN fails too
-        raise ValueError("radii must be finite and >= 0 (in units of R0)")
+    radii = check_radii(radii)
     centres = ds["r_deposit"].values
     width = centres[1] - centres[0]
     edges = np.concatenate([centres - 0.5 * width, [centres[-1] + 0.5 * width]])
@@ -37,21 +35,4 @@ def deposit_profile(ds: xr.Dataset, edges) -> xr.DataArray:
     subtraction. The film's own bins (width 1/n_cells) set the resolution: annuli
     narrower than a bin see that bin's mean.
     """
-    edges = np.asarray(edges, dtype=float)
-    if edges.ndim != 1 or edges.size < 2:
-        raise ValueError(f"edges must be a 1-D sequence of at least 2 radii, got shape {edges.shape}")
-    if np.any(np.diff(edges) <= 0):
-        raise ValueError("edges must increase strictly")
-    inside = cumulative_deposit(ds, edges)
-    area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
-    mu = np.diff(inside) / area
-    r = ("r",)
-    return make_dataarray(
-        "deposit_density",
-        (r, mu, {"units": "1/R0^2", "long_name": "deposit density, initial solute mass per area (annulus mean)"}),
-        {
-            "radius": (r, 0.5 * (edges[1:] + edges[:-1]), {"units": "R0", "long_name": "annulus mid radius"}),
-            "r_edge_low": (r, edges[:-1], {"units": "R0", "long_name": "annulus inner radius"}),
-            "r_edge_high": (r, edges[1:], {"units": "R0", "long_name": "annulus outer radius"}),
-        },
-    )
+    return profile_from_cumulative(lambda radii: cumulative_deposit(ds, radii), edges)
