@@ -94,3 +94,15 @@ def test_report_builds_in_quick_mode(tmp_path):
     assert numbers["seconds"] < 180
     alpha_star, alpha_sim = numbers["alpha_threshold"]
     assert 1.0 <= alpha_sim / alpha_star <= 2.0
+
+
+def test_models_agree_where_the_validity_map_says_reduced_holds():
+    from comparisons import agreement
+
+    # slow evaporation (k_ev <= 1e-3): the film stays within ~4 % of the parabola and the
+    # rings land within 2 % of the reduced model's; at k_ev = 1e-2 ring two moves by ~20 %
+    table = agreement.comparison_table([Scene(k_ev=1e-3, theta_r=0.24), Scene(k_ev=1e-2, theta_r=0.2)], n_cells=100)
+    holds, fails = np.abs(table.relative_difference.values[0, :4]), np.abs(table.relative_difference.values[1, 1])
+    assert np.all(holds < 0.02)
+    assert table.max_profile_deviation.values[0] < 0.06
+    assert fails > 0.05 and table.max_profile_deviation.values[1] > table.max_profile_deviation.values[0]
