@@ -75,6 +75,17 @@ def _table(header, rows) -> str:
     return f"<table><tr>{head}</tr>{body}</table>"
 
 
+def cell_edges(centres, log: bool = False) -> np.ndarray:
+    """Edges of the cells around grid points (midpoints; geometric midpoints if `log`)."""
+    x = np.log(np.asarray(centres, dtype=float)) if log else np.asarray(centres, dtype=float)
+    if x.size == 1:
+        edges = np.array([x[0] - 0.5, x[0] + 0.5])
+    else:
+        mid = 0.5 * (x[1:] + x[:-1])
+        edges = np.concatenate([[2 * x[0] - mid[0]], mid, [2 * x[-1] - mid[-1]]])
+    return np.exp(edges) if log else edges
+
+
 def _fmt(x, spec=".3g"):
     if isinstance(x, (float, np.floating)) and not math.isfinite(x):
         return "-" if math.isnan(x) else "inf"
@@ -168,7 +179,7 @@ def section_profile(rep: Report, s: ReportSettings, progress):
                                ("max deviation from the parabola", "largest ring-radius difference")):
         values = vmap[name].values
         shown = np.log10(np.where(values > 0, values, np.nan))  # zero (agreement) and NaN (no run) blank
-        mesh = ax.pcolormesh(vmap.theta_r / 0.4, vmap.k_ev, shown, shading="nearest", cmap="viridis")
+        mesh = ax.pcolormesh(cell_edges(vmap.theta_r / 0.4), cell_edges(vmap.k_ev, log=True), shown, cmap="viridis")
         fig.colorbar(mesh, ax=ax, label=f"log10 {title}")
         if np.isfinite(vmap.ring_difference).sum() >= 4 and len(s.map_theta_r) >= 2 and len(s.map_k_ev) >= 2:
             ax.contour(vmap.theta_r / 0.4, vmap.k_ev, vmap.ring_difference, levels=[0.02], colors="C3")
@@ -232,8 +243,9 @@ def section_failures(rep: Report, s: ReportSettings, progress):
         ax.pcolormesh(np.arange(fmap.sizes["k_ev"] + 1), np.arange(fmap.sizes["method"] + 1), data, cmap=cmap, vmin=-0.5, vmax=3.5)
         ax.set_xticks(np.arange(fmap.sizes["k_ev"]) + 0.5, [f"{k:.0e}" for k in fmap.k_ev.values], rotation=45, fontsize=7)
         ax.set_yticks(np.arange(fmap.sizes["method"]) + 0.5, fmap.method.values, fontsize=7)
-        ax.set(xlabel=r"$k_{ev}$", title=rf"$\theta_R$={theta_r}: blue ok, orange wrong, red failed, grey stalled")
-    rep.figure(fig, "failure_map.png", f"Outcome of each reduced-model integrator at rtol=1e-8, pinned stick (alpha = inf), "
+        ax.set(xlabel=r"$k_{ev}$", title=rf"$\theta_R$={theta_r}")
+    rep.figure(fig, "failure_map.png", f"Outcome of each reduced-model integrator (blue ok, orange wrong, red failed, grey "
+               f"stalled) at rtol=1e-8, pinned stick (alpha = inf), "
                f"timeout {s.failure_timeout:g} s; wrong = count of distinct rings or a radius (R > 0.01 R0) off by more than 1e-3.")
     rep.numbers["failure_map"] = fmap
     stab = thinfilm_methods.explicit_stability(n_cells=s.explicit_cells)
