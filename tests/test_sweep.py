@@ -1,0 +1,311 @@
+"""Tests of `reduced.sweep`: results per point, bad input, failures, resume, dask."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import reduced
+from reduced import sweep as sweep_module
+from reduced.store import StoreMismatchError, journal_path
+from reduced.sweep import RAISED, sweep
+
+RATIOS = np.linspace(0.0, 1.0, 6)
+K_EV = np.geomspace(1e-5, 1e-1, 5)
+LOG_ENV = "MULTIRING_TEST_SWEEP_LOG"
+
+
+# Runners are module-level so that worker processes can unpickle them. They log each point
+# they run to the file named by $MULTIRING_TEST_SWEEP_LOG (inherited by forked workers).
+def _log(scene):
+    path = os.environ.get(LOG_ENV)
+    if path:
+        with open(path, "a") as f:
+            f.write(f"{scene.theta_r!r} {scene.k_ev!r}\n")
+
+
+def counting_runner(scene, numerics):
+    _log(scene)
+    return reduced.run_summary(scene, numerics)
+
+
+def raising_runner(scene, numerics):
+    """Raises where theta_r / theta_e = 0.4, i.e. on a whole row of the grid."""
+    if abs(scene.theta_r / scene.theta_e - 0.4) < 1e-12:
+        raise ArithmeticError(f"refusing theta_r={scene.theta_r!r}")
+    return reduced.run_summary(scene, numerics)
+
+
+class Interrupt:
+    after = 10
+
+
+def interrupting_runner(scene, numerics):
+    """Acts like Ctrl-C on its `Interrupt.after`-th call."""
+    Interrupt.after -= 1
+    if Interrupt.after < 0:
+        raise KeyboardInterrupt
+    return counting_runner(scene, numerics)
+
+
+def slow_runner(scene, numerics):
+    time.sleep(0.003)
+    return counting_runner(scene, numerics)
+
+
+def logged_points(path) -> list[tuple[float, float]]:
+    if not Path(path).exists():
+        return []
+    return [tuple(float(x) for x in line.split()) for line in Path(path).read_text().splitlines()]
+
+
+def grid_points(ds) -> set[tuple[float, float]]:
+    theta_r = ds["theta_r"].values
+    return {(float(tr), float(k)) for tr in theta_r for k in ds["k_ev"].values}
+
+
+def assert_bitwise_equal(a: xr.Dataset, b: xr.Dataset):
+    assert a.identical(b)
+    for name in a.variables:
+        assert a[name].dtype == b[name].dtype, name
+        if a[name].dtype.kind in "fiu":
+            assert a[name].values.tobytes() == b[name].values.tobytes(), name
+
+
+@pytest.fixture
+def run_log(tmp_path, monkeypatch):
+    path = tmp_path / "runs.log"
+    monkeypatch.setenv(LOG_ENV, str(path))
+    return path
+
+
+@pytest.fixture(scope="module")
+def reference():
+    """The test grid run in this process, point by point."""
+    return sweep(reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, workers=1, progress=False)
+
+
+# -- results --------------------------------------------------------------------------------
+def test_points_equal_single_runs(reference):
+    """Every point holds exactly what run_summary and the theory give for its scene."""
+    ds = reference
+    assert ds["ring_count"].dims == ("theta_r_ratio", "k_ev")
+    for i, ratio in enumerate(RATIOS):
+        for j, k_ev in enumerate(K_EV):
+            scene = reduced.Scene(theta_r=ratio * 0.4, k_ev=k_ev)
+            point = ds.isel(theta_r_ratio=i, k_ev=j)
+            run = reduced.run_summary(scene)
+            assert point["outcome"] == run["outcome"]
+            assert point["ring_count"] == run["ring_count"]
+            assert str(point["outcome_message"].values) == run["outcome_message"]
+            np.testing.assert_array_equal(point["drying_time"], run["drying_time"])
+            np.testing.assert_array_equal(point["innermost_ring_radius"], run["innermost_ring_radius"])
+            n = min(run["ring_count"], ds.sizes["ring"])
+            np.testing.assert_array_equal(point["radius_pin"][:n], run["radius_pin"][:n])
+            np.testing.assert_array_equal(point["solute_fraction"][:n], run["solute_fraction"][:n])
+            assert np.isnan(point["radius_pin"][n:]).all()
+            assert point["multiring_theory"] == reduced.theory.multiring_possible(scene)
+            np.testing.assert_array_equal(
+                point["innermost_ring_radius_theory"], reduced.theory.innermost_ring_radius(scene)
+            )
+            assert point["critical_k_ev"] == reduced.theory.critical_k_ev(scene)
+    np.testing.assert_array_equal(ds["theta_r"], RATIOS * 0.4)
+    assert ds.attrs["scene_C"] == reduced.DEFAULT_C
+    assert "assumed" in ds.attrs["C_source"]
+    assert ds.attrs["multiring_version"] == reduced.__version__
+    assert ds.attrs["numerics_rtol"] == reduced.Numerics().rtol
+    # the axes are indexed: a point can be selected by value
+    assert int(ds["ring_count"].sel(theta_r_ratio=0.4, k_ev=1e-3)) == ds["ring_count"].values[2, 2]
+
+
+def test_parallel_equals_serial(reference):
+    ds = sweep(reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, workers=2, batch_size=4, progress=False)
+    assert_bitwise_equal(ds, reference)
+
+
+def test_max_rings_truncates_the_ring_table_only():
+    ds = sweep(reduced.Scene(), theta_r_ratio=[0.9], k_ev=[1e-5], max_rings=5, workers=1)
+    full = reduced.run_summary(reduced.Scene(theta_r=0.9 * 0.4, k_ev=1e-5))
+    assert ds.sizes["ring"] == 5
+    assert ds["ring_count"].item() == full["ring_count"] > 5
+    np.testing.assert_array_equal(ds["radius_pin"].values.ravel(), full["radius_pin"][:5])
+
+
+def test_progress_bar_shows_rate_and_time_left(capsys):
+    sweep(reduced.Scene(), k_ev=K_EV, workers=1, progress=True, batch_size=1)
+    err = capsys.readouterr().err
+    assert "run/s" in err and "5/5" in err and "<" in err  # "[elapsed<remaining, rate]"
+    sweep(reduced.Scene(), k_ev=K_EV, workers=1, progress=False)
+    assert capsys.readouterr().err == ""
+
+
+# -- bad input: rejected before any run ---------------------------------------------------------
+@pytest.mark.parametrize(
+    "axes, words",
+    [
+        ({"theta_x": [0.1]}, "unknown sweep axis 'theta_x'"),
+        ({"k_ev": []}, "axis 'k_ev' is empty"),
+        ({"k_ev": 1e-3}, "one-dimensional sequence"),
+        ({"k_ev": [1e-3, -1e-3]}, "k_ev=-0.001 is outside"),
+        ({"theta_r_ratio": [0.5, 1.5]}, "outside the allowed range [0, 1]"),
+        ({"theta_e": [0.3, 0.5]}, "theta_0=0.4 is outside"),  # theta_0 > theta_e at 0.3
+        ({"theta_r": [0.1], "theta_r_ratio": [0.5]}, "give one of them"),
+        ({"k_ev": [1e-3, 1e-3]}, "repeats values"),
+        ({"alpha": [1.0, float("inf")], "friction": ["two-state", "constant"]}, "alpha=inf"),
+        ({}, "at least one axis"),
+    ],
+)
+def test_bad_axes_fail_before_any_run(axes, words, run_log, tmp_path):
+    store = tmp_path / "bad.nc"
+    with pytest.raises(ValueError) as info:
+        sweep(reduced.Scene(), store=store, runner=counting_runner, **axes)
+    assert words in str(info.value)
+    assert logged_points(run_log) == []
+    assert not store.exists() and not journal_path(store).exists()
+
+
+def test_bad_options_fail_before_any_run(run_log):
+    for options in ({"workers": 0}, {"max_rings": -1}, {"batch_size": 0}, {"scheduler": 8786}):
+        with pytest.raises(ValueError):
+            sweep(reduced.Scene(), k_ev=K_EV, runner=counting_runner, **options)
+    assert logged_points(run_log) == []
+
+
+# -- failing points ----------------------------------------------------------------------------
+def test_a_raising_run_is_recorded_and_the_sweep_goes_on(reference):
+    ds = sweep(
+        reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, workers=2, batch_size=3, runner=raising_runner
+    )
+    bad = ds.sel(theta_r_ratio=0.4)
+    assert (bad["outcome"] == RAISED).all()
+    assert all(str(m).startswith("ArithmeticError: refusing theta_r=") for m in bad["outcome_message"].values)
+    assert (bad["ring_count"] == -1).all() and bad["drying_time"].isnull().all()
+    # the Eq. 17 columns do not depend on the run
+    xr.testing.assert_equal(bad["critical_k_ev"], reference["critical_k_ev"].sel(theta_r_ratio=0.4))
+    good = RATIOS[np.abs(RATIOS - 0.4) > 1e-12]
+    for name in ("ring_count", "drying_time", "radius_pin", "outcome_message"):
+        xr.testing.assert_equal(ds[name].sel(theta_r_ratio=good), reference[name].sel(theta_r_ratio=good))
+
+
+# -- the store: resume and reuse -----------------------------------------------------------------
+def test_resume_after_interrupt_runs_only_the_missing_points(tmp_path, run_log, monkeypatch):
+    monkeypatch.setattr(sweep_module, "SAVE_INTERVAL", 0.0)  # save every batch
+    store = tmp_path / "map.nc"
+    axes = dict(theta_r_ratio=RATIOS, k_ev=K_EV)
+    Interrupt.after = 17
+    with pytest.raises(KeyboardInterrupt):
+        sweep(reduced.Scene(), store=store, workers=1, batch_size=4, runner=interrupting_runner, **axes)
+    assert not store.exists()
+    parts = sorted(journal_path(store).glob("part-*.nc"))
+    saved = set()
+    for part in parts:
+        with xr.open_dataset(part) as p:
+            saved |= set(p["point"].values.tolist())
+    assert len(saved) == 16  # four whole batches; the fifth was cut short
+    first_run = logged_points(run_log)
+    assert len(first_run) == 17  # the 18th call was the interrupt
+    run_log.unlink()
+
+    Interrupt.after = 10**9
+    ds = sweep(reduced.Scene(), store=store, workers=2, batch_size=4, runner=interrupting_runner, **axes)
+    second_run = logged_points(run_log)
+    shape = (RATIOS.size, K_EV.size)
+    saved_points = {
+        (float(RATIOS[i] * 0.4), float(K_EV[j])) for i, j in (np.unravel_index(p, shape) for p in saved)
+    }
+    assert len(second_run) == len(set(second_run)) == RATIOS.size * K_EV.size - len(saved)
+    assert saved_points.isdisjoint(second_run)
+    assert saved_points | set(second_run) == grid_points(ds)
+    assert store.exists() and not journal_path(store).exists()
+
+    uninterrupted = sweep(reduced.Scene(), workers=1, runner=interrupting_runner, **axes)
+    assert_bitwise_equal(ds, uninterrupted)
+    # a finished store is read, not run again
+    run_log.unlink()
+    again = sweep(reduced.Scene(), store=store, runner=interrupting_runner, **axes)
+    assert logged_points(run_log) == []
+    assert_bitwise_equal(again, uninterrupted)
+
+
+def test_resume_after_the_process_is_killed(tmp_path, run_log):
+    """SIGKILL of a parallel sweep (parent and workers) in the middle; then resume."""
+    store = tmp_path / "killed.nc"
+    script = textwrap.dedent(
+        f"""
+        import numpy as np, reduced, sys
+        sys.path.insert(0, {str(Path(__file__).parent)!r})
+        from test_sweep import slow_runner
+        from reduced import sweep as m
+        m.SAVE_INTERVAL = 0.2
+        m.sweep(reduced.Scene(), store={str(store)!r}, workers=2, batch_size=8, runner=slow_runner,
+                theta_r_ratio=np.linspace(0, 1, 20), k_ev=np.geomspace(1e-5, 1e-1, 20))
+        """
+    )
+    root = Path(__file__).parents[1]
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script], cwd=root, start_new_session=True,
+        env={**os.environ, "PYTHONPATH": str(root)},
+    )
+    deadline = time.monotonic() + 60
+    while len(list(journal_path(store).glob("part-*.nc"))) < 2:
+        assert proc.poll() is None, "the sweep ended before it could be killed"
+        assert time.monotonic() < deadline
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not store.exists()
+    saved = set()
+    for part in journal_path(store).glob("part-*.nc"):
+        with xr.open_dataset(part) as p:
+            saved |= set(p["point"].values.tolist())
+    assert 0 < len(saved) < 400
+    run_log.unlink()
+
+    axes = dict(theta_r_ratio=np.linspace(0, 1, 20), k_ev=np.geomspace(1e-5, 1e-1, 20))
+    ds = sweep(reduced.Scene(), store=store, workers=2, runner=slow_runner, **axes)
+    second_run = logged_points(run_log)
+    assert len(second_run) == len(set(second_run)) == 400 - len(saved)
+    theta_r, k_ev = ds["theta_r"].values, ds["k_ev"].values
+    saved_points = {(float(theta_r[i]), float(k_ev[j])) for i, j in (divmod(p, 20) for p in saved)}
+    assert saved_points.isdisjoint(second_run)
+    assert_bitwise_equal(ds, sweep(reduced.Scene(), workers=1, runner=slow_runner, **axes))
+
+
+def test_a_store_of_another_sweep_is_refused(tmp_path):
+    store = tmp_path / "map.nc"
+    sweep(reduced.Scene(), store=store, k_ev=K_EV, workers=1)
+    with pytest.raises(StoreMismatchError, match="other values of axis 'k_ev'"):
+        sweep(reduced.Scene(), store=store, k_ev=K_EV[:3], workers=1)
+    with pytest.raises(StoreMismatchError, match="scene_alpha"):
+        sweep(reduced.Scene(alpha=10.0), store=store, k_ev=K_EV, workers=1)
+
+
+# -- dask ---------------------------------------------------------------------------------------
+def test_dask_cluster_gives_bitwise_the_local_result(reference):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        with distributed.Client(cluster) as client:
+            by_client = sweep(reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, scheduler=client, batch_size=4)
+        by_address = sweep(reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, scheduler=cluster.scheduler_address)
+    assert_bitwise_equal(by_client, reference)
+    assert_bitwise_equal(by_address, reference)
+
+
+def test_unreachable_scheduler_fails_within_the_timeout(run_log):
+    pytest.importorskip("distributed")
+    start = time.monotonic()
+    with pytest.raises(ConnectionError, match=r"no dask scheduler answered at 'tcp://127.0.0.1:9' within 2 s"):
+        sweep(reduced.Scene(), k_ev=K_EV, scheduler="tcp://127.0.0.1:9", timeout=2.0, runner=counting_runner)
+    assert time.monotonic() - start < 2.0 + 5.0
+    assert logged_points(run_log) == []
