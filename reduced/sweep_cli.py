@@ -1,0 +1,270 @@
+"""Command-line subcommands ``sweep`` and ``phase-diagram`` (added to the main parser).
+
+    multiring sweep --axis theta_r_ratio=0:1:200 --axis k_ev=log:1e-5:1e-1:200 --store map.nc
+    multiring phase-diagram --store map.nc --output map.png
+
+`register` adds both to an argparse subparsers object; each sets ``func(args) -> int``.
+Bad input raises ValueError (the main command prints it on one line and exits with 2).
+``python -m reduced.sweep_cli`` runs them on their own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .scene import FRICTION_RULES, Scene
+
+AXIS_HELP = """\
+An axis: NAME=SPEC, repeated for each axis (the grid is their outer product, in the
+order given). NAME is a scene field (theta_0, theta_e, theta_r, k_ev, C, alpha,
+friction) or theta_r_ratio (theta_r = ratio * theta_e) or theta_0_ratio. SPEC is
+START:STOP:NUM (NUM values, evenly spaced, both ends included), log:START:STOP:NUM
+(geometrically spaced) or a comma-separated list of values.
+Example: --axis theta_r_ratio=0:1:200 --axis k_ev=log:1e-5:1e-1:200"""
+
+#: help text (with units) of the base-scene options
+FIELD_HELP = {
+    "theta_0": "initial contact angle (rad), 0 < theta_0 <= theta_e",
+    "theta_e": "equilibrium contact angle (rad), 0 < theta_e < 1",
+    "theta_r": "receding contact angle (rad), 0 <= theta_r <= theta_e",
+    "k_ev": "evaporation rate tau_re / tau_ev (dimensionless), > 0",
+    "C": "friction logarithm ln(R / 2 epsilon) - 1 (dimensionless), > 0; "
+    "the paper gives no value, 10 is an assumption",
+    "alpha": "stick-state contact-line friction (dimensionless), >= 0, 'inf' for a pinned line",
+    "friction": "contact-line friction rule",
+}
+
+
+def parse_axis(text: str) -> tuple[str, np.ndarray | list]:
+    """``NAME=SPEC`` as a name and its values (see `AXIS_HELP`)."""
+    name, sep, spec = text.partition("=")
+    name = name.strip()
+    if not sep or not name or not spec.strip():
+        raise ValueError(f"--axis {text!r} must read NAME=SPEC, e.g. k_ev=log:1e-5:1e-1:200")
+    parts = spec.split(":")
+    if name == "friction":
+        return name, [v.strip() for v in spec.split(",")]
+    try:
+        if parts[0] == "log" and len(parts) == 4:
+            start, stop, num = float(parts[1]), float(parts[2]), _count(parts[3], text)
+            if not (start > 0 and stop > 0):
+                raise ValueError(f"--axis {text!r}: a log axis needs START and STOP > 0")
+            return name, np.geomspace(start, stop, num)
+        if len(parts) == 3:
+            return name, np.linspace(float(parts[0]), float(parts[1]), _count(parts[2], text))
+        if len(parts) == 1:
+            return name, np.array([float(v) for v in spec.split(",")])
+    except ValueError as exc:
+        if str(exc).startswith("--axis"):
+            raise
+        raise ValueError(f"--axis {text!r}: {exc}") from None
+    raise ValueError(f"--axis {text!r}: SPEC must be START:STOP:NUM, log:START:STOP:NUM or v1,v2,...")
+
+
+def _count(text: str, whole: str) -> int:
+    try:
+        num = int(text)
+    except ValueError:
+        raise ValueError(f"--axis {whole!r}: NUM={text!r} must be a whole number") from None
+    if num < 1:
+        raise ValueError(f"--axis {whole!r}: NUM={num} must be at least 1")
+    return num
+
+
+def _add_scene_options(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("base scene (fields not swept; defaults as reduced.Scene)")
+    for field in dataclasses.fields(Scene):
+        flag = "--" + field.name.replace("_", "-")
+        if field.name == "friction":
+            group.add_argument(flag, choices=FRICTION_RULES, default=field.default, help=FIELD_HELP[field.name])
+        else:
+            group.add_argument(
+                flag, type=float, default=field.default, metavar="X",
+                help=f"{FIELD_HELP[field.name]} (default {field.default:g})",
+            )
+
+
+def _add_run_options(parser: argparse.ArgumentParser, store_required: bool) -> None:
+    parser.add_argument(
+        "--axis", action="append", default=[], metavar="NAME=SPEC",
+        help="an axis, repeated for each (see above; e.g. k_ev=log:1e-5:1e-1:200)",
+    )
+    _add_scene_options(parser)
+    run = parser.add_argument_group("running")
+    run.add_argument(
+        "--store", type=Path, required=store_required, metavar="PATH",
+        help="netCDF file the results stream to; run the same command again to resume an"
+        " interrupted sweep (saved points are not run again)",
+    )
+    run.add_argument("--workers", type=int, default=None, metavar="N", help="local processes (default: all cores)")
+    run.add_argument(
+        "--scheduler", default=None, metavar="ADDRESS",
+        help="run on a dask.distributed cluster at this scheduler address, e.g. tcp://host:8786",
+    )
+    run.add_argument(
+        "--timeout", type=float, default=10.0, metavar="S",
+        help="seconds to wait for the scheduler to answer (default 10)",
+    )
+    run.add_argument(
+        "--max-rings", default="128", metavar="N",
+        help="keep the N outermost rings per point in the ring table, 'none' for all (default 128);"
+        " ring_count is always complete",
+    )
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _scene(args) -> Scene:
+    return Scene(**{f.name: getattr(args, f.name) for f in dataclasses.fields(Scene)})
+
+
+def _max_rings(text: str):
+    if text.strip().lower() == "none":
+        return None
+    try:
+        return int(text)
+    except ValueError:
+        raise ValueError(f"--max-rings {text!r} must be a whole number or 'none'") from None
+
+
+def _run(args):
+    from .sweep import sweep
+
+    if not args.axis:
+        raise ValueError("give at least one --axis NAME=SPEC, e.g. --axis k_ev=log:1e-5:1e-1:50")
+    axes = dict(parse_axis(a) for a in args.axis)
+    if len(axes) != len(args.axis):
+        raise ValueError("an axis is given twice: " + ", ".join(args.axis))
+    return sweep(
+        _scene(args),
+        store=args.store,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        timeout=args.timeout,
+        max_rings=_max_rings(args.max_rings),
+        progress=False if args.no_progress else None,
+        **axes,
+    )
+
+
+def _guarded(run):
+    """Run a sweep; report an unreachable scheduler or an interruption in one line."""
+    try:
+        return run(), 0
+    except ConnectionError as exc:
+        print(f"multiring: {exc}", file=sys.stderr)
+        return None, 1
+    except KeyboardInterrupt:
+        print("multiring: interrupted; finished points are saved, run the same command to resume", file=sys.stderr)
+        return None, 130
+
+
+def sweep_command(args) -> int:
+    """``multiring sweep``: run a sweep into a store."""
+    ds, code = _guarded(lambda: _run(args))
+    if ds is None:
+        return code
+    failed = int(((ds["outcome"] >= 2) | (ds["outcome"] < 0)).sum())
+    print(f"{ds['outcome'].size} points in {args.store} ({failed} failed runs)")
+    return 0
+
+
+def phase_diagram_command(args) -> int:
+    """``multiring phase-diagram``: draw a store's ring count with the Eq. 17 boundary."""
+    import xarray as xr
+
+    from .store import ENGINE, journal_path
+
+    if args.axis:
+        ds, code = _guarded(lambda: _run(args))
+        if ds is None:
+            return code
+    else:
+        if args.store is None:
+            raise ValueError("give --store PATH of a finished sweep, or --axis to run one")
+        if not args.store.exists():
+            if journal_path(args.store).exists():
+                raise ValueError(
+                    f"the sweep in {str(args.store)!r} is not finished; run `multiring sweep` with"
+                    " the same axes to finish it"
+                )
+            raise ValueError(f"--store {str(args.store)!r} does not exist")
+        with xr.open_dataset(args.store, engine=ENGINE) as opened:
+            ds = opened.load()
+    at = {}
+    for text in args.at:
+        name, sep, value = text.partition("=")
+        if not sep:
+            raise ValueError(f"--at {text!r} must read NAME=VALUE")
+        at[name.strip()] = value.strip() if name.strip() == "friction" else _float(value, text)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from .phase import plot_phase_diagram
+
+    ax = plot_phase_diagram(ds, x=args.x, y=args.y, **at)
+    ax.figure.savefig(args.output, dpi=args.dpi)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def _float(value: str, text: str) -> float:
+    try:
+        return float(value)
+    except ValueError:
+        raise ValueError(f"--at {text!r}: {value!r} is not a number") from None
+
+
+def register(subparsers) -> None:
+    """Add the ``sweep`` and ``phase-diagram`` subcommands to an argparse subparsers object."""
+    fmt = argparse.RawDescriptionHelpFormatter
+    p = subparsers.add_parser(
+        "sweep",
+        help="run the reduced model over a grid of scenes into a netCDF store",
+        description="Run the reduced model at every point of a grid of scenes, in parallel,"
+        " streaming results to a netCDF store; an interrupted sweep resumes when run again.\n\n"
+        + AXIS_HELP,
+        formatter_class=fmt,
+    )
+    _add_run_options(p, store_required=True)
+    p.set_defaults(func=sweep_command)
+
+    p = subparsers.add_parser(
+        "phase-diagram",
+        help="draw ring count over two sweep axes with the Eq. 17 boundary",
+        description="Draw the ring count of a sweep (read from --store, or run with --axis)"
+        " over two of its axes as a PNG, with the Eq. 17 multi-ring boundary over it.\n\n"
+        + AXIS_HELP,
+        formatter_class=fmt,
+    )
+    _add_run_options(p, store_required=False)
+    plot = p.add_argument_group("drawing")
+    plot.add_argument("--output", type=Path, required=True, metavar="PNG", help="image file to write")
+    plot.add_argument("--x", default=None, metavar="AXIS", help="horizontal axis (default: the second axis)")
+    plot.add_argument("--y", default=None, metavar="AXIS", help="vertical axis (default: the first axis)")
+    plot.add_argument(
+        "--at", action="append", default=[], metavar="NAME=VALUE",
+        help="value of another axis to cut at (nearest grid value; default its first)",
+    )
+    plot.add_argument("--dpi", type=float, default=150.0, help="resolution (default 150)")
+    p.set_defaults(func=phase_diagram_command)
+
+
+def main(argv=None) -> int:
+    """Run one of the subcommands on its own (``python -m reduced.sweep_cli``)."""
+    parser = argparse.ArgumentParser(prog="multiring")
+    register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as exc:
+        print(f"multiring {args.command}: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
