@@ -3,14 +3,23 @@
 Eq. 17 predicts a second ring when d theta/dt >= 0 at the first depinning, taken at
 R = R0: k_ev <= `theory.critical_k_ev`. Its assumption is that the line does not move
 during the first stick phase. With a finite stick friction alpha it creeps inwards, at a
-speed 1/(1 + alpha) of a free line's, for as long as the stick phase lasts, which grows
-as k_ev falls; when it depins at R_d < R0 the condition for re-pinning becomes
-R_d >= g(theta_R) (Eq. 19) instead of R0 >= g(theta_R). For theta_R << theta_e the first
-stick phase is long (theta falls all the way from theta_e) and g(theta_R) is close to R0
-near the boundary, so the creep decides: at alpha = 100 and the default scene, points with
-theta_R / theta_e < 0.07 inside Eq. 17's multi-ring region dry with a single ring.
-`boundary_disagreement` finds such points and checks this explanation with a full run;
-with alpha = inf (no creep) the simulated boundary and Eq. 17 coincide.
+speed 1/(1 + alpha) of a free line's, for as long as the stick phase lasts; when it
+depins at R_d < R0 the condition for pinning again becomes R_d >= g(theta_R) (Eq. 19)
+instead of R0 >= g(theta_R), so the simulated boundary lies below Eq. 17's, by a relative
+amount proportional to 1/alpha. `simulated_critical_k_ev` finds it by bisection; for the
+default scene (theta_e = theta_0 = 0.4, C = 10) the ratio to Eq. 17 is
+
+    theta_R/theta_e     0.02   0.05   0.1     0.3     0.5     0.9
+    alpha = 100         -      0.89   0.973   0.995   0.998   0.9997
+    alpha = 1000        0.94   0.991  0.997   0.9995  0.9998  1.0000
+    alpha = inf         1      1      1       1       1       1
+
+("-": no second ring at any k_ev down to 1e-4 of Eq. 17's value). For theta_R << theta_e
+the first stick phase is long (theta falls all the way from theta_e) and the creep wins.
+A 200 x 200 map (log-spaced k_ev, 4.6 % a step) therefore agrees with Eq. 17 within the
+grid spacing for theta_R/theta_e >~ 0.06 at alpha = 100, and everywhere at alpha = inf.
+`boundary_disagreement` lists the points beyond the grid spacing and checks the creep
+explanation with a full run of each; the phase diagram circles them.
 """
 
 from __future__ import annotations
@@ -112,6 +121,33 @@ def boundary_disagreement(ds: xr.Dataset, explain: bool = True) -> xr.Dataset:
         out["g_at_theta_r"] = ("point", g_r, {"units": "R0", "long_name": "g(theta_R) of Eq. 19"})
         out["explained_by_creep"] = ("point", (radius >= g_r) == (out["ring_count"].values >= 2))
     return out
+
+
+def simulated_critical_k_ev(scene: Scene, rtol: float = 1e-6, span: float = 1e-4, numerics=None) -> float:
+    """The largest k_ev at which the simulation forms a second ring, by bisection in log k_ev.
+
+    The simulated counterpart of `theory.critical_k_ev` (Eq. 17) for the scene's other
+    fields, searched in [span * Eq. 17 value, 10 * Eq. 17 value], assuming one crossing
+    from multi-ring to single ring in that interval. NaN if no point of the interval forms
+    two rings (Eq. 17's value is 0, or creep removes the second ring there).
+    """
+    predicted = theory.critical_k_ev(scene)
+    if predicted <= 0.0:
+        return float("nan")
+    from .simulate import run_summary
+
+    def multiring(log_k):
+        return run_summary(scene.replace(k_ev=float(np.exp(log_k))), numerics)["ring_count"] >= 2
+
+    low, high = np.log(predicted * span), np.log(predicted * 10.0)
+    if not multiring(low):
+        return float("nan")
+    if multiring(high):
+        return float(np.exp(high))
+    while high - low > rtol:
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if multiring(mid) else (low, mid)
+    return float(np.exp(low))
 
 
 def _log_spaced(values: np.ndarray) -> bool:

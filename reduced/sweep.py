@@ -19,15 +19,13 @@ A derived axis replaces its field: ``theta_r`` and ``theta_r_ratio`` cannot both
 
 Where Eq. 17 holds and where it does not
 ----------------------------------------
-Eq. 17 (`theory.critical_k_ev`) asks whether d theta/dt >= 0 when the line first depins,
-assuming the line left the stick phase at R = R0 with theta = theta_R. With a finite stick
-friction alpha the "stuck" line creeps inwards: by Eq. 16 its angle turns round where
-1 + 4 alpha < R / g(theta), which for small k_ev happens before theta reaches theta_R, so
-the line depins by the second switching condition (d theta/dt = 0) inside R0 rather than at
-theta_R. The simulated boundary then leaves Eq. 17 where the creep matters: small k_ev
-and theta_R near theta_e or near 0, where g(theta_R) is large against R0 / (1 + 4 alpha).
-The variable ``alpha_pinning_threshold`` marks these points (alpha below it), and the phase
-diagram hatches them; ``alpha=inf`` removes the creep.
+Eq. 17 assumes the line depins where it was deposited (R = R0), exact for alpha = inf:
+then the simulated multi-ring region of the 200 x 200 map (theta_R/theta_e in [0, 1],
+k_ev in [1e-5, 1e-1]) and Eq. 17 agree at every point. With the default alpha = 100 the
+stuck line creeps inwards before it depins and some points next to the Eq. 17 boundary
+dry with a single ring (never the reverse): 218 of 40 000, of which 118 lie beyond one
+grid spacing, all at theta_R/theta_e <= 0.035 and k_ev <= 1.3e-4, where the creep is
+largest. See `reduced.phase` for the mechanism and the measured shift of the boundary.
 """
 
 from __future__ import annotations
@@ -47,7 +45,7 @@ import xarray as xr
 from . import _core, theory
 from .dataset import netcdf_safe
 from .numerics import Numerics
-from .scene import DEFAULT_C, Scene
+from .scene import DEFAULT_C, Scene, check_range
 from .simulate import run_summary
 from .store import SweepStore, journal_path
 
@@ -183,6 +181,10 @@ def make_grid(base_scene: Scene | None, axes: dict) -> SweepGrid:
 # ------------------------------------------------------------------------------------------
 # the work: one batch of points, run in a worker
 # ------------------------------------------------------------------------------------------
+class WorkerDiedError(RuntimeError):
+    """A worker process ended abruptly (killed, out of memory, a crash in compiled code)."""
+
+
 @dataclasses.dataclass(frozen=True)
 class _Task:
     grid: SweepGrid
@@ -253,7 +255,7 @@ POINT_VARS = {
     "innermost_ring_radius_theory": ("R0", "innermost ring radius R_S of Eqs. 20, 21 (NaN where Eq. 17 forbids a second ring)"),
     "multiring_theory": ("1", "Eq. 17 multi-ring condition (1 multi-ring possible, 0 not)"),
     "critical_k_ev": ("1", "largest k_ev with a second ring by Eq. 17"),
-    "alpha_pinning_threshold": ("1", "alpha below which the stuck line creeps at R0 (Eq. 16); Eq. 17 assumes alpha above it"),
+    "alpha_pinning_threshold": ("1", "alpha below which a stuck line at R0 would turn its angle round (Eq. 16)"),
     "drying_time": ("tau_ev", "total drying time"),
     "outcome": ("1", "how the run ended"),
     "outcome_message": ("", "how the run ended, in words"),
@@ -419,7 +421,15 @@ def _local_pool(tasks, workers: int):
         futures = [pool.submit(_run_task, t) for t in tasks]
         try:
             for future in cf.as_completed(futures):
-                yield future.result()
+                try:
+                    batch = future.result()
+                except cf.process.BrokenProcessPool:
+                    raise WorkerDiedError(
+                        "a worker process ended abruptly (killed, or out of memory); the points"
+                        " finished before it are kept in the store, if one was given: run the"
+                        " same sweep again to resume"
+                    ) from None
+                yield batch
         finally:
             for future in futures:
                 future.cancel()
@@ -536,6 +546,11 @@ def sweep(
         that is not a valid scene; all checked before any run.
     ConnectionError
         If no dask scheduler answers at the address within `timeout`.
+    WorkerDiedError
+        If a local worker process ends abruptly; what finished is saved, and running the
+        same sweep again resumes. (On dask the scheduler reruns a lost worker's tasks.)
+    KeyboardInterrupt
+        Ctrl-C: what finished is saved first.
     """
     grid = make_grid(base_scene, axes)
     numerics = Numerics() if numerics is None else numerics
@@ -549,6 +564,7 @@ def sweep(
         raise ValueError(f"workers={workers!r} must be an integer >= 1")
     if batch_size is not None and (isinstance(batch_size, bool) or int(batch_size) != batch_size or batch_size < 1):
         raise ValueError(f"batch_size={batch_size!r} must be an integer >= 1")
+    timeout = check_range("timeout", timeout, 0.0, low_open=True)
     if not callable(runner):
         raise ValueError(f"runner={runner!r} must be callable")
     grid_ds = _grid_dataset(grid, numerics, runner, max_rings)

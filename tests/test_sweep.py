@@ -309,3 +309,46 @@ def test_unreachable_scheduler_fails_within_the_timeout(run_log):
         sweep(reduced.Scene(), k_ev=K_EV, scheduler="tcp://127.0.0.1:9", timeout=2.0, runner=counting_runner)
     assert time.monotonic() - start < 2.0 + 5.0
     assert logged_points(run_log) == []
+
+
+def dying_runner(scene, numerics):
+    """Ends its process abruptly at theta_r = 0.16 while $MULTIRING_TEST_SWEEP_DIE is set."""
+    if os.environ.get("MULTIRING_TEST_SWEEP_DIE") and scene.theta_r == 0.4 * 0.4:
+        os._exit(9)
+    return counting_runner(scene, numerics)
+
+
+def test_a_worker_that_dies_stops_the_sweep_and_it_resumes(tmp_path, run_log, monkeypatch):
+    monkeypatch.setattr(sweep_module, "SAVE_INTERVAL", 0.0)
+    store = tmp_path / "map.nc"
+    axes = dict(theta_r_ratio=RATIOS, k_ev=K_EV)
+    monkeypatch.setenv("MULTIRING_TEST_SWEEP_DIE", "1")
+    with pytest.raises(sweep_module.WorkerDiedError, match="run the same sweep again"):
+        sweep(reduced.Scene(), store=store, workers=2, batch_size=2, runner=dying_runner, **axes)
+    monkeypatch.delenv("MULTIRING_TEST_SWEEP_DIE")
+    saved = set()
+    for part in journal_path(store).glob("part-*.nc"):
+        with xr.open_dataset(part) as p:
+            saved |= set(p["point"].values.tolist())
+    assert len(saved) < RATIOS.size * K_EV.size
+    run_log.unlink()
+    ds = sweep(reduced.Scene(), store=store, workers=2, runner=dying_runner, **axes)
+    assert len(logged_points(run_log)) == RATIOS.size * K_EV.size - len(saved)
+    for name in ("ring_count", "radius_pin", "drying_time", "outcome_message"):
+        xr.testing.assert_equal(ds[name], sweep(reduced.Scene(), workers=1, **axes)[name])
+
+
+@pytest.mark.slow
+def test_the_200_by_200_map_in_30_s_and_bitwise_on_dask():
+    """The issue's target map: under 30 s on two local processes; dask gives the same bits."""
+    distributed = pytest.importorskip("distributed")
+    axes = dict(theta_r_ratio=np.linspace(0, 1, 200), k_ev=np.geomspace(1e-5, 1e-1, 200))
+    start = time.perf_counter()
+    local = sweep(reduced.Scene(), workers=2, **axes)
+    elapsed = time.perf_counter() - start
+    assert elapsed < 30.0
+    assert (local["outcome"] <= 1).all()  # every run completed
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            on_dask = sweep(reduced.Scene(), scheduler=client, **axes)
+    assert_bitwise_equal(on_dask, local)

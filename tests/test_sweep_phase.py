@@ -7,7 +7,7 @@ import pytest
 import xarray as xr
 
 import reduced
-from reduced.phase import boundary_disagreement, plot_phase_diagram
+from reduced.phase import boundary_disagreement, plot_phase_diagram, simulated_critical_k_ev
 from reduced.sweep import sweep
 from reduced.sweep_cli import main, parse_axis
 
@@ -131,3 +131,15 @@ def test_unreachable_scheduler_on_the_command_line(tmp_path, capsys):
     argv = ["sweep", "--axis", "k_ev=1e-3", "--store", str(tmp_path / "s.nc"), "--scheduler", "tcp://127.0.0.1:9"]
     assert main([*argv, "--timeout", "1"]) == 1
     assert "no dask scheduler answered at 'tcp://127.0.0.1:9' within 1 s" in capsys.readouterr().err
+
+
+def test_creep_shifts_the_boundary_as_one_over_alpha():
+    """The simulated critical k_ev: Eq. 17's for alpha = inf, below it by O(1/alpha) else."""
+    scene = reduced.Scene(theta_r=0.1 * 0.4)
+    predicted = reduced.theory.critical_k_ev(scene)
+    exact = simulated_critical_k_ev(scene.replace(alpha=float("inf")), rtol=1e-8)
+    assert exact == pytest.approx(predicted, rel=1e-6)
+    shifts = [1.0 - simulated_critical_k_ev(scene.replace(alpha=a), rtol=1e-7) / predicted for a in (100.0, 1000.0)]
+    assert 0.01 < shifts[0] < 0.05  # 2.7 %, less than a 200-point log grid's step (4.6 %)
+    slope = np.log(shifts[1] / shifts[0]) / np.log(10.0)
+    assert slope == pytest.approx(-1.0, abs=0.1)
