@@ -27,14 +27,14 @@ import math
 
 import numba
 import numpy as np
-from scipy.integrate import DOP853
 
-# Coefficients of the Dormand-Prince 8(5,3) pair, as scipy tabulates them.
-_A = np.ascontiguousarray(DOP853.A, dtype=np.float64)
-_B = np.ascontiguousarray(DOP853.B, dtype=np.float64)
-_C = np.ascontiguousarray(DOP853.C, dtype=np.float64)
-_E3 = np.ascontiguousarray(DOP853.E3, dtype=np.float64)
-_E5 = np.ascontiguousarray(DOP853.E5, dtype=np.float64)
+from . import _dop853
+
+_A = np.ascontiguousarray(_dop853.A, dtype=np.float64)
+_B = np.ascontiguousarray(_dop853.B, dtype=np.float64)
+_C = np.ascontiguousarray(_dop853.C, dtype=np.float64)
+_E3 = np.ascontiguousarray(_dop853.E3, dtype=np.float64)
+_E5 = np.ascontiguousarray(_dop853.E5, dtype=np.float64)
 _N_STAGES = 12
 
 SLIP, STICK, CONSTANT = 0, 1, 2
@@ -69,7 +69,9 @@ N_INFO = 7
 COL_SIGMA, COL_RHO, COL_TIME, COL_STATE, COL_DRHO, COL_D2RHO = range(6)
 N_COLS = 6
 
-_jit = numba.njit(cache=True, fastmath=False, nogil=True)
+# error_model="numpy": a trial step that overshoots gives inf or NaN (and is rejected by the
+# step-size control) instead of raising ZeroDivisionError inside the kernel.
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 
 @_jit
@@ -87,9 +89,20 @@ def _terms(sigma, rho, p):
 @_jit
 def _drho(sigma, rho, w, p):
     """d rho / d sigma for the friction factor w = 1 / (1 + k_cl)."""
-    theta = p[P_THETA0] * math.exp(-sigma - 3.0 * rho)
+    big_r = math.exp(rho)
+    theta = p[P_THETA0] * math.exp(-sigma - rho) / (big_r * big_r)
     t2 = theta * theta
-    return -(0.25 + p[P_B] * t2 * (p[P_THETAE2] - t2) * math.exp(rho)) * w
+    return -(0.25 + p[P_B] * t2 * (p[P_THETAE2] - t2) * big_r) * w
+
+
+@_jit
+def _rhs(sigma, rho, w, p):
+    """(d rho / d sigma, d t / d sigma) with two exponentials."""
+    big_r = math.exp(rho)
+    v_over_r = math.exp(-sigma - rho)
+    theta = p[P_THETA0] * v_over_r / (big_r * big_r)
+    t2 = theta * theta
+    return -(0.25 + p[P_B] * t2 * (p[P_THETAE2] - t2) * big_r) * w, v_over_r
 
 
 @_jit
@@ -105,10 +118,7 @@ def _rk_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t):
             d_t += _A[s, j] * k_t[j]
         sg = sigma + _C[s] * h
         r = rho + h * d_rho
-        k_rho[s] = _drho(sg, r, w, p)
-        k_t[s] = math.exp(-sg - r)
-    new_rho = rho
-    new_t = tt
+        k_rho[s], k_t[s] = _rhs(sg, r, w, p)
     acc_rho = 0.0
     acc_t = 0.0
     for s in range(_N_STAGES):
@@ -116,8 +126,7 @@ def _rk_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t):
         acc_t += _B[s] * k_t[s]
     new_rho = rho + h * acc_rho
     new_t = tt + h * acc_t
-    new_f_rho = _drho(sigma + h, new_rho, w, p)
-    new_f_t = math.exp(-sigma - h - new_rho)
+    new_f_rho, new_f_t = _rhs(sigma + h, new_rho, w, p)
     k_rho[_N_STAGES] = new_f_rho
     k_t[_N_STAGES] = new_f_t
     return new_rho, new_t, new_f_rho, new_f_t
@@ -158,36 +167,81 @@ def _switching(kind, sigma, rho, p):
 
 
 @_jit
-def _locate(kind, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1):
-    """Step length tau in (0, h] at which switching function `kind` vanishes (Illinois)."""
+def _illinois_step(lo, hi, g_lo, g_hi, tau, g, side):
+    """Update of an Illinois (modified regula falsi) bracket with the new point (tau, g)."""
+    if (g > 0.0) == (g_lo > 0.0):
+        lo = tau
+        g_lo = g
+        if side == -1:
+            g_hi *= 0.5
+        side = -1
+    else:
+        hi = tau
+        g_hi = g
+        if side == 1:
+            g_lo *= 0.5
+        side = 1
+    return lo, hi, g_lo, g_hi, side
+
+
+@_jit
+def _locate(kind, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho):
+    """Step length tau in (0, h] at which switching function `kind` vanishes.
+
+    A first guess comes from the quintic Hermite interpolant of rho over the step (no
+    right-hand-side calls); it is then refined by Illinois iterations on the re-taken
+    Runge-Kutta step inside a narrow bracket around the guess, widening to the whole
+    step only if the guess does not bracket the root.
+    """
+    d0 = f_rho
+    s0 = _second_derivative(sigma, rho, w, p)
+    d1 = _drho(sigma + h, new_rho, w, p)
+    s1 = _second_derivative(sigma + h, new_rho, w, p)
     lo = 0.0
-    hi = h
+    hi = 1.0
     g_lo = g0
     g_hi = g1
     side = 0
-    tau = h
+    u = 1.0
+    for _ in range(60):
+        u = (lo * g_hi - hi * g_lo) / (g_hi - g_lo) if g_hi != g_lo else 0.5 * (lo + hi)
+        if not (lo < u < hi):
+            u = 0.5 * (lo + hi)
+        value, _slope = _hermite5(u, h, rho, d0, s0, new_rho, d1, s1)
+        g = _switching(kind, sigma + u * h, value, p)
+        if g == 0.0 or hi - lo < 1e-12:
+            break
+        lo, hi, g_lo, g_hi, side = _illinois_step(lo, hi, g_lo, g_hi, u, g, side)
+    guess = u * h
+    # refine on the true step, starting from a bracket of +-1e-9 h around the guess
+    r, _t, _fr, _ft = _rk_step(sigma, rho, tt, f_rho, f_t, guess, w, p, k_rho, k_t)
+    g_guess = _switching(kind, sigma + guess, r, p)
+    if g_guess == 0.0:
+        return guess
+    delta = 1e-9 * h
+    other = guess + delta if (g_guess > 0.0) == (g0 > 0.0) else guess - delta
+    other = min(max(other, 0.0), h)
+    r, _t, _fr, _ft = _rk_step(sigma, rho, tt, f_rho, f_t, other, w, p, k_rho, k_t)
+    g_other = _switching(kind, sigma + other, r, p)
+    if (g_other > 0.0) != (g_guess > 0.0):
+        if other > guess:
+            lo, hi, g_lo, g_hi = guess, other, g_guess, g_other
+        else:
+            lo, hi, g_lo, g_hi = other, guess, g_other, g_guess
+    else:
+        lo, hi, g_lo, g_hi = 0.0, h, g0, g1
+    side = 0
     for _ in range(100):
-        tau = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        if hi - lo <= 2e-14 * max(1.0, sigma + hi):
+            break
+        tau = (lo * g_hi - hi * g_lo) / (g_hi - g_lo) if g_hi != g_lo else 0.5 * (lo + hi)
         if not (lo < tau < hi):
             tau = 0.5 * (lo + hi)
         r, _t, _fr, _ft = _rk_step(sigma, rho, tt, f_rho, f_t, tau, w, p, k_rho, k_t)
         g = _switching(kind, sigma + tau, r, p)
         if g == 0.0:
             return tau
-        if (g > 0.0) == (g_lo > 0.0):
-            lo = tau
-            g_lo = g
-            if side == -1:
-                g_hi *= 0.5
-            side = -1
-        else:
-            hi = tau
-            g_hi = g
-            if side == 1:
-                g_lo *= 0.5
-            side = 1
-        if hi - lo <= 4e-16 * max(1.0, abs(sigma) + hi):
-            break
+        lo, hi, g_lo, g_hi, side = _illinois_step(lo, hi, g_lo, g_hi, tau, g, side)
     return hi
 
 
@@ -266,6 +320,7 @@ def integrate(p, q):
     rejected = 0
     evals = 0
     h = min(1e-3, max_step)
+    h_of_state = np.full(3, h)  # last accepted step of each state, to restart a phase with
     pin_allowed = True
     depins = np.zeros(3)  # radii of the last three depinnings
     n_depins = 0
@@ -312,10 +367,11 @@ def integrate(p, q):
                     if step_rejected:
                         factor = min(1.0, factor)
                     h_next = h * factor
+                    h_of_state[state] = h
                     break
                 rejected += 1
                 step_rejected = True
-                h *= max(0.2, 0.9 * err ** (-1.0 / 8.0))
+                h *= max(0.2, 0.9 * err ** (-1.0 / 8.0)) if math.isfinite(err) else 0.2
                 if h < 1e-14 * max(1.0, sigma):
                     break
             if err >= 1.0:
@@ -333,14 +389,14 @@ def integrate(p, q):
                     g0 = _switching(0, sigma, rho, p)
                     g1 = _switching(0, sigma + h, new_rho, p)
                     if g0 > 0.0 and g1 <= 0.0:
-                        tau = _locate(0, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1)
+                        tau = _locate(0, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho)
                         if tau < tau_hit:
                             tau_hit = tau
                             kind_hit = 0
                 g0 = _switching(1, sigma, rho, p)
                 g1 = _switching(1, sigma + h, new_rho, p)
                 if g0 <= 0.0 and g1 > 0.0:
-                    tau = _locate(1, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1)
+                    tau = _locate(1, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho)
                     if tau < tau_hit:
                         tau_hit = tau
                         kind_hit = 1
@@ -348,7 +404,7 @@ def integrate(p, q):
                 g0 = _switching(2, sigma, rho, p)
                 g1 = _switching(2, sigma + h, new_rho, p)
                 if g0 > 0.0 and g1 <= 0.0:
-                    tau = _locate(2, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1)
+                    tau = _locate(2, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, g0, g1, new_rho)
                     r_at, _t_at, _a, _b = _rk_step(sigma, rho, tt, f_rho, f_t, tau, w, p, k_rho, k_t)
                     if (not has_theta_r) or _switching(0, sigma + tau, r_at, p) > 0.0:
                         tau_hit = tau
@@ -358,7 +414,6 @@ def integrate(p, q):
                     sigma, rho, tt, f_rho, f_t, tau_hit, w, p, k_rho, k_t
                 )
                 sigma = sigma + tau_hit
-                h = max(tau_hit, h_next * 0.5)
             else:
                 sigma = sigma + h
                 h = h_next
@@ -391,6 +446,7 @@ def integrate(p, q):
             else:
                 state = STICK
                 w = w_stick
+            h = h_of_state[state]
             table, n = _record(table, n, sigma, rho, tt, state, w, p)
 
     info[I_OUTCOME] = outcome
@@ -427,64 +483,82 @@ def _hermite5(u, h, y0, d0, s0, y1, d1, s1):
 
 
 @_jit
-def sigma_at_radius(table, log_r):
-    """Smallest sigma = -ln V at which ln R <= log_r, for each query (ln R is non-increasing).
+def _sigma_at(table, target):
+    """Smallest sigma = -ln V at which ln R <= target (ln R is non-increasing in sigma).
 
     Between stored samples ln R is the quintic Hermite interpolant of the samples' values
-    and first two derivatives; queries above R0 give 0, below the final radius give inf.
+    and first two derivatives, inverted by bracketed Newton iterations.
     """
     n = table.shape[0]
-    out = np.empty(log_r.size)
-    rho = table[:, COL_RHO]
-    for i in range(log_r.size):
-        target = log_r[i]
-        if target >= rho[0]:
-            out[i] = 0.0
-            continue
-        if target < rho[n - 1]:
-            out[i] = np.inf
-            continue
-        # first index k with rho[k] <= target (rho non-increasing)
-        lo = 0
-        hi = n - 1
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if rho[mid] <= target:
-                hi = mid
-            else:
-                lo = mid
-        k = hi
-        a = k - 1
-        s0 = table[a, COL_SIGMA]
-        s1 = table[k, COL_SIGMA]
-        y0 = rho[a]
-        y1 = rho[k]
-        h = s1 - s0
-        if h <= 0.0 or y0 == y1:
-            out[i] = s1 if y1 <= target else s0
-            continue
-        # Newton on the interpolant, bracketed in u
-        u_lo = 0.0
-        u_hi = 1.0
-        u = (y0 - target) / (y0 - y1)
-        d0 = table[a, COL_DRHO]
-        dd0 = table[a, COL_D2RHO]
-        d1 = table[k, COL_DRHO]
-        dd1 = table[k, COL_D2RHO]
-        for _ in range(60):
-            value, slope = _hermite5(u, h, y0, d0, dd0, y1, d1, dd1)
-            res = value - target
-            if res > 0.0:
-                u_lo = u
-            else:
-                u_hi = u
-            if abs(res) < 1e-15 * (1.0 + abs(target)):
-                break
-            u_new = u - res / slope if slope != 0.0 else 0.5 * (u_lo + u_hi)
-            if not (u_lo < u_new < u_hi):
-                u_new = 0.5 * (u_lo + u_hi)
-            if u_hi - u_lo < 1e-16:
-                break
+    if target >= table[0, COL_RHO]:
+        return 0.0
+    if target < table[n - 1, COL_RHO]:
+        return np.inf
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:  # first index hi with rho[hi] <= target
+        mid = (lo + hi) // 2
+        if table[mid, COL_RHO] <= target:
+            hi = mid
+        else:
+            lo = mid
+    a = hi - 1
+    s0 = table[a, COL_SIGMA]
+    y0 = table[a, COL_RHO]
+    y1 = table[hi, COL_RHO]
+    h = table[hi, COL_SIGMA] - s0
+    if h <= 0.0 or y0 == y1:
+        return table[hi, COL_SIGMA] if y1 <= target else s0
+    d0 = table[a, COL_DRHO]
+    dd0 = table[a, COL_D2RHO]
+    d1 = table[hi, COL_DRHO]
+    dd1 = table[hi, COL_D2RHO]
+    u_lo = 0.0
+    u_hi = 1.0
+    u = (y0 - target) / (y0 - y1)
+    for _ in range(60):
+        value, slope = _hermite5(u, h, y0, d0, dd0, y1, d1, dd1)
+        res = value - target
+        if res > 0.0:
+            u_lo = u
+        else:
+            u_hi = u
+        u_new = u - res / slope if slope < 0.0 else 0.5 * (u_lo + u_hi)
+        if not (u_lo <= u_new <= u_hi):
+            u_new = 0.5 * (u_lo + u_hi)
+        if abs(u_new - u) < 1e-12 or u_hi - u_lo < 1e-12:
             u = u_new
-        out[i] = s0 + u * h
+            break
+        u = u_new
+    return s0 + u * h
+
+
+@_jit
+def sigma_at_radius(table, log_r):
+    """`_sigma_at` for each query; queries above R0 give 0, below the final radius inf."""
+    out = np.empty(log_r.size)
+    for i in range(log_r.size):
+        out[i] = _sigma_at(table, log_r[i])
+    return out
+
+
+@_jit
+def fraction_inside(table, radii):
+    """Solute fraction deposited inside each radius: F(r) = 2 sqrt(V*) - V* (see deposit.py).
+
+    Radii below the final wetted radius get the undeposited remainder spread uniformly over
+    the final disc, so F(0) = 0.
+    """
+    n = table.shape[0]
+    r_end = math.exp(table[n - 1, COL_RHO])
+    v_end = math.exp(-table[n - 1, COL_SIGMA])
+    rest = 2.0 * math.sqrt(v_end) - v_end
+    out = np.empty(radii.size)
+    for i in range(radii.size):
+        r = radii[i]
+        if r < r_end:
+            out[i] = rest * (r / r_end) ** 2
+            continue
+        v_star = math.exp(-_sigma_at(table, math.log(r)))
+        out[i] = 2.0 * math.sqrt(v_star) - v_star
     return out

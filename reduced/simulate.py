@@ -113,6 +113,10 @@ def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **opt
         raise ValueError(f"scene={scene!r} must be a reduced.Scene")
     numerics = Numerics() if numerics is None else numerics
     if options:
+        known = {f for f in Numerics.__dataclass_fields__}
+        unknown = sorted(set(options) - known)
+        if unknown:
+            raise ValueError(f"unknown option {unknown[0]!r}; the options are the Numerics fields {sorted(known)}")
         numerics = numerics.replace(**options)
     table, info = run_kernel(scene, numerics)
     ds = to_dataset(scene, numerics, table, info)
@@ -181,13 +185,14 @@ def sample_table(ds: xr.Dataset) -> np.ndarray:
             f"ds has model={ds.attrs.get('model')!r} and lacks {missing}: the closed-form"
             " deposit needs a dataset returned by reduced.simulate"
         )
+    var = ds.variables
     table = np.empty((ds.sizes["t"], _core.N_COLS))
-    table[:, _core.COL_SIGMA] = -np.log(ds["volume"].values)
-    table[:, _core.COL_RHO] = np.log(ds["contact_radius"].values)
-    table[:, _core.COL_TIME] = ds["time"].values
-    table[:, _core.COL_STATE] = ds["state"].values
-    table[:, _core.COL_DRHO] = -ds["dlnR_dlnV"].values
-    table[:, _core.COL_D2RHO] = ds["d2lnR_dlnV2"].values
+    table[:, _core.COL_SIGMA] = -np.log(var["volume"].values)
+    table[:, _core.COL_RHO] = np.log(var["contact_radius"].values)
+    table[:, _core.COL_TIME] = var["time"].values
+    table[:, _core.COL_STATE] = var["state"].values
+    table[:, _core.COL_DRHO] = -var["dlnR_dlnV"].values
+    table[:, _core.COL_D2RHO] = var["d2lnR_dlnV2"].values
     return table
 
 
