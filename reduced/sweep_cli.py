@@ -4,20 +4,20 @@
     multiring phase-diagram --store map.nc --output map.png
 
 `register` adds both to an argparse subparsers object; each sets ``func(args) -> int``.
-Bad input raises ValueError (the main command prints it on one line and exits with 2).
-``python -m reduced.sweep_cli`` runs them on their own.
+Bad input raises ValueError (the main command prints it on one line and exits with 2);
+an unreachable dask scheduler is reported in one line with exit status 1, Ctrl-C with 130
+(finished points are saved; the same command resumes).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from .scene import FRICTION_RULES, Scene
+from .cli import add_numerics_arguments, add_scene_arguments, numerics_from_args, scene_from_args
 
 AXIS_HELP = """\
 An axis: NAME=SPEC, repeated for each axis (the grid is their outer product, in the
@@ -26,19 +26,6 @@ friction) or theta_r_ratio (theta_r = ratio * theta_e) or theta_0_ratio. SPEC is
 START:STOP:NUM (NUM values, evenly spaced, both ends included), log:START:STOP:NUM
 (geometrically spaced) or a comma-separated list of values.
 Example: --axis theta_r_ratio=0:1:200 --axis k_ev=log:1e-5:1e-1:200"""
-
-#: help text (with units) of the base-scene options
-FIELD_HELP = {
-    "theta_0": "initial contact angle (rad), 0 < theta_0 <= theta_e",
-    "theta_e": "equilibrium contact angle (rad), 0 < theta_e < 1",
-    "theta_r": "receding contact angle (rad), 0 <= theta_r <= theta_e",
-    "k_ev": "evaporation rate tau_re / tau_ev (dimensionless), > 0",
-    "C": "friction logarithm ln(R / 2 epsilon) - 1 (dimensionless), > 0; "
-    "the paper gives no value, 10 is an assumption",
-    "alpha": "stick-state contact-line friction (dimensionless), >= 0, 'inf' for a pinned line",
-    "friction": "contact-line friction rule",
-}
-
 
 def parse_axis(text: str) -> tuple[str, np.ndarray | list]:
     """``NAME=SPEC`` as a name and its values (see `AXIS_HELP`)."""
@@ -76,25 +63,13 @@ def _count(text: str, whole: str) -> int:
     return num
 
 
-def _add_scene_options(parser: argparse.ArgumentParser) -> None:
-    group = parser.add_argument_group("base scene (fields not swept; defaults as reduced.Scene)")
-    for field in dataclasses.fields(Scene):
-        flag = "--" + field.name.replace("_", "-")
-        if field.name == "friction":
-            group.add_argument(flag, choices=FRICTION_RULES, default=field.default, help=FIELD_HELP[field.name])
-        else:
-            group.add_argument(
-                flag, type=float, default=field.default, metavar="X",
-                help=f"{FIELD_HELP[field.name]} (default {field.default:g})",
-            )
-
-
 def _add_run_options(parser: argparse.ArgumentParser, store_required: bool) -> None:
     parser.add_argument(
         "--axis", action="append", default=[], metavar="NAME=SPEC",
         help="an axis, repeated for each (see above; e.g. k_ev=log:1e-5:1e-1:200)",
     )
-    _add_scene_options(parser)
+    add_scene_arguments(parser)
+    add_numerics_arguments(parser)
     run = parser.add_argument_group("running")
     run.add_argument(
         "--store", type=Path, required=store_required, metavar="PATH",
@@ -118,10 +93,6 @@ def _add_run_options(parser: argparse.ArgumentParser, store_required: bool) -> N
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def _scene(args) -> Scene:
-    return Scene(**{f.name: getattr(args, f.name) for f in dataclasses.fields(Scene)})
-
-
 def _max_rings(text: str):
     if text.strip().lower() == "none":
         return None
@@ -140,7 +111,8 @@ def _run(args):
     if len(axes) != len(args.axis):
         raise ValueError("an axis is given twice: " + ", ".join(args.axis))
     return sweep(
-        _scene(args),
+        scene_from_args(args),
+        numerics=numerics_from_args(args),
         store=args.store,
         workers=args.workers,
         scheduler=args.scheduler,
@@ -252,19 +224,3 @@ def register(subparsers) -> None:
     )
     plot.add_argument("--dpi", type=float, default=150.0, help="resolution (default 150)")
     p.set_defaults(func=phase_diagram_command)
-
-
-def main(argv=None) -> int:
-    """Run one of the subcommands on its own (``python -m reduced.sweep_cli``)."""
-    parser = argparse.ArgumentParser(prog="multiring")
-    register(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except ValueError as exc:
-        print(f"multiring {args.command}: {exc}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

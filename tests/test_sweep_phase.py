@@ -9,7 +9,8 @@ import xarray as xr
 import reduced
 from reduced.phase import boundary_disagreement, plot_phase_diagram, simulated_critical_k_ev
 from reduced.sweep import sweep
-from reduced.sweep_cli import main, parse_axis
+from comparisons.cli import main
+from reduced.sweep_cli import parse_axis
 
 matplotlib = pytest.importorskip("matplotlib")
 matplotlib.use("Agg")
