@@ -8,7 +8,7 @@ dask.distributed cluster, saves finished batches to a netCDF store as they arriv
 Axes
 ----
 Every `Scene` field is an axis, and two derived ones are given relative to theta_e, which
-is how the paper draws its maps (Fig. 4):
+is how the paper draws its phase diagram (Fig. 5):
 
 ``theta_r_ratio``
     theta_R / theta_e; the point's theta_r is ratio * theta_e (in [0, 1]).
@@ -308,9 +308,8 @@ def _grid_dataset(grid: SweepGrid, numerics: Numerics, runner: Callable, max_rin
 class _Results:
     """The sweep's results over flat point indices, filled as batches arrive."""
 
-    def __init__(self, size: int, max_rings):
+    def __init__(self, size: int):
         self.size = size
-        self.max_rings = max_rings
         self.done = np.zeros(size, bool)
         self.data = {
             "outcome": np.zeros(size, np.int8),
@@ -508,6 +507,7 @@ def sweep(
         different sweep raises `reduced.store.StoreMismatchError` (a ValueError).
     workers : int, optional
         Local processes; default all cores this process may use. 1 runs in this process.
+        Ignored when `scheduler` is given.
     scheduler : str or distributed.Client, optional
         Run on a dask.distributed cluster instead: a scheduler address or a Client (dask is
         an optional extra; the workers need this package installed).
@@ -569,7 +569,7 @@ def sweep(
         raise ValueError(f"runner={runner!r} must be callable")
     grid_ds = _grid_dataset(grid, numerics, runner, max_rings)
 
-    results = _Results(grid.size, max_rings)
+    results = _Results(grid.size)
     sink = None
     if store is not None:
         sink = SweepStore(store, grid_ds)

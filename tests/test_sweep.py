@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import os
 import signal
 import subprocess
@@ -15,9 +16,10 @@ import pytest
 import xarray as xr
 
 import reduced
-from reduced import sweep as sweep_module
 from reduced.store import StoreMismatchError, journal_path
 from reduced.sweep import RAISED, sweep
+
+sweep_module = importlib.import_module("reduced.sweep")  # the module; reduced.sweep may be the function
 
 RATIOS = np.linspace(0.0, 1.0, 6)
 K_EV = np.geomspace(1e-5, 1e-1, 5)
@@ -244,7 +246,7 @@ def test_resume_after_the_process_is_killed(tmp_path, run_log):
         import numpy as np, reduced, sys
         sys.path.insert(0, {str(Path(__file__).parent)!r})
         from test_sweep import slow_runner
-        from reduced import sweep as m
+        import importlib; m = importlib.import_module("reduced.sweep")
         m.SAVE_INTERVAL = 0.2
         m.sweep(reduced.Scene(), store={str(store)!r}, workers=2, batch_size=8, runner=slow_runner,
                 theta_r_ratio=np.linspace(0, 1, 20), k_ev=np.geomspace(1e-5, 1e-1, 20))
