@@ -102,12 +102,17 @@ class SweepGrid:
 
     def changes(self, index: Sequence[int]) -> dict:
         """The scene fields set at the point with multi-index `index`."""
-        point = {n: v[i].item() for n, v, i in zip(self.names, self.values, index)}
+        point = {n: _scalar(v[i]) for n, v, i in zip(self.names, self.values, index)}
         return resolve_derived(self.base, point)
 
     def scene(self, flat: int) -> Scene:
         """The scene at flat (C-order) index `flat`."""
         return self.base.replace(**self.changes(np.unravel_index(flat, self.shape)))
+
+
+def _scalar(value):
+    """A numpy scalar as a Python one (strings of an object array pass through)."""
+    return value.item() if hasattr(value, "item") else value
 
 
 def resolve_derived(base: Scene, point: dict) -> dict:
@@ -130,7 +135,7 @@ def _axis_values(name: str, values) -> np.ndarray:
     if isinstance(values, (str, bytes)) or np.ndim(values) != 1:
         raise ValueError(f"axis {name}={values!r} must be a one-dimensional sequence of values")
     if name == "friction":
-        arr = np.asarray([str(v) for v in values], dtype=object)
+        arr = np.asarray([str(v) for v in values], dtype=str)  # as netCDF reads strings back
     else:
         try:
             arr = np.asarray(values, dtype=float)
@@ -169,7 +174,7 @@ def make_grid(base_scene: Scene | None, axes: dict) -> SweepGrid:
     for group in filter(None, groups):
         columns = [values[names.index(n)] for n in group]
         for combo in product(*columns):
-            point = dict(zip(group, (c.item() if hasattr(c, "item") else c for c in combo)))
+            point = dict(zip(group, map(_scalar, combo)))
             try:
                 base.replace(**resolve_derived(base, point))
             except ValueError as exc:

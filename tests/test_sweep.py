@@ -354,3 +354,21 @@ def test_the_200_by_200_map_in_30_s_and_bitwise_on_dask():
         with distributed.Client(cluster) as client:
             on_dask = sweep(reduced.Scene(), scheduler=client, **axes)
     assert_bitwise_equal(on_dask, local)
+
+
+def test_derived_and_string_axes_round_trip_through_the_store(tmp_path):
+    """theta_e swept with theta_0 = theta_e (theta_0_ratio = 1) and both friction rules."""
+    store = tmp_path / "axes.nc"
+    axes = dict(theta_e=[0.2, 0.3], theta_0_ratio=[1.0], theta_r_ratio=[0.5], friction=["two-state", "constant"])
+    ds = sweep(reduced.Scene(), store=store, workers=1, **axes)
+    assert ds["ring_count"].dims == ("theta_e", "theta_0_ratio", "theta_r_ratio", "friction")
+    np.testing.assert_array_equal(ds["theta_0"].values.ravel(), [0.2, 0.3])
+    for theta_e in (0.2, 0.3):
+        for friction in ("two-state", "constant"):
+            scene = reduced.Scene(theta_e=theta_e, theta_0=theta_e, theta_r=0.5 * theta_e, friction=friction)
+            point = ds.sel(theta_e=theta_e, friction=friction).squeeze()
+            run = reduced.run_summary(scene)
+            assert point["ring_count"] == run["ring_count"]
+            assert point["drying_time"] == run["drying_time"]
+    with xr.open_dataset(store) as stored:
+        assert_bitwise_equal(stored.load(), ds)
