@@ -509,7 +509,8 @@ def sweep(
         interrupted sweep (Ctrl-C, a killed process, a crash) resumes and never runs a saved
         point again. When every point is done the results are written to `store` and the
         journal removed; asking again for a finished sweep just reads it. A store holding a
-        different sweep raises `reduced.store.StoreMismatchError` (a ValueError).
+        different sweep raises `reduced.store.StoreMismatchError` (a ValueError). Why
+        netCDF in atomic parts rather than zarr or one growing file: see `reduced.store`.
     workers : int, optional
         Local processes; default all cores this process may use. 1 runs in this process.
         Ignored when `scheduler` is given.
@@ -556,6 +557,15 @@ def sweep(
         same sweep again resumes. (On dask the scheduler reruns a lost worker's tasks.)
     KeyboardInterrupt
         Ctrl-C: what finished is saved first.
+
+    Examples
+    --------
+    >>> import numpy as np, reduced
+    >>> from reduced.sweep import sweep
+    >>> ds = sweep(reduced.Scene(), theta_r_ratio=np.linspace(0, 1, 5),
+    ...            k_ev=np.geomspace(1e-4, 1e-2, 3), workers=1, progress=False)
+    >>> ds["ring_count"].sel(theta_r_ratio=0.5, k_ev=1e-3).item()
+    8
     """
     grid = make_grid(base_scene, axes)
     numerics = Numerics() if numerics is None else numerics
