@@ -372,3 +372,10 @@ def test_derived_and_string_axes_round_trip_through_the_store(tmp_path):
             assert point["drying_time"] == run["drying_time"]
     with xr.open_dataset(store) as stored:
         assert_bitwise_equal(stored.load(), ds)
+
+
+def test_without_dask_a_scheduler_asks_for_the_extra(monkeypatch, run_log):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    with pytest.raises(ImportError, match=r"pip install 'multiring\[dask\]'"):
+        sweep(reduced.Scene(), k_ev=K_EV, scheduler="tcp://127.0.0.1:8786", runner=counting_runner)
+    assert logged_points(run_log) == []
