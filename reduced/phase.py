@@ -233,8 +233,8 @@ def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = Non
         ox = px[[list(cut[x].values).index(v) for v in off[x].values]]
         oy = py[[list(cut[y].values).index(v) for v in off[y].values]]
         ax.plot(
-            ox, oy, "o", mfc="none", mec="white", ms=2.5, mew=0.6,
-            label="simulation leaves Eq. 17 (beyond grid spacing)",
+            ox, oy, "o", mfc="none", mec="magenta", ms=2.5, mew=0.6,
+            label="off Eq. 17 beyond grid spacing",
         )
     for name, axis, scale in ((x, ax.xaxis, ax.set_xscale), (y, ax.yaxis, ax.set_yscale)):
         if _discrete(cut[name]):  # strings or inf: one evenly spaced column per value
@@ -246,7 +246,8 @@ def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = Non
     ax.set_ylabel(_label(cut[y]))
     title = ", ".join(f"{k}={cut[k].item():g}" if cut[k].dtype.kind == "f" else f"{k}={cut[k].item()}" for k in others)
     ax.set_title(f"ring count{'; ' + title if title else ''}", fontsize="medium")
-    ax.legend(loc="upper right", fontsize="small", framealpha=0.8)
+    # below the axes: inside, any corner may hide the boundary or the circled points
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncols=3, fontsize="small", frameon=False)
     return ax
 
 
