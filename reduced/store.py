@@ -14,8 +14,8 @@ flushed to disk and renamed into place (atomic on POSIX and Windows), and the fi
 made the same way. A crash therefore loses at most the results not yet flushed, never ones
 already saved, and a restarted sweep reads the parts to learn which points are done.
 zarr would give the same property chunk by chunk, but it is not a dependency of the
-package, and a sweep's results (a few MB for 40 000 points) fit a single netCDF file that
-every tool reads.
+package, and a sweep's results fit a single netCDF file that every tool reads (about
+13 MB for the 200 x 200 map, ring tables compressed).
 """
 
 from __future__ import annotations

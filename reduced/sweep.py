@@ -78,7 +78,10 @@ _COUPLED = (
     {"alpha", "friction"},
 )
 
-SAVE_INTERVAL = 1.0  # s; a crash loses at most this much finished work
+# s between saves: a crash loses at most this much finished work. Each save writes a
+# netCDF part (~0.1 s of the main process, nearly all per-file overhead), so saving far
+# more often would take CPU from the workers.
+SAVE_INTERVAL = 2.0
 
 
 # ------------------------------------------------------------------------------------------
@@ -504,7 +507,7 @@ def sweep(
         Integrator settings of every run.
     store : str or Path, optional
         A netCDF file to stream results to. Finished batches are saved to a journal
-        (``<store>.parts/``) at most ~1 s after they finish; a sweep run again with the same
+        (``<store>.parts/``) at most ~2 s after they finish; a sweep run again with the same
         store, axes and settings loads them and runs only the missing points, so an
         interrupted sweep (Ctrl-C, a killed process, a crash) resumes and never runs a saved
         point again. When every point is done the results are written to `store` and the
@@ -634,7 +637,7 @@ def _tasks(grid, numerics, runner, max_rings, todo, n_workers, batch_size) -> li
 
 
 def _collect(batches, results: _Results, sink, progress, total: int) -> None:
-    """Gather batches as they finish, saving them to the store about once a second."""
+    """Gather batches as they finish, saving them to the store every SAVE_INTERVAL seconds."""
     from tqdm.auto import tqdm
 
     pending: list[dict] = []
