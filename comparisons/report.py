@@ -166,7 +166,9 @@ def section_profile(rep: Report, s: ReportSettings, progress):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
     for ax, name, title in zip(axes, ("max_profile_deviation", "ring_difference"),
                                ("max deviation from the parabola", "largest ring-radius difference")):
-        mesh = ax.pcolormesh(vmap.theta_r / 0.4, vmap.k_ev, np.log10(vmap[name]), shading="nearest", cmap="viridis")
+        values = vmap[name].values
+        shown = np.log10(np.where(values > 0, values, np.nan))  # zero (agreement) and NaN (no run) blank
+        mesh = ax.pcolormesh(vmap.theta_r / 0.4, vmap.k_ev, shown, shading="nearest", cmap="viridis")
         fig.colorbar(mesh, ax=ax, label=f"log10 {title}")
         if np.isfinite(vmap.ring_difference).sum() >= 4 and len(s.map_theta_r) >= 2 and len(s.map_k_ev) >= 2:
             ax.contour(vmap.theta_r / 0.4, vmap.k_ev, vmap.ring_difference, levels=[0.02], colors="C3")
@@ -231,7 +233,8 @@ def section_failures(rep: Report, s: ReportSettings, progress):
         ax.set_xticks(np.arange(fmap.sizes["k_ev"]) + 0.5, [f"{k:.0e}" for k in fmap.k_ev.values], rotation=45, fontsize=7)
         ax.set_yticks(np.arange(fmap.sizes["method"]) + 0.5, fmap.method.values, fontsize=7)
         ax.set(xlabel=r"$k_{ev}$", title=rf"$\theta_R$={theta_r}: blue ok, orange wrong, red failed, grey stalled")
-    rep.figure(fig, "failure_map.png", f"Outcome of each reduced-model integrator at rtol=1e-8 (alpha = 100), timeout {s.failure_timeout:g} s.")
+    rep.figure(fig, "failure_map.png", f"Outcome of each reduced-model integrator at rtol=1e-8, pinned stick (alpha = inf), "
+               f"timeout {s.failure_timeout:g} s; wrong = count of distinct rings or a radius (R > 0.01 R0) off by more than 1e-3.")
     rep.numbers["failure_map"] = fmap
     stab = thinfilm_methods.explicit_stability(n_cells=s.explicit_cells)
     rep.text("<p>py-pde's explicit Euler on the pinned thin film (k_ev = 1e-3): stable only below dt* = 2/lambda, "

@@ -10,6 +10,7 @@ from scipy.optimize import brentq
 
 from reduced import STATE_CONSTANT, STATE_SLIP, STATE_STICK, Scene
 
+from . import kernels
 from .film import ThinFilmPDE
 from .integrator import RosenbrockIntegrator, StepFailure
 from .numerics import ThinFilmNumerics
@@ -42,30 +43,82 @@ class Run:
         self.samples_t: list[float] = []
         self.samples_y: list[np.ndarray] = []
         self.samples_state: list[int] = []
+        self.samples_ydot: list[np.ndarray] = []
         self.track_t: list[float] = []
         self.track_radius: list[float] = []
         self.track_deposit: list[float] = []
         self.n_steps = 0
         self.n_rejected = 0
         self.n_switches = 0
+        #: solute left on the substrate, on n_cells bins of equal width over [0, R0]
+        self.substrate_edges = np.linspace(0.0, 1.0, numerics.n_cells + 1)
+        self.substrate = np.zeros(numerics.n_cells)
 
-    def switch_function(self, y, state: int) -> float:
+    def deposit_step(self, y_old, y_new, rates_old, rates_new):
+        """Lay the solute deposited during one step where it was left.
+
+        The step's deposit (the exact increment of D) is shared among the faces in
+        proportion to the trapezoidal mean of their deposition rates at the two ends,
+        and laid over the radii each face swept, xi_j R, during the step.
+        """
+        film = self.film
+        weights = 0.5 * (rates_old + rates_new)
+        kernels.lay_faces(
+            self.substrate, film.xi_face, weights, y_new[film.i_deposit] - y_old[film.i_deposit],
+            y_old[film.i_radius], y_new[film.i_radius],
+        )  # fmt: skip
+
+    def switch_function(self, y, state: int, ydot=None) -> float:
         """min(theta - theta_R, -dtheta/dt): positive exactly where Eq. 10 says stick.
 
-        The rate is that of the current state's dynamics; a stick phase ends when this
-        crosses zero downwards, a slip phase when it crosses zero upwards.
+        The rate is that of the current state's dynamics (``ydot``, by default f(y)); a
+        stick phase ends when this crosses zero downwards, a slip phase when it crosses
+        zero upwards. theta is the measured angle (`ThinFilmNumerics.angle`) throughout,
+        except in the rising-angle branch of the stick state, which reads the apparent
+        angle theta_0 V / R^3. That branch stands for a line that creeps inwards faster
+        than the drop drains; the apparent angle sees exactly that. The film-measured
+        angles also carry the film's capillary relaxation after every change of state
+        and after the start, a damped oscillation of relative size ~1e-5 about their
+        trend: read by that branch, it unpinned the line just after every pinning
+        (measured with angle="fit": bursts of rings 6e-5 R0 apart, and one at t = 1e-4).
+        Right after depinning the fitted angle also dips: at k_ev = 1e-4 it first rises
+        4e-5 rad above theta_R, falls and only then recovers, and that first maximum
+        pinned the line 3e-3 R0 inside the ring it had just left. A slip phase therefore
+        ends only at a maximum above theta_R + pin_margin (`ThinFilmNumerics`); the
+        reduced model's maxima lie near theta_e, far above, and are not moved.
         """
         film = self.film
         k_cl = friction_of(self.scene, state)
         theta = film.angle(y)
-        return min(theta - self.scene.theta_r, -film.angle_rate(y, k_cl))
+        if state == STATE_STICK:
+            measure = "volume" if film.numerics.angle != "volume" else None
+            return min(theta - self.scene.theta_r, -film.angle_rate(y, k_cl, ydot, measure=measure))
+        # a slip phase ends at a maximum of the angle at least pin_margin above theta_R
+        margin = film.numerics.pin_margin
+        return min(theta - self.scene.theta_r - margin, -film.angle_rate(y, k_cl, ydot))
 
-    def sample(self, t, y, state):
+    def trajectory_rate(self, integrator, t):
+        """dy/dt of the computed trajectory in the last step, for the switching rule.
+
+        The interpolant's derivative (f at the step ends) for the fitted and apparent
+        angles; the secant of the step for the local angle: it reads the line cell, the
+        stiffest, where f at a computed state is biased by the stiff residual (measured:
+        grad theta . f = +0.23 rad/tau_ev while the local angle was flat, so a slip phase
+        never met its maximum).
+        """
+        if self.numerics.angle == "local" and integrator.t > integrator.t_old:
+            return (integrator.y - integrator.y_old) / (integrator.t - integrator.t_old)
+        return integrator.dense_derivative(t)
+
+    def sample(self, t, y, state, ydot):
+        """Record an output sample; ydot is the interpolant's derivative there (diagnostics)."""
+        self.samples_ydot.append(np.array(ydot))
         self.samples_t.append(float(t))
         self.samples_y.append(np.array(y))
         self.samples_state.append(int(state))
 
     def track(self, t, y):
+        """Record a step's end (radius and deposit, for the record only)."""
         film = self.film
         self.track_t.append(float(t))
         self.track_radius.append(float(y[film.i_radius]))
@@ -90,8 +143,9 @@ class Run:
         y = film.initial_state()
         t = 0.0
         state = self.initial_state_code(y)
-        self.sample(t, y, state)
+        self.sample(t, y, state, film.rhs(y, friction_of(self.scene, state)))
         self.track(t, y)
+        self.substrate[-1] += y[film.i_deposit]  # the line cell's initial solute, at R0
         next_output = numerics.output_interval
         volume_end = numerics.volume_end
         first_step = None
@@ -135,11 +189,11 @@ class Run:
                     )  # fmt: skip
                     candidates.append((t_end, "end"))
                 if switching:
-                    g_new = self.switch_function(y_new, state)
+                    g_new = self.switch_function(y_new, state, self.trajectory_rate(integrator, t_new))
                     crossed = (g_old > 0.0 >= g_new) if state == STATE_STICK else (g_old < 0.0 <= g_new)
                     if crossed:
                         t_switch = brentq(
-                            lambda s: self.switch_function(integrator.dense(s), state),
+                            lambda s: self.switch_function(integrator.dense(s), state, self.trajectory_rate(integrator, s)),
                             integrator.t_old, t_new, xtol=1e-14, rtol=4 * np.finfo(float).eps,
                         )  # fmt: skip
                         candidates.append((t_switch, "switch"))
@@ -149,9 +203,12 @@ class Run:
                     t_stop, kind = min(candidates)
                     event = kind
                 while next_output < t_stop or (event is None and next_output == t_stop):
-                    self.sample(next_output, integrator.dense(next_output), state)
+                    self.sample(
+                        next_output, integrator.dense(next_output), state, integrator.dense_derivative(next_output)
+                    )
                     next_output += numerics.output_interval
                 if event is None:
+                    self.deposit_step(integrator.y_old, y_new, integrator.deposit_rates_old, integrator.deposit_rates)
                     self.track(t_new, y_new)
                     if progress_bar is not None:
                         done = int(1000 * (1.0 - y_new[film.i_volume]) / (1.0 - volume_end))
@@ -160,14 +217,17 @@ class Run:
             y_event = integrator.dense(t_stop) if t_stop < integrator.t else integrator.y.copy()
             self.n_rejected += integrator.n_rejected
             first_step = integrator.h
+            self.deposit_step(integrator.y_old, y_event, integrator.deposit_rates_old, integrator.deposit_rates)
             self.track(t_stop, y_event)
-            self.sample(t_stop, y_event, state)
+            ydot_event = integrator.dense_derivative(t_stop)
+            self.sample(t_stop, y_event, state, ydot_event)
             t, y = t_stop, y_event
             if event == "end":
                 return
             state = STATE_SLIP if state == STATE_STICK else STATE_STICK
             self.n_switches += 1
-            self.sample(t, y, state)
+            # the film's lab-frame flux is continuous through a switch: same derivative
+            self.sample(t, y, state, ydot_event)
 
 
 def simulate(
@@ -227,3 +287,20 @@ def simulate(
         if throw:
             raise failure
     return ds
+
+
+def ring_radii(scene: Scene, *, rings: int = 4, n_cells: int = 100, angle: str = "fit", **numerics_fields):
+    """Pinning radii (R0) of the first `rings` rings of a thin-film run, NaN where missing.
+
+    A cheap call for comparisons: no progress bar, coarse output (the switching events
+    are located exactly whatever the output interval), and a failed run returns the rings
+    it reached. Returns (radii, outcome_message).
+    """
+    from reduced import ring_table
+
+    numerics_fields.setdefault("output_interval", 0.05)
+    ds = simulate(scene, n_cells=n_cells, angle=angle, progress=False, throw=False, **numerics_fields)
+    found = ring_table(ds)["radius_pin"].values[:rings]
+    radii = np.full(rings, np.nan)
+    radii[: found.size] = found
+    return radii, ds.attrs["outcome_message"]
