@@ -14,7 +14,7 @@ import numpy as np
 import xarray as xr
 
 import reduced
-from reduced import Numerics, Scene, theory
+from reduced import Numerics, Scene, phase, theory
 
 from .benchmarks import REFERENCE_NUMERICS, median_time, ring_error
 from .scipy_baseline import solve_ivp_rings
@@ -83,7 +83,7 @@ def analytic_points(scene: Scene | None = None) -> list[dict]:
     seconds = median_time(lambda: theory.ring_spacing(scene, 1.0), repeats=200)
     points.append({"formula": "Eq. 15 ring radii", "error": float(np.max(np.abs(predicted / radii[:n] - 1))),
                    "wall_time": seconds})
-    k_sim = simulated_critical_k_ev(scene)
+    k_sim = phase.simulated_critical_k_ev(scene)
     seconds = median_time(lambda: theory.critical_k_ev(scene), repeats=200)
     points.append({"formula": "Eq. 17 critical k_ev",
                    "error": abs(theory.critical_k_ev(scene) / k_sim - 1), "wall_time": seconds})
@@ -93,22 +93,6 @@ def analytic_points(scene: Scene | None = None) -> list[dict]:
                    "error": abs(theory.innermost_ring_radius(scene) / reference["innermost_ring_radius"] - 1),
                    "wall_time": seconds})
     return points
-
-
-def simulated_critical_k_ev(scene: Scene, rtol: float = 1e-6) -> float:
-    """The largest k_ev at which a run still forms two rings, by bisection in log k_ev."""
-    k_c = theory.critical_k_ev(scene)
-    lo, hi = 0.5 * k_c, 2.0 * k_c
-
-    def multiring(k_ev):
-        return reduced.run_summary(scene.replace(k_ev=k_ev))["ring_count"] >= 2
-
-    if not multiring(lo) or multiring(hi):
-        raise ValueError("the simulated boundary is not within a factor 2 of Eq. 17")
-    while hi / lo - 1 > rtol:
-        mid = math.sqrt(lo * hi)
-        lo, hi = (mid, hi) if multiring(mid) else (lo, mid)
-    return math.sqrt(lo * hi)
 
 
 def distinct_rings(radii: np.ndarray, rtol: float = 1e-3) -> np.ndarray:

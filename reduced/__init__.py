@@ -13,7 +13,7 @@ try:
 except _metadata.PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.1.0+source"
 
-from . import theory
+from . import phase, theory
 from .dataset import STATE_CONSTANT, STATE_SLIP, STATE_STICK
 from .deposit import cumulative_deposit, deposit_profile, track_particles
 from .numerics import Numerics
@@ -21,6 +21,7 @@ from .physical import PhysicalDrop
 from .rings import ring_table
 from .scene import DEFAULT_C, Scene, check_range
 from .simulate import SimulationError, run_kernel, run_summary, simulate
+from .sweep import sweep
 
 __all__ = [
     "DEFAULT_C",
@@ -37,7 +38,9 @@ __all__ = [
     "ring_table",
     "run_kernel",
     "run_summary",
+    "phase",
     "simulate",
+    "sweep",
     "theory",
     "track_particles",
 ]

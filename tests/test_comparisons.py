@@ -51,7 +51,7 @@ def test_failure_map_reduced_integrator_survives_where_scipy_fails():
 def test_simulated_critical_k_ev_matches_eq_17():
     for alpha, bound in ((math.inf, 1e-5), (100.0, 5e-3)):
         scene = Scene(theta_r=0.2, alpha=alpha)
-        k_sim = reduced_methods.simulated_critical_k_ev(scene)
+        k_sim = reduced.phase.simulated_critical_k_ev(scene)
         assert k_sim == pytest.approx(theory.critical_k_ev(scene), rel=bound)
 
 
