@@ -490,7 +490,7 @@ def _hermite5(u, h, y0, d0, s0, y1, d1, s1):
 
 
 @_jit
-def _sigma_at(table, target):
+def _sigma_at(table, target, hint):
     """Smallest sigma = -ln V at which ln R <= target (ln R is non-increasing in sigma).
 
     Between stored samples ln R is the quintic Hermite interpolant of the samples' values
@@ -498,24 +498,31 @@ def _sigma_at(table, target):
     """
     n = table.shape[0]
     if target >= table[0, COL_RHO]:
-        return 0.0
+        return 0.0, n - 1
     if target < table[n - 1, COL_RHO]:
-        return np.inf
-    lo = 0
-    hi = n - 1
-    while hi - lo > 1:  # first index hi with rho[hi] <= target
-        mid = (lo + hi) // 2
-        if table[mid, COL_RHO] <= target:
-            hi = mid
-        else:
-            lo = mid
+        return np.inf, n - 1
+    # first index hi with rho[hi] <= target; `hint` (the answer for a smaller radius) is an
+    # upper bound when queries come in increasing order, and a few steps back find it
+    hi = hint if 0 < hint < n and table[hint, COL_RHO] <= target else n - 1
+    steps = 0
+    while hi > 1 and table[hi - 1, COL_RHO] <= target and steps < 8:
+        hi -= 1
+        steps += 1
+    if hi > 1 and table[hi - 1, COL_RHO] <= target:
+        lo = 0
+        while hi - lo > 1:  # bisection for the rest
+            mid = (lo + hi) // 2
+            if table[mid, COL_RHO] <= target:
+                hi = mid
+            else:
+                lo = mid
     a = hi - 1
     s0 = table[a, COL_SIGMA]
     y0 = table[a, COL_RHO]
     y1 = table[hi, COL_RHO]
     h = table[hi, COL_SIGMA] - s0
     if h <= 0.0 or y0 == y1:
-        return table[hi, COL_SIGMA] if y1 <= target else s0
+        return (table[hi, COL_SIGMA] if y1 <= target else s0), hi
     d0 = table[a, COL_DRHO]
     dd0 = table[a, COL_D2RHO]
     d1 = table[hi, COL_DRHO]
@@ -537,15 +544,16 @@ def _sigma_at(table, target):
             u = u_new
             break
         u = u_new
-    return s0 + u * h
+    return s0 + u * h, hi
 
 
 @_jit
 def sigma_at_radius(table, log_r):
     """`_sigma_at` for each query; queries above R0 give 0, below the final radius inf."""
     out = np.empty(log_r.size)
+    hint = table.shape[0] - 1
     for i in range(log_r.size):
-        out[i] = _sigma_at(table, log_r[i])
+        out[i], hint = _sigma_at(table, log_r[i], hint)
     return out
 
 
@@ -561,11 +569,13 @@ def fraction_inside(table, radii):
     v_end = math.exp(-table[n - 1, COL_SIGMA])
     rest = 2.0 * math.sqrt(v_end) - v_end
     out = np.empty(radii.size)
+    hint = n - 1
     for i in range(radii.size):
         r = radii[i]
         if r < r_end:
             out[i] = rest * (r / r_end) ** 2
             continue
-        v_star = math.exp(-_sigma_at(table, math.log(r)))
+        sigma, hint = _sigma_at(table, math.log(r), hint)
+        v_star = math.exp(-sigma)
         out[i] = 2.0 * math.sqrt(v_star) - v_star
     return out

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from .scene import check_range
+from .scene import _attrs_of, check_range
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -74,12 +74,8 @@ class Numerics:
         return root * root
 
     def as_attrs(self, prefix: str = "numerics_") -> dict:
-        """The settings as netCDF-safe attributes."""
-        out = {}
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            out[prefix + f.name] = int(value) if isinstance(value, bool) else value
-        return out
+        """The settings as netCDF-safe attributes (booleans as 0/1; a new dict each call)."""
+        return dict(_attrs_of(self, prefix))
 
     def replace(self, **changes) -> "Numerics":
         """A copy with some fields changed (validated again)."""

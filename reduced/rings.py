@@ -13,8 +13,10 @@ from .dataset import STATE_STICK, make_dataset
 def stick_phases(state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """First and last sample index of each contiguous run of stick samples."""
     stick = np.asarray(state) == STATE_STICK
-    edges = np.diff(stick.astype(np.int8), prepend=0, append=0)
-    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    padded = np.zeros(stick.size + 2, dtype=bool)
+    padded[1:-1] = stick
+    changes = np.flatnonzero(padded[1:] != padded[:-1])  # alternately a run's start and end + 1
+    return changes[0::2], changes[1::2] - 1
 
 
 def ring_table(ds: xr.Dataset) -> xr.Dataset:

@@ -8,6 +8,7 @@ time tau_ev = V0 / |dV/dt(0)|.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Literal
 
@@ -136,8 +137,8 @@ class Scene:
         return dataclasses.replace(self, **changes)
 
     def as_attrs(self, prefix: str = "scene_") -> dict:
-        """The scene as netCDF-safe attributes."""
-        return {prefix + f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        """The scene as netCDF-safe attributes (a new dict each call)."""
+        return dict(_attrs_of(self, prefix))
 
     @classmethod
     def from_attrs(cls, attrs, prefix: str = "scene_") -> "Scene":
@@ -151,3 +152,13 @@ class Scene:
         from .physical import PhysicalDrop
 
         return PhysicalDrop(**quantities).scene()
+
+
+@functools.lru_cache(maxsize=1024)
+def _attrs_of(obj, prefix: str) -> tuple:
+    """(name, value) pairs of a frozen dataclass, cached: results record them on every run."""
+    pairs = []
+    for field in dataclasses.fields(obj):
+        value = getattr(obj, field.name)
+        pairs.append((prefix + field.name, int(value) if isinstance(value, bool) else value))
+    return tuple(pairs)
