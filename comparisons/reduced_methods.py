@@ -72,7 +72,8 @@ def analytic_points(scene: Scene | None = None) -> list[dict]:
 
     Eq. 15: ring radii from r_(n+1) = r_n (theta_R/theta_e)^(1/3) starting at R0;
     Eq. 17: the critical k_ev against the simulated one (bisection on the ring count);
-    Eq. 20 / 21: R_S against the simulated innermost ring.
+    Eq. 20 / 21: R_S against the simulated innermost ring (and Eq. 20 on the Fig. 6b scene,
+    k_ev = 0.01, theta_R = 0.3, where it applies).
     """
     scene = Scene() if scene is None else scene
     points = []
@@ -87,11 +88,13 @@ def analytic_points(scene: Scene | None = None) -> list[dict]:
     seconds = median_time(lambda: theory.critical_k_ev(scene), repeats=200)
     points.append({"formula": "Eq. 17 critical k_ev",
                    "error": abs(theory.critical_k_ev(scene) / k_sim - 1), "wall_time": seconds})
-    eq = "Eq. 20" if scene.theta_r > scene.theta_c else "Eq. 21"
-    seconds = median_time(lambda: theory.innermost_ring_radius(scene), repeats=200)
-    points.append({"formula": f"{eq} R_S",
-                   "error": abs(theory.innermost_ring_radius(scene) / reference["innermost_ring_radius"] - 1),
-                   "wall_time": seconds})
+    # R_S: Eq. 20 or 21 for this scene, and Eq. 20 on the paper's Fig. 6b scene as well
+    for r_s_scene in dict.fromkeys([scene, Scene(k_ev=0.01, theta_r=0.3)]):
+        eq = "Eq. 20" if r_s_scene.theta_r > r_s_scene.theta_c else "Eq. 21"
+        simulated = reduced.run_summary(r_s_scene, REFERENCE_NUMERICS)["innermost_ring_radius"]
+        seconds = median_time(lambda: theory.innermost_ring_radius(r_s_scene), repeats=200)
+        points.append({"formula": f"{eq} R_S (theta_R={r_s_scene.theta_r:g}, k_ev={r_s_scene.k_ev:g})",
+                       "error": abs(theory.innermost_ring_radius(r_s_scene) / simulated - 1), "wall_time": seconds})
     return points
 
 
