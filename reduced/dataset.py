@@ -85,8 +85,10 @@ def netcdf_safe(attrs: dict) -> dict:
 
 def make_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:
     """Build a DataArray from ``(dims, values, attrs)`` specs, cheaply (see `make_dataset`)."""
-    variable = xr.Variable(*spec)
-    coord_vars = {k: xr.Variable(*v) for k, v in coords.items()}
+    # fastpath, as in make_dataset: the slow path also probes for dask and other array
+    # libraries on first use, which imports them (about a second)
+    variable = xr.Variable(spec[0], np.asarray(spec[1]), spec[2], fastpath=True)
+    coord_vars = {k: xr.Variable(v[0], np.asarray(v[1]), v[2], fastpath=True) for k, v in coords.items()}
     construct = getattr(xr.DataArray, "_construct_direct", None)
     if construct is None or set(coords) & set(variable.dims):  # pragma: no cover
         return xr.DataArray(variable, coords=coord_vars, name=name)

@@ -6,7 +6,6 @@ import math
 import time as _time
 
 import numpy as np
-from scipy.optimize import brentq
 
 from reduced import STATE_CONSTANT, STATE_SLIP, STATE_STICK, Scene
 
@@ -139,6 +138,7 @@ class Run:
 
     def run(self, progress_bar=None):
         """Integrate to volume_end; raises ThinFilmError (with .dataset unset) on failure."""
+        from scipy.optimize import brentq  # here: importing scipy.optimize costs ~0.7 s
         film, numerics = self.film, self.numerics
         y = film.initial_state()
         t = 0.0
