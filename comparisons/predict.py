@@ -34,8 +34,8 @@ QUESTIONS = {
     "profile_shape": "whether the drop's profile is a parabola to the tolerance",
 }
 
-#: largest |h - parabola| / H of a pinned thin film divided by k_ev (measured: 6.2e-2,
-#: 6.2e-3 and 5.7e-4 at k_ev = 1e-2, 1e-3, 1e-4 at N = 200; re-measured in
+#: largest |h - parabola| / H of a pinned thin film at V = V0/2, divided by k_ev (measured
+#: 6.15, 6.18 and 5.69 at k_ev = 1e-2, 1e-3, 1e-4, N = 100; re-measured in
 #: tests/test_comparisons.py)
 REDUCED_DEVIATION_PER_K_EV = 6.2
 

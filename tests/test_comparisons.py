@@ -106,3 +106,14 @@ def test_models_agree_where_the_validity_map_says_reduced_holds():
     assert np.all(holds < 0.02)
     assert table.max_profile_deviation.values[0] < 0.06
     assert fails > 0.05 and table.max_profile_deviation.values[1] > table.max_profile_deviation.values[0]
+
+
+def test_reduced_deviation_constant_of_predict():
+    # predict's validity estimate: a pinned film's deviation from the parabola at V = V0/2 is
+    # REDUCED_DEVIATION_PER_K_EV * k_ev (measured 5.7, 6.2, 6.2 at k_ev = 1e-4, 1e-3, 1e-2)
+    import thinfilm
+    from comparisons.agreement import deviation_at
+
+    for k_ev in (1e-4, 1e-2):
+        film = thinfilm.simulate(Scene(k_ev=k_ev, theta_r=0.0, alpha=math.inf), n_cells=100, progress=False)
+        assert deviation_at(film, 0.5) / k_ev == pytest.approx(predict.REDUCED_DEVIATION_PER_K_EV, rel=0.15)
