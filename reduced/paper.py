@@ -92,22 +92,18 @@ def fig4_spacing(path):
     plt.close(fig)
 
 
-def phase_map(theta_e: float, ratios: np.ndarray, k_evs: np.ndarray, progress=None) -> np.ndarray:
-    """Ring counts over (theta_R/theta_e, k_ev) for theta_0 = theta_e (rows: k_ev)."""
-    counts = np.zeros((k_evs.size, ratios.size), dtype=int)
+def phase_map(theta_e: float, ratios: np.ndarray, k_evs: np.ndarray, progress: bool = False) -> np.ndarray:
+    """Ring counts over (theta_R/theta_e, k_ev) for theta_0 = theta_e (rows: k_ev), by `sweep`."""
+    from .sweep import sweep
+
     base = PAPER_SCENE.replace(theta_0=theta_e, theta_e=theta_e, theta_r=0.0)
-    for j, k_ev in enumerate(k_evs):
-        for i, ratio in enumerate(ratios):
-            counts[j, i] = run_summary(base.replace(theta_r=ratio * theta_e, k_ev=k_ev))["ring_count"]
-            if progress is not None:
-                progress.update()
-    return counts
+    result = sweep(base, k_ev=np.asarray(k_evs), theta_r_ratio=np.asarray(ratios), progress=progress)
+    return result["ring_count"].transpose("k_ev", "theta_r_ratio").values
 
 
 def fig5_phase_diagram(path, n_ratio=61, n_k=61, progress=True):
     """Fig. 5: multi-ring against single ring from simulations, with Eq. 17's boundary."""
     from matplotlib.colors import ListedColormap
-    from tqdm.auto import tqdm
 
     plt = pyplot()
     ratios = np.linspace(0.0, 1.0, n_ratio)
@@ -115,9 +111,8 @@ def fig5_phase_diagram(path, n_ratio=61, n_k=61, progress=True):
     fig, axes = plt.subplots(1, 4, figsize=(16, 4.2), constrained_layout=True)
     cmap = ListedColormap(["#d9d9d9", "#4a90c2"])
     fine = np.linspace(1e-3, 1 - 1e-3, 400)
-    bar = tqdm(total=len(FIG5_THETA_E) * n_ratio * n_k, desc="Fig. 5 phase diagram", disable=None if progress else True)
     for i, (ax, theta_e) in enumerate(zip(axes, FIG5_THETA_E)):
-        counts = phase_map(theta_e, ratios, k_evs, bar)
+        counts = phase_map(theta_e, ratios, k_evs, progress=progress)
         ax.pcolormesh(ratios, k_evs, (counts >= 2).astype(int), cmap=cmap, vmin=0, vmax=1, shading="nearest")
         boundary = [theory.critical_k_ev(Scene(theta_0=theta_e, theta_e=theta_e, theta_r=x * theta_e)) for x in fine]
         ax.plot(fine, boundary, color="C3", lw=1.5, label="Eq. 17")
@@ -125,7 +120,6 @@ def fig5_phase_diagram(path, n_ratio=61, n_k=61, progress=True):
                title=rf"({'abc'[i]}) $\theta_e=\theta_0={theta_e}$: simulated")
         ax.legend(loc="upper right", fontsize=8)
         axes[3].plot(fine, boundary, color=f"C{i}", label=rf"$\theta_e={theta_e}$")
-    bar.close()
     axes[3].set(yscale="log", xlabel=r"$\theta_R/\theta_e$", ylabel=r"$k_{ev}$", ylim=(1e-5, 1e-1),
                 title="(d) Eq. 17 boundaries (multi-ring below)")
     axes[3].legend(fontsize=8)

@@ -73,3 +73,14 @@ def test_help_documents_units():
     assert result.returncode == 0
     for words in ("(rad)", "tau_re/tau_ev", "R0", "assumption"):
         assert words in result.stdout
+
+
+def test_paper_redraws_figures_2_to_6(tmp_path):
+    import time
+
+    start = time.perf_counter()
+    assert main(["paper", "--out", str(tmp_path), "--no-progress"]) == 0
+    assert time.perf_counter() - start < 120  # the budget
+    for name in ("fig2_motion.png", "fig3_patterns.png", "fig4_spacing.png", "fig5_phase_diagram.png",
+                 "fig6_phase_space.png"):
+        assert (tmp_path / name).stat().st_size > 20_000
