@@ -180,7 +180,7 @@ class RosenbrockIntegrator:
                 self._reject(0.25)
                 continue
             if err_norm > 1.0 or not self._admissible(y_new):
-                self._reject(max(0.2, 0.9 / math.sqrt(err_norm)) if np.isfinite(err_norm) else 0.25)
+                self._reject(max(0.2, 0.9 / math.sqrt(err_norm)))  # err_norm is finite here
                 continue
             try:
                 f_new, extras = self._evaluate(y_new, True)
