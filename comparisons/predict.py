@@ -24,7 +24,10 @@ import time
 import numpy as np
 
 import reduced
+import thinfilm
 from reduced import Scene, theory
+
+from .agreement import COMPARISON_ANGLE, film_deposit_profile
 
 QUESTIONS = {
     "multiring": "does the drop leave more than one ring?",
@@ -110,10 +113,6 @@ def _answer(scene, question, tolerance, thin_film_cells):
 
 
 def _thin_film_answer(scene, question, n_cells, why_reduced):
-    import thinfilm
-
-    from .agreement import COMPARISON_ANGLE, film_deposit_profile
-
     ds = thinfilm.simulate(scene, n_cells=n_cells, angle=COMPARISON_ANGLE, progress=False)
     rings = reduced.ring_table(ds)
     if question == "deposit_profile":

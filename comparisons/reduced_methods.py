@@ -7,6 +7,7 @@ the tests against the exact pinned solution, an independent scipy integration an
 
 from __future__ import annotations
 
+import enum
 import math
 import time
 
@@ -22,14 +23,28 @@ from .scipy_baseline import solve_ivp_rings
 SCIPY_METHODS = ("RK45", "LSODA", "Radau", "BDF")
 OURS = "reduced (DOP853 in ln V)"
 
-# outcome codes of the failure map
-OK, WRONG, FAILED, STALLED = 0, 1, 2, 3
-OUTCOMES = "ok wrong failed stalled"
+class Verdict(enum.IntEnum):
+    """How one integrator did on one scene of the failure map (against the reference)."""
+
+    OK = 0
+    WRONG = 1
+    FAILED = 2
+    STALLED = 3
+
+    @property
+    def message(self) -> str:
+        """What the verdict means, in one sentence."""
+        return {
+            Verdict.OK: "the rings agree with the reference",
+            Verdict.WRONG: "completed, but a ring is missing, extra or visibly misplaced",
+            Verdict.FAILED: "the integrator gave up",
+            Verdict.STALLED: "the run hit its time or step limit",
+        }[self]
 
 
 def _ours(scene, rtol):
     summary = reduced.run_summary(scene, Numerics(rtol=rtol, atol=min(1e-12, rtol * 1e-2)))
-    return summary["radius_pin"], summary["outcome"] <= 1
+    return summary["radius_pin"], summary["outcome"].succeeded
 
 
 def work_precision(scene: Scene | None = None, our_rtols=None, scipy_rtols=None, methods=SCIPY_METHODS,
@@ -129,7 +144,7 @@ def failure_map(k_evs=None, theta_rs=(0.1, 0.2, 0.3), methods=(OURS,) + SCIPY_ME
     limit of the model, mapped separately.
     """
     k_evs = np.geomspace(1e-8, 1e-1, 8) if k_evs is None else np.asarray(k_evs)
-    outcome = np.zeros((len(methods), k_evs.size, len(theta_rs)), dtype=np.int8)
+    outcome = np.full((len(methods), k_evs.size, len(theta_rs)), Verdict.OK, dtype=np.int8)
     seconds = np.zeros(outcome.shape)
     for j, k_ev in enumerate(k_evs):
         for k, theta_r in enumerate(theta_rs):
@@ -140,24 +155,25 @@ def failure_map(k_evs=None, theta_rs=(0.1, 0.2, 0.3), methods=(OURS,) + SCIPY_ME
                 start = time.perf_counter()
                 if method == OURS:
                     summary = reduced.run_summary(scene, Numerics(rtol=rtol, max_steps=10**6))
-                    radii, status = summary["radius_pin"], ("completed" if summary["outcome"] <= 1 else "stalled")
+                    radii, status = summary["radius_pin"], ("completed" if summary["outcome"].succeeded else "stalled")
                 else:
                     result = solve_ivp_rings(scene, method=method, rtol=rtol, atol=1e-14, timeout=timeout)
                     radii, status = result["radius_pin"], result["status"]
                 seconds[i, j, k] = time.perf_counter() - start
                 if status == "timeout" or "max_events" in status:
-                    outcome[i, j, k] = STALLED
+                    outcome[i, j, k] = Verdict.STALLED
                 elif status != "completed":
-                    outcome[i, j, k] = FAILED
+                    outcome[i, j, k] = Verdict.FAILED
                 elif ring_error(distinct_rings(radii[radii > r_cut]), ref) > wrong_above:
-                    outcome[i, j, k] = WRONG
+                    outcome[i, j, k] = Verdict.WRONG
                 if progress is not None:
                     progress.update()
     dims = ("method", "k_ev", "theta_r")
     return xr.Dataset(
         {
-            "outcome": (dims, outcome, {"long_name": "run outcome", "flag_values": np.arange(4, dtype=np.int8),
-                                        "flag_meanings": OUTCOMES}),
+            "outcome": (dims, outcome, {"long_name": "verdict on the run (Verdict)",
+                                        "flag_values": np.array([int(v) for v in Verdict], dtype=np.int8),
+                                        "flag_meanings": " ".join(v.name.lower() for v in Verdict)}),
             "wall_time": (dims, seconds, {"units": "s", "long_name": "wall time of the run"}),
         },
         coords={"method": list(methods), "k_ev": k_evs, "theta_r": list(theta_rs)},

@@ -3,13 +3,15 @@
 `build_report(out, quick=...)` computes every section with the functions of
 `comparisons.agreement`, `comparisons.reduced_methods`, `comparisons.thinfilm_methods` and
 `comparisons.predict` (the same code paths the tests assert), draws the figures as PNG files
-and writes ``index.html`` beside them.
+and writes ``index.html`` beside them, and ``numbers.json`` with the report's scalar numbers.
+It returns a `ReportResult`: the page's path and every number the report states.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import html
+import json
 import math
 import pathlib
 import platform
@@ -19,7 +21,10 @@ from importlib import metadata
 import numpy as np
 
 import reduced
+import thinfilm
 from reduced import Scene, theory
+from matplotlib.colors import ListedColormap
+
 from reduced.plotting import pyplot
 
 from . import agreement, predict, reduced_methods, thinfilm_methods
@@ -92,6 +97,25 @@ def _fmt(x, spec=".3g"):
     return format(x, spec)
 
 
+@dataclasses.dataclass(frozen=True)
+class ReportResult:
+    """What `build_report` made: the page, and the numbers it states (Datasets and scalars)."""
+
+    path: pathlib.Path
+    numbers: dict
+
+
+def _scalars(numbers: dict) -> dict:
+    """The JSON-safe part of the report's numbers (floats, ints, strings and tuples of them)."""
+    out = {}
+    for key, value in numbers.items():
+        if isinstance(value, (int, float, str)):
+            out[key] = value
+        elif isinstance(value, tuple) and all(isinstance(v, (int, float)) for v in value):
+            out[key] = list(value)
+    return out
+
+
 class Report:
     """Collects sections (HTML) and figures while the report is computed."""
 
@@ -154,8 +178,6 @@ def section_rings(rep: Report, s: ReportSettings, progress):
 
 def section_profile(rep: Report, s: ReportSettings, progress):
     plt = pyplot()
-    import thinfilm
-
     rep.text("<h2>2. The parabolic-profile check</h2><p>Largest |h - parabola| / H of the same volume and radius "
              "over the film, against time and over (k_ev, theta_R).</p>")
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
@@ -233,8 +255,6 @@ def section_failures(rep: Report, s: ReportSettings, progress):
     rep.text("<h2>4. Where methods fail</h2>")
     fmap = reduced_methods.failure_map(k_evs=np.asarray(s.failure_k_ev), theta_rs=s.failure_theta_r,
                                        timeout=s.failure_timeout, progress=progress)
-    from matplotlib.colors import ListedColormap
-
     cmap = ListedColormap(["#4a90c2", "#e6a23c", "#c0392b", "#7f7f7f"])
     fig, axes = plt.subplots(1, len(s.failure_theta_r), figsize=(5 * len(s.failure_theta_r), 3.5), constrained_layout=True,
                              squeeze=False)
@@ -305,8 +325,8 @@ table{border-collapse:collapse;margin:1em 0;font-size:0.85em}td,th{border:1px so
 figure{margin:1.5em 0}img{max-width:100%}figcaption{font-size:0.9em;color:#444}code{background:#f2f2f2}"""
 
 
-def build_report(out, quick: bool = False, progress: bool = True) -> pathlib.Path:
-    """Compute the report and write ``index.html`` and its figures into `out`."""
+def build_report(out, quick: bool = False, progress: bool = True) -> ReportResult:
+    """Compute the report and write ``index.html``, its figures and ``numbers.json`` into `out`."""
     from tqdm.auto import tqdm
 
     out = pathlib.Path(out)
@@ -331,5 +351,5 @@ def build_report(out, quick: bool = False, progress: bool = True) -> pathlib.Pat
     (out / "index.html").write_text(f"<!doctype html><html><head><meta charset='utf-8'><title>multiring report</title>"
                                     f"<style>{STYLE}</style></head><body>{head}{''.join(rep.parts)}</body></html>")
     rep.numbers["seconds"] = time.perf_counter() - start
-    build_report.last_numbers = rep.numbers
-    return out / "index.html"
+    (out / "numbers.json").write_text(json.dumps(_scalars(rep.numbers), indent=1, allow_nan=True))
+    return ReportResult(out / "index.html", rep.numbers)

@@ -11,6 +11,8 @@ import xarray as xr
 import reduced
 import thinfilm
 from reduced import Scene
+from thinfilm.numerics import ThinFilmNumerics
+from thinfilm.pypde import PinnedFilmPDE
 
 from .agreement import COMPARISON_ANGLE
 from .benchmarks import ring_error
@@ -76,9 +78,6 @@ def explicit_stability(n_cells=(16, 32, 64), steps_per_limit=(0.5, 0.9, 1.5, 3.0
     "stable" if the film stays finite and non-negative. The time it would need to dry the
     drop at dt* is reported as steps = 1 / dt*.
     """
-    from thinfilm.numerics import ThinFilmNumerics
-    from thinfilm.pypde import PinnedFilmPDE
-
     scene = Scene(k_ev=k_ev, theta_r=0.0, alpha=math.inf)
     stable = np.zeros((len(n_cells), len(steps_per_limit)), dtype=bool)
     lam = np.zeros(len(n_cells))

@@ -4,43 +4,56 @@
 >>> ds = reduced.simulate(reduced.Scene(theta_r=0.2))
 >>> rings = reduced.ring_table(ds)
 >>> mu = reduced.deposit_profile(ds, edges=[0.0, 0.5, 1.0])
+
+Layers, lowest first: `reduced.contract` (the scene, result schema, outcomes, ring table
+and validation shared with every model); the model (`numerics`, the compiled kernel,
+`simulate`, `deposit`, `theory`, `physical`); the analyses built on it (`sweeps`, `phase`);
+and `plotting`, the only module that draws (not imported here: ``import reduced`` does not
+load matplotlib).
 """
 
-from importlib import metadata as _metadata
-
-try:
-    __version__ = _metadata.version("multiring")
-except _metadata.PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.1.0+source"
-
-from . import phase, theory
-from .dataset import STATE_CONSTANT, STATE_SLIP, STATE_STICK
+from . import contract, phase, sweeps, theory
+from .contract import (
+    DEFAULT_C,
+    STATE_CONSTANT,
+    STATE_SLIP,
+    STATE_STICK,
+    Outcome,
+    Scene,
+    check_range,
+    package_version,
+    ring_table,
+)
 from .deposit import cumulative_deposit, deposit_profile, track_particles
 from .numerics import Numerics
 from .physical import PhysicalDrop
-from .rings import ring_table
-from .scene import DEFAULT_C, Scene, check_range
 from .simulate import SimulationError, run_kernel, run_summary, simulate
-from .sweep import sweep
+from .sweeps import sweep
+
+__version__ = package_version("multiring")
 
 __all__ = [
     "DEFAULT_C",
-    "Numerics",
-    "PhysicalDrop",
     "STATE_CONSTANT",
     "STATE_SLIP",
     "STATE_STICK",
+    "Numerics",
+    "Outcome",
+    "PhysicalDrop",
     "Scene",
     "SimulationError",
+    "__version__",
     "check_range",
+    "contract",
     "cumulative_deposit",
     "deposit_profile",
+    "phase",
     "ring_table",
     "run_kernel",
     "run_summary",
-    "phase",
     "simulate",
     "sweep",
+    "sweeps",
     "theory",
     "track_particles",
 ]

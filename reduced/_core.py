@@ -29,6 +29,7 @@ import numba
 import numpy as np
 
 from . import _dop853
+from .contract.outcome import Outcome
 
 _A = np.ascontiguousarray(_dop853.A, dtype=np.float64)
 _B = np.ascontiguousarray(_dop853.B, dtype=np.float64)
@@ -39,21 +40,13 @@ _N_STAGES = 12
 
 SLIP, STICK, CONSTANT = 0, 1, 2
 
-# outcome codes
-COMPLETED = 0
-ACCUMULATED = 1
-MAX_STEPS = 2
-MAX_EVENTS = 3
-STEP_TOO_SMALL = 4
-NON_FINITE = 5
-OUTCOME_NAMES = {
-    COMPLETED: "completed",
-    ACCUMULATED: "completed after an accumulation of switching events",
-    MAX_STEPS: "failed: max_steps reached",
-    MAX_EVENTS: "failed: max_events reached",
-    STEP_TOO_SMALL: "failed: step size too small",
-    NON_FINITE: "failed: non-finite state",
-}
+# outcome codes, as plain integers for the compiled code (`Outcome` is the vocabulary)
+COMPLETED = int(Outcome.COMPLETED)
+ACCUMULATED = int(Outcome.ACCUMULATED)
+MAX_STEPS = int(Outcome.MAX_STEPS)
+MAX_EVENTS = int(Outcome.MAX_EVENTS)
+STEP_TOO_SMALL = int(Outcome.STEP_TOO_SMALL)
+NON_FINITE = int(Outcome.NON_FINITE)
 
 # layout of the parameter vector
 P_THETA0, P_THETAE2, P_LOG_THETA0, P_LOG_THETAR, P_B, P_W_STICK, P_ALPHA_INF, P_FRICTION = range(8)
@@ -545,16 +538,6 @@ def _sigma_at(table, target, hint):
             break
         u = u_new
     return s0 + u * h, hi
-
-
-@_jit
-def sigma_at_radius(table, log_r):
-    """`_sigma_at` for each query; queries above R0 give 0, below the final radius inf."""
-    out = np.empty(log_r.size)
-    hint = table.shape[0] - 1
-    for i in range(log_r.size):
-        out[i], hint = _sigma_at(table, log_r[i], hint)
-    return out
 
 
 @_jit

@@ -25,16 +25,8 @@ import numpy as np
 import xarray as xr
 
 from . import _core
-from .dataset import STATE_SLIP, make_dataarray
+from .contract import STATE_SLIP, Scene, check_radii, profile_from_cumulative
 from .simulate import sample_table
-
-
-def check_radii(radii) -> np.ndarray:
-    """`radii` as a float array, or a ValueError if any is negative, infinite or NaN."""
-    radii = np.asarray(radii, dtype=float)
-    if radii.size and not (np.isfinite(radii.max()) and radii.min() >= 0):  # NaN fails too
-        raise ValueError("radii must be finite and >= 0 (in units of R0)")
-    return radii
 
 
 def _fraction_inside(table: np.ndarray, radii) -> np.ndarray:
@@ -45,33 +37,6 @@ def _fraction_inside(table: np.ndarray, radii) -> np.ndarray:
 def cumulative_deposit(ds: xr.Dataset, radii) -> np.ndarray:
     """Fraction of the initial solute deposited inside each radius (units of R0)."""
     return _fraction_inside(sample_table(ds), radii)
-
-
-def profile_from_cumulative(fraction_inside, edges) -> xr.DataArray:
-    """Annulus-mean deposit density from a model's cumulative deposit F(r).
-
-    `fraction_inside(radii)` returns the solute fraction deposited inside each radius; every
-    model's `deposit_profile` is this function over its own F, so all share names,
-    coordinates and normalisation and compare by subtraction.
-    """
-    edges = np.asarray(edges, dtype=float)
-    if edges.ndim != 1 or edges.size < 2:
-        raise ValueError(f"edges must be a 1-D sequence of at least 2 radii, got shape {edges.shape}")
-    if np.any(np.diff(edges) <= 0):
-        raise ValueError("edges must increase strictly")
-    inside = fraction_inside(edges)
-    area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
-    mu = np.diff(inside) / area
-    r = ("r",)
-    return make_dataarray(
-        "deposit_density",
-        (r, mu, {"units": "1/R0^2", "long_name": "deposit density, initial solute mass per area (annulus mean)"}),
-        {
-            "radius": (r, 0.5 * (edges[1:] + edges[:-1]), {"units": "R0", "long_name": "annulus mid radius"}),
-            "r_edge_low": (r, edges[:-1], {"units": "R0", "long_name": "annulus inner radius"}),
-            "r_edge_high": (r, edges[1:], {"units": "R0", "long_name": "annulus outer radius"}),
-        },
-    )
 
 
 def deposit_profile(ds: xr.Dataset, edges) -> xr.DataArray:
@@ -104,9 +69,8 @@ def track_particles(ds: xr.Dataset, n_particles: int = 20_000, final_volume: flo
 
     Returns (deposit_radius, mass) with mass summing to 1.
     """
+    # imported here: scipy.integrate takes ~0.5 s to import, and only this check needs it
     from scipy.integrate import solve_ivp
-
-    from .scene import Scene
 
     scene = Scene.from_attrs(ds.attrs)
     var = ds.variables

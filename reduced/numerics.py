@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from .scene import _attrs_of, check_range
+from .contract import check_integer, check_range, dataclass_attrs
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -59,11 +59,7 @@ class Numerics:
             check_range("accumulation_rtol", self.accumulation_rtol, 1e-14, 0.1),
         )
         for name in ("max_steps", "max_events"):
-            value = getattr(self, name)
-            check_range(name, value, 1, 1e9)
-            if int(value) != value:
-                raise ValueError(f"{name}={value!r} must be an integer in [1, 1e9]")
-            set_(self, name, int(value))
+            set_(self, name, check_integer(name, getattr(self, name), 1, 10**9))
         if not isinstance(self.throw, bool):
             raise ValueError(f"throw={self.throw!r} must be True or False")
 
@@ -75,7 +71,7 @@ class Numerics:
 
     def as_attrs(self, prefix: str = "numerics_") -> dict:
         """The settings as netCDF-safe attributes (booleans as 0/1; a new dict each call)."""
-        return dict(_attrs_of(self, prefix))
+        return dataclass_attrs(self, prefix)
 
     def replace(self, **changes) -> "Numerics":
         """A copy with some fields changed (validated again)."""

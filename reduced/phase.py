@@ -19,7 +19,8 @@ the first stick phase is long (theta falls all the way from theta_e) and the cre
 A 200 x 200 map (log-spaced k_ev, 4.6 % a step) therefore agrees with Eq. 17 within the
 grid spacing for theta_R/theta_e >~ 0.06 at alpha = 100, and everywhere at alpha = inf.
 `boundary_disagreement` lists the points beyond the grid spacing and checks the creep
-explanation with a full run of each; the phase diagram circles them.
+explanation with a full run of each; the phase diagram (`reduced.plotting.plot_phase_diagram`)
+circles them.
 """
 
 from __future__ import annotations
@@ -28,16 +29,12 @@ import numpy as np
 import xarray as xr
 
 from . import theory
-from .scene import Scene
-from .simulate import simulate
-
-#: outcome codes from which on a run failed (see `reduced.sweep.OUTCOME_NAMES`)
-_FAILED = 2
+from .contract import STATE_STICK, Scene, succeeded
+from .simulate import run_summary, simulate
+from .sweeps.grid import resolve_derived
 
 
 def _point_scene(ds: xr.Dataset, point: xr.Dataset) -> Scene:
-    from .sweep import resolve_derived
-
     base = Scene.from_attrs(ds.attrs)
     axes = ds.attrs["sweep_axes"].split()
     values = {name: point[name].item() for name in axes}
@@ -87,8 +84,7 @@ def boundary_disagreement(ds: xr.Dataset, explain: bool = True) -> xr.Dataset:
     dims = ds.attrs["sweep_axes"].split()
     theory_map = ds["multiring_theory"].transpose(*dims).values.astype(bool)
     sim_map = simulated_multiring(ds).transpose(*dims).values
-    ok = ds["outcome"].transpose(*dims).values < _FAILED
-    ok &= ds["outcome"].transpose(*dims).values >= 0
+    ok = succeeded(ds["outcome"].transpose(*dims).values)
     crossing = np.zeros_like(theory_map)
     for axis in range(theory_map.ndim):
         step = np.diff(theory_map, axis=axis) != 0
@@ -114,7 +110,7 @@ def boundary_disagreement(ds: xr.Dataset, explain: bool = True) -> xr.Dataset:
         for n in range(len(index)):
             scene = _point_scene(ds, out.isel(point=n))
             run = simulate(scene, throw=False)
-            stick = np.flatnonzero(np.diff((run["state"].values == 1).astype(int)) == -1)
+            stick = np.flatnonzero(np.diff((run["state"].values == STATE_STICK).astype(int)) == -1)
             radius[n] = run["contact_radius"].values[stick[0]] if stick.size else np.nan
             g_r[n] = float(theory.g(scene, scene.theta_r))
         out["first_depinning_radius"] = ("point", radius, {"units": "R0"})
@@ -134,8 +130,6 @@ def simulated_critical_k_ev(scene: Scene, rtol: float = 1e-6, span: float = 1e-4
     predicted = theory.critical_k_ev(scene)
     if predicted <= 0.0:
         return float("nan")
-    from .simulate import run_summary
-
     def multiring(log_k):
         return run_summary(scene.replace(k_ev=float(np.exp(log_k))), numerics)["ring_count"] >= 2
 
@@ -148,150 +142,3 @@ def simulated_critical_k_ev(scene: Scene, rtol: float = 1e-6, span: float = 1e-4
         mid = 0.5 * (low + high)
         low, high = (mid, high) if multiring(mid) else (low, mid)
     return float(np.exp(low))
-
-
-def _log_spaced(values: np.ndarray) -> bool:
-    if values.dtype.kind != "f" or values.size < 3 or (values <= 0).any():
-        return False
-    ratios = np.diff(np.log(values))
-    return bool(np.allclose(ratios, ratios[0], rtol=1e-6) and values.max() / values.min() > 50)
-
-
-_COUNT_EDGES = np.array([-0.5, 0.5, 1.5, 2.5, 4.5, 8.5, 16.5, 32.5, 64.5, 128.5, 256.5, np.inf])
-_COUNT_LABELS = ["0", "1", "2", "3-4", "5-8", "9-16", "17-32", "33-64", "65-128", "129-256", ">256"]
-
-
-def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = None, ax=None, **at):
-    """Draw ring count over two axes of a sweep, with the Eq. 17 boundary over it.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        A result of `reduced.sweep` (or a store read with ``xarray.open_dataset``).
-    x, y : str, optional
-        The axes to draw; default the sweep's first two (``y`` the first).
-    ax : matplotlib Axes, optional
-    **at
-        Values of the other axes (nearest grid value); default their first value.
-
-    Returns
-    -------
-    matplotlib Axes
-        Failed points are crossed; points where the simulation leaves Eq. 17 by more than
-        the grid spacing (see `boundary_disagreement`) are dotted.
-    """
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import BoundaryNorm, ListedColormap
-
-    dims = ds.attrs["sweep_axes"].split()
-    if len(dims) == 1:
-        raise ValueError(f"the sweep has one axis ({dims[0]}); a phase diagram needs two")
-    y = dims[0] if y is None else y
-    x = next(d for d in dims if d != y) if x is None else x
-    for name, value in (("x", x), ("y", y)):
-        if value not in dims:
-            raise ValueError(f"{name}={value!r} is not an axis of the sweep; axes are {dims}")
-    if x == y:
-        raise ValueError(f"x and y are both {x!r}; give two different axes")
-    unknown = set(at) - set(dims)
-    if unknown:
-        raise ValueError(f"at={sorted(unknown)} are not axes of the sweep; axes are {dims}")
-    others = {d: at.get(d, ds[d].values[0]) for d in dims if d not in (x, y)}
-    exact = {d: v for d, v in others.items() if v in ds[d].values}
-    cut = ds.sel(exact)
-    if len(exact) < len(others):
-        cut = cut.sel({d: v for d, v in others.items() if d not in exact}, method="nearest")
-    cut = cut.transpose(y, x, ...)
-    px, py = _positions(cut[x]), _positions(cut[y])
-
-    if ax is None:
-        _, ax = plt.subplots(figsize=(6.4, 4.8), constrained_layout=True)
-    # ring counts in octaves (0, 1, 2, 3-4, 5-8, ...): a map spans one to hundreds of rings
-    colors = [(0.85, 0.85, 0.85), (0.55, 0.55, 0.55)]
-    colors += list(plt.get_cmap("viridis")(np.linspace(0.0, 1.0, len(_COUNT_LABELS) - 2)))
-    cmap = ListedColormap(colors)
-    norm = BoundaryNorm(np.arange(len(_COUNT_LABELS) + 1) - 0.5, cmap.N)
-    count = cut["ring_count"].values
-    octave = np.digitize(count, _COUNT_EDGES[1:-1]).astype(float)
-    octave[cut["outcome"].values < 0] = np.nan  # the run raised: no count
-    mesh = ax.pcolormesh(px, py, octave, cmap=cmap, norm=norm, shading="nearest")
-    bar = plt.colorbar(mesh, ax=ax, ticks=np.arange(len(_COUNT_LABELS)))
-    bar.ax.set_yticklabels(_COUNT_LABELS)
-    bar.set_label("rings (simulation)")
-
-    fine_x, fine_y, margin = _fine_eq17_margin(ds, x, y, {d: cut[d].item() for d in others})
-    if (margin > 0).any() and (margin < 0).any():
-        ax.contour(fine_x, fine_y, margin, levels=[0.0], colors="red", linewidths=1.5)
-    ax.plot([], [], color="red", label="Eq. 17 boundary")
-
-    failed = (cut["outcome"] >= _FAILED) | (cut["outcome"] < 0)
-    if failed.any():
-        yy, xx = np.nonzero(failed.values)
-        ax.plot(px[xx], py[yy], "kx", ms=3, label="run failed")
-    off = boundary_disagreement(cut.assign_attrs(sweep_axes=f"{y} {x}"), explain=False)
-    if off.sizes["point"]:
-        ox = px[[list(cut[x].values).index(v) for v in off[x].values]]
-        oy = py[[list(cut[y].values).index(v) for v in off[y].values]]
-        ax.plot(
-            ox, oy, "o", mfc="none", mec="magenta", ms=2.5, mew=0.6,
-            label="off Eq. 17 beyond grid spacing",
-        )
-    for name, axis, scale in ((x, ax.xaxis, ax.set_xscale), (y, ax.yaxis, ax.set_yscale)):
-        if _discrete(cut[name]):  # strings or inf: one evenly spaced column per value
-            axis.set_ticks(np.arange(cut[name].size))
-            axis.set_ticklabels([f"{v:g}" if isinstance(v, float) else str(v) for v in cut[name].values.tolist()])
-        elif _log_spaced(cut[name].values):
-            scale("log")
-    ax.set_xlabel(_label(cut[x]))
-    ax.set_ylabel(_label(cut[y]))
-    title = ", ".join(f"{k}={cut[k].item():g}" if cut[k].dtype.kind == "f" else f"{k}={cut[k].item()}" for k in others)
-    ax.set_title(f"ring count{'; ' + title if title else ''}", fontsize="medium")
-    # below the axes: inside, any corner may hide the boundary or the circled points
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncols=3, fontsize="small", frameon=False)
-    return ax
-
-
-def _fine_eq17_margin(ds: xr.Dataset, x: str, y: str, others: dict, n: int = 401):
-    """log10(critical_k_ev / k_ev) on an n x n grid spanning the drawn axes.
-
-    The boundary is drawn from Eq. 17 itself, not interpolated between sweep points, so a
-    coarse sweep shows where its points fall against the exact line.
-    """
-    from types import SimpleNamespace
-
-    from .sweep import resolve_derived
-
-    def fine(name):
-        v = ds[name].values
-        if _discrete(ds[name]):
-            return np.arange(v.size), v
-        v = (np.geomspace if _log_spaced(v) else np.linspace)(v.min(), v.max(), n)
-        return v, v
-
-    (fx, vx), (fy, vy) = fine(x), fine(y)
-    base = Scene.from_attrs(ds.attrs)
-    point = {**others, x: vx[None, :], y: vy[:, None]}
-    used = ("theta_0", "theta_e", "theta_r", "k_ev", "C")
-    fields = {f: getattr(base, f) for f in used}
-    fields.update({k: v for k, v in resolve_derived(base, point).items() if k in used})
-    # critical_k_ev is plain arithmetic on the fields, so it takes arrays in a namespace
-    # standing in for a Scene (one formula, evaluated on the whole plane at once).
-    scene = SimpleNamespace(**{k: np.asarray(v, dtype=float) for k, v in fields.items()})
-    with np.errstate(divide="ignore", invalid="ignore"):
-        margin = np.log10(theory.critical_k_ev(scene) / scene.k_ev)
-    margin = np.broadcast_to(np.where(np.isfinite(margin), margin, -10.0), (fy.size, fx.size))
-    return fx, fy, margin
-
-
-def _discrete(coord: xr.DataArray) -> bool:
-    return coord.dtype.kind not in "fiu" or not np.isfinite(coord.values).all()
-
-
-def _positions(coord: xr.DataArray) -> np.ndarray:
-    """Where a coordinate's values are drawn: at their values, or at 0, 1, ... if discrete."""
-    return np.arange(coord.size, dtype=float) if _discrete(coord) else coord.values.astype(float)
-
-
-def _label(coord: xr.DataArray) -> str:
-    units = coord.attrs.get("units")
-    return f"{coord.attrs.get('long_name', coord.name)}" + (f" ({units})" if units and units != "1" else "")

@@ -5,7 +5,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from .scene import Scene, check_range
+from .contract import Scene, check_range
+from .simulate import run_summary
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -82,8 +83,6 @@ class PhysicalDrop:
         # tau_ev = drying_time / T(k_ev) with k_ev = tau_re / tau_ev and T the dimensionless
         # drying time of the model; T varies slowly with k_ev, so fixed-point iteration on
         # tau_ev converges in a few steps.
-        from .simulate import run_summary
-
         tau_ev = float(self.drying_time)
         for _ in range(50):
             scene = self._scene_for(self.relaxation_time / tau_ev)

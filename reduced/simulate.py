@@ -8,9 +8,22 @@ import numpy as np
 import xarray as xr
 
 from . import _core
-from .dataset import STATE_ATTRS, attrs_of, make_dataset
+from .contract import (
+    STATE_ATTRS,
+    Outcome,
+    Scene,
+    make_dataset,
+    outcome_attrs,
+    provenance_attrs,
+    series_attrs,
+    stick_phases,
+)
 from .numerics import Numerics
-from .scene import DEFAULT_C, Scene
+
+MODEL_NAME = "reduced"
+MODEL_TITLE = "Wu-Man-Doi Onsager model of a drying drop with stick-slip friction"
+#: the packages whose versions a result records
+RECORDED_PACKAGES = ("numpy", "numba", "xarray")
 
 
 class SimulationError(RuntimeError):
@@ -65,19 +78,19 @@ def run_kernel(scene: Scene, numerics: Numerics | None = None) -> tuple[np.ndarr
 
 
 def outcome_message(info: np.ndarray, table: np.ndarray) -> str:
-    """A sentence saying how a run ended."""
-    code = int(info[_core.I_OUTCOME])
+    """A sentence saying how a run ended, and where."""
+    outcome = Outcome(int(info[_core.I_OUTCOME]))
     sigma, rho, time = table[-1, _core.COL_SIGMA], table[-1, _core.COL_RHO], table[-1, _core.COL_TIME]
     where = f"at t={time:.6g}, V={math.exp(-sigma):.3g}, R={math.exp(rho):.6g}"
-    if code == _core.COMPLETED:
+    if outcome is Outcome.COMPLETED:
         return f"completed: dried {where}"
-    if code == _core.ACCUMULATED:
+    if outcome is Outcome.ACCUMULATED:
         return (
             f"completed: stick-slip switches accumulated at R_S={info[_core.I_R_ACC]:.8g}"
             f" (t={info[_core.I_T_ACC]:.6g}); the line slipped from there and dried {where}"
         )
     return (
-        f"{_core.OUTCOME_NAMES[code]} after {int(info[_core.I_STEPS])} steps and"
+        f"{outcome.message} after {int(info[_core.I_STEPS])} steps and"
         f" {int(info[_core.I_EVENTS])} switching events, {where}"
     )
 
@@ -120,15 +133,13 @@ def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **opt
         numerics = numerics.replace(**options)
     table, info = run_kernel(scene, numerics)
     ds = to_dataset(scene, numerics, table, info)
-    if int(info[_core.I_OUTCOME]) > _core.ACCUMULATED and numerics.throw:
+    if not Outcome(int(info[_core.I_OUTCOME])).succeeded and numerics.throw:
         raise SimulationError(ds.attrs["outcome_message"], ds)
     return ds
 
 
 def to_dataset(scene: Scene, numerics: Numerics, table: np.ndarray, info: np.ndarray) -> xr.Dataset:
     """Wrap a kernel result as the model's Dataset."""
-    from . import __version__
-
     sigma = table[:, _core.COL_SIGMA]
     volume = np.exp(-sigma)
     radius = np.exp(table[:, _core.COL_RHO])
@@ -136,12 +147,12 @@ def to_dataset(scene: Scene, numerics: Numerics, table: np.ndarray, info: np.nda
     sqrt_v = np.sqrt(volume)
     t = ("t",)
     data_vars = {
-        "contact_radius": (t, radius, attrs_of("contact_radius")),
-        "contact_angle": (t, angle, attrs_of("contact_angle")),
-        "volume": (t, volume, attrs_of("volume")),
-        "height": (t, 0.5 * angle * radius, attrs_of("height")),
+        "contact_radius": (t, radius, series_attrs("contact_radius")),
+        "contact_angle": (t, angle, series_attrs("contact_angle")),
+        "volume": (t, volume, series_attrs("volume")),
+        "height": (t, 0.5 * angle * radius, series_attrs("height")),
         "state": (t, table[:, _core.COL_STATE].astype(np.int8), STATE_ATTRS),
-        "deposited_fraction": (t, (1.0 - sqrt_v) ** 2, attrs_of("deposited_fraction")),
+        "deposited_fraction": (t, (1.0 - sqrt_v) ** 2, series_attrs("deposited_fraction")),
         "dlnR_dlnV": (
             t,
             -table[:, _core.COL_DRHO],
@@ -153,18 +164,11 @@ def to_dataset(scene: Scene, numerics: Numerics, table: np.ndarray, info: np.nda
             {"units": "1", "long_name": "d2 ln R / d (ln V)2 in the sample's state"},
         ),
     }
-    coords = {"time": (t, table[:, _core.COL_TIME], attrs_of("time"))}
-    code = int(info[_core.I_OUTCOME])
+    coords = {"time": (t, table[:, _core.COL_TIME], series_attrs("time"))}
     attrs = {
-        "model": "reduced",
-        "title": "Wu-Man-Doi Onsager model of a drying drop with stick-slip friction",
-        "multiring_version": __version__,
-        **scene.as_attrs(),
-        "C_source": "assumed default (the paper gives no value)" if scene.C == DEFAULT_C else "given",
+        **provenance_attrs(MODEL_NAME, MODEL_TITLE, scene, RECORDED_PACKAGES),
         **numerics.as_attrs(),
-        "outcome": code,
-        "outcome_name": _core.OUTCOME_NAMES[code],
-        "outcome_message": outcome_message(info, table),
+        **outcome_attrs(Outcome(int(info[_core.I_OUTCOME])), outcome_message(info, table)),
         "steps": int(info[_core.I_STEPS]),
         "rejected_steps": int(info[_core.I_REJECTED]),
         "switching_events": int(info[_core.I_EVENTS]),
@@ -172,15 +176,16 @@ def to_dataset(scene: Scene, numerics: Numerics, table: np.ndarray, info: np.nda
         "accumulation_radius": float(info[_core.I_R_ACC]),
         "accumulation_time": float(info[_core.I_T_ACC]),
         "drying_time": float(table[-1, _core.COL_TIME]),
-        "units": "lengths in R0, volumes in V0, times in tau_ev = V0/|dV/dt(0)|",
     }
     return make_dataset(data_vars, coords, attrs)
 
 
 def sample_table(ds: xr.Dataset) -> np.ndarray:
     """The kernel's sample table recovered from a reduced-model Dataset."""
+    if not isinstance(ds, xr.Dataset):
+        raise ValueError(f"ds must be a Dataset returned by reduced.simulate, got {type(ds).__name__}")
     missing = [n for n in ("volume", "contact_radius", "dlnR_dlnV", "d2lnR_dlnV2") if n not in ds]
-    if missing or ds.attrs.get("model") != "reduced":
+    if missing or ds.attrs.get("model") != MODEL_NAME:
         raise ValueError(
             f"ds has model={ds.attrs.get('model')!r} and lacks {missing}: the closed-form"
             " deposit needs a dataset returned by reduced.simulate"
@@ -199,12 +204,10 @@ def sample_table(ds: xr.Dataset) -> np.ndarray:
 def run_summary(scene: Scene, numerics: Numerics | None = None) -> dict:
     """Rings and outcome of one run as plain numbers, without Dataset wrapping (for sweeps).
 
-    Keys: ``outcome`` (code), ``outcome_message``, ``ring_count``, ``radius_pin`` and
+    Keys: ``outcome`` (an `Outcome`), ``outcome_message``, ``ring_count``, ``radius_pin`` and
     ``solute_fraction`` (arrays, outermost ring first), ``innermost_ring_radius``,
     ``drying_time``. Failures are reported in ``outcome``, never raised.
     """
-    from .rings import stick_phases
-
     table, info = run_kernel(scene, numerics)
     first, last = stick_phases(table[:, _core.COL_STATE])
     radius_pin = np.exp(table[first, _core.COL_RHO])
@@ -214,7 +217,7 @@ def run_summary(scene: Scene, numerics: Numerics | None = None) -> dict:
     if math.isnan(r_s) and first.size:
         r_s = float(radius_pin[-1])
     return {
-        "outcome": int(info[_core.I_OUTCOME]),
+        "outcome": Outcome(int(info[_core.I_OUTCOME])),
         "outcome_message": outcome_message(info, table),
         "ring_count": int(first.size),
         "radius_pin": radius_pin,

@@ -11,10 +11,11 @@ whose slip-state (k_cl = 0) zero is the curve R = g(theta) (Eq. 19).
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
-from .scene import Scene
+from .contract import Scene
 
 
 def ring_spacing(scene: Scene, r):
@@ -42,7 +43,8 @@ def g(scene: Scene, theta):
 
 
 def theta_c(scene: Scene) -> float:
-    """The angle at which g(theta) is smallest: theta_e / sqrt(2)."""
+    """Deprecated: use ``scene.theta_c`` (theta_e / sqrt(2), where g is smallest)."""
+    warnings.warn("reduced.theory.theta_c(scene) is deprecated; use scene.theta_c", DeprecationWarning, stacklevel=2)
     return scene.theta_c
 
 
@@ -96,7 +98,7 @@ def predictions(scene: Scene) -> dict:
         "ring_spacing_at_R0": float(ring_spacing(scene, 1.0)),
         "critical_k_ev": critical_k_ev(scene),
         "multiring_possible": multiring_possible(scene),
-        "theta_c": theta_c(scene),
+        "theta_c": scene.theta_c,
         "g_at_theta_r": float(g(scene, scene.theta_r)),
         "innermost_ring_radius": innermost_ring_radius(scene),
         "alpha_pinning_threshold": alpha_pinning_threshold(scene),

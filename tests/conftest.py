@@ -1,4 +1,6 @@
-"""Shared test settings: floating-point errors raise, figures go to a file backend."""
+"""Shared test settings: floating-point errors raise, figures go to a file backend, slow opt-in."""
+
+from pathlib import Path
 
 import matplotlib
 import numpy as np
@@ -13,6 +15,31 @@ def _raise_on_floating_point_errors():
     old = np.seterr(all="raise", under="ignore")
     yield
     np.seterr(**old)
+
+
+def assert_drawn(path, min_pixels=(300, 200), min_ink=0.02, min_colours=3) -> np.ndarray:
+    """Check that a PNG holds a drawn figure: big enough, with ink and more than one colour.
+
+    "Ink" is the fraction of pixels that differ from the most common (background) colour;
+    an empty or blank figure has none, a figure with axes, lines and labels has several per cent.
+    """
+    from matplotlib.image import imread
+
+    image = imread(Path(path))
+    height, width = image.shape[:2]
+    assert width >= min_pixels[0] and height >= min_pixels[1], (width, height)
+    pixels = (image[..., :3].reshape(-1, 3) * 255).astype(np.uint8)
+    colours, counts = np.unique(pixels, axis=0, return_counts=True)
+    ink = 1.0 - counts.max() / counts.sum()
+    assert ink >= min_ink, f"{path}: only {ink:.3%} of the pixels are drawn"
+    assert colours.shape[0] >= min_colours, f"{path}: {colours.shape[0]} colours"
+    return image
+
+
+@pytest.fixture
+def drawn():
+    """`assert_drawn`, as a fixture."""
+    return assert_drawn
 
 
 def pytest_addoption(parser):

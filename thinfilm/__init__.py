@@ -1,26 +1,31 @@
 """Axisymmetric thin-film (lubrication) check of the reduced model.
 
 >>> import reduced, thinfilm
->>> ds = thinfilm.simulate(reduced.Scene(theta_r=0.2), n_cells=200)
+>>> ds = thinfilm.simulate(reduced.Scene(theta_r=0.2), n_cells=200, angle="fit")
 >>> rings = thinfilm.ring_table(ds)   # the reduced model's ring table, same form
 
 `simulate` solves the lubrication equation of a drying drop on the mapped coordinate
-r/R(t) with a two-state (stick/slip) contact line driven by Eq. 9 of Wu, Man & Doi; see
-`thinfilm.film` for the model and `thinfilm.integrator` for the time stepping.
+r/R(t) with a two-state (stick/slip) contact line driven by Eq. 9 of Wu, Man & Doi. What
+is solved beyond the scene is a `ThinFilmModel` (flux shape, cut-off, angle rule,
+solute), how well a `ThinFilmNumerics` (grid, tolerances, output); keywords of
+`simulate` set fields of either. See `thinfilm.film` for the equations and
+`thinfilm.integrator` for the time stepping.
 """
 
-from reduced import ring_table
+from reduced.contract import ring_table
 
 from .deposit import cumulative_deposit, deposit_profile
+from .model import ThinFilmModel
 from .numerics import ThinFilmNumerics
 from .solver import ThinFilmError, ring_radii, simulate
 
 __all__ = [
-    "ThinFilmNumerics",
     "ThinFilmError",
-    "simulate",
-    "ring_table",
-    "ring_radii",
-    "deposit_profile",
+    "ThinFilmModel",
+    "ThinFilmNumerics",
     "cumulative_deposit",
+    "deposit_profile",
+    "ring_radii",
+    "ring_table",
+    "simulate",
 ]

@@ -7,25 +7,36 @@ import math
 import numpy as np
 import xarray as xr
 
-import reduced
-from reduced.dataset import STATE_ATTRS, attrs_of, make_dataset, netcdf_safe
+from reduced.contract import (
+    STATE_ATTRS,
+    make_dataset,
+    netcdf_safe,
+    outcome_attrs,
+    provenance_attrs,
+)
+from reduced.contract import series_attrs as attrs_of
+
+from .film import ThinFilmPDE, friction_of
+from .record import RunRecord
 
 MODEL_NAME = "thinfilm"
+MODEL_TITLE = "axisymmetric thin-film (lubrication) drop with a two-state contact line"
+#: the packages whose versions a result records
+RECORDED_PACKAGES = ("numpy", "numba", "scipy", "xarray", "py-pde")
 
 
-def deposit_density(run, final_state) -> tuple[np.ndarray, np.ndarray]:
+def deposit_density(record: RunRecord, film: ThinFilmPDE, final_state) -> tuple[np.ndarray, np.ndarray]:
     """Solute on the substrate per unit area, on a fixed radial grid of n_cells bins.
 
-    The solute left on the substrate during the run is where the solver laid it
-    (`thinfilm.solver.Run.deposit_step`: at the faces where it was left, spread over
-    the radii they swept in each step). The rule for the end: what is still in the
+    The solute left on the substrate during the run is where the driver laid it
+    (`thinfilm.solver.ThinFilmDriver.deposit_step`: at the faces where it was left, spread
+    over the radii they swept in each step). The rule for the end: what is still in the
     liquid when the run ends (V = volume_end) dries where it is, each cell's solute in
-    the bin of its centre. Returns the bin edges (R0) and the density (fraction of the
-    initial mass per R0^2).
+    the bin of its centre; `final_state` None (a failed run) leaves it out. Returns the
+    bin edges (R0) and the density (fraction of the initial mass per R0^2).
     """
-    film = run.film
-    edges = run.substrate_edges
-    mass = run.substrate.copy()
+    edges = record.substrate_edges
+    mass = record.substrate.copy()
     if final_state is not None:
         r_cells = film.xi * final_state[film.i_radius]
         solute = final_state[film.sl_m]
@@ -34,8 +45,8 @@ def deposit_density(run, final_state) -> tuple[np.ndarray, np.ndarray]:
     return edges, mass / ring_area
 
 
-def build_dataset(run, *, wall_time: float, failure=None) -> xr.Dataset:
-    """Time series, profiles, diagnostics and the deposit of a `Run`.
+def build_dataset(record: RunRecord, film: ThinFilmPDE) -> xr.Dataset:
+    """Time series, profiles, diagnostics and the deposit of a run's `RunRecord`.
 
     Dimensions ``t`` (output samples; two at every stick/slip switch, as in the reduced
     model), ``cell`` (coordinate ``xi``, cell centres of the mapped coordinate r/R, and
@@ -50,14 +61,16 @@ def build_dataset(run, *, wall_time: float, failure=None) -> xr.Dataset:
     film's velocity ``film_velocity`` on the faces, the velocity of Eq. 11
     ``eq11_velocity`` and their relative RMS difference ``velocity_deviation`` over
     xi <= 0.9; the conservation errors; and ``deposit`` on ``bin``.
-    """
-    from .solver import friction_of
 
-    film = run.film
-    scene, numerics = run.scene, run.numerics
-    t = np.asarray(run.samples_t)
-    ys = np.asarray(run.samples_y)
-    states = np.asarray(run.samples_state, dtype=np.int8)
+    The attributes start with the provenance every model records
+    (`reduced.contract.provenance_attrs`), then the model choices (``film_*``), the
+    numerics (``numerics_*``), the outcome (``outcome``, ``outcome_name``,
+    ``outcome_message``, `reduced.contract.outcome_attrs`) and the run's counters.
+    """
+    scene, model, numerics = record.scene, record.model, record.numerics
+    t = np.asarray(record.t)
+    ys = np.asarray(record.y)
+    states = np.asarray(record.state, dtype=np.int8)
     n_t = t.size
     radius = ys[:, film.i_radius]
     volume = ys[:, film.sl_w].sum(axis=1)
@@ -67,7 +80,7 @@ def build_dataset(run, *, wall_time: float, failure=None) -> xr.Dataset:
     theta_volume = np.array([film.angle_volume(y) for y in ys])
     theta_fit = np.array([film.angle_fit(y) for y in ys])
     theta_local = np.array([film.angle_local(y) for y in ys])
-    theta = {"volume": theta_volume, "fit": theta_fit, "local": theta_local}[numerics.angle]
+    theta = {"volume": theta_volume, "fit": theta_fit, "local": theta_local}[model.angle]
     centre = (9.0 * h[:, 0] - h[:, 1]) / 8.0  # h = a + b xi^2 through the two inner cells
     # the parabola of the same volume and radius, averaged over the cells like h
     top = 2.0 * volume * film.v0 / (math.pi * radius**2)
@@ -80,7 +93,7 @@ def build_dataset(run, *, wall_time: float, failure=None) -> xr.Dataset:
     xf = film.xi_face[1:-1]
     for k, y in enumerate(ys):
         k_cl = friction_of(scene, int(states[k]))
-        velocity[k] = film.film_velocity(y, k_cl, run.samples_ydot[k])
+        velocity[k] = film.film_velocity(y, k_cl, record.ydot[k])
         speed = film.line_speed(y, k_cl)[0]
         eq11[k] = xf * (speed + radius[k] ** 2 / (4.0 * y[film.i_volume]))  # Eq. 11, dV/dt = -R
     inner = xf <= 0.9
@@ -89,8 +102,8 @@ def build_dataset(run, *, wall_time: float, failure=None) -> xr.Dataset:
         vel_dev = np.sqrt(np.mean((velocity[:, inner] - eq11[:, inner]) ** 2, axis=1)) / scale
     volume_error = np.abs(volume + ys[:, film.i_evaporated] - 1.0)
     solute_error = np.abs(ys[:, film.sl_m].sum(axis=1) + ys[:, film.i_deposit] - 1.0)
-    final_state = ys[-1] if failure is None else None
-    edges, density = deposit_density(run, final_state)
+    final_state = ys[-1] if record.succeeded else None
+    edges, density = deposit_density(record, film, final_state)
 
     def series(name, values):
         return (("t",), values, attrs_of(name))
@@ -135,21 +148,15 @@ def build_dataset(run, *, wall_time: float, failure=None) -> xr.Dataset:
         ),
     }
     attrs = {
-        "model": MODEL_NAME,
-        "title": "axisymmetric thin-film (lubrication) drop with a two-state contact line",
-        "multiring_version": reduced.__version__,
-        **scene.as_attrs(),
+        **provenance_attrs(MODEL_NAME, MODEL_TITLE, scene, RECORDED_PACKAGES),
+        **model.as_attrs(),
         **numerics.as_attrs(),
-        "outcome_name": "completed" if failure is None else "failed",
-        "outcome_message": (
-            f"completed: V = volume_end at t={t[-1]:.6g}, R={radius[-1]:.6g}" if failure is None else str(failure)
-        ),
-        "steps": run.n_steps,
-        "rejected_steps": run.n_rejected,
-        "switching_events": run.n_switches,
-        "wall_time": wall_time,
+        **outcome_attrs(record.outcome, record.message),
+        "steps": record.steps,
+        "rejected_steps": record.rejected_steps,
+        "switching_events": record.switching_events,
+        "wall_time": record.wall_time,
         "max_volume_error": float(volume_error.max()),
         "max_solute_error": float(solute_error.max()),
-        "units": "lengths in R0, volumes in V0, times in tau_ev = V0/|dV/dt(0)|",
     }
     return make_dataset(data_vars, coords, netcdf_safe(attrs))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from reduced.deposit import check_radii, profile_from_cumulative
+from reduced.contract import check_radii, profile_from_cumulative
 
 
 def cumulative_deposit(ds: xr.Dataset, radii) -> np.ndarray:

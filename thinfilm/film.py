@@ -16,7 +16,7 @@ gamma/eta = V0^(1/3) / (theta_e^3 k_ev). The line moves by the force balance of 
 
     (1 + k_{cl}) \dot R = \frac{R \dot V}{4 V} + \frac{\gamma}{6 C \eta} \theta (\theta^2 - \theta_e^2),
 
-with theta measured on the film (`ThinFilmNumerics.angle`) and k_cl from the two-state rule
+with theta measured on the film (`ThinFilmModel.angle`) and k_cl from the two-state rule
 (Eq. 10). Eq. 9 already holds the hydrodynamic friction of the flow into the wedge at the
 line, 3 C eta / theta with C = ln(R / 2 epsilon) - 1, which a no-slip film cannot resolve on a
 grid (its own friction would grow like ln(R / dr) instead); so Eq. 9 is the contact-line law
@@ -48,14 +48,20 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.sparse as sp
 
-from reduced import Scene
-
-from .numerics import ThinFilmNumerics
-
+from reduced.contract import STATE_SLIP, Scene
 
 from . import kernels
+from .model import ThinFilmModel
+from .numerics import ThinFilmNumerics
+from .settings import check_scene, resolve
+
+
+def friction_of(scene: Scene, state: int) -> float:
+    """k_cl of a contact-line state (Eq. 10): 0 in slip, alpha in stick and at constant friction."""
+    if state == STATE_SLIP:
+        return 0.0
+    return scene.alpha
 
 
 class ThinFilmPDE:
@@ -67,11 +73,21 @@ class ThinFilmPDE:
     line law sees it without reading every cell; the sum of the w_i equals it to
     round-off), the evaporated volume E (V0) and the deposited solute D (initial mass).
     The right-hand side depends on the time only through the state.
+
+    Parameters
+    ----------
+    scene : reduced.contract.Scene
+        The physics shared with the reduced model.
+    model : ThinFilmModel, optional
+        What the film solves beyond the scene (flux shape, cut-off, angle rule, solute).
+    numerics : ThinFilmNumerics, optional
+        Only its grid (``n_cells``) is read here.
     """
 
-    def __init__(self, scene: Scene, numerics: ThinFilmNumerics):
-        self.scene = scene
-        self.numerics = numerics
+    def __init__(self, scene: Scene, model: ThinFilmModel | None = None, numerics: ThinFilmNumerics | None = None):
+        self.scene = check_scene(scene)
+        model, numerics = resolve(model, numerics, caller="ThinFilmPDE")
+        self.model = model
         n = self.n = numerics.n_cells
         self.dxi = 1.0 / n
         self.xi_face = np.linspace(0.0, 1.0, n + 1)
@@ -82,16 +98,16 @@ class ThinFilmPDE:
         # gamma / (3 eta) in units R0/tau_ev, from k_ev = tau_re / tau_ev
         self.mobility = self.v0 ** (1.0 / 3.0) / (3.0 * scene.theta_e**3 * scene.k_ev)
         self.capillary_speed = scene.capillary_speed  # gamma / (6 C eta)
-        if numerics.evaporation == "uniform":
+        if model.evaporation == "uniform":
             self.flux_weight = self.area.copy()
         else:  # int xi (1 - xi^2)^(-1/2) dxi over each cell, exactly
             self.flux_weight = np.sqrt(1.0 - self.xi_face[:-1] ** 2) - np.sqrt(1.0 - self.xi_face[1:] ** 2)
-        self.cutoff = numerics.cutoff_height
-        self.diffusion = 0.0 if math.isinf(numerics.peclet) else 1.0 / numerics.peclet
+        self.cutoff = model.cutoff_height
+        self.diffusion = 0.0 if math.isinf(model.peclet) else 1.0 / model.peclet
         # the parabola h = H (1 - xi^2) averaged over each cell with weight xi
         self.parabola_shape = 1.0 - 0.5 * (self.xi_face[:-1] ** 2 + self.xi_face[1:] ** 2)
         # weighted least squares h ~ H - c xi^2 over the interior cells, a 2 x n_fit operator
-        self.n_fit = max(3, int(np.count_nonzero(self.xi <= numerics.fit_extent)))
+        self.n_fit = max(3, int(np.count_nonzero(self.xi <= model.fit_extent)))
         basis = np.stack([np.ones(self.n_fit), -self.xi[: self.n_fit] ** 2], axis=1)
         weight = self.area[: self.n_fit]
         self.fit_operator = np.linalg.solve(basis.T @ (weight[:, None] * basis), basis.T * weight)
@@ -100,7 +116,6 @@ class ThinFilmPDE:
         self.sl_m = slice(1, nz, 2)
         self.i_radius, self.i_volume, self.i_evaporated, self.i_deposit = nz, nz + 1, nz + 2, nz + 3
         self.size = nz + 4
-        self.n_evaluations = 0
 
     # ---------------------------------------------------------------------------- state
     def initial_state(self) -> np.ndarray:
@@ -120,12 +135,6 @@ class ThinFilmPDE:
         """Cell-mean film height h_i (R0)."""
         radius = y[self.i_radius]
         return y[self.sl_w] * self.cell_factor / (radius * radius)
-
-    def concentrations(self, y) -> np.ndarray:
-        """Depth-averaged solute concentration (initial = 1); 0 in the line cell."""
-        conc = np.zeros(self.n)
-        conc[:-1] = y[self.sl_m] / y[0 : self.nz - 1 : 2]
-        return conc
 
     # ---------------------------------------------------------------------------- angles
     def angle_volume(self, y) -> float:
@@ -148,8 +157,8 @@ class ThinFilmPDE:
         return 2.0 * h_last / (radius * self.dxi)
 
     def angle(self, y) -> float:
-        """The contact angle that drives the line (`ThinFilmNumerics.angle`)."""
-        measure = self.numerics.angle
+        """The contact angle that drives the line (`ThinFilmModel.angle`)."""
+        measure = self.model.angle
         if measure == "volume":
             return self.angle_volume(y)
         if measure == "fit":
@@ -175,7 +184,7 @@ class ThinFilmPDE:
         # every measure scales as theta ~ R^-3 at fixed cell volumes
         dspeed_dradius = -radius / (2.0 * volume) / friction - 3.0 * theta / radius * dspeed_dtheta
         dspeed_dvolume = radius * radius / (4.0 * volume * volume) / friction
-        if self.numerics.angle == "volume":
+        if self.model.angle == "volume":
             dspeed_dvolume += dspeed_dtheta * theta / volume
         return speed, dspeed_dradius, dspeed_dvolume
 
@@ -187,12 +196,12 @@ class ThinFilmPDE:
         interpolated state carries the interpolation error times the film's stiffest rates
         (~1e10), which made this rate wrong by tens of per cent (measured at n_cells = 100);
         the interpolant's derivative equals f at the step ends and is smooth between.
-        ``measure`` overrides `ThinFilmNumerics.angle`.
+        ``measure`` overrides `ThinFilmModel.angle`.
         """
         if ydot is None:
             ydot = self.rhs(y, k_cl)
         radius = y[self.i_radius]
-        measure = measure or self.numerics.angle
+        measure = measure or self.model.angle
         theta = {"volume": self.angle_volume, "fit": self.angle_fit, "local": self.angle_local}[measure](y)
         # every measure scales as R^-3 at fixed cell volumes (h_i = w_i c_i / R^2)
         rate = -3.0 * theta / radius * ydot[self.i_radius]
@@ -212,7 +221,6 @@ class ThinFilmPDE:
     # ---------------------------------------------------------------------------- rhs
     def evaluate(self, y, k_cl: float, want_jac: bool, work=None):
         """f(y) and, if asked, the Jacobian pieces (see `kernels.evaluate`)."""
-        self.n_evaluations += 1
         speed, ds_dr, ds_dv = self.line_speed(y, k_cl)
         if work is None:
             work = self.workspace()
@@ -243,7 +251,7 @@ class ThinFilmPDE:
     def dense_jacobian(self, y, k_cl: float) -> np.ndarray:
         """The Jacobian the integrator uses, as a dense matrix (for tests and checks)."""
         work = self.workspace()
-        _, (speed, ds_dr, ds_dv, dep_dr, dep_dv) = self.evaluate(y, k_cl, True, work)
+        _, (_, ds_dr, ds_dv, dep_dr, dep_dv) = self.evaluate(y, k_cl, True, work)
         _, band, col_r, col_v, u, v, row_d, _, _ = work
         nz, size = self.nz, self.size
         jac = np.zeros((size, size))

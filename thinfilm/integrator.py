@@ -83,7 +83,6 @@ class RosenbrockIntegrator:
         self.deposit_rates_old = self.deposit_rates
         self.h = first_step if first_step is not None else self._initial_step()
         self.h_min = 1e-14 * max(1.0, abs(self.t))
-        self.n_steps = 0
         self.n_rejected = 0
         # last accepted step, for dense output
         self.t_old = self.t
@@ -101,12 +100,11 @@ class RosenbrockIntegrator:
 
     # --------------------------------------------------------------- the linear solve
     def _factor(self, h):
-        film = self.film
         _, band, col_r, col_v, u, v, row_d, _, _ = self.work
         gh = GAMMA * h
         if not kernels.factor(band, gh, self._lu_film, self._lu_solute):
             raise _SmallPivot
-        speed, ds_dr, ds_dv, dep_dr, dep_dv = self.extras
+        _, ds_dr, ds_dv, dep_dr, dep_dv = self.extras
         self._gh = gh
         self._band = band
         self._bu = self._apply_b_inverse(gh * u)
@@ -191,7 +189,6 @@ class RosenbrockIntegrator:
             self.deposit_rates_old, self.deposit_rates = self.deposit_rates, self.work[8].copy()
             self.t = self.t + h
             self.y, self.f, self.extras = y_new, f_new, extras
-            self.n_steps += 1
             factor = 0.9 / math.sqrt(max(err_norm, 1e-10))
             self.h = h * min(4.0, max(0.2, factor))
             return self.t

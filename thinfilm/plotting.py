@@ -1,21 +1,29 @@
-"""The figure of a thin-film run: profiles, R(t), theta(t) and the deposit."""
+"""The figure of a thin-film run: profiles, R(t), theta(t) and the deposit.
+
+The only module of the thin film that uses matplotlib, and only inside `plot_run`, so that
+``import thinfilm`` does not load it.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
+from .model import ThinFilmModel
+
 
 def plot_run(ds, path=None, n_profiles: int = 8):
     """Profiles h(r) at a few times, R(t), the three contact angles and the deposit.
 
-    Returns the matplotlib Figure; writes it to `path` if given.
+    The title names the scene, the model choices and the grid (`figure_title`). Returns the matplotlib Figure; writes it to `path` if given.
     """
+    # imported here: matplotlib costs ~0.5 s, and only a figure needs it
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), constrained_layout=True)
+    fig.suptitle(figure_title(ds), fontsize=10)
     time = ds["time"].values
     ax = axes[0, 0]
     for k in np.unique(np.linspace(0, time.size - 1, n_profiles).astype(int)):
@@ -44,18 +52,14 @@ def plot_run(ds, path=None, n_profiles: int = 8):
     return fig
 
 
-def to_storage(ds):
-    """The film heights of a dataset as a py-pde MemoryStorage on a PolarSymGrid of xi.
 
-    For py-pde's own plotting and movies, e.g. ``pde.plot_kymograph(to_storage(ds))``.
-    """
-    import pde
-
-    grid = pde.PolarSymGrid(1.0, ds.sizes["cell"])
-    storage = pde.MemoryStorage()
-    field = pde.ScalarField(grid, ds["film_height"].values[0], label="h")
-    storage.start_writing(field)
-    for k, t in enumerate(ds["time"].values):
-        storage.append(pde.ScalarField(grid, ds["film_height"].values[k], label="h"), float(t))
-    storage.end_writing()
-    return storage
+def figure_title(ds) -> str:
+    """The figure's title: the scene (in the words of the reduced model's figure), the model
+    choices and the grid, from the dataset's attributes."""
+    scene = ", ".join(f"{k}={ds.attrs['scene_' + k]:g}" for k in ("theta_0", "theta_e", "theta_r", "k_ev", "C", "alpha"))
+    model = ThinFilmModel.from_attrs(ds.attrs)
+    return (
+        f"multiring thin film: {scene}, {ds.attrs['scene_friction']}\n"
+        f"angle={model.angle}, evaporation={model.evaporation}, cut-off={model.cutoff_height:g},"
+        f" n_cells={ds.sizes['cell']}; {ds.attrs['outcome_message']}"
+    )

@@ -11,18 +11,33 @@ import math
 import numpy as np
 import pde
 
-from reduced import Scene
+from reduced.contract import Scene
 
 from .film import ThinFilmPDE
+from .model import ThinFilmModel
 from .numerics import ThinFilmNumerics
+from .settings import resolve
 
 
 class PinnedFilmPDE(pde.PDEBase):
-    """d w_i / dt of a film pinned at R = R0 (alpha = inf), in py-pde's form."""
+    """d w_i / dt of a film pinned at R = R0 (alpha = inf), in py-pde's form.
 
-    def __init__(self, scene: Scene, numerics: ThinFilmNumerics):
+    Parameters
+    ----------
+    scene : reduced.contract.Scene
+        The physics; the line is pinned whatever its alpha.
+    numerics : ThinFilmNumerics, optional
+        Its grid (``n_cells``) is the py-pde grid. Second, before the model, because this
+        class is a numerical study (py-pde's solvers on the stiff film).
+    model : ThinFilmModel, optional
+        Flux shape, cut-off and solute of the film (the angle rule does not enter: the
+        line does not move).
+    """
+
+    def __init__(self, scene: Scene, numerics: ThinFilmNumerics | None = None, model: ThinFilmModel | None = None):
         super().__init__()
-        self.film = ThinFilmPDE(scene, numerics)
+        model, numerics = resolve(model, numerics, caller="PinnedFilmPDE")
+        self.film = ThinFilmPDE(scene, model, numerics)
         self.grid = pde.PolarSymGrid(1.0, numerics.n_cells)
         self._y = self.film.initial_state()
 

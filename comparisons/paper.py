@@ -11,12 +11,9 @@ import pathlib
 
 import numpy as np
 
-from . import theory
-from .deposit import deposit_profile
-from .plotting import pyplot
-from .rings import ring_table
-from .scene import Scene
-from .simulate import run_summary, simulate
+import reduced
+from reduced import Scene, deposit_profile, ring_table, simulate, theory
+from reduced.plotting import pyplot
 
 PAPER_SCENE = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.2, k_ev=1e-3, C=10.0, alpha=100.0)
 FIG3_THETA_R = (0.0, 0.08, 0.16, 0.24, 0.32, 0.4)
@@ -94,10 +91,8 @@ def fig4_spacing(path):
 
 def phase_map(theta_e: float, ratios: np.ndarray, k_evs: np.ndarray, progress: bool = False) -> np.ndarray:
     """Ring counts over (theta_R/theta_e, k_ev) for theta_0 = theta_e (rows: k_ev), by `sweep`."""
-    from .sweep import sweep
-
     base = PAPER_SCENE.replace(theta_0=theta_e, theta_e=theta_e, theta_r=0.0)
-    result = sweep(base, k_ev=np.asarray(k_evs), theta_r_ratio=np.asarray(ratios), progress=progress)
+    result = reduced.sweep(base, k_ev=np.asarray(k_evs), theta_r_ratio=np.asarray(ratios), progress=progress)
     return result["ring_count"].transpose("k_ev", "theta_r_ratio").values
 
 

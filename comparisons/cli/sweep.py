@@ -1,12 +1,11 @@
-"""Command-line subcommands ``sweep`` and ``phase-diagram`` (added to the main parser).
+"""``multiring sweep``: the reduced model over a grid of scenes, streamed to a resumable store.
 
     multiring sweep --axis theta_r_ratio=0:1:200 --axis k_ev=log:1e-5:1e-1:200 --store map.nc
-    multiring phase-diagram --store map.nc --output map.png
 
-`register` adds both to an argparse subparsers object; each sets ``func(args) -> int``.
-Bad input raises ValueError (the main command prints it on one line and exits with 2);
-an unreachable dask scheduler is reported in one line with exit status 1, Ctrl-C with 130
-(finished points are saved; the same command resumes).
+Bad input raises ValueError (the main command prints it on one line and exits with 2); an
+unreachable dask scheduler is reported in one line with exit status 1, Ctrl-C with 130
+(finished points are saved; the same command resumes). The axis syntax and the run options
+are shared with ``multiring phase-diagram``, which can run a sweep itself.
 """
 
 from __future__ import annotations
@@ -17,7 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli import add_numerics_arguments, add_scene_arguments, numerics_from_args, scene_from_args
+import reduced
+
+from .options import add_numerics_arguments, add_scene_arguments, numerics_from_args, scene_from_args
 
 AXIS_HELP = """\
 An axis: NAME=SPEC, repeated for each axis (the grid is their outer product, in the
@@ -63,7 +64,8 @@ def _count(text: str, whole: str) -> int:
     return num
 
 
-def _add_run_options(parser: argparse.ArgumentParser, store_required: bool) -> None:
+def add_run_options(parser: argparse.ArgumentParser, store_required: bool) -> None:
+    """The axes, the scene and numerics, and how to run and store a sweep."""
     parser.add_argument(
         "--axis", action="append", default=[], metavar="NAME=SPEC",
         help="an axis, repeated for each (see above; e.g. k_ev=log:1e-5:1e-1:200)",
@@ -102,15 +104,14 @@ def _max_rings(text: str):
         raise ValueError(f"--max-rings {text!r} must be a whole number or 'none'") from None
 
 
-def _run(args):
-    from .sweep import sweep
-
+def run_sweep(args):
+    """Run the sweep the options describe (see `add_run_options`)."""
     if not args.axis:
         raise ValueError("give at least one --axis NAME=SPEC, e.g. --axis k_ev=log:1e-5:1e-1:50")
     axes = dict(parse_axis(a) for a in args.axis)
     if len(axes) != len(args.axis):
         raise ValueError("an axis is given twice: " + ", ".join(args.axis))
-    return sweep(
+    return reduced.sweep(
         scene_from_args(args),
         numerics=numerics_from_args(args),
         store=args.store,
@@ -123,7 +124,7 @@ def _run(args):
     )
 
 
-def _guarded(run):
+def guarded(run):
     """Run a sweep; report an unreachable scheduler or an interruption in one line."""
     try:
         return run(), 0
@@ -135,64 +136,18 @@ def _guarded(run):
         return None, 130
 
 
-def sweep_command(args) -> int:
+def command(args) -> int:
     """``multiring sweep``: run a sweep into a store."""
-    ds, code = _guarded(lambda: _run(args))
+    ds, code = guarded(lambda: run_sweep(args))
     if ds is None:
         return code
-    failed = int(((ds["outcome"] >= 2) | (ds["outcome"] < 0)).sum())
+    failed = int((~reduced.contract.succeeded(ds["outcome"])).sum())
     print(f"{ds['outcome'].size} points in {args.store} ({failed} failed runs)")
     return 0
 
 
-def phase_diagram_command(args) -> int:
-    """``multiring phase-diagram``: draw a store's ring count with the Eq. 17 boundary."""
-    import xarray as xr
-
-    from .store import ENGINE, journal_path
-
-    if args.axis:
-        ds, code = _guarded(lambda: _run(args))
-        if ds is None:
-            return code
-    else:
-        if args.store is None:
-            raise ValueError("give --store PATH of a finished sweep, or --axis to run one")
-        if not args.store.exists():
-            if journal_path(args.store).exists():
-                raise ValueError(
-                    f"the sweep in {str(args.store)!r} is not finished; run `multiring sweep` with"
-                    " the same axes to finish it"
-                )
-            raise ValueError(f"--store {str(args.store)!r} does not exist")
-        with xr.open_dataset(args.store, engine=ENGINE) as opened:
-            ds = opened.load()
-    at = {}
-    for text in args.at:
-        name, sep, value = text.partition("=")
-        if not sep:
-            raise ValueError(f"--at {text!r} must read NAME=VALUE")
-        at[name.strip()] = value.strip() if name.strip() == "friction" else _float(value, text)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from .phase import plot_phase_diagram
-
-    ax = plot_phase_diagram(ds, x=args.x, y=args.y, **at)
-    ax.figure.savefig(args.output, dpi=args.dpi)
-    print(f"wrote {args.output}")
-    return 0
-
-
-def _float(value: str, text: str) -> float:
-    try:
-        return float(value)
-    except ValueError:
-        raise ValueError(f"--at {text!r}: {value!r} is not a number") from None
-
-
 def register(subparsers) -> None:
-    """Add the ``sweep`` and ``phase-diagram`` subcommands to an argparse subparsers object."""
+    """Add ``sweep``."""
     fmt = argparse.RawDescriptionHelpFormatter
     p = subparsers.add_parser(
         "sweep",
@@ -202,25 +157,5 @@ def register(subparsers) -> None:
         + AXIS_HELP,
         formatter_class=fmt,
     )
-    _add_run_options(p, store_required=True)
-    p.set_defaults(func=sweep_command)
-
-    p = subparsers.add_parser(
-        "phase-diagram",
-        help="draw ring count over two sweep axes with the Eq. 17 boundary",
-        description="Draw the ring count of a sweep (read from --store, or run with --axis)"
-        " over two of its axes as a PNG, with the Eq. 17 multi-ring boundary over it.\n\n"
-        + AXIS_HELP,
-        formatter_class=fmt,
-    )
-    _add_run_options(p, store_required=False)
-    plot = p.add_argument_group("drawing")
-    plot.add_argument("--output", type=Path, required=True, metavar="PNG", help="image file to write")
-    plot.add_argument("--x", default=None, metavar="AXIS", help="horizontal axis (default: the second axis)")
-    plot.add_argument("--y", default=None, metavar="AXIS", help="vertical axis (default: the first axis)")
-    plot.add_argument(
-        "--at", action="append", default=[], metavar="NAME=VALUE",
-        help="value of another axis to cut at (nearest grid value; default its first)",
-    )
-    plot.add_argument("--dpi", type=float, default=150.0, help="resolution (default 150)")
-    p.set_defaults(func=phase_diagram_command)
+    add_run_options(p, store_required=True)
+    p.set_defaults(func=command)

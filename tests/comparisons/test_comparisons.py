@@ -1,5 +1,6 @@
 """The numbers the validation report states, asserted through the same code paths."""
 
+import json
 import math
 
 import numpy as np
@@ -43,9 +44,10 @@ def test_failure_map_reduced_integrator_survives_where_scipy_fails():
     fmap = reduced_methods.failure_map(k_evs=[1e-8, 1e-3], theta_rs=[0.2], timeout=2.0)
     outcome = fmap.outcome.values  # (method, k_ev, theta_r); ours is the first method
     assert list(fmap.method.values).index(reduced_methods.OURS) == 0
-    assert np.all(outcome[0] == reduced_methods.OK)
-    assert np.any(outcome[1:, 0] != reduced_methods.OK)  # some scipy method fails at k_ev = 1e-8
-    assert np.all(outcome[:, 1] == reduced_methods.OK)  # all agree at the paper's k_ev
+    ok = reduced_methods.Verdict.OK
+    assert np.all(outcome[0] == ok)
+    assert np.any(outcome[1:, 0] != ok)  # some scipy method fails at k_ev = 1e-8
+    assert np.all(outcome[:, 1] == ok)  # all agree at the paper's k_ev
 
 
 def test_simulated_critical_k_ev_matches_eq_17():
@@ -79,21 +81,40 @@ def test_predict_command(capsys):
     assert "model: Eq. 17" in out and "why:" in out
 
 
-def test_report_builds_in_quick_mode(tmp_path):
+@pytest.fixture(scope="module")
+def quick_report(tmp_path_factory):
+    """The report in quick mode, built once for the tests below."""
     from comparisons.report import build_report
 
-    path = build_report(tmp_path, quick=True, progress=False)
-    text = path.read_text()
+    return build_report(tmp_path_factory.mktemp("report"), quick=True, progress=False)
+
+
+def test_report_has_every_section_and_figure(quick_report, drawn):
+    text = quick_report.path.read_text()
     for section in ("1. Ring positions", "2. The parabolic-profile check", "3. Speed against accuracy",
                     "4. Where methods fail", "5. Model no more than a scene needs", "py-pde"):
         assert section in text
     for png in ("rings_overlay.png", "validity_map.png", "work_precision_reduced.png", "failure_map.png",
                 "alpha_threshold.png", "work_precision_thinfilm.png"):
-        assert (tmp_path / png).stat().st_size > 10_000
-    numbers = build_report.last_numbers
-    assert numbers["seconds"] < 180
+        assert f'src="{png}"' in text
+        drawn(quick_report.path.parent / png)
+
+
+def test_report_states_the_numbers_it_computed(quick_report):
+    numbers = quick_report.numbers
     alpha_star, alpha_sim = numbers["alpha_threshold"]
+    # the Eq. 16 threshold, re-derived: alpha* = (R0 / g(theta_c) - 1) / 4 at k_ev = 1e-5
+    scene = Scene(k_ev=1e-5, theta_r=0.2)
+    assert alpha_star == pytest.approx((1.0 / float(theory.g(scene, scene.theta_c)) - 1.0) / 4.0, rel=1e-12)
     assert 1.0 <= alpha_sim / alpha_star <= 2.0
+    written = json.loads((quick_report.path.parent / "numbers.json").read_text())
+    assert written["alpha_threshold"] == [alpha_star, alpha_sim]
+    assert f"{alpha_star:.4g}" in quick_report.path.read_text()
+
+
+@pytest.mark.slow
+def test_quick_report_within_its_time_budget(quick_report):
+    assert quick_report.numbers["seconds"] < 180
 
 
 def test_models_agree_where_the_validity_map_says_reduced_holds():

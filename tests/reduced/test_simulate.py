@@ -25,7 +25,7 @@ def test_dataset_contract():
     theta = 4 * ds.volume * ds.attrs["scene_theta_0"] / 4 / ds.contact_radius**3
     np.testing.assert_allclose(ds.contact_angle, theta, rtol=1e-13)
     np.testing.assert_allclose(ds.height, ds.contact_angle * ds.contact_radius / 2, rtol=1e-13)
-    assert ds.attrs["outcome"] == 0
+    assert ds.attrs["outcome"] == reduced.Outcome.COMPLETED and ds.attrs["outcome_name"] == "completed"
     assert ds.volume.values[-1] < 1e-24  # dried until 1e-12 of the solute is left
 
 
@@ -178,15 +178,25 @@ def test_constant_friction_has_no_switching():
     assert ds.attrs["switching_events"] == 0
 
 
-def test_accumulation_ends_cleanly():
-    # the Zeno point of the innermost ring: the run ends with a stated outcome, not a loop
-    ds = simulate(Scene(theta_r=0.36, k_ev=3e-3), accumulation_rtol=1e-4)
-    assert ds.attrs["outcome"] in (0, 1)
-    if ds.attrs["outcome"] == 1:
-        assert "accumulated" in ds.attrs["outcome_message"]
-        rings = ring_table(ds)
-        assert float(rings.innermost_ring_radius) == pytest.approx(ds.attrs["accumulation_radius"])
+def test_accumulation_is_detected_and_extrapolated_to_eq_20():
+    # the Zeno point of the innermost ring (theta_R = 0.36 > theta_c = 0.283): with
+    # accumulation_rtol = 1e-4 the run stops resolving the shrinking cycles, extrapolates
+    # their limit and slips from there; the limit is Eq. 20's R_S = g(theta_R)
+    scene = Scene(theta_r=0.36, k_ev=3e-3)
+    ds = simulate(scene, accumulation_rtol=1e-4)
+    assert ds.attrs["outcome"] == reduced.Outcome.ACCUMULATED
+    assert "accumulated" in ds.attrs["outcome_message"]
+    rings = ring_table(ds)
+    r_s = float(rings.innermost_ring_radius)
+    assert r_s == ds.attrs["accumulation_radius"]
+    # below the last resolved ring, and within 1e-7 of Eq. 20 (the last ring is 1e-6 off)
+    assert r_s < float(rings.radius_pin[-1])
+    assert r_s == pytest.approx(theory.innermost_ring_radius(scene), rel=1e-7)
     assert ds.volume.values[-1] < 1e-24
+    # resolving every cycle instead (the default) never reaches the limit
+    resolved = simulate(scene)
+    assert resolved.attrs["outcome"] == reduced.Outcome.COMPLETED
+    assert float(ring_table(resolved).radius_pin[-1]) > r_s
 
 
 def test_failure_keeps_what_was_computed():
@@ -194,10 +204,11 @@ def test_failure_keeps_what_was_computed():
         simulate(Scene(), max_steps=20)
     err = info.value
     assert "max_steps" in str(err) and "t=" in str(err)
-    assert err.dataset.sizes["t"] > 5 and err.dataset.attrs["outcome"] == 2
+    assert err.dataset.sizes["t"] > 5 and err.dataset.attrs["outcome"] == reduced.Outcome.MAX_STEPS
     assert 0 < err.time < 1.4
     partial = simulate(Scene(), max_steps=20, throw=False)
-    assert partial.attrs["outcome_name"].startswith("failed")
+    assert partial.attrs["outcome_name"] == "max_steps"
+    assert partial.attrs["outcome_message"].startswith("failed")
     assert partial.sizes["t"] == err.dataset.sizes["t"]
 
 

@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+import time
 
 import pytest
 import xarray as xr
@@ -75,12 +76,25 @@ def test_help_documents_units():
         assert words in result.stdout
 
 
-def test_paper_redraws_figures_2_to_6(tmp_path):
-    import time
+PAPER_FIGURES = ("fig2_motion.png", "fig3_patterns.png", "fig4_spacing.png", "fig5_phase_diagram.png",
+                 "fig6_phase_space.png")
 
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory):
+    """``multiring paper`` run once: its folder and wall time."""
+    out = tmp_path_factory.mktemp("paper")
     start = time.perf_counter()
-    assert main(["paper", "--out", str(tmp_path), "--no-progress"]) == 0
-    assert time.perf_counter() - start < 120  # the issue's budget
-    for name in ("fig2_motion.png", "fig3_patterns.png", "fig4_spacing.png", "fig5_phase_diagram.png",
-                 "fig6_phase_space.png"):
-        assert (tmp_path / name).stat().st_size > 20_000
+    assert main(["paper", "--out", str(out), "--no-progress"]) == 0
+    return out, time.perf_counter() - start
+
+
+def test_paper_redraws_figures_2_to_6(paper_run, drawn):
+    out, _ = paper_run
+    for name in PAPER_FIGURES:
+        drawn(out / name, min_pixels=(1000, 450))
+
+
+@pytest.mark.slow
+def test_paper_within_its_time_budget(paper_run):
+    assert paper_run[1] < 120  # the issue's budget

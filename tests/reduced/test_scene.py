@@ -103,10 +103,10 @@ def test_physical_drop_gives_the_paper_numbers():
     t_end = reduced.run_summary(drop.scene())["drying_time"]
     assert drop.evaporation_time * t_end == pytest.approx(600.0, rel=1e-10)
     assert 1.0 < t_end < 2.0  # a receding line slows evaporation (dV/dt ~ R)
-    scene = Scene.from_physical(
+    scene = PhysicalDrop(
         radius=1e-3, theta_0=0.4, theta_e=0.4, theta_r=0.2, viscosity=1e-3,
         surface_tension=0.072, cutoff_length=1e-9, evaporation_rate=v0 / drop.evaporation_time,
-    )
+    ).scene()
     assert scene.k_ev == pytest.approx(drop.k_ev, rel=1e-12)
     assert scene.C == pytest.approx(drop.C)
     assert drop.summary()["k_ev"] == pytest.approx(drop.k_ev)

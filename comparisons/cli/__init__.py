@@ -1,18 +1,22 @@
-"""The ``multiring`` command: one entry point over the subcommands of every layer."""
+"""The ``multiring`` command: one entry point over every subcommand, one file each.
+
+Each module of this package adds one subcommand with ``register(subparsers)`` and runs it
+with a function set as ``func``; the options shared by several subcommands (the scene, the
+integrators' settings) are defined once, in `comparisons.cli.options`. Bad input raises
+ValueError, which `main` prints as one line with exit status 2.
+"""
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 
-#: modules whose ``register(subparsers)`` adds subcommands, in the order of --help
-SUBCOMMAND_MODULES = (
-    "reduced.cli",
-    "reduced.sweep_cli",
-    "thinfilm.cli",
-    "comparisons.report_cli",
-)
+from reduced import SimulationError, __version__
+
+from . import paper, phase_diagram, predict, report, run, sweep, theory, thinfilm
+
+#: the subcommands, in the order of --help
+SUBCOMMANDS = (run, theory, paper, sweep, phase_diagram, thinfilm, report, predict)
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -23,22 +27,15 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The parser of the multiring command with every subcommand."""
     parser = OneLineParser(
         prog="multiring",
         description="Multi-ring deposits of drying drops (Wu, Man & Doi): the reduced Onsager model, "
         "a thin-film check and their comparison. Units: lengths in R0, volumes in V0, times in tau_ev.",
     )
-    from reduced import __version__
-
     parser.add_argument("--version", action="version", version=f"multiring {__version__}")
-    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name in SUBCOMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as err:
-            if err.name != name:  # a real missing dependency inside the module
-                raise
-            continue
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=OneLineParser)
+    for module in SUBCOMMANDS:
         module.register(subparsers)
     return parser
 
@@ -47,8 +44,6 @@ def main(argv=None) -> int:
     """Run the multiring command; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    from reduced import SimulationError
-
     try:
         return int(args.func(args) or 0)
     except ValueError as err:
@@ -62,5 +57,3 @@ def main(argv=None) -> int:
         return 130
 
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

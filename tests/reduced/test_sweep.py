@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 import os
 import signal
 import subprocess
@@ -16,10 +15,9 @@ import pytest
 import xarray as xr
 
 import reduced
-from reduced.store import StoreMismatchError, journal_path
-from reduced.sweep import RAISED, sweep
-
-sweep_module = importlib.import_module("reduced.sweep")  # the module; reduced.sweep may be the function
+import reduced.sweeps.driver as sweep_driver
+from reduced import Outcome, sweep
+from reduced.sweeps import StoreMismatchError, WorkerDiedError, journal_path
 
 RATIOS = np.linspace(0.0, 1.0, 6)
 K_EV = np.geomspace(1e-5, 1e-1, 5)
@@ -188,7 +186,7 @@ def test_a_raising_run_is_recorded_and_the_sweep_goes_on(reference):
         reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, workers=2, batch_size=3, runner=raising_runner
     )
     bad = ds.sel(theta_r_ratio=0.4)
-    assert (bad["outcome"] == RAISED).all()
+    assert (bad["outcome"] == Outcome.RAISED).all()
     assert all(str(m).startswith("ArithmeticError: refusing theta_r=") for m in bad["outcome_message"].values)
     assert (bad["ring_count"] == -1).all() and bad["drying_time"].isnull().all()
     # the Eq. 17 columns do not depend on the run
@@ -200,7 +198,7 @@ def test_a_raising_run_is_recorded_and_the_sweep_goes_on(reference):
 
 # -- the store: resume and reuse -----------------------------------------------------------------
 def test_resume_after_interrupt_runs_only_the_missing_points(tmp_path, run_log, monkeypatch):
-    monkeypatch.setattr(sweep_module, "SAVE_INTERVAL", 0.0)  # save every batch
+    monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)  # save every batch
     store = tmp_path / "map.nc"
     axes = dict(theta_r_ratio=RATIOS, k_ev=K_EV)
     Interrupt.after = 17
@@ -246,13 +244,13 @@ def test_resume_after_the_process_is_killed(tmp_path, run_log):
         import numpy as np, reduced, sys
         sys.path.insert(0, {str(Path(__file__).parent)!r})
         from test_sweep import slow_runner
-        import importlib; m = importlib.import_module("reduced.sweep")
+        import reduced.sweeps.driver as m
         m.SAVE_INTERVAL = 0.2
         m.sweep(reduced.Scene(), store={str(store)!r}, workers=2, batch_size=8, runner=slow_runner,
                 theta_r_ratio=np.linspace(0, 1, 20), k_ev=np.geomspace(1e-5, 1e-1, 20))
         """
     )
-    root = Path(__file__).parents[1]
+    root = Path(__file__).parents[2]
     proc = subprocess.Popen(
         [sys.executable, "-c", script], cwd=root, start_new_session=True,
         env={**os.environ, "PYTHONPATH": str(root)},
@@ -321,11 +319,11 @@ def dying_runner(scene, numerics):
 
 
 def test_a_worker_that_dies_stops_the_sweep_and_it_resumes(tmp_path, run_log, monkeypatch):
-    monkeypatch.setattr(sweep_module, "SAVE_INTERVAL", 0.0)
+    monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)
     store = tmp_path / "map.nc"
     axes = dict(theta_r_ratio=RATIOS, k_ev=K_EV)
     monkeypatch.setenv("MULTIRING_TEST_SWEEP_DIE", "1")
-    with pytest.raises(sweep_module.WorkerDiedError, match="run the same sweep again"):
+    with pytest.raises(WorkerDiedError, match="run the same sweep again"):
         sweep(reduced.Scene(), store=store, workers=2, batch_size=2, runner=dying_runner, **axes)
     monkeypatch.delenv("MULTIRING_TEST_SWEEP_DIE")
     saved = set()
@@ -375,7 +373,7 @@ def test_the_200_by_200_map_in_30_s_and_bitwise_on_dask():
     assert work / 2 < 30.0
     if others < 0.2:
         assert elapsed < 30.0
-    assert (local["outcome"] <= 1).all()  # every run completed
+    assert reduced.contract.succeeded(local["outcome"]).all()  # every run completed
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         with distributed.Client(cluster) as client:
             on_dask = sweep(reduced.Scene(), scheduler=client, **axes)

@@ -1,6 +1,6 @@
-"""The scene: the dimensionless physics of one drying drop.
+"""The scene: the dimensionless physics of one drying drop, shared by every model.
 
-Units throughout the package follow the paper: lengths in units of the initial contact
+Units throughout the project follow the paper: lengths in units of the initial contact
 radius R0, volumes in units of the initial volume V0, times in units of the evaporation
 time tau_ev = V0 / |dV/dt(0)|.
 """
@@ -8,50 +8,17 @@ time tau_ev = V0 / |dV/dt(0)|.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from typing import Literal
+
+from .attrs import dataclass_attrs
+from .validation import check_choice, check_range
 
 FRICTION_RULES = ("two-state", "constant")
 
 #: The paper gives no value for C = ln(R / 2 epsilon) - 1; this default is an assumption
 #: (R0 / epsilon ~ 1e5, a millimetre drop and a nanometre cut-off, gives C ~ 10).
 DEFAULT_C = 10.0
-
-
-def check_range(
-    name: str,
-    value,
-    low: float = -math.inf,
-    high: float = math.inf,
-    *,
-    low_open: bool = False,
-    high_open: bool = False,
-    allow_inf: bool = False,
-) -> float:
-    """Return `value` as a float, or raise a ValueError naming `name`, the value and the range.
-
-    This is the one validation helper of the project: scenes and numerics of every model
-    use it, so that all bad input is reported in the same words.
-    """
-    left = "(" if low_open else "["
-    right = ")" if high_open or (high == math.inf and not allow_inf) else "]"
-    allowed = f"{left}{low:g}, {high:g}{right}"
-    if isinstance(value, bool):
-        raise ValueError(f"{name}={value!r} must be a number in {allowed}")
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}={value!r} must be a number in {allowed}") from None
-    if math.isnan(number):
-        raise ValueError(f"{name}={value!r} is NaN; allowed range is {allowed}")
-    if math.isinf(number) and not (allow_inf and number == high == math.inf):
-        raise ValueError(f"{name}={value!r} is not finite; allowed range is {allowed}")
-    too_low = number <= low if low_open else number < low
-    too_high = number >= high if high_open else number > high
-    if too_low or too_high:
-        raise ValueError(f"{name}={value!r} is outside the allowed range {allowed}")
-    return number
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -104,8 +71,7 @@ class Scene:
         set_(self, "theta_r", check_range("theta_r", self.theta_r, 0.0, theta_e))
         set_(self, "k_ev", check_range("k_ev", self.k_ev, 0.0, low_open=True))
         set_(self, "C", check_range("C", self.C, 0.0, low_open=True))
-        if self.friction not in FRICTION_RULES:
-            raise ValueError(f"friction={self.friction!r} must be one of {FRICTION_RULES}")
+        check_choice("friction", self.friction, FRICTION_RULES)
         set_(
             self,
             "alpha",
@@ -138,27 +104,10 @@ class Scene:
 
     def as_attrs(self, prefix: str = "scene_") -> dict:
         """The scene as netCDF-safe attributes (a new dict each call)."""
-        return dict(_attrs_of(self, prefix))
+        return dataclass_attrs(self, prefix)
 
     @classmethod
     def from_attrs(cls, attrs, prefix: str = "scene_") -> "Scene":
         """Rebuild the scene recorded in a result's attributes."""
         names = [f.name for f in dataclasses.fields(cls)]
         return cls(**{n: attrs[prefix + n] for n in names if prefix + n in attrs})
-
-    @classmethod
-    def from_physical(cls, **quantities) -> "Scene":
-        """The dimensionless scene of a drop given in SI units; see `PhysicalDrop`."""
-        from .physical import PhysicalDrop
-
-        return PhysicalDrop(**quantities).scene()
-
-
-@functools.lru_cache(maxsize=1024)
-def _attrs_of(obj, prefix: str) -> tuple:
-    """(name, value) pairs of a frozen dataclass, cached: results record them on every run."""
-    pairs = []
-    for field in dataclasses.fields(obj):
-        value = getattr(obj, field.name)
-        pairs.append((prefix + field.name, int(value) if isinstance(value, bool) else value))
-    return tuple(pairs)

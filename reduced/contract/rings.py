@@ -1,4 +1,4 @@
-"""The ring table: one entry per stick phase of a time series (any model's)."""
+"""The ring table: one entry per stick phase of a time series, of any model."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ import math
 import numpy as np
 import xarray as xr
 
-from .dataset import STATE_STICK, make_dataset
+from .build import make_dataset
+from .schema import STATE_STICK
 
 
 def stick_phases(state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -17,6 +18,9 @@ def stick_phases(state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     padded[1:-1] = stick
     changes = np.flatnonzero(padded[1:] != padded[:-1])  # alternately a run's start and end + 1
     return changes[0::2], changes[1::2] - 1
+
+
+_NEEDED = ("state", "contact_radius", "time", "volume", "deposited_fraction")
 
 
 def ring_table(ds: xr.Dataset) -> xr.Dataset:
@@ -33,6 +37,10 @@ def ring_table(ds: xr.Dataset) -> xr.Dataset:
     begins: the limit of an accumulation of switching events when the run found one, else
     the innermost ring's pinning radius) and ``ring_count``.
     """
+    if not isinstance(ds, xr.Dataset) or any(name not in ds.variables for name in _NEEDED):
+        raise ValueError(
+            f"ds must be a model's time series (an xarray.Dataset with {', '.join(_NEEDED)}), got {type(ds).__name__}"
+        )
     var = ds.variables  # plain Variables: no DataArray is built per access
     first, last = stick_phases(var["state"].values)
     radius = var["contact_radius"].values

@@ -1,0 +1,31 @@
+"""``multiring paper``: redraw the paper's Figs. 2-6 from simulations."""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import time
+
+from .. import paper
+
+
+def command(args: argparse.Namespace) -> int:
+    """Redraw the paper's Figs. 2-6."""
+    start = time.perf_counter()
+    paths = paper.draw_all(pathlib.Path(args.out), progress=not args.no_progress)
+    for path in paths:
+        print(f"wrote {path}")
+    print(f"done in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add ``paper``."""
+    parser = subparsers.add_parser(
+        "paper",
+        help="redraw the paper's Figs. 2-6",
+        description="Redraw Figs. 2-6 of Wu, Man & Doi with the captions' parameters (C = 10 assumed).",
+    )
+    parser.add_argument("--out", default="multiring-paper", help="output folder (default: %(default)s)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.set_defaults(func=command)

@@ -1,0 +1,39 @@
+"""``multiring predict``: answer a question with the cheapest model valid for the scene."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..predict import QUESTIONS, predict
+from .options import add_scene_arguments, scene_from_args
+
+
+def command(args: argparse.Namespace) -> int:
+    """Answer the question (or all of them) and say which model answered and why."""
+    scene = scene_from_args(args)
+    questions = list(QUESTIONS) if args.question == "all" else [args.question]
+    for question in questions:
+        print(predict(scene, question, args.tolerance, thin_film_cells=args.n_cells).summary())
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add ``predict``."""
+    parser = subparsers.add_parser(
+        "predict",
+        help="answer a question with the cheapest model valid for the scene",
+        description="Answer a question about a scene with the cheapest valid model (analytic formula, reduced "
+        "model or thin film) and say which model answered and why. Questions: "
+        + "; ".join(f"{k}: {v}" for k, v in QUESTIONS.items()),
+    )
+    add_scene_arguments(parser)
+    parser.add_argument(
+        "--question", default="all", choices=["all", *QUESTIONS], help="what to answer (default: all)"
+    )
+    parser.add_argument(
+        "--tolerance", type=float, default=1e-2, help="relative tolerance of the answer (default: %(default)g)"
+    )
+    parser.add_argument(
+        "--n-cells", type=int, default=100, help="thin-film cells if it is needed (default: %(default)s)"
+    )
+    parser.set_defaults(func=command)

@@ -1,0 +1,30 @@
+"""``multiring report``: the validation report (HTML) of the reduced model against the thin film."""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+
+
+def command(args: argparse.Namespace) -> int:
+    """Compute the report and write it into --out."""
+    # imported here: the report pulls in matplotlib and the thin film, which the other
+    # commands should not pay for at start-up
+    from ..report import build_report
+
+    result = build_report(pathlib.Path(args.out), quick=args.quick, progress=not args.no_progress)
+    print(f"wrote {result.path}")
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add ``report``."""
+    parser = subparsers.add_parser(
+        "report",
+        help="validation report (HTML): the models side by side, cost and accuracy, failures",
+        description="Compute the validation report and write index.html with its figures into --out.",
+    )
+    parser.add_argument("--out", default="multiring-report", help="output folder (default: %(default)s)")
+    parser.add_argument("--quick", action="store_true", help="coarse settings (about 2 minutes instead of about 5)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.set_defaults(func=command)

@@ -1,0 +1,55 @@
+"""``multiring thinfilm``: run the thin-film (lubrication) model, write dataset and figure."""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+
+import thinfilm
+from reduced.contract import ring_table
+
+from .options import add_scene_arguments, add_thinfilm_arguments, scene_from_args, thinfilm_from_args
+
+
+def command(args: argparse.Namespace) -> int:
+    """Run, write ``thinfilm.nc`` and ``thinfilm.png`` into args.out, print a summary."""
+    scene = scene_from_args(args)
+    model, numerics = thinfilm_from_args(args)
+    out = pathlib.Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {str(out)!r} exists and is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    ds = thinfilm.simulate(scene, model=model, numerics=numerics, progress=True)
+    path = out / "thinfilm.nc"
+    ds.to_netcdf(path, engine="h5netcdf")
+    rings = ring_table(ds)
+    print(f"thinfilm: {ds.attrs['outcome_message']}; wrote {path}")
+    print(
+        f"  {int(ds.attrs['steps'])} steps, {int(ds.attrs['switching_events'])} switches,"
+        f" {ds.attrs['wall_time']:.2f} s; volume error {ds.attrs['max_volume_error']:.1e},"
+        f" solute error {ds.attrs['max_solute_error']:.1e}"
+    )
+    radii = ", ".join(f"{r:.4f}" for r in rings["radius_pin"].values)
+    print(f"  rings (radius at pinning, R0): {radii or 'none'}")
+    if not args.no_figure:
+        # imported here: matplotlib costs ~0.5 s of start-up, which --no-figure should not pay
+        from thinfilm.plotting import plot_run
+
+        figure_path = out / "thinfilm.png"
+        plot_run(ds, figure_path)
+        print(f"  figure: {figure_path}")
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add ``thinfilm``."""
+    parser = subparsers.add_parser(
+        "thinfilm",
+        help="axisymmetric thin-film check of the reduced model",
+        description="Solve the lubrication equation of a drying drop with a two-state contact line.",
+    )
+    add_scene_arguments(parser)
+    add_thinfilm_arguments(parser)
+    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("."), help="output directory")
+    parser.add_argument("--no-figure", action="store_true", help="write the dataset only")
+    parser.set_defaults(func=command)

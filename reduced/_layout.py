@@ -1,0 +1,57 @@
+"""The compiled kernel's conventions: the layout of what it reads and writes, its codes, its compiler.
+
+`reduced.simulate.kernel_inputs` fills the parameter vector ``p`` and the numerics vector
+``q``; `reduced._kernel.integrate` returns the sample table (one row per sample, columns
+``COL_*``) and the info vector (entries ``I_*``). The vectors are plain float64 arrays so that
+one compiled signature serves every scene.
+
+Every compiled function of the kernel is decorated with `kernel_jit`. Its cache has a
+limitation to know when editing the kernel: numba invalidates a cached function only when
+the file that defines it changes, not when a function it calls (or a constant it reads) in
+another file does. After editing one kernel module, the functions of the others that call
+it may load stale machine code from ``reduced/__pycache__`` (``*.nbi``, ``*.nbc``): delete
+those files, or run with ``NUMBA_CACHE_DIR`` set to an empty directory.
+``tests/reduced/test_kernel.py`` compares the compiled kernel with its source run as plain
+Python, which catches a stale cache.
+"""
+
+from __future__ import annotations
+
+import numba
+
+from .contract.outcome import Outcome
+from .contract.schema import STATE_CONSTANT, STATE_SLIP, STATE_STICK
+
+# error_model="numpy": a trial step that overshoots gives inf or NaN (and is rejected by the
+# step-size control) instead of raising ZeroDivisionError inside the kernel.
+kernel_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+# contact-line states, as recorded in COL_STATE
+SLIP, STICK, CONSTANT = STATE_SLIP, STATE_STICK, STATE_CONSTANT
+
+# switching functions (see `_model.switching`): the angle falls to theta_R, the stick rate
+# d theta/dt turns positive, the slip rate d theta/dt reaches zero
+ANGLE, STICK_RATE, SLIP_RATE = 0, 1, 2
+N_SWITCHING = 3
+
+# outcome codes, as plain integers for the compiled code (`Outcome` is the vocabulary)
+COMPLETED = int(Outcome.COMPLETED)
+ACCUMULATED = int(Outcome.ACCUMULATED)
+MAX_STEPS = int(Outcome.MAX_STEPS)
+MAX_EVENTS = int(Outcome.MAX_EVENTS)
+STEP_TOO_SMALL = int(Outcome.STEP_TOO_SMALL)
+NON_FINITE = int(Outcome.NON_FINITE)
+
+# layout of the parameter vector
+P_THETA0, P_THETAE2, P_LOG_THETA0, P_LOG_THETAR, P_B, P_W_STICK, P_ALPHA_INF, P_FRICTION = range(8)
+N_PARAMS = 8
+# layout of the numerics vector
+(Q_RTOL, Q_ATOL, Q_MAX_STEP, Q_SIGMA_END, Q_ACC_RTOL, Q_MAX_STEPS, Q_MAX_EVENTS) = range(7)
+N_NUMERICS = 7
+# layout of the info vector returned with the samples
+I_OUTCOME, I_STEPS, I_EVENTS, I_REJECTED, I_R_ACC, I_T_ACC, I_RHS_EVALS = range(7)
+N_INFO = 7
+
+# columns of the sample table
+COL_SIGMA, COL_RHO, COL_TIME, COL_STATE, COL_DRHO, COL_D2RHO = range(6)
+N_COLS = 6

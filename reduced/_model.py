@@ -1,0 +1,95 @@
+"""The reduced model's vector field and switching functions, in the kernel's variables.
+
+With s = ln(V/V0) and rho = ln(R/R0), Eqs. 2, 3 and 9 become (paper units)
+
+    d rho / d s = (1/4 + B X) / (1 + k_cl),     X = theta^2 (theta_e^2 - theta^2) R,
+    d t / d s   = -V / R,                       theta = theta_0 V / R^3,
+
+with B = A / theta_0 and A = `Scene.capillary_speed`. The singular R dV/dt / 4V term of
+Eq. 9 becomes the constant 1/4: the equations stay smooth down to V ~ 1e-25, where the last
+1e-12 of the solute is deposited. The kernel integrates in sigma = -s (forward), and the
+friction enters as the weight w = 1 / (1 + k_cl) (1 in slip, `P_W_STICK` in stick).
+
+Since sign(d theta/dt) = sign(3 d rho/ds - 1), the switches of Eq. 10 are the zeros of
+
+    ANGLE:       ln theta - ln theta_R                (stick -> slip as theta falls to theta_R)
+    STICK_RATE:  3 (1/4 + B X) / (1 + alpha) - 1      (stick -> slip as d theta/dt turns positive)
+    SLIP_RATE:   3 (1/4 + B X) - 1                    (slip -> stick as d theta/dt falls to 0)
+
+(the last one is evaluated as 3 B X - 1/4, which has the same zero).
+
+One evaluation of the right-hand side, as the kernel counts them (``info[I_RHS_EVALS]``),
+is one call of `rhs` or of `second_derivative`; the switching functions are not counted.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ._layout import ANGLE, P_B, P_LOG_THETA0, P_LOG_THETAR, P_THETA0, P_THETAE2, P_W_STICK, STICK_RATE, kernel_jit
+
+
+@kernel_jit
+def rhs(sigma, rho, w, p):
+    """(d rho / d sigma, d t / d sigma) at friction weight w, with two exponentials."""
+    big_r = math.exp(rho)
+    v_over_r = math.exp(-sigma - rho)
+    theta = p[P_THETA0] * v_over_r / (big_r * big_r)
+    t2 = theta * theta
+    return -(0.25 + p[P_B] * t2 * (p[P_THETAE2] - t2) * big_r) * w, v_over_r
+
+
+@kernel_jit
+def _terms(sigma, rho, p):
+    """theta, X and the partial derivatives of X in sigma and rho."""
+    theta = p[P_THETA0] * math.exp(-sigma - 3.0 * rho)
+    big_r = math.exp(rho)
+    t2 = theta * theta
+    x = t2 * (p[P_THETAE2] - t2) * big_r
+    x_sigma = big_r * t2 * (4.0 * t2 - 2.0 * p[P_THETAE2])
+    x_rho = big_r * t2 * (11.0 * t2 - 5.0 * p[P_THETAE2])
+    return theta, x, x_sigma, x_rho
+
+
+@kernel_jit
+def second_derivative(sigma, rho, w, p):
+    """d^2 rho / d sigma^2 along the solution at friction weight w."""
+    _theta, x, x_sigma, x_rho = _terms(sigma, rho, p)
+    f = -(0.25 + p[P_B] * x) * w
+    return -p[P_B] * w * (x_sigma + x_rho * f)
+
+
+@kernel_jit
+def angle_margin(sigma, rho, p):
+    """ln theta - ln theta_R: positive while the angle is above the receding angle."""
+    return p[P_LOG_THETA0] - sigma - 3.0 * rho - p[P_LOG_THETAR]
+
+
+@kernel_jit
+def _capillary_term(sigma, rho, p):
+    """B X of the module docstring."""
+    theta = p[P_THETA0] * math.exp(-sigma - 3.0 * rho)
+    t2 = theta * theta
+    return p[P_B] * t2 * (p[P_THETAE2] - t2) * math.exp(rho)
+
+
+@kernel_jit
+def stick_rate_margin(sigma, rho, p):
+    """3 d rho/ds - 1 in stick: negative while the pinned angle falls."""
+    return 3.0 * (0.25 + _capillary_term(sigma, rho, p)) * p[P_W_STICK] - 1.0
+
+
+@kernel_jit
+def slip_rate_margin(sigma, rho, p):
+    """(3 d rho/ds - 1) / 3 in slip: positive while the slipping angle rises."""
+    return 3.0 * _capillary_term(sigma, rho, p) - 0.25
+
+
+@kernel_jit
+def switching(kind, sigma, rho, p):
+    """The switching function `kind` (ANGLE, STICK_RATE or SLIP_RATE) at (sigma, rho)."""
+    if kind == ANGLE:
+        return angle_margin(sigma, rho, p)
+    if kind == STICK_RATE:
+        return stick_rate_margin(sigma, rho, p)
+    return slip_rate_margin(sigma, rho, p)

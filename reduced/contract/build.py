@@ -1,0 +1,133 @@
+"""Cheap construction of the result Datasets, checked against xarray's public constructor.
+
+A run of the reduced model takes a fraction of a millisecond; xarray's public constructors
+spend ~0.3 ms aligning and validating inputs that are already aligned numpy arrays. So the
+results are assembled from `xarray.Variable` objects through xarray's internal
+``_construct_direct``. That is a private API: on first use the fast path builds a probe
+Dataset and DataArray both ways, and is used only if they are identical. A mismatch, or any
+exception of the fast path later, switches to the public constructors for good (and says so
+once, as a RuntimeWarning), so a changed xarray costs speed, never correctness.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import xarray as xr
+
+#: None until the fast path has been checked; then whether it is used
+_fast_path: bool | None = None
+
+
+def fast_path_enabled() -> bool:
+    """Whether Datasets are built through the fast path (checked on the first call)."""
+    global _fast_path
+    if _fast_path is None:
+        _fast_path = _probe()
+    return _fast_path
+
+
+def set_fast_path(enabled: bool | None) -> None:
+    """Force the fast path on or off; None checks it again on the next build (for tests)."""
+    global _fast_path
+    _fast_path = enabled
+
+
+def _disable(reason: str) -> None:
+    global _fast_path
+    _fast_path = False
+    warnings.warn(
+        f"multiring: building results through xarray's public constructors from now on ({reason})",
+        RuntimeWarning,
+        stacklevel=3,
+    )
+
+
+def _probe() -> bool:
+    t = np.linspace(0.0, 1.0, 3)
+    data_vars = {"a": (("t",), t**2, {"units": "R0"}), "n": ((), 3, {"units": "1"})}
+    coords = {"time": (("t",), t, {"units": "tau_ev"})}
+    try:
+        same = _fast_dataset(data_vars, coords, {"x": 1.0}).identical(
+            _public_dataset(data_vars, coords, {"x": 1.0})
+        )
+        spec = (("r",), t, {"units": "1"})
+        r_coords = {"radius": (("r",), t + 0.5, {"units": "R0"})}
+        same = same and _fast_dataarray("mu", spec, r_coords).identical(_public_dataarray("mu", spec, r_coords))
+    except Exception as exc:  # noqa: BLE001 - any failure of a private API means: do not use it
+        warnings.warn(f"multiring: xarray's fast path failed its check ({exc!r})", RuntimeWarning, stacklevel=3)
+        return False
+    if not same:
+        warnings.warn("multiring: xarray's fast path differs from the public constructor", RuntimeWarning, stacklevel=3)
+    return bool(same)
+
+
+def _check_shapes(specs: dict, coords: dict) -> None:
+    clash = set(coords) & {d for spec in specs.values() for d in spec[0]}
+    if clash:
+        raise ValueError(f"coordinates {sorted(clash)} share a dimension's name")
+    dims: dict = {}
+    for spec in specs.values():
+        for dim, size in zip(spec[0], np.shape(spec[1])):
+            if dims.setdefault(dim, size) != size:
+                raise ValueError(f"dimension {dim!r} has sizes {dims[dim]} and {size}")
+
+
+def make_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
+    """A Dataset from ``name: (dims, values, attrs)`` tuples, identical to ``xr.Dataset(...)``.
+
+    Coordinates must not share a dimension's name: they carry no index (the models'
+    coordinates, such as ``time`` over ``t``, are not unique at switching events anyway).
+    """
+    _check_shapes({**coords, **data_vars}, coords)
+    if fast_path_enabled():
+        try:
+            return _fast_dataset(data_vars, coords, attrs)
+        except Exception as exc:  # noqa: BLE001 - see the module docstring
+            _disable(f"the fast Dataset path raised {exc!r}")
+    return _public_dataset(data_vars, coords, attrs)
+
+
+def make_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:
+    """A DataArray from ``(dims, values, attrs)`` specs, identical to ``xr.DataArray(...)``."""
+    _check_shapes({name: spec, **coords}, coords)
+    if fast_path_enabled():
+        try:
+            return _fast_dataarray(name, spec, coords)
+        except Exception as exc:  # noqa: BLE001 - see the module docstring
+            _disable(f"the fast DataArray path raised {exc!r}")
+    return _public_dataarray(name, spec, coords)
+
+
+def _variable(spec) -> xr.Variable:
+    # fastpath=True: the values are numpy arrays or scalars already. The slow path also
+    # probes for dask and other array libraries on first use, which imports them (~1 s).
+    return xr.Variable(spec[0], np.asarray(spec[1]), spec[2], fastpath=True)
+
+
+def _fast_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
+    variables = {name: _variable(spec) for name, spec in {**coords, **data_vars}.items()}
+    dims: dict = {}
+    for var in variables.values():
+        dims.update(zip(var.dims, var.shape))
+    return xr.Dataset._construct_direct(variables, set(coords), dims=dims, attrs=dict(attrs))
+
+
+def _public_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
+    return xr.Dataset(
+        {k: xr.Variable(*v) for k, v in data_vars.items()},
+        coords={k: xr.Variable(*v) for k, v in coords.items()},
+        attrs=dict(attrs),
+    )
+
+
+def _fast_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:
+    coord_vars = {k: _variable(v) for k, v in coords.items()}
+    return xr.DataArray._construct_direct(_variable(spec), coord_vars, name, {})
+
+
+def _public_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:
+    return xr.DataArray(
+        xr.Variable(*spec), coords={k: xr.Variable(*v) for k, v in coords.items()}, name=name
+    )

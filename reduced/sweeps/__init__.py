@@ -1,0 +1,24 @@
+"""Sweeps of the reduced model over grids of scenes: the engine behind phase diagrams.
+
+- `grid`: the axes and the points they make, validated before any run;
+- `results`: one batch of points run in a worker, and the assembly over the grid;
+- `executors`: this process, local worker processes, or a dask cluster;
+- `store`: the resumable on-disk store (a journal of atomic netCDF parts);
+- `driver`: `sweep`, the entry point, with progress and saving.
+"""
+
+from .driver import sweep
+from .executors import WorkerDiedError
+from .grid import DERIVED_AXES, SweepGrid, make_grid, resolve_derived
+from .store import StoreMismatchError, journal_path
+
+__all__ = [
+    "DERIVED_AXES",
+    "StoreMismatchError",
+    "SweepGrid",
+    "WorkerDiedError",
+    "journal_path",
+    "make_grid",
+    "resolve_derived",
+    "sweep",
+]

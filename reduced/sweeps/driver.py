@@ -1,0 +1,245 @@
+"""`sweep`: the reduced model over a grid of scenes, in parallel, streamed to a resumable store.
+
+A phase diagram of the multi-ring deposit is tens of thousands of runs of the reduced
+model (~0.5 ms each). `sweep` runs them in batches on local processes or on a
+dask.distributed cluster, saves finished batches to a netCDF store as they arrive (see
+`reduced.sweeps.store` for why it is made of atomic parts) and returns one Dataset over the axes.
+
+Axes
+----
+Every `Scene` field is an axis, and two derived ones are given relative to theta_e, which
+is how the paper draws its phase diagram (Fig. 5):
+
+``theta_r_ratio``
+    theta_R / theta_e; the point's theta_r is ratio * theta_e (in [0, 1]).
+``theta_0_ratio``
+    theta_0 / theta_e; the point's theta_0 is ratio * theta_e (in (0, 1]).
+
+A derived axis replaces its field: ``theta_r`` and ``theta_r_ratio`` cannot both be axes.
+
+Where Eq. 17 holds and where it does not
+----------------------------------------
+Eq. 17 assumes the line depins where it was deposited (R = R0), exact for alpha = inf:
+then the simulated multi-ring region of the 200 x 200 map (theta_R/theta_e in [0, 1],
+k_ev in [1e-5, 1e-1]) and Eq. 17 agree at every point. With the default alpha = 100 the
+stuck line creeps inwards before it depins and some points next to the Eq. 17 boundary
+dry with a single ring (never the reverse): 218 of 40 000, of which 118 lie beyond one
+grid spacing, all at theta_R/theta_e <= 0.035 and k_ev <= 1.3e-4, where the creep is
+largest. See `reduced.phase` for the mechanism and the measured shift of the boundary.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+
+import numpy as np
+import xarray as xr
+from tqdm.auto import tqdm
+
+from ..contract import Scene, check_range
+from ..numerics import Numerics
+from ..simulate import run_summary
+from .executors import _dask, _local_pool, _serial, connect, default_workers
+from .grid import make_grid
+from .results import _assemble, _batch_of_part, _encoding, _grid_dataset, _part_dataset, _Results, _Task
+from .store import SweepStore, journal_path
+
+# s between saves: a crash loses at most this much finished work. Each save writes a
+# netCDF part (~0.1 s of the main process, nearly all per-file overhead), so saving far
+# more often would take CPU from the workers.
+SAVE_INTERVAL = 2.0
+
+
+def sweep(
+    base_scene: Scene | None = None,
+    *,
+    numerics: Numerics | None = None,
+    store=None,
+    workers: int | None = None,
+    scheduler=None,
+    progress: bool | None = None,
+    max_rings: int | None = 128,
+    batch_size: int | None = None,
+    timeout: float = 10.0,
+    runner: Callable = run_summary,
+    **axes,
+) -> xr.Dataset:
+    """Run the reduced model at every point of a grid of scenes.
+
+    Parameters
+    ----------
+    base_scene : Scene, optional
+        The fields not swept; the default is `Scene()`.
+    **axes : sequence
+        One axis per keyword: a `Scene` field or a derived axis (``theta_r_ratio``,
+        ``theta_0_ratio``; see the module docstring) with its values, e.g.
+        ``theta_r_ratio=np.linspace(0, 1, 200), k_ev=np.geomspace(1e-5, 1e-1, 200)``.
+        The grid is their outer product, dims in the order given.
+    numerics : Numerics, optional
+        Integrator settings of every run.
+    store : str or Path, optional
+        A netCDF file to stream results to. Finished batches are saved to a journal
+        (``<store>.parts/``) at most ~2 s after they finish; a sweep run again with the same
+        store, axes and settings loads them and runs only the missing points, so an
+        interrupted sweep (Ctrl-C, a killed process, a crash) resumes and never runs a saved
+        point again. When every point is done the results are written to `store` and the
+        journal removed; asking again for a finished sweep just reads it. A store holding a
+        different sweep raises `reduced.store.StoreMismatchError` (a ValueError). Why
+        netCDF in atomic parts rather than zarr or one growing file: see `reduced.store`.
+    workers : int, optional
+        Local processes; default all cores this process may use. 1 runs in this process.
+        Ignored when `scheduler` is given.
+    scheduler : str or distributed.Client, optional
+        Run on a dask.distributed cluster instead: a scheduler address or a Client (dask is
+        an optional extra; the workers need this package installed).
+    progress : bool, optional
+        Show a progress bar (rate and time remaining) on stderr. Default: only when stderr
+        is a terminal.
+    max_rings : int or None
+        Size limit of the ``ring`` dimension (outermost rings kept). ``ring_count`` is
+        always the full count. Near theta_R = theta_e and small k_ev a run has hundreds of
+        rings; a 200 x 200 map without the limit holds ~0.5 GB of padding. None: no limit.
+    batch_size : int, optional
+        Points per task; default a few hundred, enough tasks to balance the workers.
+    timeout : float
+        Seconds to wait for a dask scheduler to answer before `ConnectionError`.
+    runner : callable
+        ``runner(scene, numerics) -> dict`` with the keys of `reduced.run_summary` (the
+        default). It must be a module-level function (it is pickled to the workers).
+
+    Returns
+    -------
+    xarray.Dataset
+        Over the axes (coordinates with units; a derived axis adds its field as a
+        coordinate): ``ring_count``, ``innermost_ring_radius`` (simulation),
+        ``innermost_ring_radius_theory`` (Eqs. 20, 21), ``multiring_theory`` (Eq. 17),
+        ``critical_k_ev`` (Eq. 17), ``alpha_pinning_threshold``, ``drying_time``,
+        ``outcome`` and ``outcome_message``; over the axes and ``ring`` (NaN-padded):
+        ``radius_pin`` and ``solute_fraction``. Attrs: the base scene, the numerics, the
+        package version, the C assumption and the sweep settings. A point whose run failed
+        has its failed `Outcome` (`Outcome.RAISED` if the runner raised) and message, and
+        does not stop the sweep.
+
+    Raises
+    ------
+    ValueError
+        For an unknown axis, an empty axis, a value outside a field's range or a point
+        that is not a valid scene; all checked before any run.
+    ConnectionError
+        If no dask scheduler answers at the address within `timeout`.
+    WorkerDiedError
+        If a local worker process ends abruptly; what finished is saved, and running the
+        same sweep again resumes. (On dask the scheduler reruns a lost worker's tasks.)
+    KeyboardInterrupt
+        Ctrl-C: what finished is saved first.
+
+    Examples
+    --------
+    >>> import numpy as np, reduced
+    >>> ds = reduced.sweep(reduced.Scene(), theta_r_ratio=np.linspace(0, 1, 5),
+    ...            k_ev=np.geomspace(1e-4, 1e-2, 3), workers=1, progress=False)
+    >>> ds["ring_count"].sel(theta_r_ratio=0.5, k_ev=1e-3).item()
+    8
+    """
+    grid = make_grid(base_scene, axes)
+    numerics = Numerics() if numerics is None else numerics
+    if not isinstance(numerics, Numerics):
+        raise ValueError(f"numerics={numerics!r} must be a reduced.Numerics")
+    if max_rings is not None and (isinstance(max_rings, bool) or int(max_rings) != max_rings or max_rings < 0):
+        raise ValueError(f"max_rings={max_rings!r} must be None or an integer >= 0")
+    if workers is None:
+        workers = default_workers()
+    if isinstance(workers, bool) or int(workers) != workers or workers < 1:
+        raise ValueError(f"workers={workers!r} must be an integer >= 1")
+    if batch_size is not None and (isinstance(batch_size, bool) or int(batch_size) != batch_size or batch_size < 1):
+        raise ValueError(f"batch_size={batch_size!r} must be an integer >= 1")
+    timeout = check_range("timeout", timeout, 0.0, low_open=True)
+    if not callable(runner):
+        raise ValueError(f"runner={runner!r} must be callable")
+    grid_ds = _grid_dataset(grid, numerics, runner, max_rings)
+
+    results = _Results(grid.size)
+    sink = None
+    if store is not None:
+        sink = SweepStore(store, grid_ds)
+        finished = sink.complete()
+        if finished is not None:
+            if journal_path(store).exists():  # left by a crash after the final write
+                sink.open()
+                sink.finish(finished)
+            return finished
+        for part in sink.open():
+            results.add(_batch_of_part(part))
+
+    client = owned = None
+    if scheduler is not None:
+        client, owned = connect(scheduler, timeout)  # fail before any run
+    try:
+        todo = np.flatnonzero(~results.done)
+        if todo.size:
+            n_workers = (len(client.scheduler_info()["workers"]) or 1) if client is not None else workers
+            tasks = _tasks(grid, numerics, runner, max_rings, todo, n_workers, batch_size)
+            if client is not None:
+                batches = _dask(tasks, client)
+            elif workers == 1 or len(tasks) == 1:
+                batches = _serial(tasks)
+            else:
+                batches = _local_pool(tasks, min(workers, len(tasks)))
+            _collect(batches, results, sink, progress, grid.size)
+    finally:
+        if owned:
+            client.close()
+        if sink is not None and not results.done.all():
+            sink.close()
+    ds = _assemble(grid_ds, grid, results)
+    if sink is not None:
+        sink.finish(ds, _encoding(ds))
+    return ds
+
+
+def _tasks(grid, numerics, runner, max_rings, todo, n_workers, batch_size) -> list[_Task]:
+    if batch_size is None:
+        # ~0.1 s of work per task at 0.5 ms a run, and at least 8 tasks per worker
+        batch_size = int(np.clip(todo.size // (8 * n_workers), 1, 256))
+    n_tasks = -(-todo.size // batch_size)
+    # Strided batches: costly points (many rings) cluster in the grid, so every batch takes
+    # a sample of the whole grid, and the last batches are not all the slow ones.
+    return [_Task(grid, numerics, runner, max_rings, todo[i::n_tasks]) for i in range(n_tasks)]
+
+
+def _collect(batches, results: _Results, sink, progress, total: int) -> None:
+    """Gather batches as they finish, saving them to the store every SAVE_INTERVAL seconds."""
+    pending: list[dict] = []
+    last_save = time.monotonic()
+
+    def save():
+        nonlocal last_save
+        if sink is not None and pending:
+            sink.append(_part_dataset(pending))
+        pending.clear()
+        last_save = time.monotonic()
+
+    done = int(results.done.sum())
+    bar = tqdm(
+        total=total,
+        initial=done,
+        unit="run",
+        disable=None if progress is None else not progress,
+        file=sys.stderr,
+        smoothing=0.1,
+        dynamic_ncols=True,
+    )
+    try:
+        for batch in batches:
+            results.add(batch)
+            pending.append(batch)
+            bar.update(batch["point"].size)
+            if time.monotonic() - last_save >= SAVE_INTERVAL:
+                save()
+    finally:
+        save()  # also on Ctrl-C or a failure: what finished is kept
+        bar.close()
+        if hasattr(batches, "close"):
+            batches.close()  # stops the workers' remaining tasks

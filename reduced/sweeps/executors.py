@@ -1,0 +1,92 @@
+"""Where the batches of a sweep run: this process, local worker processes, or a dask cluster."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+
+from .results import _run_task
+
+class WorkerDiedError(RuntimeError):
+    """A worker process ended abruptly (killed, out of memory, a crash in compiled code)."""
+
+
+
+def _ignore_sigint() -> None:
+    # Ctrl-C reaches the whole process group; the parent saves and stops the workers.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def default_workers() -> int:
+    """The number of cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+def _serial(tasks):
+    for task in tasks:
+        yield _run_task(task)
+
+
+def _local_pool(tasks, workers: int):
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    # On Linux the workers are forked: they start at once with the package already imported,
+    # and unlike spawn or forkserver they do not run the caller's __main__ again, so a
+    # script without an ``if __name__ == "__main__"`` guard works. The kernel holds no
+    # threads or locks, which is what makes forking safe. Elsewhere fork is unsafe or absent.
+    ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    with cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_ignore_sigint) as pool:
+        futures = [pool.submit(_run_task, t) for t in tasks]
+        try:
+            for future in cf.as_completed(futures):
+                try:
+                    batch = future.result()
+                except cf.process.BrokenProcessPool:
+                    raise WorkerDiedError(
+                        "a worker process ended abruptly (killed, or out of memory); the points"
+                        " finished before it are kept in the store, if one was given: run the"
+                        " same sweep again to resume"
+                    ) from None
+                yield batch
+        finally:
+            for future in futures:
+                future.cancel()
+
+
+def connect(scheduler, timeout: float):
+    """A dask.distributed Client for `scheduler` (an address or a Client) and whether we own it."""
+    try:
+        import distributed
+    except ImportError:
+        raise ImportError(
+            "running a sweep on a dask cluster needs dask.distributed; install it with"
+            " `pip install 'multiring[dask]'`"
+        ) from None
+    if isinstance(scheduler, distributed.Client):
+        return scheduler, False
+    if not isinstance(scheduler, str):
+        raise ValueError(f"scheduler={scheduler!r} must be an address like 'tcp://host:8786' or a distributed.Client")
+    try:
+        client = distributed.Client(scheduler, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        raise ConnectionError(
+            f"no dask scheduler answered at {scheduler!r} within {timeout:g} s ({exc})"
+        ) from None
+    return client, True
+
+
+def _dask(tasks, client):
+    import distributed
+
+    futures = client.map(_run_task, tasks, pure=False)
+    try:
+        for future in distributed.as_completed(futures, loop=client.loop):
+            yield future.result()
+    finally:
+        client.cancel(futures)
+

@@ -1,0 +1,133 @@
+"""The shared contract: result builders (fast and public paths), outcomes, validation."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import reduced
+from reduced.contract import (
+    Outcome,
+    build,
+    check_integer,
+    make_dataarray,
+    make_dataset,
+    outcome_attrs,
+    ring_table,
+    succeeded,
+)
+
+
+@pytest.fixture
+def both_paths():
+    """Run a test body with the fast path forced on, then forced off; restore afterwards."""
+    yield (True, False)
+    build.set_fast_path(None)
+
+
+def _specs():
+    t = np.linspace(0, 1, 5)
+    data_vars = {"a": (("t",), t**2, {"units": "R0"}), "n": ((), 3, {"units": "1"})}
+    coords = {"time": (("t",), t, {"units": "tau_ev"})}
+    return data_vars, coords
+
+
+def test_both_paths_build_the_public_constructors_objects(both_paths):
+    data_vars, coords = _specs()
+    public = xr.Dataset(data_vars, coords=coords, attrs={"x": 1.0})
+    r = np.arange(4.0)
+    public_array = xr.DataArray(
+        r, dims=("r",), coords={"radius": ("r", r + 0.5, {"units": "R0"})}, name="mu", attrs={"units": "1"}
+    )
+    for enabled in both_paths:
+        build.set_fast_path(enabled)
+        fast = make_dataset(data_vars, coords, {"x": 1.0})
+        xr.testing.assert_identical(fast, public)
+        assert fast.sizes == {"t": 5}
+        array = make_dataarray("mu", (("r",), r, {"units": "1"}), {"radius": (("r",), r + 0.5, {"units": "R0"})})
+        xr.testing.assert_identical(array, public_array)
+
+
+def test_a_simulation_is_the_same_on_both_paths(both_paths):
+    results = []
+    for enabled in both_paths:
+        build.set_fast_path(enabled)
+        ds = reduced.simulate(reduced.Scene(theta_r=0.3))
+        results.append((ds, reduced.ring_table(ds), reduced.deposit_profile(ds, np.linspace(0, 1, 11))))
+    for fast, public in zip(*results):
+        xr.testing.assert_identical(fast, public)
+
+
+def test_the_fast_path_is_checked_once_and_falls_back_for_good(monkeypatch):
+    build.set_fast_path(None)
+    calls = []
+
+    def broken(*args, **kwargs):
+        calls.append(1)
+        raise TypeError("a changed private signature")
+
+    # as if xarray's private constructor had changed (the public one keeps working)
+    monkeypatch.setattr(build, "_fast_dataset", broken)
+    data_vars, coords = _specs()
+    with pytest.warns(RuntimeWarning, match="fast path failed its check"):
+        ds = make_dataset(data_vars, coords, {})
+    xr.testing.assert_identical(ds, xr.Dataset(data_vars, coords=coords))
+    assert build.fast_path_enabled() is False
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no second warning, no second attempt
+        make_dataset(data_vars, coords, {})
+    assert len(calls) == 1
+    build.set_fast_path(None)
+
+
+def test_a_fast_path_that_differs_is_not_used(monkeypatch):
+    build.set_fast_path(None)
+    original = build._fast_dataset
+
+    def wrong(data_vars, coords, attrs):
+        return original(data_vars, coords, {**attrs, "extra": 1})
+
+    monkeypatch.setattr(build, "_fast_dataset", wrong)
+    with pytest.warns(RuntimeWarning, match="differs"):
+        assert build.fast_path_enabled() is False
+    data_vars, coords = _specs()
+    assert "extra" not in make_dataset(data_vars, coords, {}).attrs
+    build.set_fast_path(None)
+
+
+def test_mismatched_sizes_and_index_names_are_refused():
+    with pytest.raises(ValueError, match="sizes"):
+        make_dataset({"a": (("t",), np.zeros(3), {}), "b": (("t",), np.zeros(4), {})}, {}, {})
+    with pytest.raises(ValueError, match="dimension's name"):
+        make_dataset({"a": (("t",), np.zeros(3), {})}, {"t": (("t",), np.zeros(3), {})}, {})
+
+
+def test_outcome_vocabulary():
+    assert [m for m in Outcome if m.succeeded] == [Outcome.COMPLETED, Outcome.ACCUMULATED]
+    assert all(m.message.startswith(("completed", "failed")) for m in Outcome)
+    np.testing.assert_array_equal(succeeded([-1, 0, 1, 2, 5]), [False, True, True, False, False])
+    attrs = outcome_attrs(Outcome.MAX_STEPS, "failed: here")
+    assert attrs == {"outcome": 2, "outcome_name": "max_steps", "outcome_message": "failed: here"}
+    flags = Outcome.flag_attrs()
+    assert flags["flag_meanings"].split()[flags["flag_values"].tolist().index(1)] == "accumulated"
+
+
+def test_results_carry_the_same_provenance_attributes():
+    ds = reduced.simulate(reduced.Scene(C=12.0), max_steps=20, throw=False)
+    assert ds.attrs["outcome"] == Outcome.MAX_STEPS and ds.attrs["outcome_name"] == "max_steps"
+    assert ds.attrs["C_source"] == "given" and ds.attrs["model"] == "reduced"
+    assert "numpy=" in ds.attrs["versions"] and ds.attrs["multiring_version"] == reduced.__version__
+
+
+@pytest.mark.parametrize("bad", [None, xr.Dataset(), 3.0])
+def test_ring_table_refuses_what_is_not_a_time_series(bad):
+    with pytest.raises(ValueError, match="time series"):
+        ring_table(bad)
+
+
+@pytest.mark.parametrize("value", [1.5, math.nan, math.inf, True, "3", None])
+def test_integer_check_names_the_field(value):
+    with pytest.raises(ValueError, match="max_steps="):
+        check_integer("max_steps", value, 1, 10)

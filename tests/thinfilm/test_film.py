@@ -1,0 +1,128 @@
+"""Checks of the thin film's right-hand side: Jacobian, conservation, stiffness, angle rates."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import reduced
+from reduced.contract import STATE_SLIP, STATE_STICK
+from thinfilm import ThinFilmModel, ThinFilmNumerics
+from thinfilm.film import ThinFilmPDE, friction_of
+
+PINNED = reduced.Scene(k_ev=1e-3, alpha=math.inf, theta_r=0.0)
+
+
+@pytest.mark.parametrize("angle, k_cl", [("volume", math.inf), ("volume", 0.0), ("volume", 100.0), ("fit", math.inf)])
+def test_jacobian_matches_finite_differences(angle, k_cl):
+    """The analytic Jacobian against central differences of the right-hand side.
+
+    Reference: central differences, relative error ~1e-10 of the largest entry. The
+    film-measured angle's coupling of the line speed to every cell is left out on purpose
+    (see `ThinFilmPDE.line_speed`), so that angle is compared with a pinned line only.
+    """
+    model = ThinFilmModel(cutoff_height=2e-2, peclet=50.0, angle=angle)
+    film = ThinFilmPDE(reduced.Scene(k_ev=1e-3), model, ThinFilmNumerics(n_cells=24))
+    y = film.initial_state()
+    rng = np.random.default_rng(1)
+    y[: film.nz] *= 1 + 0.1 * rng.standard_normal(film.nz)
+    y[film.i_radius], y[film.i_volume] = 0.9, 0.8
+    jac = film.dense_jacobian(y, k_cl)
+    numeric = np.empty_like(jac)
+    for j in range(film.size):
+        step = 1e-6 * max(abs(y[j]), 1e-6)
+        up, down = y.copy(), y.copy()
+        up[j] += step
+        down[j] -= step
+        numeric[:, j] = (film.rhs(up, k_cl) - film.rhs(down, k_cl)) / (2 * step)
+    assert np.max(np.abs(jac - numeric)) < 1e-8 * np.max(np.abs(numeric))
+    # column sums over the cells vanish: each implicit stage conserves volume and solute
+    volume_weights = np.zeros(film.size)
+    volume_weights[film.sl_w] = 1.0
+    volume_weights[film.i_evaporated] = 1.0
+    solute_weights = np.zeros(film.size)
+    solute_weights[film.sl_m] = 1.0
+    solute_weights[film.i_deposit] = 1.0
+    scale = np.max(np.abs(jac))
+    assert np.max(np.abs(volume_weights @ jac)) < 1e-14 * scale
+    assert np.max(np.abs(solute_weights @ jac)) < 1e-14 * scale
+
+
+def test_stiffness_rules_out_explicit_steps():
+    """The largest eigenvalue of the film operator grows like n^4 / k_ev.
+
+    At n = 64 and k_ev = 1e-3 it is above 1e8, so an explicit (Euler or Runge-Kutta)
+    step must stay below ~1e-8 tau_ev: 1e8 steps to dry the drop. Going from n = 32 to 64
+    multiplies it by 2^4 = 16 within a factor 1.5.
+    """
+    largest = []
+    for n in (32, 64):
+        film = ThinFilmPDE(PINNED, numerics=ThinFilmNumerics(n_cells=n))
+        y = film.initial_state()
+        jac = film.dense_jacobian(y, math.inf)[: film.nz : 2, : film.nz : 2]
+        largest.append(np.max(np.abs(np.linalg.eigvals(jac))))
+    assert largest[1] > 1e8
+    assert 16 / 1.5 < largest[1] / largest[0] < 16 * 1.5
+
+
+def test_pypde_explicit_solver_fails_where_ours_succeeds():
+    """py-pde's explicit Euler on the pinned film blows up at a step ten times 2/lambda_max."""
+    pytest.importorskip("pde")
+    from thinfilm.pypde import PinnedFilmPDE
+
+    model = PinnedFilmPDE(PINNED, ThinFilmNumerics(n_cells=32))
+    state = model.initial_field()
+    lam = model.largest_rate()
+    assert lam > 1e7  # measured 2.6e7 at n_cells = 32, k_ev = 1e-3
+    try:
+        with np.errstate(all="ignore"):
+            result = model.solve(state, t_range=200 * 20.0 / lam, dt=20.0 / lam, solver="euler", tracker=None)
+        blew_up = not np.all(np.isfinite(result.data)) or np.max(np.abs(result.data)) > 1e3 * np.max(state.data)
+    except FloatingPointError:  # the film went negative and the kernel refused it
+        blew_up = True
+    assert blew_up
+    # below the stability limit the same solver is fine, but covers only 1e-5 tau_ev in 200 steps
+    stable = model.solve(state, t_range=200 * 0.5 / lam, dt=0.5 / lam, solver="euler", tracker=None)
+    assert np.all(stable.data > 0)
+    assert abs(stable.data.sum() / state.data.sum() - 1.0) < 1e-3
+
+
+@pytest.mark.parametrize("measure", ["fit", "local"])
+def test_angle_rate_is_the_derivative_along_the_flow(measure):
+    """grad theta . f (analytic) against a central difference of theta along f.
+
+    Reference: central differences theta(y +- d f), d small; relative error ~1e-6."""
+    film = ThinFilmPDE(reduced.Scene(k_ev=1e-3), ThinFilmModel(angle=measure), ThinFilmNumerics(n_cells=32))
+    y = film.initial_state()
+    rng = np.random.default_rng(2)
+    y[: film.nz : 2] *= 1 + 0.01 * rng.standard_normal(film.n)
+    f = film.rhs(y, 0.0)
+    delta = 1e-8
+    numeric = (film.angle(y + delta * f) - film.angle(y - delta * f)) / (2 * delta)
+    assert abs(film.angle_rate(y, 0.0) - numeric) < 1e-5 * max(1.0, abs(numeric))
+
+
+def test_the_film_reads_its_choices_from_the_model():
+    """The model object decides the angle, flux shape, cut-off and diffusion of the film."""
+    model = ThinFilmModel(angle="volume", evaporation="diffusion-limited", cutoff_height=2e-2, peclet=50.0)
+    film = ThinFilmPDE(reduced.Scene(k_ev=1e-3), model, ThinFilmNumerics(n_cells=32))
+    y = film.initial_state()
+    y[film.i_volume] = 0.5
+    assert film.model is model
+    assert film.angle(y) == film.angle_volume(y) == 0.4 * 0.5
+    assert film.cutoff == 2e-2 and film.diffusion == 1.0 / 50.0
+    # the diffusion-limited weights are int xi (1 - xi^2)^(-1/2) dxi per cell: 1 over the drop
+    assert abs(film.flux_weight.sum() - 1.0) < 1e-14
+    assert friction_of(film.scene, STATE_SLIP) == 0.0
+    assert friction_of(film.scene, STATE_STICK) == 100.0
+
+
+def test_the_film_refuses_arguments_of_the_wrong_kind():
+    with pytest.raises(ValueError, match="model"):
+        ThinFilmPDE(PINNED, ThinFilmNumerics(n_cells=32))
+    with pytest.raises(ValueError, match="numerics"):
+        ThinFilmPDE(PINNED, ThinFilmModel(), ThinFilmModel())
+    with pytest.raises(ValueError, match="scene"):
+        ThinFilmPDE({"k_ev": 1e-3})
