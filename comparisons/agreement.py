@@ -68,8 +68,11 @@ def comparison_table(scenes: list[Scene], n_cells: int = 100, rings: int = 4, pr
             "radius_reduced": (dims, red_r, {"units": "R0", "long_name": "pinning radius, reduced model"}),
             "radius_thinfilm": (dims, film_r, {"units": "R0", "long_name": "pinning radius, thin film"}),
             "relative_difference": (dims, diffs, {"units": "1", "long_name": "thin film / reduced - 1"}),
-            "max_profile_deviation": (("scene",), deviation, {"units": "1",
-                                      "long_name": "largest |h - parabola| / H while V >= 0.1"}),
+            "max_profile_deviation": (
+                ("scene",),
+                deviation,
+                {"units": "1", "long_name": "largest |h - parabola| / H while V >= 0.1"},
+            ),
             "theta_r": (("scene",), [s.theta_r for s in scenes], {"units": "rad"}),
             "k_ev": (("scene",), [s.k_ev for s in scenes], {"units": "1"}),
             "alpha": (("scene",), [s.alpha for s in scenes], {"units": "1"}),
@@ -88,10 +91,16 @@ def validity_map(k_evs, theta_rs, n_cells: int = 100, rings: int = 4, progress=N
     worst[worst < 0] = np.nan
     return xr.Dataset(
         {
-            "max_profile_deviation": (("k_ev", "theta_r"), table.max_profile_deviation.values.reshape(shape),
-                                      {"units": "1", "long_name": "largest |h - parabola| / H"}),
-            "ring_difference": (("k_ev", "theta_r"), worst.reshape(shape),
-                                {"units": "1", "long_name": f"largest |relative difference| of the first {rings} rings"}),
+            "max_profile_deviation": (
+                ("k_ev", "theta_r"),
+                table.max_profile_deviation.values.reshape(shape),
+                {"units": "1", "long_name": "largest |h - parabola| / H"},
+            ),
+            "ring_difference": (
+                ("k_ev", "theta_r"),
+                worst.reshape(shape),
+                {"units": "1", "long_name": f"largest |relative difference| of the first {rings} rings"},
+            ),
         },
         coords={"k_ev": np.asarray(k_evs), "theta_r": np.asarray(theta_rs)},
         attrs={"n_cells": n_cells, "angle": COMPARISON_ANGLE},

@@ -1,18 +1,29 @@
-"""Side-by-side timing of the reduced model against the solve_ivp baseline.
+"""Side-by-side timings of the reduced model: against the solve_ivp baseline, and against its own past.
 
-Both are timed in the same process on the same scene; accuracy is the largest relative
-error of the ring radii against a tight-tolerance run of the reduced kernel, which the
-tests check against independent references.
+`benchmark_reduced` times the reduced model and scipy's solve_ivp in the same process on
+the same scene; accuracy is the largest relative error of the ring radii against a
+tight-tolerance run of the reduced kernel, which the tests check against independent
+references. `compare_kernels` times the compiled kernel of the working tree against the
+kernel of a git revision, interleaved on the same inputs.
 """
 
 from __future__ import annotations
 
+import ast
+import importlib
+import importlib.util
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
 import reduced
 from reduced import Numerics, Scene
+from reduced._kernel import integrate
+from reduced.simulate import kernel_inputs
 
 from .scipy_baseline import solve_ivp_rings
 
@@ -44,8 +55,13 @@ def full_run(scene: Scene, numerics: Numerics | None = None, bins: int = 1000):
     return ds, reduced.ring_table(ds), reduced.deposit_profile(ds, np.linspace(0.0, 1.0, bins + 1))
 
 
-def benchmark_reduced(scene: Scene | None = None, target: float = 1e-6, repeats: int = 200,
-                      baseline_repeats: int = 5, method: str = "LSODA") -> dict:
+def benchmark_reduced(
+    scene: Scene | None = None,
+    target: float = 1e-6,
+    repeats: int = 200,
+    baseline_repeats: int = 5,
+    method: str = "LSODA",
+) -> dict:
     """Time the reduced model and the solve_ivp baseline at the same ring-radius accuracy.
 
     The baseline runs at the loosest rtol in 1e-5 ... 1e-12 whose ring radii are within
@@ -66,8 +82,9 @@ def benchmark_reduced(scene: Scene | None = None, target: float = 1e-6, repeats:
     if chosen is None:
         raise RuntimeError(f"{method} did not reach ring-radius accuracy {target} at rtol >= 1e-12")
     rtol, base_error, nfev = chosen
-    base_time = median_time(lambda: solve_ivp_rings(scene, method=method, rtol=rtol, atol=1e-14),
-                            baseline_repeats, warmup=1)
+    base_time = median_time(
+        lambda: solve_ivp_rings(scene, method=method, rtol=rtol, atol=1e-14), baseline_repeats, warmup=1
+    )
     return {
         "scene": scene,
         "target_error": target,
@@ -97,5 +114,142 @@ def format_benchmark(result: dict) -> str:
             f"       median {1e3 * result['baseline_s']:.2f} ms  (ring error {result['baseline_error']:.1e},"
             f" {result['baseline_nfev']} rhs calls)",
             f"speed-up: {result['speedup_full_run']:.0f}x (full run), {result['speedup_kernel']:.0f}x (kernel)",
+        ]
+    )
+
+
+#: the compiled kernel's entry module (with `integrate`), newest layout first
+KERNEL_ENTRY_MODULES = ("_kernel", "_core")
+
+
+def _git(*args: str, cwd: Path) -> str:
+    return subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, check=True).stdout
+
+
+def _relative_imports(source: str, module: str, modules: set[str]) -> set[str]:
+    """Modules (dotted, relative to the package root) that `module` imports relatively.
+
+    ``modules`` are the package's modules at the revision (packages by their own name);
+    ``from . import name`` depends on the submodule `name` if there is one, else on the
+    package itself.
+    """
+    package = module if module in modules and f"{module}.__init__" in modules else module.rpartition(".")[0]
+    needed = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import) or (isinstance(node, ast.ImportFrom) and node.level == 0):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]
+            if any(n.split(".")[0] == "reduced" for n in names):
+                raise ValueError(f"{module} imports the package absolutely; the baseline would mix revisions")
+            continue
+        if not isinstance(node, ast.ImportFrom):
+            continue
+        parts = package.split(".") if package else []
+        if node.level - 1 > len(parts):
+            raise ValueError(f"{module} imports from outside the package")
+        base = parts[: len(parts) - (node.level - 1)]
+        source_module = ".".join([*base, *([node.module] if node.module else [])])
+        for alias in node.names:
+            candidate = f"{source_module}.{alias.name}" if source_module else alias.name
+            needed.add(candidate if candidate in modules else source_module)
+    return needed - {""}
+
+
+def load_kernel_at(revision: str, directory: Path):
+    """Import the compiled kernel of git `revision` from `directory`, as a private package.
+
+    The kernel's entry module at that revision (the first of `KERNEL_ENTRY_MODULES` it has)
+    and every module it needs by relative imports are extracted with ``git show`` into a
+    package named after the commit; packages on the way get an empty ``__init__`` unless a
+    module imports from them. Returns the entry module.
+    """
+    root = Path(_git("rev-parse", "--show-toplevel", cwd=Path(reduced.__file__).parent).strip())
+    prefix = Path(reduced.__file__).parent.relative_to(root).as_posix()
+    commit = _git("rev-parse", "--verify", f"{revision}^{{commit}}", cwd=root).strip()
+    files = _git("ls-tree", "-r", "--name-only", commit, "--", prefix, cwd=root).split()
+    modules = {}  # dotted name -> path in the repository
+    for path in files:
+        if path.endswith(".py"):
+            dotted = path[len(prefix) + 1 : -3].replace("/", ".")
+            modules[dotted] = path
+            if dotted.endswith(".__init__"):
+                modules[dotted[: -len(".__init__")]] = path
+    entry = next((m for m in KERNEL_ENTRY_MODULES if m in modules), None)
+    if entry is None:
+        raise ValueError(f"revision {revision!r} has none of the kernel modules {KERNEL_ENTRY_MODULES} in {prefix}/")
+    package = f"_baseline_kernel_{commit[:10]}"
+    sources = {}
+    todo = [entry]
+    while todo:
+        module = todo.pop()
+        if module in sources:
+            continue
+        sources[module] = _git("show", f"{commit}:{modules[module]}", cwd=root)
+        todo.extend(_relative_imports(sources[module], module, set(modules)))
+    target = directory / package
+    for module, source in sources.items():
+        path = target / modules[module][len(prefix) + 1 :]
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(source)
+    for init in [target, *{p.parent for p in target.rglob("*.py")}]:
+        (init / "__init__.py").touch()
+    for name in [m for m in sys.modules if m == package or m.startswith(package + ".")]:
+        del sys.modules[name]  # an earlier load of the same revision, from another directory
+    spec = importlib.util.spec_from_file_location(
+        package, target / "__init__.py", submodule_search_locations=[str(target)]
+    )
+    top = importlib.util.module_from_spec(spec)
+    sys.modules[package] = top
+    spec.loader.exec_module(top)
+    return importlib.import_module(f"{package}.{entry}")
+
+
+def compare_kernels(
+    against: str = "HEAD", scene: Scene | None = None, numerics: Numerics | None = None, repeats: int = 500
+) -> dict:
+    """Median run times of the working tree's kernel and of revision `against`'s, side by side.
+
+    Both get the same ``kernel_inputs(scene, numerics)`` vectors; the calls alternate (and
+    which goes first alternates too), so that both see the same state of the machine.
+    ``tables_identical`` says whether the two sample tables agree to the last bit.
+    """
+    scene = Scene() if scene is None else scene
+    numerics = Numerics() if numerics is None else numerics
+    p, q = kernel_inputs(scene, numerics)
+    with tempfile.TemporaryDirectory(prefix="multiring-baseline-") as tmp:
+        old = load_kernel_at(against, Path(tmp))
+        start = time.perf_counter()
+        old_table, _old_info = old.integrate(p, q)  # compiles the old kernel, in the temporary directory
+        old_compile = time.perf_counter() - start
+        new_table, _new_info = integrate(p, q)
+        times = {"old": [], "new": []}
+        kernels = {"old": old.integrate, "new": integrate}
+        for i in range(repeats):
+            for name in ("old", "new") if i % 2 else ("new", "old"):
+                start = time.perf_counter()
+                kernels[name](p, q)
+                times[name].append(time.perf_counter() - start)
+    old_s = float(np.median(times["old"]))
+    new_s = float(np.median(times["new"]))
+    return {
+        "scene": scene,
+        "against": against,
+        "against_module": old.__name__,
+        "old_compile_s": old_compile,
+        "old_kernel_s": old_s,
+        "new_kernel_s": new_s,
+        "ratio": new_s / old_s,
+        "tables_identical": old_table.shape == new_table.shape and bool(np.array_equal(old_table, new_table)),
+    }
+
+
+def format_kernel_comparison(result: dict) -> str:
+    """The kernel comparison as two short lines."""
+    same = "identical" if result["tables_identical"] else "DIFFERENT"
+    return "\n".join(
+        [
+            f"kernel of {result['against']} ({result['against_module']}), compiled in {result['old_compile_s']:.1f} s;"
+            f" sample tables {same}",
+            f"kernel only, old: median {1e6 * result['old_kernel_s']:.1f} us, new: median"
+            f" {1e6 * result['new_kernel_s']:.1f} us, new/old = {result['ratio']:.3f}",
         ]
     )

@@ -80,10 +80,18 @@ def fig4_spacing(path):
     """Fig. 4: inter-ring spacing against radius, for theta_R (a) and k_ev (b), with Eq. 15."""
     plt = pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
-    _spacing_panel(a, [PAPER_SCENE.replace(theta_r=t) for t in FIG4A_THETA_R],
-                   [rf"$\theta_R={t}$" for t in FIG4A_THETA_R], r"(a) $k_{ev}=10^{-3}$")
-    _spacing_panel(b, [PAPER_SCENE.replace(theta_r=0.3, k_ev=k) for k in FIG4B_K_EV],
-                   [rf"$k_{{ev}}={k:g}$" for k in FIG4B_K_EV], r"(b) $\theta_R=0.3$")
+    _spacing_panel(
+        a,
+        [PAPER_SCENE.replace(theta_r=t) for t in FIG4A_THETA_R],
+        [rf"$\theta_R={t}$" for t in FIG4A_THETA_R],
+        r"(a) $k_{ev}=10^{-3}$",
+    )
+    _spacing_panel(
+        b,
+        [PAPER_SCENE.replace(theta_r=0.3, k_ev=k) for k in FIG4B_K_EV],
+        [rf"$k_{{ev}}={k:g}$" for k in FIG4B_K_EV],
+        r"(b) $\theta_R=0.3$",
+    )
     fig.suptitle(r"Fig. 4: $\Delta L$ against $r$; arrows: innermost ring $R_S$; $\theta_0=\theta_e=0.4$")
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -111,12 +119,22 @@ def fig5_phase_diagram(path, n_ratio=61, n_k=61, progress=True):
         ax.pcolormesh(ratios, k_evs, (counts >= 2).astype(int), cmap=cmap, vmin=0, vmax=1, shading="nearest")
         boundary = [theory.critical_k_ev(Scene(theta_0=theta_e, theta_e=theta_e, theta_r=x * theta_e)) for x in fine]
         ax.plot(fine, boundary, color="C3", lw=1.5, label="Eq. 17")
-        ax.set(yscale="log", xlabel=r"$\theta_R/\theta_e$", ylabel=r"$k_{ev}$", ylim=(1e-5, 1e-1),
-               title=rf"({'abc'[i]}) $\theta_e=\theta_0={theta_e}$: simulated")
+        ax.set(
+            yscale="log",
+            xlabel=r"$\theta_R/\theta_e$",
+            ylabel=r"$k_{ev}$",
+            ylim=(1e-5, 1e-1),
+            title=rf"({'abc'[i]}) $\theta_e=\theta_0={theta_e}$: simulated",
+        )
         ax.legend(loc="upper right", fontsize=8)
         axes[3].plot(fine, boundary, color=f"C{i}", label=rf"$\theta_e={theta_e}$")
-    axes[3].set(yscale="log", xlabel=r"$\theta_R/\theta_e$", ylabel=r"$k_{ev}$", ylim=(1e-5, 1e-1),
-                title="(d) Eq. 17 boundaries (multi-ring below)")
+    axes[3].set(
+        yscale="log",
+        xlabel=r"$\theta_R/\theta_e$",
+        ylabel=r"$k_{ev}$",
+        ylim=(1e-5, 1e-1),
+        title="(d) Eq. 17 boundaries (multi-ring below)",
+    )
     axes[3].legend(fontsize=8)
     fig.suptitle(r"Fig. 5: blue = at least two rings (multi-ring), grey = one ring or none; $\alpha=100$, $C=10$")
     fig.savefig(path, dpi=120)
@@ -135,8 +153,13 @@ def fig6_phase_space(path):
         ax.plot(theta, g, color=color, label=rf"$R=g(\theta)$, $k_{{ev}}={k_ev:g}$")
         ax.fill_between(theta, g, 1.0, where=g < 1.0, color=color, alpha=0.15)
     ax.axvline(PAPER_SCENE.theta_c, color="0.5", ls=":", lw=1, label=r"$\theta_c=\theta_e/\sqrt{2}$")
-    ax.set(xlabel=r"$\theta$ (rad)", ylabel=r"$R/R_0$", ylim=(0, 1), xlim=(0, 0.4),
-           title=r"(a) shaded: $\dot\theta>0$ in slip (the line pins again)")
+    ax.set(
+        xlabel=r"$\theta$ (rad)",
+        ylabel=r"$R/R_0$",
+        ylim=(0, 1),
+        xlim=(0, 0.4),
+        title=r"(a) shaded: $\dot\theta>0$ in slip (the line pins again)",
+    )
     ax.legend(fontsize=8)
     edges = np.linspace(0.0, 1.0, 401)
     for row, (k_ev, theta_r, eq) in enumerate(((0.01, 0.3, "Eq. 20"), (0.005, 0.2, "Eq. 21"))):
@@ -146,8 +169,13 @@ def fig6_phase_space(path):
         traj.plot(ds.contact_angle, ds.contact_radius, "--", color="C3", lw=1, label="trajectory")
         traj.plot(theta, theory.g(scene, theta), color="k", lw=1, label=r"$R=g(\theta)$")
         traj.axvline(theta_r, color="0.4", lw=1, label=r"$\theta=\theta_R$")
-        traj.set(xlabel=r"$\theta$ (rad)", ylabel=r"$R/R_0$", ylim=(0, 1.02), xlim=(0, 0.42),
-                 title=rf"({'bd'[row]}) $k_{{ev}}={k_ev}$, $\theta_R={theta_r}$")
+        traj.set(
+            xlabel=r"$\theta$ (rad)",
+            ylabel=r"$R/R_0$",
+            ylim=(0, 1.02),
+            xlim=(0, 0.42),
+            title=rf"({'bd'[row]}) $k_{{ev}}={k_ev}$, $\theta_R={theta_r}$",
+        )
         traj.legend(fontsize=8)
         dep = fig.add_subplot(grid[row, 2])
         mu = deposit_profile(ds, edges)
@@ -156,11 +184,17 @@ def fig6_phase_space(path):
         r_s = theory.innermost_ring_radius(scene)
         r_sim = float(ring_table(ds).innermost_ring_radius)
         top = float(mu.max())
-        dep.annotate(f"{eq}: $R_S$={r_s:.3f}", xy=(r_s, top * 0.3), xytext=(r_s, top * 3),
-                     arrowprops={"arrowstyle": "->", "color": "C3"}, color="C3", ha="center", fontsize=8)
+        dep.annotate(
+            f"{eq}: $R_S$={r_s:.3f}",
+            xy=(r_s, top * 0.3),
+            xytext=(r_s, top * 3),
+            arrowprops={"arrowstyle": "->", "color": "C3"},
+            color="C3",
+            ha="center",
+            fontsize=8,
+        )
         dep.axvline(r_sim, color="C2", ls=":", lw=1, label=f"simulated innermost ring {r_sim:.3f}")
-        dep.set(xlabel=r"$r/R_0$", ylabel=r"$\mu$ (per $R_0^2$)", ylim=(1e-3, top * 10),
-                title=f"({'ce'[row]}) deposit")
+        dep.set(xlabel=r"$r/R_0$", ylabel=r"$\mu$ (per $R_0^2$)", ylim=(1e-3, top * 10), title=f"({'ce'[row]}) deposit")
         dep.legend(fontsize=8, loc="lower left")
     fig.suptitle(r"Fig. 6: phase space of the model; $\theta_0=\theta_e=0.4$, $\alpha=100$, $C=10$")
     fig.savefig(path, dpi=120)

@@ -57,8 +57,7 @@ class Prediction:
         answer = self.answer
         if isinstance(answer, np.ndarray):
             answer = np.array2string(answer, precision=6, threshold=8)
-        return (f"{self.question}: {answer}\n  model: {self.model} ({1e3 * self.seconds:.3g} ms)\n"
-                f"  why: {self.reason}")
+        return f"{self.question}: {answer}\n  model: {self.model} ({1e3 * self.seconds:.3g} ms)\n  why: {self.reason}"
 
 
 def reduced_error_estimate(scene: Scene) -> float:
@@ -80,26 +79,43 @@ def _answer(scene, question, tolerance, thin_film_cells):
     pins = scene.alpha >= 10.0 * theory.alpha_pinning_threshold(scene)
     estimate = reduced_error_estimate(scene)
     reduced_ok = estimate <= tolerance
-    why_reduced = (f"the parabola holds to ~{estimate:.2g} (6.2 k_ev) <= tolerance {tolerance:g}" if reduced_ok else
-                   f"the parabola is off by ~{estimate:.2g} (6.2 k_ev) > tolerance {tolerance:g}")
+    why_reduced = (
+        f"the parabola holds to ~{estimate:.2g} (6.2 k_ev) <= tolerance {tolerance:g}"
+        if reduced_ok
+        else f"the parabola is off by ~{estimate:.2g} (6.2 k_ev) > tolerance {tolerance:g}"
+    )
     if question == "multiring":
         k_c = theory.critical_k_ev(scene)
         margin = max(tolerance, 0.01)
         if pins and k_c > 0 and abs(scene.k_ev / k_c - 1.0) > margin:
-            return (theory.multiring_possible(scene), "Eq. 17",
-                    f"the line pins (alpha >= 10 x Eq. 16 threshold) and k_ev/k_c = {scene.k_ev / k_c:.3g}"
-                    f" is not within {margin:g} of the boundary")
+            return (
+                theory.multiring_possible(scene),
+                "Eq. 17",
+                f"the line pins (alpha >= 10 x Eq. 16 threshold) and k_ev/k_c = {scene.k_ev / k_c:.3g}"
+                f" is not within {margin:g} of the boundary",
+            )
         if k_c == 0:
             return False, "Eq. 17", "theta_R = 0 or theta_e: no second ring at any k_ev"
         count = reduced.run_summary(scene)["ring_count"]
-        return count >= 2, "reduced", ("near the Eq. 17 boundary or a creeping line: the simulation decides"
-                                       f" ({count} stick phases)")
+        return (
+            count >= 2,
+            "reduced",
+            (f"near the Eq. 17 boundary or a creeping line: the simulation decides ({count} stick phases)"),
+        )
     if question == "innermost_ring_radius":
         if pins and theory.multiring_possible(scene):
             if scene.theta_r > scene.theta_c and tolerance >= 1e-3:
-                return theory.innermost_ring_radius(scene), "Eq. 20", "theta_R > theta_c: R_S = g(theta_R) is the exact limit"
+                return (
+                    theory.innermost_ring_radius(scene),
+                    "Eq. 20",
+                    "theta_R > theta_c: R_S = g(theta_R) is the exact limit",
+                )
             if scene.theta_r <= scene.theta_c and tolerance >= 0.5:
-                return theory.innermost_ring_radius(scene), "Eq. 21", "theta_R <= theta_c: the estimate g(theta_c), ~25 % error"
+                return (
+                    theory.innermost_ring_radius(scene),
+                    "Eq. 21",
+                    "theta_R <= theta_c: the estimate g(theta_c), ~25 % error",
+                )
     if question in ("innermost_ring_radius", "ring_radii", "deposit_profile") and reduced_ok:
         ds = reduced.simulate(scene)
         if question == "deposit_profile":

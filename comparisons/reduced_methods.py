@@ -23,6 +23,7 @@ from .scipy_baseline import solve_ivp_rings
 SCIPY_METHODS = ("RK45", "LSODA", "Radau", "BDF")
 OURS = "reduced (DOP853 in ln V)"
 
+
 class Verdict(enum.IntEnum):
     """How one integrator did on one scene of the failure map (against the reference)."""
 
@@ -47,8 +48,14 @@ def _ours(scene, rtol):
     return summary["radius_pin"], summary["outcome"].succeeded
 
 
-def work_precision(scene: Scene | None = None, our_rtols=None, scipy_rtols=None, methods=SCIPY_METHODS,
-                   repeats: int = 5, timeout: float = 20.0) -> xr.Dataset:
+def work_precision(
+    scene: Scene | None = None,
+    our_rtols=None,
+    scipy_rtols=None,
+    methods=SCIPY_METHODS,
+    repeats: int = 5,
+    timeout: float = 20.0,
+) -> xr.Dataset:
     """Ring-radius error against wall time for our integrator and scipy's, one point per rtol."""
     scene = Scene() if scene is None else scene
     our_rtols = np.geomspace(1e-4, 1e-12, 9) if our_rtols is None else np.asarray(our_rtols)
@@ -57,7 +64,7 @@ def work_precision(scene: Scene | None = None, our_rtols=None, scipy_rtols=None,
     rows = []
     for rtol in our_rtols:
         radii, _ok = _ours(scene, rtol)
-        seconds = median_time(lambda: _ours(scene, rtol), repeats=max(repeats, 20))
+        seconds = median_time(lambda rtol=rtol: _ours(scene, rtol), repeats=max(repeats, 20))
         rows.append((OURS, rtol, ring_error(radii, reference), seconds))
     for method in methods:
         for rtol in scipy_rtols:
@@ -67,8 +74,15 @@ def work_precision(scene: Scene | None = None, our_rtols=None, scipy_rtols=None,
             if result["status"] != "completed":
                 rows.append((method, rtol, math.inf, first))
                 continue
-            seconds = first if first > 1.0 else median_time(
-                lambda: solve_ivp_rings(scene, method=method, rtol=rtol, atol=1e-14), repeats=repeats, warmup=0)
+            seconds = (
+                first
+                if first > 1.0
+                else median_time(
+                    lambda method=method, rtol=rtol: solve_ivp_rings(scene, method=method, rtol=rtol, atol=1e-14),
+                    repeats=repeats,
+                    warmup=0,
+                )
+            )
             rows.append((method, rtol, ring_error(result["radius_pin"], reference), seconds))
     method, rtol, error, seconds = map(np.array, zip(*rows))
     point = ("point",)
@@ -97,19 +111,30 @@ def analytic_points(scene: Scene | None = None) -> list[dict]:
     n = min(radii.size, 4)
     predicted = (scene.theta_r / scene.theta_e) ** (np.arange(n) / 3.0)
     seconds = median_time(lambda: theory.ring_spacing(scene, 1.0), repeats=200)
-    points.append({"formula": "Eq. 15 ring radii", "error": float(np.max(np.abs(predicted / radii[:n] - 1))),
-                   "wall_time": seconds})
+    points.append(
+        {
+            "formula": "Eq. 15 ring radii",
+            "error": float(np.max(np.abs(predicted / radii[:n] - 1))),
+            "wall_time": seconds,
+        }
+    )
     k_sim = phase.simulated_critical_k_ev(scene)
     seconds = median_time(lambda: theory.critical_k_ev(scene), repeats=200)
-    points.append({"formula": "Eq. 17 critical k_ev",
-                   "error": abs(theory.critical_k_ev(scene) / k_sim - 1), "wall_time": seconds})
+    points.append(
+        {"formula": "Eq. 17 critical k_ev", "error": abs(theory.critical_k_ev(scene) / k_sim - 1), "wall_time": seconds}
+    )
     # R_S: Eq. 20 or 21 for this scene, and Eq. 20 on the paper's Fig. 6b scene as well
     for r_s_scene in dict.fromkeys([scene, Scene(k_ev=0.01, theta_r=0.3)]):
         eq = "Eq. 20" if r_s_scene.theta_r > r_s_scene.theta_c else "Eq. 21"
         simulated = reduced.run_summary(r_s_scene, REFERENCE_NUMERICS)["innermost_ring_radius"]
-        seconds = median_time(lambda: theory.innermost_ring_radius(r_s_scene), repeats=200)
-        points.append({"formula": f"{eq} R_S (theta_R={r_s_scene.theta_r:g}, k_ev={r_s_scene.k_ev:g})",
-                       "error": abs(theory.innermost_ring_radius(r_s_scene) / simulated - 1), "wall_time": seconds})
+        seconds = median_time(lambda s=r_s_scene: theory.innermost_ring_radius(s), repeats=200)
+        points.append(
+            {
+                "formula": f"{eq} R_S (theta_R={r_s_scene.theta_r:g}, k_ev={r_s_scene.k_ev:g})",
+                "error": abs(theory.innermost_ring_radius(r_s_scene) / simulated - 1),
+                "wall_time": seconds,
+            }
+        )
     return points
 
 
@@ -126,9 +151,17 @@ def distinct_rings(radii: np.ndarray, rtol: float = 1e-3) -> np.ndarray:
     return np.asarray(keep)
 
 
-def failure_map(k_evs=None, theta_rs=(0.1, 0.2, 0.3), methods=(OURS,) + SCIPY_METHODS, rtol: float = 1e-8,
-                timeout: float = 5.0, r_cut: float = 0.01, wrong_above: float = 1e-3, alpha: float = math.inf,
-                progress=None) -> xr.Dataset:
+def failure_map(
+    k_evs=None,
+    theta_rs=(0.1, 0.2, 0.3),
+    methods=(OURS,) + SCIPY_METHODS,
+    rtol: float = 1e-8,
+    timeout: float = 5.0,
+    r_cut: float = 0.01,
+    wrong_above: float = 1e-3,
+    alpha: float = math.inf,
+    progress=None,
+) -> xr.Dataset:
     """Where each integrator fails, stalls or goes wrong, over k_ev and theta_R.
 
     Every method runs at the same rtol. Rings inside `r_cut` are ignored (the time-based
@@ -171,9 +204,15 @@ def failure_map(k_evs=None, theta_rs=(0.1, 0.2, 0.3), methods=(OURS,) + SCIPY_ME
     dims = ("method", "k_ev", "theta_r")
     return xr.Dataset(
         {
-            "outcome": (dims, outcome, {"long_name": "verdict on the run (Verdict)",
-                                        "flag_values": np.array([int(v) for v in Verdict], dtype=np.int8),
-                                        "flag_meanings": " ".join(v.name.lower() for v in Verdict)}),
+            "outcome": (
+                dims,
+                outcome,
+                {
+                    "long_name": "verdict on the run (Verdict)",
+                    "flag_values": np.array([int(v) for v in Verdict], dtype=np.int8),
+                    "flag_meanings": " ".join(v.name.lower() for v in Verdict),
+                },
+            ),
             "wall_time": (dims, seconds, {"units": "s", "long_name": "wall time of the run"}),
         },
         coords={"method": list(methods), "k_ev": k_evs, "theta_r": list(theta_rs)},
@@ -216,8 +255,11 @@ def alpha_threshold_study(scene: Scene | None = None, alphas=None) -> xr.Dataset
             "ring_count": ("alpha", count, {"units": "1", "long_name": "number of stick phases"}),
         },
         coords={"alpha": ("alpha", alphas, {"units": "1", "long_name": "stick friction k_cl"})},
-        attrs={**scene.as_attrs(), "alpha_threshold_eq16": threshold,
-               "ring_spacing_eq15": float(theory.ring_spacing(scene, 1.0))},
+        attrs={
+            **scene.as_attrs(),
+            "alpha_threshold_eq16": threshold,
+            "ring_spacing_eq15": float(theory.ring_spacing(scene, 1.0)),
+        },
     )
 
 

@@ -24,9 +24,15 @@ def _profile_at(ds: xr.Dataset, volume: float, xi: np.ndarray) -> np.ndarray:
     return np.interp(xi, ds.xi.values, ds.film_height.values[k])
 
 
-def work_precision(scene: Scene | None = None, n_cells=(25, 50, 100, 200), rtols=(1e-4, 1e-5, 1e-6),
-                   reference_cells: int = 400, reference_rtol: float = 1e-7, angle: str = COMPARISON_ANGLE,
-                   progress=None) -> xr.Dataset:
+def work_precision(
+    scene: Scene | None = None,
+    n_cells=(25, 50, 100, 200),
+    rtols=(1e-4, 1e-5, 1e-6),
+    reference_cells: int = 400,
+    reference_rtol: float = 1e-7,
+    angle: str = COMPARISON_ANGLE,
+    progress=None,
+) -> xr.Dataset:
     """Error of the ring radii and of the profile against a fine run, and the wall time.
 
     The profile error is the largest |h - h_ref| / H_ref at V = 0.5 on the reference's cells.
@@ -64,13 +70,19 @@ def work_precision(scene: Scene | None = None, n_cells=(25, 50, 100, 200), rtols
             "wall_time": (point, seconds, {"units": "s", "long_name": "wall time of one run"}),
         },
         coords={"n_cells": (point, n), "rtol": (point, rtol)},
-        attrs={**scene.as_attrs(), "reference_cells": reference_cells, "reference_rtol": reference_rtol,
-               "reference_wall_time": ref_seconds, "angle": angle},
+        attrs={
+            **scene.as_attrs(),
+            "reference_cells": reference_cells,
+            "reference_rtol": reference_rtol,
+            "reference_wall_time": ref_seconds,
+            "angle": angle,
+        },
     )
 
 
-def explicit_stability(n_cells=(16, 32, 64), steps_per_limit=(0.5, 0.9, 1.5, 3.0), k_ev: float = 1e-3,
-                       n_steps: int = 400) -> xr.Dataset:
+def explicit_stability(
+    n_cells=(16, 32, 64), steps_per_limit=(0.5, 0.9, 1.5, 3.0), k_ev: float = 1e-3, n_steps: int = 400
+) -> xr.Dataset:
     """py-pde's explicit Euler on the pinned film against the step size and N.
 
     For each N the largest eigenvalue lambda of the film operator gives the stability limit
@@ -82,15 +94,14 @@ def explicit_stability(n_cells=(16, 32, 64), steps_per_limit=(0.5, 0.9, 1.5, 3.0
     stable = np.zeros((len(n_cells), len(steps_per_limit)), dtype=bool)
     lam = np.zeros(len(n_cells))
     for i, n in enumerate(n_cells):
-        eq = PinnedFilmPDE(scene, ThinFilmNumerics(n_cells=n))
+        eq = PinnedFilmPDE(scene, numerics=ThinFilmNumerics(n_cells=n))
         lam[i] = eq.largest_rate()
         for j, factor in enumerate(steps_per_limit):
             dt = factor * 2.0 / lam[i]
             field = eq.initial_field()
             try:
                 with np.errstate(all="ignore"):
-                    result = eq.solve(field, t_range=n_steps * dt, dt=dt, solver="euler",
-                                      adaptive=False, tracker=None)
+                    result = eq.solve(field, t_range=n_steps * dt, dt=dt, solver="euler", adaptive=False, tracker=None)
                 data = result.data
                 stable[i, j] = bool(np.all(np.isfinite(data)) and data.min() >= -1e-12 and data.max() < 10)
             except (FloatingPointError, RuntimeError, ValueError):
@@ -99,7 +110,11 @@ def explicit_stability(n_cells=(16, 32, 64), steps_per_limit=(0.5, 0.9, 1.5, 3.0
         {
             "stable": (("n_cells", "dt_factor"), stable, {"long_name": "Euler stayed finite and non-negative"}),
             "largest_rate": (("n_cells",), lam, {"units": "1/tau_ev", "long_name": "largest |eigenvalue|"}),
-            "steps_to_dry": (("n_cells",), lam / 2.0, {"units": "1", "long_name": "Euler steps to t = tau_ev at dt = 2/lambda"}),
+            "steps_to_dry": (
+                ("n_cells",),
+                lam / 2.0,
+                {"units": "1", "long_name": "Euler steps to t = tau_ev at dt = 2/lambda"},
+            ),
         },
         coords={"n_cells": list(n_cells), "dt_factor": list(steps_per_limit)},
         attrs={"k_ev": k_ev, "n_steps": n_steps},

@@ -5,14 +5,15 @@
 ``COL_*``) and the info vector (entries ``I_*``). The vectors are plain float64 arrays so that
 one compiled signature serves every scene.
 
-Every compiled function of the kernel is decorated with `kernel_jit`. Its cache has a
-limitation to know when editing the kernel: numba invalidates a cached function only when
-the file that defines it changes, not when a function it calls (or a constant it reads) in
-another file does. After editing one kernel module, the functions of the others that call
-it may load stale machine code from ``reduced/__pycache__`` (``*.nbi``, ``*.nbc``): delete
-those files, or run with ``NUMBA_CACHE_DIR`` set to an empty directory.
-``tests/reduced/test_kernel.py`` compares the compiled kernel with its source run as plain
-Python, which catches a stale cache.
+Every compiled function of the kernel is decorated with `kernel_jit` (or
+`kernel_jit_inline`). Know one limitation of its cache when editing the kernel: numba
+invalidates a cached function only when the file that defines it changes, not when a
+function it calls (or a constant it reads) in another file does. After editing one kernel
+module, the functions of the others that call it may load stale machine code from
+``reduced/__pycache__`` (``*.nbi``, ``*.nbc``): delete those files, or run with
+``NUMBA_CACHE_DIR`` set to an empty directory. ``tests/reduced/test_kernel.py`` compares
+the compiled kernel with its source run as plain Python, which catches a stale cache that
+computes differently.
 """
 
 from __future__ import annotations
@@ -24,7 +25,12 @@ from .contract.schema import STATE_CONSTANT, STATE_SLIP, STATE_STICK
 
 # error_model="numpy": a trial step that overshoots gives inf or NaN (and is rejected by the
 # step-size control) instead of raising ZeroDivisionError inside the kernel.
-kernel_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+_OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
+kernel_jit = numba.njit(**_OPTIONS)
+# For the routines `integrate` calls once per step: numba inlines them into the caller's IR.
+# LLVM keeps them as calls (they are large and take several arrays), and a call costs about
+# 25 ns a step, 5 % of a run.
+kernel_jit_inline = numba.njit(inline="always", **_OPTIONS)
 
 # contact-line states, as recorded in COL_STATE
 SLIP, STICK, CONSTANT = STATE_SLIP, STATE_STICK, STATE_CONSTANT

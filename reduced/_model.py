@@ -8,15 +8,14 @@ With s = ln(V/V0) and rho = ln(R/R0), Eqs. 2, 3 and 9 become (paper units)
 with B = A / theta_0 and A = `Scene.capillary_speed`. The singular R dV/dt / 4V term of
 Eq. 9 becomes the constant 1/4: the equations stay smooth down to V ~ 1e-25, where the last
 1e-12 of the solute is deposited. The kernel integrates in sigma = -s (forward), and the
-friction enters as the weight w = 1 / (1 + k_cl) (1 in slip, `P_W_STICK` in stick).
+friction enters as the weight w = 1 / (1 + k_cl): 1 in slip, `P_W_STICK` = 1 / (1 + alpha)
+in stick and with constant friction.
 
 Since sign(d theta/dt) = sign(3 d rho/ds - 1), the switches of Eq. 10 are the zeros of
 
     ANGLE:       ln theta - ln theta_R                (stick -> slip as theta falls to theta_R)
     STICK_RATE:  3 (1/4 + B X) / (1 + alpha) - 1      (stick -> slip as d theta/dt turns positive)
     SLIP_RATE:   3 (1/4 + B X) - 1                    (slip -> stick as d theta/dt falls to 0)
-
-(the last one is evaluated as 3 B X - 1/4, which has the same zero).
 
 One evaluation of the right-hand side, as the kernel counts them (``info[I_RHS_EVALS]``),
 is one call of `rhs` or of `second_derivative`; the switching functions are not counted.
@@ -75,13 +74,13 @@ def _capillary_term(sigma, rho, p):
 
 @kernel_jit
 def stick_rate_margin(sigma, rho, p):
-    """3 d rho/ds - 1 in stick: negative while the pinned angle falls."""
+    """3 d rho/ds - 1 in stick: negative while the angle of the sticking line falls."""
     return 3.0 * (0.25 + _capillary_term(sigma, rho, p)) * p[P_W_STICK] - 1.0
 
 
 @kernel_jit
 def slip_rate_margin(sigma, rho, p):
-    """(3 d rho/ds - 1) / 3 in slip: positive while the slipping angle rises."""
+    """3 d rho/ds - 1 in slip (= 3 B X - 1/4): positive while the slipping angle rises."""
     return 3.0 * _capillary_term(sigma, rho, p) - 0.25
 
 

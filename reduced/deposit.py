@@ -24,14 +24,14 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import _core
+from . import _inversion
 from .contract import STATE_SLIP, Scene, check_radii, profile_from_cumulative
 from .simulate import sample_table
 
 
 def _fraction_inside(table: np.ndarray, radii) -> np.ndarray:
     radii = check_radii(radii)
-    return _core.fraction_inside(table, radii.ravel()).reshape(radii.shape)
+    return _inversion.fraction_inside(table, radii.ravel()).reshape(radii.shape)
 
 
 def cumulative_deposit(ds: xr.Dataset, radii) -> np.ndarray:
@@ -54,7 +54,9 @@ def deposit_profile(ds: xr.Dataset, edges) -> xr.DataArray:
     return profile_from_cumulative(lambda radii: _fraction_inside(table, radii), edges)
 
 
-def track_particles(ds: xr.Dataset, n_particles: int = 20_000, final_volume: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
+def track_particles(
+    ds: xr.Dataset, n_particles: int = 20_000, final_volume: float = 1e-9
+) -> tuple[np.ndarray, np.ndarray]:
     """Deposit radii and masses of tracer particles followed through the flow in time.
 
     An independent check of the closed form: within each stick or slip phase of the run
@@ -105,9 +107,17 @@ def track_particles(ds: xr.Dataset, n_particles: int = 20_000, final_volume: flo
             k_cl = 1e300
         y = [volume[a], radius[a], acc]
         last = b == time.size - 1
-        sol = solve_ivp(rhs, (time[a], np.inf if last else time[b]), y, method="DOP853",
-                        rtol=1e-11, atol=1e-14, args=(k_cl,), dense_output=True,
-                        events=reach_final_volume)
+        sol = solve_ivp(
+            rhs,
+            (time[a], np.inf if last else time[b]),
+            y,
+            method="DOP853",
+            rtol=1e-11,
+            atol=1e-14,
+            args=(k_cl,),
+            dense_output=True,
+            events=reach_final_volume,
+        )
         acc_end = sol.y[2, -1]
         todo = np.flatnonzero(np.isnan(deposit_radius) & (targets <= acc_end))
         if todo.size:

@@ -73,6 +73,6 @@ class Numerics:
         """The settings as netCDF-safe attributes (booleans as 0/1; a new dict each call)."""
         return dataclass_attrs(self, prefix)
 
-    def replace(self, **changes) -> "Numerics":
+    def replace(self, **changes) -> Numerics:
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)

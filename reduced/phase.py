@@ -130,6 +130,7 @@ def simulated_critical_k_ev(scene: Scene, rtol: float = 1e-6, span: float = 1e-4
     predicted = theory.critical_k_ev(scene)
     if predicted <= 0.0:
         return float("nan")
+
     def multiring(log_k):
         return run_summary(scene.replace(k_ev=float(np.exp(log_k))), numerics)["ring_count"] >= 2
 

@@ -109,8 +109,12 @@ class PhysicalDrop:
 
     def _scene_for(self, k_ev: float) -> Scene:
         return Scene(
-            theta_0=self.theta_0, theta_e=self.theta_e, theta_r=self.theta_r,
-            k_ev=k_ev, C=self.C, alpha=self.alpha,
+            theta_0=self.theta_0,
+            theta_e=self.theta_e,
+            theta_r=self.theta_r,
+            k_ev=k_ev,
+            C=self.C,
+            alpha=self.alpha,
         )
 
     def scene(self) -> Scene:

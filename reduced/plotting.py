@@ -73,8 +73,11 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     if np.isfinite(r_s):
         ax.axvline(r_s, color="C3", ls="--", lw=1, label=f"$R_S$ = {r_s:.4f}")
         ax.legend()
-    ax.set(xlabel=r"radius $r/R_0$", ylabel=r"deposit density $\mu$ (solute mass / $R_0^2$)",
-           title="Deposit profile (annulus means)")
+    ax.set(
+        xlabel=r"radius $r/R_0$",
+        ylabel=r"deposit density $\mu$ (solute mass / $R_0^2$)",
+        title="Deposit profile (annulus means)",
+    )
     ax = axes[1, 1]
     image = top_view(profile)
     positive = image[np.isfinite(image) & (image > 0)]
@@ -177,7 +180,13 @@ def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = Non
         ox = px[[list(cut[x].values).index(v) for v in off[x].values]]
         oy = py[[list(cut[y].values).index(v) for v in off[y].values]]
         ax.plot(
-            ox, oy, "o", mfc="none", mec="magenta", ms=2.5, mew=0.6,
+            ox,
+            oy,
+            "o",
+            mfc="none",
+            mec="magenta",
+            ms=2.5,
+            mew=0.6,
             label="off Eq. 17 beyond grid spacing",
         )
     for name, axis, scale in ((x, ax.xaxis, ax.set_xscale), (y, ax.yaxis, ax.set_yscale)):
@@ -201,6 +210,7 @@ def _fine_eq17_margin(ds: xr.Dataset, x: str, y: str, others: dict, n: int = 401
     The boundary is drawn from Eq. 17 itself, not interpolated between sweep points, so a
     coarse sweep shows where its points fall against the exact line.
     """
+
     def fine(name):
         v = ds[name].values
         if _discrete(ds[name]):

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import xarray as xr
 
-from . import _core
+from . import _kernel, _layout
 from .contract import (
     STATE_ATTRS,
     Outcome,
@@ -47,51 +47,51 @@ class SimulationError(RuntimeError):
 
 def kernel_inputs(scene: Scene, numerics: Numerics) -> tuple[np.ndarray, np.ndarray]:
     """The parameter and numerics vectors of the compiled kernel."""
-    p = np.empty(_core.N_PARAMS)
-    p[_core.P_THETA0] = scene.theta_0
-    p[_core.P_THETAE2] = scene.theta_e**2
-    p[_core.P_LOG_THETA0] = math.log(scene.theta_0)
-    p[_core.P_LOG_THETAR] = math.log(scene.theta_r) if scene.theta_r > 0 else -math.inf
-    p[_core.P_B] = scene.capillary_speed / scene.theta_0
-    p[_core.P_W_STICK] = 0.0 if math.isinf(scene.alpha) else 1.0 / (1.0 + scene.alpha)
-    p[_core.P_ALPHA_INF] = float(math.isinf(scene.alpha))
-    p[_core.P_FRICTION] = 0.0 if scene.friction == "two-state" else 1.0
-    q = np.empty(_core.N_NUMERICS)
-    q[_core.Q_RTOL] = numerics.rtol
-    q[_core.Q_ATOL] = numerics.atol
-    q[_core.Q_MAX_STEP] = numerics.max_step
-    q[_core.Q_SIGMA_END] = -math.log(numerics.final_volume)
-    q[_core.Q_ACC_RTOL] = numerics.accumulation_rtol
-    q[_core.Q_MAX_STEPS] = numerics.max_steps
-    q[_core.Q_MAX_EVENTS] = numerics.max_events
+    p = np.empty(_layout.N_PARAMS)
+    p[_layout.P_THETA0] = scene.theta_0
+    p[_layout.P_THETAE2] = scene.theta_e**2
+    p[_layout.P_LOG_THETA0] = math.log(scene.theta_0)
+    p[_layout.P_LOG_THETAR] = math.log(scene.theta_r) if scene.theta_r > 0 else -math.inf
+    p[_layout.P_B] = scene.capillary_speed / scene.theta_0
+    p[_layout.P_W_STICK] = 0.0 if math.isinf(scene.alpha) else 1.0 / (1.0 + scene.alpha)
+    p[_layout.P_ALPHA_INF] = float(math.isinf(scene.alpha))
+    p[_layout.P_FRICTION] = 0.0 if scene.friction == "two-state" else 1.0
+    q = np.empty(_layout.N_NUMERICS)
+    q[_layout.Q_RTOL] = numerics.rtol
+    q[_layout.Q_ATOL] = numerics.atol
+    q[_layout.Q_MAX_STEP] = numerics.max_step
+    q[_layout.Q_SIGMA_END] = -math.log(numerics.final_volume)
+    q[_layout.Q_ACC_RTOL] = numerics.accumulation_rtol
+    q[_layout.Q_MAX_STEPS] = numerics.max_steps
+    q[_layout.Q_MAX_EVENTS] = numerics.max_events
     return p, q
 
 
 def run_kernel(scene: Scene, numerics: Numerics | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The raw sample table and info vector of one run, without any Dataset wrapping.
 
-    This is the entry point for code that runs many scenes (sweeps); see `_core` for the
+    This is the entry point for code that runs many scenes (sweeps); see `_layout` for the
     column layout.
     """
     numerics = Numerics() if numerics is None else numerics
-    return _core.integrate(*kernel_inputs(scene, numerics))
+    return _kernel.integrate(*kernel_inputs(scene, numerics))
 
 
 def outcome_message(info: np.ndarray, table: np.ndarray) -> str:
     """A sentence saying how a run ended, and where."""
-    outcome = Outcome(int(info[_core.I_OUTCOME]))
-    sigma, rho, time = table[-1, _core.COL_SIGMA], table[-1, _core.COL_RHO], table[-1, _core.COL_TIME]
+    outcome = Outcome(int(info[_layout.I_OUTCOME]))
+    sigma, rho, time = table[-1, _layout.COL_SIGMA], table[-1, _layout.COL_RHO], table[-1, _layout.COL_TIME]
     where = f"at t={time:.6g}, V={math.exp(-sigma):.3g}, R={math.exp(rho):.6g}"
     if outcome is Outcome.COMPLETED:
         return f"completed: dried {where}"
     if outcome is Outcome.ACCUMULATED:
         return (
-            f"completed: stick-slip switches accumulated at R_S={info[_core.I_R_ACC]:.8g}"
-            f" (t={info[_core.I_T_ACC]:.6g}); the line slipped from there and dried {where}"
+            f"completed: stick-slip switches accumulated at R_S={info[_layout.I_R_ACC]:.8g}"
+            f" (t={info[_layout.I_T_ACC]:.6g}); the line slipped from there and dried {where}"
         )
     return (
-        f"{outcome.message} after {int(info[_core.I_STEPS])} steps and"
-        f" {int(info[_core.I_EVENTS])} switching events, {where}"
+        f"{outcome.message} after {int(info[_layout.I_STEPS])} steps and"
+        f" {int(info[_layout.I_EVENTS])} switching events, {where}"
     )
 
 
@@ -133,16 +133,16 @@ def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **opt
         numerics = numerics.replace(**options)
     table, info = run_kernel(scene, numerics)
     ds = to_dataset(scene, numerics, table, info)
-    if not Outcome(int(info[_core.I_OUTCOME])).succeeded and numerics.throw:
+    if not Outcome(int(info[_layout.I_OUTCOME])).succeeded and numerics.throw:
         raise SimulationError(ds.attrs["outcome_message"], ds)
     return ds
 
 
 def to_dataset(scene: Scene, numerics: Numerics, table: np.ndarray, info: np.ndarray) -> xr.Dataset:
     """Wrap a kernel result as the model's Dataset."""
-    sigma = table[:, _core.COL_SIGMA]
+    sigma = table[:, _layout.COL_SIGMA]
     volume = np.exp(-sigma)
-    radius = np.exp(table[:, _core.COL_RHO])
+    radius = np.exp(table[:, _layout.COL_RHO])
     angle = scene.theta_0 * volume / radius**3
     sqrt_v = np.sqrt(volume)
     t = ("t",)
@@ -151,31 +151,31 @@ def to_dataset(scene: Scene, numerics: Numerics, table: np.ndarray, info: np.nda
         "contact_angle": (t, angle, series_attrs("contact_angle")),
         "volume": (t, volume, series_attrs("volume")),
         "height": (t, 0.5 * angle * radius, series_attrs("height")),
-        "state": (t, table[:, _core.COL_STATE].astype(np.int8), STATE_ATTRS),
+        "state": (t, table[:, _layout.COL_STATE].astype(np.int8), STATE_ATTRS),
         "deposited_fraction": (t, (1.0 - sqrt_v) ** 2, series_attrs("deposited_fraction")),
         "dlnR_dlnV": (
             t,
-            -table[:, _core.COL_DRHO],
+            -table[:, _layout.COL_DRHO],
             {"units": "1", "long_name": "d ln R / d ln V in the sample's state"},
         ),
         "d2lnR_dlnV2": (
             t,
-            table[:, _core.COL_D2RHO],
+            table[:, _layout.COL_D2RHO],
             {"units": "1", "long_name": "d2 ln R / d (ln V)2 in the sample's state"},
         ),
     }
-    coords = {"time": (t, table[:, _core.COL_TIME], series_attrs("time"))}
+    coords = {"time": (t, table[:, _layout.COL_TIME], series_attrs("time"))}
     attrs = {
         **provenance_attrs(MODEL_NAME, MODEL_TITLE, scene, RECORDED_PACKAGES),
         **numerics.as_attrs(),
-        **outcome_attrs(Outcome(int(info[_core.I_OUTCOME])), outcome_message(info, table)),
-        "steps": int(info[_core.I_STEPS]),
-        "rejected_steps": int(info[_core.I_REJECTED]),
-        "switching_events": int(info[_core.I_EVENTS]),
-        "rhs_evaluations": int(info[_core.I_RHS_EVALS]),
-        "accumulation_radius": float(info[_core.I_R_ACC]),
-        "accumulation_time": float(info[_core.I_T_ACC]),
-        "drying_time": float(table[-1, _core.COL_TIME]),
+        **outcome_attrs(Outcome(int(info[_layout.I_OUTCOME])), outcome_message(info, table)),
+        "steps": int(info[_layout.I_STEPS]),
+        "rejected_steps": int(info[_layout.I_REJECTED]),
+        "switching_events": int(info[_layout.I_EVENTS]),
+        "rhs_evaluations": int(info[_layout.I_RHS_EVALS]),
+        "accumulation_radius": float(info[_layout.I_R_ACC]),
+        "accumulation_time": float(info[_layout.I_T_ACC]),
+        "drying_time": float(table[-1, _layout.COL_TIME]),
     }
     return make_dataset(data_vars, coords, attrs)
 
@@ -191,13 +191,13 @@ def sample_table(ds: xr.Dataset) -> np.ndarray:
             " deposit needs a dataset returned by reduced.simulate"
         )
     var = ds.variables
-    table = np.empty((ds.sizes["t"], _core.N_COLS))
-    table[:, _core.COL_SIGMA] = -np.log(var["volume"].values)
-    table[:, _core.COL_RHO] = np.log(var["contact_radius"].values)
-    table[:, _core.COL_TIME] = var["time"].values
-    table[:, _core.COL_STATE] = var["state"].values
-    table[:, _core.COL_DRHO] = -var["dlnR_dlnV"].values
-    table[:, _core.COL_D2RHO] = var["d2lnR_dlnV2"].values
+    table = np.empty((ds.sizes["t"], _layout.N_COLS))
+    table[:, _layout.COL_SIGMA] = -np.log(var["volume"].values)
+    table[:, _layout.COL_RHO] = np.log(var["contact_radius"].values)
+    table[:, _layout.COL_TIME] = var["time"].values
+    table[:, _layout.COL_STATE] = var["state"].values
+    table[:, _layout.COL_DRHO] = -var["dlnR_dlnV"].values
+    table[:, _layout.COL_D2RHO] = var["d2lnR_dlnV2"].values
     return table
 
 
@@ -209,19 +209,19 @@ def run_summary(scene: Scene, numerics: Numerics | None = None) -> dict:
     ``drying_time``. Failures are reported in ``outcome``, never raised.
     """
     table, info = run_kernel(scene, numerics)
-    first, last = stick_phases(table[:, _core.COL_STATE])
-    radius_pin = np.exp(table[first, _core.COL_RHO])
-    sqrt_v = np.exp(-0.5 * table[:, _core.COL_SIGMA])
+    first, last = stick_phases(table[:, _layout.COL_STATE])
+    radius_pin = np.exp(table[first, _layout.COL_RHO])
+    sqrt_v = np.exp(-0.5 * table[:, _layout.COL_SIGMA])
     deposited = (1.0 - sqrt_v) ** 2
-    r_s = float(info[_core.I_R_ACC])
+    r_s = float(info[_layout.I_R_ACC])
     if math.isnan(r_s) and first.size:
         r_s = float(radius_pin[-1])
     return {
-        "outcome": Outcome(int(info[_core.I_OUTCOME])),
+        "outcome": Outcome(int(info[_layout.I_OUTCOME])),
         "outcome_message": outcome_message(info, table),
         "ring_count": int(first.size),
         "radius_pin": radius_pin,
         "solute_fraction": deposited[last] - deposited[first],
         "innermost_ring_radius": r_s,
-        "drying_time": float(table[-1, _core.COL_TIME]),
+        "drying_time": float(table[-1, _layout.COL_TIME]),
     }

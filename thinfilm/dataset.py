@@ -127,14 +127,10 @@ def build_dataset(record: RunRecord, film: ThinFilmPDE) -> xr.Dataset:
         "profile_deviation_l2": var(("t",), dev_l2, "1", "L2 norm of h - parabola relative to the parabola"),
         "film_velocity": var(("t", "face"), velocity, "R0/tau_ev", "depth-averaged film velocity q/h"),
         "eq11_velocity": var(("t", "face"), eq11, "R0/tau_ev", "velocity of Eq. 11, r (R'/R - V'/4V)"),
-        "velocity_deviation": var(
-            ("t",), vel_dev, "1", "RMS(film velocity - Eq. 11) / max |Eq. 11| over xi <= 0.9"
-        ),
+        "velocity_deviation": var(("t",), vel_dev, "1", "RMS(film velocity - Eq. 11) / max |Eq. 11| over xi <= 0.9"),
         "volume_error": var(("t",), volume_error, "1", "|V + evaporated - 1|, liquid volume conservation"),
         "solute_error": var(("t",), solute_error, "1", "|solute in liquid + deposited - 1|"),
-        "deposit": var(
-            ("bin",), density, "R0^-2", "solute deposited per unit area, fraction of the initial mass"
-        ),
+        "deposit": var(("bin",), density, "R0^-2", "solute deposited per unit area, fraction of the initial mass"),
     }
     coords = {
         "time": (("t",), t, attrs_of("time")),

@@ -108,7 +108,7 @@ class ThinFilmPDE:
         self.parabola_shape = 1.0 - 0.5 * (self.xi_face[:-1] ** 2 + self.xi_face[1:] ** 2)
         # weighted least squares h ~ H - c xi^2 over the interior cells, a 2 x n_fit operator
         self.n_fit = max(3, int(np.count_nonzero(self.xi <= model.fit_extent)))
-        basis = np.stack([np.ones(self.n_fit), -self.xi[: self.n_fit] ** 2], axis=1)
+        basis = np.stack([np.ones(self.n_fit), -(self.xi[: self.n_fit] ** 2)], axis=1)
         weight = self.area[: self.n_fit]
         self.fit_operator = np.linalg.solve(basis.T @ (weight[:, None] * basis), basis.T * weight)
         nz = self.nz = 2 * n - 1

@@ -12,9 +12,10 @@ from .model import ThinFilmModel
 
 
 def plot_run(ds, path=None, n_profiles: int = 8):
-    """Profiles h(r) at a few times, R(t), the three contact angles and the deposit.
+    """Profiles h(r) at a few times, R(t), the three contact angles and the deposit of a run.
 
-    The title names the scene, the model choices and the grid (`figure_title`). Returns the matplotlib Figure; writes it to `path` if given.
+    The title names the scene, the model choices and the grid (`figure_title`). Returns
+    the matplotlib Figure; writes it to `path` if given.
     """
     # imported here: matplotlib costs ~0.5 s, and only a figure needs it
     import matplotlib
@@ -52,11 +53,11 @@ def plot_run(ds, path=None, n_profiles: int = 8):
     return fig
 
 
-
 def figure_title(ds) -> str:
-    """The figure's title: the scene (in the words of the reduced model's figure), the model
-    choices and the grid, from the dataset's attributes."""
-    scene = ", ".join(f"{k}={ds.attrs['scene_' + k]:g}" for k in ("theta_0", "theta_e", "theta_r", "k_ev", "C", "alpha"))
+    """The figure's title: the scene (as the reduced model's figure names it), the model
+    choices, the grid and the outcome, from the dataset's attributes."""
+    names = ("theta_0", "theta_e", "theta_r", "k_ev", "C", "alpha")
+    scene = ", ".join(f"{k}={ds.attrs['scene_' + k]:g}" for k in names)
     model = ThinFilmModel.from_attrs(ds.attrs)
     return (
         f"multiring thin film: {scene}, {ds.attrs['scene_friction']}\n"

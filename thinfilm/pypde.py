@@ -34,7 +34,7 @@ class PinnedFilmPDE(pde.PDEBase):
         line does not move).
     """
 
-    def __init__(self, scene: Scene, numerics: ThinFilmNumerics | None = None, model: ThinFilmModel | None = None):
+    def __init__(self, scene: Scene, model: ThinFilmModel | None = None, numerics: ThinFilmNumerics | None = None):
         super().__init__()
         model, numerics = resolve(model, numerics, caller="PinnedFilmPDE")
         self.film = ThinFilmPDE(scene, model, numerics)

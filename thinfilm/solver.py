@@ -15,7 +15,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-from reduced.contract import STATE_CONSTANT, STATE_NAMES, STATE_SLIP, STATE_STICK, Outcome, ring_table
+from reduced.contract import (
+    STATE_CONSTANT,
+    STATE_NAMES,
+    STATE_SLIP,
+    STATE_STICK,
+    Outcome,
+    check_integer,
+    ring_table,
+)
 
 from . import kernels
 from .dataset import build_dataset
@@ -158,9 +166,7 @@ class ThinFilmDriver:
         """One accepted integrator step, or a ThinFilmError with the shared outcome."""
         numerics = self.numerics
         if self.record.steps >= numerics.max_steps:
-            raise self.failure(
-                Outcome.MAX_STEPS, f"({numerics.max_steps} steps)", integrator.t, integrator.y, state
-            )
+            raise self.failure(Outcome.MAX_STEPS, f"({numerics.max_steps} steps)", integrator.t, integrator.y, state)
         try:
             integrator.step()
         except StepFailure as exc:
@@ -381,6 +387,7 @@ def ring_radii(
     are located exactly whatever the output interval); keyword `fields` are those of
     `simulate`. Returns (radii, outcome_message).
     """
+    rings = check_integer("rings", rings, 1)
     if numerics is None:
         fields.setdefault("n_cells", 100)
         fields.setdefault("output_interval", 0.05)

@@ -55,5 +55,3 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"multiring {args.command}: interrupted", file=sys.stderr)
         return 130
-
-

@@ -105,6 +105,6 @@ def thinfilm_from_args(args: argparse.Namespace) -> tuple[ThinFilmModel, ThinFil
     """The thin film's model choices and numerics named by `add_thinfilm_arguments`."""
     model = ThinFilmModel(**{f.name: getattr(args, f.name) for f in dataclasses.fields(ThinFilmModel)})
     numerics = ThinFilmNumerics(
-        **{f.name: getattr(args, f.name) for f in dataclasses.fields(ThinFilmNumerics) if f.name in THINFILM_HELP}
+        **{f.name: getattr(args, f.name) for f in dataclasses.fields(ThinFilmNumerics) if f.repr}
     )
     return model, numerics

@@ -1,6 +1,6 @@
 """``multiring phase-diagram``: ring count over two sweep axes with the Eq. 17 boundary.
 
-    multiring phase-diagram --store map.nc --output map.png
+multiring phase-diagram --store map.nc --output map.png
 """
 
 from __future__ import annotations
@@ -62,8 +62,7 @@ def register(subparsers) -> None:
         "phase-diagram",
         help="draw ring count over two sweep axes with the Eq. 17 boundary",
         description="Draw the ring count of a sweep (read from --store, or run with --axis)"
-        " over two of its axes as a PNG, with the Eq. 17 multi-ring boundary over it.\n\n"
-        + AXIS_HELP,
+        " over two of its axes as a PNG, with the Eq. 17 multi-ring boundary over it.\n\n" + AXIS_HELP,
         formatter_class=fmt,
     )
     add_run_options(p, store_required=False)
@@ -72,7 +71,10 @@ def register(subparsers) -> None:
     plot.add_argument("--x", default=None, metavar="AXIS", help="horizontal axis (default: the second axis)")
     plot.add_argument("--y", default=None, metavar="AXIS", help="vertical axis (default: the first axis)")
     plot.add_argument(
-        "--at", action="append", default=[], metavar="NAME=VALUE",
+        "--at",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
         help="value of another axis to cut at (nearest grid value; default its first)",
     )
     plot.add_argument("--dpi", type=float, default=150.0, help="resolution (default 150)")

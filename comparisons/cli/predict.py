@@ -27,9 +27,7 @@ def register(subparsers) -> None:
         + "; ".join(f"{k}: {v}" for k, v in QUESTIONS.items()),
     )
     add_scene_arguments(parser)
-    parser.add_argument(
-        "--question", default="all", choices=["all", *QUESTIONS], help="what to answer (default: all)"
-    )
+    parser.add_argument("--question", default="all", choices=["all", *QUESTIONS], help="what to answer (default: all)")
     parser.add_argument(
         "--tolerance", type=float, default=1e-2, help="relative tolerance of the answer (default: %(default)g)"
     )

@@ -15,9 +15,7 @@ from .options import add_numerics_arguments, add_scene_arguments, numerics_from_
 
 def format_ring_table(rings) -> str:
     """The ring table as aligned text."""
-    lines = [
-        f"{'ring':>4} {'R_pin/R0':>11} {'R_depin/R0':>11} {'t_pin':>9} {'t_depin':>9} {'solute':>9} {'dL/R0':>9}"
-    ]
+    lines = [f"{'ring':>4} {'R_pin/R0':>11} {'R_depin/R0':>11} {'t_pin':>9} {'t_depin':>9} {'solute':>9} {'dL/R0':>9}"]
     for i in range(rings.sizes["ring"]):
         lines.append(
             f"{i + 1:>4} {rings['radius_pin'].values[i]:>11.7f} {rings['radius_depin'].values[i]:>11.7f}"

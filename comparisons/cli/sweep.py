@@ -28,6 +28,7 @@ START:STOP:NUM (NUM values, evenly spaced, both ends included), log:START:STOP:N
 (geometrically spaced) or a comma-separated list of values.
 Example: --axis theta_r_ratio=0:1:200 --axis k_ev=log:1e-5:1e-1:200"""
 
+
 def parse_axis(text: str) -> tuple[str, np.ndarray | list]:
     """``NAME=SPEC`` as a name and its values (see `AXIS_HELP`)."""
     name, sep, spec = text.partition("=")
@@ -67,28 +68,41 @@ def _count(text: str, whole: str) -> int:
 def add_run_options(parser: argparse.ArgumentParser, store_required: bool) -> None:
     """The axes, the scene and numerics, and how to run and store a sweep."""
     parser.add_argument(
-        "--axis", action="append", default=[], metavar="NAME=SPEC",
+        "--axis",
+        action="append",
+        default=[],
+        metavar="NAME=SPEC",
         help="an axis, repeated for each (see above; e.g. k_ev=log:1e-5:1e-1:200)",
     )
     add_scene_arguments(parser)
     add_numerics_arguments(parser)
     run = parser.add_argument_group("running")
     run.add_argument(
-        "--store", type=Path, required=store_required, metavar="PATH",
+        "--store",
+        type=Path,
+        required=store_required,
+        metavar="PATH",
         help="netCDF file the results stream to; run the same command again to resume an"
         " interrupted sweep (saved points are not run again)",
     )
     run.add_argument("--workers", type=int, default=None, metavar="N", help="local processes (default: all cores)")
     run.add_argument(
-        "--scheduler", default=None, metavar="ADDRESS",
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
         help="run on a dask.distributed cluster at this scheduler address, e.g. tcp://host:8786",
     )
     run.add_argument(
-        "--timeout", type=float, default=10.0, metavar="S",
+        "--timeout",
+        type=float,
+        default=10.0,
+        metavar="S",
         help="seconds to wait for the scheduler to answer (default 10)",
     )
     run.add_argument(
-        "--max-rings", default="128", metavar="N",
+        "--max-rings",
+        default="128",
+        metavar="N",
         help="keep the N outermost rings per point in the ring table, 'none' for all (default 128);"
         " ring_count is always complete",
     )
@@ -153,8 +167,7 @@ def register(subparsers) -> None:
         "sweep",
         help="run the reduced model over a grid of scenes into a netCDF store",
         description="Run the reduced model at every point of a grid of scenes, in parallel,"
-        " streaming results to a netCDF store; an interrupted sweep resumes when run again.\n\n"
-        + AXIS_HELP,
+        " streaming results to a netCDF store; an interrupted sweep resumes when run again.\n\n" + AXIS_HELP,
         formatter_class=fmt,
     )
     add_run_options(p, store_required=True)

@@ -49,9 +49,7 @@ def _probe() -> bool:
     data_vars = {"a": (("t",), t**2, {"units": "R0"}), "n": ((), 3, {"units": "1"})}
     coords = {"time": (("t",), t, {"units": "tau_ev"})}
     try:
-        same = _fast_dataset(data_vars, coords, {"x": 1.0}).identical(
-            _public_dataset(data_vars, coords, {"x": 1.0})
-        )
+        same = _fast_dataset(data_vars, coords, {"x": 1.0}).identical(_public_dataset(data_vars, coords, {"x": 1.0}))
         spec = (("r",), t, {"units": "1"})
         r_coords = {"radius": (("r",), t + 0.5, {"units": "R0"})}
         same = same and _fast_dataarray("mu", spec, r_coords).identical(_public_dataarray("mu", spec, r_coords))
@@ -128,6 +126,4 @@ def _fast_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:
 
 
 def _public_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:
-    return xr.DataArray(
-        xr.Variable(*spec), coords={k: xr.Variable(*v) for k, v in coords.items()}, name=name
-    )
+    return xr.DataArray(xr.Variable(*spec), coords={k: xr.Variable(*v) for k, v in coords.items()}, name=name)

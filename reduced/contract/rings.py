@@ -65,9 +65,7 @@ def ring_table(ds: xr.Dataset) -> xr.Dataset:
         "time_depin": ring_var(time[last], "tau_ev", "time of depinning"),
         "volume_pin": ring_var(volume[first], "V0", "drop volume at pinning"),
         "volume_depin": ring_var(volume[last], "V0", "drop volume at depinning"),
-        "solute_fraction": ring_var(
-            deposited[last] - deposited[first], "1", "solute deposited during the stick phase"
-        ),
+        "solute_fraction": ring_var(deposited[last] - deposited[first], "1", "solute deposited during the stick phase"),
         "spacing": ring_var(spacing, "R0", "inter-ring spacing Delta L to the next ring inwards"),
         "innermost_ring_radius": (
             (),

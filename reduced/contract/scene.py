@@ -98,7 +98,7 @@ class Scene:
         """The angle at which g(theta) of Eq. 19 is smallest, theta_e / sqrt(2)."""
         return self.theta_e / math.sqrt(2.0)
 
-    def replace(self, **changes) -> "Scene":
+    def replace(self, **changes) -> Scene:
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
 
@@ -107,7 +107,7 @@ class Scene:
         return dataclass_attrs(self, prefix)
 
     @classmethod
-    def from_attrs(cls, attrs, prefix: str = "scene_") -> "Scene":
+    def from_attrs(cls, attrs, prefix: str = "scene_") -> Scene:
         """Rebuild the scene recorded in a result's attributes."""
         names = [f.name for f in dataclasses.fields(cls)]
         return cls(**{n: attrs[prefix + n] for n in names if prefix + n in attrs})

@@ -59,7 +59,7 @@ def c_source(scene) -> str:
     return C_ASSUMED if scene.C == DEFAULT_C else C_GIVEN
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def package_version(name: str = "multiring") -> str:
     """The installed version of a distribution ("0.1.0+source" for this one run from a tree)."""
     try:
@@ -68,7 +68,7 @@ def package_version(name: str = "multiring") -> str:
         return "0.1.0+source" if name == "multiring" else "not installed"
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def versions(packages: tuple[str, ...]) -> str:
     """``python=... numpy=... ...``: the versions a result was computed with, as one string."""
     parts = [f"python={platform.python_version()}"]

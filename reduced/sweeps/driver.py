@@ -5,17 +5,8 @@ model (~0.5 ms each). `sweep` runs them in batches on local processes or on a
 dask.distributed cluster, saves finished batches to a netCDF store as they arrive (see
 `reduced.sweeps.store` for why it is made of atomic parts) and returns one Dataset over the axes.
 
-Axes
-----
-Every `Scene` field is an axis, and two derived ones are given relative to theta_e, which
-is how the paper draws its phase diagram (Fig. 5):
-
-``theta_r_ratio``
-    theta_R / theta_e; the point's theta_r is ratio * theta_e (in [0, 1]).
-``theta_0_ratio``
-    theta_0 / theta_e; the point's theta_0 is ratio * theta_e (in (0, 1]).
-
-A derived axis replaces its field: ``theta_r`` and ``theta_r_ratio`` cannot both be axes.
+Every `Scene` field is an axis, and so are ``theta_r_ratio`` and ``theta_0_ratio``
+(relative to theta_e, as the paper's Fig. 5): see `reduced.sweeps.grid`.
 
 Where Eq. 17 holds and where it does not
 ----------------------------------------

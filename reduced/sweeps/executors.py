@@ -8,9 +8,9 @@ import sys
 
 from .results import _run_task
 
+
 class WorkerDiedError(RuntimeError):
     """A worker process ended abruptly (killed, out of memory, a crash in compiled code)."""
-
 
 
 def _ignore_sigint() -> None:
@@ -64,8 +64,7 @@ def connect(scheduler, timeout: float):
         import distributed
     except ImportError:
         raise ImportError(
-            "running a sweep on a dask cluster needs dask.distributed; install it with"
-            " `pip install 'multiring[dask]'`"
+            "running a sweep on a dask cluster needs dask.distributed; install it with `pip install 'multiring[dask]'`"
         ) from None
     if isinstance(scheduler, distributed.Client):
         return scheduler, False
@@ -74,9 +73,7 @@ def connect(scheduler, timeout: float):
     try:
         client = distributed.Client(scheduler, timeout=timeout, set_as_default=False)
     except (OSError, TimeoutError) as exc:
-        raise ConnectionError(
-            f"no dask scheduler answered at {scheduler!r} within {timeout:g} s ({exc})"
-        ) from None
+        raise ConnectionError(f"no dask scheduler answered at {scheduler!r} within {timeout:g} s ({exc})") from None
     return client, True
 
 
@@ -89,4 +86,3 @@ def _dask(tasks, client):
             yield future.result()
     finally:
         client.cancel(futures)
-

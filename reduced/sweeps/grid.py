@@ -48,7 +48,6 @@ _COUPLED = (
 )
 
 
-
 @dataclasses.dataclass(frozen=True)
 class SweepGrid:
     """The points of a sweep: a base scene and the values of each axis (outer product)."""
@@ -146,4 +145,3 @@ def make_grid(base_scene: Scene | None, axes: dict) -> SweepGrid:
                 where = ", ".join(f"{k}={v!r}" for k, v in point.items())
                 raise ValueError(f"sweep point {where} is not a valid scene: {exc}") from None
     return grid
-

@@ -16,6 +16,7 @@ from .grid import AXIS_ATTRS, DERIVED_AXES, SweepGrid
 
 SWEEP_TITLE = "Sweep of the Wu-Man-Doi Onsager model of a drying drop"
 
+
 @dataclasses.dataclass(frozen=True)
 class _Task:
     grid: SweepGrid
@@ -72,11 +73,13 @@ def _run_task(task: _Task) -> dict:
     return out
 
 
-
 POINT_VARS = {
     "ring_count": ("1", "number of rings (stick phases) in the simulation; -1 where the run raised"),
     "innermost_ring_radius": ("R0", "innermost ring radius R_S from the simulation"),
-    "innermost_ring_radius_theory": ("R0", "innermost ring radius R_S of Eqs. 20, 21 (NaN where Eq. 17 forbids a second ring)"),
+    "innermost_ring_radius_theory": (
+        "R0",
+        "innermost ring radius R_S of Eqs. 20, 21 (NaN where Eq. 17 forbids a second ring)",
+    ),
     "multiring_theory": ("1", "Eq. 17 multi-ring condition (1 multi-ring possible, 0 not)"),
     "critical_k_ev": ("1", "largest k_ev with a second ring by Eq. 17"),
     "alpha_pinning_threshold": ("1", "alpha below which a stuck line at R0 would turn its angle round (Eq. 16)"),
@@ -202,4 +205,3 @@ def _assemble(grid_ds: xr.Dataset, grid: SweepGrid, results: _Results) -> xr.Dat
 def _encoding(ds: xr.Dataset) -> dict:
     # The NaN padding of the ring variables compresses to almost nothing.
     return {name: {"zlib": True, "complevel": 4} for name in RING_VARS if ds[name].size}
-

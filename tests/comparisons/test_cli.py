@@ -28,8 +28,26 @@ def test_run_writes_table_netcdf_and_figure(tmp_path, capsys):
 
 
 def test_run_every_scene_option(tmp_path):
-    code = main(["run", "--theta-0", "0.3", "--theta-e", "0.5", "--theta-r", "0.25", "--k-ev", "1e-4",
-                 "--C", "12", "--alpha", "inf", "--out", str(tmp_path), "--no-figure"])
+    code = main(
+        [
+            "run",
+            "--theta-0",
+            "0.3",
+            "--theta-e",
+            "0.5",
+            "--theta-r",
+            "0.25",
+            "--k-ev",
+            "1e-4",
+            "--C",
+            "12",
+            "--alpha",
+            "inf",
+            "--out",
+            str(tmp_path),
+            "--no-figure",
+        ]
+    )
     assert code == 0
     with xr.open_dataset(tmp_path / "run.nc", engine="h5netcdf") as ds:
         assert ds.attrs["scene_theta_0"] == 0.3 and ds.attrs["scene_alpha"] == float("inf")
@@ -76,8 +94,13 @@ def test_help_documents_units():
         assert words in result.stdout
 
 
-PAPER_FIGURES = ("fig2_motion.png", "fig3_patterns.png", "fig4_spacing.png", "fig5_phase_diagram.png",
-                 "fig6_phase_space.png")
+PAPER_FIGURES = (
+    "fig2_motion.png",
+    "fig3_patterns.png",
+    "fig4_spacing.png",
+    "fig5_phase_diagram.png",
+    "fig6_phase_space.png",
+)
 
 
 @pytest.fixture(scope="module")

@@ -13,8 +13,9 @@ from reduced import Scene, theory
 
 
 def test_our_integrator_is_left_of_every_scipy_method_below_1e_6():
-    wp = reduced_methods.work_precision(our_rtols=[1e-8, 1e-10, 1e-12], scipy_rtols=[1e-8, 1e-9, 1e-10],
-                                        repeats=2, timeout=20.0)
+    wp = reduced_methods.work_precision(
+        our_rtols=[1e-8, 1e-10, 1e-12], scipy_rtols=[1e-8, 1e-9, 1e-10], repeats=2, timeout=20.0
+    )
     ours = wp.method.values == reduced_methods.OURS
     accurate = wp.error.values <= 1e-6
     assert np.all(accurate[ours])  # every tolerance of ours reaches 1e-6
@@ -62,7 +63,9 @@ def test_predict_uses_the_cheapest_valid_model():
     assert p.model == "Eq. 17" and p.answer is True
     p = predict.predict(Scene(k_ev=0.01, theta_r=0.3), "innermost_ring_radius", 1e-2)
     assert p.model == "Eq. 20"
-    assert p.answer == pytest.approx(float(reduced.ring_table(reduced.simulate(Scene(k_ev=0.01, theta_r=0.3))).innermost_ring_radius), rel=1e-6)
+    assert p.answer == pytest.approx(
+        float(reduced.ring_table(reduced.simulate(Scene(k_ev=0.01, theta_r=0.3))).innermost_ring_radius), rel=1e-6
+    )
     # Eq. 21 is an estimate: a tight tolerance needs the simulation
     p = predict.predict(Scene(), "innermost_ring_radius", 1e-2)
     assert p.model == "reduced"
@@ -91,11 +94,23 @@ def quick_report(tmp_path_factory):
 
 def test_report_has_every_section_and_figure(quick_report, drawn):
     text = quick_report.path.read_text()
-    for section in ("1. Ring positions", "2. The parabolic-profile check", "3. Speed against accuracy",
-                    "4. Where methods fail", "5. Model no more than a scene needs", "py-pde"):
+    for section in (
+        "1. Ring positions",
+        "2. The parabolic-profile check",
+        "3. Speed against accuracy",
+        "4. Where methods fail",
+        "5. Model no more than a scene needs",
+        "py-pde",
+    ):
         assert section in text
-    for png in ("rings_overlay.png", "validity_map.png", "work_precision_reduced.png", "failure_map.png",
-                "alpha_threshold.png", "work_precision_thinfilm.png"):
+    for png in (
+        "rings_overlay.png",
+        "validity_map.png",
+        "work_precision_reduced.png",
+        "failure_map.png",
+        "alpha_threshold.png",
+        "work_precision_thinfilm.png",
+    ):
         assert f'src="{png}"' in text
         drawn(quick_report.path.parent / png)
 

@@ -8,15 +8,20 @@ import pytest
 from reduced import Scene, cumulative_deposit, deposit_profile, ring_table, simulate, track_particles
 
 
-@pytest.mark.parametrize("scene", [Scene(), Scene(alpha=math.inf, theta_r=0.3, k_ev=0.01), Scene(theta_r=0.4)],
-                         ids=["default", "pinned", "mountain"])
+@pytest.mark.parametrize(
+    "scene",
+    [Scene(), Scene(alpha=math.inf, theta_r=0.3, k_ev=0.01), Scene(theta_r=0.4)],
+    ids=["default", "pinned", "mountain"],
+)
 def test_closed_form_agrees_with_particle_tracking(scene):
     ds = simulate(scene)
     n = 20_000
     deposit_radius, mass = track_particles(ds, n_particles=n)
     assert mass.sum() == pytest.approx(1.0, abs=1e-14)
     # compare the cumulative deposit F(r); tracking stops at V = 1e-9, whose radius bounds r
-    r_min = float(np.exp(np.interp(np.log(1e-9), np.log(ds.volume.values[::-1]), np.log(ds.contact_radius.values[::-1]))))
+    r_min = float(
+        np.exp(np.interp(np.log(1e-9), np.log(ds.volume.values[::-1]), np.log(ds.contact_radius.values[::-1])))
+    )
     radii = np.linspace(max(r_min, 0.02) * 1.01, 1.0, 400)
     tracked = np.array([mass[deposit_radius <= r].sum() for r in radii])
     closed = cumulative_deposit(ds, radii)

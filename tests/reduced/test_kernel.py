@@ -1,14 +1,37 @@
-"""The compiled kernel's building blocks."""
+"""The compiled kernel: its Runge-Kutta table, interpolant and order, and what it reports."""
+
+import dataclasses
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
 
 import numpy as np
-from scipy.integrate import DOP853
+import pytest
+from scipy.integrate import DOP853, solve_ivp
 
-from reduced import _core, _dop853
+from reduced import Numerics, Scene, _dop853, _inversion, _kernel, _layout, _model, _stepper
+from reduced.simulate import kernel_inputs
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# scenes run as plain Python: two-state friction with finite alpha, a pinned line
+# (closed-form stick phases) and a run whose switches accumulate (Aitken extrapolation)
+PYTHON_SCENES = {
+    "default": Scene(),
+    "pinned": Scene(alpha=float("inf")),
+    "accumulating": Scene(theta_r=0.3, k_ev=0.01),
+}
 
 
 def test_dop853_table_is_scipys():
     for name in ("A", "B", "C", "E3", "E5"):
         np.testing.assert_array_equal(getattr(_dop853, name), getattr(DOP853, name))
+    # the stepper judges a trial step before evaluating the derivative at its end, which
+    # the error estimates do not weigh
+    assert DOP853.E3[-1] == DOP853.E5[-1] == 0.0
 
 
 def test_quintic_hermite_reproduces_a_quintic():
@@ -19,6 +42,107 @@ def test_quintic_hermite_reproduces_a_quintic():
     a, b = 0.2, 1.7
     h = b - a
     for u in np.linspace(0, 1, 7):
-        value, slope = _core._hermite5(u, h, poly(a), d1(a), d2(a), poly(b), d1(b), d2(b))
+        value, slope = _inversion.hermite5(u, h, poly(a), d1(a), d2(a), poly(b), d1(b), d2(b))
         assert abs(value - poly(a + u * h)) < 1e-13
         assert abs(slope / h - d1(a + u * h)) < 1e-12
+
+
+def _fixed_step_solution(p, length, n_steps):
+    """(rho, t) after n_steps equal DOP853 steps over sigma in [0, length], in slip (w = 1)."""
+    k_rho = np.empty(_stepper.N_STAGES)
+    k_t = np.empty(_stepper.N_STAGES)
+    evals = np.zeros(1, dtype=np.int64)
+    h = length / n_steps
+    sigma, rho, t = 0.0, 0.0, 0.0
+    for i in range(n_steps):
+        f_rho, f_t = _model.rhs(sigma, rho, 1.0, p)
+        rho, t = _stepper.dop853_step(sigma, rho, t, f_rho, f_t, h, 1.0, p, k_rho, k_t, evals)
+        sigma = (i + 1) * h
+    assert evals[0] == (_stepper.N_STAGES - 1) * n_steps
+    return np.array([rho, t])
+
+
+def test_dop853_step_is_of_order_8():
+    # theta_r = theta_e: the line slips from deposition on, and the slip phase is smooth.
+    # Fixed steps over V from 1 to e^-4, against scipy's DOP853 at tight tolerances
+    # (accurate to ~1e-13, below the smallest error fitted, ~1e-11).
+    p, _q = kernel_inputs(Scene(theta_r=0.4, k_ev=1e-2), Numerics())
+    length = 4.0
+    reference = solve_ivp(
+        lambda s, y: np.array(_model.rhs(s, y[0], 1.0, p)),
+        (0.0, length),
+        [0.0, 0.0],
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-15,
+    ).y[:, -1]
+    n_steps = np.array([12, 16, 24, 32])
+    errors = [np.max(np.abs(_fixed_step_solution(p, length, n) - reference)) for n in n_steps]
+    slope = np.polyfit(np.log(length / n_steps), np.log(errors), 1)[0]
+    assert slope == pytest.approx(8.0, abs=0.5)
+    # the fitted errors lie in the asymptotic range, above the reference's accuracy
+    assert 1e-12 < errors[-1] < errors[0] < 1e-6
+
+
+_PYTHON_RUN = textwrap.dedent(
+    """
+    import json, sys
+    import numpy as np
+    from reduced import Numerics, Scene, _events, _kernel, _model, _stepper
+    from reduced.simulate import kernel_inputs
+
+    # with NUMBA_DISABLE_JIT=1 the kernel is plain Python that looks its callees up in the
+    # module globals at call time: count every call of the right-hand side there
+    calls = {"rhs": 0, "second_derivative": 0}
+    for name in calls:
+        original = getattr(_model, name)
+
+        def counted(*args, _name=name, _original=original):
+            calls[_name] += 1
+            return _original(*args)
+
+        holders = [m for m in list(sys.modules.values()) if getattr(m, name, None) is original]
+        assert {_model, _stepper, _events, _kernel} >= set(holders), holders
+        for module in holders:
+            setattr(module, name, counted)
+
+    out = {}
+    for label, fields in json.loads(sys.argv[1]).items():
+        for name in calls:
+            calls[name] = 0
+        table, info = _kernel.integrate(*kernel_inputs(Scene(**fields), Numerics()))
+        out[label] = {"calls": dict(calls), "info": info.tolist(), "table": table.tolist()}
+    print(json.dumps(out))
+    """
+)
+
+
+@pytest.fixture(scope="module")
+def python_runs():
+    """The kernel run as plain Python (NUMBA_DISABLE_JIT=1) with counted rhs calls, per scene."""
+    scenes = json.dumps({label: dataclasses.asdict(scene) for label, scene in PYTHON_SCENES.items()})
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    result = subprocess.run(
+        [sys.executable, "-c", _PYTHON_RUN, scenes], capture_output=True, text=True, cwd=ROOT, env=env, timeout=300
+    )
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout)
+
+
+@pytest.mark.parametrize("label", list(PYTHON_SCENES))
+def test_rhs_evaluations_count_every_call(python_runs, label):
+    # one evaluation is one call of _model.rhs or _model.second_derivative
+    run = python_runs[label]
+    assert run["calls"]["rhs"] > 0 and run["calls"]["second_derivative"] > 0
+    assert run["info"][_layout.I_RHS_EVALS] == sum(run["calls"].values())
+
+
+@pytest.mark.parametrize("label", list(PYTHON_SCENES))
+def test_compiled_kernel_is_its_source(python_runs, label):
+    # numba's cache does not notice edits of a kernel module a cached function calls from
+    # another file; a stale cache would make the compiled kernel differ from its source
+    table, info = _kernel.integrate(*kernel_inputs(PYTHON_SCENES[label], Numerics()))
+    run = python_runs[label]
+    assert table.shape == np.shape(run["table"]), "stale numba cache? delete reduced/__pycache__/*.nb[ic]"
+    np.testing.assert_allclose(table, run["table"], rtol=1e-12, atol=1e-300)
+    np.testing.assert_allclose(info, run["info"], rtol=1e-12)

@@ -74,7 +74,8 @@ def test_scene_is_frozen_and_replace_validates():
 
 
 @pytest.mark.parametrize(
-    "field, value", [("rtol", 0.0), ("rtol", 0.5), ("max_step", -1.0), ("max_steps", 2.5), ("max_events", 0), ("throw", "yes")]
+    "field, value",
+    [("rtol", 0.0), ("rtol", 0.5), ("max_step", -1.0), ("max_steps", 2.5), ("max_events", 0), ("throw", "yes")],
 )
 def test_bad_numerics(field, value):
     with pytest.raises(ValueError, match=field):
@@ -91,8 +92,14 @@ def test_final_volume_leaves_the_stated_solute():
 def test_physical_drop_gives_the_paper_numbers():
     # a 1 mm water drop: eta = 1e-3 Pa s, gamma = 0.072 N/m, dries in 600 s, epsilon = 1 nm
     drop = PhysicalDrop(
-        radius=1e-3, theta_0=0.4, theta_e=0.4, theta_r=0.2, viscosity=1e-3,
-        surface_tension=0.072, cutoff_length=1e-9, drying_time=600.0,
+        radius=1e-3,
+        theta_0=0.4,
+        theta_e=0.4,
+        theta_r=0.2,
+        viscosity=1e-3,
+        surface_tension=0.072,
+        cutoff_length=1e-9,
+        drying_time=600.0,
     )
     v0 = math.pi * 0.4 * 1e-9 / 4
     tau_re = 1e-3 * v0 ** (1 / 3) / (0.072 * 0.4**3)
@@ -104,8 +111,14 @@ def test_physical_drop_gives_the_paper_numbers():
     assert drop.evaporation_time * t_end == pytest.approx(600.0, rel=1e-10)
     assert 1.0 < t_end < 2.0  # a receding line slows evaporation (dV/dt ~ R)
     scene = PhysicalDrop(
-        radius=1e-3, theta_0=0.4, theta_e=0.4, theta_r=0.2, viscosity=1e-3,
-        surface_tension=0.072, cutoff_length=1e-9, evaporation_rate=v0 / drop.evaporation_time,
+        radius=1e-3,
+        theta_0=0.4,
+        theta_e=0.4,
+        theta_r=0.2,
+        viscosity=1e-3,
+        surface_tension=0.072,
+        cutoff_length=1e-9,
+        evaporation_rate=v0 / drop.evaporation_time,
     ).scene()
     assert scene.k_ev == pytest.approx(drop.k_ev, rel=1e-12)
     assert scene.C == pytest.approx(drop.C)
@@ -113,8 +126,9 @@ def test_physical_drop_gives_the_paper_numbers():
 
 
 def test_physical_drop_bad_input():
-    base = dict(radius=1e-3, theta_0=0.4, theta_e=0.4, theta_r=0.2, viscosity=1e-3,
-                surface_tension=0.072, cutoff_length=1e-9)
+    base = dict(
+        radius=1e-3, theta_0=0.4, theta_e=0.4, theta_r=0.2, viscosity=1e-3, surface_tension=0.072, cutoff_length=1e-9
+    )
     with pytest.raises(ValueError, match="exactly one"):
         PhysicalDrop(**base)
     with pytest.raises(ValueError, match="viscosity"):

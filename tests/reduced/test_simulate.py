@@ -77,7 +77,13 @@ def test_slip_only_matches_scipy_reference():
 
 @pytest.mark.parametrize(
     "scene",
-    [Scene(), Scene(alpha=math.inf), Scene(theta_r=0.32), Scene(theta_r=0.08, k_ev=1e-4), Scene(theta_r=0.3, k_ev=0.01)],
+    [
+        Scene(),
+        Scene(alpha=math.inf),
+        Scene(theta_r=0.32),
+        Scene(theta_r=0.08, k_ev=1e-4),
+        Scene(theta_r=0.3, k_ev=0.01),
+    ],
     ids=["default", "pinned", "theta_r=0.32", "k_ev=1e-4", "accumulating"],
 )
 def test_ring_radii_converge(scene):

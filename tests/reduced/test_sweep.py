@@ -182,9 +182,7 @@ def test_bad_options_fail_before_any_run(run_log):
 
 # -- failing points ----------------------------------------------------------------------------
 def test_a_raising_run_is_recorded_and_the_sweep_goes_on(reference):
-    ds = sweep(
-        reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, workers=2, batch_size=3, runner=raising_runner
-    )
+    ds = sweep(reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, workers=2, batch_size=3, runner=raising_runner)
     bad = ds.sel(theta_r_ratio=0.4)
     assert (bad["outcome"] == Outcome.RAISED).all()
     assert all(str(m).startswith("ArithmeticError: refusing theta_r=") for m in bad["outcome_message"].values)
@@ -219,9 +217,7 @@ def test_resume_after_interrupt_runs_only_the_missing_points(tmp_path, run_log, 
     ds = sweep(reduced.Scene(), store=store, workers=2, batch_size=4, runner=interrupting_runner, **axes)
     second_run = logged_points(run_log)
     shape = (RATIOS.size, K_EV.size)
-    saved_points = {
-        (float(RATIOS[i] * 0.4), float(K_EV[j])) for i, j in (np.unravel_index(p, shape) for p in saved)
-    }
+    saved_points = {(float(RATIOS[i] * 0.4), float(K_EV[j])) for i, j in (np.unravel_index(p, shape) for p in saved)}
     assert len(second_run) == len(set(second_run)) == RATIOS.size * K_EV.size - len(saved)
     assert saved_points.isdisjoint(second_run)
     assert saved_points | set(second_run) == grid_points(ds)
@@ -252,7 +248,9 @@ def test_resume_after_the_process_is_killed(tmp_path, run_log):
     )
     root = Path(__file__).parents[2]
     proc = subprocess.Popen(
-        [sys.executable, "-c", script], cwd=root, start_new_session=True,
+        [sys.executable, "-c", script],
+        cwd=root,
+        start_new_session=True,
         env={**os.environ, "PYTHONPATH": str(root)},
     )
     deadline = time.monotonic() + 60
@@ -292,9 +290,7 @@ def test_a_store_of_another_sweep_is_refused(tmp_path):
 # -- dask ---------------------------------------------------------------------------------------
 def test_dask_cluster_gives_bitwise_the_local_result(reference):
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-    ) as cluster:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         with distributed.Client(cluster) as client:
             by_client = sweep(reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, scheduler=client, batch_size=4)
         by_address = sweep(reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, scheduler=cluster.scheduler_address)

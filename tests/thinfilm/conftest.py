@@ -23,6 +23,4 @@ def _raise_on_float_errors():
 def pinned_run():
     """The pinned drop (alpha = inf, theta_R = 0, k_ev = 1e-3) to V = 0.05 at n_cells = 64, angle "volume"."""
     scene = reduced.Scene(k_ev=1e-3, alpha=math.inf, theta_r=0.0)
-    return thinfilm.simulate(
-        scene, volume_end=0.05, n_cells=64, rtol=1e-5, atol=1e-9, progress=False, angle="volume"
-    )
+    return thinfilm.simulate(scene, volume_end=0.05, n_cells=64, rtol=1e-5, atol=1e-9, progress=False, angle="volume")

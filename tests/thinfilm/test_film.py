@@ -72,7 +72,7 @@ def test_pypde_explicit_solver_fails_where_ours_succeeds():
     pytest.importorskip("pde")
     from thinfilm.pypde import PinnedFilmPDE
 
-    model = PinnedFilmPDE(PINNED, ThinFilmNumerics(n_cells=32))
+    model = PinnedFilmPDE(PINNED, numerics=ThinFilmNumerics(n_cells=32))
     state = model.initial_field()
     lam = model.largest_rate()
     assert lam > 1e7  # measured 2.6e7 at n_cells = 32, k_ev = 1e-3

@@ -15,7 +15,8 @@ FAST = {"n_cells": 64, "rtol": 1e-5, "atol": 1e-9, "progress": False, "angle": "
 PINNED = reduced.Scene(k_ev=1e-3, alpha=math.inf, theta_r=0.0)
 
 
-def ring_radii(ds, count):
+def pinning_radii(ds, count):
+    """The first `count` pinning radii (R0) of a run's ring table."""
     return thinfilm.ring_table(ds)["radius_pin"].values[:count]
 
 
@@ -25,8 +26,8 @@ def test_stick_slip_matches_reduced_with_the_volume_angle():
     (measured 1.5e-4 at rtol=1e-5), and switches come in pairs at equal times."""
     scene = reduced.Scene(k_ev=1e-3)
     ds = thinfilm.simulate(scene, **FAST)
-    reference = ring_radii(reduced.simulate(scene), 4)
-    radii = ring_radii(ds, 4)
+    reference = pinning_radii(reduced.simulate(scene), 4)
+    radii = pinning_radii(ds, 4)
     assert radii.size == 4
     assert np.max(np.abs(radii / reference - 1.0)) < 1e-3
     assert ds.attrs["max_volume_error"] < 1e-9 and ds.attrs["max_solute_error"] < 1e-9
@@ -50,8 +51,8 @@ def test_fit_angle_stick_slip_gives_clean_rings_near_reduced(alpha):
     """
     scene = reduced.Scene(k_ev=1e-3, alpha=alpha)
     ds = thinfilm.simulate(scene, n_cells=100, angle="fit", progress=False)
-    radii = ring_radii(ds, 6)
-    reference = ring_radii(reduced.simulate(scene), 4)
+    radii = pinning_radii(ds, 6)
+    reference = pinning_radii(reduced.simulate(scene), 4)
     assert radii.size >= 4
     assert np.min(-np.diff(radii)) > 0.05  # no bursts of near-coincident rings
     assert np.max(np.abs(radii[:4] / reference - 1.0)) < 1.5e-2
@@ -66,8 +67,8 @@ def test_fit_angle_agreement_improves_as_k_ev_shrinks():
     for k_ev in (1e-2, 1e-3):
         scene = reduced.Scene(k_ev=k_ev)
         ds = thinfilm.simulate(scene, n_cells=100, angle="fit", progress=False)
-        radii = ring_radii(ds, 2)
-        reference = ring_radii(reduced.simulate(scene), 2)
+        radii = pinning_radii(ds, 2)
+        reference = pinning_radii(reduced.simulate(scene), 2)
         error.append(abs(radii[1] / reference[1] - 1.0))
     assert error[0] > 0.1
     assert error[1] < 2e-3
@@ -82,8 +83,8 @@ def test_fit_angle_rings_within_two_percent_at_small_k_ev(alpha):
     inside the ring it had left (a 27 % miss on ring two)."""
     scene = reduced.Scene(k_ev=1e-4, alpha=alpha)
     ds = thinfilm.simulate(scene, n_cells=100, progress=False)
-    radii = ring_radii(ds, 4)
-    reference = ring_radii(reduced.simulate(scene), 4)
+    radii = pinning_radii(ds, 4)
+    reference = pinning_radii(reduced.simulate(scene), 4)
     assert radii.size == 4
     assert np.max(np.abs(radii / reference - 1.0)) < 0.02
 
@@ -97,8 +98,8 @@ def test_late_depinning_into_a_thin_film_completes():
     scene = reduced.Scene(k_ev=1e-3, theta_r=0.08)
     ds = thinfilm.simulate(scene, n_cells=100, angle="volume", progress=False)
     assert Outcome(ds.attrs["outcome"]) is Outcome.COMPLETED
-    radii = ring_radii(ds, 2)
-    reference = ring_radii(reduced.simulate(scene), 2)
+    radii = pinning_radii(ds, 2)
+    reference = pinning_radii(reduced.simulate(scene), 2)
     assert radii.size == 2 and abs(radii[1] / reference[1] - 1.0) < 1e-3
     assert ds.attrs["max_volume_error"] < 1e-9 and ds.attrs["max_solute_error"] < 1e-9
 
@@ -111,8 +112,8 @@ def test_local_angle_rings_near_reduced(k_ev):
     grad theta . f the line never re-pinned after the first ring."""
     scene = reduced.Scene(k_ev=k_ev)
     ds = thinfilm.simulate(scene, n_cells=100, angle="local", progress=False)
-    radii = ring_radii(ds, 4)
-    reference = ring_radii(reduced.simulate(scene), 4)
+    radii = pinning_radii(ds, 4)
+    reference = pinning_radii(reduced.simulate(scene), 4)
     assert radii.size == 4
     assert np.max(np.abs(radii / reference - 1.0)) < 0.02
     assert np.min(-np.diff(radii)) > 0.05
@@ -126,10 +127,10 @@ def test_ring_radii_converge_with_the_grid():
     this rtol is below 1e-6. Runs about 2 minutes."""
     scene = reduced.Scene(k_ev=1e-3)
     numerics = dict(cutoff_height=2e-2, rtol=1e-7, atol=1e-12, volume_end=0.05, progress=False)
-    reference = ring_radii(thinfilm.simulate(scene, n_cells=400, **numerics), 3)
+    reference = pinning_radii(thinfilm.simulate(scene, n_cells=400, **numerics), 3)
     sizes = np.array([50, 100, 200])
     errors = np.array(
-        [np.abs(ring_radii(thinfilm.simulate(scene, n_cells=n, **numerics), 3) - reference)[1:] for n in sizes]
+        [np.abs(pinning_radii(thinfilm.simulate(scene, n_cells=n, **numerics), 3) - reference)[1:] for n in sizes]
     )
     for ring in range(2):
         order = -np.polyfit(np.log(sizes), np.log(errors[:, ring]), 1)[0]

@@ -139,7 +139,7 @@ def test_attributes_record_model_numerics_provenance_and_outcome(pinned_run):
     assert attrs["film_angle"] == "volume"
     assert "numerics_angle" not in attrs
     assert ThinFilmModel.from_attrs(attrs) == ThinFilmModel(angle="volume")
-    numerics_keys = {key[len("numerics_"):] for key in attrs if key.startswith("numerics_")}
+    numerics_keys = {key[len("numerics_") :] for key in attrs if key.startswith("numerics_")}
     assert numerics_keys == {"n_cells", "rtol", "atol", "volume_end", "output_interval", "max_steps"}
     assert {key for key in attrs if key.startswith("scene_")} == {k for k in reduced_attrs if k.startswith("scene_")}
 
@@ -226,7 +226,8 @@ def test_command_line_writes_dataset_and_figure(tmp_path, capsys):
 
 
 # ------------------------------------------------------------------------- ring_radii
-def ring_radii(ds, count):
+def pinning_radii(ds, count):
+    """The first `count` pinning radii (R0) of a run's ring table."""
     return thinfilm.ring_table(ds)["radius_pin"].values[:count]
 
 
@@ -236,15 +237,13 @@ def test_ring_radii_helper_matches_the_ring_table():
     rings are NaN and a failure is returned as its message, not raised."""
     scene = reduced.Scene(k_ev=1e-3)
     radii, message = thinfilm.ring_radii(scene, rings=4, n_cells=48, volume_end=0.2)
-    fine = ring_radii(thinfilm.simulate(scene, n_cells=48, volume_end=0.2, progress=False), 4)
+    fine = pinning_radii(thinfilm.simulate(scene, n_cells=48, volume_end=0.2, progress=False), 4)
     assert message.startswith("completed")
     np.testing.assert_allclose(radii[: fine.size], fine, rtol=1e-12)
     assert np.all(np.isnan(radii[fine.size :])) and fine.size < 4
     radii, message = thinfilm.ring_radii(PINNED, cutoff_height=0.0, n_cells=48)
     assert "t=" in message and radii[0] == 1.0
     # a model object is used as given
-    by_model, _ = thinfilm.ring_radii(
-        scene, rings=4, model=ThinFilmModel(angle="volume"), n_cells=48, volume_end=0.2
-    )
+    by_model, _ = thinfilm.ring_radii(scene, rings=4, model=ThinFilmModel(angle="volume"), n_cells=48, volume_end=0.2)
     by_keyword, _ = thinfilm.ring_radii(scene, rings=4, angle="volume", n_cells=48, volume_end=0.2)
     np.testing.assert_array_equal(by_model, by_keyword)

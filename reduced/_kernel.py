@@ -1,0 +1,271 @@
+"""The compiled kernel of the reduced model: `integrate`, the stick-slip state machine.
+
+A run is a sequence of phases. A contact line that slips, sticks with finite friction, or
+has constant friction is integrated by the adaptive DOP853 stepper (`_stepper`) in sigma =
+-ln V on (rho = ln R, t) with the vector field of `_model`; after every accepted step
+`_events.first_switch` locates the earliest switch of Eq. 10 inside it, and the run goes
+on in the other state from there. A truly pinned line (alpha = inf) keeps its radius, and
+its stick phase is solved in closed form (`_pinned_stick_phase`). When the stick-slip
+cycles accumulate towards the innermost ring, their limit is extrapolated
+(`_accumulation`) and the line slips from there to the end.
+
+Every sample is a table row (columns ``COL_*`` of `_layout`); at a switch two rows share
+sigma, the old state's and the new one's.
+
+Right-hand-side evaluations, as `_model` defines them and ``info[I_RHS_EVALS]`` counts
+them: 11 per trial step and one more when it is accepted (the derivative at its end, where
+the next step starts); one per stored sample (its second derivative; none for a pinned
+line); one at deposition, and at a switch one for each state's slope there (only the new
+state's when a pinned line depins); and, to locate a switch inside a step, two for the
+Hermite guess and 11 per re-taken step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._events import first_switch
+from ._layout import (
+    ACCUMULATED,
+    COL_D2RHO,
+    COL_DRHO,
+    COL_RHO,
+    COL_SIGMA,
+    COL_STATE,
+    COL_TIME,
+    COMPLETED,
+    CONSTANT,
+    I_EVENTS,
+    I_OUTCOME,
+    I_R_ACC,
+    I_REJECTED,
+    I_RHS_EVALS,
+    I_STEPS,
+    I_T_ACC,
+    MAX_EVENTS,
+    MAX_STEPS,
+    N_COLS,
+    N_INFO,
+    P_ALPHA_INF,
+    P_FRICTION,
+    P_LOG_THETA0,
+    P_LOG_THETAR,
+    P_W_STICK,
+    Q_ACC_RTOL,
+    Q_ATOL,
+    Q_MAX_EVENTS,
+    Q_MAX_STEP,
+    Q_MAX_STEPS,
+    Q_RTOL,
+    Q_SIGMA_END,
+    SLIP,
+    STICK,
+    kernel_jit,
+)
+from ._model import angle_margin, rhs, second_derivative, stick_rate_margin
+from ._stepper import N_STAGES, adaptive_step
+
+INITIAL_STEP = 1e-3
+
+
+@kernel_jit
+def _initial_state(p):
+    """The state at deposition: slip if the angle is at or below theta_R or would rise in stick."""
+    if p[P_FRICTION] != 0.0:
+        return CONSTANT
+    if p[P_LOG_THETAR] > -1e300 and angle_margin(0.0, 0.0, p) <= 0.0:
+        return SLIP
+    if stick_rate_margin(0.0, 0.0, p) > 0.0:
+        return SLIP
+    return STICK
+
+
+@kernel_jit
+def _friction_weight(state, p):
+    """w = 1 / (1 + k_cl) of a state: 1 in slip, 1 / (1 + alpha) otherwise (0 if pinned)."""
+    return 1.0 if state == SLIP else p[P_W_STICK]
+
+
+@kernel_jit
+def _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals):
+    """Append a sample with its slope f_rho (growing the table when full); return the table and new count.
+
+    The second derivative costs one evaluation; a pinned line (w = 0) records zero slopes.
+    """
+    if n == table.shape[0]:
+        bigger = np.empty((2 * table.shape[0], N_COLS))
+        for i in range(n):  # element loops: a slice assignment here costs seconds of compiling
+            for j in range(N_COLS):
+                bigger[i, j] = table[i, j]
+        table = bigger
+    table[n, COL_SIGMA] = sigma
+    table[n, COL_RHO] = rho
+    table[n, COL_TIME] = tt
+    table[n, COL_STATE] = state
+    if w == 0.0:
+        table[n, COL_DRHO] = 0.0
+        table[n, COL_D2RHO] = 0.0
+    else:
+        table[n, COL_DRHO] = f_rho
+        table[n, COL_D2RHO] = second_derivative(sigma, rho, w, p)
+        evals[0] += 1
+    return table, n + 1
+
+
+@kernel_jit
+def _pinned_stick_phase(sigma, rho, tt, sigma_end, p):
+    """End of a pinned stick phase (alpha = inf) in closed form.
+
+    R stays fixed and theta = theta_0 V / R^3 falls with V until it reaches theta_R. Returns
+    the phase's final (sigma, t) and whether the line depins (False: the drop dries pinned).
+    """
+    if p[P_LOG_THETAR] > -1e300:
+        sigma_new = p[P_LOG_THETA0] - p[P_LOG_THETAR] - 3.0 * rho
+    else:
+        sigma_new = sigma_end
+    depins = sigma_new < sigma_end
+    if not depins:
+        sigma_new = sigma_end
+    # dt/dsigma = V / R with R fixed
+    tt += math.exp(-rho) * (math.exp(-sigma) - math.exp(-sigma_new))
+    return sigma_new, tt, depins
+
+
+@kernel_jit
+def _accumulation(last_radii, count, radius, acc_rtol):
+    """Note a depinning at `radius`; return the new depinning count and R_S, or NaN.
+
+    Near the innermost ring the stick-slip cycles shrink geometrically towards an
+    accumulation point R_S. Once a full cycle moves the line by less than acc_rtol R, R_S is
+    extrapolated from the last three depinning radii by Aitken's delta-squared process.
+    ``last_radii`` holds them, oldest first, and is updated in place.
+    """
+    last_radii[0] = last_radii[1]
+    last_radii[1] = last_radii[2]
+    last_radii[2] = radius
+    count += 1
+    if count < 3 or not last_radii[1] - last_radii[2] < acc_rtol * last_radii[2]:
+        return count, math.nan
+    d1 = last_radii[0] - last_radii[1]
+    d2 = last_radii[1] - last_radii[2]
+    if d1 > d2 > 0.0:
+        return count, last_radii[2] - d2 * d2 / (d1 - d2)
+    return count, last_radii[2]
+
+
+@kernel_jit
+def integrate(p, q):
+    """Integrate one scene to the end of drying.
+
+    ``p`` and ``q`` are the parameter and numerics vectors (``P_*``, ``Q_*`` of `_layout`).
+    Returns the sample table (rows: sigma, rho, t, state, drho/dsigma, d2rho/dsigma2) and
+    the info vector (outcome, steps, events, rejected steps, accumulation radius and time,
+    right-hand-side evaluations).
+    """
+    rtol = q[Q_RTOL]
+    atol = q[Q_ATOL]
+    max_step = q[Q_MAX_STEP]
+    sigma_end = q[Q_SIGMA_END]
+    acc_rtol = q[Q_ACC_RTOL]
+    max_steps = int(q[Q_MAX_STEPS])
+    max_events = int(q[Q_MAX_EVENTS])
+    pinned_stick = p[P_ALPHA_INF] != 0.0
+
+    info = np.zeros(N_INFO)
+    info[I_R_ACC] = np.nan
+    info[I_T_ACC] = np.nan
+    table = np.empty((256, N_COLS))
+    # Counters and flags passed to compiled functions start as np.int64 / np.bool_: numba
+    # types a literal 0 or True by its value and compiles a specialisation for it.
+    n = np.int64(0)
+    k_rho = np.empty(N_STAGES)
+    k_t = np.empty(N_STAGES)
+    evals = np.zeros(1, dtype=np.int64)
+
+    sigma = 0.0
+    rho = 0.0
+    tt = 0.0
+    state = _initial_state(p)
+    w = _friction_weight(state, p)
+    f_rho, f_t = rhs(sigma, rho, w, p)
+    evals[0] += 1
+    table, n = _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals)
+
+    steps = 0
+    events = 0
+    rejected = 0
+    h = min(INITIAL_STEP, max_step)
+    h_of_state = np.full(3, h)  # last accepted step of each state, to restart a phase with
+    pin_allowed = np.bool_(True)
+    depinning_radii = np.zeros(3)
+    depinnings = np.int64(0)
+    outcome = COMPLETED
+
+    while sigma < sigma_end:
+        if steps >= max_steps:
+            outcome = MAX_STEPS
+            break
+        if events >= max_events:
+            outcome = MAX_EVENTS
+            break
+        if state == STICK and pinned_stick:
+            sigma, tt, switched = _pinned_stick_phase(sigma, rho, tt, sigma_end, p)
+            steps += 1
+            table, n = _record(table, n, sigma, rho, tt, state, 0.0, 0.0, p, evals)
+            if not switched:
+                break
+        else:
+            h = min(h, max_step, sigma_end - sigma)
+            status, h, h_next, step_rejected, new_rho, new_t, new_f_rho, new_f_t = adaptive_step(
+                sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals
+            )
+            rejected += step_rejected
+            if status != COMPLETED:
+                outcome = status
+                break
+            h_of_state[state] = h
+            steps += 1
+            kind, tau, rho_tau, t_tau = first_switch(
+                state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, new_f_rho, w, p, k_rho, k_t, evals
+            )
+            switched = kind >= 0
+            if switched:
+                sigma = sigma + tau
+                rho = rho_tau
+                tt = t_tau
+                f_rho, f_t = rhs(sigma, rho, w, p)  # the old state's slope, for its last sample
+                evals[0] += 1
+            else:
+                sigma = sigma + h
+                rho = new_rho
+                tt = new_t
+                f_rho = new_f_rho
+                f_t = new_f_t
+                h = h_next
+            table, n = _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals)
+        if switched:
+            events += 1
+            if state == STICK:
+                depinnings, r_acc = _accumulation(depinning_radii, depinnings, math.exp(rho), acc_rtol)
+                if not math.isnan(r_acc):
+                    info[I_R_ACC] = r_acc
+                    info[I_T_ACC] = tt
+                    pin_allowed = False
+                    outcome = ACCUMULATED
+                state = SLIP
+            else:
+                state = STICK
+            w = _friction_weight(state, p)
+            h = h_of_state[state]
+            f_rho, f_t = rhs(sigma, rho, w, p)
+            evals[0] += 1
+            table, n = _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals)
+
+    info[I_OUTCOME] = outcome
+    info[I_STEPS] = steps
+    info[I_EVENTS] = events
+    info[I_REJECTED] = rejected
+    info[I_RHS_EVALS] = evals[0]
+    return table[:n], info
