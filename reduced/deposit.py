@@ -24,54 +24,19 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import _core
-from .dataset import STATE_SLIP, make_dataarray
+from . import _inversion
+from .contract import STATE_SLIP, Scene, check_radii, profile_from_cumulative
 from .simulate import sample_table
-
-
-def check_radii(radii) -> np.ndarray:
-    """`radii` as a float array, or a ValueError if any is negative, infinite or NaN."""
-    radii = np.asarray(radii, dtype=float)
-    if radii.size and not (np.isfinite(radii.max()) and radii.min() >= 0):  # NaN fails too
-        raise ValueError("radii must be finite and >= 0 (in units of R0)")
-    return radii
 
 
 def _fraction_inside(table: np.ndarray, radii) -> np.ndarray:
     radii = check_radii(radii)
-    return _core.fraction_inside(table, radii.ravel()).reshape(radii.shape)
+    return _inversion.fraction_inside(table, radii.ravel()).reshape(radii.shape)
 
 
 def cumulative_deposit(ds: xr.Dataset, radii) -> np.ndarray:
     """Fraction of the initial solute deposited inside each radius (units of R0)."""
     return _fraction_inside(sample_table(ds), radii)
-
-
-def profile_from_cumulative(fraction_inside, edges) -> xr.DataArray:
-    """Annulus-mean deposit density from a model's cumulative deposit F(r).
-
-    `fraction_inside(radii)` returns the solute fraction deposited inside each radius; every
-    model's `deposit_profile` is this function over its own F, so all share names,
-    coordinates and normalisation and compare by subtraction.
-    """
-    edges = np.asarray(edges, dtype=float)
-    if edges.ndim != 1 or edges.size < 2:
-        raise ValueError(f"edges must be a 1-D sequence of at least 2 radii, got shape {edges.shape}")
-    if np.any(np.diff(edges) <= 0):
-        raise ValueError("edges must increase strictly")
-    inside = fraction_inside(edges)
-    area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
-    mu = np.diff(inside) / area
-    r = ("r",)
-    return make_dataarray(
-        "deposit_density",
-        (r, mu, {"units": "1/R0^2", "long_name": "deposit density, initial solute mass per area (annulus mean)"}),
-        {
-            "radius": (r, 0.5 * (edges[1:] + edges[:-1]), {"units": "R0", "long_name": "annulus mid radius"}),
-            "r_edge_low": (r, edges[:-1], {"units": "R0", "long_name": "annulus inner radius"}),
-            "r_edge_high": (r, edges[1:], {"units": "R0", "long_name": "annulus outer radius"}),
-        },
-    )
 
 
 def deposit_profile(ds: xr.Dataset, edges) -> xr.DataArray:
@@ -89,7 +54,9 @@ def deposit_profile(ds: xr.Dataset, edges) -> xr.DataArray:
     return profile_from_cumulative(lambda radii: _fraction_inside(table, radii), edges)
 
 
-def track_particles(ds: xr.Dataset, n_particles: int = 20_000, final_volume: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
+def track_particles(
+    ds: xr.Dataset, n_particles: int = 20_000, final_volume: float = 1e-9
+) -> tuple[np.ndarray, np.ndarray]:
     """Deposit radii and masses of tracer particles followed through the flow in time.
 
     An independent check of the closed form: within each stick or slip phase of the run
@@ -104,9 +71,8 @@ def track_particles(ds: xr.Dataset, n_particles: int = 20_000, final_volume: flo
 
     Returns (deposit_radius, mass) with mass summing to 1.
     """
+    # imported here: scipy.integrate takes ~0.5 s to import, and only this check needs it
     from scipy.integrate import solve_ivp
-
-    from .scene import Scene
 
     scene = Scene.from_attrs(ds.attrs)
     var = ds.variables
@@ -141,9 +107,17 @@ def track_particles(ds: xr.Dataset, n_particles: int = 20_000, final_volume: flo
             k_cl = 1e300
         y = [volume[a], radius[a], acc]
         last = b == time.size - 1
-        sol = solve_ivp(rhs, (time[a], np.inf if last else time[b]), y, method="DOP853",
-                        rtol=1e-11, atol=1e-14, args=(k_cl,), dense_output=True,
-                        events=reach_final_volume)
+        sol = solve_ivp(
+            rhs,
+            (time[a], np.inf if last else time[b]),
+            y,
+            method="DOP853",
+            rtol=1e-11,
+            atol=1e-14,
+            args=(k_cl,),
+            dense_output=True,
+            events=reach_final_volume,
+        )
         acc_end = sol.y[2, -1]
         todo = np.flatnonzero(np.isnan(deposit_radius) & (targets <= acc_end))
         if todo.size:
