@@ -55,7 +55,7 @@ def fig3_patterns(path):
         ax.set_yscale("log")
         ax.set_ylim(1e-3, max(float(mu.max()) * 2, 1.0))
         n = int(ring_table(ds).ring_count)
-        ax.set_title(rf"({letter}) $\theta_R={theta_r:.2f}$: {n} ring{'s' if n != 1 else ''}", fontsize=10)
+        ax.set_title(rf"({letter}) $\theta_R={theta_r:.2f}$: {n} visible ring{'s' if n != 1 else ''}", fontsize=10)
         ax.set(xlabel=r"$r/R_0$", ylabel=r"deposit density $\mu$ (per $R_0^2$)")
     fig.suptitle(r"Fig. 3: deposit profiles, $k_{ev}=10^{-3}$, $\theta_0=\theta_e=0.4$ (annulus means, 500 bins)")
     fig.savefig(path, dpi=120)
@@ -98,7 +98,7 @@ def fig4_spacing(path):
 
 
 def phase_map(theta_e: float, ratios: np.ndarray, k_evs: np.ndarray, progress: bool = False) -> np.ndarray:
-    """Ring counts over (theta_R/theta_e, k_ev) for theta_0 = theta_e (rows: k_ev), by `sweep`."""
+    """Visible-ring counts over (theta_R/theta_e, k_ev) for theta_0 = theta_e (rows: k_ev), by `sweep`."""
     base = PAPER_SCENE.replace(theta_0=theta_e, theta_e=theta_e, theta_r=0.0)
     result = reduced.sweep(base, k_ev=np.asarray(k_evs), theta_r_ratio=np.asarray(ratios), progress=progress)
     return result["ring_count"].transpose("k_ev", "theta_r_ratio").values
@@ -136,7 +136,7 @@ def fig5_phase_diagram(path, n_ratio=61, n_k=61, progress=True):
         title="(d) Eq. 17 boundaries (multi-ring below)",
     )
     axes[3].legend(fontsize=8)
-    fig.suptitle(r"Fig. 5: blue = at least two rings (multi-ring), grey = one ring or none; $\alpha=100$, $C=10$")
+    fig.suptitle(r"Fig. 5: blue = at least two visible rings (multi-ring), grey = one or none; $\alpha=100$, $C=10$")
     fig.savefig(path, dpi=120)
     plt.close(fig)
 

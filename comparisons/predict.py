@@ -26,13 +26,14 @@ import numpy as np
 import reduced
 import thinfilm
 from reduced import Scene, theory
+from reduced.units import format_length
 
 from .agreement import COMPARISON_ANGLE, film_deposit_profile
 
 QUESTIONS = {
-    "multiring": "does the drop leave more than one ring?",
+    "multiring": "does the drop leave more than one visible ring?",
     "innermost_ring_radius": "R_S/R0, where the rings end and the solid circle begins",
-    "ring_radii": "the pinning radii of the rings (R0)",
+    "ring_radii": "the pinning radii of the visible rings (R0)",
     "deposit_profile": "the deposit density on 50 annuli of [0, R0]",
     "profile_shape": "whether the drop's profile is a parabola to the tolerance",
 }
@@ -41,6 +42,44 @@ QUESTIONS = {
 #: 6.15, 6.18 and 5.69 at k_ev = 1e-2, 1e-3, 1e-4, N = 100; re-measured in
 #: tests/test_comparisons.py)
 REDUCED_DEVIATION_PER_K_EV = 6.2
+
+
+#: the units of each answer (paper units; "" for a yes/no or a sentence)
+QUESTION_UNITS = {
+    "multiring": "",
+    "innermost_ring_radius": "R0",
+    "ring_radii": "R0",
+    "deposit_profile": "1/R0^2",
+    "profile_shape": "",
+}
+
+
+def json_safe(value):
+    """`value` with every non-finite float as the string "inf", "-inf" or None (NaN): strict JSON."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, (float, np.floating)) and not math.isfinite(value):
+        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    return value
+
+
+def significant_digits(tolerance: float) -> int:
+    """Digits that a relative `tolerance` justifies: 1e-2 -> 3, 1e-3 -> 4 (at least 2)."""
+    return max(2, math.ceil(-math.log10(tolerance)) + 1)
+
+
+def format_value(value: float, units: str, tolerance: float, scales: dict | None = None) -> str:
+    """A number rounded to the tolerance, with its paper units and, given a drop's scales, SI."""
+    if not np.isfinite(value):
+        return "none"
+    text = f"{value:.{significant_digits(tolerance)}g}" + (f" {units}" if units and units != "1" else "")
+    if scales and units == "R0":
+        text += f" ({format_length(value * scales['R0_m'])})"
+    elif scales and units == "1/R0^2":
+        text += f" ({value / scales['R0_m'] ** 2:.{significant_digits(tolerance)}g} 1/m^2)"
+    return text
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,12 +91,52 @@ class Prediction:
     model: str
     reason: str
     seconds: float
+    tolerance: float = 1e-2
 
-    def summary(self) -> str:
+    @property
+    def units(self) -> str:
+        """The answer's units (paper units)."""
+        return QUESTION_UNITS[self.question]
+
+    def formatted_answer(self, scales: dict | None = None) -> str:
+        """The answer rounded to the tolerance, with units (and SI, given a drop's scales)."""
+        answer = self.answer
+        if isinstance(answer, (bool, np.bool_)):
+            return "yes" if answer else "no"
+        if isinstance(answer, np.ndarray):
+            if answer.size == 0:
+                return "none"
+            shown = [format_value(float(v), self.units, self.tolerance, scales) for v in answer[:8]]
+            return ", ".join(shown) + (f", ... ({answer.size} in all)" if answer.size > 8 else "")
+        if isinstance(answer, (float, np.floating)):
+            return format_value(float(answer), self.units, self.tolerance, scales)
+        return str(answer)
+
+    def summary(self, scales: dict | None = None) -> str:
+        """Three lines: the answer, the model and its cost, and why that model."""
+        return (
+            f"{self.question}: {self.formatted_answer(scales)}\n"
+            f"  model: {self.model} ({1e3 * self.seconds:.3g} ms)\n  why: {self.reason}"
+        )
+
+    def as_dict(self) -> dict:
+        """The prediction as JSON-safe values (NaN as None)."""
         answer = self.answer
         if isinstance(answer, np.ndarray):
-            answer = np.array2string(answer, precision=6, threshold=8)
-        return f"{self.question}: {answer}\n  model: {self.model} ({1e3 * self.seconds:.3g} ms)\n  why: {self.reason}"
+            answer = [None if not np.isfinite(v) else float(v) for v in answer]
+        elif isinstance(answer, (bool, np.bool_)):
+            answer = bool(answer)
+        elif isinstance(answer, (float, np.floating)):
+            answer = float(answer) if np.isfinite(answer) else None
+        return {
+            "question": self.question,
+            "answer": answer,
+            "units": self.units,
+            "model": self.model,
+            "reason": self.reason,
+            "seconds": self.seconds,
+            "tolerance": self.tolerance,
+        }
 
 
 def reduced_error_estimate(scene: Scene) -> float:
@@ -70,9 +149,10 @@ def predict(scene: Scene, question: str, tolerance: float = 1e-2, thin_film_cell
     if question not in QUESTIONS:
         raise ValueError(f"question={question!r} must be one of {sorted(QUESTIONS)}")
     reduced.check_range("tolerance", tolerance, 0.0, 1.0, low_open=True)
+    theory.warn_if_creeping(scene)
     start = time.perf_counter()
     answer, model, reason = _answer(scene, question, tolerance, thin_film_cells)
-    return Prediction(question, answer, model, reason, time.perf_counter() - start)
+    return Prediction(question, answer, model, reason, time.perf_counter() - start, tolerance)
 
 
 def _answer(scene, question, tolerance, thin_film_cells):
@@ -96,11 +176,13 @@ def _answer(scene, question, tolerance, thin_film_cells):
             )
         if k_c == 0:
             return False, "Eq. 17", "theta_R = 0 or theta_e: no second ring at any k_ev"
-        count = reduced.run_summary(scene)["ring_count"]
+        summary = reduced.run_summary(scene)
+        count = summary["ring_count"]
         return (
             count >= 2,
             "reduced",
-            (f"near the Eq. 17 boundary or a creeping line: the simulation decides ({count} stick phases)"),
+            f"near the Eq. 17 boundary or a creeping line: the simulation decides ({count} visible rings"
+            f" of {summary['stick_phase_count']} stick phases)",
         )
     if question == "innermost_ring_radius":
         if pins and theory.multiring_possible(scene):
@@ -120,12 +202,17 @@ def _answer(scene, question, tolerance, thin_film_cells):
         ds = reduced.simulate(scene)
         if question == "deposit_profile":
             return reduced.deposit_profile(ds, np.linspace(0, 1, 51)).values, "reduced", why_reduced
-        rings = reduced.ring_table(ds)
-        value = float(rings.innermost_ring_radius) if question == "innermost_ring_radius" else rings.radius_pin.values
-        return value, "reduced", why_reduced
+        return _ring_answer(reduced.ring_table(ds), question), "reduced", why_reduced
     if question == "profile_shape" and reduced_ok:
         return True, "reduced", why_reduced
     return _thin_film_answer(scene, question, thin_film_cells, why_reduced)
+
+
+def _ring_answer(rings, question):
+    """R_S, or the pinning radii of the visible rings (those a person would count)."""
+    if question == "innermost_ring_radius":
+        return float(rings.innermost_ring_radius)
+    return rings.radius_pin.values[rings.visible.values == 1]
 
 
 def _thin_film_answer(scene, question, n_cells, why_reduced):
@@ -133,10 +220,8 @@ def _thin_film_answer(scene, question, n_cells, why_reduced):
     rings = reduced.ring_table(ds)
     if question == "deposit_profile":
         value = film_deposit_profile(ds, np.linspace(0, 1, 51))
-    elif question == "innermost_ring_radius":
-        value = float(rings.innermost_ring_radius) if rings.sizes["ring"] else math.nan
-    elif question == "ring_radii":
-        value = rings.radius_pin.values
+    elif question in ("innermost_ring_radius", "ring_radii"):
+        value = _ring_answer(rings, question)
     else:
         deviation = float(ds.profile_deviation_max.max())
         value = f"largest deviation from the parabola {deviation:.3g}"

@@ -10,6 +10,7 @@ from __future__ import annotations
 import enum
 import math
 import time
+import warnings
 
 import numpy as np
 import xarray as xr
@@ -241,7 +242,9 @@ def alpha_threshold_study(scene: Scene | None = None, alphas=None) -> xr.Dataset
     creep = np.full(alphas.size, np.nan)
     count = np.zeros(alphas.size, dtype=int)
     for i, alpha in enumerate(alphas):
-        summary_ds = reduced.simulate(scene.replace(alpha=alpha), max_steps=10**6)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", theory.CreepWarning)  # creeping is what this study measures
+            summary_ds = reduced.simulate(scene.replace(alpha=alpha), max_steps=10**6)
         rings = reduced.ring_table(summary_ds)
         count[i] = int(rings.ring_count)
         if count[i]:

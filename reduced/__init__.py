@@ -12,7 +12,7 @@ and `plotting`, the only module that draws (not imported here: ``import reduced`
 load matplotlib).
 """
 
-from . import contract, phase, sweeps, theory
+from . import contract, phase, sweeps, theory, units
 from .contract import (
     DEFAULT_C,
     STATE_CONSTANT,
@@ -26,7 +26,7 @@ from .contract import (
 )
 from .deposit import cumulative_deposit, deposit_profile, track_particles
 from .numerics import Numerics
-from .physical import PhysicalDrop
+from .physical import PhysicalDrop, to_physical
 from .simulate import SimulationError, run_kernel, run_summary, simulate
 from .sweeps import sweep
 
@@ -55,5 +55,7 @@ __all__ = [
     "sweep",
     "sweeps",
     "theory",
+    "to_physical",
     "track_particles",
+    "units",
 ]

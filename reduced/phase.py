@@ -42,8 +42,14 @@ def _point_scene(ds: xr.Dataset, point: xr.Dataset) -> Scene:
 
 
 def simulated_multiring(ds: xr.Dataset) -> xr.DataArray:
-    """Whether each point of a sweep dried with two rings or more."""
-    return ds["ring_count"] >= 2
+    """Whether the line pinned again after its first depinning, at each point of a sweep.
+
+    This is what Eq. 17 predicts, so it is read from the stick-phase count: next to the
+    boundary the second stick phase lies just inside the first and carries almost no solute
+    (1e-6 of it at theta_R/theta_e = 0.79, k_ev = 0.03), so the visible ``ring_count`` is
+    1 there while the model did pin again.
+    """
+    return ds["stick_phase_count"] >= 2
 
 
 def eq17_margin(ds: xr.Dataset) -> xr.DataArray:
@@ -101,6 +107,7 @@ def boundary_disagreement(ds: xr.Dataset, explain: bool = True) -> xr.Dataset:
         {
             **stacked,
             "ring_count": ("point", ds["ring_count"].transpose(*dims).values[far]),
+            "stick_phase_count": ("point", ds["stick_phase_count"].transpose(*dims).values[far]),
             "multiring_theory": ("point", theory_map[far].astype(np.int8)),
             "eq17_margin": ("point", margin[far]),
         }
@@ -115,7 +122,7 @@ def boundary_disagreement(ds: xr.Dataset, explain: bool = True) -> xr.Dataset:
             g_r[n] = float(theory.g(scene, scene.theta_r))
         out["first_depinning_radius"] = ("point", radius, {"units": "R0"})
         out["g_at_theta_r"] = ("point", g_r, {"units": "R0", "long_name": "g(theta_R) of Eq. 19"})
-        out["explained_by_creep"] = ("point", (radius >= g_r) == (out["ring_count"].values >= 2))
+        out["explained_by_creep"] = ("point", (radius >= g_r) == (out["stick_phase_count"].values >= 2))
     return out
 
 
@@ -132,7 +139,7 @@ def simulated_critical_k_ev(scene: Scene, rtol: float = 1e-6, span: float = 1e-4
         return float("nan")
 
     def multiring(log_k):
-        return run_summary(scene.replace(k_ev=float(np.exp(log_k))), numerics)["ring_count"] >= 2
+        return run_summary(scene.replace(k_ev=float(np.exp(log_k))), numerics)["stick_phase_count"] >= 2
 
     low, high = np.log(predicted * span), np.log(predicted * 10.0)
     if not multiring(low):

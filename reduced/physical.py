@@ -1,41 +1,76 @@
-"""A drop given in SI units, and the dimensionless numbers the paper builds from it."""
+"""A drop given in SI units, the dimensionless numbers the paper builds from it, and the way back.
+
+`PhysicalDrop` takes the quantities an experimenter measures (numbers in SI units, or
+strings and pint quantities with units, see `reduced.units`) and gives the paper's scene;
+`to_physical` turns any result in the paper's units (R0, V0, tau_ev) into SI units using
+the scales a drop's run records in its attributes (``scale_R0_m``, ``scale_V0_m3``,
+``scale_tau_ev_s``, ``scale_tau_re_s``).
+
+A drop given in SI units pins truly (alpha = inf) unless a stick friction is given: the
+paper's alpha = 100 pins a line only while evaporation is fast (k_ev above ~1e-4 for its
+scene; see `reduced.theory.alpha_pinning_threshold`), and a millimetre drop of water
+drying in minutes has k_ev ~ 1e-7, where alpha = 100 lets the "stuck" line creep across
+the drop.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
+import numpy as np
+import xarray as xr
+from scipy.optimize import brentq
+
+from . import theory
 from .contract import Scene, check_range
-from .simulate import run_summary
+from .simulate import run_summary, simulate
+from .units import to_si
+
+#: relative tolerance of the evaporation time solved from a drying time; the drying time
+#: itself is computed by the kernel at rtol 1e-10, whose switch locations vary at ~1e-10
+DRYING_TIME_RTOL = 1e-9
+
+_SI_FIELDS = {
+    "radius": "length",
+    "viscosity": "viscosity",
+    "surface_tension": "surface_tension",
+    "cutoff_length": "length",
+    "evaporation_rate": "volume_rate",
+    "drying_time": "time",
+}
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class PhysicalDrop:
     """A drop in SI units; `scene()` gives the paper's dimensionless scene.
 
-    Exactly one of `evaporation_rate` and `drying_time` must be given.
+    Exactly one of `evaporation_rate` and `drying_time` must be given. Every quantity may
+    be a number in SI units, or a string or pint quantity with units ("1mm", "10min").
 
     Parameters
     ----------
     radius : float
         Initial contact radius R0 (m).
     theta_0, theta_e, theta_r : float
-        Initial, equilibrium and receding contact angles (rad).
+        Initial, equilibrium and receding contact angles (rad, or "23deg").
     viscosity : float
         Dynamic viscosity eta (Pa s).
     surface_tension : float
         Liquid-vapour surface tension gamma (N/m).
+    cutoff_length : float
+        Molecular cut-off epsilon (m) of the contact-line dissipation; C = ln(R0/2 eps) - 1.
     evaporation_rate : float, optional
         Initial rate of volume loss |dV/dt(0)| (m^3/s).
     drying_time : float, optional
         Total time the drop takes to dry (s). Since dV/dt ~ R (Eq. 3), this depends on how
-        the line moves, so tau_ev = V0/|dV/dt(0)| is solved for such that the reduced
-        model's drying time, t_end(k_ev) tau_ev, equals it (a pinned drop has
-        t_end = tau_ev).
-    cutoff_length : float
-        Molecular cut-off epsilon (m) of the contact-line dissipation; C = ln(R0/2 eps) - 1.
+        the line moves, so tau_ev = V0/|dV/dt(0)| is solved for (to `DRYING_TIME_RTOL`)
+        such that the reduced model's drying time, t_end(k_ev) tau_ev, equals it (a pinned
+        drop has t_end = tau_ev). Solved once, at construction.
     alpha : float
-        Stick-state friction ratio k_cl (dimensionless).
+        Stick-state friction k_cl (dimensionless); the default ``inf`` pins the line truly.
+        A finite alpha below the pinning threshold warns (`reduced.theory.CreepWarning`).
     """
 
     radius: float
@@ -47,25 +82,62 @@ class PhysicalDrop:
     cutoff_length: float
     evaporation_rate: float | None = None
     drying_time: float | None = None
-    alpha: float = 100.0
+    alpha: float = math.inf
+    _tau_ev: float = dataclasses.field(init=False, repr=False, compare=False, default=math.nan)
 
     def __post_init__(self):
-        for name in ("radius", "viscosity", "surface_tension", "cutoff_length"):
-            check_range(name, getattr(self, name), 0.0, low_open=True)
+        set_ = object.__setattr__
+        for name, kind in _SI_FIELDS.items():
+            value = getattr(self, name)
+            if value is not None:
+                set_(self, name, check_range(name, to_si(name, value, kind), 0.0, low_open=True))
+        for name in ("theta_0", "theta_e", "theta_r"):
+            set_(self, name, to_si(name, getattr(self, name), "angle"))
+        # the angles and alpha are validated as the scene validates them (C and k_ev aside)
+        Scene(theta_0=self.theta_0, theta_e=self.theta_e, theta_r=self.theta_r, alpha=self.alpha)
+        set_(self, "alpha", float(self.alpha))
         if (self.evaporation_rate is None) == (self.drying_time is None):
             raise ValueError(
                 "give exactly one of evaporation_rate (m^3/s) and drying_time (s); got"
                 f" evaporation_rate={self.evaporation_rate!r}, drying_time={self.drying_time!r}"
             )
-        if self.evaporation_rate is not None:
-            check_range("evaporation_rate", self.evaporation_rate, 0.0, low_open=True)
-        else:
-            check_range("drying_time", self.drying_time, 0.0, low_open=True)
         if self.cutoff_length * 2.0 * math.e >= self.radius:
             raise ValueError(
                 f"cutoff_length={self.cutoff_length!r} must be below radius/(2e)="
                 f"{self.radius / (2 * math.e):.3g} m so that C = ln(R0/2 eps) - 1 > 0"
             )
+        volume = self.volume
+        if not (math.isfinite(volume) and volume > 0 and math.isfinite(self.relaxation_time)):
+            raise ValueError(f"radius={self.radius!r} m gives a volume of {volume!r} m^3, which is not usable")
+        tau_ev = volume / self.evaporation_rate if self.drying_time is None else self._solve_evaporation_time()
+        if not (math.isfinite(tau_ev) and tau_ev > 0 and 0 < self.relaxation_time / tau_ev < math.inf):
+            raise ValueError(f"these quantities give an evaporation time tau_ev={tau_ev!r} s, which is not usable")
+        set_(self, "_tau_ev", tau_ev)
+        theory.warn_if_creeping(self.scene(), stacklevel=4)
+
+    def _solve_evaporation_time(self) -> float:
+        # tau_ev T(k_ev) = drying_time with k_ev = tau_re / tau_ev and T the model's
+        # dimensionless drying time, T >= 1 (the line never grows, dV/dt = -R): solved in
+        # ln tau_ev by Brent's method on a bracket that T in [1, 1e3] always holds
+        target = math.log(self.drying_time)
+
+        def mismatch(log_tau):
+            scene = self._scene_for(self.relaxation_time / math.exp(log_tau))
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", theory.CreepWarning)  # warned once, for the result
+                summary = run_summary(scene)
+            if not summary["outcome"].succeeded:
+                raise ValueError(
+                    f"drying_time={self.drying_time!r} s: the model cannot dry this drop at k_ev={scene.k_ev:.3g}"
+                    f" ({summary['outcome_message']})"
+                )
+            return log_tau + math.log(summary["drying_time"]) - target
+
+        low, high = target - math.log(1e3), target
+        if mismatch(high) == 0.0:
+            return self.drying_time
+        log_tau = brentq(mismatch, low, high, xtol=1e-14, rtol=DRYING_TIME_RTOL / 4)
+        return math.exp(log_tau)
 
     @property
     def volume(self) -> float:
@@ -75,22 +147,7 @@ class PhysicalDrop:
     @property
     def evaporation_time(self) -> float:
         """tau_ev = V0 / |dV/dt(0)| (s)."""
-        if self.drying_time is None:
-            return self.volume / self.evaporation_rate
-        return self._evaporation_time_from_drying_time()
-
-    def _evaporation_time_from_drying_time(self) -> float:
-        # tau_ev = drying_time / T(k_ev) with k_ev = tau_re / tau_ev and T the dimensionless
-        # drying time of the model; T varies slowly with k_ev, so fixed-point iteration on
-        # tau_ev converges in a few steps.
-        tau_ev = float(self.drying_time)
-        for _ in range(50):
-            scene = self._scene_for(self.relaxation_time / tau_ev)
-            new = float(self.drying_time) / run_summary(scene)["drying_time"]
-            if abs(new - tau_ev) <= 1e-12 * tau_ev:
-                return new
-            tau_ev = new
-        raise ValueError(f"drying_time={self.drying_time!r}: no consistent evaporation time found")
+        return self._tau_ev
 
     @property
     def relaxation_time(self) -> float:
@@ -121,14 +178,86 @@ class PhysicalDrop:
         """The dimensionless scene of this drop."""
         return self._scene_for(self.k_ev)
 
-    def summary(self) -> dict:
-        """The derived quantities, by name (SI units; k_ev and C dimensionless)."""
-        tau_ev = self.evaporation_time
+    def scales(self) -> dict:
+        """The units of the paper in SI: R0 (m), V0 (m^3), tau_ev and tau_re (s)."""
         return {
-            "volume_m3": self.volume,
-            "evaporation_time_s": tau_ev,
-            "relaxation_time_s": self.relaxation_time,
-            "initial_evaporation_rate_m3_per_s": self.volume / tau_ev,
-            "k_ev": self.relaxation_time / tau_ev,
-            "C": self.C,
+            "R0_m": self.radius,
+            "V0_m3": self.volume,
+            "tau_ev_s": self.evaporation_time,
+            "tau_re_s": self.relaxation_time,
         }
+
+    def as_attrs(self) -> dict:
+        """The drop and its scales as netCDF-safe attributes (``drop_*``, ``scale_*``)."""
+        drop = {f"drop_{f.name}": getattr(self, f.name) for f in dataclasses.fields(self) if f.repr}
+        drop = {k: v for k, v in drop.items() if v is not None}
+        return {**drop, **{f"scale_{k}": v for k, v in self.scales().items()}}
+
+    def simulate(self, numerics=None, **options) -> xr.Dataset:
+        """`reduced.simulate` of this drop's scene, with the drop and its scales in the attributes."""
+        ds = simulate(self.scene(), numerics, **options)
+        return ds.assign_attrs(self.as_attrs())
+
+    def summary(self) -> dict:
+        """The derived quantities by name, each as (value, units)."""
+        return {
+            "volume": (self.volume, "m^3"),
+            "evaporation_time": (self.evaporation_time, "s"),
+            "relaxation_time": (self.relaxation_time, "s"),
+            "initial_evaporation_rate": (self.volume / self.evaporation_time, "m^3/s"),
+            "k_ev": (self.k_ev, "1"),
+            "C": (self.C, "1"),
+            "alpha_pinning_threshold": (theory.CREEP_FACTOR * theory.alpha_pinning_threshold(self.scene()), "1"),
+        }
+
+
+#: the paper's units and their SI equivalents: unit -> (SI unit, the scales that make it)
+_SI_UNITS = {
+    "R0": ("m", {"R0_m": 1}),
+    "V0": ("m^3", {"V0_m3": 1}),
+    "tau_ev": ("s", {"tau_ev_s": 1}),
+    "1/R0^2": ("1/m^2", {"R0_m": -2}),
+    "R0^-2": ("1/m^2", {"R0_m": -2}),
+    "R0/tau_ev": ("m/s", {"R0_m": 1, "tau_ev_s": -1}),
+}
+
+
+def _si_long_name(text: str) -> str:
+    """A long name without the paper's units ("contact-line radius R/R0" -> "... R")."""
+    for paper, si in (("R/R0", "R"), ("V/V0", "V"), ("H/R0", "H"), (" in units of tau_ev = V0/|dV/dt(0)|", "")):
+        text = text.replace(paper, si)
+    return text
+
+
+def to_physical(ds, scales: dict | None = None):
+    """The same Dataset or DataArray in SI units (m, m^3, s), with ``units`` attributes.
+
+    Every variable and coordinate whose ``units`` is a unit of the paper (R0, V0, tau_ev and
+    their combinations) is converted; dimensionless ones are kept. The scales come from the
+    attributes of a drop's run (`PhysicalDrop.simulate`), or are given as `scales` (the keys
+    of `PhysicalDrop.scales`).
+    """
+    if not isinstance(ds, (xr.Dataset, xr.DataArray)):
+        raise ValueError(f"ds must be an xarray Dataset or DataArray, got {type(ds).__name__}")
+    if scales is None:
+        scales = {k[len("scale_") :]: v for k, v in ds.attrs.items() if k.startswith("scale_")}
+    missing = sorted({"R0_m", "V0_m3", "tau_ev_s"} - set(scales))
+    if missing:
+        raise ValueError(
+            f"ds has no scales {missing}: run the drop with PhysicalDrop.simulate, or give scales=drop.scales()"
+        )
+    out = ds.copy()
+    variables = out.variables if isinstance(out, xr.Dataset) else {out.name: out.variable, **out.coords.variables}
+    for variable in variables.values():
+        unit = variable.attrs.get("units")
+        if unit not in _SI_UNITS:
+            continue
+        si_unit, powers = _SI_UNITS[unit]
+        factor = math.prod(scales[name] ** power for name, power in powers.items())
+        variable.values = np.asarray(variable.values, dtype=float) * factor
+        variable.attrs["units"] = si_unit
+        if "long_name" in variable.attrs:
+            variable.attrs["long_name"] = _si_long_name(variable.attrs["long_name"])
+    if isinstance(out, xr.Dataset):  # a DataArray's own "units" is its variable's
+        out.attrs["units"] = "SI: lengths in m, volumes in m^3, times in s"
+    return out

@@ -108,7 +108,7 @@ _COUNT_LABELS = ["0", "1", "2", "3-4", "5-8", "9-16", "17-32", "33-64", "65-128"
 
 
 def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = None, ax=None, **at):
-    """Draw ring count over two axes of a sweep, with the Eq. 17 boundary over it.
+    """Draw the visible-ring count over two axes of a sweep, with the Eq. 17 boundary over it.
 
     Parameters
     ----------
@@ -164,7 +164,7 @@ def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = Non
     mesh = ax.pcolormesh(px, py, octave, cmap=cmap, norm=norm, shading="nearest")
     bar = plt.colorbar(mesh, ax=ax, ticks=np.arange(len(_COUNT_LABELS)))
     bar.ax.set_yticklabels(_COUNT_LABELS)
-    bar.set_label("rings (simulation)")
+    bar.set_label("visible rings (simulation)")
 
     fine_x, fine_y, margin = _fine_eq17_margin(ds, x, y, {d: cut[d].item() for d in others})
     if (margin > 0).any() and (margin < 0).any():
@@ -198,7 +198,7 @@ def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = Non
     ax.set_xlabel(_label(cut[x]))
     ax.set_ylabel(_label(cut[y]))
     title = ", ".join(f"{k}={cut[k].item():g}" if cut[k].dtype.kind == "f" else f"{k}={cut[k].item()}" for k in others)
-    ax.set_title(f"ring count{'; ' + title if title else ''}", fontsize="medium")
+    ax.set_title(f"visible rings{'; ' + title if title else ''}", fontsize="medium")
     # below the axes: inside, any corner may hide the boundary or the circled points
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncols=3, fontsize="small", frameon=False)
     return ax

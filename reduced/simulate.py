@@ -7,16 +7,18 @@ import math
 import numpy as np
 import xarray as xr
 
-from . import _kernel, _layout
+from . import _kernel, _layout, theory
 from .contract import (
     STATE_ATTRS,
     Outcome,
     Scene,
+    innermost_ring,
     make_dataset,
     outcome_attrs,
     provenance_attrs,
     series_attrs,
     stick_phases,
+    visible_rings,
 )
 from .numerics import Numerics
 
@@ -55,7 +57,12 @@ def kernel_inputs(scene: Scene, numerics: Numerics) -> tuple[np.ndarray, np.ndar
     p[_layout.P_B] = scene.capillary_speed / scene.theta_0
     p[_layout.P_W_STICK] = 0.0 if math.isinf(scene.alpha) else 1.0 / (1.0 + scene.alpha)
     p[_layout.P_ALPHA_INF] = float(math.isinf(scene.alpha))
-    p[_layout.P_FRICTION] = 0.0 if scene.friction == "two-state" else 1.0
+    # alpha = 0 under the two-state rule: stick and slip obey the same law (k_cl = 0), so the
+    # line never sticks; switching on the angle's turning points would only chatter
+    # (thousands of "stick phases" of zero friction at small k_ev). It is solved as the
+    # constant friction k_cl = 0, whose samples carry the constant-friction state code.
+    two_state = scene.friction == "two-state" and scene.alpha > 0.0
+    p[_layout.P_FRICTION] = 0.0 if two_state else 1.0
     q = np.empty(_layout.N_NUMERICS)
     q[_layout.Q_RTOL] = numerics.rtol
     q[_layout.Q_ATOL] = numerics.atol
@@ -120,6 +127,12 @@ def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **opt
     SimulationError
         If the run fails and ``numerics.throw`` is True; the error carries the partial
         dataset.
+
+    Warns
+    -----
+    reduced.theory.CreepWarning
+        If the stick friction alpha is too small to pin the line (`theory.line_creeps`);
+        the ring table's ``creep`` says how far each stuck line moved.
     """
     scene = Scene() if scene is None else scene
     if not isinstance(scene, Scene):
@@ -131,6 +144,7 @@ def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **opt
         if unknown:
             raise ValueError(f"unknown option {unknown[0]!r}; the options are the Numerics fields {sorted(known)}")
         numerics = numerics.replace(**options)
+    theory.warn_if_creeping(scene)
     table, info = run_kernel(scene, numerics)
     ds = to_dataset(scene, numerics, table, info)
     if not Outcome(int(info[_layout.I_OUTCOME])).succeeded and numerics.throw:
@@ -204,24 +218,29 @@ def sample_table(ds: xr.Dataset) -> np.ndarray:
 def run_summary(scene: Scene, numerics: Numerics | None = None) -> dict:
     """Rings and outcome of one run as plain numbers, without Dataset wrapping (for sweeps).
 
-    Keys: ``outcome`` (an `Outcome`), ``outcome_message``, ``ring_count``, ``radius_pin`` and
-    ``solute_fraction`` (arrays, outermost ring first), ``innermost_ring_radius``,
-    ``drying_time``. Failures are reported in ``outcome``, never raised.
+    Keys: ``outcome`` (an `Outcome`), ``outcome_message``, ``ring_count`` (visible rings, as
+    in `ring_table`), ``stick_phase_count``, the arrays over stick phases (outermost first)
+    ``radius_pin``, ``radius_depin``, ``solute_fraction`` and ``visible``,
+    ``innermost_ring_radius`` and ``drying_time``. Failures are reported in ``outcome``,
+    never raised.
     """
     table, info = run_kernel(scene, numerics)
     first, last = stick_phases(table[:, _layout.COL_STATE])
     radius_pin = np.exp(table[first, _layout.COL_RHO])
+    radius_depin = np.exp(table[last, _layout.COL_RHO])
     sqrt_v = np.exp(-0.5 * table[:, _layout.COL_SIGMA])
     deposited = (1.0 - sqrt_v) ** 2
-    r_s = float(info[_layout.I_R_ACC])
-    if math.isnan(r_s) and first.size:
-        r_s = float(radius_pin[-1])
+    solute = deposited[last] - deposited[first]
+    visible = visible_rings(radius_pin, radius_depin, solute)
     return {
         "outcome": Outcome(int(info[_layout.I_OUTCOME])),
         "outcome_message": outcome_message(info, table),
-        "ring_count": int(first.size),
+        "ring_count": int(visible.sum()),
+        "stick_phase_count": int(first.size),
         "radius_pin": radius_pin,
-        "solute_fraction": deposited[last] - deposited[first],
-        "innermost_ring_radius": r_s,
+        "radius_depin": radius_depin,
+        "solute_fraction": solute,
+        "visible": visible,
+        "innermost_ring_radius": innermost_ring(radius_pin, visible, float(info[_layout.I_R_ACC])),
         "drying_time": float(table[-1, _layout.COL_TIME]),
     }

@@ -92,6 +92,45 @@ def alpha_pinning_threshold(scene: Scene, theta=None) -> float:
     return max(0.0, (1.0 / float(g(scene, theta)) - 1.0) / 4.0)
 
 
+#: alpha / alpha* below which the first stick phase creeps inwards further than one ring
+#: spacing (Eq. 15): the simulated threshold of `comparisons.reduced_methods`
+#: (`simulated_alpha_threshold`) is 1.53, 1.45 and 1.53 times Eq. 16's alpha* at
+#: (k_ev, theta_R) = (1e-5, 0.2), (1e-6, 0.3) and (3.7e-7, 0.2), theta_e = theta_0 = 0.4
+CREEP_FACTOR = 1.5
+
+
+class CreepWarning(UserWarning):
+    """The stick friction alpha is too small to pin the line: the "stuck" line creeps.
+
+    Below `CREEP_FACTOR` times the Eq. 16 threshold the first ring smears over more than a
+    ring spacing, and the rings are not the sharp lines of a pinned contact line.
+    """
+
+
+def line_creeps(scene: Scene) -> bool:
+    """Whether the scene's stick friction is below the pinning threshold (with `CREEP_FACTOR`)."""
+    if scene.friction != "two-state" or math.isinf(scene.alpha):
+        return False
+    return scene.alpha < CREEP_FACTOR * alpha_pinning_threshold(scene)
+
+
+def creep_message(scene: Scene) -> str:
+    """One sentence saying that, and how far, the scene's stick friction is below the threshold."""
+    needed = CREEP_FACTOR * alpha_pinning_threshold(scene)
+    return (
+        f"alpha={scene.alpha:g} is below the pinning threshold {needed:.3g} (1.5 x Eq. 16) at k_ev={scene.k_ev:.3g}:"
+        " the 'stuck' line creeps and the rings smear; give alpha=inf for a truly pinned line"
+    )
+
+
+def warn_if_creeping(scene: Scene, stacklevel: int = 3) -> bool:
+    """Warn (`CreepWarning`) if the scene's line creeps in stick; return whether it does."""
+    creeps = line_creeps(scene)
+    if creeps:
+        warnings.warn(creep_message(scene), CreepWarning, stacklevel=stacklevel)
+    return creeps
+
+
 def predictions(scene: Scene) -> dict:
     """All analytic predictions for a scene, by name."""
     return {
@@ -102,4 +141,5 @@ def predictions(scene: Scene) -> dict:
         "g_at_theta_r": float(g(scene, scene.theta_r)),
         "innermost_ring_radius": innermost_ring_radius(scene),
         "alpha_pinning_threshold": alpha_pinning_threshold(scene),
+        "line_creeps": line_creeps(scene),
     }

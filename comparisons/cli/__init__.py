@@ -9,7 +9,9 @@ ValueError, which `main` prints as one line with exit status 2.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import warnings
 
 from reduced import SimulationError, __version__
 
@@ -44,8 +46,25 @@ def main(argv=None) -> int:
     """Run the multiring command; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+
+    shown = set()
+
+    def one_line(message, category, filename, lineno, file=None, line=None):
+        # a warning of the model (the line creeps, say) is one line, without source location,
+        # and once: the same warning from the drop and from its run is one warning
+        if str(message) not in shown:
+            shown.add(str(message))
+            print(f"multiring {args.command}: warning: {message}", file=sys.stderr)
+
     try:
-        return int(args.func(args) or 0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", UserWarning)
+            warnings.showwarning = one_line
+            return int(args.func(args) or 0)
+    except BrokenPipeError:
+        # the reader went away (``multiring run | head``): no traceback, and nothing more to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except ValueError as err:
         print(f"multiring {args.command}: error: {err}", file=sys.stderr)
         return 2

@@ -8,8 +8,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
+import sys
+from pathlib import Path
 
-from reduced import Numerics, Scene
+from reduced import Numerics, PhysicalDrop, Scene
 from thinfilm.model import ThinFilmModel
 from thinfilm.numerics import ThinFilmNumerics
 
@@ -41,12 +44,23 @@ THINFILM_HELP = {
 }
 
 
+#: the options of a drop given in SI units: field -> help (the units are parsed by pint)
+DROP_HELP = {
+    "radius": "initial contact radius R0, e.g. 1mm",
+    "viscosity": "dynamic viscosity, e.g. 1mPa.s",
+    "surface_tension": "liquid-vapour surface tension, e.g. 72mN/m",
+    "cutoff_length": "molecular cut-off length epsilon (gives C = ln(R0/2 epsilon) - 1), e.g. 1nm",
+    "drying_time": "total drying time, e.g. 10min (or --evaporation-rate)",
+    "evaporation_rate": "initial evaporation rate |dV/dt(0)|, e.g. 0.5nL/s (or --drying-time)",
+}
+
+
 def _option(name: str) -> str:
     return "--" + name.replace("_", "-")
 
 
 def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
-    """One option per Scene field, with its default, range and units in the help."""
+    """One option per Scene field, with its default, range and units in the help; and a drop in SI."""
     group = parser.add_argument_group("scene (lengths in R0, volumes in V0, times in tau_ev)")
     for field in dataclasses.fields(Scene):
         kind = str if field.name == "friction" else float
@@ -54,15 +68,95 @@ def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
             _option(field.name),
             dest=field.name,
             type=kind,
-            default=field.default,
+            default=None,  # None: not given (a drop in SI units derives k_ev and C itself)
             metavar=field.name.upper(),
             help=f"{SCENE_HELP[field.name]} (default: {field.default})",
         )
+    drop = parser.add_argument_group(
+        "a drop in SI units (with units: 1mm, 1mPa.s, 72mN/m, 10min, 1nm); k_ev and C follow from it, "
+        "the angles come from --theta-0/-e/-r, and the line pins truly (alpha = inf) unless --alpha is given"
+    )
+    for name, text in DROP_HELP.items():
+        drop.add_argument(_option(name), dest=f"drop_{name}", default=None, metavar="QUANTITY", help=text)
+    drop.add_argument(
+        "--drop",
+        dest="drop_file",
+        type=Path,
+        default=None,
+        metavar="TOML",
+        help="a TOML file with the drop: radius, viscosity, surface_tension, cutoff_length, drying_time or"
+        " evaporation_rate (strings with units), theta_0, theta_e, theta_r, alpha; options given override it",
+    )
+
+
+def _read_drop_file(path: Path) -> dict:
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover - the tomli backport (a dependency on Python 3.10)
+        import tomli as tomllib
+    if not path.is_file():
+        raise ValueError(f"--drop {str(path)!r} is not a file")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"--drop {str(path)!r} is not valid TOML: {exc}") from None
+    known = set(DROP_HELP) | {"theta_0", "theta_e", "theta_r", "alpha"}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ValueError(f"--drop {str(path)!r}: unknown key {unknown[0]!r}; the keys are {sorted(known)}")
+    return data
+
+
+def drop_from_args(args: argparse.Namespace) -> PhysicalDrop | None:
+    """The drop in SI units the options (or --drop FILE) give, or None for a dimensionless scene.
+
+    Made once per command line (a drying time is solved for by simulations) and kept on `args`.
+    """
+    if "drop_object" not in vars(args):
+        args.drop_object = _make_drop(args)
+    return args.drop_object
+
+
+def _make_drop(args: argparse.Namespace) -> PhysicalDrop | None:
+    data = _read_drop_file(args.drop_file) if getattr(args, "drop_file", None) is not None else {}
+    for name in DROP_HELP:
+        if getattr(args, f"drop_{name}", None) is not None:
+            data[name] = getattr(args, f"drop_{name}")
+    if not data:
+        return None
+    for name in ("k_ev", "C"):
+        if getattr(args, name) is not None:
+            raise ValueError(
+                f"{_option(name)} is derived from the drop in SI units; leave it out, or give no SI quantities"
+            )
+    for name in ("theta_0", "theta_e", "theta_r", "alpha"):
+        if getattr(args, name) is not None:
+            data[name] = getattr(args, name)
+    defaults = Scene()
+    for name in ("theta_0", "theta_e", "theta_r"):
+        data.setdefault(name, getattr(defaults, name))
+    data.setdefault("alpha", math.inf)
+    for name in DROP_HELP:
+        if name in data and not isinstance(data[name], str):
+            raise ValueError(f"{name}={data[name]!r} has no units; give it with units, e.g. {DROP_HELP[name]}")
+    missing = [n for n in ("radius", "viscosity", "surface_tension", "cutoff_length") if n not in data]
+    if missing:
+        raise ValueError(f"a drop in SI units needs {', '.join(_option(n) for n in missing)} as well")
+    return PhysicalDrop(**data)
 
 
 def scene_from_args(args: argparse.Namespace) -> Scene:
-    """The Scene named by the options of `add_scene_arguments`."""
-    return Scene(**{f.name: getattr(args, f.name) for f in dataclasses.fields(Scene)})
+    """The Scene named by the options of `add_scene_arguments` (of the drop, if one is given)."""
+    drop = drop_from_args(args)
+    if drop is not None:
+        return drop.scene()
+    defaults = Scene()
+    return Scene(
+        **{
+            f.name: getattr(defaults, f.name) if getattr(args, f.name) is None else getattr(args, f.name)
+            for f in dataclasses.fields(Scene)
+        }
+    )
 
 
 def add_numerics_arguments(parser: argparse.ArgumentParser) -> None:

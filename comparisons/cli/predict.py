@@ -3,17 +3,25 @@
 from __future__ import annotations
 
 import argparse
+import json
 
-from ..predict import QUESTIONS, predict
-from .options import add_scene_arguments, scene_from_args
+from ..predict import QUESTIONS, json_safe, predict
+from .options import add_scene_arguments, drop_from_args, scene_from_args
 
 
 def command(args: argparse.Namespace) -> int:
     """Answer the question (or all of them) and say which model answered and why."""
     scene = scene_from_args(args)
+    drop = drop_from_args(args)
+    scales = None if drop is None else drop.scales()
     questions = list(QUESTIONS) if args.question == "all" else [args.question]
-    for question in questions:
-        print(predict(scene, question, args.tolerance, thin_film_cells=args.n_cells).summary())
+    answers = [predict(scene, q, args.tolerance, thin_film_cells=args.n_cells) for q in questions]
+    if args.json:
+        document = {"scene": scene.as_attrs(), "scales": scales, "answers": [a.as_dict() for a in answers]}
+        print(json.dumps(json_safe(document), allow_nan=False))
+        return 0
+    for answer in answers:
+        print(answer.summary(scales))
     return 0
 
 
@@ -23,8 +31,8 @@ def register(subparsers) -> None:
         "predict",
         help="answer a question with the cheapest model valid for the scene",
         description="Answer a question about a scene with the cheapest valid model (analytic formula, reduced "
-        "model or thin film) and say which model answered and why. Questions: "
-        + "; ".join(f"{k}: {v}" for k, v in QUESTIONS.items()),
+        "model or thin film) and say which model answered and why; values are rounded to the tolerance. "
+        "Questions: " + "; ".join(f"{k}: {v}" for k, v in QUESTIONS.items()),
     )
     add_scene_arguments(parser)
     parser.add_argument("--question", default="all", choices=["all", *QUESTIONS], help="what to answer (default: all)")
@@ -34,4 +42,5 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--n-cells", type=int, default=100, help="thin-film cells if it is needed (default: %(default)s)"
     )
+    parser.add_argument("--json", action="store_true", help="print the answers as one JSON object")
     parser.set_defaults(func=command)

@@ -1,36 +1,89 @@
-"""``multiring theory``: the paper's analytic predictions for a scene (Eqs. 15-21)."""
+"""``multiring theory``: the paper's analytic predictions for a scene, beside the simulated values."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 
-from reduced import theory
+from reduced import phase, ring_table, simulate, theory
 
-from .options import add_scene_arguments, scene_from_args
+from ..predict import format_value, json_safe
+from .options import add_scene_arguments, drop_from_args, scene_from_args
+
+
+def rows(scene, tolerance: float) -> list[dict]:
+    """Each analytic result of the paper with its simulated counterpart (NaN where none)."""
+    pred = theory.predictions(scene)
+    rings = ring_table(simulate(scene))
+    visible = rings.radius_pin.values[rings.visible.values == 1]
+    first_spacing = float(visible[0] - visible[1]) if visible.size >= 2 else math.nan
+    eq_r_s = "Eq. 20" if scene.theta_r > scene.theta_c else "Eq. 21"
+    return [
+        {
+            "name": "ring spacing at r = R0",
+            "equation": "Eq. 15",
+            "analytic": pred["ring_spacing_at_R0"],
+            "simulated": first_spacing,
+            "units": "R0",
+        },
+        {
+            "name": "critical k_ev (multi-ring below)",
+            "equation": "Eq. 17",
+            "analytic": pred["critical_k_ev"],
+            "simulated": phase.simulated_critical_k_ev(scene, rtol=tolerance / 10),
+            "units": "1",
+        },
+        {
+            "name": "innermost ring radius R_S",
+            "equation": eq_r_s,
+            "analytic": pred["innermost_ring_radius"],
+            "simulated": float(rings.innermost_ring_radius),
+            "units": "R0",
+        },
+        {
+            "name": "g(theta_R)",
+            "equation": "Eq. 19",
+            "analytic": pred["g_at_theta_r"],
+            "simulated": math.nan,
+            "units": "R0",
+        },
+        {
+            "name": "theta_c = theta_e/sqrt(2)",
+            "equation": "Eq. 19",
+            "analytic": pred["theta_c"],
+            "simulated": math.nan,
+            "units": "rad",
+        },  # fmt: skip
+        {
+            "name": "alpha needed to pin at R0",
+            "equation": "Eq. 16",
+            "analytic": pred["alpha_pinning_threshold"],
+            "simulated": math.nan,
+            "units": "1",
+        },
+    ]
 
 
 def command(args: argparse.Namespace) -> int:
-    """Print the paper's analytic predictions for a scene."""
+    """Print the paper's analytic predictions for a scene next to the simulated values."""
     scene = scene_from_args(args)
-    pred = theory.predictions(scene)
-    possible = "possible" if pred["multiring_possible"] else "not possible"
-    which = "Eq. 20, theta_R > theta_c" if scene.theta_r > scene.theta_c else "Eq. 21, theta_R <= theta_c"
-    r_s = pred["innermost_ring_radius"]
-    rows = [
-        f"scene: {scene}",
-        f"Eq. 15  ring spacing at r = R0:        Delta L = {pred['ring_spacing_at_R0']:.6g} R0"
-        " (Delta L = r [1 - (theta_R/theta_e)^(1/3)])",
-        f"Eq. 17  critical k_ev:                 {pred['critical_k_ev']:.6g} (multi-ring {possible} at"
-        f" k_ev = {scene.k_ev:g})",
-        f"        theta_c = theta_e/sqrt(2):     {pred['theta_c']:.6g} rad",
-        f"Eq. 19  g(theta_R):                    {pred['g_at_theta_r']:.6g} R0",
-        f"        innermost ring radius R_S:     {r_s:.6g} R0 ({which})"
-        if not math.isnan(r_s)
-        else "        innermost ring radius R_S:     none (no second ring by Eq. 17)",
-        f"Eq. 16  alpha needed to pin at R0:     {pred['alpha_pinning_threshold']:.6g} (alpha = {scene.alpha:g})",
-    ]
-    print("\n".join(rows))
+    drop = drop_from_args(args)
+    scales = None if drop is None else drop.scales()
+    table = rows(scene, args.tolerance)
+    multiring = theory.multiring_possible(scene)
+    if args.json:
+        document = {"scene": scene.as_attrs(), "scales": scales, "multiring_possible": multiring, "results": table}
+        print(json.dumps(json_safe(document), allow_nan=False))
+        return 0
+    print(f"scene: {scene}")
+    print(f"multi-ring by Eq. 17: {'possible' if multiring else 'not possible'} at k_ev = {scene.k_ev:g}")
+    width = max(len(r["name"]) for r in table)
+    print(f"{'':7} {'':{width}}  {'analytic':<26} simulated")
+    for r in table:
+        analytic = format_value(r["analytic"], r["units"], args.tolerance, scales)
+        simulated = format_value(r["simulated"], r["units"], args.tolerance, scales)
+        print(f"{r['equation']:<7} {r['name']:<{width}}  {analytic:<26} {simulated if simulated != 'none' else '-'}")
     return 0
 
 
@@ -38,8 +91,13 @@ def register(subparsers) -> None:
     """Add ``theory``."""
     parser = subparsers.add_parser(
         "theory",
-        help="the paper's analytic predictions for a scene (Eqs. 15-21)",
-        description="Print the analytic predictions of Wu, Man & Doi for a scene.",
+        help="the paper's analytic predictions for a scene (Eqs. 15-21), beside the simulated values",
+        description="Print the analytic predictions of Wu, Man & Doi for a scene next to the reduced model's"
+        " simulated values, rounded to --tolerance.",
     )
     add_scene_arguments(parser)
+    parser.add_argument(
+        "--tolerance", type=float, default=1e-3, help="relative precision of the values printed (default: %(default)g)"
+    )
+    parser.add_argument("--json", action="store_true", help="print the results as one JSON object")
     parser.set_defaults(func=command)

@@ -6,20 +6,26 @@ import argparse
 import pathlib
 
 import thinfilm
+from reduced import theory
 from reduced.contract import ring_table
+from reduced.units import format_length
 
-from .options import add_scene_arguments, add_thinfilm_arguments, scene_from_args, thinfilm_from_args
+from .options import add_scene_arguments, add_thinfilm_arguments, drop_from_args, scene_from_args, thinfilm_from_args
 
 
 def command(args: argparse.Namespace) -> int:
     """Run, write ``thinfilm.nc`` and ``thinfilm.png`` into args.out, print a summary."""
     scene = scene_from_args(args)
+    drop = drop_from_args(args)
     model, numerics = thinfilm_from_args(args)
     out = pathlib.Path(args.out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {str(out)!r} exists and is not a directory")
     out.mkdir(parents=True, exist_ok=True)
+    theory.warn_if_creeping(scene)
     ds = thinfilm.simulate(scene, model=model, numerics=numerics, progress=True)
+    if drop is not None:
+        ds = ds.assign_attrs(drop.as_attrs())
     path = out / "thinfilm.nc"
     ds.to_netcdf(path, engine="h5netcdf")
     rings = ring_table(ds)
@@ -29,8 +35,12 @@ def command(args: argparse.Namespace) -> int:
         f" {ds.attrs['wall_time']:.2f} s; volume error {ds.attrs['max_volume_error']:.1e},"
         f" solute error {ds.attrs['max_solute_error']:.1e}"
     )
-    radii = ", ".join(f"{r:.4f}" for r in rings["radius_pin"].values)
-    print(f"  rings (radius at pinning, R0): {radii or 'none'}")
+    visible = rings["radius_pin"].values[rings["visible"].values == 1]
+    if drop is None:
+        radii = ", ".join(f"{r:.4f}" for r in visible)
+    else:
+        radii = ", ".join(f"{r:.4f} ({format_length(r * drop.radius)})" for r in visible)
+    print(f"  visible rings (radius at pinning, R0): {radii or 'none'}")
     if not args.no_figure:
         # imported here: matplotlib costs ~0.5 s of start-up, which --no-figure should not pay
         from thinfilm.plotting import plot_run

@@ -6,7 +6,8 @@ What a model promises, and what the sweeps, the comparisons and the command line
 - `schema`: the names and units of the result variables, the contact-line state codes and
   the provenance attributes every result starts with;
 - `Outcome`: how a run ended, one vocabulary with a sentence per member;
-- `ring_table`: one entry per stick phase of any model's time series;
+- `ring_table`: one entry per stick phase of any model's time series, and which of them
+  are visible rings (`visible_rings`);
 - `profile_from_cumulative`: the annulus-mean deposit profile from any model's F(r);
 - `check_range` and its siblings: the one wording of every bad-input error;
 - `make_dataset`, `make_dataarray`: the result builders (a checked fast path).
@@ -19,7 +20,7 @@ from .attrs import dataclass_attrs, netcdf_safe
 from .build import make_dataarray, make_dataset
 from .outcome import Outcome, outcome_attrs, succeeded
 from .profile import profile_from_cumulative
-from .rings import ring_table, stick_phases
+from .rings import MIN_SOLUTE, RESOLUTION, cutoff_length, innermost_ring, ring_table, stick_phases, visible_rings
 from .scene import DEFAULT_C, FRICTION_RULES, Scene
 from .schema import (
     STATE_ATTRS,
@@ -39,6 +40,8 @@ from .validation import check_choice, check_integer, check_radii, check_range
 __all__ = [
     "DEFAULT_C",
     "FRICTION_RULES",
+    "MIN_SOLUTE",
+    "RESOLUTION",
     "STATE_ATTRS",
     "STATE_CONSTANT",
     "STATE_NAMES",
@@ -49,11 +52,13 @@ __all__ = [
     "Outcome",
     "Scene",
     "c_source",
+    "cutoff_length",
     "check_choice",
     "check_integer",
     "check_radii",
     "check_range",
     "dataclass_attrs",
+    "innermost_ring",
     "make_dataarray",
     "make_dataset",
     "netcdf_safe",
@@ -65,4 +70,5 @@ __all__ = [
     "series_attrs",
     "stick_phases",
     "succeeded",
+    "visible_rings",
 ]

@@ -61,15 +61,20 @@ def _probe() -> bool:
     return bool(same)
 
 
-def _check_shapes(specs: dict, coords: dict) -> None:
+def _check_coordinates(specs: dict, coords: dict) -> None:
     clash = set(coords) & {d for spec in specs.values() for d in spec[0]}
     if clash:
         raise ValueError(f"coordinates {sorted(clash)} share a dimension's name")
+
+
+def _sizes(variables) -> dict:
+    """The dimension sizes of some Variables, or a ValueError if two disagree."""
     dims: dict = {}
-    for spec in specs.values():
-        for dim, size in zip(spec[0], np.shape(spec[1])):
+    for var in variables:
+        for dim, size in zip(var.dims, var.shape):
             if dims.setdefault(dim, size) != size:
                 raise ValueError(f"dimension {dim!r} has sizes {dims[dim]} and {size}")
+    return dims
 
 
 def make_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
@@ -78,10 +83,12 @@ def make_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
     Coordinates must not share a dimension's name: they carry no index (the models'
     coordinates, such as ``time`` over ``t``, are not unique at switching events anyway).
     """
-    _check_shapes({**coords, **data_vars}, coords)
+    _check_coordinates({**coords, **data_vars}, coords)
     if fast_path_enabled():
         try:
             return _fast_dataset(data_vars, coords, attrs)
+        except ValueError:
+            raise  # the inputs are wrong (sizes that disagree), not the fast path
         except Exception as exc:  # noqa: BLE001 - see the module docstring
             _disable(f"the fast Dataset path raised {exc!r}")
     return _public_dataset(data_vars, coords, attrs)
@@ -89,10 +96,12 @@ def make_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
 
 def make_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:
     """A DataArray from ``(dims, values, attrs)`` specs, identical to ``xr.DataArray(...)``."""
-    _check_shapes({name: spec, **coords}, coords)
+    _check_coordinates({name: spec, **coords}, coords)
     if fast_path_enabled():
         try:
             return _fast_dataarray(name, spec, coords)
+        except ValueError:
+            raise  # the inputs are wrong (sizes that disagree), not the fast path
         except Exception as exc:  # noqa: BLE001 - see the module docstring
             _disable(f"the fast DataArray path raised {exc!r}")
     return _public_dataarray(name, spec, coords)
@@ -106,9 +115,7 @@ def _variable(spec) -> xr.Variable:
 
 def _fast_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
     variables = {name: _variable(spec) for name, spec in {**coords, **data_vars}.items()}
-    dims: dict = {}
-    for var in variables.values():
-        dims.update(zip(var.dims, var.shape))
+    dims = _sizes(variables.values())
     return xr.Dataset._construct_direct(variables, set(coords), dims=dims, attrs=dict(attrs))
 
 
@@ -122,7 +129,9 @@ def _public_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
 
 def _fast_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:
     coord_vars = {k: _variable(v) for k, v in coords.items()}
-    return xr.DataArray._construct_direct(_variable(spec), coord_vars, name, {})
+    variable = _variable(spec)
+    _sizes([variable, *coord_vars.values()])
+    return xr.DataArray._construct_direct(variable, coord_vars, name, {})
 
 
 def _public_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import sys
 import time
+import warnings
 from collections.abc import Callable
 
 import numpy as np
@@ -32,6 +33,7 @@ from tqdm.auto import tqdm
 from ..contract import Scene, check_range
 from ..numerics import Numerics
 from ..simulate import run_summary
+from ..theory import CreepWarning
 from .executors import _dask, _local_pool, _serial, connect, default_workers
 from .grid import make_grid
 from .results import _assemble, _batch_of_part, _encoding, _grid_dataset, _part_dataset, _Results, _Task
@@ -187,6 +189,14 @@ def sweep(
     ds = _assemble(grid_ds, grid, results)
     if sink is not None:
         sink.finish(ds, _encoding(ds))
+    creeping = int(ds["line_creeps"].sum())
+    if creeping:
+        warnings.warn(
+            f"at {creeping} of {grid.size} points alpha is below the pinning threshold (1.5 x Eq. 16): the"
+            " 'stuck' line creeps there (variable line_creeps); alpha=inf pins it",
+            CreepWarning,
+            stacklevel=2,
+        )
     return ds
 
 

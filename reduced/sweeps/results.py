@@ -33,6 +33,8 @@ def _run_task(task: _Task) -> dict:
         "point": task.points.astype(np.int64),
         "outcome": np.empty(n, np.int8),
         "ring_count": np.full(n, -1, np.int32),
+        "stick_phase_count": np.full(n, -1, np.int32),
+        "line_creeps": np.empty(n, np.int8),
         "innermost_ring_radius": np.full(n, np.nan),
         "drying_time": np.full(n, np.nan),
         "innermost_ring_radius_theory": np.empty(n),
@@ -48,33 +50,42 @@ def _run_task(task: _Task) -> dict:
         out["multiring_theory"][i] = theory.multiring_possible(scene)
         out["critical_k_ev"][i] = theory.critical_k_ev(scene)
         out["alpha_pinning_threshold"][i] = theory.alpha_pinning_threshold(scene)
+        out["line_creeps"][i] = theory.line_creeps(scene)
         try:
             summary = task.runner(scene, task.numerics)
         except Exception as exc:  # noqa: BLE001 - any failure of one run is that point's outcome
             out["outcome"][i] = Outcome.RAISED
             out["outcome_message"][i] = f"{type(exc).__name__}: {exc}"
-            rings.append((np.empty(0), np.empty(0)))
+            rings.append((np.empty(0), np.empty(0), np.empty(0)))
             continue
         out["outcome"][i] = summary["outcome"]
         out["outcome_message"][i] = summary["outcome_message"]
         out["ring_count"][i] = summary["ring_count"]
+        out["stick_phase_count"][i] = summary.get("stick_phase_count", summary["ring_count"])
         out["innermost_ring_radius"][i] = summary["innermost_ring_radius"]
         out["drying_time"][i] = summary["drying_time"]
-        rings.append((np.asarray(summary["radius_pin"]), np.asarray(summary["solute_fraction"])))
-    width = max((r.size for r, _ in rings), default=0)
+        radius = np.asarray(summary["radius_pin"])
+        visible = np.asarray(summary.get("visible", np.ones(radius.size, bool)), dtype=float)
+        rings.append((radius, np.asarray(summary["solute_fraction"]), visible))
+    width = max((r[0].size for r in rings), default=0)
     if task.max_rings is not None:
         width = min(width, task.max_rings)
-    out["radius_pin"] = np.full((n, width), np.nan)
-    out["solute_fraction"] = np.full((n, width), np.nan)
-    for i, (radius, fraction) in enumerate(rings):
-        k = min(radius.size, width)
-        out["radius_pin"][i, :k] = radius[:k]
-        out["solute_fraction"][i, :k] = fraction[:k]
+    for name in RING_VARS:
+        out[name] = np.full((n, width), np.nan)
+    for i, ring in enumerate(rings):
+        k = min(ring[0].size, width)
+        for name, values in zip(RING_VARS, ring):
+            out[name][i, :k] = values[:k]
     return out
 
 
 POINT_VARS = {
-    "ring_count": ("1", "number of rings (stick phases) in the simulation; -1 where the run raised"),
+    "ring_count": (
+        "1",
+        "number of visible rings in the simulation (see reduced.contract.rings); -1 where the run raised",
+    ),
+    "stick_phase_count": ("1", "number of stick phases in the simulation (visible or not); -1 where the run raised"),
+    "line_creeps": ("1", "1 where alpha is below the pinning threshold (reduced.theory.line_creeps)"),
     "innermost_ring_radius": ("R0", "innermost ring radius R_S from the simulation"),
     "innermost_ring_radius_theory": (
         "R0",
@@ -90,6 +101,7 @@ POINT_VARS = {
 RING_VARS = {
     "radius_pin": ("R0", "contact radius when the line pins, ring by ring (outermost first)"),
     "solute_fraction": ("1", "solute deposited in the ring, fraction of the initial mass"),
+    "visible": ("1", "1 if a person would count the ring, 0 if not (NaN: padding)"),
 }
 
 
@@ -130,6 +142,8 @@ class _Results:
         self.data = {
             "outcome": np.zeros(size, np.int8),
             "ring_count": np.full(size, -1, np.int32),
+            "stick_phase_count": np.full(size, -1, np.int32),
+            "line_creeps": np.zeros(size, np.int8),
             "innermost_ring_radius": np.full(size, np.nan),
             "innermost_ring_radius_theory": np.full(size, np.nan),
             "multiring_theory": np.zeros(size, np.int8),

@@ -83,7 +83,7 @@ def test_bad_input_is_one_line_and_status_2(args, words, tmp_path):
 def test_theory_prints_the_predictions(capsys):
     assert main(["theory", "--theta-r", "0.3", "--k-ev", "0.01"]) == 0
     out = capsys.readouterr().out
-    assert "0.298873" in out  # Eq. 20 for this scene (see test_theory)
+    assert "0.2989 R0" in out  # Eq. 20 for this scene (see test_theory), at the default tolerance 1e-3
     assert "Eq. 17" in out
 
 

@@ -18,8 +18,12 @@ def test_without_creep_the_boundary_is_eq17():
         theta_r_ratio=np.linspace(0, 1, 25),
         k_ev=np.geomspace(1e-5, 1e-1, 25),
     )
-    mismatch = (ds["ring_count"] >= 2) != (ds["multiring_theory"] == 1)
+    mismatch = (ds["stick_phase_count"] >= 2) != (ds["multiring_theory"] == 1)
     assert int(mismatch.sum()) == 0  # a 200 x 200 map has none either
+    # next to the boundary the second ring carries almost no solute: pinned again, not visible
+    assert (ds["ring_count"] <= ds["stick_phase_count"]).all()
+    faint = (ds["stick_phase_count"] >= 2) & (ds["ring_count"] < 2)
+    assert 0 < int(faint.sum()) <= 3
     assert boundary_disagreement(ds).sizes["point"] == 0
     # both kinds of point occur, so the comparison has a boundary to test
     assert 0 < int(ds["multiring_theory"].sum()) < ds["multiring_theory"].size
@@ -36,7 +40,7 @@ def test_with_creep_small_receding_angles_leave_eq17():
     assert off.sizes["point"] >= 10
     assert (off["theta_r_ratio"] < 0.07).all()
     # Eq. 17 said multi-ring; the run gave one ring, because R_d < g(theta_R) (Eq. 19)
-    assert (off["multiring_theory"] == 1).all() and (off["ring_count"] == 1).all()
+    assert (off["multiring_theory"] == 1).all() and (off["stick_phase_count"] == 1).all()
     assert off["explained_by_creep"].all()
     assert (off["first_depinning_radius"] < 0.9).all()
     # elsewhere the boundary agrees with Eq. 17 within the grid spacing

@@ -122,7 +122,8 @@ def test_physical_drop_gives_the_paper_numbers():
     ).scene()
     assert scene.k_ev == pytest.approx(drop.k_ev, rel=1e-12)
     assert scene.C == pytest.approx(drop.C)
-    assert drop.summary()["k_ev"] == pytest.approx(drop.k_ev)
+    assert drop.summary()["k_ev"] == (pytest.approx(drop.k_ev), "1")
+    assert drop.summary()["evaporation_time"][1] == "s"
 
 
 def test_physical_drop_bad_input():

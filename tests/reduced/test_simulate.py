@@ -125,16 +125,16 @@ def test_phase_boundary_of_eq_17(theta_r, alpha):
     # just below the critical k_ev of Eq. 17 the line pins again (>= 2 rings), just above not
     scene = Scene(theta_r=theta_r, alpha=alpha)
     k_c = theory.critical_k_ev(scene)
-    assert run_summary(scene.replace(k_ev=0.97 * k_c))["ring_count"] >= 2
-    assert run_summary(scene.replace(k_ev=1.03 * k_c))["ring_count"] == 1
+    assert run_summary(scene.replace(k_ev=0.97 * k_c))["stick_phase_count"] >= 2
+    assert run_summary(scene.replace(k_ev=1.03 * k_c))["stick_phase_count"] == 1
 
 
 def test_pinned_boundary_is_sharp():
     # with alpha = inf the first depinning is exactly at R0, so Eq. 17 holds to 1e-6
     scene = Scene(theta_r=0.2, alpha=math.inf)
     k_c = theory.critical_k_ev(scene)
-    assert run_summary(scene.replace(k_ev=k_c * (1 - 1e-6)))["ring_count"] >= 2
-    assert run_summary(scene.replace(k_ev=k_c * (1 + 1e-6)))["ring_count"] == 1
+    assert run_summary(scene.replace(k_ev=k_c * (1 - 1e-6)))["stick_phase_count"] >= 2
+    assert run_summary(scene.replace(k_ev=k_c * (1 + 1e-6)))["stick_phase_count"] == 1
 
 
 def test_coffee_ring_and_mountain_limits():

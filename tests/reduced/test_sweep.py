@@ -106,12 +106,14 @@ def test_points_equal_single_runs(reference):
             run = reduced.run_summary(scene)
             assert point["outcome"] == run["outcome"]
             assert point["ring_count"] == run["ring_count"]
+            assert point["stick_phase_count"] == run["stick_phase_count"]
             assert str(point["outcome_message"].values) == run["outcome_message"]
             np.testing.assert_array_equal(point["drying_time"], run["drying_time"])
             np.testing.assert_array_equal(point["innermost_ring_radius"], run["innermost_ring_radius"])
-            n = min(run["ring_count"], ds.sizes["ring"])
+            n = min(run["stick_phase_count"], ds.sizes["ring"])
             np.testing.assert_array_equal(point["radius_pin"][:n], run["radius_pin"][:n])
             np.testing.assert_array_equal(point["solute_fraction"][:n], run["solute_fraction"][:n])
+            np.testing.assert_array_equal(point["visible"][:n], run["visible"][:n])
             assert np.isnan(point["radius_pin"][n:]).all()
             assert point["multiring_theory"] == reduced.theory.multiring_possible(scene)
             np.testing.assert_array_equal(
@@ -389,6 +391,7 @@ def test_derived_and_string_axes_round_trip_through_the_store(tmp_path):
             point = ds.sel(theta_e=theta_e, friction=friction).squeeze()
             run = reduced.run_summary(scene)
             assert point["ring_count"] == run["ring_count"]
+            assert point["stick_phase_count"] == run["stick_phase_count"]
             assert point["drying_time"] == run["drying_time"]
     with xr.open_dataset(store) as stored:
         assert_bitwise_equal(stored.load(), ds)

@@ -1,0 +1,106 @@
+"""A real drop from the command line: SI quantities with units in, SI and paper units out."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from comparisons.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+WATER = [
+    "--radius", "1mm", "--viscosity", "1mPa.s", "--surface-tension", "72mN/m",
+    "--drying-time", "10min", "--cutoff-length", "1nm", "--theta-e", "0.4", "--theta-r", "0.2",
+]  # fmt: skip
+
+
+def run_cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "comparisons.cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_water_drop_end_to_end(tmp_path):
+    result = run_cli("run", *WATER, "--out", str(tmp_path), "--no-figure")
+    assert result.returncode == 0, result.stderr
+    assert result.stderr == ""  # pinned truly: no creep warning
+    with xr.open_dataset(tmp_path / "rings.nc") as rings, xr.open_dataset(tmp_path / "rings_si.nc") as si:
+        assert 5 <= int(rings.ring_count) < int(rings.stick_phase_count)
+        np.testing.assert_array_equal(si.radius_pin.values, rings.radius_pin.values * 1e-3)
+        assert si.radius_pin.attrs["units"] == "m"
+        assert rings.attrs["scale_R0_m"] == 1e-3 and rings.attrs["scene_alpha"] == np.inf
+        second_um = float(rings.radius_pin[1]) * 1e3  # R0 = 1 mm = 1000 um
+    # the table prints the radii in um beside the paper units, and the drop's numbers
+    assert f"{second_um:.4g} um" in result.stdout
+    assert "dries in 10 min" in result.stdout and "visible rings" in result.stdout
+
+
+def test_a_creeping_stick_friction_warns_in_one_line(tmp_path):
+    result = run_cli("run", *WATER, "--alpha", "100", "--out", str(tmp_path), "--no-figure")
+    assert result.returncode == 0
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "warning: alpha=100 is below the pinning threshold" in lines[0]
+
+
+def test_a_drop_file_gives_the_same_drop(tmp_path):
+    drop = tmp_path / "drop.toml"
+    drop.write_text(
+        'radius = "1mm"\nviscosity = "1mPa.s"\nsurface_tension = "72mN/m"\ndrying_time = "10min"\n'
+        'cutoff_length = "1nm"\ntheta_e = 0.4\ntheta_0 = 0.4\ntheta_r = 0.2\n'
+    )
+    assert main(["run", "--drop", str(drop), "--out", str(tmp_path / "a"), "--no-figure"]) == 0
+    assert main(["run", *WATER, "--out", str(tmp_path / "b"), "--no-figure"]) == 0
+    with xr.open_dataset(tmp_path / "a" / "rings.nc") as a, xr.open_dataset(tmp_path / "b" / "rings.nc") as b:
+        xr.testing.assert_identical(a.load(), b.load())
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--radius", "5kg"], "radius='5kg' has [mass]; give a length such as 1mm"),
+        (["--radius", "1"], "radius='1' has no units"),
+        (["--viscosity", "1 m/s"], "viscosity='1 m/s' has"),
+        (["--drying-time", "soon"], "drying_time='soon' is not a quantity"),
+        (["--k-ev", "1e-3"], "--k-ev is derived from the drop"),
+        (["--drop", "missing.toml"], "is not a file"),
+    ],
+)
+def test_unit_errors_are_one_line_and_exit_2(args, words, tmp_path):
+    base = dict(zip(WATER[::2], WATER[1::2]))
+    for option, value in zip(args[::2], args[1::2]):
+        base[option] = value
+    argv = [x for pair in base.items() for x in pair]
+    result = run_cli("run", *argv, "--out", str(tmp_path), "--no-figure", cwd=tmp_path)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0], result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_a_missing_quantity_is_named(tmp_path):
+    result = run_cli("run", "--radius", "1mm", "--drying-time", "10min", "--out", str(tmp_path))
+    assert result.returncode == 2
+    assert "needs --viscosity, --surface-tension, --cutoff-length" in result.stderr
+
+
+def test_theory_and_predict_speak_si_and_json(capsys):
+    assert main(["theory", *WATER, "--json"]) == 0
+    theory = json.loads(capsys.readouterr().out)
+    assert theory["scales"]["R0_m"] == 1e-3
+    spacing = next(r for r in theory["results"] if r["equation"] == "Eq. 15")
+    assert spacing["analytic"] == pytest.approx(1 - 0.5 ** (1 / 3)) and spacing["units"] == "R0"
+    # pinned and slow: the simulated first spacing is Eq. 15's within 1e-3
+    assert spacing["simulated"] == pytest.approx(spacing["analytic"], rel=1e-3)
+    assert main(["predict", *WATER, "--question", "ring_radii"]) == 0
+    out = capsys.readouterr().out
+    assert "0.794 R0 (793.6 um)" in out
+    assert main(["predict", *WATER, "--question", "innermost_ring_radius", "--json"]) == 0
+    answer = json.loads(capsys.readouterr().out)["answers"][0]
+    assert answer["units"] == "R0" and 0 < answer["answer"] < 0.01
+
+
+def test_predict_prints_none_for_no_ring(capsys):
+    assert main(["predict", "--theta-r", "0.4", "--question", "innermost_ring_radius"]) == 0
+    assert "innermost_ring_radius: none" in capsys.readouterr().out

@@ -1,0 +1,176 @@
+"""Real drops: SI quantities with units, a stick state that pins, visible rings, continuum limits."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import reduced
+from reduced import PhysicalDrop, Scene, ring_table, run_summary, simulate, theory, to_physical
+from reduced.theory import CreepWarning
+
+#: the 1 mm water drop of the issue: drying in 10 minutes, theta_e = 0.4, theta_R = 0.2
+WATER = dict(
+    radius="1mm",
+    theta_0=0.4,
+    theta_e=0.4,
+    theta_r=0.2,
+    viscosity="1mPa.s",
+    surface_tension="72mN/m",
+    cutoff_length="1nm",
+    drying_time="10min",
+)
+
+
+def water(**changes) -> PhysicalDrop:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CreepWarning)
+        return PhysicalDrop(**{**WATER, **changes})
+
+
+@pytest.mark.parametrize("alpha", [math.inf, 1e6, 100.0, 1.0, 0.0])
+def test_the_drying_time_is_met_for_any_stick_friction(alpha):
+    drop = water(alpha=alpha)
+    summary = run_summary(drop.scene())
+    assert summary["outcome"].succeeded
+    # the model's drying time in SI is the one asked for, to the stated tolerance
+    assert drop.evaporation_time * summary["drying_time"] == pytest.approx(
+        600.0, rel=2 * reduced.physical.DRYING_TIME_RTOL
+    )
+    # C from R0 and epsilon (by hand: ln(1e-3 / 2e-9) - 1)
+    assert drop.C == pytest.approx(math.log(5e5) - 1.0, rel=1e-14)
+
+
+def test_the_evaporation_time_is_solved_once(monkeypatch):
+    drop = water()
+    calls = []
+    monkeypatch.setattr(reduced.physical, "run_summary", lambda *a, **k: calls.append(1))
+    drop.k_ev, drop.scene(), drop.evaporation_time, drop.summary()
+    assert calls == []
+
+
+def test_a_drop_in_si_pins_truly_unless_given_a_friction():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CreepWarning)  # a pinned drop does not warn
+        pinned = PhysicalDrop(**WATER)
+    assert pinned.alpha == math.inf
+    rings = ring_table(pinned.simulate())
+    # Eq. 15's ratio (theta_R / theta_e)^(1/3) between successive rings of a pinned line at small k_ev
+    radii = rings.radius_pin.values[rings.visible.values == 1]
+    np.testing.assert_allclose(radii[1:6] / radii[:5], 0.5 ** (1 / 3), rtol=2e-3)
+    assert (rings.creep.values == 0).all()
+    with pytest.warns(CreepWarning, match="alpha=100 is below the pinning threshold"):
+        creeping = PhysicalDrop(**WATER, alpha=100.0)
+    with pytest.warns(CreepWarning):
+        ds = simulate(creeping.scene())
+    first = ring_table(ds).isel(ring=0)
+    # the "stuck" line creeps across the drop and holds nearly all the solute: not a ring
+    assert float(first.creep) > 0.99 and float(first.solute_fraction) > 0.99 and int(first.visible) == 0
+
+
+def test_the_paper_scene_keeps_alpha_100_and_does_not_warn():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CreepWarning)
+        ds = simulate(Scene())
+    assert ds.attrs["scene_alpha"] == 100.0 and not theory.line_creeps(Scene())
+    assert theory.line_creeps(Scene(k_ev=1e-5))
+
+
+def test_a_sweep_says_where_the_line_creeps():
+    with pytest.warns(CreepWarning, match="at 2 of 3 points"):
+        ds = reduced.sweep(Scene(), k_ev=[1e-5, 3e-5, 1e-3], workers=1, progress=False)
+    np.testing.assert_array_equal(ds["line_creeps"].values, [1, 1, 0])
+
+
+@pytest.mark.parametrize(
+    "changes, words",
+    [
+        ({"radius": "5kg"}, "radius='5kg' has [mass]"),
+        ({"viscosity": "72mN/m"}, "viscosity='72mN/m' has"),
+        ({"drying_time": "abc"}, "drying_time='abc' is not a quantity"),
+        ({"theta_0": -0.1}, "theta_0=-0.1"),
+        ({"theta_r": 0.5}, "theta_r=0.5"),
+        ({"theta_e": 0.0}, "theta_e=0.0"),
+        ({"alpha": -1.0}, "alpha=-1.0"),
+        ({"radius": -1e-3}, "radius=-0.001"),
+        ({"cutoff_length": "1mm"}, "cutoff_length=0.001 must be below"),
+        ({"evaporation_rate": "1nL/s"}, "give exactly one of"),
+    ],
+)
+def test_bad_quantities_name_the_field(changes, words):
+    with pytest.raises(ValueError, match=words.replace("[", r"\[").replace("(", r"\(")):
+        PhysicalDrop(**{**WATER, **changes})
+
+
+def test_quantities_may_be_numbers_in_si_strings_or_angles_in_degrees():
+    numbers = water(radius=1e-3, viscosity=1e-3, surface_tension=0.072, cutoff_length=1e-9, drying_time=600.0)
+    assert numbers.k_ev == pytest.approx(water().k_ev, rel=1e-12)
+    degrees = water(theta_0="22.918311805232928deg", theta_e="22.918311805232928deg")
+    assert degrees.theta_e == pytest.approx(0.4, rel=1e-14)
+
+
+def test_results_in_si_units():
+    drop = water()
+    ds = drop.simulate()
+    for key in ("scale_R0_m", "scale_V0_m3", "scale_tau_ev_s", "scale_tau_re_s", "drop_viscosity"):
+        assert key in ds.attrs
+    si = to_physical(ds)
+    np.testing.assert_array_equal(si.contact_radius.values, ds.contact_radius.values * 1e-3)
+    np.testing.assert_array_equal(si.time.values, ds.time.values * drop.evaporation_time)
+    np.testing.assert_allclose(si.volume.values, ds.volume.values * math.pi * 0.4 * 1e-9 / 4, rtol=1e-15)
+    assert si.contact_radius.attrs["units"] == "m" and si.time.attrs["units"] == "s"
+    assert si.volume.attrs["units"] == "m^3" and "R0" not in si.contact_radius.attrs["long_name"]
+    assert si.contact_angle.attrs["units"] == "rad"  # dimensionless variables are kept
+    rings = to_physical(ring_table(ds))
+    assert rings.radius_pin.attrs["units"] == "m" and rings.time_pin.attrs["units"] == "s"
+    profile = to_physical(reduced.deposit_profile(ds, np.linspace(0, 1, 11)), drop.scales())
+    assert profile.attrs["units"] == "1/m^2" and profile.radius.attrs["units"] == "m"
+    assert float(profile.radius[0]) == pytest.approx(5e-5)
+    with pytest.raises(ValueError, match="no scales"):
+        to_physical(simulate(Scene()))
+
+
+# -- the rings a person would count -----------------------------------------------------------
+def test_a_mountain_has_no_visible_ring():
+    # alpha = 0: stick and slip obey the same law, the line never sticks (no stick phase)
+    with pytest.warns(CreepWarning):
+        rings = ring_table(simulate(Scene(alpha=0.0)))
+    assert int(rings.ring_count) == 0 and math.isnan(float(rings.innermost_ring_radius))
+    # theta_R just below theta_e: one stick phase holding 1.6e-18 of the solute
+    rings = ring_table(simulate(Scene(theta_r=0.4 - 1e-9)))
+    assert int(rings.stick_phase_count) == 1 and float(rings.solute_fraction[0]) < 1e-15
+    assert int(rings.ring_count) == 0
+
+
+def test_accumulation_micro_rings_merge_into_the_solid_circle():
+    rings = ring_table(simulate(Scene(theta_r=0.32)))
+    visible = rings.visible.values == 1
+    assert int(rings.stick_phase_count) == 19 and int(rings.ring_count) == 16
+    # the three hidden ones are the innermost, each closer than the resolution to the last visible ring
+    assert np.flatnonzero(~visible).tolist() == [16, 17, 18]
+    last = rings.radius_pin.values[15]
+    assert np.all(last - rings.radius_pin.values[16:] < reduced.contract.RESOLUTION)
+    assert float(rings.innermost_ring_radius) == last
+
+
+def test_visibility_settings_and_the_paper_scene():
+    rings = ring_table(simulate(Scene()))
+    assert int(rings.ring_count) == int(rings.stick_phase_count) == 8
+    # the innermost ring holds 6.6e-5 of the solute: hidden by a stricter mass threshold
+    assert int(ring_table(simulate(Scene()), min_solute=1e-4).ring_count) == 7
+    assert int(ring_table(simulate(Scene()), resolution=0.01).ring_count) == 7  # 0.0465 and 0.0386 merge
+    with pytest.raises(ValueError, match="resolution=-1"):
+        ring_table(simulate(Scene()), resolution=-1)
+
+
+def test_spacings_below_the_cutoff_length_are_flagged():
+    # C = 0.5 means epsilon = R0 e^(-1.5) / 2 = 0.11 R0: spacings below it are not physical
+    rings = ring_table(simulate(Scene(C=0.5, k_ev=1e-2, theta_r=0.3)))
+    epsilon = 0.5 * math.exp(-1.5)
+    assert rings.attrs["cutoff_length_R0"] == pytest.approx(epsilon)
+    spacing = rings.spacing.values
+    np.testing.assert_array_equal(rings.below_continuum.values == 1, np.nan_to_num(spacing, nan=np.inf) < epsilon)
+    assert rings.below_continuum.values.any()
+    assert isinstance(rings, xr.Dataset)
