@@ -8,7 +8,6 @@ loads it.
 from __future__ import annotations
 
 import sys
-from types import SimpleNamespace
 
 import numpy as np
 import xarray as xr
@@ -224,11 +223,9 @@ def _fine_eq17_margin(ds: xr.Dataset, x: str, y: str, others: dict, n: int = 401
     used = ("theta_0", "theta_e", "theta_r", "k_ev", "C")
     fields = {f: getattr(base, f) for f in used}
     fields.update({k: v for k, v in resolve_derived(base, point).items() if k in used})
-    # critical_k_ev is plain arithmetic on the fields, so it takes arrays in a namespace
-    # standing in for a Scene (one formula, evaluated on the whole plane at once).
-    scene = SimpleNamespace(**{k: np.asarray(v, dtype=float) for k, v in fields.items()})
+    a = {k: np.asarray(v, dtype=float) for k, v in fields.items()}  # arrays over the plane
     with np.errstate(divide="ignore", invalid="ignore"):
-        margin = np.log10(theory.critical_k_ev(scene) / scene.k_ev)
+        margin = np.log10(theory.critical_k_ev_of(a["theta_0"], a["theta_e"], a["theta_r"], a["C"]) / a["k_ev"])
     margin = np.broadcast_to(np.where(np.isfinite(margin), margin, -10.0), (fy.size, fx.size))
     return fx, fy, margin
 

@@ -81,7 +81,30 @@ def run_kernel(scene: Scene, numerics: Numerics | None = None) -> tuple[np.ndarr
     column layout.
     """
     numerics = Numerics() if numerics is None else numerics
-    return _kernel.integrate(*kernel_inputs(scene, numerics))
+    if not isinstance(scene, Scene):
+        raise TypeError(f"scene={scene!r} must be a reduced.Scene")
+    if not isinstance(numerics, Numerics):
+        raise TypeError(f"numerics={numerics!r} must be a reduced.Numerics (or give its fields as keywords)")
+    table, info = _kernel.integrate(*kernel_inputs(scene, numerics))
+    if Outcome(int(info[_layout.I_OUTCOME])).succeeded and invariant_error(scene, table) > 10.0 * numerics.rtol:
+        info[_layout.I_OUTCOME] = Outcome.INVARIANT_BROKEN
+    return table, info
+
+
+def invariant_error(scene: Scene, table: np.ndarray) -> float:
+    """How far a solution breaks the model's invariants: 0 for an exact one.
+
+    With theta_0 <= theta_e the line only recedes (both terms of Eq. 9 are negative while
+    theta < theta_e) and the angle never rises above theta_e (at theta = theta_e it falls).
+    Returns the larger of the largest rise of ln R and of theta / theta_e - 1 beyond
+    round-off (measured: 0 at every rtol <= 1e-6 over 150 random scenes; at rtol = 1e-2,
+    rises of 0.2 in ln R and 7 % in theta broke 12 of 135 runs).
+    """
+    rho = table[:, _layout.COL_RHO]
+    rise = float(np.max(np.diff(rho), initial=0.0))
+    log_theta = math.log(scene.theta_0) - table[:, _layout.COL_SIGMA] - 3.0 * rho
+    above = math.expm1(float(np.max(log_theta)) - math.log(scene.theta_e))
+    return max(rise, above - 1e-12, 0.0)
 
 
 def outcome_message(info: np.ndarray, table: np.ndarray) -> str:
@@ -136,7 +159,12 @@ def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **opt
     """
     scene = Scene() if scene is None else scene
     if not isinstance(scene, Scene):
-        raise ValueError(f"scene={scene!r} must be a reduced.Scene")
+        raise TypeError(f"scene={scene!r} must be a reduced.Scene")
+    if numerics is not None and not isinstance(numerics, Numerics):
+        raise TypeError(
+            f"numerics={numerics!r} must be a reduced.Numerics; give single settings as keywords,"
+            " simulate(scene, rtol=...)"
+        )
     numerics = Numerics() if numerics is None else numerics
     if options:
         known = {f for f in Numerics.__dataclass_fields__}

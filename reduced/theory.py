@@ -15,15 +15,23 @@ import warnings
 
 import numpy as np
 
-from .contract import Scene
+from .contract import Scene, check_radii
+
+
+def _scene(scene) -> Scene:
+    if not isinstance(scene, Scene):
+        raise TypeError(f"scene={scene!r} must be a reduced.Scene")
+    return scene
 
 
 def ring_spacing(scene: Scene, r):
     """Inter-ring spacing Delta L at ring radius r (Eq. 15): r (1 - (theta_R/theta_e)^(1/3)).
 
     Assumes the line jumps from theta_R to theta_e at fixed volume (slow evaporation).
+    `r` (R0) must be finite and >= 0.
     """
-    return np.asarray(r, dtype=float) * (1.0 - (scene.theta_r / scene.theta_e) ** (1.0 / 3.0))
+    _scene(scene)
+    return check_radii(r, "r") * (1.0 - (scene.theta_r / scene.theta_e) ** (1.0 / 3.0))
 
 
 def _g_prefactor(scene: Scene) -> float:
@@ -35,9 +43,13 @@ def g(scene: Scene, theta):
     """The slip-state boundary R = g(theta) where dtheta/dt = 0 (Eq. 19), in units of R0.
 
     Above it (R > g) a slipping line's angle grows, so the line pins again; below it the
-    angle keeps falling. Infinite at theta = 0 and theta = theta_e.
+    angle keeps falling. Infinite at theta = 0 and theta = theta_e; `theta` must lie in
+    [0, theta_e].
     """
+    _scene(scene)
     theta = np.asarray(theta, dtype=float)
+    if theta.size and not (np.all(np.isfinite(theta)) and theta.min() >= 0.0 and theta.max() <= scene.theta_e):
+        raise ValueError(f"theta={theta!r} must lie in [0, theta_e={scene.theta_e:g}] (rad)")
     with np.errstate(divide="ignore"):
         return _g_prefactor(scene) / (theta**2 * (scene.theta_e**2 - theta**2))
 
@@ -55,12 +67,19 @@ def critical_k_ev(scene: Scene) -> float:
     dtheta/dt >= 0 at the first depinning (R = R0, theta = theta_R, k_cl = 0). Zero for
     theta_R = 0 and theta_R = theta_e, which never form a second ring.
     """
-    tr, te = scene.theta_r, scene.theta_e
-    return tr**2 * (te**2 - tr**2) / (scene.C * (scene.theta_0 / math.sqrt(2 * math.pi)) ** (2 / 3) * te**3)
+    _scene(scene)
+    return critical_k_ev_of(scene.theta_0, scene.theta_e, scene.theta_r, scene.C)
+
+
+def critical_k_ev_of(theta_0, theta_e, theta_r, C):
+    """`critical_k_ev` (Eq. 17) from the fields themselves, elementwise over arrays (for maps)."""
+    tr, te = theta_r, theta_e
+    return tr**2 * (te**2 - tr**2) / (C * (theta_0 / math.sqrt(2 * math.pi)) ** (2 / 3) * te**3)
 
 
 def multiring_possible(scene: Scene) -> bool:
     """Eq. 17: whether the line pins again after its first depinning (multi-ring)."""
+    _scene(scene)
     return 0.0 < scene.theta_r < scene.theta_e and scene.k_ev <= critical_k_ev(scene)
 
 
@@ -72,6 +91,7 @@ def innermost_ring_radius(scene: Scene) -> float:
     the minimum of g, R_S ~ g(theta_c) = 8 C V0^(2/3) k_ev / (pi R0 theta_e) (Eq. 21).
     NaN where Eq. 17 forbids a second ring.
     """
+    _scene(scene)
     if not multiring_possible(scene):
         return math.nan
     if scene.theta_r > scene.theta_c:
@@ -87,6 +107,7 @@ def alpha_pinning_threshold(scene: Scene, theta=None) -> float:
     the "stuck" line creeps and the rings smear out. `theta` defaults to the worst angle
     passed during a stick phase (theta_c if theta_R < theta_c, else theta_R).
     """
+    _scene(scene)
     if theta is None:
         theta = scene.theta_c if scene.theta_r < scene.theta_c else scene.theta_r
     return max(0.0, (1.0 / float(g(scene, theta)) - 1.0) / 4.0)
@@ -109,6 +130,7 @@ class CreepWarning(UserWarning):
 
 def line_creeps(scene: Scene) -> bool:
     """Whether the scene's stick friction is below the pinning threshold (with `CREEP_FACTOR`)."""
+    _scene(scene)
     if scene.friction != "two-state" or math.isinf(scene.alpha):
         return False
     return scene.alpha < CREEP_FACTOR * alpha_pinning_threshold(scene)
@@ -133,6 +155,7 @@ def warn_if_creeping(scene: Scene, stacklevel: int = 3) -> bool:
 
 def predictions(scene: Scene) -> dict:
     """All analytic predictions for a scene, by name."""
+    _scene(scene)
     return {
         "ring_spacing_at_R0": float(ring_spacing(scene, 1.0)),
         "critical_k_ev": critical_k_ev(scene),

@@ -14,8 +14,23 @@ import sys
 import warnings
 
 from reduced import SimulationError, __version__
+from reduced.sweeps import StoreError, WorkerDiedError
+from thinfilm import ThinFilmError
 
 from . import paper, phase_diagram, predict, report, run, sweep, theory, thinfilm
+
+#: exit statuses, as ``multiring --help`` lists them
+EXIT_RUN_FAILED = 1  # a run could not finish, or a dask scheduler did not answer
+EXIT_BAD_INPUT = 2  # bad input: one line naming the argument
+EXIT_STORE = 3  # a file or store that cannot be read or written (damaged, full disk, in use)
+EXIT_WORKER_DIED = 4  # a worker process of a sweep died; finished points are saved
+EXIT_INTERRUPTED = 130  # Ctrl-C; finished points are saved
+
+EXIT_CODES_HELP = (
+    "exit status: 0 done; 1 a run failed or a scheduler did not answer; 2 bad input; 3 a file or store"
+    " cannot be read or written (damaged, full disk, read-only, in use by another sweep); 4 a sweep's worker"
+    " died; 130 interrupted. A sweep keeps every finished point: run the same command again to resume."
+)
 
 #: the subcommands, in the order of --help
 SUBCOMMANDS = (run, theory, paper, sweep, phase_diagram, thinfilm, report, predict)
@@ -34,6 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="multiring",
         description="Multi-ring deposits of drying drops (Wu, Man & Doi): the reduced Onsager model, "
         "a thin-film check and their comparison. Units: lengths in R0, volumes in V0, times in tau_ev.",
+        epilog=EXIT_CODES_HELP,
     )
     parser.add_argument("--version", action="version", version=f"multiring {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=OneLineParser)
@@ -65,12 +81,28 @@ def main(argv=None) -> int:
         # the reader went away (``multiring run | head``): no traceback, and nothing more to say
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
-    except ValueError as err:
+    except (ValueError, TypeError) as err:
         print(f"multiring {args.command}: error: {err}", file=sys.stderr)
-        return 2
-    except SimulationError as err:
+        return EXIT_BAD_INPUT
+    except (SimulationError, ThinFilmError) as err:
         print(f"multiring {args.command}: run failed: {err}", file=sys.stderr)
-        return 1
+        return EXIT_RUN_FAILED
+    except ConnectionError as err:
+        print(f"multiring {args.command}: {err}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    except StoreError as err:
+        print(f"multiring {args.command}: {err}", file=sys.stderr)
+        return EXIT_STORE
+    except WorkerDiedError as err:
+        print(f"multiring {args.command}: {err}", file=sys.stderr)
+        return EXIT_WORKER_DIED
+    except OSError as err:  # a file or folder the command cannot read or write
+        where = f" ({err.filename})" if err.filename else ""
+        print(f"multiring {args.command}: {err.strerror or err}{where}", file=sys.stderr)
+        return EXIT_STORE
+    except MemoryError:
+        print(f"multiring {args.command}: out of memory; ask for a smaller grid or fewer bins", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print(f"multiring {args.command}: interrupted", file=sys.stderr)
-        return 130
+        print(f"multiring {args.command}: interrupted; what finished is saved", file=sys.stderr)
+        return EXIT_INTERRUPTED

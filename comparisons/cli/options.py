@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -53,6 +54,33 @@ DROP_HELP = {
     "drying_time": "total drying time, e.g. 10min (or --evaporation-rate)",
     "evaporation_rate": "initial evaporation rate |dV/dt(0)|, e.g. 0.5nL/s (or --drying-time)",
 }
+
+
+def output_folder(path, option: str = "--out") -> Path:
+    """The folder a command writes into, created now, before any computation; else a ValueError."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{option} {str(path)!r} exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{option} {str(path)!r}: cannot create the folder ({exc.strerror or exc})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise ValueError(f"{option} {str(path)!r}: the folder is not writable")
+    return path
+
+
+def output_file(path, option: str = "--output") -> Path:
+    """A file a command will write, checked before any computation: its folder exists and is writable."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{option} {str(path)!r} is a folder; give a file name")
+    folder = path.parent
+    if not folder.is_dir():
+        raise ValueError(f"{option} {str(path)!r}: the folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ValueError(f"{option} {str(path)!r}: the folder {str(folder)!r} is not writable")
+    return path
 
 
 def _option(name: str) -> str:

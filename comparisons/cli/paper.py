@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import pathlib
 import time
 
 from .. import paper
+from .options import output_folder
 
 
 def command(args: argparse.Namespace) -> int:
     """Redraw the paper's Figs. 2-6."""
     start = time.perf_counter()
-    paths = paper.draw_all(pathlib.Path(args.out), progress=not args.no_progress)
+    paths = paper.draw_all(output_folder(args.out), progress=not args.no_progress)
     for path in paths:
         print(f"wrote {path}")
     print(f"done in {time.perf_counter() - start:.1f} s")

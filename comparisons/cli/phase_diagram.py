@@ -8,15 +8,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import xarray as xr
+from reduced.sweeps.store import journal_path, read_verified
 
-from reduced.sweeps.store import ENGINE, journal_path
-
+from .options import output_file
 from .sweep import AXIS_HELP, add_run_options, guarded, run_sweep
 
 
 def command(args) -> int:
     """``multiring phase-diagram``: draw a store's ring count with the Eq. 17 boundary."""
+    output_file(args.output)
+    if not 10 <= args.dpi <= 1200:
+        raise ValueError(f"dpi={args.dpi:g} must be in [10, 1200]")
     if args.axis:
         ds, code = guarded(lambda: run_sweep(args))
         if ds is None:
@@ -31,8 +33,7 @@ def command(args) -> int:
                     " the same axes to finish it"
                 )
             raise ValueError(f"--store {str(args.store)!r} does not exist")
-        with xr.open_dataset(args.store, engine=ENGINE) as opened:
-            ds = opened.load()
+        ds = read_verified(args.store)
     at = {}
     for text in args.at:
         name, sep, value = text.partition("=")

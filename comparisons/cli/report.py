@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import pathlib
+
+from .options import output_folder
 
 
 def command(args: argparse.Namespace) -> int:
@@ -12,7 +13,7 @@ def command(args: argparse.Namespace) -> int:
     # commands should not pay for at start-up
     from ..report import build_report
 
-    result = build_report(pathlib.Path(args.out), quick=args.quick, progress=not args.no_progress)
+    result = build_report(output_folder(args.out), quick=args.quick, progress=not args.no_progress)
     print(f"wrote {result.path}")
     return 0
 

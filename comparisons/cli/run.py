@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import pathlib
 import time
 
 import numpy as np
@@ -17,6 +16,7 @@ from .options import (
     add_scene_arguments,
     drop_from_args,
     numerics_from_args,
+    output_folder,
     scene_from_args,
 )
 
@@ -71,11 +71,9 @@ def command(args: argparse.Namespace) -> int:
     scene = scene_from_args(args)
     drop = drop_from_args(args)
     numerics = numerics_from_args(args)
-    if args.bins < 2:
-        raise ValueError(f"bins={args.bins} must be an integer >= 2")
-    out = pathlib.Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {str(out)!r} exists and is not a directory")
+    if not 2 <= args.bins <= 10**6:
+        raise ValueError(f"bins={args.bins} must be an integer in [2, 1e6]")
+    out = output_folder(args.out)
     start = time.perf_counter()
     ds = simulate(scene, numerics) if drop is None else drop.simulate(numerics)
     rings = ring_table(ds)
@@ -92,7 +90,6 @@ def command(args: argparse.Namespace) -> int:
     print(format_rings_summary(rings, scales))
     print(f"{ds.attrs['outcome_message']}")
     print(f"C = {scene.C:g} ({ds.attrs['C_source']}); computed in {1e3 * elapsed:.2f} ms")
-    out.mkdir(parents=True, exist_ok=True)
     ds.to_netcdf(out / "run.nc", engine="h5netcdf")
     rings.to_netcdf(out / "rings.nc", engine="h5netcdf")
     profile.to_dataset().assign_attrs(ds.attrs).to_netcdf(out / "profile.nc", engine="h5netcdf")

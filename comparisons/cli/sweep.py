@@ -29,6 +29,10 @@ START:STOP:NUM (NUM values, evenly spaced, both ends included), log:START:STOP:N
 Example: --axis theta_r_ratio=0:1:200 --axis k_ev=log:1e-5:1e-1:200"""
 
 
+#: the most values one --axis may have (the whole grid is limited by --memory-limit)
+MAX_AXIS_POINTS = 10**7
+
+
 def parse_axis(text: str) -> tuple[str, np.ndarray | list]:
     """``NAME=SPEC`` as a name and its values (see `AXIS_HELP`)."""
     name, sep, spec = text.partition("=")
@@ -60,8 +64,8 @@ def _count(text: str, whole: str) -> int:
         num = int(text)
     except ValueError:
         raise ValueError(f"--axis {whole!r}: NUM={text!r} must be a whole number") from None
-    if num < 1:
-        raise ValueError(f"--axis {whole!r}: NUM={num} must be at least 1")
+    if not 1 <= num <= MAX_AXIS_POINTS:
+        raise ValueError(f"--axis {whole!r}: NUM={num} must be in [1, {MAX_AXIS_POINTS:.0e}]")
     return num
 
 
@@ -106,6 +110,13 @@ def add_run_options(parser: argparse.ArgumentParser, store_required: bool) -> No
         help="keep the N outermost rings per point in the ring table, 'none' for all (default 128);"
         " ring_count is always complete",
     )
+    run.add_argument(
+        "--memory-limit",
+        type=float,
+        default=4.0,
+        metavar="GIB",
+        help="the most memory (GiB) the results may take; a larger sweep is refused before it starts (default 4)",
+    )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -133,18 +144,16 @@ def run_sweep(args):
         scheduler=args.scheduler,
         timeout=args.timeout,
         max_rings=_max_rings(args.max_rings),
+        memory_limit=args.memory_limit * 2**30,
         progress=False if args.no_progress else None,
         **axes,
     )
 
 
 def guarded(run):
-    """Run a sweep; report an unreachable scheduler or an interruption in one line."""
+    """Run a sweep; an interruption is one line (the main command reports the other errors)."""
     try:
         return run(), 0
-    except ConnectionError as exc:
-        print(f"multiring: {exc}", file=sys.stderr)
-        return None, 1
     except KeyboardInterrupt:
         print("multiring: interrupted; finished points are saved, run the same command to resume", file=sys.stderr)
         return None, 130

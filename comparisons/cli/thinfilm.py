@@ -10,7 +10,14 @@ from reduced import theory
 from reduced.contract import ring_table
 from reduced.units import format_length
 
-from .options import add_scene_arguments, add_thinfilm_arguments, drop_from_args, scene_from_args, thinfilm_from_args
+from .options import (
+    add_scene_arguments,
+    add_thinfilm_arguments,
+    drop_from_args,
+    output_folder,
+    scene_from_args,
+    thinfilm_from_args,
+)
 
 
 def command(args: argparse.Namespace) -> int:
@@ -18,10 +25,7 @@ def command(args: argparse.Namespace) -> int:
     scene = scene_from_args(args)
     drop = drop_from_args(args)
     model, numerics = thinfilm_from_args(args)
-    out = pathlib.Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {str(out)!r} exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(args.out)
     theory.warn_if_creeping(scene)
     ds = thinfilm.simulate(scene, model=model, numerics=numerics, progress=True)
     if drop is not None:

@@ -24,6 +24,7 @@ class Outcome(enum.IntEnum):
     MAX_EVENTS = 3
     STEP_TOO_SMALL = 4
     NON_FINITE = 5
+    INVARIANT_BROKEN = 6
 
     @property
     def message(self) -> str:
@@ -58,6 +59,10 @@ _MESSAGES = {
     Outcome.MAX_EVENTS: "failed: the switching-event limit (max_events) was reached",
     Outcome.STEP_TOO_SMALL: "failed: the step size fell below its floor",
     Outcome.NON_FINITE: "failed: the state became non-finite",
+    Outcome.INVARIANT_BROKEN: (
+        "failed: the solution broke an invariant of the model beyond the tolerance (the line advanced,"
+        " or the angle rose above theta_e); tighten rtol"
+    ),
 }
 
 

@@ -113,10 +113,11 @@ def ring_table(ds: xr.Dataset, *, min_solute: float = MIN_SOLUTE, resolution: fl
     ``innermost_ring_radius`` (R_S, see `innermost_ring`), ``ring_count`` (visible rings)
     and ``stick_phase_count``.
     """
-    if not isinstance(ds, xr.Dataset) or any(name not in ds.variables for name in _NEEDED):
-        raise ValueError(
-            f"ds must be a model's time series (an xarray.Dataset with {', '.join(_NEEDED)}), got {type(ds).__name__}"
-        )
+    if not isinstance(ds, xr.Dataset):
+        raise TypeError(f"ds must be a model's time series (an xarray.Dataset), got {type(ds).__name__}")
+    missing = [name for name in _NEEDED if name not in ds.variables]
+    if missing:
+        raise ValueError(f"ds must be a model's time series with {', '.join(_NEEDED)}; it lacks {', '.join(missing)}")
     var = ds.variables  # plain Variables: no DataArray is built per access
     first, last = stick_phases(var["state"].values)
     radius = var["contact_radius"].values

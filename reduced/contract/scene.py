@@ -33,8 +33,11 @@ class Scene:
     theta_e : float
         Equilibrium contact angle (rad), 0 < theta_e < 1 (the small-angle model).
     theta_r : float
-        Receding contact angle (rad), 0 <= theta_r <= theta_e. theta_r = 0 never depins
-        (coffee ring), theta_r = theta_e never pins (mountain).
+        Receding contact angle (rad), 0 <= theta_r <= theta_e. theta_r = theta_e never pins
+        (mountain). With theta_r = 0 the angle never reaches theta_R, so a line that truly
+        sticks (alpha above the pinning threshold, `reduced.theory.line_creeps`) never
+        depins: a coffee ring. A stick friction below the threshold lets the "stuck" line
+        creep, and it depins when its angle stops falling (Eq. 10's second condition).
     k_ev : float
         Dimensionless evaporation rate tau_re / tau_ev with tau_re = eta V0^(1/3) /
         (gamma theta_e^3), k_ev > 0.
@@ -77,6 +80,13 @@ class Scene:
             "alpha",
             check_range("alpha", self.alpha, 0.0, allow_inf=self.friction == "two-state"),
         )
+        # in-range extremes whose product under- or overflows (C = 5e-324, theta_e = 1e-108)
+        product = self.C * self.theta_e**3 * self.k_ev
+        if not 1e-300 < product < 1e300 or not self.theta_0 * self.theta_e**2 > 0:
+            raise ValueError(
+                f"C={self.C!r}, theta_e={self.theta_e!r}, k_ev={self.k_ev!r}: C theta_e^3 k_ev = {product!r} is"
+                " outside (1e-300, 1e300), where the model's rates are not representable"
+            )
 
     # derived quantities ------------------------------------------------------------------
     @property

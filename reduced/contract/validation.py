@@ -7,6 +7,7 @@ bad value is always reported as ``name=value`` with the allowed range.
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
@@ -25,12 +26,9 @@ def check_range(
     left = "(" if low_open else "["
     right = ")" if high_open or (high == math.inf and not allow_inf) else "]"
     allowed = f"{left}{low:g}, {high:g}{right}"
-    if isinstance(value, bool):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):  # no strings, arrays, complex
         raise ValueError(f"{name}={value!r} must be a number in {allowed}")
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}={value!r} must be a number in {allowed}") from None
+    number = float(value)
     if math.isnan(number):
         raise ValueError(f"{name}={value!r} is NaN; allowed range is {allowed}")
     if math.isinf(number) and not (allow_inf and number == high == math.inf):

@@ -10,11 +10,22 @@
 from .driver import sweep
 from .executors import WorkerDiedError
 from .grid import DERIVED_AXES, SweepGrid, make_grid, resolve_derived
-from .store import StoreMismatchError, journal_path
+from .store import (
+    StoreCorruptError,
+    StoreError,
+    StoreLockedError,
+    StoreMismatchError,
+    StoreWriteError,
+    journal_path,
+)
 
 __all__ = [
     "DERIVED_AXES",
+    "StoreCorruptError",
+    "StoreError",
+    "StoreLockedError",
     "StoreMismatchError",
+    "StoreWriteError",
     "SweepGrid",
     "WorkerDiedError",
     "journal_path",

@@ -21,6 +21,7 @@ largest. See `reduced.phase` for the mechanism and the measured shift of the bou
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import time
 import warnings
@@ -37,12 +38,15 @@ from ..theory import CreepWarning
 from .executors import _dask, _local_pool, _serial, connect, default_workers
 from .grid import make_grid
 from .results import _assemble, _batch_of_part, _encoding, _grid_dataset, _part_dataset, _Results, _Task
-from .store import SweepStore, journal_path
+from .store import CHECKSUM_ATTR, StoreError, SweepStore, data_checksum, journal_path
 
 # s between saves: a crash loses at most this much finished work. Each save writes a
 # netCDF part (~0.1 s of the main process, nearly all per-file overhead), so saving far
 # more often would take CPU from the workers.
 SAVE_INTERVAL = 2.0
+
+#: bytes a sweep's results may take in memory unless the caller allows more
+MEMORY_LIMIT = 4 * 2**30
 
 
 def sweep(
@@ -57,6 +61,7 @@ def sweep(
     batch_size: int | None = None,
     timeout: float = 10.0,
     runner: Callable = run_summary,
+    memory_limit: float = MEMORY_LIMIT,
     **axes,
 ) -> xr.Dataset:
     """Run the reduced model at every point of a grid of scenes.
@@ -98,6 +103,9 @@ def sweep(
         Points per task; default a few hundred, enough tasks to balance the workers.
     timeout : float
         Seconds to wait for a dask scheduler to answer before `ConnectionError`.
+    memory_limit : float
+        Bytes the results may take in memory (default 4 GiB); a larger sweep is refused
+        before anything is allocated, with the estimate (`memory_estimate`).
     runner : callable
         ``runner(scene, numerics) -> dict`` with the keys of `reduced.run_summary` (the
         default). It must be a module-level function (it is pickled to the workers).
@@ -136,6 +144,13 @@ def sweep(
     >>> ds["ring_count"].sel(theta_r_ratio=0.5, k_ev=1e-3).item()
     8
     """
+    memory_limit = check_range("memory_limit", memory_limit, 0.0, low_open=True)
+    estimate = memory_estimate(axes, max_rings)
+    if estimate > memory_limit:
+        raise ValueError(
+            f"this sweep would hold about {estimate / 2**30:.3g} GiB of results; the limit is"
+            f" {memory_limit / 2**30:.3g} GiB (memory_limit=, or --memory-limit on the command line)"
+        )
     grid = make_grid(base_scene, axes)
     numerics = Numerics() if numerics is None else numerics
     if not isinstance(numerics, Numerics):
@@ -187,6 +202,7 @@ def sweep(
         if sink is not None and not results.done.all():
             sink.close()
     ds = _assemble(grid_ds, grid, results)
+    ds.attrs[CHECKSUM_ATTR] = data_checksum(ds)  # as the store records it, stored or not
     if sink is not None:
         sink.finish(ds, _encoding(ds))
     creeping = int(ds["line_creeps"].sum())
@@ -198,6 +214,19 @@ def sweep(
             stacklevel=2,
         )
     return ds
+
+
+def memory_estimate(axes: dict, max_rings: int | None) -> float:
+    """Bytes a sweep's results take: points x (scalars, message, ring table), twice (results and Dataset)."""
+    points = 1
+    for name, values in axes.items():
+        try:
+            points *= len(values)
+        except TypeError:
+            raise ValueError(f"axis {name}={values!r} must be a one-dimensional sequence of values") from None
+    width = 1024 if max_rings is None else max(int(max_rings), 0)
+    per_point = 12 * 8 + 120 + 3 * 8 * width
+    return 2.0 * points * per_point
 
 
 def _tasks(grid, numerics, runner, max_rings, todo, n_workers, batch_size) -> list[_Task]:
@@ -239,8 +268,13 @@ def _collect(batches, results: _Results, sink, progress, total: int) -> None:
             bar.update(batch["point"].size)
             if time.monotonic() - last_save >= SAVE_INTERVAL:
                 save()
+        save()
+    except BaseException:
+        # Ctrl-C, a dead worker, a failed write: keep what finished, then report the first error
+        with contextlib.suppress(StoreError):
+            save()
+        raise
     finally:
-        save()  # also on Ctrl-C or a failure: what finished is kept
         bar.close()
         if hasattr(batches, "close"):
             batches.close()  # stops the workers' remaining tasks

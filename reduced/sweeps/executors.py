@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import sys
 
@@ -58,6 +59,10 @@ def _local_pool(tasks, workers: int):
                 future.cancel()
 
 
+#: a scheduler address: an optional protocol, a host and a port
+_ADDRESS = re.compile(r"^([a-z]+://)?[A-Za-z0-9_.\-\[\]:]+:\d+$")
+
+
 def connect(scheduler, timeout: float):
     """A dask.distributed Client for `scheduler` (an address or a Client) and whether we own it."""
     try:
@@ -68,7 +73,8 @@ def connect(scheduler, timeout: float):
         ) from None
     if isinstance(scheduler, distributed.Client):
         return scheduler, False
-    if not isinstance(scheduler, str):
+    if not isinstance(scheduler, str) or not _ADDRESS.match(scheduler):
+        # checked before a Client exists: a Client that fails to start complains again at exit
         raise ValueError(f"scheduler={scheduler!r} must be an address like 'tcp://host:8786' or a distributed.Client")
     try:
         client = distributed.Client(scheduler, timeout=timeout, set_as_default=False)

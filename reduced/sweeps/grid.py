@@ -101,6 +101,8 @@ def _axis_values(name: str, values) -> np.ndarray:
     if name == "friction":
         arr = np.asarray([str(v) for v in values], dtype=str)  # as netCDF reads strings back
     else:
+        if any(isinstance(v, (bool, np.bool_, str)) for v in values):
+            raise ValueError(f"axis {name}={values!r} must hold numbers (not booleans or strings)")
         try:
             arr = np.asarray(values, dtype=float)
         except (TypeError, ValueError):

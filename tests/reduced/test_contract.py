@@ -121,9 +121,9 @@ def test_results_carry_the_same_provenance_attributes():
     assert "numpy=" in ds.attrs["versions"] and ds.attrs["multiring_version"] == reduced.__version__
 
 
-@pytest.mark.parametrize("bad", [None, xr.Dataset(), 3.0])
-def test_ring_table_refuses_what_is_not_a_time_series(bad):
-    with pytest.raises(ValueError, match="time series"):
+@pytest.mark.parametrize("bad, error", [(None, TypeError), (xr.Dataset(), ValueError), (3.0, TypeError)])
+def test_ring_table_refuses_what_is_not_a_time_series(bad, error):
+    with pytest.raises(error, match="time series"):
         ring_table(bad)
 
 

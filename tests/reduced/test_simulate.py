@@ -224,7 +224,7 @@ def test_same_inputs_same_outputs():
 
 
 def test_bad_simulate_arguments():
-    with pytest.raises(ValueError, match="reduced.Scene"):
+    with pytest.raises(TypeError, match="reduced.Scene"):
         simulate({"theta_r": 0.2})
     with pytest.raises(ValueError, match="unknown option 'bogus'"):
         simulate(Scene(), bogus=1)

@@ -1,0 +1,102 @@
+"""What "completed" promises: invariants checked, tolerances converged, docs that hold."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import reduced
+from reduced import Numerics, Outcome, Scene, run_summary, simulate, theory
+from reduced.simulate import invariant_error
+
+
+def _random_scenes(n, seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        theta_e = rng.uniform(0.05, 0.9)
+        yield Scene(
+            theta_e=theta_e,
+            theta_0=theta_e * rng.uniform(0.3, 1.0),
+            theta_r=theta_e * rng.uniform(0.0, 1.0),
+            k_ev=10 ** rng.uniform(-7, -1),
+            alpha=10 ** rng.uniform(-1, 4),
+        )
+
+
+def test_a_loose_tolerance_that_breaks_an_invariant_is_not_completed():
+    # at rtol = 1e-2 some runs let the line advance or the angle exceed theta_e (measured:
+    # 12 of 135 random scenes); they end as INVARIANT_BROKEN, never as COMPLETED
+    outcomes = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", theory.CreepWarning)
+        for scene in _random_scenes(60, seed=1):
+            table, info = reduced.run_kernel(scene, Numerics(rtol=1e-2, atol=1e-4))
+            outcome = Outcome(int(info[reduced._layout.I_OUTCOME]))
+            outcomes.append(outcome)
+            if outcome.succeeded:
+                assert invariant_error(scene, table) <= 0.1
+            if outcome is Outcome.INVARIANT_BROKEN:
+                assert invariant_error(scene, table) > 0.1
+    assert Outcome.INVARIANT_BROKEN in outcomes
+    ds = simulate(Scene(), rtol=1e-2, throw=False)
+    assert ds.attrs["outcome_name"] in {m.label for m in Outcome}
+
+
+def test_default_tolerances_keep_every_invariant():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", theory.CreepWarning)
+        for scene in _random_scenes(40, seed=2):
+            table, info = reduced.run_kernel(scene)
+            if Outcome(int(info[reduced._layout.I_OUTCOME])).succeeded:  # else a documented failure
+                assert invariant_error(scene, table) == 0.0
+
+
+@pytest.mark.parametrize("alpha", [100.0, math.inf])
+def test_the_default_tolerance_is_converged_at_small_k_ev(alpha):
+    # k_ev = 1e-7 with alpha = 100 grazes d theta/dt = 0 in its long stick phase: stick-phase
+    # counts 4359 / 729 / 14 / 14 / 14 at rtol 1e-4 / 1e-6 / 1e-8 / 1e-10 / 1e-12 (measured);
+    # the default (1e-10) agrees with 1e-12 in every count and in the radii
+    scene = Scene(k_ev=1e-7, alpha=alpha)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", theory.CreepWarning)
+        default = run_summary(scene)
+        tight = run_summary(scene, Numerics(rtol=1e-12, atol=1e-14))
+        loose = run_summary(scene, Numerics(rtol=1e-6, atol=1e-8))
+    assert default["stick_phase_count"] == tight["stick_phase_count"]
+    assert default["ring_count"] == tight["ring_count"]
+    # the pinning radius is where a slipping line's angle peaks, a flat maximum: at this k_ev the
+    # radii agree to 6.6e-6 (measured, pinned line; 1e-9 at the paper's k_ev = 1e-3)
+    np.testing.assert_allclose(default["radius_pin"], tight["radius_pin"], rtol=1e-5)
+    if alpha == 100.0:  # the loose run breaks the stuck phase into hundreds of spurious ones
+        assert loose["stick_phase_count"] > 100 * tight["stick_phase_count"] / 14
+        assert loose["ring_count"] == tight["ring_count"]  # the visible rings are robust
+
+
+def test_theta_r_zero_never_depins_a_line_that_sticks():
+    # the documented behaviour (Scene.theta_r): a truly stuck line never depins at theta_R = 0
+    for scene in (Scene(theta_r=0.0, alpha=math.inf, k_ev=1e-6), Scene(theta_r=0.0, k_ev=1e-2)):
+        assert not theory.line_creeps(scene)
+        assert run_summary(scene)["stick_phase_count"] == 1
+    # a creeping line (alpha below the threshold) depins when its angle stops falling
+    creeping = Scene(theta_r=0.0, alpha=0.01, k_ev=1e-6)
+    assert theory.line_creeps(creeping)
+    with pytest.warns(theory.CreepWarning):
+        simulate(creeping)
+    assert run_summary(creeping)["stick_phase_count"] > 1
+
+
+@pytest.mark.parametrize(
+    "call, error, words",
+    [
+        (lambda: simulate(Scene(), {"rtol": 1e-6}), TypeError, "numerics="),
+        (lambda: run_summary(None), TypeError, "scene=None"),
+        (lambda: reduced.ring_table(None), TypeError, "time series"),
+        (lambda: reduced.deposit_profile(None, [0, 1]), ValueError, "reduced.simulate"),
+        (lambda: reduced.deposit_profile(simulate(Scene()), [0, 1j]), ValueError, "real radii"),
+        (lambda: reduced.deposit_profile(simulate(Scene()), [0, -1]), ValueError, "edges must be finite"),
+    ],
+)
+def test_bad_arguments_raise_the_right_kind(call, error, words):
+    with pytest.raises(error, match=words):
+        call()

@@ -1,0 +1,143 @@
+"""Property-based checks (hypothesis): the valid domain of the reduced model and its bad input.
+
+The default budget keeps the suite fast; the tests marked slow draw many more cases.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import reduced
+from reduced import Outcome, Scene, ring_table, run_summary, simulate, theory
+
+
+@st.composite
+def scenes(draw):
+    """Any valid scene of the model: angles, evaporation, friction over their whole ranges."""
+    theta_e = draw(st.floats(0.02, 0.95))
+    theta_0 = theta_e * draw(st.floats(0.2, 1.0))
+    theta_r = theta_e * draw(st.floats(0.0, 1.0))
+    k_ev = 10 ** draw(st.floats(-6.0, -0.5))
+    C = draw(st.floats(1.0, 20.0))
+    alpha = draw(st.one_of(st.just(math.inf), st.floats(0.0, 1e4)))
+    friction = draw(st.sampled_from(["two-state", "constant"]))
+    if friction == "constant" and math.isinf(alpha):
+        alpha = 100.0
+    return Scene(theta_0=theta_0, theta_e=theta_e, theta_r=theta_r, k_ev=k_ev, C=C, alpha=alpha, friction=friction)
+
+
+def check_invariants(scene: Scene):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", theory.CreepWarning)
+        ds = simulate(scene, throw=False)
+        again = simulate(scene, throw=False)
+    outcome = Outcome(ds.attrs["outcome"])  # a documented outcome, whatever happened
+    assert ds.attrs["outcome_name"] == outcome.label
+    for name in ("contact_radius", "contact_angle", "volume", "time"):
+        assert np.all(np.isfinite(ds[name].values)), name
+    assert ds.identical(again)  # determinism
+    if not outcome.succeeded:
+        return
+    radius = ds.contact_radius.values
+    assert np.all((radius > 0) & (radius <= 1.0))
+    assert np.all(np.diff(np.log(radius)) <= 0.0)
+    assert np.all(ds.contact_angle.values <= scene.theta_e * (1 + 1e-12))
+    assert np.all(np.diff(ds.volume.values) <= 0.0)
+    rings = ring_table(ds)
+    assert np.all(np.diff(rings.radius_pin.values) < 0)  # rings shrink inwards
+    assert int(rings.ring_count) <= int(rings.stick_phase_count)
+    mu = reduced.deposit_profile(ds, np.linspace(0.0, 1.0, 201))
+    area = np.pi * np.diff(np.linspace(0.0, 1.0, 201) ** 2)
+    assert mu.values.min() >= -1e-9 * mu.values.max()
+    assert float((mu.values * area).sum()) == pytest.approx(1.0, abs=1e-9)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes())
+def test_the_valid_domain_keeps_its_invariants(scene):
+    check_invariants(scene)
+
+
+@pytest.mark.slow
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes())
+def test_the_valid_domain_keeps_its_invariants_many_cases(scene):
+    check_invariants(scene)
+
+
+FIELDS = ("theta_0", "theta_e", "theta_r", "k_ev", "C", "alpha")
+bad_numbers = st.one_of(
+    st.just(math.nan),
+    st.just(-math.inf),
+    st.floats(-1e300, -1e-300),
+    st.floats(1.0, 1e300),
+    st.sampled_from([True, None, "0.3", 1j, [0.2], np.array([0.1, 0.2])]),
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(FIELDS), bad_numbers)
+def test_bad_scene_values_name_the_field(field, value):
+    # a value outside a field's range (or not a number) is a ValueError naming the field;
+    # large values are in range for k_ev, C and alpha, and then the scene is valid
+    try:
+        Scene(**{field: value})
+    except ValueError as exc:
+        assert f"{field}=" in str(exc)
+    else:
+        assert field in ("k_ev", "C", "alpha") and isinstance(value, float) and value >= 1.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.sampled_from(["rtol", "atol", "max_step", "solute_tol", "max_steps", "max_events"]),
+    st.one_of(st.just(math.nan), st.floats(-1e300, 0.0), st.floats(1e10, 1e300), st.sampled_from([True, "1"])),
+)
+def test_bad_numerics_name_the_field(field, value):
+    with pytest.raises(ValueError, match=f"{field}="):
+        reduced.Numerics(**{field: value})
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.just(-1.0)), min_size=0, max_size=5))
+def test_bad_profile_edges_are_refused_by_name(edges):
+    ds = _paper_run()
+    clean = np.asarray(edges, dtype=float)
+    valid = clean.size >= 2 and np.all(np.isfinite(clean)) and clean.min() >= 0 and np.all(np.diff(clean) > 0)
+    valid = valid and clean.max() <= 1e6
+    if valid:
+        mu = reduced.deposit_profile(ds, clean)
+        assert np.all(np.isfinite(mu.values))
+    else:
+        with pytest.raises(ValueError, match="edges"):
+            reduced.deposit_profile(ds, clean)
+
+
+_CACHE: dict = {}
+
+
+def _paper_run():
+    if "ds" not in _CACHE:
+        _CACHE["ds"] = simulate(Scene())
+    return _CACHE["ds"]
+
+
+def test_run_summary_agrees_with_the_ring_table_on_random_scenes():
+    rng = np.random.default_rng(7)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", theory.CreepWarning)
+        for _ in range(10):
+            theta_e = rng.uniform(0.1, 0.8)
+            scene = Scene(
+                theta_0=theta_e, theta_e=theta_e, theta_r=rng.uniform(0, theta_e), k_ev=10 ** rng.uniform(-5, -1)
+            )
+            summary = run_summary(scene)
+            rings = ring_table(simulate(scene, throw=False))
+            assert summary["ring_count"] == int(rings.ring_count)
+            np.testing.assert_array_equal(summary["radius_pin"], rings.radius_pin.values)
