@@ -31,7 +31,7 @@ import numpy as np
 import xarray as xr
 from tqdm.auto import tqdm
 
-from ..contract import Scene, check_range
+from ..contract import Scene, check_integer, check_range
 from ..numerics import Numerics
 from ..simulate import run_summary
 from ..theory import CreepWarning
@@ -144,6 +144,8 @@ def sweep(
     >>> ds["ring_count"].sel(theta_r_ratio=0.5, k_ev=1e-3).item()
     8
     """
+    if max_rings is not None:
+        max_rings = check_integer("max_rings", max_rings, 0, 10**6)
     memory_limit = check_range("memory_limit", memory_limit, 0.0, low_open=True)
     estimate = memory_estimate(axes, max_rings)
     if estimate > memory_limit:
@@ -155,14 +157,11 @@ def sweep(
     numerics = Numerics() if numerics is None else numerics
     if not isinstance(numerics, Numerics):
         raise ValueError(f"numerics={numerics!r} must be a reduced.Numerics")
-    if max_rings is not None and (isinstance(max_rings, bool) or int(max_rings) != max_rings or max_rings < 0):
-        raise ValueError(f"max_rings={max_rings!r} must be None or an integer >= 0")
     if workers is None:
         workers = default_workers()
-    if isinstance(workers, bool) or int(workers) != workers or workers < 1:
-        raise ValueError(f"workers={workers!r} must be an integer >= 1")
-    if batch_size is not None and (isinstance(batch_size, bool) or int(batch_size) != batch_size or batch_size < 1):
-        raise ValueError(f"batch_size={batch_size!r} must be an integer >= 1")
+    workers = check_integer("workers", workers, 1, 4096)
+    if batch_size is not None:
+        batch_size = check_integer("batch_size", batch_size, 1, 10**9)
     timeout = check_range("timeout", timeout, 0.0, low_open=True)
     if not callable(runner):
         raise ValueError(f"runner={runner!r} must be callable")

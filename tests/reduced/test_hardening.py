@@ -100,3 +100,15 @@ def test_theta_r_zero_never_depins_a_line_that_sticks():
 def test_bad_arguments_raise_the_right_kind(call, error, words):
     with pytest.raises(error, match=words):
         call()
+
+
+@pytest.mark.parametrize("option", ["workers", "batch_size", "max_rings"])
+@pytest.mark.parametrize("value", [math.inf, math.nan, 2.5, True, "2"])
+def test_sweep_options_name_the_field(option, value):
+    with pytest.raises(ValueError, match=f"{option}="):
+        reduced.sweep(Scene(), k_ev=[1e-3], progress=False, **{option: value})
+
+
+def test_sweep_axes_refuse_booleans():
+    with pytest.raises(ValueError, match="alpha=.*must hold numbers"):
+        reduced.sweep(Scene(), alpha=[True, False], progress=False)
