@@ -86,7 +86,7 @@ def test_bad_edges():
     ds = simulate()
     with pytest.raises(ValueError, match="increase"):
         deposit_profile(ds, [0.0, 0.5, 0.4])
-    with pytest.raises(ValueError, match="of 2 to 1e\+07 radii"):
+    with pytest.raises(ValueError, match=r"of 2 to 1e\+07 radii"):
         deposit_profile(ds, [0.5])
     with pytest.raises(ValueError, match="radii"):
         cumulative_deposit(ds, [-1.0])
