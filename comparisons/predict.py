@@ -92,6 +92,8 @@ class Prediction:
     reason: str
     seconds: float
     tolerance: float = 1e-2
+    #: the reduced model's value beside an analytic answer (None when a simulation answered)
+    simulated: object = None
 
     @property
     def units(self) -> str:
@@ -100,7 +102,12 @@ class Prediction:
 
     def formatted_answer(self, scales: dict | None = None) -> str:
         """The answer rounded to the tolerance, with units (and SI, given a drop's scales)."""
-        answer = self.answer
+        text = self._format(self.answer, scales)
+        if self.simulated is not None:
+            text += f" (simulated: {self._format(self.simulated, scales)})"
+        return text
+
+    def _format(self, answer, scales):
         if isinstance(answer, (bool, np.bool_)):
             return "yes" if answer else "no"
         if isinstance(answer, np.ndarray):
@@ -136,6 +143,7 @@ class Prediction:
             "reason": self.reason,
             "seconds": self.seconds,
             "tolerance": self.tolerance,
+            "simulated": json_safe(self.simulated.item() if hasattr(self.simulated, "item") else self.simulated),
         }
 
 
@@ -152,7 +160,12 @@ def predict(scene: Scene, question: str, tolerance: float = 1e-2, thin_film_cell
     theory.warn_if_creeping(scene)
     start = time.perf_counter()
     answer, model, reason = _answer(scene, question, tolerance, thin_film_cells)
-    return Prediction(question, answer, model, reason, time.perf_counter() - start, tolerance)
+    seconds = time.perf_counter() - start
+    simulated = None
+    if model.startswith("Eq."):  # beside a formula, what the reduced model gives (~1 ms more)
+        summary = reduced.run_summary(scene)
+        simulated = summary["ring_count"] >= 2 if question == "multiring" else summary["innermost_ring_radius"]
+    return Prediction(question, answer, model, reason, seconds, tolerance, simulated)
 
 
 def _answer(scene, question, tolerance, thin_film_cells):

@@ -18,7 +18,7 @@ import numpy as np
 
 import reduced
 
-from .options import add_numerics_arguments, add_scene_arguments, numerics_from_args, scene_from_args
+from .options import add_numerics_arguments, add_scene_arguments, drop_from_args, numerics_from_args, scene_from_args
 
 AXIS_HELP = """\
 An axis: NAME=SPEC, repeated for each axis (the grid is their outer product, in the
@@ -145,6 +145,7 @@ def run_sweep(args):
         timeout=args.timeout,
         max_rings=_max_rings(args.max_rings),
         memory_limit=args.memory_limit * 2**30,
+        attrs=None if drop_from_args(args) is None else drop_from_args(args).as_attrs(),
         progress=False if args.no_progress else None,
         **axes,
     )

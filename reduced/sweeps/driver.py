@@ -31,7 +31,7 @@ import numpy as np
 import xarray as xr
 from tqdm.auto import tqdm
 
-from ..contract import Scene, check_integer, check_range
+from ..contract import Scene, check_integer, check_range, netcdf_safe
 from ..numerics import Numerics
 from ..simulate import run_summary
 from ..theory import CreepWarning
@@ -62,6 +62,7 @@ def sweep(
     timeout: float = 10.0,
     runner: Callable = run_summary,
     memory_limit: float = MEMORY_LIMIT,
+    attrs: dict | None = None,
     **axes,
 ) -> xr.Dataset:
     """Run the reduced model at every point of a grid of scenes.
@@ -103,6 +104,9 @@ def sweep(
         Points per task; default a few hundred, enough tasks to balance the workers.
     timeout : float
         Seconds to wait for a dask scheduler to answer before `ConnectionError`.
+    attrs : dict, optional
+        More attributes to record with the sweep (netCDF-safe), such as a drop's SI scales
+        (`reduced.PhysicalDrop.as_attrs`); they are part of its identity in a store.
     memory_limit : float
         Bytes the results may take in memory (default 4 GiB); a larger sweep is refused
         before anything is allocated, with the estimate (`memory_estimate`).
@@ -166,6 +170,8 @@ def sweep(
     if not callable(runner):
         raise ValueError(f"runner={runner!r} must be callable")
     grid_ds = _grid_dataset(grid, numerics, runner, max_rings)
+    if attrs:
+        grid_ds.attrs.update(netcdf_safe(dict(attrs)))
 
     results = _Results(grid.size)
     sink = None

@@ -104,3 +104,17 @@ def test_theory_and_predict_speak_si_and_json(capsys):
 def test_predict_prints_none_for_no_ring(capsys):
     assert main(["predict", "--theta-r", "0.4", "--question", "innermost_ring_radius"]) == 0
     assert "innermost_ring_radius: none" in capsys.readouterr().out
+
+
+def test_a_sweep_of_a_drop_records_its_scales(tmp_path):
+    store = tmp_path / "drop.nc"
+    assert main(["sweep", *WATER, "--axis", "theta_r_ratio=0.2,0.5", "--store", str(store), "--no-progress"]) == 0
+    with xr.open_dataset(store) as ds:
+        assert ds.attrs["scale_R0_m"] == 1e-3 and ds.attrs["drop_viscosity"] == 1e-3
+        assert (ds.ring_count.values >= 1).all()
+
+
+def test_predict_puts_the_simulated_value_beside_a_formula(capsys):
+    assert main(["predict", "--question", "innermost_ring_radius", "--theta-r", "0.3", "--k-ev", "0.01"]) == 0
+    out = capsys.readouterr().out
+    assert "model: Eq. 20" in out and "0.299 R0 (simulated: 0.299 R0)" in out
