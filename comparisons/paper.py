@@ -8,6 +8,7 @@ in the paper's dimensionless units R0 drops out, so the profiles are drawn again
 from __future__ import annotations
 
 import pathlib
+import warnings
 
 import numpy as np
 
@@ -54,26 +55,43 @@ def fig3_patterns(path):
         ax.fill_between(mu.radius, mu.values, step="mid", color="0.35")
         ax.set_yscale("log")
         ax.set_ylim(1e-3, max(float(mu.max()) * 2, 1.0))
-        n = int(ring_table(ds).ring_count)
+        rings = ring_table(ds)
+        n = int(rings.ring_count)
         ax.set_title(rf"({letter}) $\theta_R={theta_r:.2f}$: {n} visible ring{'s' if n != 1 else ''}", fontsize=10)
-        ax.set(xlabel=r"$r/R_0$", ylabel=r"deposit density $\mu$ (per $R_0^2$)")
+        ax.set(xlabel=r"$r/R_0$" if letter in "def" else "", ylabel=r"deposit density $\mu$ (per $R_0^2$)")
+        if n and float(rings.creep[0]) > 0.05:  # the coffee ring: a finite stick friction lets the line move
+            ax.text(
+                0.05,
+                0.9,
+                f"alpha = 100: the stuck line creeps\nfrom R0 to {float(rings.radius_depin[0]):.2f} R0, a wide ring",
+                transform=ax.transAxes,
+                fontsize=8,
+                va="top",
+            )
     fig.suptitle(r"Fig. 3: deposit profiles, $k_{ev}=10^{-3}$, $\theta_0=\theta_e=0.4$ (annulus means, 500 bins)")
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
 def _spacing_panel(ax, scenes, labels, title):
+    """Delta L against r between visible rings, Eq. 15 once per theta_R, R_S as staggered marks."""
+    drawn_eq15 = set()
+    grid = np.linspace(0, 1, 50)
     for i, (scene, label) in enumerate(zip(scenes, labels)):
         rings = ring_table(simulate(scene))
-        r, dl = rings.radius_pin.values[:-1], rings.spacing.values[:-1]
-        ax.plot(r, dl, "o-", ms=4, color=f"C{i}", label=label)
-        grid = np.linspace(0, 1, 50)
-        ax.plot(grid, theory.ring_spacing(scene, grid), ls=":", color=f"C{i}", lw=1)
-        if rings.sizes["ring"]:
-            r_s = float(rings.innermost_ring_radius)
-            ax.annotate("", xy=(r_s, 0), xytext=(r_s, 0.05), arrowprops={"arrowstyle": "->", "color": f"C{i}"})
+        # visible rings only: accumulation micro-rings (spacing -> 0) merge into the solid circle
+        radii = rings.radius_pin.values[rings.visible.values == 1]
+        ax.plot(radii[:-1], radii[:-1] - radii[1:], "o-", ms=4, color=f"C{i}", label=label)
+        if scene.theta_r not in drawn_eq15:  # scenes with one theta_R share one Eq. 15 line
+            drawn_eq15.add(scene.theta_r)
+            color = f"C{i}" if len({s.theta_r for s in scenes}) > 1 else "k"
+            ax.plot(grid, theory.ring_spacing(scene, grid), ls=":", color=color, lw=1)
+        r_s = float(rings.innermost_ring_radius)
+        if np.isfinite(r_s):  # R_S as a triangle under the axis, one row per curve
+            ax.plot(r_s, -0.1 - 0.035 * i, "^", color=f"C{i}", ms=6, transform=ax.get_xaxis_transform(), clip_on=False)
     ax.set(xlabel=r"$r/R_0$", ylabel=r"$\Delta L/R_0$", title=title, xlim=(0, 1.02), ylim=(0, None))
-    ax.legend(fontsize=8, title="dots: simulation; dotted: Eq. 15", title_fontsize=8)
+    ax.xaxis.labelpad = 12 + 6 * len(scenes)
+    ax.legend(fontsize=8, title=r"dots: simulation; dotted: Eq. 15; $\blacktriangle$: $R_S$", title_fontsize=8)
 
 
 def fig4_spacing(path):
@@ -92,7 +110,8 @@ def fig4_spacing(path):
         [rf"$k_{{ev}}={k:g}$" for k in FIG4B_K_EV],
         r"(b) $\theta_R=0.3$",
     )
-    fig.suptitle(r"Fig. 4: $\Delta L$ against $r$; arrows: innermost ring $R_S$; $\theta_0=\theta_e=0.4$")
+    fig.suptitle(r"Fig. 4: $\Delta L$ against $r$ between visible rings; triangles: innermost ring $R_S$;"
+                 r" $\theta_0=\theta_e=0.4$")  # fmt: skip
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -100,13 +119,16 @@ def fig4_spacing(path):
 def phase_map(theta_e: float, ratios: np.ndarray, k_evs: np.ndarray, progress: bool = False) -> np.ndarray:
     """Visible-ring counts over (theta_R/theta_e, k_ev) for theta_0 = theta_e (rows: k_ev), by `sweep`."""
     base = PAPER_SCENE.replace(theta_0=theta_e, theta_e=theta_e, theta_r=0.0)
-    result = reduced.sweep(base, k_ev=np.asarray(k_evs), theta_r_ratio=np.asarray(ratios), progress=progress)
+    with warnings.catch_warnings():  # the figure's title says where the line creeps
+        warnings.simplefilter("ignore", theory.CreepWarning)
+        result = reduced.sweep(base, k_ev=np.asarray(k_evs), theta_r_ratio=np.asarray(ratios), progress=progress)
     return result["ring_count"].transpose("k_ev", "theta_r_ratio").values
 
 
 def fig5_phase_diagram(path, n_ratio=61, n_k=61, progress=True):
     """Fig. 5: multi-ring against single ring from simulations, with Eq. 17's boundary."""
     from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
 
     plt = pyplot()
     ratios = np.linspace(0.0, 1.0, n_ratio)
@@ -119,6 +141,17 @@ def fig5_phase_diagram(path, n_ratio=61, n_k=61, progress=True):
         ax.pcolormesh(ratios, k_evs, (counts >= 2).astype(int), cmap=cmap, vmin=0, vmax=1, shading="nearest")
         boundary = [theory.critical_k_ev(Scene(theta_0=theta_e, theta_e=theta_e, theta_r=x * theta_e)) for x in fine]
         ax.plot(fine, boundary, color="C3", lw=1.5, label="Eq. 17")
+        ax.add_artist(
+            ax.legend(
+                handles=[
+                    Patch(color="#4a90c2", label="2 or more visible rings"),
+                    Patch(color="#d9d9d9", label="0 or 1"),
+                ],
+                loc="lower center",
+                fontsize=7,
+                framealpha=0.9,
+            )
+        )
         ax.set(
             yscale="log",
             xlabel=r"$\theta_R/\theta_e$",
@@ -133,10 +166,13 @@ def fig5_phase_diagram(path, n_ratio=61, n_k=61, progress=True):
         xlabel=r"$\theta_R/\theta_e$",
         ylabel=r"$k_{ev}$",
         ylim=(1e-5, 1e-1),
-        title="(d) Eq. 17 boundaries (multi-ring below)",
+        title="(d) Eq. 17: multi-ring below",
     )
     axes[3].legend(fontsize=8)
-    fig.suptitle(r"Fig. 5: blue = at least two visible rings (multi-ring), grey = one or none; $\alpha=100$, $C=10$")
+    fig.suptitle(
+        r"Fig. 5: simulated multi-ring region against Eq. 17; $\alpha=100$, $C=10$. Grey inside the blue at small"
+        r" $\theta_R$ and $k_{ev}$: the stuck line creeps ($\alpha$ below 1.5x Eq. 16) and its first ring smears"
+    )
     fig.savefig(path, dpi=120)
     plt.close(fig)
 

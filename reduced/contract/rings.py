@@ -55,7 +55,12 @@ def visible_rings(radius_pin, radius_depin, solute_fraction, *, min_solute=MIN_S
     resolution = check_range("resolution", resolution, 0.0, 1.0)
     radius_pin = np.asarray(radius_pin, dtype=float)
     band = radius_pin - np.asarray(radius_depin, dtype=float)
-    inner = np.append(radius_pin[1:], 0.0)  # the next stick phase inwards, or the centre
+    # the next stick phase inwards that the resolution separates from this one (closer ones
+    # merge into it), or the centre
+    inner = np.zeros(radius_pin.size)
+    for i in range(radius_pin.size):
+        apart = np.flatnonzero(radius_pin[i + 1 :] <= radius_pin[i] - resolution)
+        inner[i] = radius_pin[i + 1 + apart[0]] if apart.size else 0.0
     stands_out = band <= 0.5 * (radius_pin - inner)
     visible = np.zeros(radius_pin.size, dtype=bool)
     last = math.inf

@@ -174,3 +174,12 @@ def test_spacings_below_the_cutoff_length_are_flagged():
     np.testing.assert_array_equal(rings.below_continuum.values == 1, np.nan_to_num(spacing, nan=np.inf) < epsilon)
     assert rings.below_continuum.values.any()
     assert isinstance(rings, xr.Dataset)
+
+
+def test_a_micro_ring_next_to_a_ring_does_not_hide_it():
+    # a point of Fig. 5's grid: ring 2 (7 % of the solute) has a stick phase 1.1e-3 R0 inside
+    # it; that one merges into ring 2 (closer than the resolution), ring 2 stays visible
+    rings = ring_table(simulate(Scene(theta_r=0.22000000000000003, k_ev=0.01165914401179831)))
+    assert int(rings.stick_phase_count) == 3 and float(rings.solute_fraction[1]) > 0.05
+    assert rings.radius_pin.values[1] - rings.radius_pin.values[2] < reduced.contract.RESOLUTION
+    assert rings.visible.values.tolist() == [1, 1, 0] and int(rings.ring_count) == 2
