@@ -26,7 +26,8 @@ import thinfilm
 from reduced import Scene, theory
 from reduced.plotting import pyplot
 
-from . import agreement, predict, reduced_methods, thinfilm_methods
+from . import agreement, fit_methods, predict, reduced_methods, thinfilm_methods
+from .html import table
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -90,12 +91,6 @@ def _versions() -> dict:
         except metadata.PackageNotFoundError:
             out[name] = "not installed"
     return out
-
-
-def _table(header, rows) -> str:
-    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows)
-    return f"<table><tr>{head}</tr>{body}</table>"
 
 
 def cell_edges(centres, log: bool = False) -> np.ndarray:
@@ -200,7 +195,7 @@ def section_rings(rep: Report, s: ReportSettings, progress):
         "rings_overlay.png",
         "Deposit profiles (annulus means, 100 bins) of the paper's Fig. 3 scenes: reduced model and thin film.",
     )
-    rep.text(_table(["theta_R", "k_ev", "ring 1", "ring 2", "ring 3", "ring 4", "thin-film outcome"], table_rows))
+    rep.text(table(["theta_R", "k_ev", "ring 1", "ring 2", "ring 3", "ring 4", "thin-film outcome"], table_rows))
     series = agreement.comparison_table([Scene(k_ev=k) for k in s.k_ev_series], n_cells=s.n_cells, progress=progress)
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     for ring in range(1, 4):
@@ -214,7 +209,7 @@ def section_rings(rep: Report, s: ReportSettings, progress):
     ax.legend(fontsize=8)
     rep.figure(fig, "rings_vs_kev.png", "Ring-radius difference between the models against the evaporation rate.")
     rep.text(
-        _table(
+        table(
             ["k_ev", "ring 2", "ring 3", "ring 4", "max deviation from parabola"],
             [
                 [_fmt(k)]
@@ -308,7 +303,7 @@ def section_cost(rep: Report, s: ReportSettings, progress, quick: bool):
     rep.numbers["work_precision_reduced"] = wp
     rep.numbers["analytic_points"] = analytic
     rep.text(
-        _table(
+        table(
             ["formula", "error against simulation", "cost (s)"],
             [[p["formula"], _fmt(p["error"]), _fmt(p["wall_time"])] for p in analytic],
         )
@@ -374,7 +369,7 @@ def section_failures(rep: Report, s: ReportSettings, progress):
     rep.text(
         "<p>py-pde's explicit Euler on the pinned thin film (k_ev = 1e-3): stable only below dt* = 2/lambda, "
         "with lambda ~ N^4; the steps it would need to dry the drop:</p>"
-        + _table(
+        + table(
             ["N", "lambda (1/tau_ev)", "steps to t = tau_ev"] + [f"dt = {f:g} dt*" for f in stab.dt_factor.values],
             [
                 [int(n), _fmt(float(stab.largest_rate[i])), _fmt(float(stab.steps_to_dry[i]))]
@@ -449,7 +444,7 @@ def section_predict(rep: Report):
                     p.reason,
                 ]
             )
-    rep.text(_table(["scene", "tolerance", "question", "answer", "model", "cost (s)", "why"], rows))
+    rep.text(table(["scene", "tolerance", "question", "answer", "model", "cost (s)", "why"], rows))
 
 
 STYLE = """body{font-family:sans-serif;max-width:1150px;margin:2em auto;color:#222}
@@ -472,6 +467,7 @@ def build_report(out, quick: bool = False, progress: bool = True) -> ReportResul
         + len(settings.map_k_ev) * len(settings.map_theta_r)
         + len(settings.wp_cells) * len(settings.wp_rtols)
         + 5 * len(settings.failure_k_ev) * len(settings.failure_theta_r)
+        + fit_methods.fit_report_steps(settings)
     )
     bar = tqdm(total=total, desc="multiring report", disable=None if progress else True)
     section_rings(rep, settings, bar)
@@ -479,13 +475,14 @@ def build_report(out, quick: bool = False, progress: bool = True) -> ReportResul
     section_cost(rep, settings, bar, quick)
     section_failures(rep, settings, bar)
     section_predict(rep)
+    fit_methods.section_fit(rep, settings, bar)
     bar.close()
     scene = Scene()
     head = (
         f"<h1>multiring validation report{' (quick mode)' if quick else ''}</h1>"
         f"<p>Built in {time.perf_counter() - start:.0f} s. Base scene: {html.escape(str(scene))}; "
         "C = 10 is an assumed value (the paper gives none). Units: lengths R0, volumes V0, times tau_ev.</p>"
-        + _table(["package", "version"], sorted(_versions().items()))
+        + table(["package", "version"], sorted(_versions().items()))
     )
     (out / "index.html").write_text(
         f"<!doctype html><html><head><meta charset='utf-8'><title>multiring report</title>"

@@ -20,11 +20,14 @@ from .contract import (
     STATE_STICK,
     Outcome,
     Scene,
+    at_time,
     check_range,
     package_version,
     ring_table,
 )
 from .deposit import cumulative_deposit, deposit_profile, track_particles
+from .fit import fit_rings
+from .image import rings_from_image
 from .numerics import Numerics
 from .physical import PhysicalDrop, to_physical
 from .simulate import SimulationError, run_kernel, run_summary, simulate
@@ -43,12 +46,15 @@ __all__ = [
     "Scene",
     "SimulationError",
     "__version__",
+    "at_time",
     "check_range",
     "contract",
     "cumulative_deposit",
     "deposit_profile",
+    "fit_rings",
     "phase",
     "ring_table",
+    "rings_from_image",
     "run_kernel",
     "run_summary",
     "simulate",

@@ -25,8 +25,9 @@ class Numerics:
         more than 10 rtol (seen only at rtol ~ 1e-2). How the ring count converges: at
         small k_ev with a creeping stick (k_ev = 1e-7, alpha = 100) the stuck line grazes
         d theta/dt = 0 and loose tolerances break it into spurious stick phases (4359, 729,
-        14, 14, 14 at rtol 1e-4, 1e-6, 1e-8, 1e-10, 1e-12); the visible rings (1) and the
-        default rtol = 1e-10 are converged there (`tests/reduced/test_hardening.py`).
+        14, 14, 14 at rtol 1e-4, 1e-6, 1e-8, 1e-10, 1e-12), which the visible-ring count
+        inherits; the default rtol = 1e-10 is converged there
+        (`tests/reduced/test_hardening.py`).
     max_step : float
         Largest step in ln V; it also bounds the spacing of the stored samples from which
         the deposit profile is interpolated.

@@ -14,7 +14,9 @@ import xarray as xr
 
 from . import theory
 from .contract import Outcome, Scene, succeeded
+from .deposit import deposit_profile
 from .phase import boundary_disagreement
+from .simulate import simulate
 from .sweeps.grid import resolve_derived
 
 
@@ -114,7 +116,8 @@ def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = Non
     ds : xarray.Dataset
         A result of `reduced.sweep` (or a store read with ``xarray.open_dataset``).
     x, y : str, optional
-        The axes to draw; default the sweep's first two (``y`` the first).
+        The axes to draw; default ``k_ev`` upwards (as in the paper's Fig. 5) if it is an
+        axis, else the sweep's first axis, and another axis across.
     ax : matplotlib Axes, optional
     **at
         Values of the other axes (nearest grid value); default their first value.
@@ -132,7 +135,8 @@ def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = Non
     dims = ds.attrs["sweep_axes"].split()
     if len(dims) == 1:
         raise ValueError(f"the sweep has one axis ({dims[0]}); a phase diagram needs two")
-    y = dims[0] if y is None else y
+    if y is None:  # k_ev upwards, as in the paper's Fig. 5, unless the caller says otherwise
+        y = "k_ev" if "k_ev" in dims and x != "k_ev" else next(d for d in dims if d != x)
     x = next(d for d in dims if d != y) if x is None else x
     for name, value in (("x", x), ("y", y)):
         if value not in dims:
@@ -186,7 +190,7 @@ def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = Non
             mec="magenta",
             ms=2.5,
             mew=0.6,
-            label="off Eq. 17 beyond grid spacing",
+            label="off Eq. 17 beyond the grid spacing (the stuck line crept, see reduced.phase)",
         )
     for name, axis, scale in ((x, ax.xaxis, ax.set_xscale), (y, ax.yaxis, ax.set_yscale)):
         if _discrete(cut[name]):  # strings or inf: one evenly spaced column per value
@@ -239,6 +243,144 @@ def _positions(coord: xr.DataArray) -> np.ndarray:
     return np.arange(coord.size, dtype=float) if _discrete(coord) else coord.values.astype(float)
 
 
+#: axis labels of the sweep axes, with the paper's symbols
+_SYMBOLS = {
+    "theta_0": r"initial angle $\theta_0$ (rad)",
+    "theta_e": r"equilibrium angle $\theta_e$ (rad)",
+    "theta_r": r"receding angle $\theta_R$ (rad)",
+    "k_ev": r"evaporation number $k_{ev}$",
+    "C": r"friction logarithm $C$",
+    "alpha": r"stick friction $\alpha$",
+    "friction": "friction rule",
+    "theta_r_ratio": r"$\theta_R/\theta_e$",
+    "theta_0_ratio": r"$\theta_0/\theta_e$",
+}
+
+
 def _label(coord: xr.DataArray) -> str:
+    if coord.name in _SYMBOLS:
+        return _SYMBOLS[coord.name]
     units = coord.attrs.get("units")
     return f"{coord.attrs.get('long_name', coord.name)}" + (f" ({units})" if units and units != "1" else "")
+
+
+def plot_fit(fit: xr.Dataset, path=None, image_rings: xr.Dataset | None = None):
+    """The fit of `reduced.fit_rings`: measured rings against the fitted deposit, and chi2.
+
+    Panels: the fitted model's deposit profile with the measured rings (+- sigma) and the
+    model's rings; the residual of each ring in units of sigma; the chi2 surface over
+    theta_R and C k_ev (if the fit stored one) with the profile-likelihood intervals; and
+    the image's radial profile with the detected rings when `image_rings` (a
+    `rings_from_image` result) is given, else measured against model radius per ring.
+    Saved to `path` if given.
+    """
+    from matplotlib.colors import LogNorm
+
+    plt = pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
+    fig.subplots_adjust(left=0.08, right=0.96, bottom=0.07, top=0.9, wspace=0.28, hspace=0.32)
+    scene = Scene.from_attrs(fit.attrs)
+    measured = fit["measured_radius"].values
+    sigma = fit["sigma"].values
+    model = fit["model_radius"].values
+    estimate = fit["estimate"]
+
+    ax = axes[0, 0]
+    run = simulate(scene, throw=False)
+    profile = deposit_profile(run, np.linspace(0.0, 1.0, 1001))
+    positive = np.where(profile.values > 0, profile.values, np.nan)
+    ax.step(profile["radius"].values, positive, where="mid", color="0.3", lw=0.8, label="fitted model's deposit")
+    ax.set_yscale("log")
+    top = np.nanmax(positive) if np.isfinite(positive).any() else 1.0
+    ax.errorbar(
+        measured,
+        np.full(measured.size, top * 2.0),
+        xerr=sigma,
+        fmt="v",
+        color="C3",
+        ms=6,
+        capsize=3,
+        label=r"measured rings ($\pm\sigma$)",
+    )
+    for k, r in enumerate(fit["model_radius_pin"].values):
+        ax.axvline(r, color="C0", lw=0.6, ls=":", label="model rings (pinning radius)" if k == 0 else None)
+    ax.set(xlabel=r"radius $r/R_0$", ylabel=r"deposit density $\mu$ (per $R_0^2$)", xlim=(0, 1.02))
+    ax.set_title("Measured rings against the fitted model's deposit", fontsize="medium")
+    ax.legend(loc="lower left", fontsize="small")
+
+    ax = axes[0, 1]
+    index = np.arange(measured.size)
+    ax.axhspan(-1, 1, color="C2", alpha=0.15, label=r"$\pm 1\sigma$")
+    ax.axhline(0, color="0.4", lw=0.8)
+    normalized = fit["normalized_residual"].values
+    ax.plot(index + 1, normalized, "o-", color="C3")
+    reach = max(2.0, 1.15 * float(np.max(np.abs(normalized))))
+    ax.set_ylim(-reach, reach)
+    ax.set(xlabel="ring (1 = outermost)", ylabel=r"(measured - model) / $\sigma$", xticks=index + 1)
+    ax.set_title(
+        f"Residuals: chi2 = {fit.attrs['chi2_min']:.3g} for {fit.attrs['degrees_of_freedom']} degrees of freedom",
+        fontsize="medium",
+    )
+    ax.legend(loc="upper right", fontsize="small")
+
+    ax = axes[1, 0]
+    level = fit.attrs["confidence_level"]
+    tr = estimate.sel(parameter="theta_r").item()
+    ck = estimate.sel(parameter="c_k_ev").item()
+    if "chi2_surface" in fit:
+        rise = fit["chi2_surface"].values.T - fit.attrs["chi2_min"]
+        x, y = fit["surface_theta_r"].values, fit["surface_c_k_ev"].values
+        shown = ax.pcolormesh(
+            x, y, np.clip(rise, 1e-2, 1e4), norm=LogNorm(1e-2, 1e4), cmap="viridis_r", shading="nearest"
+        )
+        fig.colorbar(shown, ax=ax, label=r"$\chi^2 - \chi^2_{min}$")
+        if np.nanmin(rise) < fit.attrs["delta_chi2"] < np.nanmax(rise):
+            ax.contour(x, y, rise, levels=[fit.attrs["delta_chi2"]], colors="C3", linewidths=1.0)
+        ax.plot(
+            [], [], color="C3", lw=1.0, label=rf"$\Delta\chi^2$ = {fit.attrs['delta_chi2']:.3g} ({100 * level:g} %)"
+        )
+        ax.plot(
+            x, fit["profile_c_k_ev"].values, color="k", lw=0.8, ls="--", label=r"valley floor (profile of $\theta_R$)"
+        )
+    lo, hi = fit["lower"], fit["upper"]
+    ax.errorbar(
+        tr,
+        ck,
+        xerr=[[tr - lo.sel(parameter="theta_r").item()], [hi.sel(parameter="theta_r").item() - tr]],
+        yerr=[[ck - lo.sel(parameter="c_k_ev").item()], [hi.sel(parameter="c_k_ev").item() - ck]],
+        fmt="*",
+        color="C3",
+        ms=12,
+        capsize=4,
+        label="best fit, profile-likelihood intervals",
+    )
+    span = fit["surface_c_k_ev"].values if "chi2_surface" in fit else np.array([lo.sel(parameter="c_k_ev"), ck])
+    wide = np.nanmax(span) > 10.0 * np.nanmin(span)  # a log axis only where C k_ev spans a decade
+    ax.set(yscale="log" if wide else "linear", xlabel=r"receding angle $\theta_R$ (rad)", ylabel=r"$C\,k_{ev}$")
+    ax.set_title("Likelihood surface" if "chi2_surface" in fit else "Best fit (no surface stored)", fontsize="medium")
+    ax.legend(loc="upper left", fontsize="small", facecolor="0.9")
+
+    ax = axes[1, 1]
+    if image_rings is not None and "profile" in image_rings:
+        rr = image_rings["profile_radius"]
+        ax.plot(rr.values, image_rings["profile"].values, color="0.3", lw=0.8, label="azimuthal mean")
+        for k, r in enumerate(image_rings["radius"].values):
+            ax.axvline(r, color="C3", lw=0.8, ls="--", label="detected rings" if k == 0 else None)
+        ax.set(xlabel=f"radius ({rr.attrs.get('units', 'px')})", ylabel="deposit signal (background subtracted)")
+        where = "given" if image_rings.attrs["center_source"] == "given" else "found"
+        ax.set_title(f"Image: {image_rings.attrs['polarity']} rings, centre {where}", fontsize="medium")
+    else:
+        ax.errorbar(index + 1, measured, yerr=sigma, fmt="o", color="C3", capsize=3, label="measured")
+        ax.plot(index + 1, model, "s", mfc="none", color="C0", label=f"model ({fit.attrs['ring_position']})")
+        ax.set(xlabel="ring (1 = outermost)", ylabel=r"radius $r/R_0$", xticks=index + 1)
+        ax.set_title("Ring radii", fontsize="medium")
+    ax.legend(loc="upper right", fontsize="small")
+    fig.suptitle(
+        f"fit_rings: theta_R = {tr:.4g} rad, C k_ev = {ck:.3g} (theta_e = {scene.theta_e:g}, "
+        f"alpha = {fit.attrs['alpha_setting']}; {fit.attrs['interval_method']}, {100 * level:g} %)",
+        fontsize=10,
+    )
+    if path is not None:
+        fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})
+        plt.close(fig)
+    return fig

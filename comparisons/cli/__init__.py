@@ -17,7 +17,7 @@ from reduced import SimulationError, __version__
 from reduced.sweeps import StoreError, WorkerDiedError
 from thinfilm import ThinFilmError
 
-from . import paper, phase_diagram, predict, report, run, sweep, theory, thinfilm
+from . import fit, paper, phase_diagram, predict, report, run, sweep, theory, thinfilm
 
 #: exit statuses, as ``multiring --help`` lists them
 EXIT_RUN_FAILED = 1  # a run could not finish, or a dask scheduler did not answer
@@ -33,7 +33,7 @@ EXIT_CODES_HELP = (
 )
 
 #: the subcommands, in the order of --help
-SUBCOMMANDS = (run, theory, paper, sweep, phase_diagram, thinfilm, report, predict)
+SUBCOMMANDS = (run, theory, paper, sweep, phase_diagram, thinfilm, report, predict, fit)
 
 
 class OneLineParser(argparse.ArgumentParser):

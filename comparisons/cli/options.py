@@ -56,6 +56,15 @@ DROP_HELP = {
 }
 
 
+#: the folder every command writes into unless given --out
+DEFAULT_OUT = "multiring-out"
+
+
+def add_out_argument(parser: argparse.ArgumentParser) -> None:
+    """--out, the same for every command."""
+    parser.add_argument("--out", default=DEFAULT_OUT, help="output folder (default: %(default)s)")
+
+
 def output_folder(path, option: str = "--out") -> Path:
     """The folder a command writes into, created now, before any computation; else a ValueError."""
     path = Path(path)

@@ -6,7 +6,7 @@ import argparse
 import time
 
 from .. import paper
-from .options import output_folder
+from .options import add_out_argument, output_folder
 
 
 def command(args: argparse.Namespace) -> int:
@@ -26,6 +26,6 @@ def register(subparsers) -> None:
         help="redraw the paper's Figs. 2-6",
         description="Redraw Figs. 2-6 of Wu, Man & Doi with the captions' parameters (C = 10 assumed).",
     )
-    parser.add_argument("--out", default="multiring-paper", help="output folder (default: %(default)s)")
+    add_out_argument(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=command)

@@ -10,12 +10,14 @@ from pathlib import Path
 
 from reduced.sweeps.store import journal_path, read_verified
 
-from .options import output_file
+from .options import DEFAULT_OUT, output_file, output_folder
 from .sweep import AXIS_HELP, add_run_options, guarded, run_sweep
 
 
 def command(args) -> int:
     """``multiring phase-diagram``: draw a store's ring count with the Eq. 17 boundary."""
+    if args.output is None:
+        args.output = output_folder(DEFAULT_OUT) / "phase_diagram.png"
     output_file(args.output)
     if not 10 <= args.dpi <= 1200:
         raise ValueError(f"dpi={args.dpi:g} must be in [10, 1200]")
@@ -68,7 +70,13 @@ def register(subparsers) -> None:
     )
     add_run_options(p, store_required=False)
     plot = p.add_argument_group("drawing")
-    plot.add_argument("--output", type=Path, required=True, metavar="PNG", help="image file to write")
+    plot.add_argument(
+        "--output",
+        type=Path,
+        default=None,
+        metavar="PNG",
+        help=f"image file to write (default: {DEFAULT_OUT}/phase_diagram.png)",
+    )
     plot.add_argument("--x", default=None, metavar="AXIS", help="horizontal axis (default: the second axis)")
     plot.add_argument("--y", default=None, metavar="AXIS", help="vertical axis (default: the first axis)")
     plot.add_argument(

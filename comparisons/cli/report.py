@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from .options import output_folder
+from .options import add_out_argument, output_folder
 
 
 def command(args: argparse.Namespace) -> int:
@@ -25,7 +25,7 @@ def register(subparsers) -> None:
         help="validation report (HTML): the models side by side, cost and accuracy, failures",
         description="Compute the validation report and write index.html with its figures into --out.",
     )
-    parser.add_argument("--out", default="multiring-report", help="output folder (default: %(default)s)")
+    add_out_argument(parser)
     parser.add_argument("--quick", action="store_true", help="coarse settings (about 2 minutes instead of about 5)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=command)

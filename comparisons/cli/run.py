@@ -13,6 +13,7 @@ from reduced.units import format_length, format_time
 
 from .options import (
     add_numerics_arguments,
+    add_out_argument,
     add_scene_arguments,
     drop_from_args,
     numerics_from_args,
@@ -119,7 +120,7 @@ def register(subparsers) -> None:
     )
     add_scene_arguments(parser)
     add_numerics_arguments(parser)
-    parser.add_argument("--out", default="multiring-out", help="output folder (default: %(default)s)")
+    add_out_argument(parser)
     parser.add_argument(
         "--bins", type=int, default=400, help="annuli of the deposit profile on [0, R0] (default: %(default)s)"
     )

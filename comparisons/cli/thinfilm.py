@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import pathlib
 
 import thinfilm
 from reduced import theory
@@ -11,6 +10,7 @@ from reduced.contract import ring_table
 from reduced.units import format_length
 
 from .options import (
+    add_out_argument,
     add_scene_arguments,
     add_thinfilm_arguments,
     drop_from_args,
@@ -64,6 +64,6 @@ def register(subparsers) -> None:
     )
     add_scene_arguments(parser)
     add_thinfilm_arguments(parser)
-    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("."), help="output directory")
+    add_out_argument(parser)
     parser.add_argument("--no-figure", action="store_true", help="write the dataset only")
     parser.set_defaults(func=command)

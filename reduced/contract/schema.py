@@ -3,9 +3,9 @@
 Every model returns a time series over the dimension ``t`` with the variables of
 `TIME_SERIES` (and ``state``, coded by `STATE_SLIP`, `STATE_STICK`, `STATE_CONSTANT`), so
 that comparing two models is a subtraction. At each stick/slip switch the series holds two
-samples at the same time: the last of the old state and the first of the new one (select
-by position, ``ds.isel(t=...)``, or with ``ds.swap_dims(t="time")`` after dropping
-duplicates; ``time`` is not an index).
+samples at the same time: the last of the old state and the first of the new one, so
+``time`` is not an index and ``ds.sel(time=...)`` does not work: select by position
+(``ds.isel(t=...)``) or by time with `at_time` (``reduced.at_time(ds, 1.0)``).
 
 The attributes of every result start with `provenance_attrs`: the model, the package
 versions, the scene (``scene_*``) and where its C came from (``C_source``); each model adds
@@ -46,6 +46,19 @@ TIME_SERIES = {
 UNITS_NOTE = "lengths in R0, volumes in V0, times in tau_ev = V0/|dV/dt(0)|"
 C_ASSUMED = "assumed default (the paper gives no value)"
 C_GIVEN = "given"
+
+
+def at_time(ds, time: float):
+    """The sample of a time series at or just before `time` (tau_ev); at a switch, the new state's.
+
+    ``ds.sel(time=..., method="nearest")`` fails on the duplicated switch times; this picks
+    by position: the last sample whose time is <= `time` (the first sample before t = 0).
+    """
+    times = np.asarray(ds["time"].values)
+    if not np.isfinite(time):
+        raise ValueError(f"time={time!r} must be finite (in units of tau_ev)")
+    index = max(int(np.searchsorted(times, time, side="right")) - 1, 0)
+    return ds.isel(t=index)
 
 
 def series_attrs(name: str) -> dict:

@@ -260,6 +260,7 @@ def _collect(batches, results: _Results, sink, progress, total: int) -> None:
     bar = tqdm(
         total=total,
         initial=done,
+        desc="sweep",
         unit="run",
         disable=None if progress is None else not progress,
         file=sys.stderr,

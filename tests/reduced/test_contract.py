@@ -131,3 +131,18 @@ def test_ring_table_refuses_what_is_not_a_time_series(bad, error):
 def test_integer_check_names_the_field(value):
     with pytest.raises(ValueError, match="max_steps="):
         check_integer("max_steps", value, 1, 10)
+
+
+def test_selecting_a_sample_by_time():
+    ds = reduced.simulate(reduced.Scene())
+    with pytest.raises(Exception):  # noqa: B017 - xarray's own error: time is not an index
+        ds.contact_radius.sel(time=1.0, method="nearest")
+    sample = reduced.at_time(ds, 1.0)
+    times = ds.time.values
+    assert float(sample.time) <= 1.0 < times[times > float(sample.time)].min()
+    # at a switch the duplicated time gives the new state's sample
+    rings = reduced.ring_table(ds)
+    t_pin = float(rings.time_pin[1])
+    assert int(reduced.at_time(ds, t_pin).state) == reduced.STATE_STICK
+    with pytest.raises(ValueError, match="time=nan"):
+        reduced.at_time(ds, math.nan)

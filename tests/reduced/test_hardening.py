@@ -70,7 +70,7 @@ def test_the_default_tolerance_is_converged_at_small_k_ev(alpha):
     np.testing.assert_allclose(default["radius_pin"], tight["radius_pin"], rtol=1e-5)
     if alpha == 100.0:  # the loose run breaks the stuck phase into hundreds of spurious ones
         assert loose["stick_phase_count"] > 100 * tight["stick_phase_count"] / 14
-        assert loose["ring_count"] == tight["ring_count"]  # the visible rings are robust
+        assert loose["ring_count"] > tight["ring_count"]  # a wrong solution, wrong rings: use the default
 
 
 def test_theta_r_zero_never_depins_a_line_that_sticks():

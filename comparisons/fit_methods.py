@@ -1,0 +1,366 @@
+"""From a deposit back to the drop: synthetic deposits, the identifiability map, coverage, timing.
+
+`reduced.fit_rings` inverts the reduced model for one deposit; this module asks how well it
+can: `identifiability_map` fits the exact rings of a scene (no noise: the median data set)
+for a number of visible rings and a radius uncertainty and reports how wide the intervals
+are; `coverage` draws noisy ring sets and counts how often the intervals hold the truth;
+`synthetic_deposit_image` renders a top view of a scene's deposit (blur, noise, an
+off-centre drop) for `reduced.rings_from_image`; `benchmark_fit` times both steps.
+`section_fit` puts the map into the validation report.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import time
+
+import numpy as np
+import xarray as xr
+from scipy import ndimage
+
+import reduced
+from reduced import Numerics, Scene
+from reduced.fit import model_rings
+from reduced.plotting import pyplot
+
+from .html import table
+
+#: the scene of the paper's Fig. 2, with the paper's alpha: the map's truth
+MAP_SCENE = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.2, k_ev=1e-3, C=10.0, alpha=100.0)
+
+
+def true_rings(scene: Scene, rings: int, position: str = "centroid") -> np.ndarray:
+    """The outermost `rings` ring radii of a scene (R0), as `fit_rings` models them."""
+    positions, count, _, _, usable = model_rings(scene, Numerics(), rings, position)
+    if not usable or count < rings:
+        raise ValueError(f"the scene has {count} rings, fewer than the {rings} asked for")
+    return positions
+
+
+def synthetic_deposit_image(
+    scene: Scene,
+    *,
+    pixels: int = 512,
+    radius_pixels: float = 200.0,
+    center: tuple | None = None,
+    blur: float = 1.5,
+    noise: float = 0.02,
+    dark_rings: bool = False,
+    supersample: int = 4,
+    saturation: float = 2.0,
+    seed: int = 0,
+) -> np.ndarray:
+    """A top view of a scene's deposit as a camera might record it (values in [0, 1]).
+
+    The deposit density mu of `reduced.deposit_profile` (bins a quarter of a sub-pixel
+    wide) is laid out about `center` (x, y in pixels; default a little off the image
+    centre) on a grid `supersample` times finer than the pixels, blurred by a Gaussian
+    point-spread function of `blur` pixels, turned into optical density 1 - exp(-mu /
+    saturation) (a detector that saturates), integrated over each pixel and given Gaussian
+    noise of `noise`. Light rings on a dark substrate, or (`dark_rings`) dark on light.
+    """
+    pixels = int(pixels)
+    center = (0.53 * pixels, 0.47 * pixels) if center is None else center
+    fine = pixels * supersample
+    coords = (np.arange(fine, dtype=np.float32) + 0.5) / supersample - 0.5
+    radius = np.hypot(coords[None, :] - np.float32(center[0]), coords[:, None] - np.float32(center[1]))
+    radius /= np.float32(radius_pixels)  # units of R0
+    step = 1.0 / (4.0 * radius_pixels * supersample)
+    edges = np.arange(0.0, 1.0 + 2.0 * step, step)
+    mu = reduced.deposit_profile(reduced.simulate(scene), edges).values
+    index = np.minimum(np.searchsorted(edges, radius, side="right") - 1, mu.size)
+    density = np.append(mu, 0.0).astype(np.float32)[index]
+    optical = 1.0 - np.exp(-ndimage.gaussian_filter(density, blur * supersample) / saturation)
+    optical = optical.reshape(pixels, supersample, pixels, supersample).mean(axis=(1, 3))
+    rng = np.random.default_rng(seed)
+    image = 0.9 - 0.7 * optical if dark_rings else 0.08 + 0.8 * optical
+    return np.clip(image + rng.normal(0.0, noise, image.shape), 0.0, 1.0)
+
+
+def identifiability_map(
+    scene: Scene = MAP_SCENE,
+    ring_counts=(3, 4, 5, 6, 7),
+    sigmas=(1e-3, 3e-3, 1e-2, 3e-2),
+    level: float = 0.95,
+    progress=None,
+) -> xr.Dataset:
+    """How well theta_R and C k_ev are determined by n visible rings known to +- sigma.
+
+    Each point fits the scene's exact outermost n rings (the noise-free data set, whose
+    intervals are the median ones of noisy data) with uncertainty sigma (R0) and alpha
+    given. Returns, over (rings, sigma): the intervals of theta_R and C k_ev, whether an end
+    is open (only a bound), ``theta_r_relative_halfwidth`` and ``c_k_ev_decades`` (the
+    width of the C k_ev interval in decades), and the model runs and seconds per fit.
+    """
+    ring_counts, sigmas = tuple(int(n) for n in ring_counts), tuple(float(s) for s in sigmas)
+    radii = true_rings(scene, max(ring_counts))
+    shape = (len(ring_counts), len(sigmas))
+    out = {name: np.full(shape, np.nan) for name in ("tr_lo", "tr_hi", "ck_lo", "ck_hi", "runs", "seconds")}
+    flags = {name: np.zeros(shape, dtype=np.int8) for name in ("tr_open", "ck_open")}
+    for i, n in enumerate(ring_counts):
+        for j, sigma in enumerate(sigmas):
+            fit = reduced.fit_rings(
+                radii[:n],
+                theta_e=scene.theta_e,
+                theta_0=scene.theta_0,
+                sigma=sigma,
+                alpha=scene.alpha,
+                C=scene.C,
+                level=level,
+            )
+            lo, hi = fit["lower"], fit["upper"]
+            out["tr_lo"][i, j], out["tr_hi"][i, j] = lo.sel(parameter="theta_r"), hi.sel(parameter="theta_r")
+            out["ck_lo"][i, j], out["ck_hi"][i, j] = lo.sel(parameter="c_k_ev"), hi.sel(parameter="c_k_ev")
+            for key, name in (("tr_open", "theta_r"), ("ck_open", "c_k_ev")):
+                flags[key][i, j] = int(fit["lower_open"].sel(parameter=name) or fit["upper_open"].sel(parameter=name))
+            out["runs"][i, j] = fit.attrs["model_runs"]
+            out["seconds"][i, j] = fit.attrs["fit_seconds"]
+            if progress:
+                progress.update()
+    dims = ("rings", "sigma")
+    c_k_ev = scene.C * scene.k_ev
+    return xr.Dataset(
+        {
+            "theta_r_lower": (dims, out["tr_lo"], {"units": "rad"}),
+            "theta_r_upper": (dims, out["tr_hi"], {"units": "rad"}),
+            "c_k_ev_lower": (dims, out["ck_lo"], {"units": "1"}),
+            "c_k_ev_upper": (dims, out["ck_hi"], {"units": "1"}),
+            "theta_r_open": (dims, flags["tr_open"], {"long_name": "1: only a bound on theta_R"}),
+            "c_k_ev_open": (dims, flags["ck_open"], {"long_name": "1: only a bound on C k_ev"}),
+            "theta_r_relative_halfwidth": (
+                dims,
+                0.5 * (out["tr_hi"] - out["tr_lo"]) / scene.theta_r,
+                {"units": "1", "long_name": "half the theta_R interval over theta_R"},
+            ),
+            "c_k_ev_decades": (
+                dims,
+                np.log10(out["ck_hi"] / out["ck_lo"]),
+                {"units": "1", "long_name": "width of the C k_ev interval in decades"},
+            ),
+            "model_runs": (dims, out["runs"], {"units": "1"}),
+            "fit_seconds": (dims, out["seconds"], {"units": "s"}),
+        },
+        coords={
+            "rings": (("rings",), np.array(ring_counts), {"long_name": "visible rings (outermost n)"}),
+            "sigma": (("sigma",), np.array(sigmas), {"units": "R0", "long_name": "radius uncertainty"}),
+        },
+        attrs={
+            **scene.as_attrs(),
+            "c_k_ev": c_k_ev,
+            "confidence_level": level,
+            "interval_method": "profile likelihood (reduced.fit_rings), noise-free rings",
+        },
+    )
+
+
+def coverage(
+    scene: Scene = MAP_SCENE, rings: int = 5, sigma: float = 3e-3, draws: int = 50, level: float = 0.68, seed: int = 1
+) -> dict:
+    """How often the intervals of `fit_rings` hold the truth, over noisy ring sets.
+
+    Each draw adds Gaussian noise of `sigma` (R0) to the scene's outermost `rings` rings
+    and fits them (alpha and C given). Returns the fraction of draws whose interval holds
+    theta_R and C k_ev, the binomial standard error of the nominal rate, the draws the
+    model refused and the median seconds and model runs per fit.
+    """
+    truth = true_rings(scene, rings)
+    rng = np.random.default_rng(seed)
+    hits = np.zeros(2)
+    refused, seconds, runs = 0, [], []
+    targets = (scene.theta_r, scene.C * scene.k_ev)
+    for _ in range(draws):
+        radii = truth + rng.normal(0.0, sigma, rings)
+        try:
+            fit = reduced.fit_rings(
+                radii,
+                theta_e=scene.theta_e,
+                theta_0=scene.theta_0,
+                sigma=sigma,
+                alpha=scene.alpha,
+                C=scene.C,
+                level=level,
+            )
+        except ValueError:
+            refused += 1  # noise made a set the model cannot produce: counted as a miss
+            continue
+        for k, name in enumerate(("theta_r", "c_k_ev")):
+            lo, hi = fit["lower"].sel(parameter=name).item(), fit["upper"].sel(parameter=name).item()
+            hits[k] += lo <= targets[k] <= hi
+        seconds.append(fit.attrs["fit_seconds"])
+        runs.append(fit.attrs["model_runs"])
+    return {
+        "rings": rings,
+        "sigma": sigma,
+        "draws": draws,
+        "level": level,
+        "theta_r": hits[0] / draws,
+        "c_k_ev": hits[1] / draws,
+        "binomial_error": math.sqrt(level * (1.0 - level) / draws),
+        "refused": refused,
+        "median_seconds": float(np.median(seconds)) if seconds else math.nan,
+        "median_runs": float(np.median(runs)) if runs else math.nan,
+    }
+
+
+def benchmark_fit(repeats: int = 5, image_pixels: int = 2048) -> dict:
+    """Wall time of a two-parameter fit with intervals, its model runs, and the image step.
+
+    The fit: the Fig. 2 scene's five outermost rings with 0.3 % noise (theta_R and C k_ev
+    free, alpha = 100 given), median of `repeats` after one warm-up. The image: a
+    synthetic `image_pixels`-square top view, median of `repeats` calls of
+    `rings_from_image` (the centre found, not given).
+    """
+    scene = MAP_SCENE
+    radii = true_rings(scene, 5) + np.random.default_rng(3).normal(0.0, 3e-3, 5)
+    options = {"theta_e": scene.theta_e, "sigma": 3e-3, "alpha": scene.alpha}
+    reduced.fit_rings(radii, **options)  # warm-up: loads the compiled kernel
+    fits = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fit = reduced.fit_rings(radii, **options)
+        fits.append(time.perf_counter() - start)
+    image = synthetic_deposit_image(
+        scene.replace(alpha=math.inf), pixels=image_pixels, radius_pixels=0.4 * image_pixels, supersample=1
+    )
+    reduced.rings_from_image(image)  # warm-up: imports scipy.signal
+    images = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        found = reduced.rings_from_image(image)
+        images.append(time.perf_counter() - start)
+    return {
+        "fit_seconds": float(np.median(fits)),
+        "fit_seconds_max": float(np.max(fits)),
+        "model_runs": int(fit.attrs["model_runs"]),
+        "seconds_per_run": float(np.median(fits)) / int(fit.attrs["model_runs"]),
+        "image_pixels": image_pixels,
+        "image_seconds": float(np.median(images)),
+        "image_seconds_max": float(np.max(images)),
+        "image_rings": int(found.attrs["ring_count"]),
+        "repeats": repeats,
+    }
+
+
+def format_benchmark(result: dict) -> str:
+    """The benchmark as a few lines of text."""
+    return "\n".join(
+        [
+            f"two-parameter fit with {100 * 0.95:g} % profile-likelihood intervals (5 rings, theta_R and C k_ev):",
+            f"  {result['fit_seconds']:.3f} s median (max {result['fit_seconds_max']:.3f} s over {result['repeats']}),"
+            f" {result['model_runs']} model runs ({1e3 * result['seconds_per_run']:.2f} ms per run with overhead)",
+            f"rings_from_image on {result['image_pixels']} x {result['image_pixels']} pixels (centre found):",
+            f"  {result['image_seconds']:.3f} s median (max {result['image_seconds_max']:.3f} s),"
+            f" {result['image_rings']} rings found",
+        ]
+    )
+
+
+def _fit_grid(settings) -> dict:
+    """The map's grid and the coverage checks for the report's mode (quick or full)."""
+    if settings == type(settings).quick():
+        return {"rings": (3, 5, 7), "sigmas": (1e-3, 1e-2), "coverage": ()}
+    return {
+        "rings": (2, 3, 4, 5, 6, 7),
+        "sigmas": (1e-3, 3e-3, 1e-2, 3e-2),
+        "coverage": ((5, 3e-3, 0.68), (5, 3e-3, 0.95), (4, 1e-2, 0.68)),
+    }
+
+
+def fit_report_steps(settings) -> int:
+    """The progress steps `section_fit` takes (its share of the report's progress bar)."""
+    grid = _fit_grid(settings)
+    return len(grid["rings"]) * len(grid["sigmas"]) + len(grid["coverage"])
+
+
+def section_fit(rep, settings, progress):
+    """Report section: from the rings back to the drop, and how well the rings determine it."""
+    plt = pyplot()
+    grid = _fit_grid(settings)
+    scene = MAP_SCENE
+    rep.text(
+        "<h2>6. From a deposit back to the drop: what the rings determine</h2>"
+        "<p><code>reduced.fit_rings</code> estimates theta_R and C k_ev from ring radii (C and k_ev enter the "
+        "reduced equations only as their product) with profile-likelihood intervals. The map fits the exact "
+        f"outermost n rings of the Fig. 2 scene ({html.escape(str(scene))}; C k_ev = {scene.C * scene.k_ev:g}) "
+        "known to +- sigma, alpha given: the noise-free data set, whose intervals are the typical ones of noisy "
+        "data. Hatched: only a bound (the profile stays below the threshold to the search limit).</p>"
+    )
+    imap = identifiability_map(scene, grid["rings"], grid["sigmas"], progress=progress)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    panels = (
+        ("theta_r_relative_halfwidth", "theta_r_open", r"$\theta_R$: half-width of the 95 % interval / $\theta_R$"),
+        ("c_k_ev_decades", "c_k_ev_open", r"$C k_{ev}$: width of the 95 % interval (decades)"),
+    )
+    x = np.arange(imap.sizes["sigma"])
+    y = np.arange(imap.sizes["rings"])
+    for ax, (name, open_name, title) in zip(axes, panels):
+        values = imap[name].values
+        shown = np.log10(np.where(values > 0, values, np.nan))
+        mesh = ax.pcolormesh(x, y, shown, cmap="viridis", shading="nearest", vmin=-3, vmax=1)
+        fig.colorbar(mesh, ax=ax, label="log10")
+        for i in y:
+            for j in x:
+                bound = bool(imap[open_name].values[i, j])
+                if bound:
+                    ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", ec="w", lw=0))
+                text = "bound" if bound else f"{values[i, j]:.2g}"
+                ax.text(j, i, text, ha="center", va="center", color="w", fontsize=8)
+        ax.set_xticks(x, [f"{s:g}" for s in imap.sigma.values])
+        ax.set_yticks(y, [str(n) for n in imap.rings.values])
+        ax.set(xlabel=r"radius uncertainty $\sigma$ ($R_0$)", ylabel="visible rings (outermost n)")
+        ax.set_title(title, fontsize="medium")
+    rep.figure(
+        fig,
+        "fit_identifiability.png",
+        "Identifiability map: how well n rings known to +- sigma determine theta_R and C k_ev (Fig. 2 scene, "
+        "alpha = 100 given, 95 % profile-likelihood intervals of the noise-free rings).",
+    )
+    rows = []
+    for i, n in enumerate(imap.rings.values):
+        for j, s in enumerate(imap.sigma.values):
+            tr = (imap.theta_r_lower.values[i, j], imap.theta_r_upper.values[i, j])
+            ck = (imap.c_k_ev_lower.values[i, j], imap.c_k_ev_upper.values[i, j])
+            rows.append(
+                [
+                    n,
+                    f"{s:g}",
+                    f"[{tr[0]:.4g}, {tr[1]:.4g}]" + (" (bound)" if imap.theta_r_open.values[i, j] else ""),
+                    f"[{ck[0]:.3g}, {ck[1]:.3g}]" + (" (bound)" if imap.c_k_ev_open.values[i, j] else ""),
+                    int(imap.model_runs.values[i, j]),
+                    f"{imap.fit_seconds.values[i, j]:.2f}",
+                ]
+            )
+    rep.text(table(["rings", "sigma (R0)", "theta_R", "C k_ev", "model runs", "seconds"], rows))
+    rep.numbers["fit_identifiability"] = imap
+    rep.numbers["fit_seconds_median"] = float(np.median(imap.fit_seconds.values))
+    if grid["coverage"]:
+        rows = []
+        for rings, sigma, level in grid["coverage"]:
+            result = coverage(scene, rings=rings, sigma=sigma, level=level)
+            rows.append(
+                [
+                    rings,
+                    f"{sigma:g}",
+                    f"{100 * level:g} %",
+                    f"{100 * result['theta_r']:.0f} %",
+                    f"{100 * result['c_k_ev']:.0f} %",
+                    f"+- {100 * result['binomial_error']:.0f} %",
+                    result["refused"],
+                ]
+            )
+            rep.numbers[f"fit_coverage_{rings}_{sigma:g}_{level:g}"] = (result["theta_r"], result["c_k_ev"])
+            if progress:
+                progress.update()
+        rep.text(
+            f"<p>Coverage over {result['draws']} noisy ring sets per row (Gaussian noise of sigma on each radius): "
+            "the fraction of intervals that hold the truth, against the nominal level and its binomial error. "
+            "With few rings the likelihood is a long curved valley (theta_R and C k_ev trade off) and the "
+            "chi2 approximation of the profile threshold fails: the fit says so in its identifiability "
+            "message.</p>"
+            + table(["rings", "sigma (R0)", "level", "theta_R covered", "C k_ev covered", "+-", "refused"], rows)
+        )
+    else:
+        rep.text(
+            "<p>The coverage of the intervals over noisy ring sets is checked in the full report and the tests.</p>"
+        )

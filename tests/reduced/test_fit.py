@@ -1,0 +1,213 @@
+"""fit_rings: from ring radii back to theta_R and C k_ev, with honest intervals.
+
+The truths are scenes run through the model itself (`reduced.fit.model_rings`, the
+quantity the fit compares with); noise is drawn by the tests.
+"""
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import reduced
+from reduced import Numerics, Scene, fit_rings
+from reduced.fit import DEFAULT_SIGMA, model_rings
+
+TRUTH = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.2, k_ev=1e-3, C=10.0, alpha=100.0)
+PINNED = TRUTH.replace(alpha=math.inf)
+
+
+def rings_of(scene, n, position="centroid"):
+    positions, count, _, _, usable = model_rings(scene, Numerics(), n, position)
+    assert usable and count >= n
+    return positions
+
+
+def interval(fit, name):
+    return fit["lower"].sel(parameter=name).item(), fit["upper"].sel(parameter=name).item()
+
+
+def estimate(fit, name):
+    return fit["estimate"].sel(parameter=name).item()
+
+
+def test_exact_rings_give_back_the_scene_with_intervals_around_it():
+    fit = fit_rings(rings_of(TRUTH, 5), theta_e=0.4, sigma=3e-3)
+    assert estimate(fit, "theta_r") == pytest.approx(0.2, abs=1e-5)
+    assert estimate(fit, "c_k_ev") == pytest.approx(0.01, rel=1e-4)
+    assert estimate(fit, "k_ev") == pytest.approx(1e-3, rel=1e-4)  # C = 10 assumed
+    low, high = interval(fit, "theta_r")
+    # 5 rings to 0.3 % of R0 pin theta_R to a few per cent (the identifiability map's number)
+    assert 0.19 < low < 0.2 < high < 0.21
+    low, high = interval(fit, "c_k_ev")
+    assert 0.008 < low < 0.01 < high < 0.0125
+    assert fit.attrs["chi2_min"] < 1e-8
+    assert fit.attrs["degrees_of_freedom"] == 3
+    np.testing.assert_allclose(fit["residual"].values, 0.0, atol=1e-6)
+    assert fit.attrs["interval_method"] == "profile likelihood"
+    assert 50 < fit.attrs["model_runs"] < 2000
+
+
+def test_intervals_follow_the_chi2_threshold():
+    # a wider level widens the interval as the profile says: the 99 % interval holds the 68 % one
+    radii = rings_of(TRUTH, 5) + np.array([2e-3, -1e-3, 3e-3, -2e-3, 1e-3])
+    narrow = fit_rings(radii, theta_e=0.4, sigma=3e-3, level=0.68)
+    wide = fit_rings(radii, theta_e=0.4, sigma=3e-3, level=0.99)
+    assert narrow.attrs["delta_chi2"] == pytest.approx(0.9889, rel=1e-3)  # chi2.ppf(0.68, 1)
+    for name in ("theta_r", "c_k_ev"):
+        (a, b), (c, d) = interval(narrow, name), interval(wide, name)
+        assert c < a < estimate(narrow, name) < b < d
+        # a quadratic profile scales the half-width by sqrt(6.635 / 0.989) = 2.59
+        assert (d - c) / (b - a) == pytest.approx(2.59, rel=0.25)
+
+
+def _coverage(draws, level, seed):
+    truth = rings_of(TRUTH, 5)
+    rng = np.random.default_rng(seed)
+    hits = np.zeros(2)
+    for _ in range(draws):
+        fit = fit_rings(truth + rng.normal(0.0, 3e-3, truth.size), theta_e=0.4, sigma=3e-3, level=level)
+        for k, (name, value) in enumerate((("theta_r", 0.2), ("c_k_ev", 0.01))):
+            low, high = interval(fit, name)
+            hits[k] += low <= value <= high
+    return hits / draws
+
+
+def test_intervals_cover_the_truth_at_their_nominal_rate():
+    # 50 noisy ring sets; the 68 % level so that both too narrow and too wide intervals fail:
+    # the binomial standard error is 6.6 %, and 3 of them bound the accepted range. Intervals from
+    # the 95 % threshold (3.84) would cover ~95 %, a Wald interval or a wrong sigma would miss too.
+    coverage = _coverage(50, 0.68, seed=11)
+    np.testing.assert_array_less(np.abs(coverage - 0.68), 3 * math.sqrt(0.68 * 0.32 / 50))
+
+
+@pytest.mark.slow
+def test_intervals_cover_the_truth_at_their_nominal_rate_over_many_draws():
+    for level, draws in ((0.68, 200), (0.95, 200)):
+        coverage = _coverage(draws, level, seed=5)
+        np.testing.assert_array_less(np.abs(coverage - level), 3 * math.sqrt(level * (1 - level) / draws))
+
+
+def test_rings_determine_c_times_k_ev_and_not_each():
+    radii = rings_of(TRUTH, 5)
+    # C = 2, k_ev = 5e-3 gives the same rings as C = 10, k_ev = 1e-3
+    np.testing.assert_allclose(rings_of(TRUTH.replace(C=2.0, k_ev=5e-3), 5), radii, rtol=1e-9)
+    assumed = fit_rings(radii, theta_e=0.4, sigma=3e-3)
+    with_c = fit_rings(radii, theta_e=0.4, sigma=3e-3, C=2.0)
+    with_k = fit_rings(radii, theta_e=0.4, sigma=3e-3, k_ev=5e-3)
+    assert estimate(with_c, "c_k_ev") == pytest.approx(estimate(assumed, "c_k_ev"), rel=1e-6)
+    assert estimate(with_c, "k_ev") == pytest.approx(5e-3, rel=1e-4)
+    assert estimate(with_k, "C") == pytest.approx(2.0, rel=1e-4)
+    assert interval(with_k, "C")[0] == pytest.approx(interval(assumed, "c_k_ev")[0] / 5e-3, rel=1e-4)
+    assert "C = 10 (the paper gives none)" in assumed.attrs["identifiability"]
+    assert assumed.attrs["C_source"].startswith("assumed")
+    assert with_k.attrs["scene_k_ev"] == 5e-3 and with_k.attrs["scene_C"] == pytest.approx(2.0, rel=1e-4)
+    with pytest.raises(ValueError, match="only their product"):
+        fit_rings(radii, theta_e=0.4, C=2.0, k_ev=5e-3)
+
+
+def test_rings_missing_at_the_inside_are_fitted_to_the_outermost_model_rings():
+    radii = rings_of(TRUTH, 4)  # the model has 8 stick phases; the inner 4 unseen
+    fit = fit_rings(radii, theta_e=0.4, sigma=2e-3)
+    low, high = interval(fit, "theta_r")
+    assert low <= 0.2 <= high
+    assert "the 4 measured are its outermost, the inner 4 are taken as unresolved" in fit.attrs["identifiability"]
+    assert fit.sizes["model_ring"] == 8 and fit.sizes["ring"] == 4
+
+
+def test_a_resolution_makes_unseen_rings_count():
+    radii = rings_of(PINNED, 7)  # spacings 0.27 ... 0.072; the 8th ring is 0.020 inside the 7th
+    free = fit_rings(radii[:5], theta_e=0.4, sigma=2e-3, alpha="pinned")
+    # seen down to 0.02 R0 spacing: all 7 must be the visible ones, so 5 alone contradict the truth
+    strict = fit_rings(radii[:5], theta_e=0.4, sigma=2e-3, alpha="pinned", resolution=0.03)
+    assert free.attrs["chi2_min"] < 1e-8
+    assert strict.attrs["chi2_min"] > 5.0
+    # with all seven the truth is consistent again: the 8th ring is spaced below the resolution
+    seven = fit_rings(radii, theta_e=0.4, sigma=2e-3, alpha="pinned", resolution=0.03)
+    assert seven.attrs["chi2_min"] < 1e-6
+    assert estimate(seven, "theta_r") == pytest.approx(0.2, abs=1e-4)
+
+
+def test_alpha_fitted_says_whether_the_line_was_pinned():
+    pinned = fit_rings(rings_of(PINNED, 6), theta_e=0.4, sigma=2e-3, alpha="fit")
+    assert int(pinned["upper_open"].sel(parameter="alpha")) == 1  # only a lower bound
+    assert pinned.attrs["pinned_delta_chi2"] < 1e-6
+    assert "consistent with a pinned line" in pinned.attrs["identifiability"]
+    creeping = fit_rings(rings_of(TRUTH.replace(alpha=30.0), 6), theta_e=0.4, sigma=2e-3, alpha="fit")
+    low, high = interval(creeping, "alpha")
+    assert low < 30.0 < high < 60.0
+    assert creeping.attrs["pinned_delta_chi2"] > 50.0
+    assert "the line was not pinned" in creeping.attrs["identifiability"]
+
+
+def test_radii_in_si_units_with_r0_given_or_fitted():
+    radii = rings_of(TRUTH, 5)
+    in_r0 = fit_rings(radii, theta_e=0.4, sigma=3e-3)
+    in_m = fit_rings(radii * 1.5e-3, theta_e=0.4, sigma=3e-3 * 1.5e-3, R0=1.5e-3, units="m")
+    assert estimate(in_m, "theta_r") == pytest.approx(estimate(in_r0, "theta_r"), abs=1e-7)
+    assert interval(in_m, "theta_r") == pytest.approx(interval(in_r0, "theta_r"), abs=1e-6)
+    assert float(in_m["R0"]) == 1.5e-3 and in_m["R0"].attrs["units"] == "m"
+    # R0 unknown: estimated from the rings; one parameter more, so wider intervals
+    unknown = fit_rings(radii * 1.5e-3, theta_e=0.4, sigma=3e-3 * 1.5e-3, R0="fit")
+    assert float(unknown["R0"]) == pytest.approx(1.5e-3, rel=1e-5)
+    assert estimate(unknown, "theta_r") == pytest.approx(0.2, abs=1e-4)
+    low, high = interval(unknown, "theta_r")
+    assert high - low > interval(in_r0, "theta_r")[1] - interval(in_r0, "theta_r")[0]
+    assert unknown.attrs["degrees_of_freedom"] == 2
+
+
+@pytest.mark.parametrize(
+    ("radii", "kwargs", "match"),
+    [
+        ([1.0, 0.5, 0.6], {}, "must decrease strictly"),
+        ([1.0, 0.7, 0.7], {}, "must decrease strictly"),
+        ([1.0, 0.9, 0.5], {}, "spacing grows inwards"),
+        ([1.0, 0.8, 0.5, 0.1], {"sigma": 1e-3}, "spacing grows inwards"),
+        ([1.2, 1.1, 1.0], {}, "2 rings lie outside R0"),
+        ([1.0], {}, "at least 2"),
+        ([1.0, float("nan")], {}, "finite"),
+        ([1.0, 0.7, 0.5], {"sigma": [0.01, 0.01]}, "2 values for 3 radii"),
+        ([1.0, 0.7, 0.5], {"sigma": 0.0}, "sigma must be finite and > 0"),
+        ([1.0, 0.7, 0.5], {"alpha": "sometimes"}, "alpha="),
+        ([1.0, 0.7, 0.5], {"level": 1.0}, "level=1"),
+        ([1.0, 0.7, 0.5], {"theta_0": 0.5}, "theta_0=0.5"),
+    ],
+)
+def test_sets_the_model_cannot_produce_are_refused(radii, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        fit_rings(radii, theta_e=0.4, **kwargs)
+
+
+def test_noise_within_three_sigma_is_not_refused():
+    # spacings that grow inwards by less than the noise allows are a noisy model set, not an error
+    radii = rings_of(TRUTH, 5)
+    radii[2] += 0.004  # moves one spacing by 0.008 against a 3-sigma allowance of 0.03
+    fit_rings(radii, theta_e=0.4, sigma=0.005)
+
+
+def test_the_result_is_a_netcdf_safe_dataset_with_provenance(tmp_path):
+    fit = fit_rings(rings_of(TRUTH, 4), theta_e=0.4, surface=9)
+    assert fit.attrs["sigma_source"].startswith("assumed")
+    assert fit["sigma"].values[0] == DEFAULT_SIGMA
+    for key, value in fit.attrs.items():
+        assert value is not None and not isinstance(value, (bool, dict)), key
+    assert fit.attrs["model"] == "reduced" and fit.attrs["multiring_version"]
+    assert fit.attrs["scene_theta_r"] == pytest.approx(estimate(fit, "theta_r"))
+    assert reduced.Outcome(fit.attrs["outcome"]).succeeded
+    assert fit["chi2_surface"].shape == (9, 9)
+    # the surface's minimum is no lower than the fit's (the fit found the minimum)
+    assert fit["chi2_surface"].min() >= fit.attrs["chi2_min"] - 1e-9
+    fit.to_netcdf(tmp_path / "fit.nc", engine="h5netcdf")
+    back = xr.open_dataset(tmp_path / "fit.nc", engine="h5netcdf")
+    assert back.attrs["identifiability"] == fit.attrs["identifiability"]
+    np.testing.assert_array_equal(back["estimate"].values, fit["estimate"].values)
+    back.close()
+
+
+def test_the_fit_figure_is_drawn(tmp_path, drawn):
+    from reduced.plotting import plot_fit
+
+    fit = fit_rings(rings_of(TRUTH, 5), theta_e=0.4, sigma=3e-3, surface=15)
+    plot_fit(fit, tmp_path / "fit.png")
+    drawn(tmp_path / "fit.png", min_pixels=(900, 700))

@@ -1,0 +1,124 @@
+"""rings_from_image: ring radii from a top view of a deposit, checked on rendered deposits.
+
+The images are rendered from the model's own deposit profile
+(`comparisons.fit_methods.synthetic_deposit_image`: blur, saturating optical density, pixel
+integration, noise, an off-centre drop), so the true radii are the model's pinning radii.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import reduced
+from comparisons.fit_methods import synthetic_deposit_image
+from reduced import Scene, fit_rings, rings_from_image
+
+PINNED = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.2, k_ev=1e-3, C=10.0, alpha=math.inf)
+R0_PIXELS = 200.0
+CENTRE = (270.4, 241.7)
+
+
+@pytest.fixture(scope="module")
+def truth():
+    return reduced.ring_table(reduced.simulate(PINNED))["radius_pin"].values * R0_PIXELS
+
+
+@pytest.fixture(scope="module")
+def light_on_dark():
+    return synthetic_deposit_image(PINNED, pixels=512, radius_pixels=R0_PIXELS, center=CENTRE, seed=1)
+
+
+def test_rings_of_a_blurred_noisy_off_centre_image_within_a_pixel(light_on_dark, truth):
+    found = rings_from_image(light_on_dark)
+    assert found.attrs["polarity"] == "light-on-dark"
+    assert found.attrs["center_source"].startswith("found")
+    assert math.hypot(found.attrs["center_x"] - CENTRE[0], found.attrs["center_y"] - CENTRE[1]) < 1.0
+    radii = found["radius"].values
+    # every ring down to 11 px (blur 1.5 px); the innermost, 4 px inside it, merges with the solid circle
+    assert radii.size == truth.size - 1
+    np.testing.assert_array_less(np.abs(radii - truth[: radii.size]), 1.0)
+    assert (found["radius_uncertainty"].values >= 0.2).all()
+    assert found["radius"].attrs["units"] == "px"
+    # and the drop follows from them: the truth lies in the intervals
+    fit = fit_rings(found, theta_e=0.4, alpha="pinned", R0=R0_PIXELS)
+    for name, value in (("theta_r", 0.2), ("c_k_ev", 0.01)):
+        low, high = fit["lower"].sel(parameter=name).item(), fit["upper"].sel(parameter=name).item()
+        assert low <= value <= high, (name, low, high)
+        assert high - low < 0.1 * value  # and they are informative: seven rings to a fifth of a pixel
+    assert fit.attrs["goodness_of_fit_p"] > 1e-3
+
+
+def test_dark_rings_on_a_light_substrate_and_a_given_centre(truth):
+    image = synthetic_deposit_image(
+        PINNED, pixels=512, radius_pixels=R0_PIXELS, center=CENTRE, dark_rings=True, noise=0.03, seed=2
+    )
+    found = rings_from_image(image)
+    assert found.attrs["polarity"] == "dark-on-light"
+    np.testing.assert_array_less(np.abs(found["radius"].values - truth[: found.sizes["ring"]]), 1.0)
+    given = rings_from_image(image, center=CENTRE)
+    assert given.attrs["center_source"] == "given"
+    np.testing.assert_allclose(given["radius"].values, found["radius"].values, atol=0.1)
+
+
+def test_pixel_size_gives_lengths(light_on_dark):
+    found = rings_from_image(light_on_dark, pixel_size="2um")
+    assert found["radius"].attrs["units"] == "m"
+    np.testing.assert_allclose(found["radius"].values, 2e-6 * found["radius_pixels"].values)
+    assert found["radius"].values[0] == pytest.approx(R0_PIXELS * 2e-6, abs=2e-6)
+    assert rings_from_image(light_on_dark, pixel_size=2e-6)["radius"].values[0] == found["radius"].values[0]
+
+
+@pytest.mark.parametrize("suffix", ["png", "tif", "jpg"])
+def test_image_files_and_colour(light_on_dark, tmp_path, suffix):
+    from PIL import Image
+
+    reference = rings_from_image(light_on_dark)["radius"].values
+    grey = (light_on_dark * 255).round().astype(np.uint8)
+    colour = np.stack([grey, grey, grey], axis=-1)  # a colour photograph of a grey deposit
+    path = tmp_path / f"deposit.{suffix}"
+    Image.fromarray(colour if suffix == "jpg" else grey).save(path, **({"quality": 95} if suffix == "jpg" else {}))
+    found = rings_from_image(path)
+    assert found.attrs["source"] == str(path)
+    np.testing.assert_allclose(found["radius"].values, reference, atol=0.3)
+    np.testing.assert_allclose(rings_from_image(colour)["radius"].values, reference, atol=0.1)
+
+
+def test_an_image_without_rings_says_so():
+    rng = np.random.default_rng(0)
+    blank = 0.5 + rng.normal(0.0, 0.02, (300, 300))
+    found = rings_from_image(blank)
+    assert found.sizes["ring"] == 0 and found.attrs["ring_count"] == 0
+    assert found.attrs["message"].startswith("no rings: no deposit")
+    # a uniform disc (a mountain-like deposit) stands out but has no ring
+    y, x = np.mgrid[:300, :300]
+    disc = np.where(np.hypot(x - 140.0, y - 160.0) < 100.0, 0.3, 0.8) + rng.normal(0.0, 0.02, (300, 300))
+    found = rings_from_image(disc)
+    assert found.sizes["ring"] == 0
+    assert found.attrs["message"].startswith("no rings: the radial profile has no peak")
+    assert math.hypot(found.attrs["center_x"] - 140.0, found.attrs["center_y"] - 160.0) < 1.0
+    with pytest.raises(ValueError, match="at least 2"):
+        fit_rings(found, theta_e=0.4)
+
+
+@pytest.mark.parametrize(
+    ("image", "kwargs", "match"),
+    [
+        (np.zeros(100), {}, "shape"),
+        (np.zeros((8, 8)), {}, "too small"),
+        (np.full((50, 50), np.nan), {}, "NaN"),
+        ("no-such-file.png", {}, "is not a file"),
+        (np.zeros((50, 50)), {"pixel_size": "2 kg"}, "pixel_size"),
+        (np.zeros((50, 50)), {"center": (1.0,)}, "center"),
+    ],
+)
+def test_bad_images_are_refused(image, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        rings_from_image(image, **kwargs)
+
+
+def test_a_file_that_is_no_image_is_refused(tmp_path):
+    path = tmp_path / "deposit.png"
+    path.write_text("not an image")
+    with pytest.raises(ValueError, match="cannot be read as an image"):
+        rings_from_image(path)
