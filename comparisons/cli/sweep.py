@@ -18,6 +18,7 @@ import numpy as np
 
 import reduced
 from reduced.sweeps import make_grid
+from reduced.sweeps.executors import check_address
 
 from .options import add_numerics_arguments, add_scene_arguments, drop_from_args, numerics_from_args, scene_from_args
 
@@ -137,6 +138,8 @@ def run_sweep(args):
     axes = dict(parse_axis(a) for a in args.axis)
     if len(axes) != len(args.axis):
         raise ValueError("an axis is given twice: " + ", ".join(args.axis))
+    if args.scheduler is not None:
+        check_address(args.scheduler)
     if args.no_progress or not sys.stderr.isatty():  # no bar: one line for the stage instead
         points = make_grid(scene_from_args(args), axes).size  # (validates every point first)
         where = f" into {args.store}" if args.store else ""

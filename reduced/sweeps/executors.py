@@ -63,6 +63,16 @@ def _local_pool(tasks, workers: int):
 _ADDRESS = re.compile(r"^([a-z]+://)?[A-Za-z0-9_.\-\[\]:]+:\d+$")
 
 
+def check_address(scheduler) -> str:
+    """`scheduler` if it reads as a scheduler address ("tcp://host:8786"), else a ValueError.
+
+    Checked before a Client exists: a Client that fails to start complains again at exit.
+    """
+    if not isinstance(scheduler, str) or not _ADDRESS.match(scheduler):
+        raise ValueError(f"scheduler={scheduler!r} must be an address like 'tcp://host:8786' or a distributed.Client")
+    return scheduler
+
+
 def connect(scheduler, timeout: float):
     """A dask.distributed Client for `scheduler` (an address or a Client) and whether we own it."""
     try:
@@ -73,9 +83,7 @@ def connect(scheduler, timeout: float):
         ) from None
     if isinstance(scheduler, distributed.Client):
         return scheduler, False
-    if not isinstance(scheduler, str) or not _ADDRESS.match(scheduler):
-        # checked before a Client exists: a Client that fails to start complains again at exit
-        raise ValueError(f"scheduler={scheduler!r} must be an address like 'tcp://host:8786' or a distributed.Client")
+    check_address(scheduler)
     try:
         client = distributed.Client(scheduler, timeout=timeout, set_as_default=False)
     except (OSError, TimeoutError) as exc:

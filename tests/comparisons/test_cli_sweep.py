@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -69,3 +72,36 @@ def test_unreachable_scheduler_on_the_command_line(tmp_path, capsys):
     argv = ["sweep", "--axis", "k_ev=1e-3", "--store", str(tmp_path / "s.nc"), "--scheduler", "tcp://127.0.0.1:9"]
     assert main([*argv, "--timeout", "1"]) == 1
     assert "no dask scheduler answered at 'tcp://127.0.0.1:9' within 1 s" in capsys.readouterr().err
+
+
+def test_a_scheduler_that_is_not_an_address_is_one_line_without_noise(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "comparisons.cli", "sweep", "--axis", "k_ev=1e-3", "--store", str(tmp_path / "s.nc"),
+         "--scheduler", "not an address"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [
+        "multiring sweep: error: scheduler='not an address' must be an address like 'tcp://host:8786' or a"
+        " distributed.Client"
+    ]
+
+
+def test_a_locked_store_is_one_line_with_its_exit_status(tmp_path, capsys):
+    from comparisons.cli import EXIT_STORE
+    from reduced.sweeps.grid import make_grid
+    from reduced.sweeps.results import _grid_dataset
+    from reduced.sweeps.store import SweepStore
+
+    store = tmp_path / "s.nc"
+    argv = ["sweep", "--axis", "k_ev=1e-3", "--store", str(store), "--no-progress"]
+    grid = _grid_dataset(make_grid(reduced.Scene(), {"k_ev": [1e-3]}), reduced.Numerics(), reduced.run_summary, 128)
+    holder = SweepStore(store, grid)
+    holder.open()
+    try:
+        assert main(argv) == EXIT_STORE
+    finally:
+        holder.close()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("multiring sweep: another process is running a sweep into")
+    assert "Traceback" not in "".join(err)
