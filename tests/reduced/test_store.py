@@ -136,8 +136,8 @@ def test_a_full_disk_stops_the_sweep_in_one_line_and_it_resumes(tmp_path, monkey
     argv = ["sweep", "--axis", "k_ev=1e-3,1e-2", "--store", str(tmp_path / "cli.nc"), "--no-progress"]
     calls.clear()
     assert main(argv) == EXIT_STORE
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "No space left on device" in err
+    stage, error = capsys.readouterr().err.strip().splitlines()  # a piped run: a stage line, then the error
+    assert stage.startswith("multiring sweep: sweeping 2 points") and "No space left on device" in error
     monkeypatch.setattr(xr.Dataset, "to_netcdf", write)  # space again: the same sweep resumes
     xr.testing.assert_identical(_resume(store), reference)
 
