@@ -11,6 +11,7 @@ import pathlib
 import warnings
 
 import numpy as np
+import xarray as xr
 
 import reduced
 from reduced import Scene, deposit_profile, ring_table, simulate, theory
@@ -40,8 +41,7 @@ def fig2_motion(path):
     b.set(xlabel=r"$t/\tau_{ev}$", ylabel=r"$\theta$ (rad)", title="(b) contact angle")
     b.legend()
     fig.suptitle(r"Fig. 2: $k_{ev}=10^{-3}$, $\theta_R=0.2$, $\theta_0=\theta_e=0.4$, $\alpha=100$, $C=10$")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    return _save(fig, path, ds[["contact_radius", "contact_angle", "volume", "state"]])
 
 
 def fig3_patterns(path):
@@ -49,9 +49,11 @@ def fig3_patterns(path):
     plt = pyplot()
     edges = np.linspace(0.0, 1.0, 501)
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5), constrained_layout=True, sharex=True)
+    profiles = []
     for ax, theta_r, letter in zip(axes.flat, FIG3_THETA_R, "abcdef"):
         ds = simulate(PAPER_SCENE.replace(theta_r=theta_r))
         mu = deposit_profile(ds, edges)
+        profiles.append(mu.values)
         ax.fill_between(mu.radius, mu.values, step="mid", color="0.35")
         ax.set_yscale("log")
         ax.set_ylim(1e-3, max(float(mu.max()) * 2, 1.0))
@@ -69,18 +71,23 @@ def fig3_patterns(path):
                 va="top",
             )
     fig.suptitle(r"Fig. 3: deposit profiles, $k_{ev}=10^{-3}$, $\theta_0=\theta_e=0.4$ (annulus means, 500 bins)")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    data = xr.Dataset(
+        {"deposit_density": (("theta_r", "r"), np.array(profiles), {"units": "1/R0^2", "long_name": "annulus mean"})},
+        coords={"theta_r": ("theta_r", list(FIG3_THETA_R), {"units": "rad"}), "radius": ("r", mu.radius.values)},
+    )
+    return _save(fig, path, data)
 
 
 def _spacing_panel(ax, scenes, labels, title):
     """Delta L against r between visible rings, Eq. 15 once per theta_R, R_S as staggered marks."""
     drawn_eq15 = set()
     grid = np.linspace(0, 1, 50)
+    curves = []
     for i, (scene, label) in enumerate(zip(scenes, labels)):
         rings = ring_table(simulate(scene))
         # visible rings only: accumulation micro-rings (spacing -> 0) merge into the solid circle
         radii = rings.radius_pin.values[rings.visible.values == 1]
+        curves.append((label, radii, float(rings.innermost_ring_radius)))
         ax.plot(radii[:-1], radii[:-1] - radii[1:], "o-", ms=4, color=f"C{i}", label=label)
         if scene.theta_r not in drawn_eq15:  # scenes with one theta_R share one Eq. 15 line
             drawn_eq15.add(scene.theta_r)
@@ -92,19 +99,20 @@ def _spacing_panel(ax, scenes, labels, title):
     ax.set(xlabel=r"$r/R_0$", ylabel=r"$\Delta L/R_0$", title=title, xlim=(0, 1.02), ylim=(0, None))
     ax.xaxis.labelpad = 12 + 6 * len(scenes)
     ax.legend(fontsize=8, title=r"dots: simulation; dotted: Eq. 15; $\blacktriangle$: $R_S$", title_fontsize=8)
+    return curves
 
 
 def fig4_spacing(path):
     """Fig. 4: inter-ring spacing against radius, for theta_R (a) and k_ev (b), with Eq. 15."""
     plt = pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
-    _spacing_panel(
+    panel_a = _spacing_panel(
         a,
         [PAPER_SCENE.replace(theta_r=t) for t in FIG4A_THETA_R],
         [rf"$\theta_R={t}$" for t in FIG4A_THETA_R],
         r"(a) $k_{ev}=10^{-3}$",
     )
-    _spacing_panel(
+    panel_b = _spacing_panel(
         b,
         [PAPER_SCENE.replace(theta_r=0.3, k_ev=k) for k in FIG4B_K_EV],
         [rf"$k_{{ev}}={k:g}$" for k in FIG4B_K_EV],
@@ -112,8 +120,20 @@ def fig4_spacing(path):
     )
     fig.suptitle(r"Fig. 4: $\Delta L$ against $r$ between visible rings; triangles: innermost ring $R_S$;"
                  r" $\theta_0=\theta_e=0.4$")  # fmt: skip
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    curves = [(f"(a) {label}", radii, r_s) for label, radii, r_s in panel_a]
+    curves += [(f"(b) {label}", radii, r_s) for label, radii, r_s in panel_b]
+    width = max(radii.size for _, radii, _ in curves)
+    padded = np.full((len(curves), width), np.nan)
+    for k, (_, radii, _) in enumerate(curves):
+        padded[k, : radii.size] = radii
+    data = xr.Dataset(
+        {
+            "radius_pin": (("curve", "ring"), padded, {"units": "R0", "long_name": "visible rings, outermost first"}),
+            "innermost_ring_radius": ("curve", [r_s for *_, r_s in curves], {"units": "R0"}),
+        },
+        coords={"curve": [label for label, *_ in curves]},
+    )
+    return _save(fig, path, data)
 
 
 def phase_map(theta_e: float, ratios: np.ndarray, k_evs: np.ndarray, progress: bool = False) -> np.ndarray:
@@ -136,8 +156,10 @@ def fig5_phase_diagram(path, n_ratio=61, n_k=61, progress=True):
     fig, axes = plt.subplots(1, 4, figsize=(16, 4.2), constrained_layout=True)
     cmap = ListedColormap(["#d9d9d9", "#4a90c2"])
     fine = np.linspace(1e-3, 1 - 1e-3, 400)
+    maps = []
     for i, (ax, theta_e) in enumerate(zip(axes, FIG5_THETA_E)):
         counts = phase_map(theta_e, ratios, k_evs, progress=progress)
+        maps.append(counts)
         ax.pcolormesh(ratios, k_evs, (counts >= 2).astype(int), cmap=cmap, vmin=0, vmax=1, shading="nearest")
         boundary = [theory.critical_k_ev(Scene(theta_0=theta_e, theta_e=theta_e, theta_r=x * theta_e)) for x in fine]
         ax.plot(fine, boundary, color="C3", lw=1.5, label="Eq. 17")
@@ -173,8 +195,11 @@ def fig5_phase_diagram(path, n_ratio=61, n_k=61, progress=True):
         r"Fig. 5: simulated multi-ring region against Eq. 17; $\alpha=100$, $C=10$. Grey inside the blue at small"
         r" $\theta_R$ and $k_{ev}$: the stuck line creeps ($\alpha$ below 1.5x Eq. 16) and its first ring smears"
     )
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    data = xr.Dataset(
+        {"ring_count": (("theta_e", "k_ev", "theta_r_ratio"), np.array(maps), {"long_name": "visible rings"})},
+        coords={"theta_e": list(FIG5_THETA_E), "k_ev": k_evs, "theta_r_ratio": ratios},
+    )
+    return _save(fig, path, data)
 
 
 def fig6_phase_space(path):
@@ -198,9 +223,11 @@ def fig6_phase_space(path):
     )
     ax.legend(fontsize=8)
     edges = np.linspace(0.0, 1.0, 401)
+    runs = []
     for row, (k_ev, theta_r, eq) in enumerate(((0.01, 0.3, "Eq. 20"), (0.005, 0.2, "Eq. 21"))):
         scene = PAPER_SCENE.replace(k_ev=k_ev, theta_r=theta_r)
         ds = simulate(scene)
+        runs.append(ds)
         traj = fig.add_subplot(grid[row, 1])
         traj.plot(ds.contact_angle, ds.contact_radius, "--", color="C3", lw=1, label="trajectory")
         traj.plot(theta, theory.g(scene, theta), color="k", lw=1, label=r"$R=g(\theta)$")
@@ -233,29 +260,60 @@ def fig6_phase_space(path):
         dep.set(xlabel=r"$r/R_0$", ylabel=r"$\mu$ (per $R_0^2$)", ylim=(1e-3, top * 10), title=f"({'ce'[row]}) deposit")
         dep.legend(fontsize=8, loc="lower left")
     fig.suptitle(r"Fig. 6: phase space of the model; $\theta_0=\theta_e=0.4$, $\alpha=100$, $C=10$")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    width = max(run.sizes["t"] for run in runs)
+    trajectory = np.full((2, 2, width), np.nan)
+    for k, run in enumerate(runs):
+        trajectory[k, 0, : run.sizes["t"]] = run.contact_angle.values
+        trajectory[k, 1, : run.sizes["t"]] = run.contact_radius.values
+    g_curves = [theory.g(PAPER_SCENE.replace(k_ev=k), theta) for k in (1e-2, 1e-3)]
+    cases = ["b: k_ev=0.01, theta_R=0.3", "d: k_ev=0.005, theta_R=0.2"]
+    data = xr.Dataset(
+        {
+            "g": (("k_ev", "theta"), g_curves, {"units": "R0", "long_name": "R = g(theta), Eq. 19"}),
+            "trajectory": (("case", "quantity", "sample"), trajectory),
+        },
+        coords={"k_ev": [1e-2, 1e-3], "theta": theta, "case": cases, "quantity": ["contact_angle", "contact_radius"]},
+    )
+    return _save(fig, path, data)
 
 
 FIGURES = {
-    "fig2_motion.png": fig2_motion,
-    "fig3_patterns.png": fig3_patterns,
-    "fig4_spacing.png": fig4_spacing,
-    "fig5_phase_diagram.png": fig5_phase_diagram,
-    "fig6_phase_space.png": fig6_phase_space,
+    "fig2_motion": fig2_motion,
+    "fig3_patterns": fig3_patterns,
+    "fig4_spacing": fig4_spacing,
+    "fig5_phase_diagram": fig5_phase_diagram,
+    "fig6_phase_space": fig6_phase_space,
 }
 
+#: the file formats a figure may be saved in
+FORMATS = ("png", "pdf", "svg")
 
-def draw_all(out: pathlib.Path, progress: bool = True) -> list[pathlib.Path]:
-    """Draw every figure into `out`; returns the paths written."""
+
+def _save(fig, path, data: xr.Dataset) -> xr.Dataset:
+    """Save the figure (its format from `path`'s suffix), close it, and return the data drawn."""
+    plt = pyplot()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return data.assign_attrs(
+        figure=pathlib.Path(path).name,
+        source="Wu, Man & Doi, Multi-ring deposition pattern of drying droplets",
+        C_source="assumed default (the paper gives no value)",
+    )
+
+
+def draw_all(out: pathlib.Path, progress: bool = True, fmt: str = "png") -> list[pathlib.Path]:
+    """Draw every figure into `out` in format `fmt`, each beside a netCDF file of its data.
+
+    Returns the paths written (figure, data, figure, data, ...).
+    """
+    if fmt not in FORMATS:
+        raise ValueError(f"fmt={fmt!r} must be one of {FORMATS}")
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, draw in FIGURES.items():
-        path = out / name
-        if draw is fig5_phase_diagram:
-            draw(path, progress=progress)
-        else:
-            draw(path)
-        paths.append(path)
+        path = out / f"{name}.{fmt}"
+        data = draw(path, progress=progress) if draw is fig5_phase_diagram else draw(path)
+        data.to_netcdf(out / f"{name}.nc", engine="h5netcdf")
+        paths += [path, out / f"{name}.nc"]
     return paths

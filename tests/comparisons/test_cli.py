@@ -4,6 +4,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 import xarray as xr
 
@@ -116,6 +117,21 @@ def test_paper_redraws_figures_2_to_6(paper_run, drawn):
     out, _ = paper_run
     for name in PAPER_FIGURES:
         drawn(out / name, min_pixels=(1000, 450))
+    # each figure beside the data it draws
+    with xr.open_dataset(out / "fig3_patterns.nc") as fig3:
+        assert fig3.deposit_density.dims == ("theta_r", "r") and fig3.sizes["theta_r"] == 6
+        area = np.pi * np.diff(np.linspace(0, 1, 501) ** 2)
+        np.testing.assert_allclose((fig3.deposit_density.values * area).sum(axis=1), 1.0, atol=1e-9)
+    with xr.open_dataset(out / "fig5_phase_diagram.nc") as fig5:
+        assert fig5.ring_count.dims == ("theta_e", "k_ev", "theta_r_ratio")
+
+
+def test_paper_in_pdf(tmp_path):
+    from comparisons import paper
+
+    path = tmp_path / "fig2.pdf"
+    data = paper.fig2_motion(path)
+    assert path.read_bytes()[:5] == b"%PDF-" and "contact_radius" in data
 
 
 @pytest.mark.slow
