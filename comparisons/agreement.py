@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import math
 
 import numpy as np
@@ -10,6 +11,8 @@ import xarray as xr
 import reduced
 import thinfilm
 from reduced import Scene
+from reduced.contract import Outcome
+from reduced.plotting import pyplot
 
 #: the angle measure the comparisons use: a fitted parabola is measured from the film, so
 #: the comparison can fail (the volume angle repeats the reduced model's Eq. 2 exactly)
@@ -128,3 +131,177 @@ def deviation_slope(k_evs, deviations) -> float:
     k, d = np.log(np.asarray(k_evs)), np.log(np.asarray(deviations))
     good = np.isfinite(d)
     return float(np.polyfit(k[good], d[good], 1)[0]) if good.sum() >= 2 else math.nan
+
+
+# ----------------------------------------------------------------------------- the whole deposit
+#: radii (R0) on which the cumulative deposits of both models are compared
+DEPOSIT_RADII = np.linspace(0.0, 1.0, 1001)
+
+
+def deposit_distance(red: xr.Dataset, film: xr.Dataset, radii=DEPOSIT_RADII) -> float:
+    """L1 distance of the two models' cumulative deposits, int_0^1 |F_film(r) - F_red(r)| dr.
+
+    F(r) is the fraction of the solute deposited inside r (`reduced.cumulative_deposit`,
+    `thinfilm.cumulative_deposit`); the distance is in units of R0, between 0 (the same
+    deposit) and 1 (all the solute at the centre in one model, at R0 in the other). Moving
+    all the solute by a distance d moves F by d in this measure.
+    """
+    difference = thinfilm.cumulative_deposit(film, radii) - reduced.cumulative_deposit(red, radii)
+    return float(np.trapezoid(np.abs(difference), radii))
+
+
+def deposit_comparison(k_evs, theta_rs, n_cells: int = 100, angle: str = COMPARISON_ANGLE, progress=None):
+    """The whole deposits of both models over (k_ev, theta_R): distance, R_S, dried in place.
+
+    Each thin-film run goes to its end of drying. Returns a Dataset over (k_ev, theta_r)
+    with ``deposit_distance`` (`deposit_distance`, R0), ``innermost_ring_reduced`` and
+    ``innermost_ring_thinfilm`` (R_S, NaN without a visible ring), ``rings_reduced`` and
+    ``rings_thinfilm`` (visible rings), ``dried_in_place`` (the solute the film still held
+    at its end), ``film_outcome``; and the cumulative deposits ``cumulative_reduced`` and
+    ``cumulative_thinfilm`` on ``radius``.
+    """
+    shape = (len(k_evs), len(theta_rs))
+    names = ("deposit_distance", "innermost_ring_reduced", "innermost_ring_thinfilm", "dried_in_place")
+    values = {name: np.full(shape, np.nan) for name in names}
+    rings = {name: np.zeros(shape, dtype=int) for name in ("rings_reduced", "rings_thinfilm")}
+    outcome = np.full(shape, int(Outcome.RAISED), dtype=np.int8)
+    cumulative = {name: np.full((*shape, DEPOSIT_RADII.size), np.nan) for name in ("reduced", "thinfilm")}
+    for i, k_ev in enumerate(k_evs):
+        for j, theta_r in enumerate(theta_rs):
+            scene = Scene(k_ev=k_ev, theta_r=theta_r)
+            red, film, _ = run_both(scene, n_cells=n_cells, angle=angle)
+            table = reduced.ring_table(red)
+            values["innermost_ring_reduced"][i, j] = float(table["innermost_ring_radius"])
+            rings["rings_reduced"][i, j] = int(table["ring_count"])
+            cumulative["reduced"][i, j] = reduced.cumulative_deposit(red, DEPOSIT_RADII)
+            if film is not None:
+                outcome[i, j] = film.attrs["outcome"]
+                film_table = reduced.ring_table(film)
+                values["innermost_ring_thinfilm"][i, j] = float(film_table["innermost_ring_radius"])
+                rings["rings_thinfilm"][i, j] = int(film_table["ring_count"])
+                if Outcome(film.attrs["outcome"]).succeeded:
+                    values["deposit_distance"][i, j] = deposit_distance(red, film)
+                    values["dried_in_place"][i, j] = 1.0 - float(film["deposited_fraction"][-1])
+                    cumulative["thinfilm"][i, j] = thinfilm.cumulative_deposit(film, DEPOSIT_RADII)
+            if progress is not None:
+                progress.update()
+    dims = ("k_ev", "theta_r")
+
+    def var(name, data, units, long_name, extra_dims=()):
+        return name, ((*dims, *extra_dims), data, {"units": units, "long_name": long_name})
+
+    data_vars = dict(
+        [
+            var("deposit_distance", values["deposit_distance"], "R0", "int |F_film - F_red| dr"),
+            var("innermost_ring_reduced", values["innermost_ring_reduced"], "R0", "R_S, reduced"),
+            var("innermost_ring_thinfilm", values["innermost_ring_thinfilm"], "R0", "R_S, thin film"),
+            var("rings_reduced", rings["rings_reduced"], "1", "visible rings, reduced"),
+            var("rings_thinfilm", rings["rings_thinfilm"], "1", "visible rings, thin film"),
+            var("dried_in_place", values["dried_in_place"], "1", "solute the film held at its end"),
+            var("cumulative_reduced", cumulative["reduced"], "1", "F(r), reduced", ("radius",)),
+            var("cumulative_thinfilm", cumulative["thinfilm"], "1", "F(r), thin film", ("radius",)),
+        ]
+    )
+    data_vars["film_outcome"] = (dims, outcome, {"long_name": "thin-film outcome (reduced.contract.Outcome)"})
+    coords = {"k_ev": np.asarray(k_evs, dtype=float), "theta_r": np.asarray(theta_rs, dtype=float)}
+    coords["radius"] = DEPOSIT_RADII
+    return xr.Dataset(data_vars, coords=coords, attrs={"n_cells": n_cells, "angle": angle})
+
+
+def deposit_scenes(settings) -> tuple[tuple, tuple]:
+    """The (k_ev, theta_R) grid of the report's deposit section: theta_R from 0 to theta_e.
+
+    The quick report leaves out k_ev = 1e-4, whose receding films take tens of thousands
+    of steps with the fitted angle (its coupling to the cells is not in the Jacobian).
+    """
+    theta_e = Scene().theta_e
+    quick = settings.n_cells < 100
+    k_evs = (1e-3, 1e-2) if quick else (1e-4, 1e-3, 1e-2)
+    theta_rs = (0.0, 0.5 * theta_e, theta_e) if quick else tuple(np.linspace(0.0, theta_e, 5))
+    return k_evs, theta_rs
+
+
+def deposit_scene_count(settings) -> int:
+    """How many scenes `section_deposits` runs (for the report's progress bar)."""
+    k_evs, theta_rs = deposit_scenes(settings)
+    return len(k_evs) * len(theta_rs)
+
+
+def section_deposits(rep, settings, progress) -> None:
+    """The report's comparison of the whole deposits: distance, R_S of both, F(r) drawn.
+
+    `rep` is a `comparisons.report.Report`, `settings` its `ReportSettings`; both models run
+    every scene of `deposit_scenes`, the thin film to its end of drying at settings.n_cells.
+    """
+    plt = pyplot()
+    k_evs, theta_rs = deposit_scenes(settings)
+    table = deposit_comparison(k_evs, theta_rs, n_cells=settings.n_cells, progress=progress)
+    rep.numbers["deposit_comparison"] = table
+    worst = (
+        float(np.nanmax(table["deposit_distance"].values)) if np.isfinite(table["deposit_distance"]).any() else math.nan
+    )
+    rep.numbers["deposit_distance_max"] = worst
+    rep.text(
+        "<h2>7. The whole deposit: reduced model against thin film</h2>"
+        f"<p>Both models to the end of drying (thin film at N = {settings.n_cells}, angle "
+        f"<code>'{html.escape(COMPARISON_ANGLE)}'</code>; it ends when the film is nowhere thicker than two "
+        "cut-off heights, or a receding line's film is that thin on average, and lays what it still holds "
+        "where it is). Distance of the deposits: the L1 distance of the cumulative deposits, "
+        "&int;<sub>0</sub><sup>1</sup> |F<sub>film</sub>(r) - F<sub>reduced</sub>(r)| dr in R0 (moving all the "
+        f"solute by d moves it by d). Largest over the scenes: {worst:.3g} R0.</p>"
+    )
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    ax = axes[0]
+    for j, theta_r in enumerate(theta_rs):
+        ax.semilogx(k_evs, table["deposit_distance"].values[:, j], "o-", label=rf"$\theta_R$={theta_r:.2g}")
+    ax.set(xlabel=r"$k_{ev}$", ylabel=r"$\int_0^1 |F_{film} - F_{red}|\,dr$ ($R_0$)", title="distance of the deposits")
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    i = int(np.argmin(np.abs(np.log(np.asarray(k_evs) / 1e-3))))  # the k_ev nearest the paper's 1e-3
+    middle = k_evs[i]
+    for j, theta_r in enumerate(theta_rs):
+        colour = f"C{j}"
+        ax.plot(DEPOSIT_RADII, table["cumulative_reduced"].values[i, j], color=colour, lw=1, ls="--")
+        ax.plot(
+            DEPOSIT_RADII,
+            table["cumulative_thinfilm"].values[i, j],
+            color=colour,
+            lw=1,
+            label=rf"$\theta_R$={theta_r:.2g}",
+        )
+    ax.set(
+        xlabel=r"$r/R_0$", ylabel="solute deposited inside r", title=rf"F(r) at $k_{{ev}}$={middle:g} (dashed: reduced)"
+    )
+    ax.legend(fontsize=8)
+    rep.figure(
+        fig,
+        "deposit_distance.png",
+        "Left: distance of the two models' whole deposits against k_ev for theta_R from 0 to theta_e. "
+        "Right: the cumulative deposits of both models at the middle k_ev.",
+    )  # fmt: skip
+    rows = []
+    for i, k_ev in enumerate(k_evs):
+        for j, theta_r in enumerate(theta_rs):
+            code = int(table["film_outcome"].values[i, j])
+            rows.append(
+                "<tr>"
+                + "".join(
+                    f"<td>{html.escape(c)}</td>"
+                    for c in (
+                        f"{k_ev:g}",
+                        f"{theta_r:.2g}",
+                        f"{table['deposit_distance'].values[i, j]:.3g}",
+                        f"{table['innermost_ring_reduced'].values[i, j]:.4g}",
+                        f"{table['innermost_ring_thinfilm'].values[i, j]:.4g}",
+                        f"{table['rings_reduced'].values[i, j]} / {table['rings_thinfilm'].values[i, j]}",
+                        f"{table['dried_in_place'].values[i, j]:.2g}",
+                        Outcome(code).label,
+                    )
+                )
+                + "</tr>"
+            )
+    header = ("k_ev", "theta_R", "distance (R0)", "R_S reduced", "R_S thin film", "rings red / film", "dried in place",
+              "thin-film outcome")  # fmt: skip
+    rep.text(
+        "<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>" + "".join(rows) + "</table>"
+    )

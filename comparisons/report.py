@@ -468,6 +468,7 @@ def build_report(out, quick: bool = False, progress: bool = True) -> ReportResul
         + len(settings.wp_cells) * len(settings.wp_rtols)
         + 5 * len(settings.failure_k_ev) * len(settings.failure_theta_r)
         + fit_methods.fit_report_steps(settings)
+        + agreement.deposit_scene_count(settings)
     )
     bar = tqdm(total=total, desc="multiring report", disable=None if progress else True)
     section_rings(rep, settings, bar)
@@ -476,6 +477,7 @@ def build_report(out, quick: bool = False, progress: bool = True) -> ReportResul
     section_failures(rep, settings, bar)
     section_predict(rep)
     fit_methods.section_fit(rep, settings, bar)
+    agreement.section_deposits(rep, settings, bar)
     bar.close()
     scene = Scene()
     head = (

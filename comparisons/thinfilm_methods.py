@@ -1,9 +1,14 @@
-"""Thin-film numerics: cost against accuracy over grid size and tolerance; explicit stepping."""
+"""Thin-film numerics: cost against accuracy over grid size and tolerance; explicit stepping;
+the solver against the thin film of an earlier git revision, side by side."""
 
 from __future__ import annotations
 
+import importlib.util
 import math
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -12,10 +17,9 @@ import reduced
 import thinfilm
 from reduced import Scene
 from thinfilm.numerics import ThinFilmNumerics
-from thinfilm.pypde import PinnedFilmPDE
 
 from .agreement import COMPARISON_ANGLE
-from .benchmarks import ring_error
+from .benchmarks import _git, ring_error
 
 
 def _profile_at(ds: xr.Dataset, volume: float, xi: np.ndarray) -> np.ndarray:
@@ -94,15 +98,15 @@ def explicit_stability(
     stable = np.zeros((len(n_cells), len(steps_per_limit)), dtype=bool)
     lam = np.zeros(len(n_cells))
     for i, n in enumerate(n_cells):
-        eq = PinnedFilmPDE(scene, numerics=ThinFilmNumerics(n_cells=n))
+        eq = thinfilm.ThinFilmPDE(scene, numerics=ThinFilmNumerics(n_cells=n))
         lam[i] = eq.largest_rate()
         for j, factor in enumerate(steps_per_limit):
             dt = factor * 2.0 / lam[i]
-            field = eq.initial_field()
+            field = eq.get_initial_state()
             try:
                 with np.errstate(all="ignore"):
                     result = eq.solve(field, t_range=n_steps * dt, dt=dt, solver="euler", adaptive=False, tracker=None)
-                data = result.data
+                data = result.data[0]  # the film height
                 stable[i, j] = bool(np.all(np.isfinite(data)) and data.min() >= -1e-12 and data.max() < 10)
             except (FloatingPointError, RuntimeError, ValueError):
                 stable[i, j] = False
@@ -119,3 +123,111 @@ def explicit_stability(
         coords={"n_cells": list(n_cells), "dt_factor": list(steps_per_limit)},
         attrs={"k_ev": k_ev, "n_steps": n_steps},
     )
+
+
+#: the revision of the thin film before issue 12 (its own solver, driver and deposit rule)
+PREVIOUS_RELEASE = "cbf4f2a"
+
+
+def load_thinfilm_at(revision: str, directory: Path):
+    """Import the thin-film package of git `revision` from `directory`, as a private package.
+
+    Every ``thinfilm/*.py`` of that revision is extracted with ``git show`` into a package
+    named after the commit; its relative imports stay inside it, and its imports of
+    ``reduced.contract`` (the shared contract) use the working tree's. Returns the package.
+    """
+    root = Path(_git("rev-parse", "--show-toplevel", cwd=Path(thinfilm.__file__).parent).strip())
+    commit = _git("rev-parse", "--verify", f"{revision}^{{commit}}", cwd=root).strip()
+    files = [
+        f for f in _git("ls-tree", "-r", "--name-only", commit, "--", "thinfilm", cwd=root).split() if f.endswith(".py")
+    ]
+    if "thinfilm/__init__.py" not in files:
+        raise ValueError(f"revision {revision!r} has no thinfilm package")
+    package = f"_baseline_thinfilm_{commit[:10]}"
+    target = directory / package
+    target.mkdir(parents=True, exist_ok=True)
+    for path in files:
+        (target / Path(path).name).write_text(_git("show", f"{commit}:{path}", cwd=root))
+    for name in [m for m in sys.modules if m == package or m.startswith(package + ".")]:
+        del sys.modules[name]  # an earlier load of the same revision, from another directory
+    spec = importlib.util.spec_from_file_location(
+        package, target / "__init__.py", submodule_search_locations=[str(target)]
+    )
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[package] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+#: the scenes of the speed targets, as the previous release ran them: the pinned drop to
+#: V = 0.01 (its default end) and the default stick-slip scene to V = 1e-3
+SPEED_CASES = {
+    "pinned": (Scene(k_ev=1e-3, theta_r=0.0, alpha=math.inf), {"volume_end": 0.01}),
+    "stick-slip": (Scene(), {"volume_end": 1e-3}),
+}
+
+
+def benchmark_against_revision(against: str = PREVIOUS_RELEASE, repeats: int = 5, n_cells: int = 200) -> dict:
+    """Wall times of `thinfilm.simulate` and of revision `against`'s, side by side, in this process.
+
+    For each case of `SPEED_CASES` both run the same scene to the same end at
+    ``n_cells``; the calls alternate (and which goes first alternates too), so that both
+    see the same state of the machine. The working tree's run to its own end of drying
+    (the default now) is timed in the same rounds. Returns the medians, their ratio
+    new/old, the step counts and the largest difference of the ring radii.
+    """
+    with tempfile.TemporaryDirectory(prefix="multiring-thinfilm-") as tmp:
+        old = load_thinfilm_at(against, Path(tmp))
+        start = time.perf_counter()
+        for package in (old, thinfilm):  # compiles (old) or loads (new) the kernels
+            package.simulate(SPEED_CASES["pinned"][0], n_cells=32, volume_end=0.5, progress=False)
+        compile_s = time.perf_counter() - start
+        runs = {"old": old.simulate, "new": thinfilm.simulate}
+        times = {(case, name): [] for case in SPEED_CASES for name in (*runs, "new to the end")}
+        results = {}
+        for i in range(repeats):
+            for case, (scene, fields) in SPEED_CASES.items():
+                order = ("old", "new") if i % 2 else ("new", "old")
+                for name in (*order, "new to the end"):
+                    simulate = runs["new" if name.startswith("new") else name]
+                    kwargs = {} if name == "new to the end" else fields
+                    start = time.perf_counter()
+                    ds = simulate(scene, n_cells=n_cells, progress=False, **kwargs)
+                    times[(case, name)].append(time.perf_counter() - start)
+                    results[(case, name)] = ds
+    out = {"against": against, "against_module": old.__name__, "compile_s": compile_s, "n_cells": n_cells}
+    out["repeats"] = repeats
+    for case in SPEED_CASES:
+        medians = {name: float(np.median(times[(case, name)])) for name in (*runs, "new to the end")}
+        rings = {name: reduced.ring_table(results[(case, name)]).radius_pin.values for name in runs}
+        m = min(rings["old"].size, rings["new"].size)
+        out[case] = {
+            "old_s": medians["old"],
+            "new_s": medians["new"],
+            "ratio": medians["new"] / medians["old"],
+            "new_to_the_end_s": medians["new to the end"],
+            "old_steps": int(results[(case, "old")].attrs["steps"]),
+            "new_steps": int(results[(case, "new")].attrs["steps"]),
+            "new_to_the_end_steps": int(results[(case, "new to the end")].attrs["steps"]),
+            "ring_difference": float(np.max(np.abs(rings["new"][:m] - rings["old"][:m]))) if m else math.nan,
+            "times_old": times[(case, "old")],
+            "times_new": times[(case, "new")],
+        }
+    return out
+
+
+def format_revision_benchmark(result: dict) -> str:
+    """The side-by-side benchmark as a few lines."""
+    lines = [
+        f"thin film of {result['against']} ({result['against_module']}) against the working tree,"
+        f" n_cells = {result['n_cells']}, {result['repeats']} interleaved rounds (median wall time)"
+    ]
+    for case, (_, fields) in SPEED_CASES.items():
+        r = result[case]
+        lines.append(
+            f"  {case} to V = {fields['volume_end']:g}: old {r['old_s']:.3f} s ({r['old_steps']} steps),"
+            f" new {r['new_s']:.3f} s ({r['new_steps']} steps), new/old = {r['ratio']:.3f};"
+            f" rings differ by {r['ring_difference']:.1e}; new to the end of drying {r['new_to_the_end_s']:.3f} s"
+            f" ({r['new_to_the_end_steps']} steps)"
+        )
+    return "\n".join(lines)

@@ -10,19 +10,29 @@ is solved beyond the scene is a `ThinFilmModel` (flux shape, cut-off, angle rule
 solute), how well a `ThinFilmNumerics` (grid, tolerances, output); keywords of
 `simulate` set fields of either. See `thinfilm.film` for the equations and
 `thinfilm.integrator` for the time stepping.
+
+The film is a py-pde PDE (`ThinFilmPDE`) and its stiff stepper a py-pde solver
+(`RosenbrockSolver`, registered as ``"rosenbrock"`` by this import), so
+``ThinFilmPDE(scene).solve(state, t_range, solver="rosenbrock", tracker=[...])`` runs the
+film with py-pde's trackers and storages, and any py-pde PDE can use the stepper.
 """
 
 from reduced.contract import ring_table
 
 from .deposit import cumulative_deposit, deposit_profile
+from .film import ThinFilmPDE
 from .model import ThinFilmModel
 from .numerics import ThinFilmNumerics
+from .rosenbrock import RosenbrockError, RosenbrockSolver
 from .solver import ThinFilmError, ring_radii, simulate
 
 __all__ = [
+    "RosenbrockError",
+    "RosenbrockSolver",
     "ThinFilmError",
     "ThinFilmModel",
     "ThinFilmNumerics",
+    "ThinFilmPDE",
     "cumulative_deposit",
     "deposit_profile",
     "ring_radii",

@@ -28,19 +28,23 @@ RECORDED_PACKAGES = ("numpy", "numba", "scipy", "xarray", "py-pde")
 def deposit_density(record: RunRecord, film: ThinFilmPDE, final_state) -> tuple[np.ndarray, np.ndarray]:
     """Solute on the substrate per unit area, on a fixed radial grid of n_cells bins.
 
-    The solute left on the substrate during the run is where the driver laid it
-    (`thinfilm.solver.ThinFilmDriver.deposit_step`: at the faces where it was left, spread
-    over the radii they swept in each step). The rule for the end: what is still in the
-    liquid when the run ends (V = volume_end) dries where it is, each cell's solute in
-    the bin of its centre; `final_state` None (a failed run) leaves it out. Returns the
-    bin edges (R0) and the density (fraction of the initial mass per R0^2).
+    The solute left on the substrate during the run is where the solver's system laid
+    it (`thinfilm.film_system.FilmSystem.record_until`: at the faces where it was left,
+    spread over the radii they swept in each step). The closed-form end: what the film
+    still holds when the run ends (every cell thinner than the cut-off, or V =
+    volume_end) dries where it is, each cell's solute spread evenly over the area of its
+    annulus, xi_i R <= r <= xi_{i+1} R; `final_state` None (a failed run) leaves it out.
+    Returns the bin edges (R0) and the density (fraction of the initial mass per R0^2).
     """
     edges = record.substrate_edges
     mass = record.substrate.copy()
     if final_state is not None:
-        r_cells = film.xi * final_state[film.i_radius]
-        solute = final_state[film.sl_m]
-        np.add.at(mass, np.minimum(film.n - 1, (r_cells[:-1] * film.n).astype(int)), solute)
+        cell_edges = film.xi_face * final_state[film.i_radius]
+        solute = np.append(final_state[film.sl_m], 0.0)  # the line cell holds none
+        # the solute inside each bin edge, from the solute inside each cell edge (linear in r^2)
+        inside_cells = np.concatenate([[0.0], np.cumsum(solute)])
+        inside_bins = np.interp(edges**2, cell_edges**2, inside_cells)
+        mass += np.diff(inside_bins)
     ring_area = math.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
     return edges, mass / ring_area
 

@@ -36,11 +36,19 @@ the initial mass); the flux through the face at xi (volume per time, units V0) i
     \Phi(\xi) = \frac{2\pi R \xi}{V_0} \left(q - \xi \dot R h\right),
 
 written on the faces, so that the sum of the w_i changes only by evaporation, exactly.
-The outermost cell is the line region: solute that enters it is deposited on the
-substrate at R(t) (the fluid there moves towards the line faster than the line, Eq. 11);
-solute carried outwards into film thinner than the evaporation cut-off is left there in
-the smooth fraction 1 - T(h / cutoff) (`thinfilm.kernels.evaluate`),
-and the solute it held initially, a fraction O(1/n_cells^2), is laid down at R0 at t = 0.
+The solute flux carries the upwind cell's concentration reconstructed at the face with
+van Leer's limited slope: second order where the concentration is smooth.
+
+Deposit. Film thinner than the evaporation cut-off is the drop's dry edge: solute carried
+into it is left on the substrate where it enters, and solute it overtakes as the drop
+thins is laid down where it is, at DRY_DEPOSIT_RATE times the rate at which such a film
+evaporates (`thinfilm.kernels.evaluate`: the cells' dry fractions, between the face
+heights, make the rule converge with the grid). The outermost cell is always at the line:
+solute that enters it is deposited at R(t), and the solute it held initially, a fraction
+O(1/n_cells^2), is laid down at R0 at t = 0. A run ends when the film is nowhere thicker
+than twice the cut-off (`thinfilm.film_system.DRY_HEIGHT`), or, with the line receding,
+thinner than that on average (`THIN_HEIGHT`); what it still holds then dries in place
+(`thinfilm.dataset.deposit_density`).
 """
 
 from __future__ import annotations
@@ -48,13 +56,22 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pde
 
 from reduced.contract import STATE_SLIP, Scene
 
 from . import kernels
+from .film_system import FilmSystem
 from .model import ThinFilmModel
 from .numerics import ThinFilmNumerics
 from .settings import check_scene, resolve
+
+#: the fields of the film's state on the mapped grid, in this order
+FIELD_NAMES = ("height", "solute")
+#: how many times faster than a film of the cut-off height evaporates the solute it holds
+#: is laid down (`thinfilm.kernels.evaluate`): fast, so that the deposit follows the dry
+#: edge closely; the sharp rule (at once) is the limit
+DRY_DEPOSIT_RATE = 100.0
 
 
 def friction_of(scene: Scene, state: int) -> float:
@@ -64,15 +81,39 @@ def friction_of(scene: Scene, state: int) -> float:
     return scene.alpha
 
 
-class ThinFilmPDE:
-    """The film, its solute and its contact line as one ODE system y' = f(y; k_cl).
+class ThinFilmPDE(pde.PDEBase):
+    r"""The drying film, its solute and its contact line, as a py-pde PDE.
 
-    The state vector is ``[z, R, V, E, D]`` with ``z = [w_0, m_0, ..., m_{n-2}, w_{n-1}]``:
-    cell volumes (V0) interleaved with the solute masses of all but the line cell (initial
-    mass), then the contact radius (R0), the volume (V0, carried separately so that the
-    line law sees it without reading every cell; the sum of the w_i equals it to
-    round-off), the evaporated volume E (V0) and the deposited solute D (initial mass).
-    The right-hand side depends on the time only through the state.
+    .. math::
+
+        \partial_t h = -\frac{1}{r}\partial_r (r q) - J, \qquad
+        q = \frac{\gamma}{3\eta} h^3 \partial_r \frac{1}{r}\partial_r (r \partial_r h),
+        \qquad \partial_t (h c) = -\frac{1}{r}\partial_r (r q c) - \sigma,
+
+    on the mapped coordinate xi = r / R(t) in [0, 1], with the contact line at R(t) moving
+    by Eq. 9 (module docstring). The py-pde state is a `pde.FieldCollection` on a
+    `pde.PolarSymGrid` of radius 1 (the mapped coordinate) with two fields: ``height`` h
+    (R0) and ``solute``, the solute in the liquid per unit substrate area (initial mass per
+    R0^2; the line cell's is always 0: solute entering it is deposited). The contact radius,
+    the volume, the evaporated volume and the deposited solute are not fields: the solver
+    holds them (`make_stiff_system`, for `thinfilm.rosenbrock.RosenbrockSolver`, registered
+    as ``"rosenbrock"``)::
+
+        eq = ThinFilmPDE(scene)
+        final = eq.solve(eq.get_initial_state(), t_range=2.0, solver="rosenbrock", tracker=["progress"])
+
+    ends at the end of drying (py-pde's FinishedSimulation) with the line where Eq. 9 and
+    Eq. 10 took it. `evolution_rate`, what py-pde's own solvers integrate, is the film with
+    its line held at `held_radius` (R0 by default): the pinned film, exactly so for a scene
+    with ``alpha = inf`` until the angle reaches theta_R.
+
+    The semi-discrete system behind it is a plain vector too, ``[z, R, V, E, D]`` with
+    ``z = [w_0, m_0, ..., m_{n-2}, w_{n-1}]``: cell volumes (V0) interleaved with the solute
+    masses of all but the line cell (initial mass), then the contact radius (R0), the volume
+    (V0, carried separately so that the line law sees it without reading every cell; the
+    sum of the w_i equals it to round-off), the evaporated volume E (V0) and the deposited
+    solute D (initial mass). `rhs`, `dense_jacobian` and the angle measures work on it; the
+    right-hand side depends on the time only through the state.
 
     Parameters
     ----------
@@ -81,14 +122,19 @@ class ThinFilmPDE:
     model : ThinFilmModel, optional
         What the film solves beyond the scene (flux shape, cut-off, angle rule, solute).
     numerics : ThinFilmNumerics, optional
-        Only its grid (``n_cells``) is read here.
+        Its grid (``n_cells``) and ``volume_end`` (the end-of-drying event) are read here;
+        the tolerances belong to the solver.
     """
 
     def __init__(self, scene: Scene, model: ThinFilmModel | None = None, numerics: ThinFilmNumerics | None = None):
+        super().__init__()
         self.scene = check_scene(scene)
         model, numerics = resolve(model, numerics, caller="ThinFilmPDE")
         self.model = model
+        self.volume_end = numerics.volume_end
         n = self.n = numerics.n_cells
+        self.grid = pde.PolarSymGrid(1.0, n)
+        self.held_radius = 1.0
         self.dxi = 1.0 / n
         self.xi_face = np.linspace(0.0, 1.0, n + 1)
         self.xi = 0.5 * (self.xi_face[:-1] + self.xi_face[1:])
@@ -103,6 +149,11 @@ class ThinFilmPDE:
         else:  # int xi (1 - xi^2)^(-1/2) dxi over each cell, exactly
             self.flux_weight = np.sqrt(1.0 - self.xi_face[:-1] ** 2) - np.sqrt(1.0 - self.xi_face[1:] ** 2)
         self.cutoff = model.cutoff_height
+        # solute in film thinner than the cut-off is laid down DRY_DEPOSIT_RATE times faster
+        # than such a film evaporates: at the rate DRY_DEPOSIT_RATE J / cutoff, J = v0/(pi R)
+        self.dry_rate_factor = DRY_DEPOSIT_RATE * self.v0 / (math.pi * self.cutoff) if self.cutoff > 0 else 0.0
+        #: where each deposition rate of `deposition_rates` lays its solute (xi): faces, then cells
+        self.deposit_positions = np.concatenate([self.xi_face, self.xi])
         self.diffusion = 0.0 if math.isinf(model.peclet) else 1.0 / model.peclet
         # the parabola h = H (1 - xi^2) averaged over each cell with weight xi
         self.parabola_shape = 1.0 - 0.5 * (self.xi_face[:-1] ** 2 + self.xi_face[1:] ** 2)
@@ -116,6 +167,99 @@ class ThinFilmPDE:
         self.sl_m = slice(1, nz, 2)
         self.i_radius, self.i_volume, self.i_evaporated, self.i_deposit = nz, nz + 1, nz + 2, nz + 3
         self.size = nz + 4
+
+    def friction(self, state: int) -> float:
+        """k_cl of a contact-line state (`friction_of` of the scene)."""
+        return friction_of(self.scene, state)
+
+    # ---------------------------------------------------------------------------- py-pde
+    def get_initial_state(self) -> pde.FieldCollection:
+        """The parabolic cap of the scene as py-pde fields (height, solute)."""
+        return self.state_field(self.initial_state())
+
+    def state_field(self, y) -> pde.FieldCollection:
+        """The fields (height, solute) of a state vector."""
+        collection = pde.FieldCollection(
+            [pde.ScalarField(self.grid, label=name) for name in FIELD_NAMES], copy_fields=False
+        )
+        self.vector_to_field(y, collection.data)
+        return collection
+
+    def vector_to_field(self, y, data) -> None:
+        """Write the fields of the state vector `y` into field data `data` (shape (2, n))."""
+        radius2 = y[self.i_radius] ** 2
+        data[0] = y[self.sl_w] * self.cell_factor / radius2
+        data[1, :-1] = y[self.sl_m] * self.cell_factor[:-1] / (self.v0 * radius2)
+        data[1, -1] = 0.0
+
+    def field_to_vector(self, data, held) -> np.ndarray:
+        """The state vector of field data [h, s], with R, E and D taken from `held`.
+
+        V is the sum of the cell volumes; the solute of the line cell, if any, is
+        left out (it is deposited as it arrives).
+        """
+        y = np.array(held, dtype=float, copy=True)
+        radius2 = y[self.i_radius] ** 2
+        y[self.sl_w] = data[0] * radius2 / self.cell_factor
+        y[self.sl_m] = data[1, :-1] * self.v0 * radius2 / self.cell_factor[:-1]
+        y[self.i_volume] = float(np.sum(y[self.sl_w]))
+        return y
+
+    def _held_state(self) -> np.ndarray:
+        y = self.initial_state()
+        y[self.i_radius] = self.held_radius
+        return y
+
+    def make_stiff_system(self, state):
+        """The system `RosenbrockSolver` integrates: fields plus line unknowns, Jacobian, events."""
+        held = self.initial_state()
+        y = self.field_to_vector(state.data, held)
+        # the solute and volume not in the fields count as deposited and evaporated
+        y[self.i_evaporated] = 1.0 - y[self.i_volume]
+        y[self.i_deposit] = 1.0 - float(np.sum(y[self.sl_m]))
+        return FilmSystem(self, y)
+
+    def evolution_rate(self, state, t=0):
+        """d(height, solute)/dt with the line held at `held_radius` (k_cl = inf)."""
+        y = self.field_to_vector(state.data, self._held_state())
+        f = self.rhs(y, math.inf)
+        rate = state.copy(label="evolution rate")
+        radius2 = y[self.i_radius] ** 2
+        rate.data[0] = f[self.sl_w] * self.cell_factor / radius2
+        rate.data[1, :-1] = f[self.sl_m] * self.cell_factor[:-1] / (self.v0 * radius2)
+        rate.data[1, -1] = 0.0
+        return rate
+
+    def jacobian_sparsity(self, state=None) -> np.ndarray:
+        """Sparsity pattern of d rate / d state of `evolution_rate`, for py-pde's ScipySolver.
+
+        For the flattened field data [h_0..h_{n-1}, s_0..s_{n-1}] (``jac_sparsity`` of
+        `scipy.integrate.solve_ivp`): the band of the fourth-order film and the solute's
+        stencil, and the columns of the cells in the evaporation taper (h < cutoff) at
+        `state` (default: the initial state), through which the rescaled evaporation
+        couples every cell. The taper widens as the drop thins; an entry missing from the
+        pattern only slows scipy's Newton iterations.
+        """
+        n = self.n
+        y = self._held_state() if state is None else self.field_to_vector(state.data, self._held_state())
+        jac = self.dense_jacobian(y, math.inf)[: self.nz, : self.nz]
+        order = np.empty(self.nz, dtype=int)  # z index -> index in the flattened field data
+        order[0::2] = np.arange(n)
+        order[1::2] = n + np.arange(n - 1)
+        pattern = np.zeros((2 * n, 2 * n), dtype=bool)
+        pattern[np.ix_(order, order)] = jac != 0.0
+        band = np.abs(np.arange(n)[:, None] - np.arange(n)[None, :]) <= 3
+        for rows in (slice(0, n), slice(n, 2 * n)):
+            for cols in (slice(0, n), slice(n, 2 * n)):
+                pattern[rows, cols] |= band
+        pattern[:, 2 * n - 1] = False
+        pattern[2 * n - 1, :] = False
+        return pattern
+
+    def largest_rate(self) -> float:
+        """Largest |eigenvalue| (1/tau_ev) of the film operator at the initial state, line held."""
+        jac = self.dense_jacobian(self._held_state(), math.inf)[self.sl_w, self.sl_w]
+        return float(np.max(np.abs(np.linalg.eigvals(jac))))
 
     # ---------------------------------------------------------------------------- state
     def initial_state(self) -> np.ndarray:
@@ -136,6 +280,15 @@ class ThinFilmPDE:
         radius = y[self.i_radius]
         return y[self.sl_w] * self.cell_factor / (radius * radius)
 
+    def mean_height(self, y) -> float:
+        """The film's mean height over the wetted disc (R0), V V0 / (pi R^2)."""
+        return y[self.i_volume] * self.v0 / (math.pi * y[self.i_radius] ** 2)
+
+    def thickest_face(self, y) -> float:
+        """The largest face height (R0), the centre's being the centre cell's: once it is
+        below the cut-off, every cell is dry (`thinfilm.kernels.evaluate`)."""
+        return kernels.thickest_face(y, self.cell_factor, y[self.i_radius])
+
     # ---------------------------------------------------------------------------- angles
     def angle_volume(self, y) -> float:
         """theta = theta_0 V / R^3: the parabola of the same volume and radius (Eq. 2)."""
@@ -151,7 +304,10 @@ class ThinFilmPDE:
         return 2.0 * math.sqrt(top * curvature) / radius
 
     def angle_local(self, y) -> float:
-        """Slope of the film at the line, from the line cell (h = 0 at the line)."""
+        """Slope of the film at the line, from the line cell (h = 0 at the line).
+
+        Resolution-limited: 19 % low at n_cells = 200, within 1 % only from n_cells ~ 2000
+        (pinned drop, k_ev = 1e-3, V = 0.25; `ThinFilmModel.angle`)."""
         radius = y[self.i_radius]
         h_last = y[self.nz - 1] * self.cell_factor[-1] / (radius * radius)
         return 2.0 * h_last / (radius * self.dxi)
@@ -224,12 +380,12 @@ class ThinFilmPDE:
         speed, ds_dr, ds_dv = self.line_speed(y, k_cl)
         if work is None:
             work = self.workspace()
-        f, band, col_r, col_v, u, v, row_d, phi, deposit = work
+        f, band, col_r, col_v, u, v, row_d, phi, deposit, dry = work
         ok, dep_dr, dep_dv = kernels.evaluate(
             y[: self.nz], y[self.i_radius], speed, ds_dr, ds_dv,
             self.xi, self.xi_face, self.dxi, self.cell_factor, self.mobility, self.v0,
-            self.flux_weight, self.cutoff, self.diffusion,
-            want_jac, f, band, col_r, col_v, u, v, row_d, phi, deposit,
+            self.flux_weight, self.cutoff, self.diffusion, self.dry_rate_factor / y[self.i_radius],
+            want_jac, f, band, col_r, col_v, u, v, row_d, phi, deposit, dry,
         )  # fmt: skip
         if not ok:
             raise FloatingPointError("the whole film is thinner than the evaporation cut-off")
@@ -237,11 +393,12 @@ class ThinFilmPDE:
 
     def workspace(self):
         """Arrays the kernel fills: f, band, dfz/dR, dfz/dV, rank-one u and v, dD'/dz, Phi,
-        and the deposition rate at each face."""
+        the deposition rates at each face and in each cell, and the cells' dry fractions."""
         nz = self.nz
         return (
             np.zeros(self.size), np.zeros((kernels.BAND_ROWS, nz)), np.zeros(nz), np.zeros(nz),
-            np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(self.n + 1), np.zeros(self.n + 1),
+            np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(self.n + 1), np.zeros(2 * self.n + 1),
+            np.zeros(self.n),
         )  # fmt: skip
 
     def rhs(self, y, k_cl: float) -> np.ndarray:
@@ -252,7 +409,7 @@ class ThinFilmPDE:
         """The Jacobian the integrator uses, as a dense matrix (for tests and checks)."""
         work = self.workspace()
         _, (_, ds_dr, ds_dv, dep_dr, dep_dv) = self.evaluate(y, k_cl, True, work)
-        _, band, col_r, col_v, u, v, row_d, _, _ = work
+        _, band, col_r, col_v, u, v, row_d, _, _, _ = work
         nz, size = self.nz, self.size
         jac = np.zeros((size, size))
         ku = kernels.KU
@@ -272,8 +429,9 @@ class ThinFilmPDE:
         return jac
 
     def deposition_rates(self, y, k_cl: float) -> np.ndarray:
-        """Rate (initial mass per tau_ev) at which solute is left on the substrate at each
-        face xi_face (`thinfilm.kernels.evaluate`); it sums to dD/dt."""
+        """Rates (initial mass per tau_ev) at which solute is left on the substrate at each
+        face, then in each cell (`thinfilm.kernels.evaluate`, positions `deposit_positions`);
+        they sum to dD/dt."""
         work = self.workspace()
         self.evaluate(y, k_cl, False, work)
         return work[8].copy()

@@ -35,10 +35,36 @@ def _taper(x):
 
 
 @njit(cache=True)
+def _dry_fraction(inner, outer, level):
+    """Fraction of a cell, its height linear from `inner` to `outer` across it, where the
+    height is below `level`; and its derivatives in inner and outer."""
+    if inner <= level and outer <= level:
+        return 1.0, 0.0, 0.0
+    if inner >= level and outer >= level:
+        return 0.0, 0.0, 0.0
+    span = inner - outer
+    square = span * span
+    if inner > level:  # the outer part is dry
+        return (level - outer) / span, -(level - outer) / square, (level - inner) / square
+    # the inner part is dry
+    return (level - inner) / -span, (level - outer) / square, -(level - inner) / square
+
+
+@njit(cache=True)
+def _van_leer(a, b):
+    """van Leer's limited slope 2ab/(a+b) of two one-sided differences (0 unless they have
+    the same sign), and its derivatives in a and b."""
+    if not a * b > 0.0:
+        return 0.0, 0.0, 0.0
+    total = a + b
+    return 2.0 * a * b / total, 2.0 * b * b / (total * total), 2.0 * a * a / (total * total)
+
+
+@njit(cache=True)
 def evaluate(
     z, radius, speed, dspeed_dradius, dspeed_dvolume,
-    xi, xi_face, dxi, cell_factor, mobility, v0, flux_weight, cutoff, diffusion,
-    want_jac, f, band, col_radius, col_volume, rank_u, rank_v, row_deposit, phi_out, deposit_out,
+    xi, xi_face, dxi, cell_factor, mobility, v0, flux_weight, cutoff, diffusion, dry_rate,
+    want_jac, f, band, col_radius, col_volume, rank_u, rank_v, row_deposit, phi_out, deposit_out, dry,
 ):  # fmt: skip
     """Fill f (length 2n+2: z part, then dR, dV, dE, dD) and, if want_jac, the Jacobian.
 
@@ -49,15 +75,22 @@ def evaluate(
     Jacobian pieces: ``band[KU + i - j, j] = df_i/dz_j`` for the banded z block without
     the rank-one part of the evaporation rescaling, which is ``rank_u rank_v^T``;
     col_radius, col_volume are df_z/dR, df_z/dV; row_deposit is dD'/dz, and its R and V
-    derivatives are returned as a pair. phi_out receives the face volume fluxes Phi_j,
-    deposit_out the rate at which solute is left on the substrate at each face.
+    derivatives are returned as a pair. phi_out receives the face volume fluxes Phi_j.
 
-    Deposition: solute carried outwards through face j is left on the substrate there in
-    the fraction 1 - T(h_j / cutoff), with h_j the face height and T the taper of the
-    evaporation; through the last face (into the line cell) all of it. Where the film is
-    thinner than the cut-off it no longer evaporates and hardly flows (mobility h^3): it
-    stands for the drying edge of the drop, into which the solute of Eq. 11 is carried
-    and where it stays. The fraction is smooth in h, so the right-hand side stays smooth.
+    Deposition: solute is left on the substrate where the film is thinner than the
+    cut-off, the drying edge of the drop (there it no longer evaporates and hardly flows,
+    mobility h^3). Each cell's dry fraction f_i (returned in `dry`) is the part of it
+    where the film, linear between the face heights, is thinner than the cut-off. The
+    solute a face carries into a cell is left at that face in the cell's dry fraction (all
+    of it into the line cell), and the solute a cell holds is laid down at the rate
+    dry_rate * f_i (the dry edge overtaking it as the drop thins; dry_rate = 100 J/cutoff,
+    `thinfilm.film.DRY_DEPOSIT_RATE`); rates at the faces, then the cells, go to
+    deposit_out. As the grid is refined this converges to one sharp rule, whatever the
+    number of cells across the tapered band: solute is deposited where it enters, or is
+    overtaken by, film thinner than the cut-off. (The rule before multiplied a smooth
+    fraction 1 - T(h/cutoff) at every face, so the finer the grid, the more faces took
+    their share, and the deposit did not converge.) f_i is continuous in the heights, so
+    the right-hand side is too.
     """
     n = xi.shape[0]
     nz = 2 * n - 1
@@ -68,6 +101,32 @@ def evaluate(
     conc = np.zeros(n)
     for i in range(n - 1):
         conc[i] = z[2 * i + 1] / z[2 * i]
+    # van Leer's limited slope of the concentration in each solute cell, and its
+    # derivatives in the differences to the inner (a) and outer (b) neighbour; zero in the
+    # centre cell (its mirror image is itself) and in the last solute cell (the line cell
+    # holds no solute)
+    slope = np.zeros(n)
+    slope_a = np.zeros(n)
+    slope_b = np.zeros(n)
+    for i in range(1, n - 2):
+        slope[i], slope_a[i], slope_b[i] = _van_leer(conc[i] - conc[i - 1], conc[i + 1] - conc[i])
+    # dry fraction of each cell between its face heights (the centre's face height is the
+    # centre cell's, the line's 0), and its derivatives in h_{i-1}, h_i, h_{i+1}
+    dry[:] = 0.0
+    dry_dh = np.zeros((n, 3))
+    if cutoff > 0.0:
+        for i in range(n):
+            inner = h[0] if i == 0 else 0.5 * (h[i - 1] + h[i])
+            outer = 0.0 if i == n - 1 else 0.5 * (h[i] + h[i + 1])
+            dry[i], d_inner, d_outer = _dry_fraction(inner, outer, cutoff)
+            if i == 0:
+                dry_dh[i, 1] += d_inner
+            else:
+                dry_dh[i, 0] += 0.5 * d_inner
+                dry_dh[i, 1] += 0.5 * d_inner
+            if i < n - 1:
+                dry_dh[i, 1] += 0.5 * d_outer
+                dry_dh[i, 2] += 0.5 * d_outer
     # K_i = R^2 kappa_i as a tridiagonal operator on h, with h = 0 at the line (ghost -h)
     kap = np.empty(n)
     lower = np.zeros(n)
@@ -106,11 +165,12 @@ def evaluate(
     flux_scale = mobility / (r2 * radius * dxi)
     phi_out[0] = 0.0
     phi_out[n] = 0.0
-    for k in range(n + 1):
+    for k in range(2 * n + 1):
         deposit_out[k] = 0.0
     dadv_dz = np.zeros(8)
     dphi_dh = np.zeros(4)  # derivatives with respect to h_{j-2}, h_{j-1}, h_j, h_{j+1}
     dpsi_dz = np.zeros(8)  # with respect to z[2j-4 .. 2j+3]
+    dgrad = np.zeros(4)
     for j in range(1, n):
         hf = 0.5 * (h[j - 1] + h[j])
         grad = kap[j] - kap[j - 1]
@@ -129,20 +189,23 @@ def evaluate(
             dgrid_donor = 2.0
         phi = prefactor * xf * (q - xf * speed * h_grid)
         phi_out[j] = phi
+        # the solute flux carries the upwind cell's concentration reconstructed at the face
+        # (second order where the concentration is smooth, first order at its extrema)
         up = j - 1 if phi > 0.0 else j
-        c_up = conc[up]
+        side = 0.5 if phi > 0.0 else -0.5
+        c_up = conc[up] + side * slope[up]
         psi = phi * c_up
-        # the fraction of the advected solute left on the substrate at this face
+        # the fraction of the advected solute left on the substrate at this face: the dry
+        # fraction of the cell it flows into (all of it into the line cell)
+        receiver = j if phi > 0.0 else j - 1
+        direction = 1.0 if phi > 0.0 else -1.0
         left = 0.0
-        dleft_dhf = 0.0
-        if j == n - 1:
+        if j == n - 1 and phi > 0.0:
             left = 1.0
-        elif cutoff > 0.0 and phi > 0.0:
-            kept, kept_slope = _taper(hf / cutoff)
-            left = 1.0 - kept
-            dleft_dhf = -kept_slope / cutoff
+        elif cutoff > 0.0:
+            left = dry[receiver]
         psi_adv = psi
-        deposit = left * psi_adv
+        deposit = direction * left * psi_adv
         deposit_out[j] = deposit
         diff_coef = 0.0
         dc = 0.0
@@ -155,12 +218,14 @@ def evaluate(
         f[2 * (j - 1)] -= phi
         f[2 * (j - 1) + 1] -= psi
         if j < n - 1:
-            f[2 * j + 1] += psi - deposit
+            f[2 * j + 1] += psi
+        if receiver < n - 1:
+            f[2 * receiver + 1] -= deposit
         f[nz + 3] += deposit
         if not want_jac:
             continue
         # d phi / d h_k, k = j-2 .. j+1:  grad = K_j - K_{j-1}
-        dgrad = np.zeros(4)
+        dgrad[:] = 0.0
         # K_j depends on h_{j-1}, h_j, h_{j+1}; K_{j-1} on h_{j-2}, h_{j-1}, h_j
         dgrad[1] += lower[j]
         dgrad[2] += diag[j]
@@ -199,18 +264,29 @@ def evaluate(
         dpsi_dradius = c_up * dphi_dradius
         dpsi_dvolume = c_up * dphi_dvolume
         if up < n - 1:
-            b_w = 2 * (up - (j - 2))
-            dpsi_dz[b_w] += -phi * c_up / z[2 * up]
-            dpsi_dz[b_w + 1] += phi / z[2 * up]
-        # the deposit's derivatives: left * d psi_adv + psi_adv * d left
+            # d c_face / d c_k for k = up - 1, up, up + 1 (the slope's stencil)
+            for k, dface in (
+                (up - 1, -side * slope_a[up]),
+                (up, 1.0 + side * (slope_a[up] - slope_b[up])),
+                (up + 1, side * slope_b[up]),
+            ):
+                if dface == 0.0 or k < 0 or k >= n - 1:
+                    continue
+                b_w = 2 * (k - (j - 2))
+                dpsi_dz[b_w] += -phi * dface * conc[k] / z[2 * k]
+                dpsi_dz[b_w + 1] += phi * dface / z[2 * k]
+        # the deposit's derivatives: direction (left * d psi_adv + psi_adv * d left)
         for b in range(8):
-            dadv_dz[b] = left * dpsi_dz[b]
-        ddep_dradius = left * dpsi_dradius
-        ddep_dvolume = left * dpsi_dvolume
-        if dleft_dhf != 0.0:
-            for k in (j - 1, j):
-                dadv_dz[2 * (k - (j - 2))] += psi_adv * dleft_dhf * 0.5 * cell_factor[k] / r2
-                ddep_dradius += psi_adv * dleft_dhf * 0.5 * (-2.0 * h[k] / radius)
+            dadv_dz[b] = direction * left * dpsi_dz[b]
+        ddep_dradius = direction * left * dpsi_dradius
+        ddep_dvolume = direction * left * dpsi_dvolume
+        if left != 1.0 and cutoff > 0.0 and psi_adv != 0.0:
+            for a in range(3):
+                k = receiver - 1 + a
+                if 0 <= k < n and dry_dh[receiver, a] != 0.0:
+                    dleft = direction * psi_adv * dry_dh[receiver, a]
+                    dadv_dz[2 * (k - (j - 2))] += dleft * cell_factor[k] / r2
+                    ddep_dradius += dleft * (-2.0 * h[k] / radius)
         if diff_coef > 0.0:
             # psi_d = -diff_coef hf (c_j - c_{j-1})
             for k, sign in ((j - 1, -1.0), (j, 1.0)):
@@ -240,15 +316,46 @@ def evaluate(
                 continue
             band[KU + 2 * (j - 1) + 1 - col, col] -= dpsi_dz[b]
             if j < n - 1:
-                band[KU + 2 * j + 1 - col, col] += dpsi_dz[b] - dadv_dz[b]
+                band[KU + 2 * j + 1 - col, col] += dpsi_dz[b]
+            if receiver < n - 1:
+                band[KU + 2 * receiver + 1 - col, col] -= dadv_dz[b]
             row_deposit[col] += dadv_dz[b]
         col_radius[2 * (j - 1) + 1] -= dpsi_dradius
         col_volume[2 * (j - 1) + 1] -= dpsi_dvolume
         if j < n - 1:
-            col_radius[2 * j + 1] += dpsi_dradius - ddep_dradius
-            col_volume[2 * j + 1] += dpsi_dvolume - ddep_dvolume
+            col_radius[2 * j + 1] += dpsi_dradius
+            col_volume[2 * j + 1] += dpsi_dvolume
+        if receiver < n - 1:
+            col_radius[2 * receiver + 1] -= ddep_dradius
+            col_volume[2 * receiver + 1] -= ddep_dvolume
         dep_dradius += ddep_dradius
         dep_dvolume += ddep_dvolume
+
+    # the solute a cell holds in its dry fraction is laid down at the rate dry_rate f_i
+    if cutoff > 0.0:
+        for i in range(n - 1):
+            if dry[i] == 0.0:
+                continue
+            row = 2 * i + 1
+            rate = dry_rate * dry[i]
+            sink = rate * z[row]
+            f[row] -= sink
+            f[nz + 3] += sink
+            deposit_out[n + 1 + i] = sink
+            if not want_jac:
+                continue
+            band[KU, row] -= rate
+            row_deposit[row] += rate
+            dsink_dradius = -sink / radius  # dry_rate ~ 1/R
+            for a in range(3):
+                k = i - 1 + a
+                if 0 <= k < n and dry_dh[i, a] != 0.0:
+                    dsink_dh = dry_rate * dry_dh[i, a] * z[row]
+                    band[KU + row - 2 * k, 2 * k] -= dsink_dh * cell_factor[k] / r2
+                    row_deposit[2 * k] += dsink_dh * cell_factor[k] / r2
+                    dsink_dradius += dsink_dh * (-2.0 * h[k] / radius)
+            col_radius[row] -= dsink_dradius
+            dep_dradius += dsink_dradius
 
     # evaporation: e_i = R T_i / S, T_i = weight_i taper(h_i / cutoff), sum e_i = R exactly
     total = 0.0
@@ -292,11 +399,12 @@ def factor(band, gh, lu_film, lu_solute):
     """LU factors of the diagonal blocks of B = I - gh J_zz; False if a pivot is too small.
 
     The film does not depend on the solute, so B is block lower triangular in (w, m): a
-    pentadiagonal film block (lu_film, rows KU2 + i - k, KU2 = 2) and a tridiagonal solute
-    block (lu_solute, rows 1 + i - k), each factored without pivoting. The solute block
-    is an upwind transport operator (an M-matrix); the film block is I plus a fourth-order
-    diffusion, whose pivots stay near its diagonal; a pivot below 1e-10 of its row is
-    reported so that the caller can shorten the step.
+    pentadiagonal film block (lu_film, rows 2 + i - k) and a pentadiagonal solute block
+    (lu_solute, rows 2 + i - k: the limited slope of the upwind cell reaches two cells),
+    each factored without pivoting. The solute block is an upwind-biased transport
+    operator, diagonally dominant but for the slope's terms; the film block is I plus a
+    fourth-order diffusion, whose pivots stay near its diagonal; a pivot below 1e-10 of
+    its row is reported so that the caller can shorten the step.
     """
     nz = band.shape[1]
     n = (nz + 1) // 2
@@ -309,14 +417,60 @@ def factor(band, gh, lu_film, lu_solute):
                 value += 1.0
             lu_film[2 + i - k, k] = value
     for i in range(n - 1):
-        for k in range(max(0, i - 1), min(n - 1, i + 2)):
+        for k in range(max(0, i - 2), min(n - 1, i + 3)):
             value = -gh * band[KU + 2 * i - 2 * k, 2 * k + 1]
             if i == k:
                 value += 1.0
-            lu_solute[1 + i - k, k] = value
+            lu_solute[2 + i - k, k] = value
     if not _lu_inplace(lu_film, n, 2, 2):
         return False
-    return _lu_inplace(lu_solute, n - 1, 1, 1)
+    return _lu_inplace(lu_solute, n - 1, 2, 2)
+
+
+@njit(cache=True)
+def factor_bordered(band, gh, lu_film, lu_solute, rank_u, rank_v, col_radius, col_volume, pinned, bu, b_r, b_v, w, m):
+    """`factor`, then the pieces of the bordered solve (`bordered_solve`): bu = B^-1 gh u,
+    b_r = B^-1 dfz/dR and b_v = B^-1 dfz/dV (not for a pinned line); returns whether the
+    factorisation succeeded and the Sherman-Morrison denominator 1 - v^T bu."""
+    if not factor(band, gh, lu_film, lu_solute):
+        return False, 1.0
+    nz = band.shape[1]
+    for i in range(nz):
+        b_r[i] = gh * rank_u[i]
+    _solve_into(band, gh, lu_film, lu_solute, b_r, bu, w, m)
+    if not pinned:
+        _solve_into(band, gh, lu_film, lu_solute, col_radius, b_r, w, m)
+        _solve_into(band, gh, lu_film, lu_solute, col_volume, b_v, w, m)
+    denominator = 1.0
+    for i in range(nz):
+        denominator -= rank_v[i] * bu[i]
+    return True, denominator
+
+
+@njit(cache=True)
+def thickest_face(z, cell_factor, radius):
+    """The largest face height (R0) of the film, the centre's face height being the centre
+    cell's (every cell is thinner than the cut-off once this is)."""
+    n = cell_factor.shape[0]
+    r2 = radius * radius
+    h_last = z[0] * cell_factor[0] / r2
+    largest = h_last
+    for i in range(1, n):
+        h = z[2 * i] * cell_factor[i] / r2
+        face = 0.5 * (h + h_last)
+        if face > largest:
+            largest = face
+        h_last = h
+    return largest
+
+
+@njit(cache=True)
+def admissible(y, nz):
+    """Positive cell volumes, contact radius and volume (indices nz, nz + 1)."""
+    for i in range(0, nz, 2):
+        if not y[i] > 0.0:
+            return False
+    return y[nz] > 0.0 and y[nz + 1] > 0.0
 
 
 @njit(cache=True)
@@ -351,13 +505,51 @@ def _lu_solve(a, n, kl, ku, x):
 @njit(cache=True)
 def solve(band, gh, lu_film, lu_solute, rhs, out):
     """out = B^-1 rhs for the z block (block forward substitution: film, then solute)."""
+    n = (band.shape[1] + 1) // 2
+    _solve_into(band, gh, lu_film, lu_solute, rhs, out, np.empty(n), np.empty(n - 1))
+
+
+@njit(cache=True)
+def bordered_solve(
+    band, gh, lu_film, lu_solute, r, bu, b_radius, b_volume, rank_v, sm_denominator,
+    rv_a, rv_b, rv_c, row_deposit, dep_dradius, dep_dvolume, pinned, out, w, m,
+):  # fmt: skip
+    """out = (I - gh J)^-1 r for the whole state [z, R, V, E, D] (`thinfilm.film_system`).
+
+    The R and V rows do not read the cells (the film-measured angle's coupling is left
+    out of the Jacobian), so their 2x2 block [[rv_a, rv_b], [rv_c, 1]] is solved first;
+    the cells then take B^-1 of r_z + gh (dfz/dR dR + dfz/dV dV), with b_radius and
+    b_volume = B^-1 dfz/dR, B^-1 dfz/dV, and Sherman-Morrison for the rank-one part
+    -gh u v^T of the rescaled evaporation (bu = B^-1 gh u). E and D are passive integrals.
+    """
+    nz = band.shape[1]
+    d_r = (r[nz] - rv_b * r[nz + 1]) / (rv_a - rv_b * rv_c)
+    d_v = r[nz + 1] - rv_c * d_r
+    _solve_into(band, gh, lu_film, lu_solute, r, out, w, m)
+    if not pinned:
+        for i in range(nz):
+            out[i] += gh * (d_r * b_radius[i] + d_v * b_volume[i])
+    dot = 0.0
+    for i in range(nz):
+        dot += rank_v[i] * out[i]
+    scale = dot / sm_denominator
+    deposit = 0.0
+    for i in range(nz):
+        out[i] += bu[i] * scale
+        deposit += row_deposit[i] * out[i]
+    out[nz] = d_r
+    out[nz + 1] = d_v
+    out[nz + 2] = r[nz + 2] + gh * d_r
+    out[nz + 3] = r[nz + 3] + gh * (deposit + dep_dradius * d_r + dep_dvolume * d_v)
+
+
+@njit(cache=True)
+def _solve_into(band, gh, lu_film, lu_solute, rhs, out, w, m):
     nz = band.shape[1]
     n = (nz + 1) // 2
-    w = np.empty(n)
     for i in range(n):
         w[i] = rhs[2 * i]
     _lu_solve(lu_film, n, 2, 2, w)
-    m = np.empty(n - 1)
     for i in range(n - 1):
         value = rhs[2 * i + 1]
         # + gh J_mw w: solute rows depend on the film cells within KL/KU of the band
@@ -366,7 +558,7 @@ def solve(band, gh, lu_film, lu_solute, rhs, out):
             if col % 2 == 0:
                 value += gh * band[KU + row - col, col] * w[col // 2]
         m[i] = value
-    _lu_solve(lu_solute, n - 1, 1, 1, m)
+    _lu_solve(lu_solute, n - 1, 2, 2, m)
     for i in range(n):
         out[2 * i] = w[i]
     for i in range(n - 1):
@@ -374,9 +566,10 @@ def solve(band, gh, lu_film, lu_solute, rhs, out):
 
 
 @njit(cache=True)
-def lay_faces(substrate, xi_face, weights, amount, radius_old, radius_new):
-    """Share `amount` among the faces by `weights` and spread each share evenly over the
-    radii xi_j R swept in the step, on the equal bins of `substrate` over [0, 1]."""
+def lay_faces(substrate, positions, weights, amount, radius_old, radius_new):
+    """Share `amount` among the sources at mapped positions `positions` (faces and cells)
+    by `weights` and spread each share evenly over the radii xi R it swept in the step,
+    on the equal bins of `substrate` over [0, 1]."""
     n_bins = substrate.shape[0]
     total = 0.0
     for j in range(weights.shape[0]):
@@ -387,8 +580,8 @@ def lay_faces(substrate, xi_face, weights, amount, radius_old, radius_new):
             if not weights[j] > 0.0:
                 continue
             share = amount * weights[j] / total
-            a = xi_face[j] * radius_old
-            b = xi_face[j] * radius_new
+            a = positions[j] * radius_old
+            b = positions[j] * radius_new
         else:  # nothing flows anywhere: the step's deposit (if any) goes to the line
             if j > 0:
                 break
@@ -409,11 +602,18 @@ def lay_faces(substrate, xi_face, weights, amount, radius_old, radius_new):
 
 
 @njit(cache=True)
-def error_norm(y, y_new, k1, k2, h, rtol, atol, nz, line_weight):
+def error_norm(y, y_new, k1, k2, h, rtol, atol, nz, line_weight, dry):
     """Scaled error of a ROS2 step (embedded first-order solution y + h k1): RMS over
-    the cells, and R and V (indices nz, nz + 1) each on their own times line_weight."""
+    the cells, and R and V (indices nz, nz + 1) each on their own times line_weight.
+
+    The solute of a cell that is partly dry (dry fraction > 0) is left out: it is being
+    laid down, fast (the step need not follow that decay, which the L-stable method
+    damps), and what matters of it, the solute carried in and the deposit, is conserved
+    exactly and controlled in the wet cells upstream."""
     total = 0.0
     for i in range(nz):
+        if i % 2 == 1 and dry[i // 2] > 0.0:
+            continue
         scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
         e = 0.5 * h * (k1[i] + k2[i]) / scale
         total += e * e

@@ -26,15 +26,23 @@ class ThinFilmModel:
     cutoff_height : float
         Film height (in units of R0) below which the evaporative flux is tapered smoothly
         to zero, so that the film at the line cannot empty; the flux is rescaled so that the
-        total rate stays dV/dt = -R exactly. 0 applies the flux right up to the line.
+        total rate stays dV/dt = -R exactly. 0 applies the flux right up to the line. Film
+        thinner than this is the drop's dry edge: solute carried into it, or overtaken by
+        it as the drop thins, is laid on the substrate there (`thinfilm.kernels.evaluate`),
+        and the run ends when the film is nowhere thicker than twice this height.
     evaporation : {"uniform", "diffusion-limited"}
         Shape of the flux: the paper's uniform J (Eq. 4), or J ~ (1 - r^2/R^2)^(-1/2).
     angle : {"fit", "volume", "local"}
         The contact angle that drives the line through Eq. 9 and the switching rule
         (Eq. 10): "fit" (the default) the angle at the root of a parabola fitted to the
         interior xi <= fit_extent; "volume" the apparent angle theta_0 V / R^3 of the film's
-        own volume and radius (Eq. 2); "local" the slope of the film at the line (grid
-        dependent: the lubrication flow near a moving line is singular). With "volume" the
+        own volume and radius (Eq. 2); "local" the slope of the film at the line, from the
+        line cell: resolution-limited (the flow near a moving line is singular, and the
+        line cell lies in the tapered band): on the pinned drop at k_ev = 1e-3 and V = 0.25
+        it is 19 % below its converged value at n_cells = 200, 8.4 % at 400, 3.4 % at 800,
+        1.4 % at 1600, 0.55 % at 3200 (order 1.3, against a Richardson extrapolation), so
+        within 1 % only from n_cells ~ 2000; the other two measures converge at
+        n_cells = 200 already. With "volume" the
         line obeys exactly the reduced model's equations and the ring radii agree with it
         by construction (measured 2e-4 at n_cells = 200); "fit" measures the angle on the
         film, so the comparison can fail (measured: 0.9 % on the first four rings at

@@ -31,7 +31,12 @@ class ThinFilmNumerics:
         Relative and absolute tolerances of the Rosenbrock (ROS2) integrator (atol in
         units of V0 per cell volume and of the initial solute mass per cell).
     volume_end : float
-        The run stops when V/V0 reaches this value, in (0, 1).
+        The run stops when V/V0 reaches this value, in (0, 1), if it has not ended before.
+        A run normally ends at the end of drying, when the film is thinner than the
+        evaporation cut-off everywhere (`ThinFilmModel.cutoff_height`; V ~ 1e-3 for a
+        pinned drop, ~1e-6 for one that recedes): the solute it still holds then dries in
+        place. The default 1e-9 is reached before that only with no cut-off. (Until
+        multiring 0.1.0 the default was 0.01, and every run stopped there.)
     output_interval : float
         Time between output samples (tau_ev); switching events add samples of their own.
     max_steps : int
@@ -45,7 +50,7 @@ class ThinFilmNumerics:
     n_cells: int = 200
     rtol: float = 1e-5
     atol: float = 1e-9
-    volume_end: float = 0.01
+    volume_end: float = 1e-9
     output_interval: float = 0.005
     max_steps: int = 200_000
     cutoff_height: float | None = _deprecated()

@@ -6,6 +6,8 @@ The only module of the thin film that uses matplotlib, and only inside `plot_run
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
 from .model import ThinFilmModel
@@ -23,7 +25,7 @@ def plot_run(ds, path=None, n_profiles: int = 8):
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), constrained_layout=True)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), constrained_layout=True)
     fig.suptitle(figure_title(ds), fontsize=10)
     time = ds["time"].values
     ax = axes[0, 0]
@@ -59,8 +61,9 @@ def figure_title(ds) -> str:
     names = ("theta_0", "theta_e", "theta_r", "k_ev", "C", "alpha")
     scene = ", ".join(f"{k}={ds.attrs['scene_' + k]:g}" for k in names)
     model = ThinFilmModel.from_attrs(ds.attrs)
+    outcome = textwrap.fill(ds.attrs["outcome_message"], width=130)
     return (
         f"multiring thin film: {scene}, {ds.attrs['scene_friction']}\n"
         f"angle={model.angle}, evaporation={model.evaporation}, cut-off={model.cutoff_height:g},"
-        f" n_cells={ds.sizes['cell']}; {ds.attrs['outcome_message']}"
+        f" n_cells={ds.sizes['cell']}\n{outcome}"
     )

@@ -16,8 +16,10 @@ from .numerics import ThinFilmNumerics
 class RunRecord:
     """The output samples, counters, substrate deposit and outcome of one run.
 
-    The driver (`thinfilm.solver`) fills it; `thinfilm.dataset.build_dataset` reads it.
-    Neither knows the other: this record is all they share.
+    `thinfilm.solver.run` fills it (the samples through `thinfilm.trackers.RunRecordTracker`,
+    the substrate deposit from the solver's `thinfilm.film_system.FilmSystem`);
+    `thinfilm.dataset.build_dataset` reads it. Neither knows the other: this record is all
+    they share.
 
     Attributes
     ----------
@@ -70,5 +72,5 @@ class RunRecord:
 
     @property
     def succeeded(self) -> bool:
-        """Whether the run reached volume_end."""
+        """Whether the run reached its end of drying."""
         return self.outcome.succeeded

@@ -1,7 +1,7 @@
 """One place that turns the caller's model, numerics and keywords into the objects of a run.
 
 Every entry point of the thin film (`thinfilm.simulate`, `thinfilm.ring_radii`,
-`thinfilm.film.ThinFilmPDE`, `thinfilm.pypde.PinnedFilmPDE`) resolves its arguments here,
+`thinfilm.film.ThinFilmPDE`) resolves its arguments here,
 so that they accept the same keywords, refuse the same mistakes with the same words and
 treat the model fields still given to `ThinFilmNumerics` (deprecated) the same way.
 """

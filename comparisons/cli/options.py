@@ -39,7 +39,7 @@ THINFILM_HELP = {
     "n_cells": "finite-volume cells on xi = r/R (1)",
     "rtol": "relative tolerance of the integrator (1)",
     "atol": "absolute tolerance of the integrator (V0 per cell)",
-    "volume_end": "stop when V/V0 reaches this (1)",
+    "volume_end": "stop at the latest when V/V0 reaches this (1); a run ends by itself when the film has dried",
     "output_interval": "time between output samples (tau_ev)",
     "max_steps": "integrator steps before the run counts as diverging (1)",
 }

@@ -100,6 +100,8 @@ def test_report_has_every_section_and_figure(quick_report, drawn):
         "3. Speed against accuracy",
         "4. Where methods fail",
         "5. Model no more than a scene needs",
+        "6. From a deposit back to the drop",
+        "7. The whole deposit",
         "py-pde",
     ):
         assert section in text
@@ -110,6 +112,7 @@ def test_report_has_every_section_and_figure(quick_report, drawn):
         "failure_map.png",
         "alpha_threshold.png",
         "work_precision_thinfilm.png",
+        "deposit_distance.png",
     ):
         assert f'src="{png}"' in text
         drawn(quick_report.path.parent / png)

@@ -1,4 +1,4 @@
-"""Fixtures of the thin-film tests: stricter floating-point errors, one shared pinned run."""
+"""Fixtures of the thin-film tests: floating-point errors raise, one shared pinned run."""
 
 from __future__ import annotations
 
@@ -13,8 +13,12 @@ import thinfilm
 
 @pytest.fixture(autouse=True)
 def _raise_on_float_errors():
-    """Stricter than the project's fixture: underflow raises too (the film kernels never underflow)."""
-    old = np.seterr(all="raise")
+    """As the project's fixture: overflow, invalid operations and division by zero raise.
+
+    Underflow no longer raises here (it did while the film kernels never underflowed): the
+    solute a dry cell holds is laid down at a fast rate, and what is left of it decays
+    through the subnormal numbers to zero, which is the right value."""
+    old = np.seterr(all="raise", under="ignore")
     yield
     np.seterr(**old)
 

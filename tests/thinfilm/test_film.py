@@ -15,15 +15,27 @@ from thinfilm.film import ThinFilmPDE, friction_of
 PINNED = reduced.Scene(k_ev=1e-3, alpha=math.inf, theta_r=0.0)
 
 
-@pytest.mark.parametrize("angle, k_cl", [("volume", math.inf), ("volume", 0.0), ("volume", 100.0), ("fit", math.inf)])
-def test_jacobian_matches_finite_differences(angle, k_cl):
+@pytest.mark.parametrize(
+    "angle, k_cl, cutoff",
+    [
+        ("volume", math.inf, 2e-2),
+        ("volume", 0.0, 2e-2),
+        ("volume", 100.0, 2e-2),
+        ("fit", math.inf, 2e-2),
+        ("volume", 0.0, 6e-2),  # three cells partly dry: the deposit at three faces
+        ("volume", math.inf, 6e-2),
+    ],
+)
+def test_jacobian_matches_finite_differences(angle, k_cl, cutoff):
     """The analytic Jacobian against central differences of the right-hand side.
 
     Reference: central differences, relative error ~1e-10 of the largest entry. The
     film-measured angle's coupling of the line speed to every cell is left out on purpose
     (see `ThinFilmPDE.line_speed`), so that angle is compared with a pinned line only.
+    The state is perturbed at random, so the limited slopes of the solute flux take both
+    of their branches.
     """
-    model = ThinFilmModel(cutoff_height=2e-2, peclet=50.0, angle=angle)
+    model = ThinFilmModel(cutoff_height=cutoff, peclet=50.0, angle=angle)
     film = ThinFilmPDE(reduced.Scene(k_ev=1e-3), model, ThinFilmNumerics(n_cells=24))
     y = film.initial_state()
     rng = np.random.default_rng(1)
@@ -69,11 +81,8 @@ def test_stiffness_rules_out_explicit_steps():
 
 def test_pypde_explicit_solver_fails_where_ours_succeeds():
     """py-pde's explicit Euler on the pinned film blows up at a step ten times 2/lambda_max."""
-    pytest.importorskip("pde")
-    from thinfilm.pypde import PinnedFilmPDE
-
-    model = PinnedFilmPDE(PINNED, numerics=ThinFilmNumerics(n_cells=32))
-    state = model.initial_field()
+    model = ThinFilmPDE(PINNED, numerics=ThinFilmNumerics(n_cells=32))
+    state = model.get_initial_state()
     lam = model.largest_rate()
     assert lam > 1e7  # measured 2.6e7 at n_cells = 32, k_ev = 1e-3
     try:
@@ -85,8 +94,9 @@ def test_pypde_explicit_solver_fails_where_ours_succeeds():
     assert blew_up
     # below the stability limit the same solver is fine, but covers only 1e-5 tau_ev in 200 steps
     stable = model.solve(state, t_range=200 * 0.5 / lam, dt=0.5 / lam, solver="euler", tracker=None)
-    assert np.all(stable.data > 0)
-    assert abs(stable.data.sum() / state.data.sum() - 1.0) < 1e-3
+    height, initial = stable[0], state[0]
+    assert np.all(height.data > 0)
+    assert abs(height.integral / initial.integral - 1.0) < 1e-3
 
 
 @pytest.mark.parametrize("measure", ["fit", "local"])

@@ -15,8 +15,7 @@ from reduced.contract import STATE_STICK, Outcome
 from thinfilm import ThinFilmModel, ThinFilmNumerics
 from thinfilm.film import ThinFilmPDE
 from thinfilm.plotting import plot_run
-from thinfilm.record import RunRecord
-from thinfilm.solver import ThinFilmDriver
+from thinfilm.rosenbrock import RosenbrockError, RosenbrockSolver
 
 PINNED = reduced.Scene(k_ev=1e-3, alpha=math.inf, theta_r=0.0)
 FAST = {"n_cells": 64, "rtol": 1e-5, "atol": 1e-9, "progress": False, "angle": "volume"}
@@ -176,21 +175,25 @@ def test_failure_keeps_what_was_computed():
 
 
 def test_a_non_finite_state_is_reported_as_non_finite():
-    """The driver maps a state that is no longer finite onto Outcome.NON_FINITE (a stand-in
+    """The solver maps a state that is no longer finite onto Outcome.NON_FINITE (a stand-in
     integrator whose step returns NaN: no real run of the film is known to get there)."""
     film = ThinFilmPDE(PINNED, ThinFilmModel(angle="volume"), ThinFilmNumerics(n_cells=16))
-    record = RunRecord(scene=PINNED, model=film.model, numerics=ThinFilmNumerics(n_cells=16))
+    solver = RosenbrockSolver(film)
+    solver.make_stepper(film.get_initial_state())
 
     class NaNIntegrator:
-        t = 0.25
+        t = t_old = 0.25
         y = np.full(film.size, np.nan)
+        n_rejected = 0
 
         def step(self):
             return self.t
 
-    with pytest.raises(thinfilm.ThinFilmError, match="non-finite at t=0.25 tau_ev") as info:
-        ThinFilmDriver(film, record).step(NaNIntegrator(), STATE_STICK)
+    solver.integrator = NaNIntegrator()
+    with pytest.raises(RosenbrockError, match="non-finite at t=0.25 tau_ev") as info:
+        solver._step()
     assert info.value.outcome is Outcome.NON_FINITE and info.value.time == 0.25
+    assert solver.system.mode == STATE_STICK
 
 
 def test_dataset_round_trips_through_netcdf(tmp_path, pinned_run):

@@ -48,9 +48,10 @@ def test_pinned_drop_makes_a_coffee_ring(pinned_run):
 
     Reference: Eq. 11 of the reduced model, by which solute starting at r0 reaches the line
     when V = r0^4; by V = 0.05 that is the solute from r0 > 0.05^(1/4), a fraction
-    (1 - 0.05^(1/2))^2 = 0.603 of a parabolic cap. The film holds 0.81 of it in the outer
-    20 % at n_cells = 64 (first-order upwind transport smears the ring inwards by about
-    sqrt(u dr t)); uniform spreading would put 0.36 there.
+    (1 - 0.05^(1/2))^2 = 0.603 of a parabolic cap. The film holds 0.82 of it in the outer
+    20 % at n_cells = 64 (0.80 at n_cells = 800: the dry edge at h = cutoff lies inside
+    the line and the film, thinning in place late, lays solute inside the ring); uniform
+    spreading would put 0.36 there.
     """
     ds = pinned_run
     edges = np.linspace(0.0, 1.0, ds.sizes["bin"] + 1)
@@ -92,26 +93,33 @@ def test_deposit_profile_has_reduced_normalisation(pinned_run):
 
 
 def test_pinned_deposit_follows_eq11_while_the_drop_relaxes(pinned_run):
-    """Solute left at the pinned line against Eq. 11, by which the solute from r0 > V^(1/4)
-    has arrived: (1 - sqrt(V))^2 of it. Measured (n_cells = 64, k_ev = 1e-3): +5.6 %,
-    +1.7 %, +0.2 %, -4.9 % at V = 0.6, 0.5, 0.4, 0.3 (first-order upwind transport runs a
-    little ahead early on), then -34 % at V = 0.2: once the capillary relaxation time
-    k_ev (theta_e / theta)^3 reaches the drying time left, the film thins in place instead
-    of flowing to the line, and the reduced model's parabola no longer holds."""
+    """Solute deposited on the pinned drop against Eq. 11, by which the solute from
+    r0 > V^(1/4) has arrived at the line: (1 - sqrt(V))^2 of it. Measured (n_cells = 64,
+    k_ev = 1e-3): +13 %, +8.9 %, +6.7 %, +0.6 %, +11 %, +8.9 % at V = 0.6, 0.5, 0.4,
+    0.3, 0.2, 0.1 (n_cells = 800: -3.1, -2.0, -1.4, +2.2, +7.5, +7.9 %). Late, the film
+    deposits a little more than Eq. 11: its dry edge, where the film is thinner than the
+    cut-off, lies inside the line and moves inwards as the drop thins, and the solute it
+    overtakes is laid down there (issue 12's rule). Re-measured for that rule: the rule
+    before counted the overtaken solute as still in the liquid, and this test asserted
+    the deficit it made (-34 % at V = 0.2); the final deposit profile is the same (the
+    outer tenth of the substrate holds 0.37 of the solute, before 0.36)."""
     volume = pinned_run["volume"].values
     deposited = pinned_run["deposited_fraction"].values
-    for v, bound in ((0.6, 0.08), (0.5, 0.03), (0.4, 0.01), (0.3, 0.07)):
+    for v, bound in ((0.6, 0.2), (0.5, 0.15), (0.4, 0.12), (0.3, 0.05), (0.2, 0.15), (0.1, 0.15)):
         eq11 = (1.0 - math.sqrt(v)) ** 2
         assert abs(np.interp(-v, -volume, deposited) / eq11 - 1.0) < bound
     late = np.interp(-0.2, -volume, deposited) / (1.0 - math.sqrt(0.2)) ** 2 - 1.0
-    assert late < -0.25
+    assert late > 0.0  # the dry edge runs ahead of the line (Eq. 11)
 
 
 def test_pinned_deposit_approaches_reduced_as_k_ev_shrinks():
-    """Final deposit (V = 0.01, n_cells = 100) on ten annuli against `reduced.deposit_profile`,
-    which puts all the solute at the pinned line: the film's outer annulus holds 0.36, 0.50,
-    0.61 of it at k_ev = 1e-3, 1e-4, 1e-5 (measured; the rest dried inside, see above) and
-    the L1 difference of the annulus masses falls 1.27, 1.00, 0.79."""
+    """Final deposit (to the end of drying, n_cells = 100) on ten annuli against
+    `reduced.deposit_profile`, which puts all the solute at the pinned line: the film's
+    outer annulus holds 0.37, 0.50, 0.61 of it at k_ev = 1e-3, 1e-4, 1e-5 (measured; the
+    rest is laid inside by the dry edge as the film thins in place: late, the capillary
+    relaxation is slower than the drying) and the L1 difference of the annulus masses
+    falls 1.26, 0.99, 0.78. (To V = 0.01 with the rule before issue 12 these were 0.36,
+    0.50, 0.61 and 1.27, 1.00, 0.79.)"""
     edges = np.linspace(0.0, 1.0, 11)
     area = math.pi * np.diff(edges**2)
     outer, l1 = [], []

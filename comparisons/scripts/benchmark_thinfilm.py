@@ -1,0 +1,25 @@
+"""Benchmark: the thin film against the thin film of an earlier git revision, side by side.
+
+Times `thinfilm.simulate` and the revision's (default cbf4f2a, the release before the film
+moved onto py-pde) on the pinned drop and the default stick-slip scene, interleaved in one
+process, and the working tree's run to its own end of drying.
+
+    python -m comparisons.scripts.benchmark_thinfilm [--repeats 5] [--against REV] [--n-cells 200]
+"""
+
+import argparse
+
+from comparisons.thinfilm_methods import PREVIOUS_RELEASE, benchmark_against_revision, format_revision_benchmark
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5, help="interleaved rounds")
+    parser.add_argument("--against", default=PREVIOUS_RELEASE, metavar="REV", help="git revision of the baseline")
+    parser.add_argument("--n-cells", type=int, default=200, help="cells of both runs")
+    args = parser.parse_args(argv)
+    print(format_revision_benchmark(benchmark_against_revision(args.against, args.repeats, args.n_cells)))
+
+
+if __name__ == "__main__":
+    main()
