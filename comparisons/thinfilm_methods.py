@@ -125,7 +125,7 @@ def explicit_stability(
     )
 
 
-#: the revision of the thin film before issue 12 (its own solver, driver and deposit rule)
+#: the revision of the previous release's thin film (its own solver, driver and deposit rule)
 PREVIOUS_RELEASE = "cbf4f2a"
 
 

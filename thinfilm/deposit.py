@@ -15,6 +15,13 @@ def cumulative_deposit(ds: xr.Dataset, radii) -> np.ndarray:
     (variable ``deposit`` on ``bin``), so the mass inside r grows like r^2 within a bin.
     """
     radii = check_radii(radii)
+    if not isinstance(ds, xr.Dataset):
+        raise TypeError(f"ds must be a Dataset returned by thinfilm.simulate, got {type(ds).__name__}")
+    if "r_deposit" not in ds.variables or "deposit" not in ds.variables:
+        raise ValueError(
+            f"ds has model={ds.attrs.get('model')!r} and no thin-film deposit (r_deposit, deposit): give a"
+            " Dataset returned by thinfilm.simulate (reduced.deposit_profile is the reduced model's)"
+        )
     centres = ds["r_deposit"].values
     width = centres[1] - centres[0]
     edges = np.concatenate([centres - 0.5 * width, [centres[-1] + 0.5 * width]])

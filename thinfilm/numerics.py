@@ -73,7 +73,9 @@ class ThinFilmNumerics:
         set_(
             self,
             "output_interval",
-            check_range("output_interval", self.output_interval, 0.0, 1.0, low_open=True),
+            # at least 1e-6: a run keeps every output sample of every cell in memory (1e6
+            # samples of a 200-cell film are ~3 GB)
+            check_range("output_interval", self.output_interval, 1e-6, 1.0),
         )
         set_(self, "max_steps", check_integer("max_steps", self.max_steps, 1, 10**9))
         legacy = self.legacy_model_fields()

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from itertools import product
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from ..contract import Scene
 
@@ -120,6 +121,10 @@ def _axis_values(name: str, values) -> np.ndarray:
     return arr
 
 
+#: coupled points from which checking a grid shows a progress bar
+CHECK_PROGRESS_FROM = 100_000
+
+
 def make_grid(base_scene: Scene | None, axes: dict) -> SweepGrid:
     """Check the axes and every point they make; raise ValueError before any run."""
     base = Scene() if base_scene is None else base_scene
@@ -139,7 +144,11 @@ def make_grid(base_scene: Scene | None, axes: dict) -> SweepGrid:
     groups += [[n] for n in names if not any(n in g for g in _COUPLED)]
     for group in filter(None, groups):
         columns = [values[names.index(n)] for n in group]
-        for combo in product(*columns):
+        count = math.prod(c.size for c in columns)
+        # a long check (~5 us a point) shows a bar on a terminal
+        combos = tqdm(product(*columns), total=count, desc="checking sweep points", unit="point",
+                      disable=None if count > CHECK_PROGRESS_FROM else True, leave=False)  # fmt: skip
+        for combo in combos:
             point = dict(zip(group, map(_scalar, combo)))
             try:
                 base.replace(**resolve_derived(base, point))

@@ -104,3 +104,14 @@ def test_the_run_goes_to_the_end_of_drying():
     edges = np.linspace(0.0, 1.0, ds.sizes["bin"] + 1)
     total = np.sum(ds["deposit"].values * math.pi * np.diff(edges**2))
     assert abs(total - 1.0) < 1e-9
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("k_ev", [1e-5, 1.8e-5, 1e-3, 1e-1])
+def test_solute_is_conserved_within_the_stated_bound(k_ev):
+    # the README's bound: 1e-8 over k_ev in [1e-5, 1e-1] (measured at N = 200, theta_R = 0.2:
+    # 3.7e-9 and 4.0e-9 pinned at k_ev = 1e-5 and 1.8e-5, 7e-11 at 1e-3, 6e-14 at 1e-1)
+    ds = thinfilm.simulate(reduced.Scene(k_ev=k_ev, alpha=math.inf, theta_r=0.2), n_cells=200, progress=False)
+    assert ds.attrs["outcome_name"] == "completed"
+    assert ds.attrs["max_solute_error"] <= 1e-8
+    assert ds.attrs["max_volume_error"] <= 1e-12

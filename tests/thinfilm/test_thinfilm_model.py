@@ -250,3 +250,13 @@ def test_ring_radii_helper_matches_the_ring_table():
     by_model, _ = thinfilm.ring_radii(scene, rings=4, model=ThinFilmModel(angle="volume"), n_cells=48, volume_end=0.2)
     by_keyword, _ = thinfilm.ring_radii(scene, rings=4, angle="volume", n_cells=48, volume_end=0.2)
     np.testing.assert_array_equal(by_model, by_keyword)
+
+
+def test_hostile_arguments_are_refused_by_name():
+    # an output interval that would grow without bound, and a reduced Dataset given to the film's deposit
+    with pytest.raises(ValueError, match="output_interval=5e-324"):
+        ThinFilmNumerics(output_interval=5e-324)
+    with pytest.raises(ValueError, match="model='reduced'"):
+        thinfilm.deposit_profile(reduced.simulate(reduced.Scene()), [0.0, 1.0])
+    with pytest.raises(TypeError, match="thinfilm.simulate"):
+        thinfilm.cumulative_deposit(None, [0.5])
