@@ -122,8 +122,22 @@ def format_benchmark(result: dict) -> str:
 KERNEL_ENTRY_MODULES = ("_kernel", "_core")
 
 
-def _git(*args: str, cwd: Path) -> str:
+def git(*args: str, cwd: Path) -> str:
+    """The output of a git command run in `cwd` (for benchmarks against earlier revisions)."""
     return subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, check=True).stdout
+
+
+def import_package(package: str, folder: Path):
+    """Import the package in `folder` under the name `package` (fresh: an earlier load is dropped)."""
+    for name in [m for m in sys.modules if m == package or m.startswith(package + ".")]:
+        del sys.modules[name]  # an earlier load of the same revision, from another directory
+    spec = importlib.util.spec_from_file_location(
+        package, folder / "__init__.py", submodule_search_locations=[str(folder)]
+    )
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[package] = module
+    spec.loader.exec_module(module)
+    return module
 
 
 def _relative_imports(source: str, module: str, modules: set[str]) -> set[str]:
@@ -162,10 +176,10 @@ def load_kernel_at(revision: str, directory: Path):
     package named after the commit; packages on the way get an empty ``__init__`` unless a
     module imports from them. Returns the entry module.
     """
-    root = Path(_git("rev-parse", "--show-toplevel", cwd=Path(reduced.__file__).parent).strip())
+    root = Path(git("rev-parse", "--show-toplevel", cwd=Path(reduced.__file__).parent).strip())
     prefix = Path(reduced.__file__).parent.relative_to(root).as_posix()
-    commit = _git("rev-parse", "--verify", f"{revision}^{{commit}}", cwd=root).strip()
-    files = _git("ls-tree", "-r", "--name-only", commit, "--", prefix, cwd=root).split()
+    commit = git("rev-parse", "--verify", f"{revision}^{{commit}}", cwd=root).strip()
+    files = git("ls-tree", "-r", "--name-only", commit, "--", prefix, cwd=root).split()
     modules = {}  # dotted name -> path in the repository
     for path in files:
         if path.endswith(".py"):
@@ -183,7 +197,7 @@ def load_kernel_at(revision: str, directory: Path):
         module = todo.pop()
         if module in sources:
             continue
-        sources[module] = _git("show", f"{commit}:{modules[module]}", cwd=root)
+        sources[module] = git("show", f"{commit}:{modules[module]}", cwd=root)
         todo.extend(_relative_imports(sources[module], module, set(modules)))
     target = directory / package
     for module, source in sources.items():
@@ -192,14 +206,7 @@ def load_kernel_at(revision: str, directory: Path):
         path.write_text(source)
     for init in [target, *{p.parent for p in target.rglob("*.py")}]:
         (init / "__init__.py").touch()
-    for name in [m for m in sys.modules if m == package or m.startswith(package + ".")]:
-        del sys.modules[name]  # an earlier load of the same revision, from another directory
-    spec = importlib.util.spec_from_file_location(
-        package, target / "__init__.py", submodule_search_locations=[str(target)]
-    )
-    top = importlib.util.module_from_spec(spec)
-    sys.modules[package] = top
-    spec.loader.exec_module(top)
+    import_package(package, target)
     return importlib.import_module(f"{package}.{entry}")
 
 

@@ -3,9 +3,7 @@ the solver against the thin film of an earlier git revision, side by side."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -19,7 +17,7 @@ from reduced import Scene
 from thinfilm.numerics import ThinFilmNumerics
 
 from .agreement import COMPARISON_ANGLE
-from .benchmarks import _git, ring_error
+from .benchmarks import git, import_package, ring_error
 
 
 def _profile_at(ds: xr.Dataset, volume: float, xi: np.ndarray) -> np.ndarray:
@@ -136,10 +134,10 @@ def load_thinfilm_at(revision: str, directory: Path):
     named after the commit; its relative imports stay inside it, and its imports of
     ``reduced.contract`` (the shared contract) use the working tree's. Returns the package.
     """
-    root = Path(_git("rev-parse", "--show-toplevel", cwd=Path(thinfilm.__file__).parent).strip())
-    commit = _git("rev-parse", "--verify", f"{revision}^{{commit}}", cwd=root).strip()
+    root = Path(git("rev-parse", "--show-toplevel", cwd=Path(thinfilm.__file__).parent).strip())
+    commit = git("rev-parse", "--verify", f"{revision}^{{commit}}", cwd=root).strip()
     files = [
-        f for f in _git("ls-tree", "-r", "--name-only", commit, "--", "thinfilm", cwd=root).split() if f.endswith(".py")
+        f for f in git("ls-tree", "-r", "--name-only", commit, "--", "thinfilm", cwd=root).split() if f.endswith(".py")
     ]
     if "thinfilm/__init__.py" not in files:
         raise ValueError(f"revision {revision!r} has no thinfilm package")
@@ -147,16 +145,8 @@ def load_thinfilm_at(revision: str, directory: Path):
     target = directory / package
     target.mkdir(parents=True, exist_ok=True)
     for path in files:
-        (target / Path(path).name).write_text(_git("show", f"{commit}:{path}", cwd=root))
-    for name in [m for m in sys.modules if m == package or m.startswith(package + ".")]:
-        del sys.modules[name]  # an earlier load of the same revision, from another directory
-    spec = importlib.util.spec_from_file_location(
-        package, target / "__init__.py", submodule_search_locations=[str(target)]
-    )
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[package] = module
-    spec.loader.exec_module(module)
-    return module
+        (target / Path(path).name).write_text(git("show", f"{commit}:{path}", cwd=root))
+    return import_package(package, target)
 
 
 #: the scenes of the speed targets, as the previous release ran them: the pinned drop to
