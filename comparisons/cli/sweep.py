@@ -144,6 +144,7 @@ def run_sweep(args):
         points = make_grid(scene_from_args(args), axes).size  # (validates every point first)
         where = f" into {args.store}" if args.store else ""
         print(f"multiring {args.command}: sweeping {points} points{where} ...", file=sys.stderr, flush=True)
+    drop = drop_from_args(args)
     return reduced.sweep(
         scene_from_args(args),
         numerics=numerics_from_args(args),
@@ -153,7 +154,7 @@ def run_sweep(args):
         timeout=args.timeout,
         max_rings=_max_rings(args.max_rings),
         memory_limit=args.memory_limit * 2**30,
-        attrs=None if drop_from_args(args) is None else drop_from_args(args).as_attrs(),
+        attrs=None if drop is None else drop.as_attrs(),
         progress=False if args.no_progress else None,
         **axes,
     )
