@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
+
+import reduced
 import thinfilm
 from reduced import theory
 from reduced.contract import ring_table
@@ -21,7 +24,8 @@ from .options import (
 
 
 def command(args: argparse.Namespace) -> int:
-    """Run, write ``thinfilm.nc`` and ``thinfilm.png`` into args.out, print a summary."""
+    """Run, write ``thinfilm.nc`` and ``thinfilm.png`` (the reduced model drawn over the film) into
+    args.out, print a summary."""
     scene = scene_from_args(args)
     drop = drop_from_args(args)
     model, numerics = thinfilm_from_args(args)
@@ -50,7 +54,8 @@ def command(args: argparse.Namespace) -> int:
         from thinfilm.plotting import plot_run
 
         figure_path = out / "thinfilm.png"
-        plot_run(ds, figure_path)
+        ours = reduced.simulate(scene)
+        plot_run(ds, figure_path, reduced=ours, reduced_deposit=reduced.deposit_profile(ours, np.linspace(0, 1, 401)))
         print(f"  figure: {figure_path}")
     return 0
 

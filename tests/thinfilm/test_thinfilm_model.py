@@ -211,9 +211,26 @@ def test_dataset_round_trips_through_netcdf(tmp_path, pinned_run):
 def test_the_figure_names_the_scene(pinned_run, tmp_path):
     fig = plot_run(pinned_run, tmp_path / "run.png")
     title = fig.get_suptitle()
-    assert "theta_r=0" in title and "k_ev=0.001" in title and "alpha=inf" in title
-    assert "angle=volume" in title and "n_cells=64" in title
+    assert r"$\theta_R$ = 0" in title and r"$k_\mathrm{ev}$ = 0.001" in title and r"$\alpha$ = inf" in title
+    assert "angle = volume" in title and "64 cells" in title
     assert (tmp_path / "run.png").stat().st_size > 0
+
+
+def test_the_figure_draws_the_reduced_model_over_the_film(pinned_run):
+    ours = reduced.simulate(PINNED)
+    profile = reduced.deposit_profile(ours, np.linspace(0, 1, 101))
+    fig = plot_run(pinned_run, reduced=ours, reduced_deposit=profile)
+    by_title = {ax.get_title(): ax for ax in fig.axes}
+    line = by_title["Contact line"]
+    labels = [text.get_text() for text in line.get_legend().get_texts()]
+    assert labels == ["thin film", "reduced model"]
+    np.testing.assert_array_equal(line.lines[1].get_xdata(), ours["time"].values)
+    deposit = by_title["Deposit (annulus means)"]
+    np.testing.assert_array_equal(deposit.lines[1].get_ydata(), profile.values)
+    # the times in the profile legend carry their unit in the legend's title
+    assert "tau" in by_title["Film height"].get_legend().get_title().get_text()
+    bare = plot_run(pinned_run)
+    assert len({ax.get_title(): ax for ax in bare.axes}["Contact line"].lines) == 1
 
 
 def test_command_line_writes_dataset_and_figure(tmp_path, capsys):
