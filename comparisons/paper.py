@@ -17,6 +17,8 @@ import reduced
 from reduced import Scene, deposit_profile, ring_table, simulate, theory
 from reduced.plotting import pyplot
 
+from .progress import Stages
+
 PAPER_SCENE = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.2, k_ev=1e-3, C=10.0, alpha=100.0)
 FIG3_THETA_R = (0.0, 0.08, 0.16, 0.24, 0.32, 0.4)
 FIG4A_THETA_R = (0.08, 0.16, 0.24, 0.32)
@@ -304,16 +306,23 @@ def _save(fig, path, data: xr.Dataset) -> xr.Dataset:
 def draw_all(out: pathlib.Path, progress: bool = True, fmt: str = "png") -> list[pathlib.Path]:
     """Draw every figure into `out` in format `fmt`, each beside a netCDF file of its data.
 
-    Returns the paths written (figure, data, figure, data, ...).
+    With `progress`, each figure is a stage (`comparisons.progress.Stages`): a bar on a
+    terminal, one line per figure when piped. Returns the paths written (figure, data, ...).
     """
     if fmt not in FORMATS:
         raise ValueError(f"fmt={fmt!r} must be one of {FORMATS}")
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    stages = Stages("paper", total=len(FIGURES), enabled=progress)
     paths = []
-    for name, draw in FIGURES.items():
-        path = out / f"{name}.{fmt}"
-        data = draw(path, progress=progress) if draw is fig5_phase_diagram else draw(path)
-        data.to_netcdf(out / f"{name}.nc", engine="h5netcdf")
-        paths += [path, out / f"{name}.nc"]
+    try:
+        for name, draw in FIGURES.items():
+            stages.start(name)
+            path = out / f"{name}.{fmt}"
+            # Fig. 5's sweeps are one stage: no bar of their own under the stage's
+            data = draw(path, progress=False) if draw is fig5_phase_diagram else draw(path)
+            data.to_netcdf(out / f"{name}.nc", engine="h5netcdf")
+            paths += [path, out / f"{name}.nc"]
+    finally:
+        stages.close()
     return paths

@@ -85,7 +85,10 @@ class DryingProgressTracker(ProgressTracker):
         # imported here: tqdm is needed only for an interactive run
         from tqdm.auto import tqdm
 
-        self.progress_bar = tqdm(total=1000, delay=2.0, desc="thinfilm", unit="‰ evaporated", leave=False)
+        # a terminal only (disable=None): a bar is noise in a log
+        self.progress_bar = tqdm(
+            total=1000, delay=2.0, desc="thinfilm: drying", unit="‰ evaporated", leave=False, disable=None
+        )
         return t_first
 
     def handle(self, field, t: float) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
@@ -12,6 +13,7 @@ from reduced import theory
 from reduced.contract import ring_table
 from reduced.units import format_length
 
+from ..progress import on_terminal
 from .options import (
     add_out_argument,
     add_scene_arguments,
@@ -31,6 +33,8 @@ def command(args: argparse.Namespace) -> int:
     model, numerics = thinfilm_from_args(args)
     out = output_folder(args.out)
     theory.warn_if_creeping(scene)
+    if not on_terminal():  # no bar when piped: one line for the stage instead
+        print(f"multiring thinfilm: solving the film on {numerics.n_cells} cells ...", file=sys.stderr, flush=True)
     ds = thinfilm.simulate(scene, model=model, numerics=numerics, progress=True)
     if drop is not None:
         ds = ds.assign_attrs(drop.as_attrs())
