@@ -36,13 +36,13 @@ def fig2_motion(path):
     ds = simulate(PAPER_SCENE)
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
     a.plot(ds.time, ds.contact_radius, color="C0")
-    a.set(xlabel=r"$t/\tau_{ev}$", ylabel=r"$R(t)/R_0$", title="(a) contact line")
+    a.set(xlabel=r"$t/\tau_\mathrm{ev}$", ylabel=r"$R(t)/R_0$", title="(a) contact line")
     b.plot(ds.time, ds.contact_angle, color="C1")
     b.axhline(PAPER_SCENE.theta_r, ls="--", color="0.5", lw=1, label=r"$\theta_R$")
     b.axhline(PAPER_SCENE.theta_e, ls=":", color="0.5", lw=1, label=r"$\theta_e$")
-    b.set(xlabel=r"$t/\tau_{ev}$", ylabel=r"$\theta$ (rad)", title="(b) contact angle")
+    b.set(xlabel=r"$t/\tau_\mathrm{ev}$", ylabel=r"$\theta$ (rad)", title="(b) contact angle")
     b.legend()
-    fig.suptitle(r"Fig. 2: $k_{ev}=10^{-3}$, $\theta_R=0.2$, $\theta_0=\theta_e=0.4$, $\alpha=100$, $C=10$")
+    fig.suptitle(r"Fig. 2: $k_\mathrm{ev}=10^{-3}$, $\theta_R=0.2$, $\theta_0=\theta_e=0.4$, $\alpha=100$, $C=10$")
     return _save(fig, path, ds[["contact_radius", "contact_angle", "volume", "state"]])
 
 
@@ -72,7 +72,9 @@ def fig3_patterns(path):
                 fontsize=8,
                 va="top",
             )
-    fig.suptitle(r"Fig. 3: deposit profiles, $k_{ev}=10^{-3}$, $\theta_0=\theta_e=0.4$ (annulus means, 500 bins)")
+    fig.suptitle(
+        r"Fig. 3: deposit profiles, $k_\mathrm{ev}=10^{-3}$, $\theta_0=\theta_e=0.4$ (annulus means, 500 bins)"
+    )
     data = xr.Dataset(
         {"deposit_density": (("theta_r", "r"), np.array(profiles), {"units": "1/R0^2", "long_name": "annulus mean"})},
         coords={"theta_r": ("theta_r", list(FIG3_THETA_R), {"units": "rad"}), "radius": ("r", mu.radius.values)},
@@ -112,7 +114,7 @@ def fig4_spacing(path):
         a,
         [PAPER_SCENE.replace(theta_r=t) for t in FIG4A_THETA_R],
         [rf"$\theta_R={t}$" for t in FIG4A_THETA_R],
-        r"(a) $k_{ev}=10^{-3}$",
+        r"(a) $k_\mathrm{ev}=10^{-3}$",
     )
     panel_b = _spacing_panel(
         b,
@@ -179,7 +181,7 @@ def fig5_phase_diagram(path, n_ratio=61, n_k=61, progress=True):
         ax.set(
             yscale="log",
             xlabel=r"$\theta_R/\theta_e$",
-            ylabel=r"$k_{ev}$",
+            ylabel=r"$k_\mathrm{ev}$",
             ylim=(1e-5, 1e-1),
             title=rf"({'abc'[i]}) $\theta_e=\theta_0={theta_e}$: simulated",
         )
@@ -188,14 +190,14 @@ def fig5_phase_diagram(path, n_ratio=61, n_k=61, progress=True):
     axes[3].set(
         yscale="log",
         xlabel=r"$\theta_R/\theta_e$",
-        ylabel=r"$k_{ev}$",
+        ylabel=r"$k_\mathrm{ev}$",
         ylim=(1e-5, 1e-1),
         title="(d) Eq. 17: multi-ring below",
     )
     axes[3].legend(fontsize=8)
     fig.suptitle(
         r"Fig. 5: simulated multi-ring region against Eq. 17; $\alpha=100$, $C=10$. Grey inside the blue at small"
-        r" $\theta_R$ and $k_{ev}$: the stuck line creeps ($\alpha$ below 1.5x Eq. 16) and its first ring smears"
+        r" $\theta_R$ and $k_\mathrm{ev}$: the stuck line creeps ($\alpha$ below 1.5x Eq. 16) and its first ring smears"
     )
     data = xr.Dataset(
         {"ring_count": (("theta_e", "k_ev", "theta_r_ratio"), np.array(maps), {"long_name": "visible rings"})},

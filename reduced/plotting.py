@@ -14,6 +14,7 @@ import xarray as xr
 
 from . import theory
 from .contract import Outcome, Scene, succeeded
+from .contract.labels import scene_title
 from .deposit import deposit_profile
 from .phase import boundary_disagreement
 from .simulate import simulate
@@ -58,13 +59,13 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     ax = axes[0, 0]
     ax.plot(time, ds["contact_radius"].values, color="C0")
     ax.plot(rings["time_pin"].values, rings["radius_pin"].values, "o", ms=3, color="C3", label="pinning")
-    ax.set(xlabel=r"time $t/\tau_{ev}$", ylabel=r"contact radius $R/R_0$", title="Contact line")
+    ax.set(xlabel=r"time $t/\tau_\mathrm{ev}$", ylabel=r"contact radius $R/R_0$", title="Contact line")
     ax.legend(loc="lower left")
     ax = axes[0, 1]
     ax.plot(time, ds["contact_angle"].values, color="C1")
     ax.axhline(ds.attrs["scene_theta_r"], color="0.5", ls="--", lw=1, label=r"$\theta_R$")
     ax.axhline(ds.attrs["scene_theta_e"], color="0.5", ls=":", lw=1, label=r"$\theta_e$")
-    ax.set(xlabel=r"time $t/\tau_{ev}$", ylabel=r"contact angle $\theta$ (rad)", title="Contact angle")
+    ax.set(xlabel=r"time $t/\tau_\mathrm{ev}$", ylabel=r"contact angle $\theta$ (rad)", title="Contact angle")
     ax.legend(loc="lower left")
     ax = axes[1, 0]
     r = profile["radius"].values
@@ -87,10 +88,9 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     shown = ax.imshow(np.where(image > 0, image, np.nan), cmap="copper", norm=norm, extent=extent, origin="lower")
     ax.set(xlabel=r"$x/R_0$", ylabel=r"$y/R_0$", title="Dried spot, top view", facecolor="0.93")
     fig.colorbar(shown, ax=ax, label=r"$\mu$ (log scale)")
-    scene = ", ".join(
-        f"{k}={ds.attrs['scene_' + k]:g}" for k in ("theta_0", "theta_e", "theta_r", "k_ev", "C", "alpha")
+    fig.suptitle(
+        f"multiring reduced model: {scene_title(ds.attrs)}, {ds.attrs['scene_friction']} friction", fontsize=10
     )
-    fig.suptitle(f"multiring reduced model: {scene}", fontsize=10)
     if path is not None:
         fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})
         plt.close(fig)
@@ -248,7 +248,7 @@ _SYMBOLS = {
     "theta_0": r"initial angle $\theta_0$ (rad)",
     "theta_e": r"equilibrium angle $\theta_e$ (rad)",
     "theta_r": r"receding angle $\theta_R$ (rad)",
-    "k_ev": r"evaporation number $k_{ev}$",
+    "k_ev": r"evaporation number $k_\mathrm{ev}$",
     "C": r"friction logarithm $C$",
     "alpha": r"stick friction $\alpha$",
     "friction": "friction rule",
@@ -356,7 +356,7 @@ def plot_fit(fit: xr.Dataset, path=None, image_rings: xr.Dataset | None = None):
     )
     span = fit["surface_c_k_ev"].values if "chi2_surface" in fit else np.array([lo.sel(parameter="c_k_ev"), ck])
     wide = np.nanmax(span) > 10.0 * np.nanmin(span)  # a log axis only where C k_ev spans a decade
-    ax.set(yscale="log" if wide else "linear", xlabel=r"receding angle $\theta_R$ (rad)", ylabel=r"$C\,k_{ev}$")
+    ax.set(yscale="log" if wide else "linear", xlabel=r"receding angle $\theta_R$ (rad)", ylabel=r"$C\,k_\mathrm{ev}$")
     ax.set_title("Likelihood surface" if "chi2_surface" in fit else "Best fit (no surface stored)", fontsize="medium")
     ax.legend(loc="upper left", fontsize="small", facecolor="0.9")
 

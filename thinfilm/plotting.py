@@ -11,6 +11,7 @@ import textwrap
 import numpy as np
 
 from reduced.contract import at_time
+from reduced.contract.labels import scene_title
 
 from .model import ThinFilmModel
 
@@ -88,15 +89,7 @@ def plot_run(ds, path=None, n_profiles: int = 8, reduced=None, reduced_deposit=N
 def figure_title(ds) -> str:
     """The figure's title: the scene (with the symbols of the reduced model's figures), the
     model choices, the grid and the outcome, from the dataset's attributes."""
-    symbols = {
-        "theta_0": r"$\theta_0$",
-        "theta_e": r"$\theta_e$",
-        "theta_r": r"$\theta_R$",
-        "k_ev": r"$k_\mathrm{ev}$",
-        "C": "$C$",
-        "alpha": r"$\alpha$",
-    }
-    scene = ", ".join(f"{symbol} = {ds.attrs['scene_' + k]:g}" for k, symbol in symbols.items())
+    scene = scene_title(ds.attrs)
     model = ThinFilmModel.from_attrs(ds.attrs)
     outcome = textwrap.fill(ds.attrs["outcome_message"], width=140)
     return (
