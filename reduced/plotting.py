@@ -318,7 +318,7 @@ def plot_fit(fit: xr.Dataset, path=None, image_rings: xr.Dataset | None = None):
     ax.set_ylim(-reach, reach)
     ax.set(xlabel="ring (1 = outermost)", ylabel=r"(measured - model) / $\sigma$", xticks=index + 1)
     ax.set_title(
-        f"Residuals: chi2 = {fit.attrs['chi2_min']:.3g} for {fit.attrs['degrees_of_freedom']} degrees of freedom",
+        rf"Residuals: $\chi^2$ = {fit.attrs['chi2_min']:.3g} for {fit.attrs['degrees_of_freedom']} degrees of freedom",
         fontsize="medium",
     )
     ax.legend(loc="upper right", fontsize="small")
@@ -334,10 +334,18 @@ def plot_fit(fit: xr.Dataset, path=None, image_rings: xr.Dataset | None = None):
             x, y, np.clip(rise, 1e-2, 1e4), norm=LogNorm(1e-2, 1e4), cmap="viridis_r", shading="nearest"
         )
         fig.colorbar(shown, ax=ax, label=r"$\chi^2 - \chi^2_{min}$")
-        if np.nanmin(rise) < fit.attrs["delta_chi2"] < np.nanmax(rise):
-            ax.contour(x, y, rise, levels=[fit.attrs["delta_chi2"]], colors="C3", linewidths=1.0)
+        # the valley is often narrower than a grid cell, where a contour line shrinks to dots:
+        # the cells inside the confidence region are outlined instead
+        inside_y, inside_x = np.nonzero(rise <= fit.attrs["delta_chi2"])
         ax.plot(
-            [], [], color="C3", lw=1.0, label=rf"$\Delta\chi^2$ = {fit.attrs['delta_chi2']:.3g} ({100 * level:g} %)"
+            x[inside_x],
+            y[inside_y],
+            "s",
+            ms=5,
+            mfc="none",
+            mec="C3",
+            mew=1.0,
+            label=rf"grid cells with $\Delta\chi^2 \leq$ {fit.attrs['delta_chi2']:.3g} ({100 * level:g} %)",
         )
         ax.plot(
             x, fit["profile_c_k_ev"].values, color="k", lw=0.8, ls="--", label=r"valley floor (profile of $\theta_R$)"
@@ -358,7 +366,7 @@ def plot_fit(fit: xr.Dataset, path=None, image_rings: xr.Dataset | None = None):
     wide = np.nanmax(span) > 10.0 * np.nanmin(span)  # a log axis only where C k_ev spans a decade
     ax.set(yscale="log" if wide else "linear", xlabel=r"receding angle $\theta_R$ (rad)", ylabel=r"$C\,k_\mathrm{ev}$")
     ax.set_title("Likelihood surface" if "chi2_surface" in fit else "Best fit (no surface stored)", fontsize="medium")
-    ax.legend(loc="upper left", fontsize="small", facecolor="0.9")
+    ax.legend(loc="lower right", fontsize="small", facecolor="0.9")
 
     ax = axes[1, 1]
     if image_rings is not None and "profile" in image_rings:
@@ -376,8 +384,8 @@ def plot_fit(fit: xr.Dataset, path=None, image_rings: xr.Dataset | None = None):
         ax.set_title("Ring radii", fontsize="medium")
     ax.legend(loc="upper right", fontsize="small")
     fig.suptitle(
-        f"fit_rings: theta_R = {tr:.4g} rad, C k_ev = {ck:.3g} (theta_e = {scene.theta_e:g}, "
-        f"alpha = {fit.attrs['alpha_setting']}; {fit.attrs['interval_method']}, {100 * level:g} %)",
+        rf"fit_rings: $\theta_R$ = {tr:.4g} rad, $C\,k_\mathrm{{ev}}$ = {ck:.3g} ($\theta_e$ = {scene.theta_e:g}, "
+        rf"$\alpha$ = {fit.attrs['alpha_setting']}; {fit.attrs['interval_method']}, {100 * level:g} %)",
         fontsize=10,
     )
     if path is not None:
