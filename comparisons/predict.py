@@ -114,7 +114,8 @@ class Prediction:
             if answer.size == 0:
                 return "none"
             shown = [format_value(float(v), self.units, self.tolerance, scales) for v in answer[:8]]
-            return ", ".join(shown) + (f", ... ({answer.size} in all)" if answer.size > 8 else "")
+            more = f", ... ({answer.size} values in all; every one in predict.json)" if answer.size > 8 else ""
+            return ", ".join(shown) + more
         if isinstance(answer, (float, np.floating)):
             return format_value(float(answer), self.units, self.tolerance, scales)
         return str(answer)

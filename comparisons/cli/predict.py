@@ -6,22 +6,28 @@ import argparse
 import json
 
 from ..predict import QUESTIONS, json_safe, predict
-from .options import add_scene_arguments, drop_from_args, scene_from_args
+from .options import add_out_argument, add_scene_arguments, drop_from_args, output_folder, scene_from_args
 
 
 def command(args: argparse.Namespace) -> int:
-    """Answer the question (or all of them) and say which model answered and why."""
+    """Answer the question (or all of them) and say which model answered and why; every value,
+    unrounded, goes to ``predict.json`` in args.out."""
     scene = scene_from_args(args)
     drop = drop_from_args(args)
+    out = output_folder(args.out)
     scales = None if drop is None else drop.scales()
     questions = list(QUESTIONS) if args.question == "all" else [args.question]
     answers = [predict(scene, q, args.tolerance, thin_film_cells=args.n_cells) for q in questions]
+    document = {"scene": scene.as_attrs(), "scales": scales, "answers": [a.as_dict() for a in answers]}
+    text = json.dumps(json_safe(document), allow_nan=False)
+    path = out / "predict.json"
+    path.write_text(text + "\n")
     if args.json:
-        document = {"scene": scene.as_attrs(), "scales": scales, "answers": [a.as_dict() for a in answers]}
-        print(json.dumps(json_safe(document), allow_nan=False))
+        print(text)
         return 0
     for answer in answers:
         print(answer.summary(scales))
+    print(f"wrote {path} (every value, unrounded)")
     return 0
 
 
@@ -43,4 +49,5 @@ def register(subparsers) -> None:
         "--n-cells", type=int, default=100, help="thin-film cells if it is needed (default: %(default)s)"
     )
     parser.add_argument("--json", action="store_true", help="print the answers as one JSON object")
+    add_out_argument(parser)
     parser.set_defaults(func=command)

@@ -85,7 +85,7 @@ def test_a_missing_quantity_is_named(tmp_path):
     assert "needs --viscosity, --surface-tension, --cutoff-length" in result.stderr
 
 
-def test_theory_and_predict_speak_si_and_json(capsys):
+def test_theory_and_predict_speak_si_and_json(capsys, tmp_path):
     assert main(["theory", *WATER, "--json"]) == 0
     theory = json.loads(capsys.readouterr().out)
     assert theory["scales"]["R0_m"] == 1e-3
@@ -93,17 +93,28 @@ def test_theory_and_predict_speak_si_and_json(capsys):
     assert spacing["analytic"] == pytest.approx(1 - 0.5 ** (1 / 3)) and spacing["units"] == "R0"
     # pinned and slow: the simulated first spacing is Eq. 15's within 1e-3
     assert spacing["simulated"] == pytest.approx(spacing["analytic"], rel=1e-3)
-    assert main(["predict", *WATER, "--question", "ring_radii"]) == 0
+    assert main(["predict", *WATER, "--question", "ring_radii", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "0.794 R0 (793.6 um)" in out
-    assert main(["predict", *WATER, "--question", "innermost_ring_radius", "--json"]) == 0
+    assert main(["predict", *WATER, "--question", "innermost_ring_radius", "--json", "--out", str(tmp_path)]) == 0
     answer = json.loads(capsys.readouterr().out)["answers"][0]
     assert answer["units"] == "R0" and 0 < answer["answer"] < 0.01
 
 
-def test_predict_prints_none_for_no_ring(capsys):
-    assert main(["predict", "--theta-r", "0.4", "--question", "innermost_ring_radius"]) == 0
+def test_predict_prints_none_for_no_ring(capsys, tmp_path):
+    assert main(["predict", "--theta-r", "0.4", "--question", "innermost_ring_radius", "--out", str(tmp_path)]) == 0
     assert "innermost_ring_radius: none" in capsys.readouterr().out
+
+
+def test_predict_prints_a_long_answer_in_part_and_writes_every_value(capsys, tmp_path):
+    assert main(["predict", "--question", "deposit_profile", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "(50 values in all; every one in predict.json)" in out
+    answer = json.loads((tmp_path / "predict.json").read_text())["answers"][0]
+    assert answer["question"] == "deposit_profile" and len(answer["answer"]) == 50
+    # the printed values are the file's, rounded to the tolerance (three significant digits)
+    first = out.split(": ", 1)[1].split(",")[0]
+    assert first == f"{answer['answer'][0]:.3g} 1/R0^2"
 
 
 def test_a_sweep_of_a_drop_records_its_scales(tmp_path):
@@ -114,7 +125,8 @@ def test_a_sweep_of_a_drop_records_its_scales(tmp_path):
         assert (ds.ring_count.values >= 1).all()
 
 
-def test_predict_puts_the_simulated_value_beside_a_formula(capsys):
-    assert main(["predict", "--question", "innermost_ring_radius", "--theta-r", "0.3", "--k-ev", "0.01"]) == 0
+def test_predict_puts_the_simulated_value_beside_a_formula(capsys, tmp_path):
+    argv = ["predict", "--question", "innermost_ring_radius", "--theta-r", "0.3", "--k-ev", "0.01"]
+    assert main([*argv, "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "model: Eq. 20" in out and "0.299 R0 (simulated: 0.299 R0)" in out

@@ -78,8 +78,9 @@ def test_predict_uses_the_cheapest_valid_model():
         predict.predict(Scene(), "multiring", 0.0)
 
 
-def test_predict_command(capsys):
-    assert main(["predict", "--question", "multiring", "--k-ev", "0.01", "--theta-r", "0.3"]) == 0
+def test_predict_command(capsys, tmp_path):
+    argv = ["predict", "--question", "multiring", "--k-ev", "0.01", "--theta-r", "0.3", "--out", str(tmp_path)]
+    assert main(argv) == 0
     out = capsys.readouterr().out
     assert "model: Eq. 17" in out and "why:" in out
 
