@@ -14,6 +14,8 @@ from reduced import Scene
 from reduced.contract import Outcome
 from reduced.plotting import pyplot
 
+from .html import table as table_html
+
 #: the angle measure the comparisons use: a fitted parabola is measured from the film, so
 #: the comparison can fail (the volume angle repeats the reduced model's Eq. 2 exactly)
 COMPARISON_ANGLE = "fit"
@@ -46,15 +48,21 @@ def film_deposit_profile(film: xr.Dataset, edges: np.ndarray) -> np.ndarray:
     return thinfilm.deposit_profile(film, edges).values
 
 
-def comparison_table(scenes: list[Scene], n_cells: int = 100, rings: int = 4, progress=None) -> xr.Dataset:
-    """Ring radii of both models over a list of scenes, and their differences."""
+def comparison_table(
+    scenes: list[Scene], n_cells: int = 100, rings: int = 4, progress=None, **film_numerics
+) -> xr.Dataset:
+    """Ring radii of both models over a list of scenes, and their differences.
+
+    `film_numerics` are fields of `thinfilm.ThinFilmNumerics` (``volume_end=0.05`` compares
+    the rings laid down while V >= 0.05, at a third of the cost of a run to the end).
+    """
     diffs = np.full((len(scenes), rings), np.nan)
     red_r = np.full((len(scenes), rings), np.nan)
     film_r = np.full((len(scenes), rings), np.nan)
     deviation = np.full(len(scenes), np.nan)
     messages = []
     for i, scene in enumerate(scenes):
-        red, film, message = run_both(scene, n_cells=n_cells)
+        red, film, message = run_both(scene, n_cells=n_cells, **film_numerics)
         a = reduced.ring_table(red).radius_pin.values[:rings]
         red_r[i, : a.size] = a
         if film is not None:
@@ -81,33 +89,81 @@ def comparison_table(scenes: list[Scene], n_cells: int = 100, rings: int = 4, pr
             "alpha": (("scene",), [s.alpha for s in scenes], {"units": "1"}),
             "film_outcome": (("scene",), messages),
         },
-        attrs={"n_cells": n_cells, "angle": COMPARISON_ANGLE},
+        attrs={"n_cells": n_cells, "angle": COMPARISON_ANGLE, **film_numerics},
     )
 
 
-def validity_map(k_evs, theta_rs, n_cells: int = 100, rings: int = 4, progress=None) -> xr.Dataset:
-    """Largest profile deviation and ring-radius difference over (k_ev, theta_R)."""
+def validity_map(k_evs, theta_rs, n_cells: int = 100, rings: int = 4, progress=None, **film_numerics) -> xr.Dataset:
+    """Largest profile deviation and ring-radius difference over (k_ev, theta_R).
+
+    The ring difference is the largest |film/reduced - 1| of rings 2 to `rings` that both
+    models laid down (the first ring is at R0 in both); NaN where they share no second
+    ring (a single ring, or a thin film stopped by ``volume_end`` before the second), with
+    the radius of the worst ring beside it. `film_numerics` go to every thin-film run (see
+    `comparison_table`).
+    """
     scenes = [Scene(k_ev=k, theta_r=t) for k in k_evs for t in theta_rs]
-    table = comparison_table(scenes, n_cells=n_cells, rings=rings, progress=progress)
+    table = comparison_table(scenes, n_cells=n_cells, rings=rings, progress=progress, **film_numerics)
     shape = (len(k_evs), len(theta_rs))
-    worst = np.nanmax(np.abs(table.relative_difference.values), axis=1, initial=-1.0)
-    worst[worst < 0] = np.nan
+    inner = np.abs(table.relative_difference.values[:, 1:])
+    compared = np.isfinite(inner).any(axis=1)
+    worst = np.full(len(scenes), np.nan)
+    worst_radius = np.full(len(scenes), np.nan)
+    if compared.any():
+        k = np.nanargmax(np.where(np.isfinite(inner[compared]), inner[compared], -1.0), axis=1)
+        worst[compared] = inner[compared][np.arange(k.size), k]
+        worst_radius[compared] = table.radius_reduced.values[compared, 1:][np.arange(k.size), k]
+    dims = ("k_ev", "theta_r")
     return xr.Dataset(
         {
             "max_profile_deviation": (
-                ("k_ev", "theta_r"),
+                dims,
                 table.max_profile_deviation.values.reshape(shape),
-                {"units": "1", "long_name": "largest |h - parabola| / H"},
+                {"units": "1", "long_name": "largest |h - parabola| / H while V >= 0.1"},
             ),
             "ring_difference": (
-                ("k_ev", "theta_r"),
+                dims,
                 worst.reshape(shape),
-                {"units": "1", "long_name": f"largest |relative difference| of the first {rings} rings"},
+                {"units": "1", "long_name": f"largest |relative difference| of rings 2 to {rings}"},
+            ),
+            "worst_ring_radius": (
+                dims,
+                worst_radius.reshape(shape),
+                {"units": "R0", "long_name": "reduced model's radius of the ring that differs most"},
             ),
         },
         coords={"k_ev": np.asarray(k_evs), "theta_r": np.asarray(theta_rs)},
-        attrs={"n_cells": n_cells, "angle": COMPARISON_ANGLE},
+        attrs={"n_cells": n_cells, "angle": COMPARISON_ANGLE, **film_numerics},
     )
+
+
+def agreement_limit(vmap: xr.Dataset, tolerance: float = 0.02, min_theta_r: float = 0.0) -> float:
+    """The largest k_ev of the map up to which the rings of every scene agree within `tolerance`.
+
+    Only scenes with theta_R >= `min_theta_r` (rad) and a second ring to compare count;
+    rows (k_ev ascending) are taken from the smallest while each stays below `tolerance`.
+    NaN if the first row already fails.
+    """
+    columns = vmap.theta_r.values >= min_theta_r
+    values = vmap.ring_difference.values[:, columns]
+    limit = math.nan
+    for i in np.argsort(vmap.k_ev.values):
+        row = values[i][np.isfinite(values[i])]
+        if (row >= tolerance).any():
+            break
+        limit = float(vmap.k_ev.values[i])
+    return limit
+
+
+def receding_film_edge(film: xr.Dataset, volume: float) -> float:
+    """Where the film's liquid ends (R0) at the first output with V <= `volume`.
+
+    The film counts as liquid where it is thicker than its evaporation cut-off; outside,
+    up to the contact line, it is the dry edge that lays down the solute it overtakes.
+    """
+    k = int(np.flatnonzero(film.volume.values <= volume)[0])
+    wet = film.film_height.values[k] > film.attrs["film_cutoff_height"]
+    return float(film.r.values[k][wet].max()) if wet.any() else 0.0
 
 
 def deviation_at(film: xr.Dataset, volume: float = 0.5) -> float:
@@ -241,20 +297,32 @@ def section_deposits(rep, settings, progress) -> None:
         float(np.nanmax(table["deposit_distance"].values)) if np.isfinite(table["deposit_distance"]).any() else math.nan
     )
     rep.numbers["deposit_distance_max"] = worst
+    left = table["dried_in_place"].values
+    left_range = (float(np.nanmin(left)), float(np.nanmax(left))) if np.isfinite(left).any() else (math.nan,) * 2
+    rep.numbers["dried_in_place_range"] = left_range
+    rep.section("7. The whole deposit: reduced model against thin film", "deposits")
     rep.text(
-        "<h2>7. The whole deposit: reduced model against thin film</h2>"
         f"<p>Both models to the end of drying (thin film at N = {settings.n_cells}, angle "
-        f"<code>'{html.escape(COMPARISON_ANGLE)}'</code>; it ends when the film is nowhere thicker than two "
-        "cut-off heights, or a receding line's film is that thin on average, and lays what it still holds "
-        "where it is). Distance of the deposits: the L1 distance of the cumulative deposits, "
-        "&int;<sub>0</sub><sup>1</sup> |F<sub>film</sub>(r) - F<sub>reduced</sub>(r)| dr in R0 (moving all the "
-        f"solute by d moves it by d). Largest over the scenes: {worst:.3g} R0.</p>"
+        f"<code>'{html.escape(COMPARISON_ANGLE)}'</code>). Distance of the deposits: the L1 distance of the "
+        "cumulative deposits, &int;<sub>0</sub><sup>1</sup> |F<sub>film</sub>(r) - F<sub>reduced</sub>(r)| dr in "
+        f"R0 (moving all the solute by d moves it by d). Largest over the scenes: {worst:.3g} R0.</p>"
+        "<p class='note'><strong>Liquid left at the end of a thin-film run.</strong> The thin film is a continuum "
+        "film down to its evaporation cut-off height: it ends when the film is nowhere thicker than two cut-off "
+        "heights (or, with the line receding, is that thin on average), and the solute it still holds then dries "
+        f"in place, spread over each cell's annulus: here {100 * left_range[0]:.2g}-{100 * left_range[1]:.2g} % of "
+        "the solute ('dried in place' below). The reduced model has no cut-off and runs to V ~ 1e-25, when all "
+        "but 1e-12 of the solute is deposited, so this part of the film's deposit has no counterpart in it and "
+        "adds to the distance of the two deposits.</p>"
     )
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
     ax = axes[0]
     for j, theta_r in enumerate(theta_rs):
         ax.semilogx(k_evs, table["deposit_distance"].values[:, j], "o-", label=rf"$\theta_R$={theta_r:.2g}")
-    ax.set(xlabel=r"$k_{ev}$", ylabel=r"$\int_0^1 |F_{film} - F_{red}|\,dr$ ($R_0$)", title="distance of the deposits")
+    ax.set(
+        xlabel=r"evaporation rate $k_\mathrm{ev}$ (1)",
+        ylabel=r"$\int_0^1 |F_\mathrm{film} - F_\mathrm{red}|\,dr$ ($R_0$)",
+        title="distance of the deposits",
+    )
     ax.legend(fontsize=8)
     ax = axes[1]
     i = int(np.argmin(np.abs(np.log(np.asarray(k_evs) / 1e-3))))  # the k_ev nearest the paper's 1e-3
@@ -270,38 +338,65 @@ def section_deposits(rep, settings, progress) -> None:
             label=rf"$\theta_R$={theta_r:.2g}",
         )
     ax.set(
-        xlabel=r"$r/R_0$", ylabel="solute deposited inside r", title=rf"F(r) at $k_{{ev}}$={middle:g} (dashed: reduced)"
+        xlabel=r"$r/R_0$",
+        ylabel=r"$F(r)$: fraction of the solute deposited inside $r$ (1)",
+        title=rf"$F(r)$ at $k_\mathrm{{ev}}$ = {middle:g}",
     )
-    ax.legend(fontsize=8)
+    handles = ax.get_legend_handles_labels()[0] + [
+        plt.Line2D([], [], color="0.3", lw=1, label="thin film"),
+        plt.Line2D([], [], color="0.3", lw=1, ls="--", label="reduced"),
+    ]
+    ax.legend(handles=handles, fontsize=8)
+    distances = table["deposit_distance"].values
+    far = np.unravel_index(np.nanargmax(distances), distances.shape) if np.isfinite(worst) else None
     rep.figure(
         fig,
         "deposit_distance.png",
         "Left: distance of the two models' whole deposits against k_ev for theta_R from 0 to theta_e. "
-        "Right: the cumulative deposits of both models at the middle k_ev.",
+        "Right: the cumulative deposits of both models at the middle k_ev. "
+        + (
+            f"The deposits are furthest apart ({worst:.2g} R0) at k_ev = {k_evs[far[0]]:g}, "
+            f"theta_R = {theta_rs[far[1]]:.2g}; elsewhere the two F(r) nearly coincide."
+            if far is not None
+            else "No thin-film run finished."
+        ),
     )  # fmt: skip
     rows = []
     for i, k_ev in enumerate(k_evs):
         for j, theta_r in enumerate(theta_rs):
-            code = int(table["film_outcome"].values[i, j])
             rows.append(
-                "<tr>"
-                + "".join(
-                    f"<td>{html.escape(c)}</td>"
-                    for c in (
-                        f"{k_ev:g}",
-                        f"{theta_r:.2g}",
-                        f"{table['deposit_distance'].values[i, j]:.3g}",
-                        f"{table['innermost_ring_reduced'].values[i, j]:.4g}",
-                        f"{table['innermost_ring_thinfilm'].values[i, j]:.4g}",
-                        f"{table['rings_reduced'].values[i, j]} / {table['rings_thinfilm'].values[i, j]}",
-                        f"{table['dried_in_place'].values[i, j]:.2g}",
-                        Outcome(code).label,
-                    )
-                )
-                + "</tr>"
+                [
+                    f"{k_ev:g}",
+                    f"{theta_r:.2g}",
+                    f"{table['deposit_distance'].values[i, j]:.3g}",
+                    f"{table['innermost_ring_reduced'].values[i, j]:.4g}",
+                    f"{table['innermost_ring_thinfilm'].values[i, j]:.4g}",
+                    f"{table['rings_reduced'].values[i, j]} / {table['rings_thinfilm'].values[i, j]}",
+                    f"{table['dried_in_place'].values[i, j]:.2g}",
+                    Outcome(int(table["film_outcome"].values[i, j])).label,
+                ]
             )
     header = ("k_ev", "theta_R", "distance (R0)", "R_S reduced", "R_S thin film", "rings red / film", "dried in place",
               "thin-film outcome")  # fmt: skip
-    rep.text(
-        "<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>" + "".join(rows) + "</table>"
+    rep.text(table_html(header, rows))
+    typical = float(np.nanmedian(distances)) if np.isfinite(distances).any() else math.nan
+    rep.findings["deposits"] = (
+        f"Whole deposits: the cumulative deposits of the two models are {typical:.2g} R0 apart (L1, median over "
+        f"{np.isfinite(distances).sum()} scenes) and at most {worst:.2g} R0"
+        + (f" (k_ev = {k_evs[far[0]]:g}, theta_R = {theta_rs[far[1]]:.2g})" if far is not None else "")
+        + f"; the thin film leaves {100 * left_range[0]:.2g}-{100 * left_range[1]:.2g} % of the solute to dry in "
+        "place at its end."
+    )
+    rep.conclusion(
+        f"Beyond the ring radii the two deposits agree to a typical {typical:.2g} R0 in the L1 distance of F(r)"
+        + (
+            f"; the largest difference, at theta_R = {theta_rs[far[1]]:.2g}, "
+            + (
+                "comes from the scene: the thin film's liquid withdraws inside the stuck line (section 1)."
+                if theta_rs[far[1]] == 0.0
+                else f"is at k_ev = {k_evs[far[0]]:g}."
+            )
+            if far is not None
+            else "."
+        )
     )

@@ -258,8 +258,8 @@ def format_benchmark(result: dict) -> str:
 
 def _fit_grid(settings) -> dict:
     """The map's grid and the coverage checks for the report's mode (quick or full)."""
-    if settings == type(settings).quick():
-        return {"rings": (3, 5, 7), "sigmas": (1e-3, 1e-2), "coverage": ()}
+    if settings == type(settings).quick():  # the full map, without the coverage draws
+        return {"rings": (2, 3, 4, 5, 6, 7), "sigmas": (1e-3, 3e-3, 1e-2, 3e-2), "coverage": ()}
     return {
         "rings": (2, 3, 4, 5, 6, 7),
         "sigmas": (1e-3, 3e-3, 1e-2, 3e-2),
@@ -278,8 +278,8 @@ def section_fit(rep, settings, progress):
     plt = pyplot()
     grid = _fit_grid(settings)
     scene = MAP_SCENE
+    rep.section("6. From a deposit back to the drop: what the rings determine", "fit")
     rep.text(
-        "<h2>6. From a deposit back to the drop: what the rings determine</h2>"
         "<p><code>reduced.fit_rings</code> estimates theta_R and C k_ev from ring radii (C and k_ev enter the "
         "reduced equations only as their product) with profile-likelihood intervals. The map fits the exact "
         f"outermost n rings of the Fig. 2 scene ({html.escape(str(scene))}; C k_ev = {scene.C * scene.k_ev:g}) "
@@ -298,7 +298,7 @@ def section_fit(rep, settings, progress):
         values = imap[name].values
         shown = np.log10(np.where(values > 0, values, np.nan))
         mesh = ax.pcolormesh(x, y, shown, cmap="viridis", shading="nearest", vmin=-3, vmax=1)
-        fig.colorbar(mesh, ax=ax, label="log10")
+        fig.colorbar(mesh, ax=ax, label=r"$\log_{10}$ of the value in the cell")
         for i in y:
             for j in x:
                 bound = bool(imap[open_name].values[i, j])
@@ -310,12 +310,14 @@ def section_fit(rep, settings, progress):
         ax.set_yticks(y, [str(n) for n in imap.rings.values])
         ax.set(xlabel=r"radius uncertainty $\sigma$ ($R_0$)", ylabel="visible rings (outermost n)")
         ax.set_title(title, fontsize="medium")
+    finding = identifiability_sentence(imap)
     rep.figure(
         fig,
         "fit_identifiability.png",
         "Identifiability map: how well n rings known to +- sigma determine theta_R and C k_ev (Fig. 2 scene, "
-        "alpha = 100 given, 95 % profile-likelihood intervals of the noise-free rings).",
+        f"alpha = 100 given, 95 % profile-likelihood intervals of the noise-free rings). {finding}",
     )
+    rep.findings["fit"] = f"From a deposit back to the drop: {finding[0].lower()}{finding[1:]}"
     rows = []
     for i, n in enumerate(imap.rings.values):
         for j, s in enumerate(imap.sigma.values):
@@ -364,3 +366,41 @@ def section_fit(rep, settings, progress):
         rep.text(
             "<p>The coverage of the intervals over noisy ring sets is checked in the full report and the tests.</p>"
         )
+    width = imap.theta_r_relative_halfwidth.values
+    by_sigma = float(np.nanmedian(width[:, -1] / width[:, 0]))  # largest sigma against smallest, per ring count
+    by_rings = float(np.nanmedian(width[0, :] / width[-1, :]))  # fewest rings against most, per sigma
+    driver = (
+        "their uncertainty more than by their number"
+        if by_sigma > by_rings
+        else "their number more than by their uncertainty"
+    )
+    rep.conclusion(
+        f"What the rings determine is set by {driver} (theta_R's interval widens {by_sigma:.2g} times over the "
+        f"sigma range, {by_rings:.2g} times from the most rings to the fewest): {finding[0].lower()}{finding[1:]}"
+    )
+
+
+def identifiability_sentence(imap: xr.Dataset) -> str:
+    """What the identifiability map says, in one sentence with its numbers."""
+    parts = []
+    for j in (0, imap.sizes["sigma"] - 1):
+        sigma = float(imap.sigma.values[j])
+        closed = (imap.theta_r_open.values[:, j] == 0) & (imap.c_k_ev_open.values[:, j] == 0)
+        if closed.any():
+            i = int(np.flatnonzero(closed)[0])
+            parts.append(
+                f"at sigma = {sigma:g} R0, {int(imap.rings.values[i])} rings give theta_R to "
+                f"+-{100 * float(imap.theta_r_relative_halfwidth.values[i, j]):.2g} % and C k_ev to "
+                f"{float(imap.c_k_ev_decades.values[i, j]):.2g} decades"
+            )
+        else:
+            parts.append(f"at sigma = {sigma:g} R0 even {int(imap.rings.values[-1])} rings give only bounds")
+    fewest = int(imap.rings.values[0])
+    bound = bool(imap.theta_r_open.values[0].any() or imap.c_k_ev_open.values[0].any())
+    tail = (
+        f"; with {fewest} rings some intervals stay open (bounds only)"
+        if bound
+        else f"; even {fewest} rings close both"
+    )
+    text = ", and ".join(dict.fromkeys(parts)) + tail + "."
+    return text[0].upper() + text[1:]

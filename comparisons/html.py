@@ -6,7 +6,7 @@ import html
 
 
 def table(header, rows) -> str:
-    """An HTML table of a header and rows, every cell escaped."""
+    """An HTML table of a header and rows, every cell escaped; it scrolls sideways in a narrow window."""
     head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
     body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows)
-    return f"<table><tr>{head}</tr>{body}</table>"
+    return f'<div class="scroll"><table><tr>{head}</tr>{body}</table></div>'

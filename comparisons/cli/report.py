@@ -26,6 +26,14 @@ def register(subparsers) -> None:
         description="Compute the validation report and write index.html with its figures into --out.",
     )
     add_out_argument(parser)
-    parser.add_argument("--quick", action="store_true", help="coarse settings (about 2 minutes instead of about 5)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="coarse settings: 8 x 8 maps, about 1.5 minutes on two cores (the full report several times as long)",
+    )
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress: neither the stage bars nor, when piped, the stage lines",
+    )
     parser.set_defaults(func=command)

@@ -85,14 +85,6 @@ def test_predict_command(capsys, tmp_path):
     assert "model: Eq. 17" in out and "why:" in out
 
 
-@pytest.fixture(scope="module")
-def quick_report(tmp_path_factory):
-    """The report in quick mode, built once for the tests below."""
-    from comparisons.report import build_report
-
-    return build_report(tmp_path_factory.mktemp("report"), quick=True, progress=False)
-
-
 def test_report_has_every_section_and_figure(quick_report, drawn):
     text = quick_report.path.read_text()
     for section in (
