@@ -26,17 +26,14 @@ import xarray as xr
 
 from . import _inversion
 from .contract import STATE_SLIP, Scene, check_radii, profile_from_cumulative
-from .simulate import sample_table
-
-
-def _fraction_inside(table: np.ndarray, radii) -> np.ndarray:
-    radii = check_radii(radii)
-    return _inversion.fraction_inside(table, radii.ravel()).reshape(radii.shape)
+from .simulate import inversion_columns
 
 
 def cumulative_deposit(ds: xr.Dataset, radii) -> np.ndarray:
     """Fraction of the initial solute deposited inside each radius (units of R0)."""
-    return _fraction_inside(sample_table(ds), radii)
+    columns = inversion_columns(ds)
+    radii = check_radii(radii)
+    return _inversion.fractions(*columns, radii.ravel()).reshape(radii.shape)
 
 
 def deposit_profile(ds: xr.Dataset, edges) -> xr.DataArray:
@@ -50,8 +47,9 @@ def deposit_profile(ds: xr.Dataset, edges) -> xr.DataArray:
     Returns a DataArray over ``r`` with coordinates ``radius`` (annulus midpoints),
     ``r_edge_low`` and ``r_edge_high``.
     """
-    table = sample_table(ds)
-    return profile_from_cumulative(lambda radii: _fraction_inside(table, radii), edges)
+    columns = inversion_columns(ds)
+    # the edges reach F as profile_from_cumulative validated them: a 1-D float array
+    return profile_from_cumulative(lambda radii: _inversion.fractions(*columns, radii), edges)
 
 
 def track_particles(

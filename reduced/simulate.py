@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 import xarray as xr
 
 from . import _kernel, _layout, theory
+from ._layout import kernel_jit
 from .contract import (
     STATE_ATTRS,
+    TIME_SERIES,
     Outcome,
     Scene,
     innermost_ring,
@@ -26,6 +29,17 @@ MODEL_NAME = "reduced"
 MODEL_TITLE = "Wu-Man-Doi Onsager model of a drying drop with stick-slip friction"
 #: the packages whose versions a result records
 RECORDED_PACKAGES = ("numpy", "numba", "xarray")
+
+# A run takes ~0.1 ms, so what does not depend on the run is made once: the default
+# settings, the variables' attributes (each Variable copies its own), and per scene and
+# numerics the kernel's input vectors, whether the line creeps and the provenance attributes.
+_DEFAULT_NUMERICS = Numerics()
+_SERIES_ATTRS = {name: series_attrs(name) for name in TIME_SERIES}
+_DRHO_ATTRS = {"units": "1", "long_name": "d ln R / d ln V in the sample's state"}
+_D2RHO_ATTRS = {"units": "1", "long_name": "d2 ln R / d (ln V)2 in the sample's state"}
+_T = ("t",)
+#: how many scenes (and numerics) the caches keep; a sweep's points each miss them once
+_CACHED_SCENES = 256
 
 
 class SimulationError(RuntimeError):
@@ -74,18 +88,35 @@ def kernel_inputs(scene: Scene, numerics: Numerics) -> tuple[np.ndarray, np.ndar
     return p, q
 
 
+@functools.lru_cache(maxsize=_CACHED_SCENES)
+def _cached_inputs(scene: Scene, numerics: Numerics) -> tuple[np.ndarray, np.ndarray]:
+    return kernel_inputs(scene, numerics)
+
+
+@functools.lru_cache(maxsize=_CACHED_SCENES)
+def _line_creeps(scene: Scene) -> bool:
+    return theory.line_creeps(scene)
+
+
+@functools.lru_cache(maxsize=_CACHED_SCENES)
+def _run_attrs(scene: Scene, numerics: Numerics) -> dict:
+    """The attributes of every run of this scene with these numerics (callers copy them)."""
+    return {**provenance_attrs(MODEL_NAME, MODEL_TITLE, scene, RECORDED_PACKAGES), **numerics.as_attrs()}
+
+
 def run_kernel(scene: Scene, numerics: Numerics | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The raw sample table and info vector of one run, without any Dataset wrapping.
 
     This is the entry point for code that runs many scenes (sweeps); see `_layout` for the
     column layout.
     """
-    numerics = Numerics() if numerics is None else numerics
+    numerics = _DEFAULT_NUMERICS if numerics is None else numerics
     if not isinstance(scene, Scene):
         raise TypeError(f"scene={scene!r} must be a reduced.Scene")
     if not isinstance(numerics, Numerics):
         raise TypeError(f"numerics={numerics!r} must be a reduced.Numerics (or give its fields as keywords)")
-    table, info = _kernel.integrate(*kernel_inputs(scene, numerics))
+    p, q = _cached_inputs(scene, numerics)
+    table, info = _kernel.integrate(p.copy(), q.copy())
     if Outcome(int(info[_layout.I_OUTCOME])).succeeded and invariant_error(scene, table) > 10.0 * numerics.rtol:
         info[_layout.I_OUTCOME] = Outcome.INVARIANT_BROKEN
     return table, info
@@ -100,11 +131,24 @@ def invariant_error(scene: Scene, table: np.ndarray) -> float:
     round-off (measured: 0 at every rtol <= 1e-6 over 150 random scenes; at rtol = 1e-2,
     rises of 0.2 in ln R and 7 % in theta broke 12 of 135 runs).
     """
-    rho = table[:, _layout.COL_RHO]
-    rise = float(np.max(np.diff(rho), initial=0.0))
-    log_theta = math.log(scene.theta_0) - table[:, _layout.COL_SIGMA] - 3.0 * rho
-    above = math.expm1(float(np.max(log_theta)) - math.log(scene.theta_e))
+    rise, top = _invariant_extremes(table, math.log(scene.theta_0))
+    above = math.expm1(top - math.log(scene.theta_e))
     return max(rise, above - 1e-12, 0.0)
+
+
+@kernel_jit
+def _invariant_extremes(table, log_theta_0):
+    """max(0, largest rise of ln R) and the largest ln theta of a sample table; NaN if one is NaN."""
+    rise = 0.0
+    top = (log_theta_0 - table[0, _layout.COL_SIGMA]) - 3.0 * table[0, _layout.COL_RHO]
+    for i in range(1, table.shape[0]):
+        step = table[i, _layout.COL_RHO] - table[i - 1, _layout.COL_RHO]
+        if step > rise or step != step:
+            rise = step
+        log_theta = (log_theta_0 - table[i, _layout.COL_SIGMA]) - 3.0 * table[i, _layout.COL_RHO]
+        if log_theta > top or log_theta != log_theta:
+            top = log_theta
+    return rise, top
 
 
 def outcome_message(info: np.ndarray, table: np.ndarray) -> str:
@@ -165,14 +209,15 @@ def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **opt
             f"numerics={numerics!r} must be a reduced.Numerics; give single settings as keywords,"
             " simulate(scene, rtol=...)"
         )
-    numerics = Numerics() if numerics is None else numerics
+    numerics = _DEFAULT_NUMERICS if numerics is None else numerics
     if options:
         known = {f for f in Numerics.__dataclass_fields__}
         unknown = sorted(set(options) - known)
         if unknown:
             raise ValueError(f"unknown option {unknown[0]!r}; the options are the Numerics fields {sorted(known)}")
         numerics = numerics.replace(**options)
-    theory.warn_if_creeping(scene)
+    if _line_creeps(scene):
+        theory.warn_if_creeping(scene)
     table, info = run_kernel(scene, numerics)
     ds = to_dataset(scene, numerics, table, info)
     if not Outcome(int(info[_layout.I_OUTCOME])).succeeded and numerics.throw:
@@ -182,65 +227,100 @@ def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **opt
 
 def to_dataset(scene: Scene, numerics: Numerics, table: np.ndarray, info: np.ndarray) -> xr.Dataset:
     """Wrap a kernel result as the model's Dataset."""
-    sigma = table[:, _layout.COL_SIGMA]
-    volume = np.exp(-sigma)
+    volume = np.exp(-table[:, _layout.COL_SIGMA])
     radius = np.exp(table[:, _layout.COL_RHO])
-    angle = scene.theta_0 * volume / radius**3
-    sqrt_v = np.sqrt(volume)
-    t = ("t",)
+    angle, height, state, deposited, slope, curvature = _series(table, volume, radius, radius**3, scene.theta_0)
+    t = _T
+    series = _SERIES_ATTRS
     data_vars = {
-        "contact_radius": (t, radius, series_attrs("contact_radius")),
-        "contact_angle": (t, angle, series_attrs("contact_angle")),
-        "volume": (t, volume, series_attrs("volume")),
-        "height": (t, 0.5 * angle * radius, series_attrs("height")),
-        "state": (t, table[:, _layout.COL_STATE].astype(np.int8), STATE_ATTRS),
-        "deposited_fraction": (t, (1.0 - sqrt_v) ** 2, series_attrs("deposited_fraction")),
-        "dlnR_dlnV": (
-            t,
-            -table[:, _layout.COL_DRHO],
-            {"units": "1", "long_name": "d ln R / d ln V in the sample's state"},
-        ),
-        "d2lnR_dlnV2": (
-            t,
-            table[:, _layout.COL_D2RHO],
-            {"units": "1", "long_name": "d2 ln R / d (ln V)2 in the sample's state"},
-        ),
+        "contact_radius": (t, radius, series["contact_radius"]),
+        "contact_angle": (t, angle, series["contact_angle"]),
+        "volume": (t, volume, series["volume"]),
+        "height": (t, height, series["height"]),
+        "state": (t, state, STATE_ATTRS),
+        "deposited_fraction": (t, deposited, series["deposited_fraction"]),
+        "dlnR_dlnV": (t, slope, _DRHO_ATTRS),
+        "d2lnR_dlnV2": (t, curvature, _D2RHO_ATTRS),
     }
-    coords = {"time": (t, table[:, _layout.COL_TIME], series_attrs("time"))}
-    attrs = {
-        **provenance_attrs(MODEL_NAME, MODEL_TITLE, scene, RECORDED_PACKAGES),
-        **numerics.as_attrs(),
-        **outcome_attrs(Outcome(int(info[_layout.I_OUTCOME])), outcome_message(info, table)),
-        "steps": int(info[_layout.I_STEPS]),
-        "rejected_steps": int(info[_layout.I_REJECTED]),
-        "switching_events": int(info[_layout.I_EVENTS]),
-        "rhs_evaluations": int(info[_layout.I_RHS_EVALS]),
-        "accumulation_radius": float(info[_layout.I_R_ACC]),
-        "accumulation_time": float(info[_layout.I_T_ACC]),
-        "drying_time": float(table[-1, _layout.COL_TIME]),
-    }
+    coords = {"time": (t, table[:, _layout.COL_TIME], series["time"])}
+    numbers = info.tolist()
+    attrs = _run_attrs(scene, numerics).copy()
+    attrs.update(outcome_attrs(Outcome(int(numbers[_layout.I_OUTCOME])), outcome_message(info, table)))
+    attrs["steps"] = int(numbers[_layout.I_STEPS])
+    attrs["rejected_steps"] = int(numbers[_layout.I_REJECTED])
+    attrs["switching_events"] = int(numbers[_layout.I_EVENTS])
+    attrs["rhs_evaluations"] = int(numbers[_layout.I_RHS_EVALS])
+    attrs["accumulation_radius"] = numbers[_layout.I_R_ACC]
+    attrs["accumulation_time"] = numbers[_layout.I_T_ACC]
+    attrs["drying_time"] = float(table[-1, _layout.COL_TIME])
     return make_dataset(data_vars, coords, attrs)
+
+
+@kernel_jit
+def _series(table, volume, radius, radius_cubed, theta_0):
+    """The Dataset's series that need no transcendental function, in one pass.
+
+    theta = theta_0 V / R^3 (Eq. 2), H = theta R / 2, the state, the deposited fraction
+    (1 - sqrt V)^2, d ln R / d ln V and d2 ln R / d (ln V)2: the same operations, in the same
+    order, as numpy's on whole arrays (sqrt is exact in both), so the same values to the bit.
+    """
+    n = table.shape[0]
+    angle = np.empty(n)
+    height = np.empty(n)
+    state = np.empty(n, np.int8)
+    deposited = np.empty(n)
+    slope = np.empty(n)
+    curvature = np.empty(n)
+    for i in range(n):
+        theta = theta_0 * volume[i] / radius_cubed[i]
+        angle[i] = theta
+        height[i] = 0.5 * theta * radius[i]
+        state[i] = np.int8(table[i, _layout.COL_STATE])
+        rest = 1.0 - math.sqrt(volume[i])
+        deposited[i] = rest * rest
+        slope[i] = -table[i, _layout.COL_DRHO]
+        curvature[i] = table[i, _layout.COL_D2RHO]
+    return angle, height, state, deposited, slope, curvature
 
 
 def sample_table(ds: xr.Dataset) -> np.ndarray:
     """The kernel's sample table recovered from a reduced-model Dataset."""
+    log_volume, log_radius, slope, curvature = inversion_columns(ds)
+    var = ds.variables
+    table = np.empty((ds.sizes["t"], _layout.N_COLS))
+    table[:, _layout.COL_SIGMA] = -log_volume
+    table[:, _layout.COL_RHO] = log_radius
+    table[:, _layout.COL_TIME] = var["time"].values
+    table[:, _layout.COL_STATE] = var["state"].values
+    table[:, _layout.COL_DRHO] = -slope
+    table[:, _layout.COL_D2RHO] = curvature
+    return table
+
+
+def inversion_columns(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """ln V, ln R, dlnR/dlnV and d2lnR/dlnV2 of a reduced-model Dataset: what the deposit's inversion reads.
+
+    ``-ln V``, ``ln R``, ``-dlnR/dlnV`` and ``d2lnR/dlnV2`` are the sample table's columns
+    COL_SIGMA, COL_RHO, COL_DRHO and COL_D2RHO (`sample_table`).
+    """
     if not isinstance(ds, xr.Dataset):
         raise ValueError(f"ds must be a Dataset returned by reduced.simulate, got {type(ds).__name__}")
-    missing = [n for n in ("volume", "contact_radius", "dlnR_dlnV", "d2lnR_dlnV2") if n not in ds]
+    var = ds.variables
+    missing = [n for n in ("volume", "contact_radius", "dlnR_dlnV", "d2lnR_dlnV2") if n not in var]
     if missing or ds.attrs.get("model") != MODEL_NAME:
         raise ValueError(
             f"ds has model={ds.attrs.get('model')!r} and lacks {missing}: the closed-form"
             " deposit needs a dataset returned by reduced.simulate"
         )
-    var = ds.variables
-    table = np.empty((ds.sizes["t"], _layout.N_COLS))
-    table[:, _layout.COL_SIGMA] = -np.log(var["volume"].values)
-    table[:, _layout.COL_RHO] = np.log(var["contact_radius"].values)
-    table[:, _layout.COL_TIME] = var["time"].values
-    table[:, _layout.COL_STATE] = var["state"].values
-    table[:, _layout.COL_DRHO] = -var["dlnR_dlnV"].values
-    table[:, _layout.COL_D2RHO] = var["d2lnR_dlnV2"].values
-    return table
+    log_volume = _float_array(np.log(var["volume"].values))
+    log_radius = _float_array(np.log(var["contact_radius"].values))
+    return log_volume, log_radius, _float_array(var["dlnR_dlnV"].values), _float_array(var["d2lnR_dlnV2"].values)
+
+
+def _float_array(values: np.ndarray) -> np.ndarray:
+    # what the simulation stores already (no copy); a file may hold another type, which
+    # goes through float64 as into `sample_table`'s columns
+    return values if values.dtype == np.float64 else values.astype(np.float64)
 
 
 def run_summary(scene: Scene, numerics: Numerics | None = None) -> dict:

@@ -13,13 +13,46 @@ MAX_EDGES = 10**7
 MAX_RADIUS = 1e6
 
 
+_R = ("r",)
+_DENSITY_ATTRS = {"units": "1/R0^2", "long_name": "deposit density, initial solute mass per area (annulus mean)"}
+_RADIUS_ATTRS = {"units": "R0", "long_name": "annulus mid radius"}
+_LOW_ATTRS = {"units": "R0", "long_name": "annulus inner radius"}
+_HIGH_ATTRS = {"units": "R0", "long_name": "annulus outer radius"}
+
+
 def profile_from_cumulative(fraction_inside, edges) -> xr.DataArray:
     """Annulus-mean deposit density from a model's cumulative deposit F(r).
 
-    `fraction_inside(radii)` returns the solute fraction deposited inside each radius; every
-    model's `deposit_profile` is this function over its own F, so all share names,
-    coordinates and normalisation and compare by subtraction.
+    `fraction_inside(radii)` returns the solute fraction deposited inside each radius (it
+    gets the validated edges, a 1-D float array); every model's `deposit_profile` is this
+    function over its own F, so all share names, coordinates and normalisation and compare
+    by subtraction.
     """
+    edges = _checked_edges(edges)
+    inside = fraction_inside(edges)
+    squares = edges**2
+    area = np.pi * (squares[1:] - squares[:-1])
+    mu = (inside[1:] - inside[:-1]) / area
+    low = edges[:-1]
+    high = edges[1:]
+    return make_dataarray(
+        "deposit_density",
+        (_R, mu, _DENSITY_ATTRS),
+        {
+            "radius": (_R, 0.5 * (high + low), _RADIUS_ATTRS),
+            "r_edge_low": (_R, low, _LOW_ATTRS),
+            "r_edge_high": (_R, high, _HIGH_ATTRS),
+        },
+    )
+
+
+def _checked_edges(edges) -> np.ndarray:
+    """`edges` as a float array, or the ValueError that says what is wrong with them."""
+    if type(edges) is np.ndarray and edges.dtype == np.float64 and edges.ndim == 1 and 2 <= edges.size <= MAX_EDGES:
+        # one pass for the common case: strictly increasing (a NaN step fails), from >= 0
+        # to <= MAX_RADIUS, hence finite
+        if (edges[1:] - edges[:-1]).min() > 0 and edges[0] >= 0 and edges[-1] <= MAX_RADIUS:
+            return edges
     if np.iscomplexobj(np.asarray(edges)):
         raise ValueError("edges must be real radii (in units of R0)")
     edges = check_radii(edges, "edges")
@@ -29,16 +62,4 @@ def profile_from_cumulative(fraction_inside, edges) -> xr.DataArray:
         raise ValueError("edges must increase strictly")
     if edges[-1] > MAX_RADIUS:
         raise ValueError(f"edges must not exceed {MAX_RADIUS:g} R0 (the deposit lies within R0); got {edges[-1]:g}")
-    inside = fraction_inside(edges)
-    area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
-    mu = np.diff(inside) / area
-    r = ("r",)
-    return make_dataarray(
-        "deposit_density",
-        (r, mu, {"units": "1/R0^2", "long_name": "deposit density, initial solute mass per area (annulus mean)"}),
-        {
-            "radius": (r, 0.5 * (edges[1:] + edges[:-1]), {"units": "R0", "long_name": "annulus mid radius"}),
-            "r_edge_low": (r, edges[:-1], {"units": "R0", "long_name": "annulus inner radius"}),
-            "r_edge_high": (r, edges[1:], {"units": "R0", "long_name": "annulus outer radius"}),
-        },
-    )
+    return edges

@@ -51,24 +51,58 @@ def visible_rings(radius_pin, radius_depin, solute_fraction, *, min_solute=MIN_S
     -------
     numpy.ndarray of bool, one per stick phase.
     """
-    min_solute = check_range("min_solute", min_solute, 0.0, 1.0)
-    resolution = check_range("resolution", resolution, 0.0, 1.0)
+    min_solute = _fraction_arg("min_solute", min_solute)
+    resolution = _fraction_arg("resolution", resolution)
     radius_pin = np.asarray(radius_pin, dtype=float)
-    band = radius_pin - np.asarray(radius_depin, dtype=float)
+    bands = (radius_pin - np.asarray(radius_depin, dtype=float)).tolist()
+    solute = np.asarray(solute_fraction).tolist()
+    return np.array(_visible(radius_pin.tolist(), bands, solute, min_solute, resolution), dtype=bool)
+
+
+def _visible(pins: list, bands: list, solute: list, min_solute: float, resolution: float) -> list:
+    """`visible_rings` on Python floats: both loops are sequential and short, where numpy's per-call cost dominates."""
     # the next stick phase inwards that the resolution separates from this one (closer ones
     # merge into it), or the centre
-    inner = np.zeros(radius_pin.size)
-    for i in range(radius_pin.size):
-        apart = np.flatnonzero(radius_pin[i + 1 :] <= radius_pin[i] - resolution)
-        inner[i] = radius_pin[i + 1 + apart[0]] if apart.size else 0.0
-    stands_out = band <= 0.5 * (radius_pin - inner)
-    visible = np.zeros(radius_pin.size, dtype=bool)
+    inner = _next_apart(pins, resolution)
+    visible = [False] * len(pins)
     last = math.inf
-    for i in range(radius_pin.size):
-        if solute_fraction[i] >= min_solute and stands_out[i] and last - radius_pin[i] >= resolution:
+    for i, pin in enumerate(pins):
+        stands_out = bands[i] <= 0.5 * (pin - inner[i])
+        if solute[i] >= min_solute and stands_out and last - pin >= resolution:
             visible[i] = True
-            last = radius_pin[i]
+            last = pin
     return visible
+
+
+def _fraction_arg(name: str, value) -> float:
+    """`check_range(name, value, 0, 1)`, without its cost for a float that is in range."""
+    if type(value) is float and 0.0 <= value <= 1.0:
+        return value
+    return check_range(name, value, 0.0, 1.0)
+
+
+def _next_apart(pins: list, resolution: float) -> list:
+    """For each pinning radius, the first later one at least `resolution` inside it (else 0)."""
+    n = len(pins)
+    if all(a >= b for a, b in zip(pins, pins[1:])):
+        # non-increasing radii (a receding line): the bound pins[i] - resolution falls with
+        # i, so the first radius below it moves only forwards
+        inner = [0.0] * n
+        j = 1
+        for i, pin in enumerate(pins):
+            bound = pin - resolution
+            j = max(j, i + 1)
+            while j < n and not pins[j] <= bound:
+                j += 1
+            if j < n:
+                inner[i] = pins[j]
+        return inner
+    radius_pin = np.array(pins)
+    inner = []
+    for i in range(n):
+        apart = np.flatnonzero(radius_pin[i + 1 :] <= radius_pin[i] - resolution)
+        inner.append(float(radius_pin[i + 1 + apart[0]]) if apart.size else 0.0)
+    return inner
 
 
 def innermost_ring(radius_pin, visible, accumulation_radius=math.nan) -> float:
@@ -77,11 +111,13 @@ def innermost_ring(radius_pin, visible, accumulation_radius=math.nan) -> float:
     The limit of an accumulation of stick-slip cycles where the run found one, else the
     pinning radius of the innermost visible ring.
     """
-    if not np.any(visible):
+    flags = visible if isinstance(visible, list) else np.asarray(visible).tolist()
+    if not any(flags):
         return math.nan
     if not math.isnan(accumulation_radius):
         return float(accumulation_radius)
-    return float(np.asarray(radius_pin)[np.flatnonzero(visible)[-1]])
+    innermost = len(flags) - 1 - [bool(f) for f in reversed(flags)].index(True)
+    return float(radius_pin[innermost])
 
 
 def cutoff_length(C: float) -> float:
@@ -91,10 +127,10 @@ def cutoff_length(C: float) -> float:
 
 def stick_phases(state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """First and last sample index of each contiguous run of stick samples."""
-    stick = np.asarray(state) == STATE_STICK
-    padded = np.zeros(stick.size + 2, dtype=bool)
-    padded[1:-1] = stick
-    changes = np.flatnonzero(padded[1:] != padded[:-1])  # alternately a run's start and end + 1
+    state = np.asarray(state)
+    padded = np.zeros(state.size + 2, dtype=bool)
+    np.equal(state.ravel(), STATE_STICK, out=padded[1:-1])
+    changes = (padded[1:] != padded[:-1]).nonzero()[0]  # alternately a run's start and end + 1
     return changes[0::2], changes[1::2] - 1
 
 
@@ -120,10 +156,10 @@ def ring_table(ds: xr.Dataset, *, min_solute: float = MIN_SOLUTE, resolution: fl
     """
     if not isinstance(ds, xr.Dataset):
         raise TypeError(f"ds must be a model's time series (an xarray.Dataset), got {type(ds).__name__}")
-    missing = [name for name in _NEEDED if name not in ds.variables]
+    var = ds.variables  # plain Variables: no DataArray is built per access
+    missing = [name for name in _NEEDED if name not in var]
     if missing:
         raise ValueError(f"ds must be a model's time series with {', '.join(_NEEDED)}; it lacks {', '.join(missing)}")
-    var = ds.variables  # plain Variables: no DataArray is built per access
     first, last = stick_phases(var["state"].values)
     radius = var["contact_radius"].values
     time = var["time"].values
@@ -132,44 +168,66 @@ def ring_table(ds: xr.Dataset, *, min_solute: float = MIN_SOLUTE, resolution: fl
     radius_pin = radius[first]
     radius_depin = radius[last]
     solute = deposited[last] - deposited[first]
-    spacing = np.full(radius_pin.shape, np.nan)
+    band = radius_pin - radius_depin
+    spacing = np.empty(radius_pin.shape)
     spacing[:-1] = radius_pin[:-1] - radius_pin[1:]
-    visible = visible_rings(radius_pin, radius_depin, solute, min_solute=min_solute, resolution=resolution)
-    r_s = innermost_ring(radius_pin, visible, float(ds.attrs.get("accumulation_radius", math.nan)))
-    epsilon = cutoff_length(float(ds.attrs["scene_C"])) if "scene_C" in ds.attrs else math.nan
-    creep = (radius_pin - radius_depin) / radius_pin  # radii are positive: no division by zero
-
-    def ring_var(values, units, long_name):
-        return (("ring",), values, {"units": units, "long_name": long_name})
-
+    spacing[-1:] = np.nan
+    pins = radius_pin.tolist()
+    visible = _visible(
+        pins,
+        band.tolist(),
+        solute.tolist(),
+        _fraction_arg("min_solute", min_solute),
+        _fraction_arg("resolution", resolution),
+    )
+    source = ds.attrs
+    r_s = innermost_ring(pins, visible, float(source.get("accumulation_radius", math.nan)))
+    epsilon = cutoff_length(float(source["scene_C"])) if "scene_C" in source else math.nan
+    creep = band / radius_pin  # radii are positive: no division by zero
+    ring = _RING
     data_vars = {
-        "radius_pin": ring_var(radius_pin, "R0", "contact radius when the line pins"),
-        "radius_depin": ring_var(radius_depin, "R0", "contact radius when the line depins"),
-        "time_pin": ring_var(time[first], "tau_ev", "time of pinning"),
-        "time_depin": ring_var(time[last], "tau_ev", "time of depinning"),
-        "volume_pin": ring_var(volume[first], "V0", "drop volume at pinning"),
-        "volume_depin": ring_var(volume[last], "V0", "drop volume at depinning"),
-        "solute_fraction": ring_var(deposited[last] - deposited[first], "1", "solute deposited during the stick phase"),
-        "spacing": ring_var(spacing, "R0", "inter-ring spacing Delta L to the next stick phase inwards"),
-        "creep": ring_var(creep, "1", "(radius_pin - radius_depin) / radius_pin: how far the stuck line crept"),
-        "visible": ring_var(visible.astype(np.int8), "1", "1 if a person would count this ring (see attrs)"),
-        "below_continuum": ring_var(
-            (spacing < epsilon).astype(np.int8), "1", "1 if the spacing is below the molecular cut-off length"
-        ),
-        "innermost_ring_radius": (
-            (),
-            r_s,
-            {"units": "R0", "long_name": "innermost ring radius R_S (solid circle inside); NaN without rings"},
-        ),
-        "ring_count": ((), int(visible.sum()), {"units": "1", "long_name": "number of visible rings"}),
-        "stick_phase_count": ((), first.size, {"units": "1", "long_name": "number of stick phases"}),
+        "radius_pin": (ring, radius_pin, _RING_ATTRS["radius_pin"]),
+        "radius_depin": (ring, radius_depin, _RING_ATTRS["radius_depin"]),
+        "time_pin": (ring, time[first], _RING_ATTRS["time_pin"]),
+        "time_depin": (ring, time[last], _RING_ATTRS["time_depin"]),
+        "volume_pin": (ring, volume[first], _RING_ATTRS["volume_pin"]),
+        "volume_depin": (ring, volume[last], _RING_ATTRS["volume_depin"]),
+        "solute_fraction": (ring, solute, _RING_ATTRS["solute_fraction"]),
+        "spacing": (ring, spacing, _RING_ATTRS["spacing"]),
+        "creep": (ring, creep, _RING_ATTRS["creep"]),
+        "visible": (ring, np.array(visible, dtype=np.int8), _RING_ATTRS["visible"]),
+        "below_continuum": (ring, (spacing < epsilon).astype(np.int8), _RING_ATTRS["below_continuum"]),
+        "innermost_ring_radius": ((), r_s, _RING_ATTRS["innermost_ring_radius"]),
+        "ring_count": ((), sum(visible), _RING_ATTRS["ring_count"]),
+        "stick_phase_count": ((), first.size, _RING_ATTRS["stick_phase_count"]),
     }
-    attrs = {
-        **ds.attrs,
-        "ring_min_solute": min_solute,
-        "ring_resolution_R0": resolution,
-        "cutoff_length_R0": epsilon,
-        "innermost_ring_below_continuum": int(r_s < epsilon),
-        "innermost_ring_below_resolution": int(r_s < resolution),
-    }
+    attrs = source.copy()
+    attrs["ring_min_solute"] = min_solute
+    attrs["ring_resolution_R0"] = resolution
+    attrs["cutoff_length_R0"] = epsilon
+    attrs["innermost_ring_below_continuum"] = int(r_s < epsilon)
+    attrs["innermost_ring_below_resolution"] = int(r_s < resolution)
     return make_dataset(data_vars, {}, attrs)
+
+
+_RING = ("ring",)
+#: units and long names of the ring table's variables (each Variable copies its own)
+_RING_ATTRS = {
+    name: {"units": units, "long_name": long_name}
+    for name, units, long_name in (
+        ("radius_pin", "R0", "contact radius when the line pins"),
+        ("radius_depin", "R0", "contact radius when the line depins"),
+        ("time_pin", "tau_ev", "time of pinning"),
+        ("time_depin", "tau_ev", "time of depinning"),
+        ("volume_pin", "V0", "drop volume at pinning"),
+        ("volume_depin", "V0", "drop volume at depinning"),
+        ("solute_fraction", "1", "solute deposited during the stick phase"),
+        ("spacing", "R0", "inter-ring spacing Delta L to the next stick phase inwards"),
+        ("creep", "1", "(radius_pin - radius_depin) / radius_pin: how far the stuck line crept"),
+        ("visible", "1", "1 if a person would count this ring (see attrs)"),
+        ("below_continuum", "1", "1 if the spacing is below the molecular cut-off length"),
+        ("innermost_ring_radius", "R0", "innermost ring radius R_S (solid circle inside); NaN without rings"),
+        ("ring_count", "1", "number of visible rings"),
+        ("stick_phase_count", "1", "number of stick phases"),
+    )
+}

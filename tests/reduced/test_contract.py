@@ -146,3 +146,62 @@ def test_selecting_a_sample_by_time():
     assert int(reduced.at_time(ds, t_pin).state) == reduced.STATE_STICK
     with pytest.raises(ValueError, match="time=nan"):
         reduced.at_time(ds, math.nan)
+
+
+def test_fast_variables_hold_what_the_public_constructor_stores():
+    specs = [
+        (("t",), np.linspace(0.0, 1.0, 4), {"units": "R0"}),
+        ((), 3, {"units": "1"}),
+        ((), 0.5, {}),
+        ("t", np.arange(4, dtype=np.int8), {"flag_values": np.array([0, 1], dtype=np.int8)}),
+        (("t", "s"), np.ones((4, 2)), {"units": "1", "long_name": "x"}),
+    ]
+    for dims, values, attrs in specs:
+        fast = build._variable((dims, values, attrs))
+        public = xr.Variable(dims, np.asarray(values), attrs)
+        assert build._same_slots(fast, public)
+        assert fast.attrs is not attrs  # each result owns its attributes
+    # the slot check sees what identical() does not look at
+    public = xr.Variable(("t",), np.zeros(3), {"units": "1"})
+    other = xr.Variable(("t",), np.zeros(3), {"units": "1"}, encoding={"dtype": "float32"})
+    assert public.identical(other) and not build._same_slots(other, public)
+    assert not build._same_slots(xr.Variable(("t",), np.zeros(3, dtype=np.float32)), public)
+    with pytest.raises(ValueError, match="dimensions"):
+        make_dataset({"a": (("t", "s"), np.zeros(3), {})}, {}, {})
+
+
+def _visible_by_definition(radius_pin, radius_depin, solute, min_solute, resolution):
+    """The visible-ring rule of `reduced.contract.rings`, transcribed literally (arrays, no shortcuts)."""
+    n = len(radius_pin)
+    visible = np.zeros(n, dtype=bool)
+    last = math.inf
+    for i in range(n):
+        later = [radius_pin[j] for j in range(i + 1, n) if radius_pin[j] <= radius_pin[i] - resolution]
+        inner = later[0] if later else 0.0
+        stands_out = radius_pin[i] - radius_depin[i] <= 0.5 * (radius_pin[i] - inner)
+        if solute[i] >= min_solute and stands_out and last - radius_pin[i] >= resolution:
+            visible[i] = True
+            last = radius_pin[i]
+    return visible
+
+
+@pytest.mark.parametrize("receding", [True, False], ids=["receding", "any order"])
+def test_visible_rings_follow_the_definition(receding):
+    rng = np.random.default_rng(3)
+    for trial in range(300):
+        n = int(rng.integers(0, 25))
+        radius_pin = rng.uniform(0.0, 1.0, n)
+        if receding:
+            radius_pin = np.sort(radius_pin)[::-1]
+            if n > 3:
+                radius_pin[1] = radius_pin[0]  # ties, and phases closer than the resolution
+                radius_pin[3] = radius_pin[2] - 1e-4
+        radius_depin = radius_pin * (1.0 - rng.uniform(0.0, 0.3, n) ** 3)
+        solute = rng.uniform(0.0, 1e-4, n)
+        resolution = float(rng.choice([0.0, 2e-3, 0.05]))
+        expected = _visible_by_definition(radius_pin, radius_depin, solute, 1e-5, resolution)
+        got = reduced.contract.visible_rings(radius_pin, radius_depin, solute, resolution=resolution)
+        np.testing.assert_array_equal(got, expected, err_msg=f"trial {trial}")
+        assert got.dtype == bool
+        r_s = reduced.contract.innermost_ring(radius_pin, got)
+        assert (math.isnan(r_s) and not got.any()) or r_s == radius_pin[np.flatnonzero(expected)[-1]]

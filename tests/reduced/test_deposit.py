@@ -1,11 +1,22 @@
 """The closed-form deposit (Eqs. 11-13) against direct particle tracking; mass conservation."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
 
-from reduced import Scene, cumulative_deposit, deposit_profile, ring_table, simulate, track_particles
+from reduced import (
+    Scene,
+    _inversion,
+    cumulative_deposit,
+    deposit_profile,
+    ring_table,
+    simulate,
+    theory,
+    track_particles,
+)
+from reduced.simulate import sample_table
 
 
 @pytest.mark.parametrize(
@@ -90,3 +101,55 @@ def test_bad_edges():
         deposit_profile(ds, [0.5])
     with pytest.raises(ValueError, match="radii"):
         cumulative_deposit(ds, [-1.0])
+
+
+INVERSION_SCENES = {
+    "default": Scene(),
+    "pinned": Scene(alpha=math.inf),
+    "creeping": Scene(k_ev=1e-4),
+    "small k_ev": Scene(theta_r=0.3, k_ev=1e-5),
+    "constant friction": Scene(friction="constant", alpha=3.0),
+    "mountain": Scene(theta_r=0.4),
+    "no stick friction": Scene(alpha=0.0),
+    "coffee ring": Scene(theta_r=0.0, alpha=math.inf),
+}
+
+
+@pytest.mark.parametrize("scene", INVERSION_SCENES.values(), ids=INVERSION_SCENES.keys())
+def test_the_batched_inversion_agrees_with_the_plain_one(scene):
+    # the plain bracketed Newton iteration per radius (the earlier implementation) is the
+    # reference; the batched one converges to the same root to round-off
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", theory.CreepWarning)
+        ds = simulate(scene)
+    table = sample_table(ds)
+    rng = np.random.default_rng(7)
+    sample_radii = np.exp(table[:, 1])
+    queries = {
+        "profile edges": np.linspace(0.0, 1.0, 1001),
+        "unsorted": rng.uniform(0.0, 1.2, 700),
+        "geometric": np.geomspace(1e-9, 1.0, 2000),
+        "the samples' radii": np.concatenate([sample_radii, np.nextafter(sample_radii, 0.0)]),
+        "decreasing": np.linspace(1.0, 0.0, 301),
+    }
+    for name, radii in queries.items():
+        reference = _inversion.fraction_inside_reference(table, radii)
+        fast = _inversion.fraction_inside(table, radii)
+        assert np.max(np.abs(fast - reference)) <= 1e-13, name
+        assert np.max(np.abs(cumulative_deposit(ds, radii) - reference)) <= 1e-13, name
+    # the tolerance is far below what an inversion off by 1e-9 in the radius would give
+    radii = np.linspace(0.3, 0.9, 50)
+    shifted = _inversion.fraction_inside_reference(table, radii * (1 + 1e-9))
+    if ds.sizes["t"] > 2:
+        assert np.max(np.abs(shifted - _inversion.fraction_inside_reference(table, radii))) > 1e-11
+
+
+def test_the_profile_is_the_plain_inversions_profile():
+    ds = simulate(Scene(theta_r=0.3))
+    edges = np.linspace(0.0, 1.0, 1001)
+    reference = _inversion.fraction_inside_reference(sample_table(ds), edges)
+    mu = deposit_profile(ds, edges)
+    expected = np.diff(reference) / (np.pi * np.diff(edges**2))
+    # F agrees to 1e-15; the annulus mean divides that by areas down to 3e-6
+    np.testing.assert_allclose(mu.values, expected, rtol=1e-10, atol=1e-9)
+    np.testing.assert_array_equal(mu.r_edge_low.values, edges[:-1])

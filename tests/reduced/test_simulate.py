@@ -1,6 +1,7 @@
 """The reduced model against exact solutions, the paper's analytic results and its limits."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -8,6 +9,7 @@ import xarray as xr
 
 import reduced
 from reduced import Numerics, Scene, ring_table, run_summary, simulate, theory
+from reduced.simulate import invariant_error
 
 TIGHT = Numerics(rtol=1e-13, atol=1e-15, max_step=0.2)
 
@@ -228,3 +230,72 @@ def test_bad_simulate_arguments():
         simulate({"theta_r": 0.2})
     with pytest.raises(ValueError, match="unknown option 'bogus'"):
         simulate(Scene(), bogus=1)
+
+
+def test_the_dataset_is_numpys_arithmetic_on_the_kernels_table():
+    # the series are computed in one compiled pass; the reference is the same formulas in numpy
+    scene = Scene(theta_r=0.3, theta_0=0.35)
+    ds = simulate(scene)
+    table, _info = reduced.run_kernel(scene)
+    volume = np.exp(-table[:, 0])
+    radius = np.exp(table[:, 1])
+    angle = scene.theta_0 * volume / radius**3
+    expected = {
+        "volume": volume,
+        "contact_radius": radius,
+        "contact_angle": angle,
+        "height": 0.5 * angle * radius,
+        "state": table[:, 3].astype(np.int8),
+        "deposited_fraction": (1.0 - np.sqrt(volume)) ** 2,
+        "dlnR_dlnV": -table[:, 4],
+        "d2lnR_dlnV2": table[:, 5],
+        "time": table[:, 2],
+    }
+    for name, values in expected.items():
+        assert ds[name].dtype == values.dtype, name
+        np.testing.assert_array_equal(ds[name].values, values, err_msg=name)
+
+
+def test_results_share_no_mutable_state():
+    # the attributes made once per scene and numerics are copied into every result
+    scene = Scene(theta_r=0.25)
+    first = simulate(scene)
+    first.attrs["scene_theta_r"] = -1.0
+    first["volume"].attrs["units"] = "litre"
+    first["state"].attrs["flag_meanings"] = "changed"
+    reduced.ring_table(first).attrs["model"] = "changed"
+    second = simulate(scene)
+    assert second.attrs["scene_theta_r"] == 0.25 and second["volume"].attrs["units"] == "V0"
+    assert second["state"].attrs["flag_meanings"] == "slip stick constant_friction"
+    assert reduced.ring_table(second).attrs["model"] == "reduced"
+    xr.testing.assert_identical(second, simulate(Scene(theta_r=0.25)))
+
+
+def test_a_creeping_line_warns_on_every_run():
+    scene = Scene(k_ev=1e-4)  # alpha = 100 is below the pinning threshold here
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        simulate(scene)
+        simulate(scene)
+    assert sum(issubclass(w.category, theory.CreepWarning) for w in caught) == 2
+    assert all(w.filename == __file__ for w in caught)
+
+
+def test_the_invariant_check_is_numpys():
+    rng = np.random.default_rng(5)
+    scene = Scene()
+    for trial in range(200):
+        n = int(rng.integers(1, 40))
+        table = np.zeros((n, 6))
+        table[:, 0] = np.cumsum(rng.uniform(0.0, 1.0, n))
+        table[:, 1] = -np.cumsum(rng.uniform(-0.01, 0.1, n))
+        if trial % 10 == 0:
+            table[rng.integers(0, n), int(rng.integers(0, 2))] = np.nan
+        rho = table[:, 1]
+        with np.errstate(invalid="ignore"):
+            rise = float(np.max(np.diff(rho), initial=0.0))
+            log_theta = math.log(scene.theta_0) - table[:, 0] - 3.0 * rho
+            above = math.expm1(float(np.max(log_theta)) - math.log(scene.theta_e))
+        expected = max(rise, above - 1e-12, 0.0)
+        got = invariant_error(scene, table)
+        assert got == expected or (math.isnan(got) and math.isnan(expected)), trial
