@@ -30,10 +30,11 @@ from .scipy_baseline import solve_ivp_rings
 REFERENCE_NUMERICS = Numerics(rtol=1e-13, atol=1e-15, max_step=0.2)
 
 
-def ring_error(radius_pin: np.ndarray, reference: np.ndarray) -> float:
-    """Largest relative error of the pinning radii; inf if the ring counts differ."""
+def ring_error(radius_pin: np.ndarray, reference: np.ndarray, first: int | None = None) -> float:
+    """Largest relative error of the pinning radii (the first `first`, all if None); inf if the ring counts differ."""
     if radius_pin.size != reference.size:
         return float("inf")
+    radius_pin, reference = radius_pin[:first], reference[:first]
     return float(np.max(np.abs(radius_pin / reference - 1.0))) if reference.size else 0.0
 
 

@@ -2,10 +2,10 @@
 
 After each accepted step the switching functions the state watches (`_direction`) are
 compared at the step's two ends. A sign change in the watched direction is located by
-root-finding inside the step: a first guess from the quintic Hermite interpolant of rho,
-then Illinois (modified regula falsi) iterations on the step re-taken with trial lengths,
-so that the located state carries the integrator's own accuracy. The same routine serves
-all three switches (`first_switch`).
+Illinois (modified regula falsi) iterations on the step's 7th-order dense output
+(`_stepper.dense_output`), refined by secant steps on the step re-taken with trial
+lengths (`locate`), so that the located state carries the integrator's own accuracy. The
+same routine serves all three switches (`first_switch`).
 """
 
 from __future__ import annotations
@@ -14,10 +14,9 @@ import math
 
 import numpy as np
 
-from ._inversion import hermite5
 from ._layout import ANGLE, N_SWITCHING, P_LOG_THETAR, SLIP, SLIP_RATE, STICK, STICK_RATE, kernel_jit, kernel_jit_inline
-from ._model import angle_margin, second_derivative, switching
-from ._stepper import dop853_step
+from ._model import angle_margin, switching
+from ._stepper import dense_output, dense_value, dop853_step
 
 FALLING, UNWATCHED, RISING = -1, 0, 1
 
@@ -66,87 +65,119 @@ def _secant_point(lo, hi, g_lo, g_hi):
 
 
 @kernel_jit
-def _hermite_guess(kind, sigma, rho, f_rho, h, new_rho, new_f_rho, w, p, g0, g1, evals):
-    """First guess of the switch's step length from the quintic Hermite interpolant of rho.
+def _dense_root(kind, sigma, h, g_lo, g_hi, rho, offset, dense_rho, p):
+    """u in (0, 1] at which switching function `kind` of the dense output plus `offset` vanishes.
 
-    Costs two evaluations (the second derivatives at the step's ends), no re-taken step.
+    Illinois iterations on [0, 1] from the values g_lo, g_hi at its ends (of opposite
+    signs) shrink the bracket to rounding; the end past the switch is returned.
     """
-    s0 = second_derivative(sigma, rho, w, p)
-    s1 = second_derivative(sigma + h, new_rho, w, p)
-    evals[0] += 2
+    lo = 0.0
+    hi = 1.0
+    side = np.int64(0)  # not a literal 0, which would compile a specialisation of its own
+    tol = 2e-14 * max(1.0, sigma + h) / h
+    for _ in range(100):
+        if hi - lo <= tol:
+            break
+        u = _secant_point(lo, hi, g_lo, g_hi)
+        g = switching(kind, sigma + u * h, dense_value(u, rho, dense_rho) + offset, p)
+        if g == 0.0:
+            return u
+        lo, hi, g_lo, g_hi, side = _illinois_step(lo, hi, g_lo, g_hi, u, g, side)
+    return hi
+
+
+@kernel_jit
+def locate(kind, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, g0, g1, w, p, k_rho, k_t, dense_rho, dense_t, evals):
+    """Step length tau in (0, h] at which switching function `kind` vanishes, and (rho, t) there.
+
+    The step from sigma has length h, derivative (f_rho, f_t) at its start, end state
+    (new_rho, new_t) and dense output ``dense_rho``, ``dense_t`` (`_stepper.dense_output`);
+    g0 and g1 are the switching function at its two ends (of opposite signs).
+
+    The switch is first located on the dense output. Its error (order h^8, above the
+    step's own) would shift the switch and every state after it, and where the switching
+    function crosses zero at a shallow angle (the angle's flat maximum at a pinning) even
+    a small one moves the switch far; so the switch is refined on the step re-taken with
+    trial lengths (11 evaluations each), the integrator's own solution. The first trial is
+    the dense output's root, the second the root of the dense output shifted onto the first
+    trial's state (the interpolant's error is nearly constant near the switch), then
+    secant steps, kept inside the bracket (else its Illinois point). Once a trial no longer
+    moves, the next one closes the bracket from the other side; the end past the switch is
+    returned, so that the located state has crossed.
+    """
+    tol = 2e-14 * max(1.0, sigma + h) / h  # of the bracket, as a fraction of the step
     lo = 0.0
     hi = 1.0
     g_lo = g0
     g_hi = g1
+    r_hi = new_rho
+    t_hi = new_t
     side = np.int64(0)  # not a literal 0, which would compile a specialisation of its own
-    u = 1.0
-    for _ in range(60):
-        u = _secant_point(lo, hi, g_lo, g_hi)
-        value, _slope = hermite5(u, h, rho, f_rho, s0, new_rho, new_f_rho, s1)
-        g = switching(kind, sigma + u * h, value, p)
-        if g == 0.0 or hi - lo < 1e-12:
+    u = _dense_root(kind, sigma, h, g0, g1, rho, 0.0, dense_rho, p)
+    u_prev = math.nan
+    g_prev = math.nan
+    for i in range(100):
+        if not lo < u < hi:
             break
-        lo, hi, g_lo, g_hi, side = _illinois_step(lo, hi, g_lo, g_hi, u, g, side)
-    return u * h
-
-
-@kernel_jit
-def locate(kind, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, new_f_rho, w, p, k_rho, k_t, g0, g1, evals):
-    """Step length tau in (0, h] at which switching function `kind` vanishes, and (rho, t) there.
-
-    The step from sigma has length h and ends at (new_rho, new_t) with d rho/d sigma =
-    new_f_rho; g0 and g1 are the switching function at its two ends (of opposite signs).
-    The Hermite guess is refined by Illinois iterations on the re-taken step inside a
-    bracket of +-1e-9 h around it, widening to the whole step only if that does not bracket
-    the root.
-    """
-    guess = _hermite_guess(kind, sigma, rho, f_rho, h, new_rho, new_f_rho, w, p, g0, g1, evals)
-    r_guess, t_guess = dop853_step(sigma, rho, tt, f_rho, f_t, guess, w, p, k_rho, k_t, evals)
-    g_guess = switching(kind, sigma + guess, r_guess, p)
-    if g_guess == 0.0:
-        return guess, r_guess, t_guess
-    delta = 1e-9 * h
-    other = guess + delta if (g_guess > 0.0) == (g0 > 0.0) else guess - delta
-    other = min(max(other, 0.0), h)
-    r_other, t_other = dop853_step(sigma, rho, tt, f_rho, f_t, other, w, p, k_rho, k_t, evals)
-    g_other = switching(kind, sigma + other, r_other, p)
-    # the bracket [lo, hi] and the state at hi, the end that is returned
-    if (g_other > 0.0) == (g_guess > 0.0):
-        lo, hi, g_lo, g_hi, r_hi, t_hi = 0.0, h, g0, g1, new_rho, new_t
-    elif other > guess:
-        lo, hi, g_lo, g_hi, r_hi, t_hi = guess, other, g_guess, g_other, r_other, t_other
-    else:
-        lo, hi, g_lo, g_hi, r_hi, t_hi = other, guess, g_other, g_guess, r_guess, t_guess
-    side = np.int64(0)
-    for _ in range(100):
-        if hi - lo <= 2e-14 * max(1.0, sigma + hi):
-            break
-        tau = _secant_point(lo, hi, g_lo, g_hi)
-        r, t = dop853_step(sigma, rho, tt, f_rho, f_t, tau, w, p, k_rho, k_t, evals)
-        g = switching(kind, sigma + tau, r, p)
+        r, t = dop853_step(sigma, rho, tt, f_rho, f_t, u * h, w, p, k_rho, k_t, evals)
+        g = switching(kind, sigma + u * h, r, p)
         if g == 0.0:
-            return tau, r, t
-        lo, hi, g_lo, g_hi, side = _illinois_step(lo, hi, g_lo, g_hi, tau, g, side)
-        if hi == tau:
+            return u * h, r, t
+        lo, hi, g_lo, g_hi, side = _illinois_step(lo, hi, g_lo, g_hi, u, g, side)
+        if hi == u:
             r_hi = r
             t_hi = t
-    return hi, r_hi, t_hi
+        if hi - lo <= tol:
+            break
+        if i == 0:
+            u_next = _dense_root(kind, sigma, h, g0, g1, rho, r - dense_value(u, rho, dense_rho), dense_rho, p)
+        else:
+            u_next = u - g * (u - u_prev) / (g - g_prev) if g != g_prev else math.nan
+        if abs(u_next - u) < tol:
+            u_next = u + tol if u == lo else u - tol
+        if not lo < u_next < hi:
+            u_next = _secant_point(lo, hi, g_lo, g_hi)
+        u_prev = u
+        g_prev = g
+        u = u_next
+    return hi * h, r_hi, t_hi
 
 
 @kernel_jit_inline
-def first_switch(state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, new_f_rho, w, p, k_rho, k_t, evals):
+def first_switch(
+    state,
+    pin_allowed,
+    sigma,
+    rho,
+    tt,
+    f_rho,
+    f_t,
+    h,
+    new_rho,
+    new_t,
+    new_f_rho,
+    new_f_t,
+    w,
+    p,
+    k_rho,
+    k_t,
+    dense_rho,
+    dense_t,
+    evals,
+):
     """The earliest switch of `state` inside the accepted step from sigma to sigma + h.
 
     Returns ``(kind, tau, rho, t)``: the switching function that fires first, the step
     length at which it does and the state there; kind is -1 (tau inf) if none fires. A
     pinning (SLIP_RATE) counts only while theta > theta_R, else the line would depin at
-    once.
+    once. The step's dense output is built (three evaluations) only if a switch fires.
     """
     has_theta_r = p[P_LOG_THETAR] > -1e300
     first_kind = -1
     first_tau = math.inf
     first_rho = math.nan
     first_t = math.nan
+    dense_built = False
     for kind in range(N_SWITCHING):
         direction = _direction(kind, state, has_theta_r, pin_allowed)
         if direction == UNWATCHED:
@@ -156,8 +187,13 @@ def first_switch(state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, new_rho, new
         crossed = (g0 <= 0.0 and g1 > 0.0) if direction == RISING else (g0 > 0.0 and g1 <= 0.0)
         if not crossed:
             continue
+        if not dense_built:
+            dense_output(
+                sigma, rho, tt, h, new_rho, new_t, new_f_rho, new_f_t, w, p, k_rho, k_t, dense_rho, dense_t, evals
+            )
+            dense_built = True
         tau, r, t = locate(
-            kind, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, new_f_rho, w, p, k_rho, k_t, g0, g1, evals
+            kind, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, g0, g1, w, p, k_rho, k_t, dense_rho, dense_t, evals
         )
         if kind == SLIP_RATE and has_theta_r and not angle_margin(sigma + tau, r, p) > 0.0:
             continue

@@ -3,11 +3,11 @@
 A run is a sequence of phases. A contact line that slips, sticks with finite friction, or
 has constant friction is integrated by the adaptive DOP853 stepper (`_stepper`) in sigma =
 -ln V on (rho = ln R, t) with the vector field of `_model`; after every accepted step
-`_events.first_switch` locates the earliest switch of Eq. 10 inside it, and the run goes
-on in the other state from there. A truly pinned line (alpha = inf) keeps its radius, and
-its stick phase is solved in closed form (`_pinned_stick_phase`). When the stick-slip
-cycles accumulate towards the innermost ring, their limit is extrapolated
-(`_accumulation`) and the line slips from there to the end.
+`_events.first_switch` locates the earliest switch of Eq. 10 inside it (on the step's dense
+output), and the run goes on in the other state from there. A truly pinned line (alpha =
+inf) keeps its radius, and its stick phase is solved in closed form (`_pinned_stick_phase`).
+When the stick-slip cycles accumulate towards the innermost ring, their limit is
+extrapolated (`_accumulation`) and the line slips from there to the end.
 
 Every sample is a table row (columns ``COL_*`` of `_layout`); at a switch two rows share
 sigma, the old state's and the new one's.
@@ -16,8 +16,9 @@ Right-hand-side evaluations, as `_model` defines them and ``info[I_RHS_EVALS]`` 
 them: 11 per trial step and one more when it is accepted (the derivative at its end, where
 the next step starts); one per stored sample (its second derivative; none for a pinned
 line); one at deposition, and at a switch one for each state's slope there (only the new
-state's when a pinned line depins); and, to locate a switch inside a step, two for the
-Hermite guess and 11 per re-taken step.
+state's when a pinned line depins); and, in a step inside which a switch fires, three
+for the extra stages of its dense output, on which the switch is first located, and 11
+for each trial length at which the step is re-taken to refine it (`_events.locate`).
 """
 
 from __future__ import annotations
@@ -65,7 +66,7 @@ from ._layout import (
     kernel_jit,
 )
 from ._model import angle_margin, rhs, second_derivative, stick_rate_margin
-from ._stepper import N_STAGES, adaptive_step
+from ._stepper import N_DENSE, N_STAGES_EXTENDED, adaptive_step
 
 INITIAL_STEP = 1e-3
 
@@ -180,8 +181,10 @@ def integrate(p, q):
     # Counters and flags passed to compiled functions start as np.int64 / np.bool_: numba
     # types a literal 0 or True by its value and compiles a specialisation for it.
     n = np.int64(0)
-    k_rho = np.empty(N_STAGES)
-    k_t = np.empty(N_STAGES)
+    k_rho = np.empty(N_STAGES_EXTENDED)
+    k_t = np.empty(N_STAGES_EXTENDED)
+    dense_rho = np.empty(N_DENSE)
+    dense_t = np.empty(N_DENSE)
     evals = np.zeros(1, dtype=np.int64)
 
     sigma = 0.0
@@ -228,7 +231,25 @@ def integrate(p, q):
             h_of_state[state] = h
             steps += 1
             kind, tau, rho_tau, t_tau = first_switch(
-                state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, new_f_rho, w, p, k_rho, k_t, evals
+                state,
+                pin_allowed,
+                sigma,
+                rho,
+                tt,
+                f_rho,
+                f_t,
+                h,
+                new_rho,
+                new_t,
+                new_f_rho,
+                new_f_t,
+                w,
+                p,
+                k_rho,
+                k_t,
+                dense_rho,
+                dense_t,
+                evals,
             )
             switched = kind >= 0
             if switched:

@@ -1,8 +1,9 @@
-"""The Dormand-Prince 8(5,3) step of the kernel and its step-size control (as scipy's DOP853).
+"""The Dormand-Prince 8(5,3) step of the kernel, its step-size control and dense output (as scipy's DOP853).
 
 The state is (rho, t) over sigma; the right-hand side is `_model.rhs`. The stage arrays
-``k_rho``, ``k_t`` (length `N_STAGES`) are work space owned by the caller. ``evals`` is the
-caller's one-element counter of right-hand-side evaluations (see `_model`).
+``k_rho``, ``k_t`` (length `N_STAGES`, or `N_STAGES_EXTENDED` where the dense output is
+built) are work space owned by the caller. ``evals`` is the caller's one-element counter of
+right-hand-side evaluations (see `_model`).
 """
 
 from __future__ import annotations
@@ -16,6 +17,9 @@ from ._layout import COMPLETED, NON_FINITE, STEP_TOO_SMALL, kernel_jit, kernel_j
 from ._model import rhs
 
 N_STAGES = 12
+# the stages of a step, the derivative at its end and the dense output's three extra stages
+N_STAGES_EXTENDED = 16
+N_DENSE = 7  # coefficients of the dense output polynomial (degree 7)
 _A = np.ascontiguousarray(_dop853.A, dtype=np.float64)
 _B = np.ascontiguousarray(_dop853.B, dtype=np.float64)
 _C = np.ascontiguousarray(_dop853.C, dtype=np.float64)
@@ -23,6 +27,9 @@ _C = np.ascontiguousarray(_dop853.C, dtype=np.float64)
 # zero, so a trial step is judged before that derivative is computed.
 _E3 = np.ascontiguousarray(_dop853.E3[:N_STAGES], dtype=np.float64)
 _E5 = np.ascontiguousarray(_dop853.E5[:N_STAGES], dtype=np.float64)
+_A_EXTRA = np.ascontiguousarray(_dop853.A_EXTRA, dtype=np.float64)
+_C_EXTRA = np.ascontiguousarray(_dop853.C_EXTRA, dtype=np.float64)
+_D = np.ascontiguousarray(_dop853.D, dtype=np.float64)
 
 SAFETY = 0.9
 MIN_FACTOR = 0.2
@@ -103,3 +110,50 @@ def adaptive_step(sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, e
     new_f_rho, new_f_t = rhs(sigma + h, new_rho, w, p)
     evals[0] += 1
     return COMPLETED, h, h * factor, rejected, new_rho, new_t, new_f_rho, new_f_t
+
+
+@kernel_jit
+def dense_output(sigma, rho, tt, h, new_rho, new_t, new_f_rho, new_f_t, w, p, k_rho, k_t, dense_rho, dense_t, evals):
+    """The 7th-order dense output of the step just accepted, from sigma to sigma + h.
+
+    ``k_rho``, ``k_t`` (length `N_STAGES_EXTENDED`) hold the step's stages; the derivative at
+    its end (new_f_rho, new_f_t) and three extra stages (three evaluations) are added, and
+    the polynomial's coefficients of rho and t are written to ``dense_rho``, ``dense_t``
+    (length `N_DENSE`), for `dense_value`. As scipy's `Dop853DenseOutput`.
+    """
+    k_rho[N_STAGES] = new_f_rho
+    k_t[N_STAGES] = new_f_t
+    for i in range(_A_EXTRA.shape[0]):
+        s = N_STAGES + 1 + i
+        d_rho = 0.0
+        for j in range(s):
+            d_rho += _A_EXTRA[i, j] * k_rho[j]
+        k_rho[s], k_t[s] = rhs(sigma + _C_EXTRA[i] * h, rho + h * d_rho, w, p)
+    evals[0] += _A_EXTRA.shape[0]
+    delta_rho = new_rho - rho
+    delta_t = new_t - tt
+    dense_rho[0] = delta_rho
+    dense_t[0] = delta_t
+    dense_rho[1] = h * k_rho[0] - delta_rho
+    dense_t[1] = h * k_t[0] - delta_t
+    dense_rho[2] = 2.0 * delta_rho - h * (new_f_rho + k_rho[0])
+    dense_t[2] = 2.0 * delta_t - h * (new_f_t + k_t[0])
+    for i in range(_D.shape[0]):
+        acc_rho = 0.0
+        acc_t = 0.0
+        for j in range(N_STAGES_EXTENDED):
+            acc_rho += _D[i, j] * k_rho[j]
+            acc_t += _D[i, j] * k_t[j]
+        dense_rho[3 + i] = h * acc_rho
+        dense_t[3 + i] = h * acc_t
+
+
+@kernel_jit
+def dense_value(u, y0, coefficients):
+    """The dense output at sigma + u h (u in [0, 1]) from the step's start value y0 and its coefficients."""
+    y = 0.0
+    for i in range(N_DENSE - 1, -1, -1):
+        y += coefficients[i]
+        # the factors alternate u, 1 - u, u, ... from the lowest coefficient up
+        y *= u if i % 2 == 0 else 1.0 - u
+    return y0 + y

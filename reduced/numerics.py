@@ -30,7 +30,12 @@ class Numerics:
         (`tests/reduced/test_hardening.py`).
     max_step : float
         Largest step in ln V; it also bounds the spacing of the stored samples from which
-        the deposit profile is interpolated.
+        the deposit profile is interpolated. The default, 100, is longer than any run (ln V
+        ends above -71 for every allowed solute_tol), so the step is set by the tolerances
+        alone: a cap of 1 cost 20-40 % more steps in the long final slip and bought no
+        accuracy (at the default rtol the ring radii moved by < 1e-11 and the cumulative
+        deposit by < 5e-9, far below its error against a tight run, 4e-7 on the default
+        scene): the quintic interpolant of the samples is as accurate as the steps.
     solute_tol : float
         The run ends when all but this fraction of the solute is deposited.
     accumulation_rtol : float
@@ -48,7 +53,7 @@ class Numerics:
 
     rtol: float = 1e-10
     atol: float = 1e-12
-    max_step: float = 1.0
+    max_step: float = 100.0
     solute_tol: float = 1e-12
     accumulation_rtol: float = 1e-7
     max_steps: int = 200_000

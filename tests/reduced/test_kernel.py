@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 from scipy.integrate import DOP853, solve_ivp
 
-from reduced import Numerics, Scene, _dop853, _inversion, _kernel, _layout, _model, _stepper
+from comparisons import compiled_peer
+from reduced import Numerics, Scene, _dop853, _events, _inversion, _kernel, _layout, _model, _stepper, run_summary
 from reduced.simulate import kernel_inputs
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -32,6 +33,110 @@ def test_dop853_table_is_scipys():
     # the stepper judges a trial step before evaluating the derivative at its end, which
     # the error estimates do not weigh
     assert DOP853.E3[-1] == DOP853.E5[-1] == 0.0
+
+
+def test_dense_output_table_is_scipys():
+    from scipy.integrate._ivp import dop853_coefficients as scipy_table
+
+    n = scipy_table.N_STAGES
+    np.testing.assert_array_equal(_dop853.A_EXTRA, scipy_table.A[n + 1 :])
+    np.testing.assert_array_equal(_dop853.C_EXTRA, scipy_table.C[n + 1 :])
+    np.testing.assert_array_equal(_dop853.D, scipy_table.D)
+    assert _stepper.N_STAGES_EXTENDED == scipy_table.N_STAGES_EXTENDED
+    assert _stepper.N_DENSE == scipy_table.INTERPOLATOR_POWER
+
+
+def _step_across_first_pinning():
+    """One DOP853 step (1.5 times the kernel's distance) across the default scene's first pinning.
+
+    Returns the step's data, its dense output, and scipy's DOP853 at rtol 1e-13 with the
+    SLIP_RATE switch as a terminal event over the same interval (the reference).
+    """
+    p, q = kernel_inputs(Scene(), Numerics())
+    table, _info = _kernel.integrate(p, q)
+    state = table[:, _layout.COL_STATE]
+    i = next(i for i in range(2, len(state)) if state[i] == _layout.STICK and state[i - 1] == _layout.SLIP)
+    sigma, rho, t = table[i - 2, :3]  # the start of the step in which the line pinned
+    h = 1.5 * (table[i, _layout.COL_SIGMA] - sigma)
+    k_rho = np.empty(_stepper.N_STAGES_EXTENDED)
+    k_t = np.empty(_stepper.N_STAGES_EXTENDED)
+    dense_rho = np.empty(_stepper.N_DENSE)
+    dense_t = np.empty(_stepper.N_DENSE)
+    evals = np.zeros(1, dtype=np.int64)
+    f_rho, f_t = _model.rhs(sigma, rho, 1.0, p)
+    new_rho, new_t = _stepper.dop853_step(sigma, rho, t, f_rho, f_t, h, 1.0, p, k_rho, k_t, evals)
+    new_f_rho, new_f_t = _model.rhs(sigma + h, new_rho, 1.0, p)
+    _stepper.dense_output(
+        sigma, rho, t, h, new_rho, new_t, new_f_rho, new_f_t, 1.0, p, k_rho, k_t, dense_rho, dense_t, evals
+    )
+
+    def pinning(s, y):
+        return _model.switching(_layout.SLIP_RATE, s, y[0], p)
+
+    pinning.terminal = True
+    reference = solve_ivp(
+        lambda s, y: np.array(_model.rhs(s, y[0], 1.0, p)),
+        (sigma, sigma + h),
+        [rho, t],
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-15,
+        events=pinning,
+        dense_output=True,
+    )
+    step = {"p": p, "sigma": sigma, "rho": rho, "t": t, "h": h, "f_rho": f_rho, "f_t": f_t}
+    step.update(new_rho=new_rho, new_t=new_t, k_rho=k_rho, k_t=k_t, evals=evals)
+    step.update(g0=pinning(sigma, [rho]), g1=pinning(sigma + h, [new_rho]))
+    return step, dense_rho, dense_t, reference
+
+
+def test_dense_output_and_the_switch_on_it_agree_with_a_tight_run():
+    step, dense_rho, dense_t, reference = _step_across_first_pinning()
+    sigma, h, p = step["sigma"], step["h"], step["p"]
+    # the 7th-order interpolant inside the step, against the tight run (measured: 1e-11)
+    for u in (0.25, 0.5, 0.75):
+        exact = reference.sol(sigma + u * h)
+        assert abs(_stepper.dense_value(u, step["rho"], dense_rho) - exact[0]) < 1e-10
+        assert abs(_stepper.dense_value(u, step["t"], dense_t) - exact[1]) < 1e-10
+    sigma_switch = reference.t_events[0][0]
+    rho_switch, t_switch = reference.y_events[0][0]
+
+    def dense_switch(coefficients):
+        u = _events._dense_root(_layout.SLIP_RATE, sigma, h, step["g0"], step["g1"], step["rho"], 0.0, coefficients, p)
+        return sigma + u * h
+
+    # the switch on the dense output alone (measured: 1.3e-9; the pinning is the angle's flat
+    # maximum, so the switch moves far for a small error of rho)
+    assert abs(dense_switch(dense_rho) - sigma_switch) < 1e-7
+    # a wrong interpolant misses it: the cubic Hermite part alone (measured: 4e-5)
+    cubic = dense_rho.copy()
+    cubic[3:] = 0.0
+    assert abs(dense_switch(cubic) - sigma_switch) > 1e-6
+    # refined on re-taken steps, the switch carries the integrator's accuracy (measured: 4e-12)
+    tau, rho_at, t_at = _events.locate(
+        _layout.SLIP_RATE,
+        sigma,
+        step["rho"],
+        step["t"],
+        step["f_rho"],
+        step["f_t"],
+        h,
+        step["new_rho"],
+        step["new_t"],
+        step["g0"],
+        step["g1"],
+        1.0,
+        p,
+        step["k_rho"],
+        step["k_t"],
+        dense_rho,
+        dense_t,
+        step["evals"],
+    )
+    assert abs(sigma + tau - sigma_switch) < 1e-10
+    assert abs(rho_at - rho_switch) < 1e-10 and abs(t_at - t_switch) < 1e-10
+    # the located state has crossed: the line pins there
+    assert _model.switching(_layout.SLIP_RATE, sigma + tau, rho_at, p) <= 0.0
 
 
 def test_quintic_hermite_reproduces_a_quintic():
@@ -146,3 +251,42 @@ def test_compiled_kernel_is_its_source(python_runs, label):
     assert table.shape == np.shape(run["table"]), "stale numba cache? delete reduced/__pycache__/*.nb[ic]"
     np.testing.assert_allclose(table, run["table"], rtol=1e-12, atol=1e-300)
     np.testing.assert_allclose(info, run["info"], rtol=1e-12)
+
+
+@pytest.mark.skipif(not compiled_peer.available(), reason=compiled_peer.unavailable_reason() or "available")
+def test_the_compiled_peer_finds_the_kernels_rings():
+    # numbalsoda's DOP853 on the same equations, switches located by hand: the same rings as
+    # the kernel's tight run (measured: 1.6e-9 at rtol 1e-10 on the default scene)
+    scene = Scene()
+    reference = run_summary(scene, Numerics(rtol=1e-13, atol=1e-15))["radius_pin"]
+    with compiled_peer.quiet_solver():
+        result = compiled_peer.peer_rings(scene, rtol=1e-10)
+    assert result["ok"] and result["events"] == 15
+    assert result["radius_pin"].size == reference.size == 8
+    np.testing.assert_allclose(result["radius_pin"], reference, rtol=1e-8)
+    # loose tolerances move the rings: the comparison measures something
+    with compiled_peer.quiet_solver():
+        loose = compiled_peer.peer_rings(scene, rtol=1e-5)
+    assert np.max(np.abs(loose["radius_pin"] / reference - 1.0)) > 1e-8
+
+
+def test_the_compiled_peer_module_imports_without_numbalsoda():
+    # CI does not install the 'bench' extra: the module imports and says why the peer cannot run
+    script = textwrap.dedent(
+        """
+        import sys
+        sys.modules["numbalsoda"] = None  # as if not installed: its import raises ImportError
+        from comparisons import compiled_peer
+        from reduced import Scene
+        assert not compiled_peer.available()
+        print(compiled_peer.unavailable_reason())
+        try:
+            compiled_peer.peer_rings(Scene())
+        except RuntimeError as error:
+            print("refused:", error)
+        """
+    )
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert "numbalsoda is not installed" in result.stdout and "gfortran and cmake" in result.stdout
+    assert "refused: numbalsoda is not installed" in result.stdout
