@@ -18,11 +18,14 @@ import xarray as xr
 import reduced
 from reduced import Numerics, Scene, phase, theory
 
+from . import compiled_peer
 from .benchmarks import REFERENCE_NUMERICS, median_time, ring_error
 from .scipy_baseline import solve_ivp_rings
 
 SCIPY_METHODS = ("RK45", "LSODA", "Radau", "BDF")
 OURS = "reduced (DOP853 in ln V)"
+#: the compiled general-purpose peer on our own transformed equations (the optional bench extra)
+PEER = "numbalsoda DOP853 (compiled, ln V)"
 
 
 class Verdict(enum.IntEnum):
@@ -56,8 +59,15 @@ def work_precision(
     methods=SCIPY_METHODS,
     repeats: int = 5,
     timeout: float = 20.0,
+    peer: bool = True,
 ) -> xr.Dataset:
-    """Ring-radius error against wall time for our integrator and scipy's, one point per rtol."""
+    """Ring-radius error against wall time for our integrator, the compiled peer and scipy's
+    methods, one point per rtol.
+
+    The peer (`comparisons.compiled_peer`: numbalsoda's DOP853 on the same transformed
+    equations, at `our_rtols`) is included when `peer` is set and numbalsoda is installed
+    (``pip install -e '.[bench]'``); the result's ``peer`` attribute says which.
+    """
     scene = Scene() if scene is None else scene
     our_rtols = np.geomspace(1e-4, 1e-12, 9) if our_rtols is None else np.asarray(our_rtols)
     scipy_rtols = np.geomspace(1e-4, 1e-10, 7) if scipy_rtols is None else np.asarray(scipy_rtols)
@@ -67,6 +77,10 @@ def work_precision(
         radii, _ok = _ours(scene, rtol)
         seconds = median_time(lambda rtol=rtol: _ours(scene, rtol), repeats=max(repeats, 20))
         rows.append((OURS, rtol, ring_error(radii, reference), seconds))
+    with_peer = peer and compiled_peer.available()
+    if with_peer:
+        points = compiled_peer.peer_work_precision(scene, our_rtols, repeats=max(repeats, 20), reference=reference)
+        rows += [(PEER, rtol, error, seconds) for rtol, seconds, error in points]
     for method in methods:
         for rtol in scipy_rtols:
             start = time.perf_counter()
@@ -93,7 +107,11 @@ def work_precision(
             "wall_time": (point, seconds, {"units": "s", "long_name": "median wall time of one run"}),
         },
         coords={"method": (point, method), "rtol": (point, rtol, {"units": "1"})},
-        attrs={**scene.as_attrs(), "reference": "reduced kernel at rtol=1e-13, atol=1e-15, max_step=0.2"},
+        attrs={
+            **scene.as_attrs(),
+            "reference": "reduced kernel at rtol=1e-13, atol=1e-15, max_step=0.2",
+            "peer": "included" if with_peer else compiled_peer.unavailable_reason() or "not asked for",
+        },
     )
 
 

@@ -635,16 +635,22 @@ def section_cost(rep: Report, s: ReportSettings, progress: ReportProgress, quick
     rep.numbers["work_precision_reduced"] = wp
     rep.numbers["analytic_points"] = analytic
     rep.numbers["speed_at_accuracy"] = {m: t for m, (t, _) in speeds.items()}
-    parts = []
-    for method in reduced_methods.SCIPY_METHODS:
+
+    def cost(method):
         seconds, best = speeds.get(method, (math.nan, math.nan))
         if math.isfinite(seconds):
-            parts.append(f"{method} {1e3 * seconds:.3g} ms ({_times(seconds / ours)} slower)")
-        else:
-            parts.append(f"{method} never reached it (best {_sci(best)})")
+            return f"{method} {1e3 * seconds:.3g} ms ({_times(seconds / ours)} slower)"
+        return f"{method} never reached it (best {_sci(best)})"
+
+    if reduced_methods.PEER in speeds:
+        peer_part = f"the compiled peer, {cost(reduced_methods.PEER)}; "
+    else:
+        peer_part = f"(the compiled peer, numbalsoda, was not run: {wp.attrs['peer']}) "
     speed_sentence = (
-        f"At a ring-radius error of {_sci(SPEED_ACCURACY)} the reduced kernel takes {1e3 * ours:.3g} ms a run; scipy's "
-        + ", ".join(parts)
+        f"At a ring-radius error of {_sci(SPEED_ACCURACY)} the reduced kernel takes {1e3 * ours:.3g} ms a run; "
+        + peer_part
+        + "scipy's "
+        + ", ".join(cost(method) for method in reduced_methods.SCIPY_METHODS)
         + "."
     )
     rep.figure(

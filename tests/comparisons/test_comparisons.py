@@ -7,15 +7,16 @@ import numpy as np
 import pytest
 
 import reduced
-from comparisons import predict, reduced_methods
+from comparisons import compiled_peer, predict, reduced_methods
 from comparisons.cli import main
 from reduced import Scene, theory
 
 
 def test_our_integrator_is_left_of_every_scipy_method_below_1e_6():
     wp = reduced_methods.work_precision(
-        our_rtols=[1e-8, 1e-10, 1e-12], scipy_rtols=[1e-8, 1e-9, 1e-10], repeats=2, timeout=20.0
+        our_rtols=[1e-8, 1e-10, 1e-12], scipy_rtols=[1e-8, 1e-9, 1e-10], repeats=2, timeout=20.0, peer=False
     )
+    assert reduced_methods.PEER not in wp.method.values and wp.attrs["peer"] == "not asked for"
     ours = wp.method.values == reduced_methods.OURS
     accurate = wp.error.values <= 1e-6
     assert np.all(accurate[ours])  # every tolerance of ours reaches 1e-6
@@ -25,6 +26,19 @@ def test_our_integrator_is_left_of_every_scipy_method_below_1e_6():
     # and scipy's methods do converge to the same reference (the error is real, not a mismatch)
     for method in reduced_methods.SCIPY_METHODS:
         assert wp.error.values[wp.method.values == method].min() < 1e-5
+
+
+def test_the_compiled_peer_joins_the_work_precision_chart_where_installed(monkeypatch):
+    if compiled_peer.available():
+        wp = reduced_methods.work_precision(our_rtols=[1e-6, 1e-10], methods=(), repeats=2)
+        peer = wp.method.values == reduced_methods.PEER
+        assert peer.sum() == 2 and wp.attrs["peer"] == "included"
+        # the same transformed equations converge to the same rings
+        assert wp.error.values[peer].min() < 1e-8
+    monkeypatch.setattr(compiled_peer, "available", lambda: False)
+    wp = reduced_methods.work_precision(our_rtols=[1e-6], methods=(), repeats=2)
+    assert reduced_methods.PEER not in wp.method.values
+    assert "bench" in wp.attrs["peer"]  # says how to install it
 
 
 def test_alpha_threshold_of_eq_16():
