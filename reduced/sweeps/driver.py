@@ -35,15 +35,17 @@ from ..contract import Scene, check_integer, check_range, netcdf_safe
 from ..numerics import Numerics
 from ..simulate import run_summary
 from ..theory import CreepWarning
+from . import _batch
 from .executors import _dask, _local_pool, _serial, connect, default_workers
 from .grid import make_grid
-from .results import _assemble, _batch_of_part, _encoding, _grid_dataset, _part_dataset, _Results, _Task
+from .results import _assemble, _encoding, _grid_dataset, _part_dataset, _Results, _Task, _template
 from .store import CHECKSUM_ATTR, StoreError, SweepStore, data_checksum, journal_path
 
 # s between saves: a crash loses at most this much finished work. Each save writes a
-# netCDF part (~0.1 s of the main process, nearly all per-file overhead), so saving far
-# more often would take CPU from the workers.
-SAVE_INTERVAL = 2.0
+# netCDF part (~0.1 s of the main process, nearly all per-file overhead, whatever the
+# number of points), so saving more often would take CPU from the workers: every 10 s it
+# is 1 % of one core.
+SAVE_INTERVAL = 10.0
 
 #: bytes a sweep's results may take in memory unless the caller allows more
 MEMORY_LIMIT = 4 * 2**30
@@ -80,11 +82,13 @@ def sweep(
         Integrator settings of every run.
     store : str or Path, optional
         A netCDF file to stream results to. Finished batches are saved to a journal
-        (``<store>.parts/``) at most ~2 s after they finish; a sweep run again with the same
+        (``<store>.parts/``) at most ~10 s after they finish; a sweep run again with the same
         store, axes and settings loads them and runs only the missing points, so an
         interrupted sweep (Ctrl-C, a killed process, a crash) resumes and never runs a saved
         point again. When every point is done the results are written to `store` and the
-        journal removed; asking again for a finished sweep just reads it. A store holding a
+        journal removed, one part at a time (the results are never all in memory: the
+        returned Dataset reads them from the file when used); asking again for a finished
+        sweep just reads it. A store holding a
         different sweep raises `reduced.store.StoreMismatchError` (a ValueError). Why
         netCDF in atomic parts rather than zarr or one growing file: see `reduced.store`.
     workers : int, optional
@@ -109,10 +113,13 @@ def sweep(
         (`reduced.PhysicalDrop.as_attrs`); they are part of its identity in a store.
     memory_limit : float
         Bytes the results may take in memory (default 4 GiB); a larger sweep is refused
-        before anything is allocated, with the estimate (`memory_estimate`).
+        before anything is allocated, with the estimate (`memory_estimate`). With a store
+        the results stream to disk and only which points are done is held.
     runner : callable
         ``runner(scene, numerics) -> dict`` with the keys of `reduced.run_summary` (the
-        default). It must be a module-level function (it is pickled to the workers).
+        default). It must be a module-level function (it is pickled to the workers). With
+        the default, each batch runs in compiled code (`reduced.sweeps._batch`), with the
+        same results as `run_summary` point by point but without Python per point.
 
     Returns
     -------
@@ -151,7 +158,7 @@ def sweep(
     if max_rings is not None:
         max_rings = check_integer("max_rings", max_rings, 0, 10**6)
     memory_limit = check_range("memory_limit", memory_limit, 0.0, low_open=True)
-    estimate = memory_estimate(axes, max_rings)
+    estimate = memory_estimate(axes, max_rings, streamed=store is not None)
     if estimate > memory_limit:
         raise ValueError(
             f"this sweep would hold about {estimate / 2**30:.3g} GiB of results; the limit is"
@@ -173,18 +180,21 @@ def sweep(
     if attrs:
         grid_ds.attrs.update(netcdf_safe(dict(attrs)))
 
-    results = _Results(grid.size)
     sink = None
-    if store is not None:
+    if store is None:
+        results = _Results(grid.size)
+    else:
         sink = SweepStore(store, grid_ds)
         finished = sink.complete()
         if finished is not None:
             if journal_path(store).exists():  # left by a crash after the final write
                 sink.open()
-                sink.finish(finished)
+                sink.remove_journal()
             return finished
-        for part in sink.open():
-            results.add(_batch_of_part(part))
+        # Streamed: the results go to the journal as they arrive and reach memory only a
+        # part at a time, when the final file is written.
+        results = _Results(grid.size, keep=False)
+        results.mark(sink.open())
 
     client = owned = None
     if scheduler is not None:
@@ -199,6 +209,8 @@ def sweep(
             elif workers == 1 or len(tasks) == 1:
                 batches = _serial(tasks)
             else:
+                if runner is run_summary:
+                    _batch.warm_up()  # once here, not in every forked worker
                 batches = _local_pool(tasks, min(workers, len(tasks)))
             _collect(batches, results, sink, progress, grid.size)
     finally:
@@ -206,10 +218,12 @@ def sweep(
             client.close()
         if sink is not None and not results.done.all():
             sink.close()
-    ds = _assemble(grid_ds, grid, results)
-    ds.attrs[CHECKSUM_ATTR] = data_checksum(ds)  # as the store records it, stored or not
-    if sink is not None:
-        sink.finish(ds, _encoding(ds))
+    if sink is None:
+        ds = _assemble(grid_ds, grid, results)
+        ds.attrs[CHECKSUM_ATTR] = data_checksum(ds)  # as the store records it
+    else:
+        template = _template(grid_ds, grid, sink.ring_width)
+        ds = sink.finish_streamed(template, grid.names, _encoding(template), progress)
     creeping = int(ds["line_creeps"].sum())
     if creeping:
         warnings.warn(
@@ -221,14 +235,21 @@ def sweep(
     return ds
 
 
-def memory_estimate(axes: dict, max_rings: int | None) -> float:
-    """Bytes a sweep's results take: points x (scalars, message, ring table), twice (results and Dataset)."""
+def memory_estimate(axes: dict, max_rings: int | None, streamed: bool = False) -> float:
+    """Bytes a sweep's results take in memory.
+
+    In memory: points x (scalars, message, ring table), twice (results and Dataset).
+    Streamed to a store: a byte or two a point (which points are done); the results are
+    held a part at a time.
+    """
     points = 1
     for name, values in axes.items():
         try:
             points *= len(values)
         except TypeError:
             raise ValueError(f"axis {name}={values!r} must be a one-dimensional sequence of values") from None
+    if streamed:
+        return 2.0 * points
     width = 1024 if max_rings is None else max(int(max_rings), 0)
     per_point = 12 * 8 + 120 + 3 * 8 * width
     return 2.0 * points * per_point
@@ -236,12 +257,12 @@ def memory_estimate(axes: dict, max_rings: int | None) -> float:
 
 def _tasks(grid, numerics, runner, max_rings, todo, n_workers, batch_size) -> list[_Task]:
     if batch_size is None:
-        # ~0.1 s of work per task at 0.5 ms a run, and at least 8 tasks per worker
-        batch_size = int(np.clip(todo.size // (8 * n_workers), 1, 256))
-    n_tasks = -(-todo.size // batch_size)
-    # Strided batches: costly points (many rings) cluster in the grid, so every batch takes
-    # a sample of the whole grid, and the last batches are not all the slow ones.
-    return [_Task(grid, numerics, runner, max_rings, todo[i::n_tasks]) for i in range(n_tasks)]
+        # ~0.3 s of work per task at 0.3 ms a run, and at least 8 tasks per worker
+        batch_size = int(np.clip(todo.size // (8 * n_workers), 1, 1024))
+    # Consecutive points: a batch is a few hyperslabs of the final file (`store.boxes`).
+    # Costly points (many rings) cluster in the grid, but with many small batches the
+    # slowest few cost a worker little at the end.
+    return [_Task(grid, numerics, runner, max_rings, todo[i : i + batch_size]) for i in range(0, todo.size, batch_size)]
 
 
 def _collect(batches, results: _Results, sink, progress, total: int) -> None:
@@ -270,7 +291,8 @@ def _collect(batches, results: _Results, sink, progress, total: int) -> None:
     try:
         for batch in batches:
             results.add(batch)
-            pending.append(batch)
+            if sink is not None:
+                pending.append(batch)
             bar.update(batch["point"].size)
             if time.monotonic() - last_save >= SAVE_INTERVAL:
                 save()

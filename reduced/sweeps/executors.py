@@ -42,9 +42,12 @@ def _local_pool(tasks, workers: int):
     # threads or locks, which is what makes forking safe. Elsewhere fork is unsafe or absent.
     ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
     with cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_ignore_sigint) as pool:
-        futures = [pool.submit(_run_task, t) for t in tasks]
+        # A set, each future dropped once its batch is handed on: a finished future holds
+        # its batch, and a large sweep's batches do not fit in memory together.
+        futures = {pool.submit(_run_task, t) for t in tasks}
         try:
             for future in cf.as_completed(futures):
+                futures.discard(future)
                 try:
                     batch = future.result()
                 except cf.process.BrokenProcessPool:
@@ -53,6 +56,7 @@ def _local_pool(tasks, workers: int):
                         " finished before it are kept in the store, if one was given: run the"
                         " same sweep again to resume"
                     ) from None
+                del future
                 yield batch
         finally:
             for future in futures:
@@ -94,9 +98,14 @@ def connect(scheduler, timeout: float):
 def _dask(tasks, client):
     import distributed
 
-    futures = client.map(_run_task, tasks, pure=False)
+    futures = set(client.map(_run_task, tasks, pure=False))
     try:
         for future in distributed.as_completed(futures, loop=client.loop):
-            yield future.result()
+            batch = future.result()
+            # released: the cluster forgets a batch once it is here
+            futures.discard(future)
+            future.release()
+            del future
+            yield batch
     finally:
-        client.cancel(futures)
+        client.cancel(list(futures))

@@ -9,10 +9,12 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from ..contract import Outcome, netcdf_safe, provenance_attrs
+from ..contract import MIN_SOLUTE, RESOLUTION, Outcome, netcdf_safe, provenance_attrs
 from ..numerics import Numerics
-from ..simulate import MODEL_NAME, RECORDED_PACKAGES
+from ..simulate import MODEL_NAME, RECORDED_PACKAGES, kernel_inputs, run_summary
+from . import _batch
 from .grid import AXIS_ATTRS, DERIVED_AXES, SweepGrid
+from .store import ENTRY_COUNT, PART_ENTRY, PART_POINT, padded
 
 SWEEP_TITLE = "Sweep of the Wu-Man-Doi Onsager model of a drying drop"
 
@@ -27,7 +29,77 @@ class _Task:
 
 
 def _run_task(task: _Task) -> dict:
-    """Run the points of one batch; a run that raises is recorded, not propagated."""
+    """Run the points of one batch; a run that raises is recorded, not propagated.
+
+    Returns arrays over the points (``point``, `POINT_VARS`, ``ENTRY_COUNT``: how many ring
+    table entries each point has) and the ring table (`RING_VARS`) flat, point after point.
+    """
+    if task.runner is run_summary:
+        return _run_compiled(task)
+    return _run_per_point(task)
+
+
+def scene_fields(grid: SweepGrid, points: np.ndarray) -> dict[str, np.ndarray]:
+    """Every `Scene` field at the flat indices `points`, as arrays (``friction`` as strings).
+
+    The same values as ``grid.scene(point)`` field by field: a derived axis multiplies in
+    float64 as `resolve_derived` does.
+    """
+    index = dict(zip(grid.names, np.unravel_index(points, grid.shape)))
+    fields = {}
+    for name in ("theta_0", "theta_e", "theta_r", "k_ev", "C", "alpha", "friction"):
+        if name in index:
+            fields[name] = grid.values[grid.names.index(name)][index[name]]
+        else:
+            fields[name] = np.full(points.size, getattr(grid.base, name), dtype=None if name == "friction" else float)
+    for ratio, (field, _) in DERIVED_AXES.items():
+        if ratio in index:
+            fields[field] = grid.values[grid.names.index(ratio)][index[ratio]] * fields["theta_e"]
+    return fields
+
+
+def _run_compiled(task: _Task) -> dict:
+    """`_run_per_point` with `run_summary` as the runner, in compiled code (`_batch`): the same values."""
+    points = task.points.astype(np.int64)
+    fields = scene_fields(task.grid, points)
+    q = kernel_inputs(task.grid.base, task.numerics)[1]
+    as_float = {name: np.ascontiguousarray(fields[name], dtype=float) for name in fields if name != "friction"}
+    two_state = (fields["friction"] == "two-state").astype(np.int64)
+    floats, ints, offsets, *logs = _batch.run_points(
+        as_float["theta_0"], as_float["theta_e"], as_float["theta_r"], as_float["k_ev"], as_float["C"],
+        as_float["alpha"], two_state, q, task.numerics.rtol, _batch.POWERS,
+    )  # fmt: skip
+    radius_pin, radius_depin, solute = _batch.ring_values(*logs)
+    stick_phases = ints[:, _batch.K_STICK_PHASES]
+    ring_count, innermost, visible = _batch.summarise_rings(
+        radius_pin, radius_depin, solute, offsets, floats[:, _batch.F_R_ACC], MIN_SOLUTE, RESOLUTION
+    )
+    # the ring table keeps the max_rings outermost stick phases of each point
+    entries = stick_phases if task.max_rings is None else np.minimum(stick_phases, task.max_rings)
+    keep = np.arange(radius_pin.size) - np.repeat(offsets[:-1], stick_phases) < np.repeat(entries, stick_phases)
+    outcome = ints[:, _batch.K_OUTCOME]
+    return {
+        "point": points,
+        "outcome": outcome.astype(np.int8),
+        "ring_count": ring_count.astype(np.int32),
+        "stick_phase_count": stick_phases.astype(np.int32),
+        "line_creeps": ints[:, _batch.K_CREEPS].astype(np.int8),
+        "innermost_ring_radius": innermost,
+        "drying_time": floats[:, _batch.F_DRYING_TIME].copy(),
+        "innermost_ring_radius_theory": floats[:, _batch.F_RS_THEORY].copy(),
+        "multiring_theory": ints[:, _batch.K_MULTIRING].astype(np.int8),
+        "critical_k_ev": floats[:, _batch.F_CRITICAL_K_EV].copy(),
+        "alpha_pinning_threshold": floats[:, _batch.F_ALPHA_THRESHOLD].copy(),
+        "outcome_message": np.array(_batch.outcome_messages(outcome, floats), dtype=object),
+        ENTRY_COUNT: entries.astype(np.int32),
+        "radius_pin": radius_pin[keep],
+        "solute_fraction": solute[keep],
+        "visible": visible[keep],
+    }
+
+
+def _run_per_point(task: _Task) -> dict:
+    """Run the points of one batch one scene at a time through `task.runner`."""
     n = task.points.size
     out = {
         "point": task.points.astype(np.int64),
@@ -67,15 +139,12 @@ def _run_task(task: _Task) -> dict:
         radius = np.asarray(summary["radius_pin"])
         visible = np.asarray(summary.get("visible", np.ones(radius.size, bool)), dtype=float)
         rings.append((radius, np.asarray(summary["solute_fraction"]), visible))
-    width = max((r[0].size for r in rings), default=0)
-    if task.max_rings is not None:
-        width = min(width, task.max_rings)
-    for name in RING_VARS:
-        out[name] = np.full((n, width), np.nan)
-    for i, ring in enumerate(rings):
-        k = min(ring[0].size, width)
-        for name, values in zip(RING_VARS, ring):
-            out[name][i, :k] = values[:k]
+    limit = np.inf if task.max_rings is None else task.max_rings
+    entries = [int(min(ring[0].size, limit)) for ring in rings]
+    out[ENTRY_COUNT] = np.array(entries, dtype=np.int32)
+    for column, name in enumerate(RING_VARS):
+        kept = [np.asarray(ring[column][:k], dtype=float) for ring, k in zip(rings, entries)]
+        out[name] = np.concatenate(kept) if kept else np.empty(0)
     return out
 
 
@@ -134,10 +203,14 @@ def _grid_dataset(grid: SweepGrid, numerics: Numerics, runner: Callable, max_rin
 
 
 class _Results:
-    """The sweep's results over flat point indices, filled as batches arrive."""
+    """The sweep's results over flat point indices, filled as batches arrive.
 
-    def __init__(self, size: int):
+    With ``keep=False`` only which points are done is kept (the results stream to a store).
+    """
+
+    def __init__(self, size: int, keep: bool = True):
         self.size = size
+        self.keep = keep
         self.done = np.zeros(size, bool)
         self.data = {
             "outcome": np.zeros(size, np.int8),
@@ -152,41 +225,59 @@ class _Results:
             "drying_time": np.full(size, np.nan),
             "outcome_message": np.full(size, "", dtype=object),
         }
-        self.rings = {name: np.full((size, 0), np.nan) for name in RING_VARS}
+        if not keep:
+            self.data = {name: values[:0] for name, values in self.data.items()}
+        self.rings = {name: np.full((size if keep else 0, 0), np.nan) for name in RING_VARS}
+
+    def mark(self, points: np.ndarray) -> None:
+        """Note points as done (saved in a store)."""
+        points = np.asarray(points, dtype=np.int64)
+        if self.done[points].any():
+            raise RuntimeError(f"points {points[self.done[points]][:5]} were run twice")
+        self.done[points] = True
 
     def add(self, batch: dict) -> None:
         points = np.asarray(batch["point"], dtype=np.int64)
+        if not self.keep:
+            self.mark(points)
+            return
         if self.done[points].any():
             raise RuntimeError(f"points {points[self.done[points]][:5]} were run twice")
         for name, values in self.data.items():
             values[points] = batch[name]
-        width = batch["radius_pin"].shape[1]
+        counts = batch[ENTRY_COUNT]
+        width = int(counts.max(initial=0))
         if width > self.rings["radius_pin"].shape[1]:
             for name, values in self.rings.items():
                 grown = np.full((self.size, width), np.nan)
                 grown[:, : values.shape[1]] = values
                 self.rings[name] = grown
         for name in RING_VARS:
-            self.rings[name][points, :width] = batch[name]
+            self.rings[name][points, :width] = padded(batch[name], counts, width)
         self.done[points] = True
 
 
 def _part_dataset(batches: list[dict]) -> xr.Dataset:
-    """Several batches as one part of the store (over dim ``point``)."""
-    width = max(b["radius_pin"].shape[1] for b in batches)
+    """Several batches as one part of the store: over dim ``point``, the ring table over ``entry``."""
     data = {}
-    for name in ("point", *POINT_VARS):
-        data[name] = (("point",), np.concatenate([b[name] for b in batches]))
+    for name in ("point", *POINT_VARS, ENTRY_COUNT):
+        data[name] = ((PART_POINT,), np.concatenate([b[name] for b in batches]))
     for name in RING_VARS:
-        padded = [np.pad(b[name], ((0, 0), (0, width - b[name].shape[1])), constant_values=np.nan) for b in batches]
-        data[name] = (("point", "ring"), np.concatenate(padded))
+        data[name] = ((PART_ENTRY,), np.concatenate([b[name] for b in batches]))
     return xr.Dataset(data)
 
 
-def _batch_of_part(part: xr.Dataset) -> dict:
-    batch = {name: part[name].values for name in part.variables}
-    batch["outcome_message"] = batch["outcome_message"].astype(object)
-    return batch
+def _coords(grid_ds: xr.Dataset, grid: SweepGrid, width: int) -> dict:
+    """The coordinates of a sweep's results: its axes, the fields of derived axes and ``ring``."""
+    dims = grid.names
+    coords = {name: (grid_ds[name].dims, grid_ds[name].values, grid_ds[name].attrs) for name in grid_ds.coords}
+    coords["ring"] = (("ring",), np.arange(width), {"long_name": "ring index, outermost first"})
+    for name, (field, factor) in DERIVED_AXES.items():
+        if name in dims:
+            factor_values = grid_ds[factor] if factor in dims else getattr(grid.base, factor)
+            derived = grid_ds[name] * factor_values
+            coords[field] = (derived.dims, derived.values, {"units": "rad", "long_name": AXIS_ATTRS[field][1]})
+    return {k: xr.Variable(*v) for k, v in coords.items()}
 
 
 def _assemble(grid_ds: xr.Dataset, grid: SweepGrid, results: _Results) -> xr.Dataset:
@@ -197,18 +288,11 @@ def _assemble(grid_ds: xr.Dataset, grid: SweepGrid, results: _Results) -> xr.Dat
     width = results.rings["radius_pin"].shape[1]
     for name in RING_VARS:
         data_vars[name] = ((*dims, "ring"), results.rings[name].reshape(*grid.shape, width), _var_attrs(name))
-    coords = {name: (grid_ds[name].dims, grid_ds[name].values, grid_ds[name].attrs) for name in grid_ds.coords}
-    coords["ring"] = (("ring",), np.arange(width), {"long_name": "ring index, outermost first"})
-    for name, (field, factor) in DERIVED_AXES.items():
-        if name in dims:
-            factor_values = grid_ds[factor] if factor in dims else getattr(grid.base, factor)
-            derived = grid_ds[name] * factor_values
-            coords[field] = (derived.dims, derived.values, {"units": "rad", "long_name": AXIS_ATTRS[field][1]})
     # The public constructor, not make_dataset: the axes need indexes (for .sel), and its
     # ~1 ms is nothing against a sweep.
     ds = xr.Dataset(
         {k: xr.Variable(*v) for k, v in data_vars.items()},
-        coords={k: xr.Variable(*v) for k, v in coords.items()},
+        coords=_coords(grid_ds, grid, width),
         attrs=dict(grid_ds.attrs),
     )
     # Fixed-width strings, as netCDF strings read back: a loaded store equals the result.
@@ -216,6 +300,34 @@ def _assemble(grid_ds: xr.Dataset, grid: SweepGrid, results: _Results) -> xr.Dat
     return ds
 
 
+def _template(grid_ds: xr.Dataset, grid: SweepGrid, width: int) -> xr.Dataset:
+    """The sweep's result Dataset without its values (each variable a read-only broadcast of one value).
+
+    What `SweepStore.finish_streamed` needs to create the final file: dims, dtypes and attrs.
+    """
+    example = {name: np.zeros((), dtype=values.dtype) for name, values in _Results(0).data.items()}
+    example["outcome_message"] = np.array("", dtype=str)
+    data_vars = {}
+    for name, value in example.items():
+        data_vars[name] = xr.Variable(grid.names, np.broadcast_to(value, grid.shape), _var_attrs(name))
+    for name in RING_VARS:
+        data_vars[name] = xr.Variable(
+            (*grid.names, "ring"), np.broadcast_to(np.nan, (*grid.shape, width)), _var_attrs(name)
+        )
+    return xr.Dataset(data_vars, coords=_coords(grid_ds, grid, width), attrs=dict(grid_ds.attrs))
+
+
+#: points along the last axis in one HDF5 chunk of a ring-table variable, and rings
+RING_CHUNK = (128, 16)
+
+
 def _encoding(ds: xr.Dataset) -> dict:
-    # The NaN padding of the ring variables compresses to almost nothing.
-    return {name: {"zlib": True, "complevel": 4} for name in RING_VARS if ds[name].size}
+    # The NaN padding of the ring variables compresses to almost nothing; with chunks of 16
+    # rings most of it is never written at all.
+    encoding = {}
+    for name in RING_VARS:
+        shape = ds[name].shape
+        if ds[name].size:
+            chunks = (*(1 for _ in shape[:-2]), min(shape[-2], RING_CHUNK[0]), min(shape[-1], RING_CHUNK[1]))
+            encoding[name] = {"zlib": True, "complevel": 4, "chunksizes": chunks}
+    return encoding

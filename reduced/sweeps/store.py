@@ -3,7 +3,8 @@
 Layout, for ``store="map.nc"``::
 
     map.nc.parts/grid.nc          the sweep's identity: axes as coordinates, every setting as attrs
-    map.nc.parts/part-000001.nc   results of some points (their flat indices in ``point``)
+    map.nc.parts/part-000001.nc   results of some points (their flat indices in ``point``; their
+                                  ring tables flat over ``entry``, ``ring_entries`` a point)
     map.nc.parts/part-000002.nc   ...
     map.nc                        written once every point is done; the journal is then removed
 
@@ -14,8 +15,15 @@ flushed to disk and renamed into place (atomic on POSIX and Windows), and the fi
 made the same way. A crash therefore loses at most the results not yet flushed, never ones
 already saved, and a restarted sweep reads the parts to learn which points are done.
 zarr would give the same property chunk by chunk, but it is not a dependency of the
-package, and a sweep's results fit a single netCDF file that every tool reads (about
-13 MB for the 200 x 200 map, ring tables compressed).
+package, and a sweep's results fit a single netCDF file that every tool reads.
+
+Size. Held in memory, a sweep's results are mostly NaN padding of the ring tables (a
+1000 x 1000 map with 128 rings a point is 3 GB, for ~14 rings a point on average). So
+nothing holds them whole: a part stores the ring tables unpadded, the final file is
+written part by part (`write_streamed`: hyperslabs, the ring tables in chunks of 16 rings
+of which those holding only padding are never written), its checksum is computed and
+checked a slab at a time (`file_checksum`), and a finished store is returned open, read
+when used.
 
 Integrity. Every file carries the SHA-256 of its data (``multiring_sha256``: every
 variable's name, type, shape and values), checked whenever it is read: a part that fails the
@@ -31,18 +39,40 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import itertools
+import math
 import os
+import sys
 import warnings
 from pathlib import Path
 
+import h5netcdf
+import h5py
 import numpy as np
 import xarray as xr
+from tqdm.auto import tqdm
 
 ENGINE = "h5netcdf"
 GRID_FILE = "grid.nc"
 PART_PREFIX = "part-"
 DAMAGED = "damaged"
 CHECKSUM_ATTR = "multiring_sha256"
+#: a part's dims: its points, and the entries of their ring tables one point after another
+PART_POINT, PART_ENTRY = "point", "entry"
+#: the variable of a part that says how many ring-table entries each point has
+ENTRY_COUNT = "ring_entries"
+#: the dim of the ring table in the final file
+RING_DIM = "ring"
+
+
+def padded(values: np.ndarray, counts: np.ndarray, width: int) -> np.ndarray:
+    """Flat ring-table entries (`counts` per point, point after point) as a (points, width) table, NaN-padded."""
+    out = np.full((counts.size, width), np.nan)
+    if values.size:
+        starts = np.cumsum(counts) - counts
+        rows = np.repeat(np.arange(counts.size), counts)
+        out[rows, np.arange(values.size) - np.repeat(starts, counts)] = values
+    return out
 
 
 class StoreMismatchError(ValueError):
@@ -74,23 +104,69 @@ def data_checksum(ds: xr.Dataset) -> str:
     digest = hashlib.sha256()
     for name in sorted(ds.variables):
         values = np.asarray(ds.variables[name].values)
-        digest.update(f"{name}|{values.shape}|".encode())
-        if values.dtype.kind in "OUS":
-            digest.update(b"str|" + "\0".join(str(v) for v in values.ravel()).encode())
-        else:
-            digest.update(f"{values.dtype.str}|".encode() + np.ascontiguousarray(values).tobytes())
+        _hash_variable(digest, name, values.shape, values.dtype, [values])
     return digest.hexdigest()
 
 
-def read_verified(path: Path) -> xr.Dataset:
-    """A store file loaded into memory, or `StoreCorruptError` if it is unreadable or fails its checksum."""
+def _hash_variable(digest, name: str, shape: tuple, dtype: np.dtype, slabs) -> None:
+    """Add one variable to `digest` from its values in C-order slabs (as `data_checksum` does at once)."""
+    digest.update(f"{name}|{shape}|".encode())
+    if dtype.kind in "OUS":
+        digest.update(b"str|")
+        first = True
+        for slab in slabs:
+            if slab.size:
+                text = "\0".join(map(str, slab.ravel().tolist()))
+                digest.update(("" if first else "\0").encode() + text.encode())
+                first = False
+    else:
+        digest.update(f"{dtype.str}|".encode())
+        for slab in slabs:
+            digest.update(np.ascontiguousarray(slab).reshape(-1).view(np.uint8))  # its bytes, not copied
+
+
+#: bytes of one variable read at a time while a file is hashed
+SLAB_BYTES = 16 * 2**20
+
+
+def file_checksum(path: Path) -> str:
+    """`data_checksum` of a store file, read a slab at a time (a file larger than memory can be checked)."""
+    with xr.open_dataset(path, engine=ENGINE) as ds:
+        digest = hashlib.sha256()
+        for name in sorted(ds.variables):
+            variable = ds.variables[name]
+            if variable.ndim == 0 or variable.size == 0:
+                values = np.asarray(variable.values)
+                _hash_variable(digest, name, values.shape, values.dtype, [values])
+                continue
+            # strings are read as fixed-width text: allow 128 characters of 4 bytes each
+            itemsize = 512 if variable.dtype.kind in "OUS" else variable.dtype.itemsize
+            step = max(1, SLAB_BYTES // (max(variable.size // variable.shape[0], 1) * itemsize))
+            slabs = (np.asarray(variable[i : i + step].values) for i in range(0, variable.shape[0], step))
+            first = next(slabs)
+            _hash_variable(digest, name, variable.shape, first.dtype, itertools.chain([first], slabs))
+        return digest.hexdigest()
+
+
+def read_verified(path: Path, load: bool = True) -> xr.Dataset:
+    """A store file, or `StoreCorruptError` if it is unreadable or fails its checksum.
+
+    With ``load=False`` the file is checked a slab at a time and returned open, its data
+    read when used: how a finished sweep larger than memory is returned.
+    """
     try:
-        with xr.open_dataset(path, engine=ENGINE) as opened:
-            ds = opened.load()
+        if load:
+            with xr.open_dataset(path, engine=ENGINE) as opened:
+                ds = opened.load()
+            found = data_checksum(ds)
+        else:
+            found = file_checksum(path)
+            ds = xr.open_dataset(path, engine=ENGINE)
     except Exception as exc:  # noqa: BLE001 - h5py raises many kinds for a damaged file
         raise StoreCorruptError(f"{path} cannot be read ({type(exc).__name__}: {exc})") from None
     expected = ds.attrs.get(CHECKSUM_ATTR)
-    if expected is not None and data_checksum(ds) != expected:
+    if expected is not None and found != expected:
+        ds.close()
         raise StoreCorruptError(f"{path} fails its checksum: its data changed after it was written")
     return ds
 
@@ -121,6 +197,149 @@ def write_atomic(ds: xr.Dataset, path: Path, encoding: dict | None = None) -> No
             tmp.unlink()
         reason = exc.strerror or str(exc)
         raise StoreWriteError(f"cannot write {path}: {reason}") from None
+
+
+def boxes(start: int, stop: int, shape: tuple) -> list[tuple[slice, ...]]:
+    """The hyperslabs (a slice per dimension) that make up the C-order flat range [start, stop) of `shape`."""
+    if start >= stop:
+        return []
+    if len(shape) == 1:
+        return [(slice(start, stop),)]
+    inner = math.prod(shape[1:])
+    first, last = start // inner, (stop - 1) // inner
+    if first == last:
+        return [(slice(first, first + 1), *b) for b in boxes(start - first * inner, stop - first * inner, shape[1:])]
+    out = []
+    if start % inner:
+        out += [(slice(first, first + 1), *b) for b in boxes(start - first * inner, inner, shape[1:])]
+        first += 1
+    whole = stop // inner  # rows first .. whole - 1 are complete
+    if whole > first:
+        out.append((slice(first, whole), *(slice(0, n) for n in shape[1:])))
+    if stop % inner:
+        out += [(slice(whole, whole + 1), *b) for b in boxes(0, stop - whole * inner, shape[1:])]
+    return out
+
+
+class _Targets:
+    """An xarray writer that writes nothing: the variables are created, their values come later."""
+
+    def add(self, source, target, region=None):
+        pass
+
+
+def write_streamed(
+    template: xr.Dataset, part_paths: list[Path], path: Path, point_dims: tuple, encoding: dict, progress=None
+) -> None:
+    """Write the Dataset over `point_dims` that the parts hold, part by part, as `write_atomic` would write it.
+
+    The coordinates and attrs are written by xarray, the data variables created by xarray's
+    netCDF store from `template` (so the file reads back as xarray would have written the
+    whole Dataset) and filled a hyperslab at a time from each part (over dim ``point``, the
+    flat C-order index of `point_dims`; the ring tables flat over ``entry``, `ENTRY_COUNT`
+    entries a point).
+    """
+    tmp = path.with_name(path.name + ".tmp")
+    shape = tuple(template.sizes[d] for d in point_dims)
+    size = math.prod(shape)
+    dim_coords = {n: v for n, v in template.coords.items() if v.dims == (n,)}
+    other_coords = {n: template[n].variable for n in template.coords if n not in dim_coords}
+    skeleton = xr.Dataset(other_coords, coords=dim_coords, attrs=template.attrs)
+    try:
+        skeleton.to_netcdf(tmp, engine=ENGINE)
+        variables, _ = xr.conventions.encode_dataset_coordinates(template)
+        data = {}
+        for name in template.data_vars:
+            data[name] = variables[name].copy(deep=False)
+            data[name].encoding = dict(encoding.get(name, {}))
+        store = xr.backends.H5NetCDFStore.open(str(tmp), mode="a")
+        try:
+            store.store(data, {}, check_encoding_set=set(encoding), writer=_Targets())
+        finally:
+            store.close()
+        # filled through h5py itself: a write through h5netcdf's variables costs ~10 ms
+        # (it looks up the dimension scales every time), one through h5py ~50 us
+        with h5py.File(tmp, "r+") as f:
+            _fill({name: f[name] for name in data}, template, part_paths, shape, size, encoding, progress)
+        checksum = file_checksum(tmp)
+        with h5netcdf.File(tmp, "a") as f:
+            f.attrs[CHECKSUM_ATTR] = checksum
+        _fsync(tmp)
+        os.replace(tmp, path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        reason = exc.strerror or str(exc)
+        raise StoreWriteError(f"cannot write {path}: {reason}") from None
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+
+
+#: the most points written in one block
+RUN_POINTS = 4096
+
+
+def _fill(targets, template, part_paths, shape, size, encoding, progress) -> None:
+    done = np.zeros(size, bool)
+    bar = tqdm(part_paths, desc="writing the store", unit="part", disable=None if progress is None else not progress,
+               file=sys.stderr, leave=False)  # fmt: skip
+    for part_path in bar:
+        part = read_verified(part_path)
+        points = part[PART_POINT].values.astype(np.int64)
+        if done[points].any():
+            raise RuntimeError(f"points {points[done[points]][:5]} were saved twice in {part_path}")
+        done[points] = True
+        order = np.argsort(points, kind="stable")
+        points = points[order]
+        # the ring-table entries in the order of the sorted points
+        counts = part[ENTRY_COUNT].values.astype(np.int64)
+        starts = (np.cumsum(counts) - counts)[order]
+        counts = counts[order]
+        entry_offsets = np.concatenate([[0], np.cumsum(counts)])
+        entries = np.repeat(starts - entry_offsets[:-1], counts) + np.arange(entry_offsets[-1])
+        # runs of consecutive points, at most RUN_POINTS each (the ring-table block of a run is padded)
+        breaks = np.union1d(np.flatnonzero(np.diff(points) != 1) + 1, np.arange(RUN_POINTS, points.size, RUN_POINTS))
+        runs = list(zip(np.concatenate([[0], breaks]).tolist(), np.concatenate([breaks, [points.size]]).tolist()))
+        for name, target in targets.items():
+            ring_table = RING_DIM in template[name].dims
+            values = part[name].values[entries if ring_table else order]
+            if values.dtype.kind in "US":
+                values = values.astype(object)
+            piece = encoding.get(name, {}).get("chunksizes", shape)[len(shape) - 1]
+            for a, b in runs:
+                for box in boxes(int(points[a]), int(points[b - 1]) + 1, shape):
+                    box_shape = tuple(s.stop - s.start for s in box)
+                    count = math.prod(box_shape)
+                    if ring_table:
+                        box_counts = counts[a : a + count]
+                        table = values[entry_offsets[a] : entry_offsets[a + count]]
+                        block = padded(table, box_counts, int(box_counts.max())).reshape(*box_shape, -1)
+                        _write_ring_table(target, box, block, box_counts.reshape(box_shape), piece)
+                    else:
+                        target[box] = values[a : a + count].reshape(box_shape)
+                    a += count
+    bar.close()
+    if not done.all():
+        raise RuntimeError(f"{size - int(done.sum())} points are in no part of the journal")
+
+
+def _write_ring_table(target, box, block, counts, piece: int) -> None:
+    """Write a ring-table block in pieces along the last point axis, each only as wide as its points' tables.
+
+    The rest is NaN padding, the variable's fill value: the HDF5 chunks that would hold only
+    padding are never written (nor compressed).
+    """
+    last = box[-1]
+    start = last.start
+    while start < last.stop:
+        stop = min((start // piece + 1) * piece, last.stop)  # along HDF5 chunk boundaries
+        width = int(counts[..., start - last.start : stop - last.start].max())
+        if width:
+            sub = block[..., start - last.start : stop - last.start, :width]
+            target[(*box[:-1], slice(start, stop), slice(0, width))] = np.ascontiguousarray(sub)
+        start = stop
 
 
 def identity_differences(expected: xr.Dataset, found: xr.Dataset) -> list[str]:
@@ -159,6 +378,8 @@ class SweepStore:
         self.journal = journal_path(self.path)
         self._lock_file = None
         self._next_part = 1
+        #: the widest ring dimension of the parts saved so far
+        self.ring_width = 0
 
     # -- opening ----------------------------------------------------------------------------
     def complete(self) -> xr.Dataset | None:
@@ -168,16 +389,20 @@ class SweepStore:
         if not self.path.exists():
             return None
         try:
-            ds = read_verified(self.path)
+            ds = read_verified(self.path, load=False)
         except StoreCorruptError as exc:
             raise StoreCorruptError(
                 f"the finished store is damaged: {exc}; remove it and run the sweep again"
             ) from None
-        self._check(ds, self.path)
+        try:
+            self._check(ds, self.path)
+        except StoreMismatchError:
+            ds.close()
+            raise
         return ds
 
-    def open(self) -> list[xr.Dataset]:
-        """Create or reopen the journal, lock it, and return the parts already saved."""
+    def open(self) -> np.ndarray:
+        """Create or reopen the journal, lock it, and return the flat indices of the points already saved."""
         if self.path.is_dir():
             raise ValueError(f"store={str(self.path)!r} is a directory; give the path of a .nc file")
         if not self.path.parent.is_dir():
@@ -199,14 +424,23 @@ class SweepStore:
             write_atomic(self.grid, grid_path)
         for stale in self.journal.glob("*.tmp"):  # a write cut short: its points are not done
             stale.unlink()
-        parts = []
-        for part_path in sorted(self.journal.glob(PART_PREFIX + "*.nc")):
+        saved = []
+        for part_path in self.parts():
             self._next_part = max(self._next_part, int(part_path.stem[len(PART_PREFIX) :]) + 1)
             try:
-                parts.append(read_verified(part_path))
+                part = read_verified(part_path)
+                if ENTRY_COUNT not in part:
+                    raise StoreCorruptError(f"{part_path} holds its ring tables in an older layout")
             except StoreCorruptError as exc:
                 self._set_aside(part_path, exc)
-        return parts
+                continue
+            saved.append(part[PART_POINT].values)
+            self.ring_width = max(self.ring_width, int(part[ENTRY_COUNT].values.max(initial=0)))
+        return np.concatenate(saved) if saved else np.empty(0, np.int64)
+
+    def parts(self) -> list[Path]:
+        """The parts in the journal, oldest first."""
+        return sorted(self.journal.glob(PART_PREFIX + "*.nc"))
 
     def _set_aside(self, path: Path, reason: Exception) -> None:
         """Move a damaged file out of the journal (kept for inspection) and say so."""
@@ -251,16 +485,34 @@ class SweepStore:
                 " once the cause is gone"
             ) from None
         self._next_part += 1
+        self.ring_width = max(self.ring_width, int(part[ENTRY_COUNT].values.max(initial=0)))
         return path
 
-    def finish(self, ds: xr.Dataset, encoding: dict | None = None) -> None:
-        """Write the final file and remove the journal (damaged parts set aside stay)."""
+    def finish_streamed(
+        self, template: xr.Dataset, point_dims: tuple, encoding: dict, progress: bool | None = None
+    ) -> xr.Dataset:
+        """Write the final file from the parts, one at a time, and remove the journal; return it opened.
+
+        `template` describes the final Dataset: its coordinates, attrs and data variables
+        (dims, dtype, attrs; their values are not read). Every point's values come from
+        the parts, and the final file holds exactly what the Dataset over all parts would
+        (`tests/reduced/test_store.py` checks it), without all of them in memory at once.
+        """
         try:
-            write_atomic(ds, self.path, encoding)
+            write_streamed(template, self.parts(), self.path, point_dims, encoding, progress)
         except StoreWriteError as exc:
+            self.close()
             raise StoreWriteError(
                 f"{exc}; every point is kept in {self.journal}: run the same sweep again once the cause is gone"
             ) from None
+        except BaseException:
+            self.close()
+            raise
+        self.remove_journal()
+        return xr.open_dataset(self.path, engine=ENGINE)
+
+    def remove_journal(self) -> None:
+        """Release the lock and remove the journal (damaged parts set aside stay)."""
         self.close()
         for item in self.journal.iterdir():
             if item.is_file():

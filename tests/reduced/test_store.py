@@ -16,7 +16,7 @@ from reduced import sweep
 from reduced.sweeps import StoreCorruptError, StoreLockedError, StoreWriteError, journal_path
 from reduced.sweeps.grid import make_grid
 from reduced.sweeps.results import _grid_dataset
-from reduced.sweeps.store import CHECKSUM_ATTR, SweepStore, data_checksum
+from reduced.sweeps.store import CHECKSUM_ATTR, SweepStore, data_checksum, file_checksum
 
 AXES = dict(theta_r_ratio=np.linspace(0.0, 1.0, 4), k_ev=np.geomspace(1e-4, 1e-2, 4))
 
@@ -71,7 +71,7 @@ def test_a_changed_value_in_a_part_is_caught_and_its_points_run_again(interrupte
     store, parts = interrupted
     with xr.open_dataset(parts[1]) as part:
         tampered = part.load()
-    tampered["radius_pin"].values[0, 0] = -2.45e292  # the issue's garbage, checksum left as it was
+    tampered["radius_pin"].values[0] = -2.45e292  # garbage (a part's ring table is flat), checksum left as it was
     tampered.to_netcdf(parts[1], engine="h5netcdf")
     with pytest.warns(RuntimeWarning, match="fails its checksum"):
         ds = _resume(store)
@@ -158,3 +158,127 @@ def test_a_store_in_a_missing_folder_is_refused(tmp_path):
     with pytest.raises(ValueError, match="does not exist"):
         sweep(reduced.Scene(), store=tmp_path / "no" / "map.nc", workers=1, progress=False, k_ev=[1e-3])
     assert not (tmp_path / "no").exists()
+
+
+# -- the streamed final file -------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "shape, ranges",
+    [
+        ((7,), [(0, 7), (2, 5)]),
+        ((4, 5), [(0, 20), (3, 17), (5, 10), (6, 7)]),
+        ((3, 4, 5), [(0, 60), (7, 53), (19, 41)]),
+    ],
+)
+def test_boxes_cover_a_flat_range_exactly_once(shape, ranges):
+    from reduced.sweeps.store import boxes
+
+    for start, stop in ranges:
+        covered = np.zeros(shape, int)
+        for box in boxes(start, stop, shape):
+            covered[box] += 1
+        expected = np.zeros(np.prod(shape), int)
+        expected[start:stop] = 1
+        np.testing.assert_array_equal(covered.ravel(), expected)
+
+
+def test_the_streamed_store_reads_back_as_xarray_writes_the_whole_dataset(tmp_path, monkeypatch):
+    """Parts written every batch; the final file, filled part by part, equals the in-memory sweep written at once."""
+    monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)
+    axes = dict(theta_r_ratio=np.linspace(0.0, 1.0, 9), k_ev=np.geomspace(1e-5, 1e-2, 7))
+    store = tmp_path / "map.nc"
+    streamed = sweep(reduced.Scene(), store=store, workers=2, batch_size=5, max_rings=40, progress=False, **axes)
+    in_memory = sweep(reduced.Scene(), workers=1, max_rings=40, progress=False, **axes)
+    assert in_memory.sizes["ring"] == 40  # some points have more stick phases than kept
+    whole = tmp_path / "whole.nc"
+    in_memory.to_netcdf(whole, engine="h5netcdf")
+    with xr.open_dataset(whole, engine="h5netcdf") as expected, xr.open_dataset(store, engine="h5netcdf") as found:
+        xr.testing.assert_identical(found.load(), expected.load())
+        for name in found.variables:
+            assert found[name].dtype == expected[name].dtype, name
+            fill, expected_fill = found[name].encoding.get("_FillValue"), expected[name].encoding.get("_FillValue")
+            assert (fill is None) == (expected_fill is None), name
+            assert fill is None or np.array_equal(fill, expected_fill, equal_nan=True), name
+    xr.testing.assert_identical(streamed.load(), in_memory)
+    assert store_checksum_of(store) == in_memory.attrs[CHECKSUM_ATTR]
+
+
+def store_checksum_of(path):
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        assert file_checksum(path) == data_checksum(ds.load())
+    return file_checksum(path)
+
+
+def test_a_streamed_sweep_holds_its_results_a_part_at_a_time(tmp_path, monkeypatch):
+    """Python's peak allocation while a sweep streams to a store is a fraction of its results' size."""
+    import tracemalloc
+
+    import reduced.sweeps.store as sweep_store
+
+    monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)  # a part a batch
+    monkeypatch.setattr(sweep_store, "SLAB_BYTES", 2**16)  # the checksum reads 64 kB at a time
+
+    axes = dict(theta_r_ratio=np.linspace(0.5, 1.0, 40), k_ev=np.geomspace(1e-5, 1e-4, 40))  # many rings a point
+    store = tmp_path / "map.nc"
+    warm = dict(theta_r_ratio=[0.5], k_ev=[1e-3])  # imports and caches before the count
+    sweep(reduced.Scene(), store=tmp_path / "warm.nc", workers=1, progress=False, **warm)
+    sweep(reduced.Scene(), store=tmp_path / "warm.nc", workers=1, progress=False, **warm)
+    tracemalloc.start()
+    try:
+        ds = sweep(reduced.Scene(alpha=float("inf")), store=store, workers=1, batch_size=100, progress=False, **axes)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    size = ds.load().nbytes
+    assert ds.sizes["ring"] > 60
+    assert peak < size / 2, (peak, size)  # held in memory, the results would take twice their size
+
+
+def test_a_finished_store_is_returned_open_and_checked_a_slab_at_a_time(tmp_path, monkeypatch):
+    import reduced.sweeps.store as sweep_store
+
+    store = tmp_path / "map.nc"
+    first = sweep(reduced.Scene(), store=store, workers=1, progress=False, **AXES)
+    monkeypatch.setattr(sweep_store, "SLAB_BYTES", 64)  # many slabs a variable
+    again = sweep(reduced.Scene(), store=store, workers=1, progress=False, **AXES)
+    assert again["radius_pin"].variable._in_memory is False  # read when used
+    xr.testing.assert_identical(again.load(), first.load())
+    first.close()
+    again.close()
+    with xr.open_dataset(store) as finished:
+        tampered = finished.load()
+    tampered["visible"].values[1, 2, 0] = 0.5
+    tampered.to_netcdf(store, engine="h5netcdf")
+    with pytest.raises(StoreCorruptError, match="fails its checksum"):
+        sweep(reduced.Scene(), store=store, workers=1, progress=False, **AXES)
+
+
+def test_the_checksum_keeps_its_definition_so_older_stores_still_verify(tmp_path):
+    """`data_checksum`, computed in slabs without copies, equals its definition computed at once."""
+    import hashlib
+
+    def definition(ds):
+        digest = hashlib.sha256()
+        for name in sorted(ds.variables):
+            values = np.asarray(ds.variables[name].values)
+            digest.update(f"{name}|{values.shape}|".encode())
+            if values.dtype.kind in "OUS":
+                digest.update(b"str|" + "\0".join(str(v) for v in values.ravel()).encode())
+            else:
+                digest.update(f"{values.dtype.str}|".encode() + np.ascontiguousarray(values).tobytes())
+        return digest.hexdigest()
+
+    rng = np.random.default_rng(1)
+    ds = xr.Dataset(
+        {
+            "table": (("x", "y"), rng.random((4, 3)).T.copy().T),  # not C-contiguous
+            "text": ("x", np.array(["ab", "c", "", "d"])),
+            "objects": ("x", np.array(["q", "", "r", "s"], dtype=object)),
+            "codes": ("x", np.arange(4, dtype=np.int8)),
+            "empty": (("z",), np.empty(0)),
+            "scalar": ((), 3.5),
+        }
+    )
+    assert data_checksum(ds) == definition(ds)
+    path = tmp_path / "c.nc"
+    ds.to_netcdf(path, engine="h5netcdf")
+    assert file_checksum(path) == definition(xr.load_dataset(path, engine="h5netcdf"))

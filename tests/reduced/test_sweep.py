@@ -402,3 +402,178 @@ def test_without_dask_a_scheduler_asks_for_the_extra(monkeypatch, run_log):
     with pytest.raises(ImportError, match=r"pip install 'multiring\[dask\]'"):
         sweep(reduced.Scene(), k_ev=K_EV, scheduler="tcp://127.0.0.1:8786", runner=counting_runner)
     assert logged_points(run_log) == []
+
+
+# -- the compiled batch path ----------------------------------------------------------------------
+def per_point_summary(scene, numerics):
+    """`run_summary` under another name: the sweep takes its per-point Python path."""
+    return reduced.run_summary(scene, numerics)
+
+
+# Edge cases: alpha = 0 (no stick state), creeping lines (alpha = 1 at small k_ev), truly
+# pinned lines (alpha = inf), theta_R = 0 and theta_R at and next to theta_e, accumulation
+# to R_S, constant friction, theta_0 below theta_e; and numerics under which runs fail.
+EDGE_GRIDS = [
+    (
+        reduced.Scene(),
+        dict(
+            theta_r_ratio=[0.0, 0.2, 0.5, 0.9, 0.999999, 1.0], k_ev=[1e-6, 1e-4, 1e-2], alpha=[0.0, 1.0, 100.0, np.inf]
+        ),
+        reduced.Numerics(),
+    ),
+    (
+        reduced.Scene(theta_0=0.3),
+        dict(theta_e=[0.3, 0.6], theta_r_ratio=[0.3, 0.8], friction=["two-state", "constant"], alpha=[0.0, 5.0]),
+        reduced.Numerics(),
+    ),
+    (reduced.Scene(), dict(theta_r_ratio=[0.0, 0.3, 0.9, 1.0], k_ev=[1e-5, 1e-3]), reduced.Numerics(max_steps=200)),
+    (reduced.Scene(), dict(theta_r_ratio=[0.3, 0.9], k_ev=[1e-5, 1e-3]), reduced.Numerics(max_events=5)),
+    (reduced.Scene(), dict(theta_r_ratio=[0.0, 0.3, 0.9], k_ev=[1e-5, 1e-1]), reduced.Numerics(rtol=1e-2, atol=1e-2)),
+]
+
+
+def _batch_of(grid, numerics, max_rings):
+    from reduced.sweeps.results import _Task
+
+    return _Task(grid, numerics, reduced.run_summary, max_rings, np.arange(grid.size))
+
+
+@pytest.mark.parametrize("base, axes, numerics", EDGE_GRIDS)
+def test_compiled_batches_equal_run_summary_per_point(base, axes, numerics):
+    """Every variable of a batch, bit for bit, from compiled code and from run_summary and the theory."""
+    from reduced.sweeps.results import _run_compiled, _run_per_point
+
+    grid = reduced.sweeps.make_grid(base, axes)
+    for max_rings in (None, 3):
+        task = _batch_of(grid, numerics, max_rings)
+        compiled, per_point = _run_compiled(task), _run_per_point(task)
+        assert compiled.keys() == per_point.keys()
+        for name, values in per_point.items():
+            assert compiled[name].dtype == values.dtype, name
+            assert compiled[name].shape == values.shape, name
+            if values.dtype.kind == "O":
+                assert list(compiled[name]) == list(values), name
+            else:
+                assert compiled[name].tobytes() == values.tobytes(), name
+
+
+def test_the_edge_grids_reach_every_outcome_and_creep():
+    """The grids above do hold what they are for (so the equality covers it)."""
+    from reduced.sweeps.results import _run_compiled
+
+    outcomes, creeping, no_rings, accumulated = set(), 0, 0, 0
+    for base, axes, numerics in EDGE_GRIDS:
+        batch = _run_compiled(_batch_of(reduced.sweeps.make_grid(base, axes), numerics, None))
+        outcomes |= set(batch["outcome"].tolist())
+        creeping += int(batch["line_creeps"].sum())
+        no_rings += int((batch["ring_count"] == 0).sum())
+        accumulated += int(np.isfinite(batch["innermost_ring_radius"]).sum())
+    expected = {Outcome.COMPLETED, Outcome.ACCUMULATED, Outcome.MAX_STEPS, Outcome.MAX_EVENTS}
+    assert expected | {Outcome.INVARIANT_BROKEN} <= outcomes
+    assert creeping > 0 and no_rings > 0 and accumulated > 0
+
+
+def test_compiled_visible_rings_equal_the_python_selection():
+    """`_batch.summarise_rings` against `visible_rings` and `innermost_ring` on made-up stick phases."""
+    from reduced.contract import MIN_SOLUTE, RESOLUTION, innermost_ring, visible_rings
+    from reduced.sweeps import _batch
+
+    rng = np.random.default_rng(3)
+    pins, depins, solutes, counts, r_acc = [], [], [], [], []
+    for i in range(400):
+        n = int(rng.integers(0, 12))
+        # radii falling inwards, some closer than the resolution, some bands wide (smears)
+        steps = rng.choice([RESOLUTION * 0.5, RESOLUTION, 0.01, 0.1], size=n) * rng.uniform(0.5, 1.5, size=n)
+        radius_pin = np.clip(1.0 - np.cumsum(steps), 1e-4, None)
+        band = rng.choice([0.0, 1e-4, 0.05], size=n)
+        solute = rng.choice([0.0, MIN_SOLUTE * 0.5, MIN_SOLUTE, 1e-3], size=n)
+        pins.append(radius_pin)
+        depins.append(radius_pin - band)
+        solutes.append(solute)
+        counts.append(n)
+        r_acc.append(np.nan if i % 3 else 0.123)
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    flat = [np.concatenate(v) for v in (pins, depins, solutes)]
+    ring_count, innermost, visible = _batch.summarise_rings(*flat, offsets, np.array(r_acc), MIN_SOLUTE, RESOLUTION)
+    for i in range(len(counts)):
+        expected = visible_rings(pins[i], depins[i], solutes[i])
+        got = visible[offsets[i] : offsets[i + 1]]
+        np.testing.assert_array_equal(got, expected.astype(float))
+        assert ring_count[i] == expected.sum()
+        np.testing.assert_array_equal(innermost[i], innermost_ring(pins[i], expected, r_acc[i]))
+    assert 0 < visible.mean() < 1  # both kinds occur
+
+
+def test_compiled_theory_equals_the_python_theory_at_random_scenes():
+    """Eqs. 16, 17, 20, 21 and the creep test at 300 random scenes: the same bits."""
+    from reduced.simulate import kernel_inputs
+    from reduced.sweeps import _batch
+
+    rng = np.random.default_rng(5)
+    n = 300
+    theta_e = rng.uniform(0.05, 0.95, n)
+    theta_0 = theta_e * rng.uniform(0.2, 1.0, n)
+    theta_r = theta_e * rng.choice([0.0, 0.5, 1.0, rng.uniform()], n)
+    k_ev = 10 ** rng.uniform(-6, -1, n)
+    C = rng.uniform(1.0, 20.0, n)
+    alpha = rng.choice([0.0, 1.0, 30.0, np.inf], n)
+    q = kernel_inputs(reduced.Scene(), reduced.Numerics(max_steps=50))[1]
+    floats, ints, *_ = _batch.run_points(theta_0, theta_e, theta_r, k_ev, C, alpha, np.ones(n, np.int64), q, 1e-10,
+                                         _batch.POWERS)  # fmt: skip
+    for i in range(n):
+        scene = reduced.Scene(theta_0=theta_0[i], theta_e=theta_e[i], theta_r=theta_r[i], k_ev=k_ev[i], C=C[i],
+                              alpha=alpha[i])  # fmt: skip
+        assert floats[i, _batch.F_CRITICAL_K_EV] == reduced.theory.critical_k_ev(scene)
+        np.testing.assert_array_equal(floats[i, _batch.F_RS_THEORY], reduced.theory.innermost_ring_radius(scene))
+        assert floats[i, _batch.F_ALPHA_THRESHOLD] == reduced.theory.alpha_pinning_threshold(scene)
+        assert ints[i, _batch.K_MULTIRING] == reduced.theory.multiring_possible(scene)
+        assert ints[i, _batch.K_CREEPS] == reduced.theory.line_creeps(scene)
+
+
+def test_the_compiled_sweep_equals_the_per_point_sweep(reference):
+    """The default (compiled) sweep and the per-point path give the same Dataset but for the runner's name."""
+    per_point = sweep(reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, workers=2, batch_size=7,
+                      runner=per_point_summary)  # fmt: skip
+    assert per_point.attrs.pop("sweep_runner").endswith("per_point_summary")
+    expected = reference.copy()
+    assert expected.attrs.pop("sweep_runner") == "reduced.simulate.run_summary"
+    assert_bitwise_equal(per_point.drop_attrs(deep=False), expected.drop_attrs(deep=False))
+    for name in ("outcome", "ring_count", "radius_pin", "outcome_message"):
+        xr.testing.assert_identical(per_point[name], reference[name])
+
+
+def test_dask_into_a_store_gives_bitwise_the_local_store(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    axes = dict(theta_r_ratio=RATIOS, k_ev=K_EV)
+    local = sweep(reduced.Scene(), store=tmp_path / "local.nc", workers=2, batch_size=4, **axes)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            on_dask = sweep(reduced.Scene(), store=tmp_path / "dask.nc", scheduler=client, batch_size=3, **axes)
+    assert_bitwise_equal(on_dask, local)
+    assert on_dask.attrs["multiring_sha256"] == local.attrs["multiring_sha256"]
+
+
+def test_an_interrupted_compiled_sweep_resumes_to_the_same_bits(tmp_path, monkeypatch):
+    import reduced.sweeps.results as sweep_results
+
+    monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)
+    run = sweep_results._run_compiled
+    calls = []
+
+    def stopping(task):
+        calls.append(task.points.size)
+        if len(calls) > 3:
+            raise KeyboardInterrupt
+        return run(task)
+
+    monkeypatch.setattr(sweep_results, "_run_compiled", stopping)
+    store = tmp_path / "map.nc"
+    axes = dict(theta_r_ratio=RATIOS, k_ev=K_EV)
+    with pytest.raises(KeyboardInterrupt):
+        sweep(reduced.Scene(), store=store, workers=1, batch_size=4, **axes)
+    assert len(list(journal_path(store).glob("part-*.nc"))) == 3
+    monkeypatch.setattr(sweep_results, "_run_compiled", run)
+    calls.clear()
+    ds = sweep(reduced.Scene(), store=store, workers=1, batch_size=4, **axes)
+    assert store.exists() and not journal_path(store).exists()
+    assert_bitwise_equal(ds, sweep(reduced.Scene(), workers=1, **axes))

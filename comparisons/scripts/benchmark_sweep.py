@@ -1,0 +1,212 @@
+"""Benchmark: a sweep of the reduced model into a store, locally and on a dask LocalCluster.
+
+python -m comparisons.scripts.benchmark_sweep [--size 200] [--workers 2] [--dask] [--per-point]
+
+The grid is SIZE x SIZE over theta_R / theta_e in [0, 1] and k_ev in [1e-5, 1e-1] (the
+paper's Fig. 5 map). Printed: points, wall time, workers, the mean kernel time per point
+(`reduced._kernel.integrate` alone, timed in this process on a random sample of the grid),
+the overhead per point (wall time x workers / points minus the kernel time; and the same
+from the CPU time of the whole process tree, which other load on the machine does not
+inflate) and the peak memory of the process tree (the sum of the resident sizes of this
+process and all its children, sampled every 50 ms). ``--dask`` runs the same sweep on a
+`distributed.LocalCluster` with as many single-threaded worker processes and prints the
+ratio of its wall time to the local one and whether the two stores hold the same bits.
+``--per-point`` also runs the sweep through the per-point Python path (`run_summary` per
+scene), in memory, and compares it with the local store.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import tempfile
+import threading
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import psutil
+import xarray as xr
+
+import reduced
+from reduced import _kernel
+from reduced.simulate import kernel_inputs, run_summary
+from reduced.sweeps import make_grid
+
+
+def per_point_summary(scene, numerics):
+    """`run_summary` under another name: the sweep then takes its per-point Python path."""
+    return run_summary(scene, numerics)
+
+
+class PeakMemory:
+    """The largest sums of resident (RSS) and proportional (PSS) set sizes of this process and its descendants.
+
+    RSS counts a page shared by forked processes once in each of them; PSS divides it among
+    them. RSS is sampled every `interval` s; PSS, whose reading costs the kernel ~10 ms a
+    process, every `pss_every` samples.
+    """
+
+    def __init__(self, interval: float = 0.1, pss_every: int = 20):
+        self.interval, self.pss_every = interval, pss_every
+        self.peak, self.peak_pss, self._stop = 0, 0, threading.Event()
+        self._thread = threading.Thread(target=self._watch, daemon=True)
+
+    def _watch(self):
+        me = psutil.Process()
+        count = 0
+        while not self._stop.is_set():
+            rss = pss = 0
+            full = count % self.pss_every == 0
+            for proc in [me, *me.children(recursive=True)]:
+                try:
+                    info = proc.memory_full_info() if full else proc.memory_info()
+                except psutil.Error:
+                    continue
+                rss += info.rss
+                pss += getattr(info, "pss", info.rss)
+            self.peak = max(self.peak, rss)
+            if full:
+                self.peak_pss = max(self.peak_pss, pss)
+            count += 1
+            self._stop.wait(self.interval)
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+
+
+def cpu_seconds() -> float:
+    """CPU time of this process and of its children that have ended."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def kernel_time(axes: dict, numerics: reduced.Numerics, sample: int, seed: int = 0) -> float:
+    """Mean seconds of `_kernel.integrate` alone per point, over a random sample of the grid."""
+    grid = make_grid(reduced.Scene(), axes)
+    points = np.random.default_rng(seed).choice(grid.size, size=min(sample, grid.size), replace=False)
+    inputs = [kernel_inputs(grid.scene(int(i)), numerics) for i in points]
+    _kernel.integrate(*inputs[0])  # compiled or loaded from the cache
+    start = time.process_time()  # CPU time: other load on the machine inflates it less than wall time
+    for p, q in inputs:
+        _kernel.integrate(p, q)
+    return (time.process_time() - start) / len(inputs)
+
+
+def timed(run):
+    """(result, wall seconds, CPU seconds of the process tree, PeakMemory of the process tree) of run()."""
+    cpu = cpu_seconds()
+    with PeakMemory() as memory:
+        start = time.perf_counter()
+        result = run()
+        wall = time.perf_counter() - start
+    return result, wall, cpu_seconds() - cpu, memory
+
+
+def same_bits(a: Path, b: Path) -> bool:
+    """Whether two stores hold the same variables with the same bits, compared a slab at a time."""
+    with xr.open_dataset(a, engine="h5netcdf") as x, xr.open_dataset(b, engine="h5netcdf") as y:
+        if set(x.variables) != set(y.variables):
+            return False
+        for name in x.variables:
+            u, v = x.variables[name], y.variables[name]
+            if u.shape != v.shape or u.dtype != v.dtype or u.attrs.keys() != v.attrs.keys():
+                return False
+            step = max(1, 2**24 // max(1, u.size // max(u.shape[0], 1) * 8)) if u.ndim else 1
+            for i in range(0, u.shape[0] if u.ndim else 1, step):
+                s = slice(i, i + step) if u.ndim else ()
+                p, q = np.asarray(u[s].values), np.asarray(v[s].values)
+                same = p.tobytes() == q.tobytes() if p.dtype.kind in "fiu" else np.array_equal(p, q)
+                if not same:
+                    return False
+    return True
+
+
+def report(label: str, points: int, workers: int, wall: float, cpu: float, memory: PeakMemory, kernel: float):
+    wall_overhead = (wall * workers / points - kernel) * 1e6
+    cpu_overhead = (cpu / points - kernel) * 1e6
+    print(
+        f"{label}: {points} points in {wall:.2f} s on {workers} workers; kernel {kernel * 1e6:.0f} us/point"
+        f" ({kernel * points / workers / wall:.0%} of the wall time, {kernel * points / cpu:.0%} of the CPU time);"
+        f" overhead {wall_overhead:.1f} us/point (wall x workers), {cpu_overhead:.1f} us/point (CPU);"
+        f" peak memory {memory.peak / 2**20:.0f} MiB RSS, {memory.peak_pss / 2**20:.0f} MiB PSS"
+    )
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--size", type=int, default=200, help="points along each of the two axes")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes")
+    parser.add_argument("--sample", type=int, default=300, help="points of the grid the kernel is timed on")
+    parser.add_argument("--dask", action="store_true", help="also run it on a dask LocalCluster")
+    parser.add_argument("--per-point", action="store_true", help="also run the per-point Python path (in memory)")
+    parser.add_argument("--folder", type=Path, default=None, help="where the stores go (default: a temporary folder)")
+    args = parser.parse_args(argv)
+    warnings.simplefilter("ignore", reduced.theory.CreepWarning)
+    axes = dict(theta_r_ratio=np.linspace(0.0, 1.0, args.size), k_ev=np.geomspace(1e-5, 1e-1, args.size))
+    points = args.size**2
+    numerics = reduced.Numerics()
+    kernel = kernel_time(axes, numerics, args.sample)
+    tiny = dict(theta_r_ratio=[0.5, 0.6], k_ev=[1e-3, 1e-2])  # compiled or loaded from the cache before timing
+    reduced.sweep(reduced.Scene(), workers=1, progress=False, **tiny)
+    reduced.sweep(reduced.Scene(), workers=1, progress=False, runner=per_point_summary, **tiny)
+    with tempfile.TemporaryDirectory(dir=args.folder) as folder:
+        local_store = Path(folder) / "local.nc"
+
+        def local():
+            return reduced.sweep(reduced.Scene(), store=local_store, workers=args.workers, progress=False, **axes)
+
+        ds, wall, cpu, peak = timed(local)
+        ds.close()
+        report("local", points, args.workers, wall, cpu, peak, kernel)
+        if args.per_point:
+
+            def per_point():
+                return reduced.sweep(
+                    reduced.Scene(), workers=args.workers, progress=False, runner=per_point_summary, **axes
+                )
+
+            old, old_wall, old_cpu, old_peak = timed(per_point)
+            report("per-point path", points, args.workers, old_wall, old_cpu, old_peak, kernel)
+            with xr.open_dataset(local_store, engine="h5netcdf") as new:
+                same = all(
+                    np.asarray(new[n].values).tobytes() == np.asarray(old[n].values).tobytes()
+                    if old[n].dtype.kind in "fiu"
+                    else np.array_equal(new[n].values, old[n].values)
+                    for n in old.data_vars
+                )
+            print(f"per-point path: wall time {old_wall / wall:.2f} x the local one; same values: {same}")
+        if args.dask:
+            import distributed
+
+            dask_store = Path(folder) / "dask.nc"
+
+            def on_dask():
+                with (
+                    distributed.LocalCluster(
+                        n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None
+                    ) as cluster,
+                    distributed.Client(cluster) as client,
+                ):
+                    client.wait_for_workers(args.workers)
+                    start = time.perf_counter()
+                    reduced.sweep(reduced.Scene(), store=dask_store, scheduler=client, progress=False, **axes).close()
+                    return time.perf_counter() - start
+
+            sweep_wall, wall_all, cpu_d, peak_d = timed(on_dask)
+            report("dask", points, args.workers, sweep_wall, cpu_d, peak_d, kernel)
+            print(
+                f"dask: wall time {sweep_wall / wall:.2f} x the local one (cluster start and stop excluded;"
+                f" {wall_all / wall:.2f} x with them); same bits as local: {same_bits(local_store, dask_store)}"
+            )
+
+
+if __name__ == "__main__":
+    main()
