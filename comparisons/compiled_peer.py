@@ -460,7 +460,7 @@ def format_peer_benchmark(rows: list[dict]) -> str:
         f"{'median':>12}{'time / kernel':>15}",
     ]
     for row in rows:
-        for name, title in (("kernel", "reduced kernel (DOP853)"), ("peer", "numbalsoda dop853 (numba)")):
+        for name, title in (("kernel", "reduced (DOP853+Rodas4)"), ("peer", "numbalsoda dop853 (numba)")):
             seconds = row[f"{name}_s"]
             lines.append(
                 f"{row['scene']:<22}{row['target']:>8.0e}  {title:<28}{row[f'{name}_rtol']:>8.0e}"

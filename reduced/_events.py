@@ -2,9 +2,10 @@
 
 After each accepted step the switching functions the state watches (`_direction`) are
 compared at the step's two ends. A sign change in the watched direction is located by
-Illinois (modified regula falsi) iterations on the step's 7th-order dense output
-(`_stepper.dense_output`), refined by secant steps on the step re-taken with trial
-lengths (`locate`), so that the located state carries the integrator's own accuracy. The
+Illinois (modified regula falsi) iterations on the step's dense output
+(`_stepper.dense_output` of order 7 for DOP853, `_stepper.rosenbrock_dense_output` of
+order 3 for Rodas4), refined by secant steps on the step re-taken with trial lengths
+(`locate`), so that the located state carries the integrator's own accuracy. The
 same routine serves all three switches (`first_switch`).
 """
 
@@ -16,7 +17,9 @@ import numpy as np
 
 from ._layout import ANGLE, N_SWITCHING, P_LOG_THETAR, SLIP, SLIP_RATE, STICK, STICK_RATE, kernel_jit, kernel_jit_inline
 from ._model import angle_margin, switching
-from ._stepper import dense_output, dense_value, dop853_step
+from ._stepper import dense_output, dense_value, dop853_step, rosenbrock_dense_output, rosenbrock_step
+
+DOP853, RODAS4 = 0, 1  # the step a phase is integrated with (`_kernel`)
 
 FALLING, UNWATCHED, RISING = -1, 0, 1
 
@@ -87,23 +90,43 @@ def _dense_root(kind, sigma, h, g_lo, g_hi, rho, offset, dense_rho, p):
 
 
 @kernel_jit
+def _retake(method, sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals):
+    """(rho, t) at the end of the step of length h from sigma, taken again with `method`."""
+    if method == DOP853:
+        return dop853_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals)
+    r, t, _err_rho, _err_t = rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals)
+    return r, t
+
+
+@kernel_jit
 def locate(kind, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, g0, g1, w, p, k_rho, k_t, dense_rho, dense_t, evals):
+    """`locate_with` of a DOP853 step."""
+    return locate_with(
+        DOP853, kind, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, g0, g1, w, p, k_rho, k_t, dense_rho, dense_t, evals
+    )
+
+
+@kernel_jit
+def locate_with(
+    method, kind, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, g0, g1, w, p, k_rho, k_t, dense_rho, dense_t, evals
+):
     """Step length tau in (0, h] at which switching function `kind` vanishes, and (rho, t) there.
 
     The step from sigma has length h, derivative (f_rho, f_t) at its start, end state
     (new_rho, new_t) and dense output ``dense_rho``, ``dense_t`` (`_stepper.dense_output`);
     g0 and g1 are the switching function at its two ends (of opposite signs).
 
-    The switch is first located on the dense output. Its error (order h^8, above the
-    step's own) would shift the switch and every state after it, and where the switching
+    The switch is first located on the dense output. Its error (order h^8 for DOP853, h^4
+    for Rodas4, above the step's own) would shift the switch and every state after it, and where the switching
     function crosses zero at a shallow angle (the angle's flat maximum at a pinning) even
     a small one moves the switch far; so the switch is refined on the step re-taken with
-    trial lengths (11 evaluations each), the integrator's own solution. The first trial is
-    the dense output's root, the second the root of the dense output shifted onto the first
-    trial's state (the interpolant's error is nearly constant near the switch), then
-    secant steps, kept inside the bracket (else its Illinois point). Once a trial no longer
-    moves, the next one closes the bracket from the other side; the end past the switch is
-    returned, so that the located state has crossed.
+    trial lengths with the step's `method` (11 evaluations each for DOP853, 5 for
+    Rodas4), the integrator's own solution. The first trial is the dense output's root,
+    the second the root of the dense output shifted onto the first trial's state (the
+    interpolant's error is nearly constant near the switch), then secant steps, kept
+    inside the bracket (else its Illinois point). Once a trial no longer moves, the next
+    one closes the bracket from the other side; the end past the switch is returned, so
+    that the located state has crossed.
     """
     tol = 2e-14 * max(1.0, sigma + h) / h  # of the bracket, as a fraction of the step
     lo = 0.0
@@ -119,7 +142,7 @@ def locate(kind, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, g0, g1, w, p, k_
     for i in range(100):
         if not lo < u < hi:
             break
-        r, t = dop853_step(sigma, rho, tt, f_rho, f_t, u * h, w, p, k_rho, k_t, evals)
+        r, t = _retake(method, sigma, rho, tt, f_rho, f_t, u * h, w, p, k_rho, k_t, evals)
         g = switching(kind, sigma + u * h, r, p)
         if g == 0.0:
             return u * h, r, t
@@ -145,6 +168,7 @@ def locate(kind, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, g0, g1, w, p, k_
 
 @kernel_jit_inline
 def first_switch(
+    method,
     state,
     pin_allowed,
     sigma,
@@ -170,7 +194,8 @@ def first_switch(
     Returns ``(kind, tau, rho, t)``: the switching function that fires first, the step
     length at which it does and the state there; kind is -1 (tau inf) if none fires. A
     pinning (SLIP_RATE) counts only while theta > theta_R, else the line would depin at
-    once. The step's dense output is built (three evaluations) only if a switch fires.
+    once. The step's dense output is built (three evaluations for DOP853, none for Rodas4)
+    only if a switch fires.
     """
     has_theta_r = p[P_LOG_THETAR] > -1e300
     first_kind = -1
@@ -188,12 +213,33 @@ def first_switch(
         if not crossed:
             continue
         if not dense_built:
-            dense_output(
-                sigma, rho, tt, h, new_rho, new_t, new_f_rho, new_f_t, w, p, k_rho, k_t, dense_rho, dense_t, evals
-            )
+            if method == DOP853:
+                dense_output(
+                    sigma, rho, tt, h, new_rho, new_t, new_f_rho, new_f_t, w, p, k_rho, k_t, dense_rho, dense_t, evals
+                )
+            else:
+                rosenbrock_dense_output(rho, tt, new_rho, new_t, k_rho, k_t, dense_rho, dense_t)
             dense_built = True
-        tau, r, t = locate(
-            kind, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, g0, g1, w, p, k_rho, k_t, dense_rho, dense_t, evals
+        tau, r, t = locate_with(
+            method,
+            kind,
+            sigma,
+            rho,
+            tt,
+            f_rho,
+            f_t,
+            h,
+            new_rho,
+            new_t,
+            g0,
+            g1,
+            w,
+            p,
+            k_rho,
+            k_t,
+            dense_rho,
+            dense_t,
+            evals,
         )
         if kind == SLIP_RATE and has_theta_r and not angle_margin(sigma + tau, r, p) > 0.0:
             continue

@@ -2,9 +2,14 @@
 
 A run is a sequence of phases. A contact line that slips, sticks with finite friction, or
 has constant friction is integrated by the adaptive DOP853 stepper (`_stepper`) in sigma =
--ln V on (rho = ln R, t) with the vector field of `_model`; after every accepted step
-`_events.first_switch` locates the earliest switch of Eq. 10 inside it (on the step's dense
-output), and the run goes on in the other state from there. A truly pinned line (alpha =
+-ln V on (rho = ln R, t) with the vector field of `_model`. A stick phase where the line
+creeps (small k_ev) is stiff: rho relaxes to its slow solution at a rate |d f_rho/d rho|
+far above that of the evaporation, and DOP853's step would be bounded by its stability
+(|d f_rho/d rho| h below about 6), not by its error. There the kernel takes Rodas4 steps
+(`_stepper.rosenbrock_step`): from when the rate times the step exceeds `STIFF_ON` until
+it falls below `STIFF_OFF` (the hysteresis keeps the choice from flickering). After every
+accepted step `_events.first_switch` locates the earliest switch of Eq. 10 inside it (on
+the step's dense output), and the run goes on in the other state from there. A truly pinned line (alpha =
 inf) keeps its radius, and its stick phase is solved in closed form (`_pinned_stick_phase`).
 When the stick-slip cycles accumulate towards the innermost ring, their limit is
 extrapolated (`_accumulation`) and the line slips from there to the end.
@@ -13,12 +18,14 @@ Every sample is a table row (columns ``COL_*`` of `_layout`); at a switch two ro
 sigma, the old state's and the new one's.
 
 Right-hand-side evaluations, as `_model` defines them and ``info[I_RHS_EVALS]`` counts
-them: 11 per trial step and one more when it is accepted (the derivative at its end, where
-the next step starts); one per stored sample (its second derivative; none for a pinned
-line); one at deposition, and at a switch one for each state's slope there (only the new
-state's when a pinned line depins); and, in a step inside which a switch fires, three
-for the extra stages of its dense output, on which the switch is first located, and 11
-for each trial length at which the step is re-taken to refine it (`_events.locate`).
+them: 11 per trial DOP853 step (5 per Rodas4 step, whose analytic Jacobian is not
+counted) and one more when it is accepted (the derivative at its end, where the next step
+starts); one per stored sample (its second derivative; none for a pinned line); one at
+deposition, and at a switch one for each state's slope there (only the new state's when a
+pinned line depins); and, in a step inside which a switch fires, three for the extra
+stages of its dense output (none after a Rodas4 step), on which the switch is first
+located, and 11 (5) for each trial length at which the step is re-taken to refine it
+(`_events.locate_with`).
 """
 
 from __future__ import annotations
@@ -27,7 +34,7 @@ import math
 
 import numpy as np
 
-from ._events import first_switch
+from ._events import DOP853, RODAS4, first_switch
 from ._layout import (
     ACCUMULATED,
     COL_D2RHO,
@@ -65,10 +72,15 @@ from ._layout import (
     STICK,
     kernel_jit,
 )
-from ._model import angle_margin, rhs, second_derivative, stick_rate_margin
-from ._stepper import N_DENSE, N_STAGES_EXTENDED, adaptive_step
+from ._model import angle_margin, rho_jacobian, rhs, second_derivative, stick_rate_margin
+from ._stepper import N_DENSE, N_STAGES_EXTENDED, adaptive_rosenbrock_step, adaptive_step
 
 INITIAL_STEP = 1e-3
+# |d f_rho / d rho| h at a step's start above which a stick phase takes Rodas4 steps, and
+# below which it goes back to DOP853 (whose stability boundary on the negative real axis is
+# near 6; a Rodas4 step costs half the evaluations of a DOP853 step)
+STIFF_ON = 4.0
+STIFF_OFF = 2.0
 
 
 @kernel_jit
@@ -204,6 +216,7 @@ def integrate(p, q):
     pin_allowed = np.bool_(True)
     depinning_radii = np.zeros(3)
     depinnings = np.int64(0)
+    method = DOP853
     outcome = COMPLETED
 
     while sigma < sigma_end:
@@ -221,9 +234,19 @@ def integrate(p, q):
                 break
         else:
             h = min(h, max_step, sigma_end - sigma)
-            status, h, h_next, step_rejected, new_rho, new_t, new_f_rho, new_f_t = adaptive_step(
-                sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals
-            )
+            if state == STICK:
+                stiffness = -rho_jacobian(sigma, rho, w, p)[0] * h
+                method = RODAS4 if stiffness > (STIFF_OFF if method == RODAS4 else STIFF_ON) else DOP853
+            else:
+                method = DOP853
+            if method == DOP853:
+                status, h, h_next, step_rejected, new_rho, new_t, new_f_rho, new_f_t = adaptive_step(
+                    sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals
+                )
+            else:
+                status, h, h_next, step_rejected, new_rho, new_t, new_f_rho, new_f_t = adaptive_rosenbrock_step(
+                    sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals
+                )
             rejected += step_rejected
             if status != COMPLETED:
                 outcome = status
@@ -231,6 +254,7 @@ def integrate(p, q):
             h_of_state[state] = h
             steps += 1
             kind, tau, rho_tau, t_tau = first_switch(
+                method,
                 state,
                 pin_allowed,
                 sigma,
@@ -280,6 +304,7 @@ def integrate(p, q):
                 state = STICK
             w = _friction_weight(state, p)
             h = h_of_state[state]
+            method = DOP853
             f_rho, f_t = rhs(sigma, rho, w, p)
             evals[0] += 1
             table, n = _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals)

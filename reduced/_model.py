@@ -92,3 +92,14 @@ def switching(kind, sigma, rho, p):
     if kind == STICK_RATE:
         return stick_rate_margin(sigma, rho, p)
     return slip_rate_margin(sigma, rho, p)
+
+
+@kernel_jit
+def rho_jacobian(sigma, rho, w, p):
+    """(d f_rho / d rho, d f_rho / d sigma, V / R) of `rhs`: the Jacobian the Rosenbrock step needs.
+
+    f_t = V / R has d f_t / d rho = d f_t / d sigma = -V / R. Not counted as an evaluation
+    (like the switching functions): it shares no work with `rhs`, but costs less than one.
+    """
+    _theta, _x, x_sigma, x_rho = _terms(sigma, rho, p)
+    return -p[P_B] * w * x_rho, -p[P_B] * w * x_sigma, math.exp(-sigma - rho)

@@ -1,4 +1,11 @@
-"""The Dormand-Prince 8(5,3) step of the kernel, its step-size control and dense output (as scipy's DOP853).
+"""The steps of the kernel: Dormand-Prince 8(5,3) (as scipy's DOP853) and, where stiff, Rodas4.
+
+Each has its step-size control and dense output. DOP853 is explicit: where the relaxation
+of rho towards its slow solution is fast (a creeping stick at small k_ev, where
+|d f_rho / d rho| h would exceed DOP853's stability boundary, about 6, long before its
+error does), its step is bounded by stability, not accuracy. The Rosenbrock method Rodas4
+(L-stable, order 4 with an embedded order-3 estimate) is not: the kernel takes it there
+(`_kernel`).
 
 The state is (rho, t) over sigma; the right-hand side is `_model.rhs`. The stage arrays
 ``k_rho``, ``k_t`` (length `N_STAGES`, or `N_STAGES_EXTENDED` where the dense output is
@@ -14,7 +21,7 @@ import numpy as np
 
 from . import _dop853
 from ._layout import COMPLETED, NON_FINITE, STEP_TOO_SMALL, kernel_jit, kernel_jit_inline
-from ._model import rhs
+from ._model import rho_jacobian, rhs
 
 N_STAGES = 12
 # the stages of a step, the derivative at its end and the dense output's three extra stages
@@ -157,3 +164,143 @@ def dense_value(u, y0, coefficients):
         # the factors alternate u, 1 - u, u, ... from the lowest coefficient up
         y *= u if i % 2 == 0 else 1.0 - u
     return y0 + y
+
+
+# Rodas4: the method RODAS of Hairer & Wanner (Solving Ordinary Differential Equations II,
+# 2nd ed., Springer 1996) with the coefficients of their code rodas.f (subroutine ROCOE,
+# METH = 1), in rodas.f's variables:
+# stage increments k_i solve (I / (gamma h) - J) k_i = f(sigma + c_i h, rho + sum_j a_ij k_j)
+# + sum_j C_ij k_j / h + h d_i df/dsigma; the fifth stage is the order-4 solution's last
+# increment, the sixth the error estimate, and the solution is y + sum_j a_5j k_j + k_5 + k_6.
+ROS_GAMMA = 0.25
+_ROS_C = np.array([0.0, 0.386, 0.21, 0.63, 1.0, 1.0])
+_ROS_D = np.array([0.25, -0.1043, 0.1035, -0.0362, 0.0, 0.0])
+_ROS_A = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0, 0.0],
+        [1.544, 0.0, 0.0, 0.0, 0.0],
+        [0.9466785280815826, 0.2557011698983284, 0.0, 0.0, 0.0],
+        [3.314825187068521, 2.896124015972201, 0.9986419139977817, 0.0, 0.0],
+        [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.687886036105895, 0.0],
+        [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.687886036105895, 1.0],
+    ]
+)
+_ROS_CC = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0, 0.0],
+        [-5.6688, 0.0, 0.0, 0.0, 0.0],
+        [-2.430093356833875, -0.2063599157091915, 0.0, 0.0, 0.0],
+        [-0.1073529058151375, -9.594562251023355, -20.47028614809616, 0.0, 0.0],
+        [7.496443313967647, -10.24680431464352, -33.99990352819905, 11.7089089320616, 0.0],
+        [8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054],
+    ]
+)
+# the dense output y(u) = y + u (y_new - y + (1 - u) (sum_j H1_j k_j + u sum_j H2_j k_j)), order 3
+_ROS_H = np.array(
+    [
+        [10.12623508344586, -7.487995877610167, -34.80091861555747, -7.992771707568823, 1.025137723295662],
+        [-0.6762803392801253, 6.087714651680015, 16.43084320892478, 24.76722511418386, -6.594389125716872],
+    ]
+)
+N_ROS_STAGES = 6
+ROS_MIN_FACTOR = 0.2
+ROS_MAX_FACTOR = 6.0
+ROS_ERROR_EXPONENT = -1.0 / 4.0  # the error estimate is of order h^4
+
+
+@kernel_jit
+def rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals):
+    """One Rodas4 step of length h from (sigma, rho, t) with derivative (f_rho, f_t) there.
+
+    Fills the stage increments ``k_rho``, ``k_t`` (the first `N_ROS_STAGES`; five
+    evaluations of the right-hand side and the Jacobian at the start) and returns the new
+    (rho, t) and the error estimate of each. The Jacobian of (f_rho, f_t) in (rho, t) is
+    [[a, 0], [-V/R, 0]], so each stage's linear system is solved in closed form.
+    """
+    a, a_sigma, v_over_r = rho_jacobian(sigma, rho, w, p)
+    fac = 1.0 / (ROS_GAMMA * h)
+    e_rho = fac - a
+    g_rho = f_rho
+    g_t = f_t
+    for s in range(N_ROS_STAGES):
+        if s > 0:
+            y_rho = rho
+            y_t = tt
+            c_rho = 0.0
+            c_t = 0.0
+            for j in range(s):
+                y_rho += _ROS_A[s, j] * k_rho[j]
+                y_t += _ROS_A[s, j] * k_t[j]
+                c_rho += _ROS_CC[s, j] * k_rho[j]
+                c_t += _ROS_CC[s, j] * k_t[j]
+            g_rho, g_t = rhs(sigma + _ROS_C[s] * h, y_rho, w, p)
+            g_rho += c_rho / h
+            g_t += c_t / h
+        hd = h * _ROS_D[s]
+        g_rho += hd * a_sigma
+        g_t -= hd * v_over_r
+        k_rho[s] = g_rho / e_rho
+        k_t[s] = (g_t - v_over_r * k_rho[s]) / fac
+    evals[0] += N_ROS_STAGES - 1
+    new_rho = rho
+    new_t = tt
+    for j in range(N_ROS_STAGES - 1):
+        new_rho += _ROS_A[N_ROS_STAGES - 1, j] * k_rho[j]
+        new_t += _ROS_A[N_ROS_STAGES - 1, j] * k_t[j]
+    return (
+        new_rho + k_rho[N_ROS_STAGES - 1],
+        new_t + k_t[N_ROS_STAGES - 1],
+        k_rho[N_ROS_STAGES - 1],
+        k_t[N_ROS_STAGES - 1],
+    )
+
+
+@kernel_jit_inline
+def adaptive_rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals):
+    """One accepted Rodas4 step from sigma, as `adaptive_step` (same returns), with rodas.f's control.
+
+    The error norm is the root mean square of the error estimates scaled by
+    atol + rtol max(|y|, |y_new|).
+    """
+    rejected = 0
+    while True:
+        new_rho, new_t, err_rho, err_t = rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals)
+        sc_rho = atol + rtol * max(abs(rho), abs(new_rho))
+        sc_t = atol + rtol * max(abs(tt), abs(new_t))
+        err = math.sqrt(0.5 * ((err_rho / sc_rho) ** 2 + (err_t / sc_t) ** 2))
+        if err < 1.0:
+            break
+        rejected += 1
+        h *= max(ROS_MIN_FACTOR, SAFETY * err**ROS_ERROR_EXPONENT) if math.isfinite(err) else ROS_MIN_FACTOR
+        if h < 1e-14 * max(1.0, sigma):
+            outcome = STEP_TOO_SMALL if err >= 1.0 else NON_FINITE
+            return outcome, h, h, rejected, new_rho, new_t, math.nan, math.nan
+    if not (math.isfinite(new_rho) and math.isfinite(new_t)):
+        return NON_FINITE, h, h, rejected, new_rho, new_t, math.nan, math.nan
+    factor = ROS_MAX_FACTOR if err == 0.0 else min(ROS_MAX_FACTOR, SAFETY * err**ROS_ERROR_EXPONENT)
+    if rejected > 0:
+        factor = min(1.0, factor)
+    new_f_rho, new_f_t = rhs(sigma + h, new_rho, w, p)
+    evals[0] += 1
+    return COMPLETED, h, h * factor, rejected, new_rho, new_t, new_f_rho, new_f_t
+
+
+@kernel_jit
+def rosenbrock_dense_output(rho, tt, new_rho, new_t, k_rho, k_t, dense_rho, dense_t):
+    """The 3rd-order dense output of the Rodas4 step just accepted, in the form `dense_value` reads.
+
+    ``k_rho``, ``k_t`` hold the step's stage increments; no evaluation is needed.
+    """
+    dense_rho[0] = new_rho - rho
+    dense_t[0] = new_t - tt
+    for i in range(2):
+        acc_rho = 0.0
+        acc_t = 0.0
+        for j in range(N_ROS_STAGES - 1):
+            acc_rho += _ROS_H[i, j] * k_rho[j]
+            acc_t += _ROS_H[i, j] * k_t[j]
+        dense_rho[1 + i] = acc_rho
+        dense_t[1 + i] = acc_t
+    for i in range(3, N_DENSE):
+        dense_rho[i] = 0.0
+        dense_t[i] = 0.0

@@ -18,16 +18,17 @@ class Numerics:
     Parameters
     ----------
     rtol, atol : float
-        Relative and absolute tolerances of the embedded 8(5,3) Runge-Kutta pair on
-        (ln R, t); since ln R is integrated, atol bounds the relative error of R. Every run
-        checks the model's invariants (the line never advances, theta never exceeds
-        theta_e) and ends as `Outcome.INVARIANT_BROKEN` where the solution breaks them by
-        more than 10 rtol (seen only at rtol ~ 1e-2). How the ring count converges: at
-        small k_ev with a creeping stick (k_ev = 1e-7, alpha = 100) the stuck line grazes
-        d theta/dt = 0 and loose tolerances break it into spurious stick phases (4359, 729,
-        14, 14, 14 at rtol 1e-4, 1e-6, 1e-8, 1e-10, 1e-12), which the visible-ring count
-        inherits; the default rtol = 1e-10 is converged there
-        (`tests/reduced/test_hardening.py`).
+        Relative and absolute tolerances of the embedded 8(5,3) Runge-Kutta pair (and, in
+        stiff stick phases, of Rodas4) on (ln R, t); since ln R is integrated, atol bounds
+        the relative error of R. Every run checks the model's invariants (the line never
+        advances, theta never exceeds theta_e) and ends as `Outcome.INVARIANT_BROKEN` where
+        the solution breaks them by more than 10 rtol (seen only at rtol ~ 1e-2). Where a stick phase is stiff (a
+        creeping stick at small k_ev), the kernel takes the L-stable Rosenbrock pair
+        Rodas4 of order 4(3) with the same tolerances. At k_ev = 1e-7, alpha = 100 the
+        stuck line grazes d theta/dt = 0; the explicit pair alone, at its stability
+        boundary there, broke it into spurious stick phases at loose tolerances (4359 and
+        729 at rtol 1e-4 and 1e-6), while Rodas4 finds the 14 stick phases of a tight run
+        at every rtol from 1e-4 to 1e-12.
     max_step : float
         Largest step in ln V; it also bounds the spacing of the stored samples from which
         the deposit profile is interpolated. The default, 100, is longer than any run (ln V

@@ -37,7 +37,9 @@ class Scene:
         (mountain). With theta_r = 0 the angle never reaches theta_R, so a line that truly
         sticks (alpha above the pinning threshold, `reduced.theory.line_creeps`) never
         depins: a coffee ring. A stick friction below the threshold lets the "stuck" line
-        creep, and it depins when its angle stops falling (Eq. 10's second condition).
+        creep; it depins only if its angle stops falling (Eq. 10's second condition), which
+        at theta_r = 0 it need not do: at alpha = 0.01, k_ev = 1e-6 the angle keeps falling
+        to the end and the line creeps inwards without depinning (scipy's Radau agrees).
     k_ev : float
         Dimensionless evaporation rate tau_re / tau_ev with tau_re = eta V0^(1/3) /
         (gamma theta_e^3), k_ev > 0.

@@ -9,6 +9,7 @@ import pytest
 import reduced
 from comparisons import compiled_peer, predict, reduced_methods
 from comparisons.cli import main
+from comparisons.scipy_baseline import solve_ivp_rings
 from reduced import Scene, theory
 
 
@@ -39,6 +40,17 @@ def test_the_compiled_peer_joins_the_work_precision_chart_where_installed(monkey
     wp = reduced_methods.work_precision(our_rtols=[1e-6], methods=(), repeats=2)
     assert reduced_methods.PEER not in wp.method.values
     assert "bench" in wp.attrs["peer"]  # says how to install it
+
+
+def test_a_creeping_line_at_theta_r_zero_never_depins_in_scipys_radau_either():
+    # the reduced kernel's answer (tests/reduced/test_hardening.py), from an independent stiff
+    # integrator in time: one stick phase, the line stuck to the end
+    scene = Scene(theta_r=0.0, alpha=0.01, k_ev=1e-6)
+    result = solve_ivp_rings(scene, method="Radau", rtol=1e-10, atol=1e-14, timeout=60)
+    assert result["status"] == "completed"
+    assert theory.line_creeps(scene)
+    ours = reduced.run_summary(scene)
+    assert len(result["radius_pin"]) == ours["stick_phase_count"] == 1
 
 
 def test_alpha_threshold_of_eq_16():

@@ -54,23 +54,24 @@ def test_default_tolerances_keep_every_invariant():
 
 @pytest.mark.parametrize("alpha", [100.0, math.inf])
 def test_the_default_tolerance_is_converged_at_small_k_ev(alpha):
-    # k_ev = 1e-7 with alpha = 100 grazes d theta/dt = 0 in its long stick phase: stick-phase
-    # counts 4359 / 729 / 14 / 14 / 14 at rtol 1e-4 / 1e-6 / 1e-8 / 1e-10 / 1e-12 (measured);
-    # the default (1e-10) agrees with 1e-12 in every count and in the radii
+    # k_ev = 1e-7 with alpha = 100 grazes d theta/dt = 0 in its long, stiff stick phase. Explicit
+    # DOP853 steps at their stability limit broke it into spurious stick phases at loose
+    # tolerances (4359 / 729 at rtol 1e-4 / 1e-6, measured); the kernel's stiff (Rodas4) steps
+    # in a stiff stick phase find the tight run's 14 at every rtol from 1e-4 to 1e-12
     scene = Scene(k_ev=1e-7, alpha=alpha)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", theory.CreepWarning)
         default = run_summary(scene)
         tight = run_summary(scene, Numerics(rtol=1e-12, atol=1e-14))
-        loose = run_summary(scene, Numerics(rtol=1e-6, atol=1e-8))
+        loose = [run_summary(scene, Numerics(rtol=rtol, atol=rtol * 1e-2)) for rtol in (1e-4, 1e-6)]
     assert default["stick_phase_count"] == tight["stick_phase_count"]
     assert default["ring_count"] == tight["ring_count"]
     # the pinning radius is where a slipping line's angle peaks, a flat maximum: at this k_ev the
     # radii agree to 6.6e-6 (measured, pinned line; 1e-9 at the paper's k_ev = 1e-3)
     np.testing.assert_allclose(default["radius_pin"], tight["radius_pin"], rtol=1e-5)
-    if alpha == 100.0:  # the loose run breaks the stuck phase into hundreds of spurious ones
-        assert loose["stick_phase_count"] > 100 * tight["stick_phase_count"] / 14
-        assert loose["ring_count"] > tight["ring_count"]  # a wrong solution, wrong rings: use the default
+    for run in loose:  # no spurious stick phases at loose tolerances either
+        assert run["stick_phase_count"] == tight["stick_phase_count"]
+        assert run["ring_count"] == tight["ring_count"]
 
 
 def test_theta_r_zero_never_depins_a_line_that_sticks():
@@ -78,12 +79,15 @@ def test_theta_r_zero_never_depins_a_line_that_sticks():
     for scene in (Scene(theta_r=0.0, alpha=math.inf, k_ev=1e-6), Scene(theta_r=0.0, k_ev=1e-2)):
         assert not theory.line_creeps(scene)
         assert run_summary(scene)["stick_phase_count"] == 1
-    # a creeping line (alpha below the threshold) depins when its angle stops falling
+    # a creeping line (alpha below the threshold) warns; at theta_R = 0 and this k_ev its angle
+    # keeps falling to the end (d theta/dt ~ -1.3e-6), so it creeps inwards without depinning:
+    # one stick phase, as scipy's Radau at rtol 1e-10 finds (tests/comparisons/test_comparisons.py)
     creeping = Scene(theta_r=0.0, alpha=0.01, k_ev=1e-6)
     assert theory.line_creeps(creeping)
     with pytest.warns(theory.CreepWarning):
-        simulate(creeping)
-    assert run_summary(creeping)["stick_phase_count"] > 1
+        ds = simulate(creeping)
+    assert run_summary(creeping)["stick_phase_count"] == 1
+    assert ds["contact_radius"].values[-1] < 0.1  # it crept most of the way in, stuck
 
 
 @pytest.mark.parametrize(

@@ -189,6 +189,122 @@ def test_dop853_step_is_of_order_8():
     assert 1e-12 < errors[-1] < errors[0] < 1e-6
 
 
+def _fixed_rosenbrock_solution(p, w, length, n_steps):
+    """(rho, t) after n_steps equal Rodas4 steps over sigma in [0, length] at friction weight w."""
+    k_rho = np.empty(_stepper.N_ROS_STAGES)
+    k_t = np.empty(_stepper.N_ROS_STAGES)
+    evals = np.zeros(1, dtype=np.int64)
+    h = length / n_steps
+    sigma, rho, t = 0.0, 0.0, 0.0
+    for i in range(n_steps):
+        f_rho, f_t = _model.rhs(sigma, rho, w, p)
+        rho, t, _err_rho, _err_t = _stepper.rosenbrock_step(sigma, rho, t, f_rho, f_t, h, w, p, k_rho, k_t, evals)
+        sigma = (i + 1) * h
+    assert evals[0] == (_stepper.N_ROS_STAGES - 1) * n_steps
+    return np.array([rho, t])
+
+
+def test_rodas4_step_is_of_order_4():
+    # the smooth slip phase of test_dop853_step_is_of_order_8, against the same reference
+    p, _q = kernel_inputs(Scene(theta_r=0.4, k_ev=1e-2), Numerics())
+    length = 4.0
+    reference = solve_ivp(
+        lambda s, y: np.array(_model.rhs(s, y[0], 1.0, p)),
+        (0.0, length),
+        [0.0, 0.0],
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-15,
+    ).y[:, -1]
+    n_steps = np.array([16, 24, 32, 48])
+    errors = [np.max(np.abs(_fixed_rosenbrock_solution(p, 1.0, length, n) - reference)) for n in n_steps]
+    slope = np.polyfit(np.log(length / n_steps), np.log(errors), 1)[0]
+    assert slope == pytest.approx(4.0, abs=0.5)  # measured: 4.26
+    assert 1e-10 < errors[-1] < errors[0] < 1e-4
+
+
+def test_rodas4_jacobian_and_dense_output():
+    p, _q = kernel_inputs(Scene(k_ev=1e-2), Numerics())
+    w = p[_layout.P_W_STICK]
+    # the analytic Jacobian against central differences of the right-hand side
+    sigma, rho, eps = 0.3, -0.01, 1e-6
+    a, a_sigma, v_over_r = _model.rho_jacobian(sigma, rho, w, p)
+    d_rho = (_model.rhs(sigma, rho + eps, w, p)[0] - _model.rhs(sigma, rho - eps, w, p)[0]) / (2 * eps)
+    d_sigma = (_model.rhs(sigma + eps, rho, w, p)[0] - _model.rhs(sigma - eps, rho, w, p)[0]) / (2 * eps)
+    assert a == pytest.approx(d_rho, rel=1e-7) and a_sigma == pytest.approx(d_sigma, rel=1e-7)
+    assert v_over_r == pytest.approx(_model.rhs(sigma, rho, w, p)[1], rel=1e-15)
+    # the dense output is of order 3: its error at mid-step falls as h^4 (measured: 3.7e-7 at h = 0.1)
+    exact = solve_ivp(
+        lambda s, y: np.array(_model.rhs(s, y[0], w, p)),
+        (0.0, 0.2),
+        [0.0, 0.0],
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-15,
+        dense_output=True,
+    ).sol
+    steps = np.array([0.2, 0.1, 0.05])
+    errors = []
+    for h in steps:
+        k_rho = np.empty(_stepper.N_ROS_STAGES)
+        k_t = np.empty(_stepper.N_ROS_STAGES)
+        f_rho, f_t = _model.rhs(0.0, 0.0, w, p)
+        evals = np.zeros(1, dtype=np.int64)
+        new_rho, new_t, _e_rho, _e_t = _stepper.rosenbrock_step(0.0, 0.0, 0.0, f_rho, f_t, h, w, p, k_rho, k_t, evals)
+        dense_rho = np.empty(_stepper.N_DENSE)
+        dense_t = np.empty(_stepper.N_DENSE)
+        _stepper.rosenbrock_dense_output(0.0, 0.0, new_rho, new_t, k_rho, k_t, dense_rho, dense_t)
+        assert _stepper.dense_value(1.0, 0.0, dense_rho) == pytest.approx(new_rho, rel=1e-14)
+        assert _stepper.dense_value(0.0, 0.0, dense_rho) == 0.0
+        errors.append(abs(_stepper.dense_value(0.5, 0.0, dense_rho) - exact(0.5 * h)[0]))
+        errors[-1] = max(errors[-1], abs(_stepper.dense_value(0.5, 0.0, dense_t) - exact(0.5 * h)[1]))
+    slope = np.polyfit(np.log(steps), np.log(errors), 1)[0]
+    assert slope == pytest.approx(4.0, abs=0.3)
+    assert errors[1] < 1e-6
+
+
+def test_a_stiff_creeping_stick_is_integrated_implicitly():
+    # k_ev = 1e-6, alpha = 0.01: the stuck line relaxes to its slow solution at a rate
+    # |d f_rho/d rho| ~ 6.7e4 and then creeps at theta just below theta_e, with d theta/dt
+    # ~ -1e-6 (theta keeps falling: with theta_R = 0 the line never depins). Against scipy's
+    # Radau (implicit, analytic Jacobian) at rtol 1e-13 over sigma in [0, 3].
+    scene = Scene(theta_r=0.0, alpha=0.01, k_ev=1e-6)
+    p, q = kernel_inputs(scene, Numerics())
+    table, info = _kernel.integrate(p, q)
+    w = p[_layout.P_W_STICK]
+    reference = solve_ivp(
+        lambda s, y: np.array(_model.rhs(s, y[0], w, p)),
+        (0.0, 3.0),
+        [0.0, 0.0],
+        method="Radau",
+        rtol=1e-13,
+        atol=1e-15,
+        jac=lambda s, y: np.array([[_model.rho_jacobian(s, y[0], w, p)[0], 0.0], [-np.exp(-s - y[0]), 0.0]]),
+        dense_output=True,
+    ).sol
+    rows = table[(table[:, _layout.COL_SIGMA] > 0.0) & (table[:, _layout.COL_SIGMA] < 3.0)]
+    assert np.all(table[:, _layout.COL_STATE] == _layout.STICK)
+    exact = reference(rows[:, _layout.COL_SIGMA])
+    np.testing.assert_allclose(rows[:, _layout.COL_RHO], exact[0], rtol=0.0, atol=1e-10)
+    np.testing.assert_allclose(rows[:, _layout.COL_TIME], exact[1], rtol=0.0, atol=1e-10)
+    margins = [_model.stick_rate_margin(s, r, p) for s, r in rows[:, :2]]
+    assert max(margins) < -1e-6
+    # the stiff stretch takes few steps: DOP853 alone needed 43260 (at its stability boundary)
+    assert info[_layout.I_STEPS] < 1000
+
+
+def test_small_k_ev_takes_few_steps_and_no_spurious_stick_phases():
+    # k_ev = 1e-7, alpha = 100: 14 stick phases at every tolerance; DOP853 alone, bound by
+    # stability in the long creeping stick, took 3499 steps at rtol 1e-10 (measured: 982)
+    # and broke the stick into hundreds of phases at rtol 1e-6
+    scene = Scene(k_ev=1e-7)
+    for rtol, most_steps in ((1e-6, 300), (1e-10, 1500)):
+        numerics = Numerics(rtol=rtol, atol=rtol * 1e-2)
+        _table, info = _kernel.integrate(*kernel_inputs(scene, numerics))
+        assert info[_layout.I_STEPS] < most_steps
+        assert run_summary(scene, numerics)["stick_phase_count"] == 14
+
+
 _PYTHON_RUN = textwrap.dedent(
     """
     import json, sys
