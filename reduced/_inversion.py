@@ -13,7 +13,8 @@ stopping rule of the plain bracketed iteration (`fraction_inside_reference`), wh
 over wherever the check fails. Splitting the passes keeps the long chain of dependent
 floating-point operations of one radius free of hard-to-predict branches, so that the
 processor overlaps the radii. Both paths converge to the same root to round-off: F agrees
-to 5e-15 on the tested scenes (the tests allow 1e-13).
+to 5e-15 on the tested scenes (the tests allow 1e-13). `annulus_means` runs the same passes
+over a profile's bin edges and turns F into the annulus means in the same compiled call.
 """
 
 from __future__ import annotations
@@ -203,21 +204,53 @@ def fractions(log_volume, rho, slope, curvature, radii):
     `radii` (R0) is a 1-D float array, in any order (increasing is fastest). Agrees with
     `fraction_inside_reference` to round-off.
     """
+    return _fractions(log_volume, rho, slope, curvature, radii, log_radii(radii, rho))
+
+
+def log_radii(radii, rho):
+    """The logarithms `fractions` reads: ln r, and any value inside the final disc (where ln R is below `rho[-1]`)."""
     # numpy's vectorised logarithm takes 1 ns a radius, the compiled loop's 9 ns; radii
     # inside the final disc (the first branch of `_fractions`) need none
-    log_radii = np.log(np.maximum(radii, math.exp(rho[-1])))
-    return _fractions(log_volume, rho, slope, curvature, radii, log_radii)
+    clipped = np.maximum(radii, math.exp(rho[-1]))
+    return np.log(clipped, out=clipped)
 
 
 @kernel_jit
 def _fractions(log_volume, rho, slope, curvature, radii, log_radii):
     """`fractions`, given the logarithms of the radii (any value for those inside the final disc)."""
+    out = np.empty(radii.size)
+    _fractions_into(out, log_volume, rho, slope, curvature, radii, log_radii)
+    return out
+
+
+@kernel_jit
+def annulus_means(log_volume, rho, slope, curvature, edges, log_edges):
+    """Mean deposit density and mid radius of each annulus between increasing `edges`, in one pass.
+
+    Row 0: (F(e1) - F(e0)) / (pi (e1^2 - e0^2)), row 1: (e1 + e0) / 2, by the operations
+    (in the same order) of `reduced.contract.profile_from_cumulative` on `fractions`' F, so
+    the same values to the bit.
+    """
+    m = edges.size
+    inside = np.empty(m)
+    _fractions_into(inside, log_volume, rho, slope, curvature, edges, log_edges)
+    out = np.empty((2, m - 1))
+    for i in range(m - 1):
+        low = edges[i]
+        high = edges[i + 1]
+        out[0, i] = (inside[i + 1] - inside[i]) / (math.pi * (high * high - low * low))
+        out[1, i] = 0.5 * (high + low)
+    return out
+
+
+@kernel_jit
+def _fractions_into(out, log_volume, rho, slope, curvature, radii, log_radii):
+    """Fill `out` with `fractions` of `radii`."""
     n = rho.size
     m = radii.size
     r_end = math.exp(rho[n - 1])
     v_end = math.exp(log_volume[n - 1])
     rest = 2.0 * math.sqrt(v_end) - v_end
-    out = np.empty(m)
     target = log_radii
     interval = np.empty(m, np.int64)
     coef = np.empty((n, _N_COEF))
@@ -252,11 +285,9 @@ def _fractions(log_volume, rho, slope, curvature, radii, log_radii):
         if not filled[hi]:
             filled[hi] = True
             _interval_coefficients(coef[hi], log_volume, rho, slope, curvature, hi)
-    for i in range(m):
+    for i in range(m):  # sigma = -ln V* of each radius, in `out`
         k = interval[i]
         if k == _INSIDE_END:
-            r = radii[i]
-            out[i] = rest * (r / r_end) ** 2
             continue
         if k == _BEFORE:
             sig = 0.0
@@ -294,9 +325,16 @@ def _fractions(log_volume, rho, slope, curvature, radii, log_radii):
                 if not converged:
                     u = _bracketed_newton(d, c1, c2, c3, c4, c5, t)
                 sig = c[_S0] + u * c[_H]
-        root = math.exp(-0.5 * sig)  # sqrt(V*): one exponential, no square root
-        out[i] = 2.0 * root - root * root
-    return out
+        out[i] = sig
+    # the exponentials in a pass of their own: calls to exp inside the Newton pass keep the
+    # processor from overlapping as many radii (3 us of 28 for a 1000-bin profile)
+    for i in range(m):
+        if interval[i] == _INSIDE_END:
+            r = radii[i]
+            out[i] = rest * (r / r_end) ** 2
+        else:
+            root = math.exp(-0.5 * out[i])  # sqrt(V*): one exponential, no square root
+            out[i] = 2.0 * root - root * root
 
 
 @kernel_jit

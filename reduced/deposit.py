@@ -25,7 +25,8 @@ import numpy as np
 import xarray as xr
 
 from . import _inversion
-from .contract import STATE_SLIP, Scene, check_radii, profile_from_cumulative
+from .contract import STATE_SLIP, Scene, check_radii
+from .contract.profile import profile_from_annulus_means
 from .simulate import inversion_columns
 
 
@@ -48,8 +49,13 @@ def deposit_profile(ds: xr.Dataset, edges) -> xr.DataArray:
     ``r_edge_low`` and ``r_edge_high``.
     """
     columns = inversion_columns(ds)
-    # the edges reach F as profile_from_cumulative validated them: a 1-D float array
-    return profile_from_cumulative(lambda radii: _inversion.fractions(*columns, radii), edges)
+    rho = columns[1]
+
+    def annulus_means(radii):
+        # the edges as profile_from_annulus_means validated them: an increasing 1-D float array
+        return _inversion.annulus_means(*columns, radii, _inversion.log_radii(radii, rho))
+
+    return profile_from_annulus_means(annulus_means, edges)
 
 
 def track_particles(

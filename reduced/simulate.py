@@ -23,6 +23,7 @@ from .contract import (
     stick_phases,
     visible_rings,
 )
+from .contract.build import dataset_values
 from .numerics import Numerics
 
 MODEL_NAME = "reduced"
@@ -89,19 +90,25 @@ def kernel_inputs(scene: Scene, numerics: Numerics) -> tuple[np.ndarray, np.ndar
 
 
 @functools.lru_cache(maxsize=_CACHED_SCENES)
-def _cached_inputs(scene: Scene, numerics: Numerics) -> tuple[np.ndarray, np.ndarray]:
-    return kernel_inputs(scene, numerics)
+def _prepared(scene: Scene, numerics: Numerics) -> tuple:
+    """What every run of this scene with these numerics shares: kernel inputs, creeping, attributes.
+
+    Returns the kernel's parameter and numerics vectors (callers pass copies), whether the
+    line creeps (`theory.line_creeps`) and the run's attributes (callers copy them).
+    """
+    p, q = kernel_inputs(scene, numerics)
+    attrs = {**provenance_attrs(MODEL_NAME, MODEL_TITLE, scene, RECORDED_PACKAGES), **numerics.as_attrs()}
+    return p, q, theory.line_creeps(scene), attrs
 
 
-@functools.lru_cache(maxsize=_CACHED_SCENES)
-def _line_creeps(scene: Scene) -> bool:
-    return theory.line_creeps(scene)
+#: the members of `Outcome` by code, and their attributes (`outcome_attrs`): an enum call costs 1 us
+_OUTCOMES = {int(member): member for member in Outcome}
+_OUTCOME_ATTRS = {int(member): outcome_attrs(member) for member in Outcome}
 
 
-@functools.lru_cache(maxsize=_CACHED_SCENES)
-def _run_attrs(scene: Scene, numerics: Numerics) -> dict:
-    """The attributes of every run of this scene with these numerics (callers copy them)."""
-    return {**provenance_attrs(MODEL_NAME, MODEL_TITLE, scene, RECORDED_PACKAGES), **numerics.as_attrs()}
+def _outcome(info: np.ndarray) -> Outcome:
+    code = int(info[_layout.I_OUTCOME])
+    return _OUTCOMES[code] if code in _OUTCOMES else Outcome(code)
 
 
 def run_kernel(scene: Scene, numerics: Numerics | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -115,9 +122,14 @@ def run_kernel(scene: Scene, numerics: Numerics | None = None) -> tuple[np.ndarr
         raise TypeError(f"scene={scene!r} must be a reduced.Scene")
     if not isinstance(numerics, Numerics):
         raise TypeError(f"numerics={numerics!r} must be a reduced.Numerics (or give its fields as keywords)")
-    p, q = _cached_inputs(scene, numerics)
+    p, q, _, _ = _prepared(scene, numerics)
+    return _run(scene, numerics, p, q)
+
+
+def _run(scene: Scene, numerics: Numerics, p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`run_kernel` on checked arguments and their kernel inputs."""
     table, info = _kernel.integrate(p.copy(), q.copy())
-    if Outcome(int(info[_layout.I_OUTCOME])).succeeded and invariant_error(scene, table) > 10.0 * numerics.rtol:
+    if _outcome(info).succeeded and invariant_error(scene, table) > 10.0 * numerics.rtol:
         info[_layout.I_OUTCOME] = Outcome.INVARIANT_BROKEN
     return table, info
 
@@ -153,8 +165,9 @@ def _invariant_extremes(table, log_theta_0):
 
 def outcome_message(info: np.ndarray, table: np.ndarray) -> str:
     """A sentence saying how a run ended, and where."""
-    outcome = Outcome(int(info[_layout.I_OUTCOME]))
-    sigma, rho, time = table[-1, _layout.COL_SIGMA], table[-1, _layout.COL_RHO], table[-1, _layout.COL_TIME]
+    outcome = _outcome(info)
+    last = table[-1].tolist()  # Python floats format faster than numpy's
+    sigma, rho, time = last[_layout.COL_SIGMA], last[_layout.COL_RHO], last[_layout.COL_TIME]
     where = f"at t={time:.6g}, V={math.exp(-sigma):.3g}, R={math.exp(rho):.6g}"
     if outcome is Outcome.COMPLETED:
         return f"completed: dried {where}"
@@ -216,36 +229,44 @@ def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **opt
         if unknown:
             raise ValueError(f"unknown option {unknown[0]!r}; the options are the Numerics fields {sorted(known)}")
         numerics = numerics.replace(**options)
-    if _line_creeps(scene):
+    p, q, creeps, run_attrs = _prepared(scene, numerics)
+    if creeps:
         theory.warn_if_creeping(scene)
-    table, info = run_kernel(scene, numerics)
-    ds = to_dataset(scene, numerics, table, info)
-    if not Outcome(int(info[_layout.I_OUTCOME])).succeeded and numerics.throw:
+    table, info = _run(scene, numerics, p, q)
+    ds = _to_dataset(scene.theta_0, run_attrs, table, info)
+    if numerics.throw and not _outcome(info).succeeded:
         raise SimulationError(ds.attrs["outcome_message"], ds)
     return ds
 
 
 def to_dataset(scene: Scene, numerics: Numerics, table: np.ndarray, info: np.ndarray) -> xr.Dataset:
     """Wrap a kernel result as the model's Dataset."""
+    return _to_dataset(scene.theta_0, _prepared(scene, numerics)[3], table, info)
+
+
+def _to_dataset(theta_0: float, run_attrs: dict, table: np.ndarray, info: np.ndarray) -> xr.Dataset:
+    """`to_dataset`, given the scene's theta_0 and the attributes every run of it shares (copied here)."""
     volume = np.exp(-table[:, _layout.COL_SIGMA])
     radius = np.exp(table[:, _layout.COL_RHO])
-    angle, height, state, deposited, slope, curvature = _series(table, volume, radius, radius**3, scene.theta_0)
+    series, state = _series(table, volume, radius, radius**3, theta_0)
     t = _T
-    series = _SERIES_ATTRS
+    a = _SERIES_ATTRS
     data_vars = {
-        "contact_radius": (t, radius, series["contact_radius"]),
-        "contact_angle": (t, angle, series["contact_angle"]),
-        "volume": (t, volume, series["volume"]),
-        "height": (t, height, series["height"]),
+        "contact_radius": (t, radius, a["contact_radius"]),
+        "contact_angle": (t, series[0], a["contact_angle"]),
+        "volume": (t, volume, a["volume"]),
+        "height": (t, series[1], a["height"]),
         "state": (t, state, STATE_ATTRS),
-        "deposited_fraction": (t, deposited, series["deposited_fraction"]),
-        "dlnR_dlnV": (t, slope, _DRHO_ATTRS),
-        "d2lnR_dlnV2": (t, curvature, _D2RHO_ATTRS),
+        "deposited_fraction": (t, series[2], a["deposited_fraction"]),
+        "dlnR_dlnV": (t, series[3], _DRHO_ATTRS),
+        "d2lnR_dlnV2": (t, series[4], _D2RHO_ATTRS),
     }
-    coords = {"time": (t, table[:, _layout.COL_TIME], series["time"])}
+    coords = {"time": (t, table[:, _layout.COL_TIME], a["time"])}
     numbers = info.tolist()
-    attrs = _run_attrs(scene, numerics).copy()
-    attrs.update(outcome_attrs(Outcome(int(numbers[_layout.I_OUTCOME])), outcome_message(info, table)))
+    code = int(numbers[_layout.I_OUTCOME])
+    attrs = run_attrs.copy()
+    attrs.update(_OUTCOME_ATTRS[code] if code in _OUTCOME_ATTRS else outcome_attrs(Outcome(code)))
+    attrs["outcome_message"] = outcome_message(info, table)
     attrs["steps"] = int(numbers[_layout.I_STEPS])
     attrs["rejected_steps"] = int(numbers[_layout.I_REJECTED])
     attrs["switching_events"] = int(numbers[_layout.I_EVENTS])
@@ -260,27 +281,24 @@ def to_dataset(scene: Scene, numerics: Numerics, table: np.ndarray, info: np.nda
 def _series(table, volume, radius, radius_cubed, theta_0):
     """The Dataset's series that need no transcendental function, in one pass.
 
-    theta = theta_0 V / R^3 (Eq. 2), H = theta R / 2, the state, the deposited fraction
-    (1 - sqrt V)^2, d ln R / d ln V and d2 ln R / d (ln V)2: the same operations, in the same
-    order, as numpy's on whole arrays (sqrt is exact in both), so the same values to the bit.
+    Rows of the float block: theta = theta_0 V / R^3 (Eq. 2), H = theta R / 2, the deposited
+    fraction (1 - sqrt V)^2, d ln R / d ln V and d2 ln R / d (ln V)2; and the states. The
+    same operations, in the same order, as numpy's on whole arrays (sqrt is exact in both),
+    so the same values to the bit.
     """
     n = table.shape[0]
-    angle = np.empty(n)
-    height = np.empty(n)
+    series = np.empty((5, n))
     state = np.empty(n, np.int8)
-    deposited = np.empty(n)
-    slope = np.empty(n)
-    curvature = np.empty(n)
     for i in range(n):
         theta = theta_0 * volume[i] / radius_cubed[i]
-        angle[i] = theta
-        height[i] = 0.5 * theta * radius[i]
+        series[0, i] = theta
+        series[1, i] = 0.5 * theta * radius[i]
         state[i] = np.int8(table[i, _layout.COL_STATE])
         rest = 1.0 - math.sqrt(volume[i])
-        deposited[i] = rest * rest
-        slope[i] = -table[i, _layout.COL_DRHO]
-        curvature[i] = table[i, _layout.COL_D2RHO]
-    return angle, height, state, deposited, slope, curvature
+        series[2, i] = rest * rest
+        series[3, i] = -table[i, _layout.COL_DRHO]
+        series[4, i] = table[i, _layout.COL_D2RHO]
+    return series, state
 
 
 def sample_table(ds: xr.Dataset) -> np.ndarray:
@@ -305,16 +323,20 @@ def inversion_columns(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray, np.ndarra
     """
     if not isinstance(ds, xr.Dataset):
         raise ValueError(f"ds must be a Dataset returned by reduced.simulate, got {type(ds).__name__}")
-    var = ds.variables
-    missing = [n for n in ("volume", "contact_radius", "dlnR_dlnV", "d2lnR_dlnV2") if n not in var]
-    if missing or ds.attrs.get("model") != MODEL_NAME:
+    try:
+        volume, radius, slope, curvature = dataset_values(ds, _INVERSION_INPUTS)
+    except KeyError:
+        volume = None
+    if volume is None or ds.attrs.get("model") != MODEL_NAME:
+        missing = [n for n in _INVERSION_INPUTS if n not in ds.variables]
         raise ValueError(
             f"ds has model={ds.attrs.get('model')!r} and lacks {missing}: the closed-form"
             " deposit needs a dataset returned by reduced.simulate"
         )
-    log_volume = _float_array(np.log(var["volume"].values))
-    log_radius = _float_array(np.log(var["contact_radius"].values))
-    return log_volume, log_radius, _float_array(var["dlnR_dlnV"].values), _float_array(var["d2lnR_dlnV2"].values)
+    return _float_array(np.log(volume)), _float_array(np.log(radius)), _float_array(slope), _float_array(curvature)
+
+
+_INVERSION_INPUTS = ("volume", "contact_radius", "dlnR_dlnV", "d2lnR_dlnV2")
 
 
 def _float_array(values: np.ndarray) -> np.ndarray:
@@ -341,7 +363,7 @@ def run_summary(scene: Scene, numerics: Numerics | None = None) -> dict:
     solute = deposited[last] - deposited[first]
     visible = visible_rings(radius_pin, radius_depin, solute)
     return {
-        "outcome": Outcome(int(info[_layout.I_OUTCOME])),
+        "outcome": _outcome(info),
         "outcome_message": outcome_message(info, table),
         "ring_count": int(visible.sum()),
         "stick_phase_count": int(first.size),

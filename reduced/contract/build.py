@@ -4,10 +4,12 @@ A run of the reduced model takes a fraction of a millisecond; xarray's public co
 spend ~0.3 ms aligning and validating inputs that are already aligned numpy arrays, and even
 ``xarray.Variable(..., fastpath=True)`` costs 1 us a variable. So the results are assembled
 from Variables whose slots are set directly (what that constructor stores for a numpy
-array) through xarray's internal ``_construct_direct``. That is a private API: on first use
-the fast path builds a probe Dataset and DataArray both ways, and is used only if they are
-identical, down to every slot of every Variable. A mismatch, or any exception of the fast
-path later, switches to the public constructors for good (and says so once, as a
+array), in a Dataset or DataArray whose slots are set as xarray's internal
+``_construct_direct`` sets them (past the Python-level ``__setattr__`` of xarray's objects,
+0.3 us a slot); `dataset_values` reads results back the same way. That is a private API: on
+first use the fast path builds a probe Dataset and DataArray both ways, and is used only if
+they are identical, down to every slot of every object. A mismatch, or any exception of the
+fast path later, switches to the public constructors for good (and says so once, as a
 RuntimeWarning), so a changed xarray costs speed, never correctness.
 """
 
@@ -53,14 +55,17 @@ def _probe() -> bool:
     try:
         fast = _fast_dataset(data_vars, coords, {"x": 1.0})
         public = _public_dataset(data_vars, coords, {"x": 1.0})
-        same = fast.identical(public) and all(
-            _same_slots(fast.variables[k], public.variables[k]) for k in public.variables
+        same = (
+            fast.identical(public)
+            and _same_container_slots(fast, public, "_variables")
+            and all(_same_slots(fast.variables[k], public.variables[k]) for k in public.variables)
         )
         spec = (("r",), t, {"units": "1"})
         r_coords = {"radius": (("r",), t + 0.5, {"units": "R0"})}
         fast = _fast_dataarray("mu", spec, r_coords)
         public = _public_dataarray("mu", spec, r_coords)
         same = same and fast.identical(public) and _same_slots(fast.variable, public.variable)
+        same = same and _same_container_slots(fast, public, "_variable", "_coords")
         same = same and all(_same_slots(fast.coords[k].variable, public.coords[k].variable) for k in r_coords)
     except Exception as exc:  # noqa: BLE001 - any failure of a private API means: do not use it
         warnings.warn(f"multiring: xarray's fast path failed its check ({exc!r})", RuntimeWarning, stacklevel=3)
@@ -87,6 +92,18 @@ def _same_slots(fast: xr.Variable, public: xr.Variable) -> bool:
             if type(a) is not type(b) or a.dtype != b.dtype or not np.array_equal(a, b):
                 return False
         elif a is not b and a != b:
+            return False
+    return True
+
+
+def _same_container_slots(fast, public, *skip: str) -> bool:
+    """Whether a Dataset or DataArray holds the same plain things in every slot but `skip` (the variables)."""
+    if type(fast) is not type(public):
+        return False
+    for name in _slots(type(public)) - {"__weakref__", "__dict__", *skip}:
+        missing = object()
+        a, b = getattr(fast, name, missing), getattr(public, name, missing)
+        if (a is missing) != (b is missing) or type(a) is not type(b) or (a is not b and a != b):
             return False
     return True
 
@@ -121,7 +138,6 @@ def make_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
     Coordinates must not share a dimension's name: they carry no index (the models'
     coordinates, such as ``time`` over ``t``, are not unique at switching events anyway).
     """
-    _check_coordinates({**coords, **data_vars}, coords)
     if fast_path_enabled():
         try:
             return _fast_dataset(data_vars, coords, attrs)
@@ -129,12 +145,12 @@ def make_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
             raise  # the inputs are wrong (sizes that disagree), not the fast path
         except Exception as exc:  # noqa: BLE001 - see the module docstring
             _disable(f"the fast Dataset path raised {exc!r}")
+    _check_coordinates({**coords, **data_vars}, coords)
     return _public_dataset(data_vars, coords, attrs)
 
 
 def make_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:
     """A DataArray from ``(dims, values, attrs)`` specs, identical to ``xr.DataArray(...)``."""
-    _check_coordinates({name: spec, **coords}, coords)
     if fast_path_enabled():
         try:
             return _fast_dataarray(name, spec, coords)
@@ -142,10 +158,33 @@ def make_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:
             raise  # the inputs are wrong (sizes that disagree), not the fast path
         except Exception as exc:  # noqa: BLE001 - see the module docstring
             _disable(f"the fast DataArray path raised {exc!r}")
+    _check_coordinates({name: spec, **coords}, coords)
     return _public_dataarray(name, spec, coords)
 
 
 _VARIABLE = xr.Variable
+_DATASET = xr.Dataset
+_DATAARRAY = xr.DataArray
+_SETSLOT = object.__setattr__
+#: the key of a DataArray's own Variable among its coordinates' while they are built
+_THE_ARRAY = object()
+
+
+def dataset_values(ds: xr.Dataset, names: tuple) -> list:
+    """``[ds.variables[name].values for name in names]``, without its cost for the numpy arrays results hold.
+
+    A name that `ds` lacks raises KeyError.
+    """
+    if _fast_path and type(ds) is _DATASET:
+        variables = ds._variables
+        out = []
+        for name in names:
+            variable = variables[name]
+            data = variable._data
+            out.append(data if type(data) is np.ndarray else variable.values)
+        return out
+    variables = ds.variables
+    return [variables[name].values for name in names]
 
 
 def _variable(spec) -> xr.Variable:
@@ -169,30 +208,53 @@ def _variable(spec) -> xr.Variable:
     return var
 
 
-def _fast_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
+def _fast_variables(*groups: dict) -> tuple[dict, dict]:
+    """The Variables of some groups of specs (`_variable` on each) and their dimension sizes (`_sizes`)."""
     variables = {}
+    sizes: dict = {}
+    checked_dims = checked_shape = None
     new = object.__new__
-    for specs in (coords, data_vars):
-        # `_variable`, inlined: a result has up to 15 variables, and a call costs 0.1 us
+    for specs in groups:
+        # `_variable` and `_add_sizes`, inlined: a result has up to 15 variables, and a call
+        # costs 0.1 us
         for name, (dims, data, var_attrs) in specs.items():
             if type(data) is not np.ndarray:
                 data = np.asarray(data)
             if type(dims) is not tuple:
                 dims = (dims,) if isinstance(dims, str) else tuple(dims)
-            if len(dims) != data.ndim:
-                raise ValueError(f"dimensions {dims} must have the same length as the number of data dimensions")
+            shape = data.shape
+            if dims is not checked_dims or shape != checked_shape:  # runs of variables share them
+                if len(dims) != len(shape):
+                    raise ValueError(f"dimensions {dims} must have the same length as the number of data dimensions")
+                for dim, size in zip(dims, shape):
+                    if sizes.setdefault(dim, size) != size:
+                        raise ValueError(f"dimension {dim!r} has sizes {sizes[dim]} and {size}")
+                checked_dims, checked_shape = dims, shape
             var = new(_VARIABLE)
             var._dims = dims
             var._data = data
             var._attrs = dict(var_attrs) if var_attrs else None
             var._encoding = None
             variables[name] = var
-    sizes: dict = {}
-    for var in variables.values():
-        for dim, size in zip(var._dims, var._data.shape):
-            if sizes.setdefault(dim, size) != size:
-                raise ValueError(f"dimension {dim!r} has sizes {sizes[dim]} and {size}")
-    return xr.Dataset._construct_direct(variables, set(coords), dims=sizes, attrs=dict(attrs))
+    return variables, sizes
+
+
+def _fast_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
+    variables, sizes = _fast_variables(coords, data_vars)
+    if coords and not sizes.keys().isdisjoint(coords):
+        # the check of `_check_coordinates`: the dimensions are those of all the variables
+        _check_coordinates({**coords, **data_vars}, coords)
+    # what ``xr.Dataset._construct_direct(variables, set(coords), sizes, dict(attrs))`` stores
+    obj = object.__new__(_DATASET)
+    setslot = _SETSLOT
+    setslot(obj, "_variables", variables)
+    setslot(obj, "_coord_names", set(coords))
+    setslot(obj, "_dims", sizes)
+    setslot(obj, "_indexes", {})
+    setslot(obj, "_attrs", dict(attrs))
+    setslot(obj, "_close", None)
+    setslot(obj, "_encoding", None)
+    return obj
 
 
 def _public_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
@@ -204,10 +266,19 @@ def _public_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
 
 
 def _fast_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:
-    coord_vars = {k: _variable(v) for k, v in coords.items()}
-    variable = _variable(spec)
-    _sizes([variable, *coord_vars.values()])
-    return xr.DataArray._construct_direct(variable, coord_vars, name, {})
+    coord_vars, sizes = _fast_variables(coords, {_THE_ARRAY: spec})
+    variable = coord_vars.pop(_THE_ARRAY)
+    if coords and not sizes.keys().isdisjoint(coords):
+        _check_coordinates({name: spec, **coords}, coords)
+    # what ``xr.DataArray._construct_direct(variable, coord_vars, name, {})`` stores
+    obj = object.__new__(_DATAARRAY)
+    setslot = _SETSLOT
+    setslot(obj, "_variable", variable)
+    setslot(obj, "_coords", coord_vars)
+    setslot(obj, "_name", name)
+    setslot(obj, "_indexes", {})
+    setslot(obj, "_close", None)
+    return obj
 
 
 def _public_dataarray(name: str, spec: tuple, coords: dict) -> xr.DataArray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import xarray as xr
 
@@ -25,8 +26,8 @@ def profile_from_cumulative(fraction_inside, edges) -> xr.DataArray:
 
     `fraction_inside(radii)` returns the solute fraction deposited inside each radius (it
     gets the validated edges, a 1-D float array); every model's `deposit_profile` is this
-    function over its own F, so all share names, coordinates and normalisation and compare
-    by subtraction.
+    function over its own F (or `profile_from_annulus_means` over the same values), so all
+    share names, coordinates and normalisation and compare by subtraction.
     """
     edges = _checked_edges(edges)
     inside = fraction_inside(edges)
@@ -35,23 +36,49 @@ def profile_from_cumulative(fraction_inside, edges) -> xr.DataArray:
     mu = (inside[1:] - inside[:-1]) / area
     low = edges[:-1]
     high = edges[1:]
+    return _profile(edges, mu, 0.5 * (high + low))
+
+
+def profile_from_annulus_means(annulus_means, edges) -> xr.DataArray:
+    """`profile_from_cumulative` for a model that computes the annulus means itself, in one pass.
+
+    `annulus_means(edges)` gets the validated edges (a 1-D float array) and returns a
+    (2, edges.size - 1) float array: the mean densities (F(e1) - F(e0)) / (pi (e1^2 - e0^2))
+    and the mid radii (e1 + e0) / 2, computed as `profile_from_cumulative` computes them.
+    """
+    edges = _checked_edges(edges)
+    means = annulus_means(edges)
+    return _profile(edges, means[0], means[1])
+
+
+def _profile(edges: np.ndarray, mu: np.ndarray, radius: np.ndarray) -> xr.DataArray:
+    r = _R
     return make_dataarray(
         "deposit_density",
-        (_R, mu, _DENSITY_ATTRS),
+        (r, mu, _DENSITY_ATTRS),
         {
-            "radius": (_R, 0.5 * (high + low), _RADIUS_ATTRS),
-            "r_edge_low": (_R, low, _LOW_ATTRS),
-            "r_edge_high": (_R, high, _HIGH_ATTRS),
+            "radius": (r, radius, _RADIUS_ATTRS),
+            "r_edge_low": (r, edges[:-1], _LOW_ATTRS),
+            "r_edge_high": (r, edges[1:], _HIGH_ATTRS),
         },
     )
+
+
+@numba.njit(cache=True, nogil=True)
+def _plain_edges(edges, max_radius):
+    """Whether edges increase strictly (a NaN step fails) from >= 0 to <= `max_radius`, hence are finite: one pass."""
+    if not (edges[0] >= 0.0 and edges[edges.size - 1] <= max_radius):
+        return False
+    for i in range(edges.size - 1):
+        if not edges[i + 1] - edges[i] > 0.0:
+            return False
+    return True
 
 
 def _checked_edges(edges) -> np.ndarray:
     """`edges` as a float array, or the ValueError that says what is wrong with them."""
     if type(edges) is np.ndarray and edges.dtype == np.float64 and edges.ndim == 1 and 2 <= edges.size <= MAX_EDGES:
-        # one pass for the common case: strictly increasing (a NaN step fails), from >= 0
-        # to <= MAX_RADIUS, hence finite
-        if (edges[1:] - edges[:-1]).min() > 0 and edges[0] >= 0 and edges[-1] <= MAX_RADIUS:
+        if _plain_edges(edges, MAX_RADIUS):
             return edges
     if np.iscomplexobj(np.asarray(edges)):
         raise ValueError("edges must be real radii (in units of R0)")

@@ -13,16 +13,21 @@ of 1 % solids (0.3 uL), 30 um^3 of solid: at r = 0.04 mm a line about 0.3 um wid
 at the limit of what such a micrograph shows. Accumulation micro-rings (closer than the
 resolution), a stick phase with almost no solute, and a line that creeps across the drop
 while "stuck" are therefore not counted.
+
+The table's columns are defined by `ring_columns_reference` (numpy and Python, any value
+types); `ring_columns` computes the same values in one compiled pass over the samples, and
+`ring_table` takes it for what the models store (int8 states, float64 values).
 """
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import xarray as xr
 
-from .build import make_dataset
+from .build import dataset_values, make_dataset
 from .schema import STATE_STICK
 from .validation import check_range
 
@@ -135,6 +140,132 @@ def stick_phases(state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 _NEEDED = ("state", "contact_radius", "time", "volume", "deposited_fraction")
+#: rows of the float block of `ring_columns`, in the ring table's order
+FLOAT_COLUMNS = (
+    "radius_pin",
+    "radius_depin",
+    "time_pin",
+    "time_depin",
+    "volume_pin",
+    "volume_depin",
+    "solute_fraction",
+    "spacing",
+    "creep",
+)
+#: rows of the int8 block of `ring_columns`
+FLAG_COLUMNS = ("visible", "below_continuum")
+
+
+def ring_columns_reference(state, radius, time, volume, deposited, min_solute, resolution, epsilon):
+    """The ring table's columns by their definitions, in numpy and Python: the reference of `ring_columns`.
+
+    Returns ``(floats, flags, ring_count, innermost)``: the arrays of `FLOAT_COLUMNS` (of the
+    samples' types) and of `FLAG_COLUMNS` (int8) over the stick phases, the number of visible
+    rings and the index of the innermost visible one (-1 without any).
+    """
+    first, last = stick_phases(state)
+    radius_pin = radius[first]
+    radius_depin = radius[last]
+    solute = deposited[last] - deposited[first]
+    band = radius_pin - radius_depin
+    spacing = np.empty(radius_pin.shape)
+    spacing[:-1] = radius_pin[:-1] - radius_pin[1:]
+    spacing[-1:] = np.nan
+    visible = _visible(radius_pin.tolist(), band.tolist(), solute.tolist(), min_solute, resolution)
+    creep = band / radius_pin  # radii are positive: no division by zero
+    floats = [radius_pin, radius_depin, time[first], time[last], volume[first], volume[last], solute, spacing, creep]
+    flags = [np.array(visible, dtype=np.int8), (spacing < epsilon).astype(np.int8)]
+    innermost = len(visible) - 1 - visible[::-1].index(True) if any(visible) else -1
+    return floats, flags, sum(visible), innermost
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def ring_columns(state, radius, time, volume, deposited, min_solute, resolution, epsilon):
+    """`ring_columns_reference` in one compiled pass over the samples (the same operations, so the same values)."""
+    n = state.size
+    count = 0
+    for i in range(n):  # stick phases: a stick sample after a non-stick one (or at 0) opens one
+        if state[i] == STATE_STICK and (i == 0 or state[i - 1] != STATE_STICK):
+            count += 1
+    first = np.empty(count, np.int64)
+    last = np.empty(count, np.int64)
+    k = 0
+    for i in range(n):
+        if state[i] == STATE_STICK:
+            if i == 0 or state[i - 1] != STATE_STICK:
+                first[k] = i
+            if i == n - 1 or state[i + 1] != STATE_STICK:
+                last[k] = i
+                k += 1
+    floats = np.empty((9, count))
+    flags = np.zeros((2, count), np.int8)
+    for k in range(count):
+        a = first[k]
+        b = last[k]
+        pin = radius[a]
+        floats[0, k] = pin
+        floats[1, k] = radius[b]
+        floats[2, k] = time[a]
+        floats[3, k] = time[b]
+        floats[4, k] = volume[a]
+        floats[5, k] = volume[b]
+        floats[6, k] = deposited[b] - deposited[a]
+        floats[8, k] = (pin - radius[b]) / pin
+    monotone = True
+    for k in range(count):
+        if k + 1 < count:
+            spacing = floats[0, k] - floats[0, k + 1]
+            if not floats[0, k] >= floats[0, k + 1]:
+                monotone = False
+        else:
+            spacing = np.nan
+        floats[7, k] = spacing
+        if spacing < epsilon:
+            flags[1, k] = 1
+    # `_visible`: the next stick phase inwards that the resolution separates from each
+    # (`_next_apart`), then one walk outside in
+    visible_count = 0
+    innermost = -1
+    last_pin = np.inf
+    j = 1
+    for k in range(count):
+        pin = floats[0, k]
+        bound = pin - resolution
+        if monotone:
+            j = max(j, k + 1)
+        else:
+            j = k + 1
+        while j < count and not floats[0, j] <= bound:
+            j += 1
+        inner = floats[0, j] if j < count else 0.0
+        band = pin - floats[1, k]
+        stands_out = band <= 0.5 * (pin - inner)
+        if floats[6, k] >= min_solute and stands_out and last_pin - pin >= resolution:
+            flags[0, k] = 1
+            visible_count += 1
+            innermost = k
+            last_pin = pin
+    return floats, flags, visible_count, innermost
+
+
+def _fast_columns(state, radius, time, volume, deposited) -> bool:
+    """Whether `ring_columns` takes these samples: what the models store (int8 states, float64 values)."""
+    f64 = _FLOAT64
+    return (
+        type(state) is np.ndarray
+        and state.dtype == _INT8
+        and state.ndim == 1
+        and type(radius) is type(time) is type(volume) is type(deposited) is np.ndarray
+        and radius.dtype == f64
+        and time.dtype == f64
+        and volume.dtype == f64
+        and deposited.dtype == f64
+        and radius.shape == time.shape == volume.shape == deposited.shape == state.shape
+    )
+
+
+_FLOAT64 = np.dtype(np.float64)
+_INT8 = np.dtype(np.int8)
 
 
 def ring_table(ds: xr.Dataset, *, min_solute: float = MIN_SOLUTE, resolution: float = RESOLUTION) -> xr.Dataset:
@@ -156,50 +287,42 @@ def ring_table(ds: xr.Dataset, *, min_solute: float = MIN_SOLUTE, resolution: fl
     """
     if not isinstance(ds, xr.Dataset):
         raise TypeError(f"ds must be a model's time series (an xarray.Dataset), got {type(ds).__name__}")
-    var = ds.variables  # plain Variables: no DataArray is built per access
-    missing = [name for name in _NEEDED if name not in var]
-    if missing:
-        raise ValueError(f"ds must be a model's time series with {', '.join(_NEEDED)}; it lacks {', '.join(missing)}")
-    first, last = stick_phases(var["state"].values)
-    radius = var["contact_radius"].values
-    time = var["time"].values
-    volume = var["volume"].values
-    deposited = var["deposited_fraction"].values
-    radius_pin = radius[first]
-    radius_depin = radius[last]
-    solute = deposited[last] - deposited[first]
-    band = radius_pin - radius_depin
-    spacing = np.empty(radius_pin.shape)
-    spacing[:-1] = radius_pin[:-1] - radius_pin[1:]
-    spacing[-1:] = np.nan
-    pins = radius_pin.tolist()
-    visible = _visible(
-        pins,
-        band.tolist(),
-        solute.tolist(),
-        _fraction_arg("min_solute", min_solute),
-        _fraction_arg("resolution", resolution),
-    )
+    try:
+        samples = dataset_values(ds, _NEEDED)
+    except KeyError:
+        missing = [name for name in _NEEDED if name not in ds.variables]
+        raise ValueError(
+            f"ds must be a model's time series with {', '.join(_NEEDED)}; it lacks {', '.join(missing)}"
+        ) from None
     source = ds.attrs
-    r_s = innermost_ring(pins, visible, float(source.get("accumulation_radius", math.nan)))
     epsilon = cutoff_length(float(source["scene_C"])) if "scene_C" in source else math.nan
-    creep = band / radius_pin  # radii are positive: no division by zero
+    limits = _fraction_arg("min_solute", min_solute), _fraction_arg("resolution", resolution)
+    columns = ring_columns if _fast_columns(*samples) else ring_columns_reference
+    floats, flags, ring_count, innermost = columns(*samples, *limits, epsilon)
+    accumulation_radius = float(source.get("accumulation_radius", math.nan))
+    if innermost < 0:  # `innermost_ring`
+        r_s = math.nan
+    else:
+        r_s = accumulation_radius if not math.isnan(accumulation_radius) else float(floats[0][innermost])
     ring = _RING
+    a = _RING_ATTRS
+    radius_pin, radius_depin, time_pin, time_depin, volume_pin, volume_depin, solute, spacing, creep = floats
+    visible, below_continuum = flags
     data_vars = {
-        "radius_pin": (ring, radius_pin, _RING_ATTRS["radius_pin"]),
-        "radius_depin": (ring, radius_depin, _RING_ATTRS["radius_depin"]),
-        "time_pin": (ring, time[first], _RING_ATTRS["time_pin"]),
-        "time_depin": (ring, time[last], _RING_ATTRS["time_depin"]),
-        "volume_pin": (ring, volume[first], _RING_ATTRS["volume_pin"]),
-        "volume_depin": (ring, volume[last], _RING_ATTRS["volume_depin"]),
-        "solute_fraction": (ring, solute, _RING_ATTRS["solute_fraction"]),
-        "spacing": (ring, spacing, _RING_ATTRS["spacing"]),
-        "creep": (ring, creep, _RING_ATTRS["creep"]),
-        "visible": (ring, np.array(visible, dtype=np.int8), _RING_ATTRS["visible"]),
-        "below_continuum": (ring, (spacing < epsilon).astype(np.int8), _RING_ATTRS["below_continuum"]),
-        "innermost_ring_radius": ((), r_s, _RING_ATTRS["innermost_ring_radius"]),
-        "ring_count": ((), sum(visible), _RING_ATTRS["ring_count"]),
-        "stick_phase_count": ((), first.size, _RING_ATTRS["stick_phase_count"]),
+        "radius_pin": (ring, radius_pin, a["radius_pin"]),
+        "radius_depin": (ring, radius_depin, a["radius_depin"]),
+        "time_pin": (ring, time_pin, a["time_pin"]),
+        "time_depin": (ring, time_depin, a["time_depin"]),
+        "volume_pin": (ring, volume_pin, a["volume_pin"]),
+        "volume_depin": (ring, volume_depin, a["volume_depin"]),
+        "solute_fraction": (ring, solute, a["solute_fraction"]),
+        "spacing": (ring, spacing, a["spacing"]),
+        "creep": (ring, creep, a["creep"]),
+        "visible": (ring, visible, a["visible"]),
+        "below_continuum": (ring, below_continuum, a["below_continuum"]),
+        "innermost_ring_radius": ((), r_s, a["innermost_ring_radius"]),
+        "ring_count": ((), int(ring_count), a["ring_count"]),
+        "stick_phase_count": ((), len(radius_pin), a["stick_phase_count"]),
     }
     attrs = source.copy()
     attrs["ring_min_solute"] = min_solute

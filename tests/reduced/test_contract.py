@@ -16,6 +16,7 @@ from reduced.contract import (
     make_dataset,
     outcome_attrs,
     ring_table,
+    rings,
     succeeded,
 )
 
@@ -205,3 +206,109 @@ def test_visible_rings_follow_the_definition(receding):
         assert got.dtype == bool
         r_s = reduced.contract.innermost_ring(radius_pin, got)
         assert (math.isnan(r_s) and not got.any()) or r_s == radius_pin[np.flatnonzero(expected)[-1]]
+
+
+#: runs whose ring tables take every branch: no stick friction, theta_R = 0, theta_R close to
+#: theta_e, a creeping line, a pinned line, accumulating switches (Aitken's R_S)
+RING_SCENES = {
+    "default": reduced.Scene(),
+    "alpha=0": reduced.Scene(alpha=0.0),
+    "theta_R=0": reduced.Scene(theta_r=0.0),
+    "theta_R near theta_e": reduced.Scene(theta_r=0.399),
+    "creeping": reduced.Scene(alpha=0.05, theta_r=0.3),
+    "pinned": reduced.Scene(alpha=math.inf, theta_r=0.3),
+    # two random scenes whose switches accumulate (at R_S = 0.069 and 0.032)
+    "accumulating": reduced.Scene(theta_r=0.37504630552887686, alpha=7.92792920084164),
+    "accumulating, creeping": reduced.Scene(theta_r=0.3228040115899723, alpha=0.43330783852286625),
+    "constant friction": reduced.Scene(friction="constant", alpha=3.0),
+}
+
+
+def _ring_samples(ds):
+    return [ds.variables[name].values for name in rings._NEEDED]
+
+
+def _assert_same_columns(compiled, reference):
+    floats, flags, count, innermost = compiled
+    assert floats.dtype == np.float64 and flags.dtype == np.int8
+    assert len(reference[0]) == floats.shape[0] and len(reference[1]) == flags.shape[0]
+    for row, expected in zip(floats, reference[0]):
+        assert expected.dtype == np.float64
+        np.testing.assert_array_equal(row, expected)  # NaN where NaN, the rest to the bit
+    for row, expected in zip(flags, reference[1]):
+        assert expected.dtype == np.int8
+        np.testing.assert_array_equal(row, expected)
+    assert (count, innermost) == (reference[2], reference[3])
+
+
+@pytest.mark.parametrize("scene", RING_SCENES.values(), ids=RING_SCENES.keys())
+def test_the_compiled_ring_columns_are_the_definitions(scene):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", reduced.theory.CreepWarning)
+        ds = reduced.simulate(scene)
+    samples = _ring_samples(ds)
+    assert rings._fast_columns(*samples)  # a model's output takes the compiled path
+    epsilon = rings.cutoff_length(scene.C)
+    for min_solute, resolution in ((rings.MIN_SOLUTE, rings.RESOLUTION), (0.0, 0.0), (1e-2, 0.05), (0.5, 1.0)):
+        compiled = rings.ring_columns(*samples, min_solute, resolution, epsilon)
+        _assert_same_columns(compiled, rings.ring_columns_reference(*samples, min_solute, resolution, epsilon))
+    # the ring table of the reference path (int64 states do not take the compiled one)
+    as_int64 = ds.assign(state=ds["state"].astype(np.int64))
+    assert not rings._fast_columns(*_ring_samples(as_int64))
+    table = ring_table(ds)
+    xr.testing.assert_identical(table, ring_table(as_int64))
+    assert [table[name].dtype for name in table.variables] == [ring_table(as_int64)[n].dtype for n in table.variables]
+    if scene.theta_r == 0.37504630552887686:
+        assert not math.isnan(ds.attrs["accumulation_radius"])
+        assert float(table.innermost_ring_radius) == ds.attrs["accumulation_radius"]
+
+
+def test_the_compiled_ring_columns_are_the_definitions_on_any_series():
+    # random state sequences (stick, slip and constant codes; a stick run at either end),
+    # radii that advance as well as recede, ties, NaN
+    rng = np.random.default_rng(11)
+    for trial in range(400):
+        n = int(rng.integers(0, 40))
+        state = rng.choice(np.array([0, 1, 2], dtype=np.int8), n, p=[0.3, 0.6, 0.1])
+        radius = rng.uniform(0.0, 1.0, n)
+        if trial % 2:
+            radius = np.sort(radius)[::-1].copy()
+        if n > 4:
+            radius[3] = radius[2]
+            radius[4] = radius[3] - 1e-4
+        if trial % 7 == 0 and n:
+            radius[rng.integers(n)] = np.nan
+        time = np.cumsum(rng.uniform(0.0, 0.1, n))
+        volume = rng.uniform(0.0, 1.0, n)
+        deposited = np.cumsum(rng.uniform(0.0, 1e-3, n))
+        samples = [state, radius, time, volume, deposited]
+        resolution = float(rng.choice([0.0, 2e-3, 0.05]))
+        min_solute = float(rng.choice([0.0, 1e-5, 1e-3]))
+        epsilon = float(rng.choice([0.0, 1e-3, 0.1]))
+        compiled = rings.ring_columns(*samples, min_solute, resolution, epsilon)
+        _assert_same_columns(compiled, rings.ring_columns_reference(*samples, min_solute, resolution, epsilon))
+        visible = (
+            _visible_by_definition(compiled[0][0], compiled[0][1], compiled[0][6], min_solute, resolution)
+            if not np.isnan(radius).any()
+            else None
+        )
+        if visible is not None:
+            np.testing.assert_array_equal(compiled[1][0].astype(bool), visible, err_msg=f"trial {trial}")
+
+
+def test_results_own_their_attributes():
+    # the builders copy every attribute dict: changing one result changes no other
+    first, second = reduced.simulate(reduced.Scene()), reduced.simulate(reduced.Scene())
+    first.attrs["model"] = "changed"
+    first["volume"].attrs["units"] = "changed"
+    assert second.attrs["model"] == "reduced" and second["volume"].attrs["units"] == "V0"
+    rings_a, rings_b = ring_table(second), ring_table(second)
+    rings_a.attrs["ring_min_solute"] = -1.0
+    rings_a["radius_pin"].attrs["units"] = "changed"
+    assert rings_b.attrs["ring_min_solute"] == rings.MIN_SOLUTE and rings_b["radius_pin"].attrs["units"] == "R0"
+    assert "ring_min_solute" not in second.attrs
+    edges = np.linspace(0.0, 1.0, 5)
+    mu_a, mu_b = reduced.deposit_profile(second, edges), reduced.deposit_profile(second, edges)
+    mu_a.attrs["units"] = "changed"
+    mu_a["radius"].attrs["units"] = "changed"
+    assert mu_b.attrs["units"] == "1/R0^2" and mu_b["radius"].attrs["units"] == "R0"

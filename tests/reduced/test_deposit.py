@@ -5,6 +5,7 @@ import warnings
 
 import numpy as np
 import pytest
+import xarray as xr
 
 from reduced import (
     Scene,
@@ -16,6 +17,8 @@ from reduced import (
     theory,
     track_particles,
 )
+from reduced.contract import profile as profile_module
+from reduced.contract import profile_from_cumulative
 from reduced.simulate import sample_table
 
 
@@ -153,3 +156,40 @@ def test_the_profile_is_the_plain_inversions_profile():
     # F agrees to 1e-15; the annulus mean divides that by areas down to 3e-6
     np.testing.assert_allclose(mu.values, expected, rtol=1e-10, atol=1e-9)
     np.testing.assert_array_equal(mu.r_edge_low.values, edges[:-1])
+
+
+@pytest.mark.parametrize("scene", INVERSION_SCENES.values(), ids=INVERSION_SCENES.keys())
+def test_the_one_pass_profile_is_the_cumulative_profile(scene):
+    # deposit_profile computes F and the annulus means in one compiled pass; the contract's
+    # profile_from_cumulative over the same F is its definition, to the bit
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", theory.CreepWarning)
+        ds = simulate(scene)
+    rng = np.random.default_rng(5)
+    edge_sets = [
+        np.linspace(0.0, 1.0, 1001),
+        np.linspace(0.0, 1.0, 2),
+        np.geomspace(1e-9, 1.0, 500),
+        np.sort(rng.uniform(0.0, 1.3, 300)),
+        np.linspace(0.2, 2.0, 77),
+        [0.0, 0.5, 1.0],
+    ]
+    for edges in edge_sets:
+        profile = deposit_profile(ds, edges)
+        reference = profile_from_cumulative(lambda radii: cumulative_deposit(ds, radii), edges)
+        xr.testing.assert_identical(profile, reference)
+        np.testing.assert_array_equal(profile.values, reference.values)
+        assert profile.dtype == reference.dtype == np.float64
+
+
+def test_the_edge_check_is_the_definition():
+    # the one-pass check of increasing edges within [0, MAX_RADIUS] against its definition
+    rng = np.random.default_rng(9)
+    for trial in range(500):
+        edges = np.cumsum(rng.uniform(-0.1, 1.0, int(rng.integers(2, 30)))) * rng.choice([1e-3, 1.0, 1e6])
+        if trial % 5 == 0:
+            edges[rng.integers(edges.size)] = rng.choice([np.nan, np.inf, -np.inf, -0.0])
+        if trial % 11 == 0:
+            edges[-1] = edges[-2]
+        expected = bool(np.all(np.diff(edges) > 0) and edges[0] >= 0 and edges[-1] <= profile_module.MAX_RADIUS)
+        assert profile_module._plain_edges(edges, profile_module.MAX_RADIUS) == expected, edges

@@ -1,5 +1,6 @@
 """The reduced model against exact solutions, the paper's analytic results and its limits."""
 
+import importlib
 import math
 import warnings
 
@@ -10,6 +11,9 @@ import xarray as xr
 import reduced
 from reduced import Numerics, Scene, ring_table, run_summary, simulate, theory
 from reduced.simulate import invariant_error
+
+# the module (``reduced.simulate`` is the function of that name)
+simulate_module = importlib.import_module("reduced.simulate")
 
 TIGHT = Numerics(rtol=1e-13, atol=1e-15, max_step=0.2)
 
@@ -299,3 +303,27 @@ def test_the_invariant_check_is_numpys():
         expected = max(rise, above - 1e-12, 0.0)
         got = invariant_error(scene, table)
         assert got == expected or (math.isnan(got) and math.isnan(expected)), trial
+
+
+def test_outcomes_by_code_are_the_vocabulary():
+    # simulate looks the outcome and its attributes up by code; the reference is the enum
+    for member in reduced.Outcome:
+        info = np.zeros(8)
+        info[0] = int(member)
+        assert simulate_module._outcome(info) is reduced.Outcome(int(member))
+        assert simulate_module._OUTCOME_ATTRS[int(member)] == reduced.contract.outcome_attrs(member)
+    info[0] = 99.0
+    with pytest.raises(ValueError):
+        simulate_module._outcome(info)
+
+
+def test_simulate_is_to_dataset_of_the_kernels_run():
+    scene = Scene(theta_r=0.3)
+    numerics = reduced.Numerics(rtol=1e-9)
+    table, info = reduced.run_kernel(scene, numerics)
+    ds = simulate_module.to_dataset(scene, numerics, table, info)
+    xr.testing.assert_identical(ds, simulate(scene, numerics))
+    assert [type(v) for v in ds.attrs.values()] == [type(v) for v in simulate(scene, numerics).attrs.values()]
+    failed = simulate(scene, max_steps=20, throw=False)
+    assert failed.attrs["outcome"] == int(reduced.Outcome.MAX_STEPS)
+    assert failed.attrs["outcome_name"] == "max_steps" and failed.attrs["outcome_message"].startswith("failed")
