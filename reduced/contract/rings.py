@@ -110,11 +110,12 @@ def _next_apart(pins: list, resolution: float) -> list:
     return inner
 
 
-def innermost_ring(radius_pin, visible, accumulation_radius=math.nan) -> float:
+def innermost_ring(radius_pin, visible, accumulation_radius=math.nan, *, resolution=RESOLUTION) -> float:
     """R_S: where the rings end and the solid circle begins (R0); NaN without a visible ring.
 
     The limit of an accumulation of stick-slip cycles where the run found one, else the
-    pinning radius of the innermost visible ring.
+    inner edge of the innermost visible ring: the last pin of the line within `resolution`
+    inside it (`merged_inner`), the ring itself when there is none.
     """
     flags = visible if isinstance(visible, list) else np.asarray(visible).tolist()
     if not any(flags):
@@ -122,7 +123,23 @@ def innermost_ring(radius_pin, visible, accumulation_radius=math.nan) -> float:
     if not math.isnan(accumulation_radius):
         return float(accumulation_radius)
     innermost = len(flags) - 1 - [bool(f) for f in reversed(flags)].index(True)
-    return float(radius_pin[innermost])
+    return float(radius_pin[merged_inner(radius_pin, innermost, resolution)])
+
+
+def merged_inner(radius_pin, innermost: int, resolution: float) -> int:
+    """The index of the last stick phase within `resolution` inside the visible ring `innermost`.
+
+    Such phases are part of that ring (`visible_rings` merges them into it), and the last of
+    them is the ring's inner edge: where the line last pinned before the solid circle. For
+    Eq. 20 the line's last pin is at g(theta_R), a few 1e-5 R0 inside the ring before it,
+    and holds almost no solute (4e-10 of it at theta_R = 0.3, k_ev = 0.01).
+    """
+    edge = radius_pin[innermost] - resolution
+    inner = innermost
+    for k in range(innermost + 1, len(radius_pin)):
+        if radius_pin[k] > edge:
+            inner = k
+    return inner
 
 
 def cutoff_length(C: float) -> float:
@@ -302,8 +319,10 @@ def ring_table(ds: xr.Dataset, *, min_solute: float = MIN_SOLUTE, resolution: fl
     accumulation_radius = float(source.get("accumulation_radius", math.nan))
     if innermost < 0:  # `innermost_ring`
         r_s = math.nan
+    elif not math.isnan(accumulation_radius):
+        r_s = accumulation_radius
     else:
-        r_s = accumulation_radius if not math.isnan(accumulation_radius) else float(floats[0][innermost])
+        r_s = float(floats[0][merged_inner(floats[0], innermost, limits[1])])
     ring = _RING
     a = _RING_ATTRS
     radius_pin, radius_depin, time_pin, time_depin, volume_pin, volume_depin, solute, spacing, creep = floats

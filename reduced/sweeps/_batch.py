@@ -291,8 +291,15 @@ def summarise_rings(radius_pin, radius_depin, solute, offsets, r_acc, min_solute
                 last_visible = k
                 ring_count[i] += 1
                 visibles[k] = 1.0
-        if last_visible >= 0:
-            innermost[i] = radius_pin[last_visible] if math.isnan(r_acc[i]) else r_acc[i]
+        if last_visible >= 0 and not math.isnan(r_acc[i]):
+            innermost[i] = r_acc[i]
+        elif last_visible >= 0:  # `merged_inner`: the inner edge of the innermost visible ring
+            edge = radius_pin[last_visible] - resolution
+            inner = last_visible
+            for k in range(last_visible + 1, b):
+                if radius_pin[k] > edge:
+                    inner = k
+            innermost[i] = radius_pin[inner]
     return ring_count, innermost, visibles
 
 

@@ -312,3 +312,19 @@ def test_results_own_their_attributes():
     mu_a.attrs["units"] = "changed"
     mu_a["radius"].attrs["units"] = "changed"
     assert mu_b.attrs["units"] == "1/R0^2" and mu_b["radius"].attrs["units"] == "R0"
+
+
+def test_r_s_is_the_inner_edge_of_the_innermost_visible_ring():
+    # pins closer than the resolution (2e-3) to the innermost visible ring are part of it
+    pins = np.array([1.0, 0.5, 0.4995, 0.4991])
+    visible = rings.visible_rings(pins, pins, np.full(4, 0.1))
+    assert visible.tolist() == [True, True, False, False]
+    assert rings.merged_inner(pins, 1, 2e-3) == 3
+    assert rings.innermost_ring(pins, visible) == 0.4991
+    assert rings.innermost_ring(pins, visible, accumulation_radius=0.45) == 0.45  # a found limit wins
+    # Eq. 20 (theta_R > theta_c): the line's last pin is at g(theta_R), 3e-5 R0 inside the last
+    # visible ring and with 4e-10 of the solute; R_S is that pin, Eq. 20's value to 1.8e-9 (measured)
+    scene = reduced.Scene(k_ev=0.01, theta_r=0.3)
+    table = ring_table(reduced.simulate(scene))
+    assert float(table.innermost_ring_radius) == pytest.approx(reduced.theory.innermost_ring_radius(scene), rel=1e-8)
+    assert reduced.run_summary(scene)["innermost_ring_radius"] == float(table.innermost_ring_radius)
