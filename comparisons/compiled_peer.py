@@ -60,6 +60,9 @@ from reduced.simulate import kernel_inputs, run_kernel
 
 from .benchmarks import REFERENCE_NUMERICS, median_time, ring_error
 
+# unbuffered Fortran output: its stiffness notes are then written, and silenced by
+# `quiet_solver`, as they happen, instead of all at once when the process exits
+os.environ.setdefault("GFORTRAN_UNBUFFERED_ALL", "1")
 try:
     import numbalsoda
 except ImportError as error:  # the optional `bench` extra is not installed
