@@ -8,9 +8,10 @@ paper's Fig. 5 map). Printed: points, wall time, workers, the mean kernel time p
 the overhead per point (wall time x workers / points minus the kernel time; and the same
 from the CPU time of the whole process tree, which other load on the machine does not
 inflate) and the peak memory of the process tree (the sum of the resident sizes of this
-process and all its children, sampled every 50 ms). ``--dask`` runs the same sweep on a
-`distributed.LocalCluster` with as many single-threaded worker processes and prints the
-ratio of its wall time to the local one and whether the two stores hold the same bits.
+process and all its children, sampled every 50 ms). A tiny sweep into a store runs first, so
+that the imports the first netCDF write of a process makes (~0.7 s) are not counted per point.
+``--dask`` runs the same sweep on a `distributed.LocalCluster` with as many single-threaded
+worker processes and prints the ratio of its wall time to the local one and whether the two stores hold the same bits.
 ``--per-point`` also runs the sweep through the per-point Python path (`run_summary` per
 scene), in memory, and compares it with the local store.
 """
@@ -158,6 +159,11 @@ def main(argv=None):
     reduced.sweep(reduced.Scene(), workers=1, progress=False, **tiny)
     reduced.sweep(reduced.Scene(), workers=1, progress=False, runner=per_point_summary, **tiny)
     with tempfile.TemporaryDirectory(dir=args.folder) as folder:
+        # The first netCDF file a process writes imports dask.array and dask.distributed through
+        # xarray (when dask is installed): a cost once a process, not a point, timed apart.
+        start = time.process_time()
+        reduced.sweep(reduced.Scene(), store=Path(folder) / "warm.nc", workers=1, progress=False, **tiny).close()
+        print(f"first store of the process: {time.process_time() - start:.2f} s CPU (imports), not counted below")
         local_store = Path(folder) / "local.nc"
 
         def local():

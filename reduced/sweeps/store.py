@@ -19,11 +19,13 @@ package, and a sweep's results fit a single netCDF file that every tool reads.
 
 Size. Held in memory, a sweep's results are mostly NaN padding of the ring tables (a
 1000 x 1000 map with 128 rings a point is 3 GB, for ~14 rings a point on average). So
-nothing holds them whole: a part stores the ring tables unpadded, the final file is
-written part by part (`write_streamed`: hyperslabs, the ring tables in chunks of 16 rings
-of which those holding only padding are never written), its checksum is computed and
-checked a slab at a time (`file_checksum`), and a finished store is returned open, read
-when used.
+nothing holds them whole: a part stores the ring tables unpadded, and the final file is
+written by `write_streamed` a variable at a time in C order of the points, from the parts:
+the variables over the points whole (a few tens of bytes a point), the messages and each
+ring table gathered unpadded and padded a slab at a time, the ring tables in chunks of 16
+rings of which those holding only padding are never written. Its checksum is computed from
+the slabs as they are written (the file is not read again); a finished store asked for
+again is checked a slab at a time (`file_checksum`) and returned open, read when used.
 
 Integrity. Every file carries the SHA-256 of its data (``multiring_sha256``: every
 variable's name, type, shape and values), checked whenever it is read: a part that fails the
@@ -44,6 +46,7 @@ import math
 import os
 import sys
 import warnings
+import zlib
 from pathlib import Path
 
 import h5netcdf
@@ -51,6 +54,7 @@ import h5py
 import numpy as np
 import xarray as xr
 from tqdm.auto import tqdm
+from xarray.backends.locks import HDF5_LOCK
 
 ENGINE = "h5netcdf"
 GRID_FILE = "grid.nc"
@@ -125,8 +129,10 @@ def _hash_variable(digest, name: str, shape: tuple, dtype: np.dtype, slabs) -> N
             digest.update(np.ascontiguousarray(slab).reshape(-1).view(np.uint8))  # its bytes, not copied
 
 
-#: bytes of one variable read at a time while a file is hashed
-SLAB_BYTES = 16 * 2**20
+#: bytes of one variable read (or padded) at a time while a file is hashed or written
+SLAB_BYTES = 4 * 2**20
+#: bytes a string is counted for in a slab: strings are read as fixed-width text of 128 characters of 4 bytes
+STRING_BYTES = 512
 
 
 def file_checksum(path: Path) -> str:
@@ -139,8 +145,7 @@ def file_checksum(path: Path) -> str:
                 values = np.asarray(variable.values)
                 _hash_variable(digest, name, values.shape, values.dtype, [values])
                 continue
-            # strings are read as fixed-width text: allow 128 characters of 4 bytes each
-            itemsize = 512 if variable.dtype.kind in "OUS" else variable.dtype.itemsize
+            itemsize = STRING_BYTES if variable.dtype.kind in "OUS" else variable.dtype.itemsize
             step = max(1, SLAB_BYTES // (max(variable.size // variable.shape[0], 1) * itemsize))
             slabs = (np.asarray(variable[i : i + step].values) for i in range(0, variable.shape[0], step))
             first = next(slabs)
@@ -184,6 +189,24 @@ def _fsync(path: Path) -> None:
         os.close(fd)
 
 
+def _to_netcdf(ds: xr.Dataset, path: Path, encoding: dict, writer) -> None:
+    """``ds.to_netcdf(path, engine="h5netcdf", encoding=encoding)`` for numpy arrays, the values through `writer`.
+
+    The calls `to_netcdf` makes into xarray's netCDF store, with a writer that may leave some
+    values out (`_CoordinatesOnly`), and the HDF5 lock xarray takes when dask has no
+    scheduler (asking dask imports dask.distributed).
+    """
+    store = xr.backends.H5NetCDFStore.open(str(path), mode="w", lock=HDF5_LOCK)
+    try:
+        variables, attrs = xr.conventions.encode_dataset_coordinates(ds)
+        for name, settings in encoding.items():
+            variables[name].encoding = dict(settings)
+        store.store(variables, attrs, set(encoding), writer)
+        writer.sync()
+    finally:
+        store.close()
+
+
 def write_atomic(ds: xr.Dataset, path: Path, encoding: dict | None = None) -> None:
     """Write `ds` with its checksum to `path` as netCDF, so that `path` is either absent or complete."""
     tmp = path.with_name(path.name + ".tmp")
@@ -221,51 +244,34 @@ def boxes(start: int, stop: int, shape: tuple) -> list[tuple[slice, ...]]:
     return out
 
 
-class _Targets:
-    """An xarray writer that writes nothing: the variables are created, their values come later."""
-
-    def add(self, source, target, region=None):
-        pass
-
-
 def write_streamed(
     template: xr.Dataset, part_paths: list[Path], path: Path, point_dims: tuple, encoding: dict, progress=None
-) -> None:
+) -> dict[str, int]:
     """Write the Dataset over `point_dims` that the parts hold, part by part, as `write_atomic` would write it.
 
     The coordinates and attrs are written by xarray, the data variables created by xarray's
     netCDF store from `template` (so the file reads back as xarray would have written the
-    whole Dataset) and filled a hyperslab at a time from each part (over dim ``point``, the
-    flat C-order index of `point_dims`; the ring tables flat over ``entry``, `ENTRY_COUNT`
-    entries a point).
+    whole Dataset) and filled from the parts (over dim ``point``, the flat C-order index of
+    `point_dims`; the ring tables flat over ``entry``, `ENTRY_COUNT` entries a point). The
+    checksum is computed from the values as they are written, in the order `data_checksum`
+    reads them, so the file is not read again. Returns the length of the longest string of
+    each variable of strings (see `open_streamed`).
     """
     tmp = path.with_name(path.name + ".tmp")
     shape = tuple(template.sizes[d] for d in point_dims)
-    size = math.prod(shape)
-    dim_coords = {n: v for n, v in template.coords.items() if v.dims == (n,)}
-    other_coords = {n: template[n].variable for n in template.coords if n not in dim_coords}
-    skeleton = xr.Dataset(other_coords, coords=dim_coords, attrs=template.attrs)
     try:
-        skeleton.to_netcdf(tmp, engine=ENGINE)
-        variables, _ = xr.conventions.encode_dataset_coordinates(template)
-        data = {}
-        for name in template.data_vars:
-            data[name] = variables[name].copy(deep=False)
-            data[name].encoding = dict(encoding.get(name, {}))
-        store = xr.backends.H5NetCDFStore.open(str(tmp), mode="a")
-        try:
-            store.store(data, {}, check_encoding_set=set(encoding), writer=_Targets())
-        finally:
-            store.close()
+        _to_netcdf(template, tmp, encoding, writer=_CoordinatesOnly(set(template.data_vars)))
+        coords = {name: np.asarray(variable.values) for name, variable in template.coords.items()}
         # filled through h5py itself: a write through h5netcdf's variables costs ~10 ms
         # (it looks up the dimension scales every time), one through h5py ~50 us
         with h5py.File(tmp, "r+") as f:
-            _fill({name: f[name] for name in data}, template, part_paths, shape, size, encoding, progress)
-        checksum = file_checksum(tmp)
+            targets = {name: f[name] for name in template.data_vars}
+            checksum, widths = _fill(targets, template, coords, part_paths, shape, progress)
         with h5netcdf.File(tmp, "a") as f:
             f.attrs[CHECKSUM_ATTR] = checksum
         _fsync(tmp)
         os.replace(tmp, path)
+        return widths
     except OSError as exc:
         with contextlib.suppress(OSError):
             tmp.unlink()
@@ -277,12 +283,74 @@ def write_streamed(
         raise
 
 
-#: the most points written in one block
-RUN_POINTS = 4096
+class _FixedWidthText(xr.backends.BackendArray):
+    """Variable-length strings of a file read as fixed-width text of `dtype`, only the part indexed."""
+
+    def __init__(self, array, dtype):
+        self.array, self.shape, self.dtype = array, array.shape, np.dtype(dtype)
+
+    def __getitem__(self, key):
+        return np.asarray(self.array[key]).astype(self.dtype)
 
 
-def _fill(targets, template, part_paths, shape, size, encoding, progress) -> None:
+def open_streamed(path: Path, widths: dict[str, int]) -> xr.Dataset:
+    """``xr.open_dataset(path)`` of a file `write_streamed` made, its strings read when used.
+
+    xarray turns a variable of strings into fixed-width text as it opens the file, reading all
+    of it (600 bytes a point for the messages: 600 MB for a 1000 x 1000 map). Here the longest
+    string of each is known from the write (`widths`), so the same text of the same dtype is
+    read a slab at a time, when used.
+    """
+    ds = xr.open_dataset(path, engine=ENGINE, drop_variables=list(widths))
+    store = xr.backends.H5NetCDFStore.open(str(path), mode="r")
+    raw, _ = store.load()
+    for name, width in widths.items():
+        text = xr.core.indexing.LazilyIndexedArray(_FixedWidthText(raw[name]._data, f"<U{max(width, 1)}"))
+        attrs = {k: v for k, v in raw[name].attrs.items() if k != "coordinates"}
+        ds[name] = xr.Variable(raw[name].dims, text, attrs)
+    opened = ds._close
+    ds = ds[[name for name in raw if name in ds.data_vars]]  # in the file's order
+    ds.set_close(_closing_both(opened, store.close))
+    return ds
+
+
+def _closing_both(first, second):
+    def close():
+        if first is not None:
+            first()
+        second()
+
+    return close
+
+
+class _CoordinatesOnly:
+    """An xarray writer that writes the values of every variable but `skip`: those are created, filled later."""
+
+    def __init__(self, skip: set):
+        self.skip = skip
+
+    def add(self, source, target, region=None):
+        if target.variable_name not in self.skip:
+            target[...] = source
+
+    def sync(self):
+        pass
+
+
+def _fill(targets, template, coords, part_paths, shape, progress) -> tuple[str, dict]:
+    """Fill the data variables from the parts; return the checksum of the whole file and the widths of its strings.
+
+    The variables over the points only are gathered whole (a few tens of bytes a point) and
+    written in one call each; the messages and each ring table are gathered from the parts
+    one variable at a time (in their compact, unpadded form) and written and hashed a block
+    of points at a time, so that no padded table is ever held whole.
+    """
+    size = math.prod(shape)
+    heavy = [name for name in targets if RING_DIM in template[name].dims or template[name].dtype.kind in "OUS"]
+    grid = {name: np.empty(size, template[name].dtype) for name in targets if name not in heavy}
+    counts = np.zeros(size, np.int64)
     done = np.zeros(size, bool)
+    layout = []  # per part: its path and its points
     bar = tqdm(part_paths, desc="writing the store", unit="part", disable=None if progress is None else not progress,
                file=sys.stderr, leave=False)  # fmt: skip
     for part_path in bar:
@@ -291,55 +359,106 @@ def _fill(targets, template, part_paths, shape, size, encoding, progress) -> Non
         if done[points].any():
             raise RuntimeError(f"points {points[done[points]][:5]} were saved twice in {part_path}")
         done[points] = True
-        order = np.argsort(points, kind="stable")
-        points = points[order]
-        # the ring-table entries in the order of the sorted points
-        counts = part[ENTRY_COUNT].values.astype(np.int64)
-        starts = (np.cumsum(counts) - counts)[order]
-        counts = counts[order]
-        entry_offsets = np.concatenate([[0], np.cumsum(counts)])
-        entries = np.repeat(starts - entry_offsets[:-1], counts) + np.arange(entry_offsets[-1])
-        # runs of consecutive points, at most RUN_POINTS each (the ring-table block of a run is padded)
-        breaks = np.union1d(np.flatnonzero(np.diff(points) != 1) + 1, np.arange(RUN_POINTS, points.size, RUN_POINTS))
-        runs = list(zip(np.concatenate([[0], breaks]).tolist(), np.concatenate([breaks, [points.size]]).tolist()))
-        for name, target in targets.items():
-            ring_table = RING_DIM in template[name].dims
-            values = part[name].values[entries if ring_table else order]
-            if values.dtype.kind in "US":
-                values = values.astype(object)
-            piece = encoding.get(name, {}).get("chunksizes", shape)[len(shape) - 1]
-            for a, b in runs:
-                for box in boxes(int(points[a]), int(points[b - 1]) + 1, shape):
-                    box_shape = tuple(s.stop - s.start for s in box)
-                    count = math.prod(box_shape)
-                    if ring_table:
-                        box_counts = counts[a : a + count]
-                        table = values[entry_offsets[a] : entry_offsets[a + count]]
-                        block = padded(table, box_counts, int(box_counts.max())).reshape(*box_shape, -1)
-                        _write_ring_table(target, box, block, box_counts.reshape(box_shape), piece)
-                    else:
-                        target[box] = values[a : a + count].reshape(box_shape)
-                    a += count
+        for name, values in grid.items():
+            values[points] = part[name].values
+        counts[points] = part[ENTRY_COUNT].values
+        layout.append((part_path, points))
+        del part
     bar.close()
     if not done.all():
         raise RuntimeError(f"{size - int(done.sum())} points are in no part of the journal")
+    del done
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    digest = hashlib.sha256()
+    widths = {}
+    for name in sorted([*coords, *targets]):
+        if name in coords:
+            values = coords[name]
+            _hash_variable(digest, name, values.shape, values.dtype, [values])
+        elif name in grid:
+            values = grid.pop(name).reshape(shape)
+            targets[name][...] = values
+            _hash_variable(digest, name, values.shape, values.dtype, [values])
+        elif RING_DIM in template[name].dims:
+            _fill_ring_table(digest, name, targets[name], _gathered(name, layout, counts, offsets), counts, shape)
+        else:
+            values = _gathered(name, layout, counts, offsets).reshape(shape)
+            widths[name] = _fill_strings(digest, name, targets[name], values)
+            del values
+    return digest.hexdigest(), widths
 
 
-def _write_ring_table(target, box, block, counts, piece: int) -> None:
-    """Write a ring-table block in pieces along the last point axis, each only as wide as its points' tables.
+def _fill_strings(digest, name: str, target, values: np.ndarray) -> int:
+    """Write and hash a variable of strings, given whole, a slab at a time; return the longest string's length."""
+    step = max(1, SLAB_BYTES // (STRING_BYTES * math.prod(values.shape[1:])))
+    slabs = [values[start : start + step] for start in range(0, values.shape[0], step)]
+    for start, slab in zip(range(0, values.shape[0], step), slabs):
+        target[start : start + step] = slab
+    _hash_variable(digest, name, values.shape, values.dtype, slabs)
+    return max(map(len, values.ravel().tolist()), default=0)
 
-    The rest is NaN padding, the variable's fill value: the HDF5 chunks that would hold only
-    padding are never written (nor compressed).
+
+def _gathered(name: str, layout: list, counts: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """One variable of all parts in C order of the points: a ring table flat (`counts` entries a point)."""
+    out = None
+    for part_path, points in layout:
+        with h5py.File(part_path, "r") as f:
+            variable = f[name]
+            values = variable.asstr()[...] if h5py.check_string_dtype(variable.dtype) else variable[...]
+        if values.dtype.kind in "OUS":
+            if out is None:
+                out = np.empty(counts.size, object)
+            out[points] = values
+            continue
+        if out is None:
+            out = np.empty(int(offsets[-1]), values.dtype)
+        part_counts = counts[points]
+        starts = np.cumsum(part_counts) - part_counts
+        out[np.repeat(offsets[:-1][points] - starts, part_counts) + np.arange(values.size)] = values
+    return out
+
+
+def _fill_ring_table(digest, name, target, flat, counts, shape) -> None:
+    """Write and hash a ring table, given flat in C order of the points, a block of whole rows at a time.
+
+    Written chunk by chunk, compressed here as HDF5's deflate filter would (`write_direct_chunk`:
+    no chunk cache, one call a chunk). Only the chunks holding some entry are written: the
+    rest is NaN padding, the variable's fill value, and reads back as such.
     """
-    last = box[-1]
-    start = last.start
-    while start < last.stop:
-        stop = min((start // piece + 1) * piece, last.stop)  # along HDF5 chunk boundaries
-        width = int(counts[..., start - last.start : stop - last.start].max())
-        if width:
-            sub = block[..., start - last.start : stop - last.start, :width]
-            target[(*box[:-1], slice(start, stop), slice(0, width))] = np.ascontiguousarray(sub)
-        start = stop
+    width = target.shape[-1]
+    digest.update(f"{name}|{(*shape, width)}|{flat.dtype.str}|".encode())
+    last = shape[-1]
+    rows = math.prod(shape[:-1])
+    if width == 0:
+        return
+    step = max(1, SLAB_BYTES // (last * width * flat.itemsize))
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    # chunks of one row each (as `_encoding` makes them) are written directly; other layouts row by row
+    direct = target.chunks is not None and all(n == 1 for n in target.chunks[:-2])
+    chunk_points, chunk_rings = target.chunks[-2:] if direct else (last, width)
+    level = target.compression_opts if target.compression == "gzip" else None
+    # a row padded to whole chunks, so that every chunk is a plain slice of it
+    row_table = np.full((-(-last // chunk_points) * chunk_points, -(-width // chunk_rings) * chunk_rings), np.nan)
+    for row in range(0, rows, step):
+        a, b = row * last, min(rows, row + step) * last
+        block_counts = counts[a:b]
+        block = padded(flat[offsets[a] : offsets[b]], block_counts, width)
+        digest.update(block.reshape(-1).view(np.uint8))
+        for r in range(row, min(rows, row + step)):
+            index = np.unravel_index(r, shape[:-1]) if len(shape) > 1 else ()
+            row_counts = block_counts[(r - row) * last : (r - row + 1) * last]
+            row_table[:last, :width] = block[(r - row) * last : (r - row + 1) * last]
+            for start in range(0, last, chunk_points):
+                filled = int(row_counts[start : start + chunk_points].max(initial=0))
+                for ring in range(0, filled, chunk_rings):
+                    chunk = row_table[start : start + chunk_points, ring : ring + chunk_rings]
+                    if not direct:
+                        target[(*index, slice(0, last), slice(0, width))] = chunk[:last, :width]
+                        continue
+                    data = np.ascontiguousarray(chunk).tobytes()
+                    if level is not None:
+                        data = zlib.compress(data, level)
+                    target.id.write_direct_chunk((*index, start, ring), data)
 
 
 def identity_differences(expected: xr.Dataset, found: xr.Dataset) -> list[str]:
@@ -499,7 +618,7 @@ class SweepStore:
         (`tests/reduced/test_store.py` checks it), without all of them in memory at once.
         """
         try:
-            write_streamed(template, self.parts(), self.path, point_dims, encoding, progress)
+            widths = write_streamed(template, self.parts(), self.path, point_dims, encoding, progress)
         except StoreWriteError as exc:
             self.close()
             raise StoreWriteError(
@@ -509,7 +628,7 @@ class SweepStore:
             self.close()
             raise
         self.remove_journal()
-        return xr.open_dataset(self.path, engine=ENGINE)
+        return open_streamed(self.path, widths)
 
     def remove_journal(self) -> None:
         """Release the lock and remove the journal (damaged parts set aside stay)."""

@@ -282,3 +282,28 @@ def test_the_checksum_keeps_its_definition_so_older_stores_still_verify(tmp_path
     path = tmp_path / "c.nc"
     ds.to_netcdf(path, engine="h5netcdf")
     assert file_checksum(path) == definition(xr.load_dataset(path, engine="h5netcdf"))
+
+
+@pytest.mark.filterwarnings("ignore::reduced.theory.CreepWarning")
+@pytest.mark.parametrize(
+    "axes, max_rings",
+    [
+        (dict(k_ev=np.geomspace(1e-5, 1e-2, 300)), 40),  # one axis, longer than an HDF5 chunk of points
+        (dict(alpha=[30.0, 1e3], theta_r_ratio=np.linspace(0.0, 1.0, 3), k_ev=np.geomspace(1e-5, 1e-2, 5)), 200),
+        (dict(theta_r_ratio=np.linspace(0.0, 1.0, 3), k_ev=[1e-3, 1e-2]), 0),  # no ring table at all
+    ],
+)
+def test_the_streamed_store_equals_the_sweep_in_memory_over_any_number_of_axes(tmp_path, monkeypatch, axes, max_rings):
+    """Parts out of order, the ring tables written chunk by chunk: the same values and checksum as in memory."""
+    monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)
+    store = tmp_path / "map.nc"
+    streamed = sweep(reduced.Scene(), store=store, workers=2, batch_size=7, max_rings=max_rings, progress=False, **axes)
+    in_memory = sweep(reduced.Scene(), workers=1, max_rings=max_rings, progress=False, **axes)
+    assert streamed["outcome_message"].variable._in_memory is False  # the messages are read when used
+    assert streamed["outcome_message"].dtype == in_memory["outcome_message"].dtype
+    xr.testing.assert_identical(streamed.load(), in_memory)
+    for name in in_memory.data_vars:
+        if in_memory[name].dtype.kind in "fiu":
+            assert streamed[name].values.tobytes() == in_memory[name].values.tobytes(), name
+    streamed.close()
+    assert store_checksum_of(store) == in_memory.attrs[CHECKSUM_ATTR]
