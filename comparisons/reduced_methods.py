@@ -110,7 +110,7 @@ def work_precision(
         attrs={
             **scene.as_attrs(),
             "reference": "reduced kernel at rtol=1e-13, atol=1e-15, max_step=0.2",
-            "peer": "included" if with_peer else compiled_peer.unavailable_reason() or "not asked for",
+            "peer": "included" if with_peer else compiled_peer.unavailable_reason() if peer else "not asked for",
         },
     )
 

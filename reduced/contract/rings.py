@@ -127,17 +127,19 @@ def innermost_ring(radius_pin, visible, accumulation_radius=math.nan, *, resolut
 
 
 def merged_inner(radius_pin, innermost: int, resolution: float) -> int:
-    """The index of the last stick phase within `resolution` inside the visible ring `innermost`.
+    """The index of the last stick phase less than `resolution` inside the visible ring `innermost`.
 
     Such phases are part of that ring (`visible_rings` merges them into it), and the last of
     them is the ring's inner edge: where the line last pinned before the solid circle. For
-    Eq. 20 the line's last pin is at g(theta_R), a few 1e-5 R0 inside the ring before it,
-    and holds almost no solute (4e-10 of it at theta_R = 0.3, k_ev = 0.01).
+    Eq. 20 the line's last pin is at g(theta_R), often within the resolution inside the ring
+    before it, with almost no solute: at theta_R = 0.3, k_ev = 0.01 it lies 3e-5 R0 inside
+    with 4e-10 of the solute; at theta_R = 0.32, k_ev = 1e-3, three micro-rings inside the
+    last visible one end at g(theta_R) to 1e-10, where that ring is 5 % outside it.
     """
-    edge = radius_pin[innermost] - resolution
+    ring = radius_pin[innermost]
     inner = innermost
     for k in range(innermost + 1, len(radius_pin)):
-        if radius_pin[k] > edge:
+        if ring - resolution < radius_pin[k] <= ring:
             inner = k
     return inner
 

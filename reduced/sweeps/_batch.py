@@ -294,10 +294,10 @@ def summarise_rings(radius_pin, radius_depin, solute, offsets, r_acc, min_solute
         if last_visible >= 0 and not math.isnan(r_acc[i]):
             innermost[i] = r_acc[i]
         elif last_visible >= 0:  # `merged_inner`: the inner edge of the innermost visible ring
-            edge = radius_pin[last_visible] - resolution
+            ring = radius_pin[last_visible]
             inner = last_visible
             for k in range(last_visible + 1, b):
-                if radius_pin[k] > edge:
+                if ring - resolution < radius_pin[k] <= ring:
                     inner = k
             innermost[i] = radius_pin[inner]
     return ring_count, innermost, visibles

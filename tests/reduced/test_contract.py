@@ -204,8 +204,15 @@ def test_visible_rings_follow_the_definition(receding):
         got = reduced.contract.visible_rings(radius_pin, radius_depin, solute, resolution=resolution)
         np.testing.assert_array_equal(got, expected, err_msg=f"trial {trial}")
         assert got.dtype == bool
-        r_s = reduced.contract.innermost_ring(radius_pin, got)
-        assert (math.isnan(r_s) and not got.any()) or r_s == radius_pin[np.flatnonzero(expected)[-1]]
+        r_s = reduced.contract.innermost_ring(radius_pin, got, resolution=resolution)
+        if not got.any():
+            assert math.isnan(r_s)
+            continue
+        # the inner edge of the innermost visible ring: the last pin less than the resolution inside it
+        last = np.flatnonzero(expected)[-1]
+        ring = radius_pin[last]
+        inside = [r for r in radius_pin[last + 1 :] if ring - resolution < r <= ring]
+        assert r_s == (inside[-1] if inside else ring)
 
 
 #: runs whose ring tables take every branch: no stick friction, theta_R = 0, theta_R close to
