@@ -4,7 +4,8 @@ python -m comparisons.scripts.benchmark_sweep [--size 200] [--workers 2] [--dask
 
 The grid is SIZE x SIZE over theta_R / theta_e in [0, 1] and k_ev in [1e-5, 1e-1] (the
 paper's Fig. 5 map). Printed: points, wall time, workers, the mean kernel time per point
-(`reduced._kernel.integrate` alone, timed in this process on a random sample of the grid),
+(`reduced._kernel.integrate` alone, CPU time over every point of the grid, run in as many
+processes at once as the sweep has workers),
 the overhead per point (wall time x workers / points minus the kernel time; and the same
 from the CPU time of the whole process tree, which other load on the machine does not
 inflate) and the peak memory of the process tree (the sum of the resident sizes of this
@@ -19,6 +20,8 @@ scene), in memory, and compares it with the local store.
 from __future__ import annotations
 
 import argparse
+import concurrent.futures as cf
+import multiprocessing as mp
 import resource
 import tempfile
 import threading
@@ -89,16 +92,39 @@ def cpu_seconds() -> float:
     return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
-def kernel_time(axes: dict, numerics: reduced.Numerics, sample: int, seed: int = 0) -> float:
-    """Mean seconds of `_kernel.integrate` alone per point, over a random sample of the grid."""
-    grid = make_grid(reduced.Scene(), axes)
-    points = np.random.default_rng(seed).choice(grid.size, size=min(sample, grid.size), replace=False)
-    inputs = [kernel_inputs(grid.scene(int(i)), numerics) for i in points]
-    _kernel.integrate(*inputs[0])  # compiled or loaded from the cache
-    start = time.process_time()  # CPU time: other load on the machine inflates it less than wall time
+#: the grid of `kernel_time`, set before its worker processes are forked
+_KERNEL_GRID = None
+
+
+def _kernel_cpu(points: np.ndarray, numerics: reduced.Numerics) -> float:
+    """CPU seconds of `_kernel.integrate` alone over some points of `_KERNEL_GRID` (inputs made untimed)."""
+    inputs = [kernel_inputs(_KERNEL_GRID.scene(int(i)), numerics) for i in points]
+    start = time.process_time()
     for p, q in inputs:
         _kernel.integrate(p, q)
-    return (time.process_time() - start) / len(inputs)
+    return time.process_time() - start
+
+
+def kernel_time(axes: dict, numerics: reduced.Numerics, workers: int, sample: int | None = None, seed: int = 0):
+    """Mean CPU seconds of `_kernel.integrate` alone per point, with `workers` processes busy at once.
+
+    Over every point of the grid (or a random `sample` of them), run the way the sweep runs
+    them: in `workers` forked processes at the same time, so that they share the machine as
+    the sweep's workers do. The kernel time of a point ranges over two decades, so a sample
+    of 300 points misses the mean by up to 30 %; over all 160 000 points of a 400 x 400 grid
+    two runs agree within 1 % (and runs in one process within 6 %).
+    """
+    global _KERNEL_GRID
+    _KERNEL_GRID = make_grid(reduced.Scene(), axes)
+    points = np.arange(_KERNEL_GRID.size)
+    if sample is not None and sample < points.size:
+        points = np.sort(np.random.default_rng(seed).choice(points, size=sample, replace=False))
+    _kernel.integrate(*kernel_inputs(_KERNEL_GRID.scene(0), numerics))  # compiled or loaded before the fork
+    chunks = np.array_split(points, max(1, min(points.size, 64 * workers)))
+    context = mp.get_context("fork")
+    with cf.ProcessPoolExecutor(workers, mp_context=context) as pool:
+        total = sum(pool.map(_kernel_cpu, chunks, [numerics] * len(chunks)))
+    return total / points.size
 
 
 def timed(run):
@@ -145,7 +171,9 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=200, help="points along each of the two axes")
     parser.add_argument("--workers", type=int, default=2, help="worker processes")
-    parser.add_argument("--sample", type=int, default=300, help="points of the grid the kernel is timed on")
+    parser.add_argument(
+        "--sample", type=int, default=None, help="points of the grid the kernel is timed on (default: all)"
+    )
     parser.add_argument("--dask", action="store_true", help="also run it on a dask LocalCluster")
     parser.add_argument("--per-point", action="store_true", help="also run the per-point Python path (in memory)")
     parser.add_argument("--folder", type=Path, default=None, help="where the stores go (default: a temporary folder)")
@@ -154,7 +182,7 @@ def main(argv=None):
     axes = dict(theta_r_ratio=np.linspace(0.0, 1.0, args.size), k_ev=np.geomspace(1e-5, 1e-1, args.size))
     points = args.size**2
     numerics = reduced.Numerics()
-    kernel = kernel_time(axes, numerics, args.sample)
+    kernel = kernel_time(axes, numerics, args.workers, args.sample)
     tiny = dict(theta_r_ratio=[0.5, 0.6], k_ev=[1e-3, 1e-2])  # compiled or loaded from the cache before timing
     reduced.sweep(reduced.Scene(), workers=1, progress=False, **tiny)
     reduced.sweep(reduced.Scene(), workers=1, progress=False, runner=per_point_summary, **tiny)

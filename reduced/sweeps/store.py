@@ -39,6 +39,7 @@ sweep resumes once the cause is gone. A second process sweeping into the same st
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import hashlib
 import itertools
@@ -245,7 +246,13 @@ def boxes(start: int, stop: int, shape: tuple) -> list[tuple[slice, ...]]:
 
 
 def write_streamed(
-    template: xr.Dataset, part_paths: list[Path], path: Path, point_dims: tuple, encoding: dict, progress=None
+    template: xr.Dataset,
+    part_paths: list[Path],
+    path: Path,
+    point_dims: tuple,
+    encoding: dict,
+    progress=None,
+    trusted: frozenset = frozenset(),
 ) -> dict[str, int]:
     """Write the Dataset over `point_dims` that the parts hold, part by part, as `write_atomic` would write it.
 
@@ -254,8 +261,9 @@ def write_streamed(
     whole Dataset) and filled from the parts (over dim ``point``, the flat C-order index of
     `point_dims`; the ring tables flat over ``entry``, `ENTRY_COUNT` entries a point). The
     checksum is computed from the values as they are written, in the order `data_checksum`
-    reads them, so the file is not read again. Returns the length of the longest string of
-    each variable of strings (see `open_streamed`).
+    reads them, so the file is not read again. A part in `trusted` (one this process wrote or
+    has already checked) is read without checking its checksum again. Returns the length of
+    the longest string of each variable of strings (see `open_streamed`).
     """
     tmp = path.with_name(path.name + ".tmp")
     shape = tuple(template.sizes[d] for d in point_dims)
@@ -266,7 +274,7 @@ def write_streamed(
         # (it looks up the dimension scales every time), one through h5py ~50 us
         with h5py.File(tmp, "r+") as f:
             targets = {name: f[name] for name in template.data_vars}
-            checksum, widths = _fill(targets, template, coords, part_paths, shape, progress)
+            checksum, widths = _fill(targets, template, coords, part_paths, shape, progress, trusted)
         with h5netcdf.File(tmp, "a") as f:
             f.attrs[CHECKSUM_ATTR] = checksum
         _fsync(tmp)
@@ -337,7 +345,20 @@ class _CoordinatesOnly:
         pass
 
 
-def _fill(targets, template, coords, part_paths, shape, progress) -> tuple[str, dict]:
+def _read_part(path: Path, names: list[str], trusted: frozenset) -> dict[str, np.ndarray]:
+    """Some variables of a part; checked against its checksum unless it is in `trusted`.
+
+    A trusted part is read through h5py: the values xarray would decode (the part's
+    variables carry no scale, offset or masked fill value but NaN), at ~1/20 of the cost.
+    """
+    if path not in trusted:
+        part = read_verified(path)
+        return {name: part[name].values for name in names}
+    with h5py.File(path, "r") as f:
+        return {name: f[name][...] for name in names}
+
+
+def _fill(targets, template, coords, part_paths, shape, progress, trusted=frozenset()) -> tuple[str, dict]:
     """Fill the data variables from the parts; return the checksum of the whole file and the widths of its strings.
 
     The variables over the points only are gathered whole (a few tens of bytes a point) and
@@ -354,14 +375,14 @@ def _fill(targets, template, coords, part_paths, shape, progress) -> tuple[str, 
     bar = tqdm(part_paths, desc="writing the store", unit="part", disable=None if progress is None else not progress,
                file=sys.stderr, leave=False)  # fmt: skip
     for part_path in bar:
-        part = read_verified(part_path)
-        points = part[PART_POINT].values.astype(np.int64)
+        part = _read_part(part_path, [PART_POINT, ENTRY_COUNT, *grid], trusted)
+        points = part[PART_POINT].astype(np.int64)
         if done[points].any():
             raise RuntimeError(f"points {points[done[points]][:5]} were saved twice in {part_path}")
         done[points] = True
         for name, values in grid.items():
-            values[points] = part[name].values
-        counts[points] = part[ENTRY_COUNT].values
+            values[points] = part[name]
+        counts[points] = part[ENTRY_COUNT]
         layout.append((part_path, points))
         del part
     bar.close()
@@ -418,12 +439,22 @@ def _gathered(name: str, layout: list, counts: np.ndarray, offsets: np.ndarray) 
     return out
 
 
+def _threads() -> int:
+    """Threads for the final write's compression: the cores this process may use (the workers are done)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
 def _fill_ring_table(digest, name, target, flat, counts, shape) -> None:
     """Write and hash a ring table, given flat in C order of the points, a block of whole rows at a time.
 
     Written chunk by chunk, compressed here as HDF5's deflate filter would (`write_direct_chunk`:
     no chunk cache, one call a chunk). Only the chunks holding some entry are written: the
-    rest is NaN padding, the variable's fill value, and reads back as such.
+    rest is NaN padding, the variable's fill value, and reads back as such. zlib and
+    hashlib release the GIL, so a block's chunks are compressed on every core while it is
+    hashed in another thread (in order: the digest is the same) and written here.
     """
     width = target.shape[-1]
     digest.update(f"{name}|{(*shape, width)}|{flat.dtype.str}|".encode())
@@ -437,28 +468,35 @@ def _fill_ring_table(digest, name, target, flat, counts, shape) -> None:
     direct = target.chunks is not None and all(n == 1 for n in target.chunks[:-2])
     chunk_points, chunk_rings = target.chunks[-2:] if direct else (last, width)
     level = target.compression_opts if target.compression == "gzip" else None
+    compress = (lambda data: data) if level is None else (lambda data: zlib.compress(data, level))
     # a row padded to whole chunks, so that every chunk is a plain slice of it
     row_table = np.full((-(-last // chunk_points) * chunk_points, -(-width // chunk_rings) * chunk_rings), np.nan)
-    for row in range(0, rows, step):
-        a, b = row * last, min(rows, row + step) * last
-        block_counts = counts[a:b]
-        block = padded(flat[offsets[a] : offsets[b]], block_counts, width)
-        digest.update(block.reshape(-1).view(np.uint8))
-        for r in range(row, min(rows, row + step)):
-            index = np.unravel_index(r, shape[:-1]) if len(shape) > 1 else ()
-            row_counts = block_counts[(r - row) * last : (r - row + 1) * last]
-            row_table[:last, :width] = block[(r - row) * last : (r - row + 1) * last]
-            for start in range(0, last, chunk_points):
-                filled = int(row_counts[start : start + chunk_points].max(initial=0))
-                for ring in range(0, filled, chunk_rings):
-                    chunk = row_table[start : start + chunk_points, ring : ring + chunk_rings]
-                    if not direct:
-                        target[(*index, slice(0, last), slice(0, width))] = chunk[:last, :width]
-                        continue
-                    data = np.ascontiguousarray(chunk).tobytes()
-                    if level is not None:
-                        data = zlib.compress(data, level)
-                    target.id.write_direct_chunk((*index, start, ring), data)
+    with (
+        concurrent.futures.ThreadPoolExecutor(_threads()) as pool,
+        concurrent.futures.ThreadPoolExecutor(1) as hasher,
+    ):
+        for row in range(0, rows, step):
+            a, b = row * last, min(rows, row + step) * last
+            block_counts = counts[a:b]
+            block = padded(flat[offsets[a] : offsets[b]], block_counts, width)
+            hashed = hasher.submit(digest.update, block.reshape(-1).view(np.uint8))
+            keys, chunks = [], []
+            for r in range(row, min(rows, row + step)):
+                index = np.unravel_index(r, shape[:-1]) if len(shape) > 1 else ()
+                row_counts = block_counts[(r - row) * last : (r - row + 1) * last]
+                row_table[:last, :width] = block[(r - row) * last : (r - row + 1) * last]
+                for start in range(0, last, chunk_points):
+                    filled = int(row_counts[start : start + chunk_points].max(initial=0))
+                    for ring in range(0, filled, chunk_rings):
+                        chunk = row_table[start : start + chunk_points, ring : ring + chunk_rings]
+                        if not direct:
+                            target[(*index, slice(0, last), slice(0, width))] = chunk[:last, :width]
+                            continue
+                        keys.append((*index, start, ring))
+                        chunks.append(np.ascontiguousarray(chunk).tobytes())
+            for key, data in zip(keys, pool.map(compress, chunks)):
+                target.id.write_direct_chunk(key, data)
+            hashed.result()
 
 
 def identity_differences(expected: xr.Dataset, found: xr.Dataset) -> list[str]:
@@ -497,6 +535,8 @@ class SweepStore:
         self.journal = journal_path(self.path)
         self._lock_file = None
         self._next_part = 1
+        #: the parts this process wrote or checked: the final write reads them unchecked
+        self._verified: set[Path] = set()
         #: the widest ring dimension of the parts saved so far
         self.ring_width = 0
 
@@ -553,6 +593,7 @@ class SweepStore:
             except StoreCorruptError as exc:
                 self._set_aside(part_path, exc)
                 continue
+            self._verified.add(part_path)
             saved.append(part[PART_POINT].values)
             self.ring_width = max(self.ring_width, int(part[ENTRY_COUNT].values.max(initial=0)))
         return np.concatenate(saved) if saved else np.empty(0, np.int64)
@@ -604,6 +645,7 @@ class SweepStore:
                 " once the cause is gone"
             ) from None
         self._next_part += 1
+        self._verified.add(path)
         self.ring_width = max(self.ring_width, int(part[ENTRY_COUNT].values.max(initial=0)))
         return path
 
@@ -618,7 +660,9 @@ class SweepStore:
         (`tests/reduced/test_store.py` checks it), without all of them in memory at once.
         """
         try:
-            widths = write_streamed(template, self.parts(), self.path, point_dims, encoding, progress)
+            widths = write_streamed(
+                template, self.parts(), self.path, point_dims, encoding, progress, frozenset(self._verified)
+            )
         except StoreWriteError as exc:
             self.close()
             raise StoreWriteError(
