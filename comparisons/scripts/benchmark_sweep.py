@@ -36,7 +36,7 @@ import xarray as xr
 import reduced
 from reduced import _kernel
 from reduced.simulate import kernel_inputs, run_summary
-from reduced.sweeps import make_grid
+from reduced.sweeps import _batch, executors, make_grid, results
 
 
 def per_point_summary(scene, numerics):
@@ -127,6 +127,52 @@ def kernel_time(axes: dict, numerics: reduced.Numerics, workers: int, sample: in
     return total / points.size
 
 
+class BatchTime:
+    """CPU seconds the local workers spend in the compiled batch calls, summed over a sweep.
+
+    `_batch.run_points` (the kernel of each point, the invariant check and the theory, in one
+    compiled call) is wrapped in this process before the workers are forked, so each worker
+    times its own calls and sends the time with its batch: the kernel's share of the sweep
+    measured in the same run, free of the run-to-run spread (3-5 %) of a separate pass.
+    """
+
+    KEY = "_batch_cpu_seconds"
+
+    def __enter__(self):
+        self.seconds = 0.0
+        self._saved = (_batch.run_points, results._run_task, executors._run_task, results._Results.add)
+        run_points, run_task, _, add = self._saved
+        spent = [0.0]
+
+        def timed_run_points(*args):
+            start = time.process_time()
+            try:
+                return run_points(*args)
+            finally:
+                spent[0] += time.process_time() - start
+
+        def timed_run_task(task):
+            spent[0] = 0.0
+            batch = run_task(task)
+            batch[self.KEY] = spent[0]
+            return batch
+
+        # pickled by name to the workers: it must be found where the original is
+        timed_run_task.__module__, timed_run_task.__qualname__ = run_task.__module__, run_task.__qualname__
+
+        def counting_add(results_self, batch):
+            self.seconds += batch.get(self.KEY, 0.0)
+            add(results_self, batch)
+
+        _batch.run_points = timed_run_points
+        results._run_task = executors._run_task = timed_run_task
+        results._Results.add = counting_add
+        return self
+
+    def __exit__(self, *exc):
+        _batch.run_points, results._run_task, executors._run_task, results._Results.add = self._saved
+
+
 def timed(run):
     """(result, wall seconds, CPU seconds of the process tree, PeakMemory of the process tree) of run()."""
     cpu = cpu_seconds()
@@ -156,15 +202,30 @@ def same_bits(a: Path, b: Path) -> bool:
     return True
 
 
-def report(label: str, points: int, workers: int, wall: float, cpu: float, memory: PeakMemory, kernel: float):
+def report(
+    label: str,
+    points: int,
+    workers: int,
+    wall: float,
+    cpu: float,
+    memory: PeakMemory,
+    kernel: float,
+    batch: float | None = None,
+):
     wall_overhead = (wall * workers / points - kernel) * 1e6
     cpu_overhead = (cpu / points - kernel) * 1e6
     print(
-        f"{label}: {points} points in {wall:.2f} s on {workers} workers; kernel {kernel * 1e6:.0f} us/point"
+        f"{label}: {points} points in {wall:.2f} s on {workers} workers; kernel {kernel * 1e6:.1f} us/point"
         f" ({kernel * points / workers / wall:.0%} of the wall time, {kernel * points / cpu:.0%} of the CPU time);"
         f" overhead {wall_overhead:.1f} us/point (wall x workers), {cpu_overhead:.1f} us/point (CPU);"
         f" peak memory {memory.peak / 2**20:.0f} MiB RSS, {memory.peak_pss / 2**20:.0f} MiB PSS"
     )
+    if batch is not None:
+        print(
+            f"{label}: the compiled batches in the same run {batch * 1e6:.1f} us/point (kernel and summary);"
+            f" overhead beyond them {(wall * workers / points - batch) * 1e6:.1f} us/point (wall x workers),"
+            f" {(cpu / points - batch) * 1e6:.1f} us/point (CPU)"
+        )
 
 
 def main(argv=None):
@@ -197,9 +258,10 @@ def main(argv=None):
         def local():
             return reduced.sweep(reduced.Scene(), store=local_store, workers=args.workers, progress=False, **axes)
 
-        ds, wall, cpu, peak = timed(local)
+        with BatchTime() as batch:
+            ds, wall, cpu, peak = timed(local)
         ds.close()
-        report("local", points, args.workers, wall, cpu, peak, kernel)
+        report("local", points, args.workers, wall, cpu, peak, kernel, batch.seconds / points)
         if args.per_point:
 
             def per_point():

@@ -261,8 +261,17 @@ def _tasks(grid, numerics, runner, max_rings, todo, n_workers, batch_size) -> li
         batch_size = int(np.clip(todo.size // (8 * n_workers), 1, 1024))
     # Consecutive points: a batch is a few hyperslabs of the final file (`store.boxes`).
     # Costly points (many rings) cluster in the grid, but with many small batches the
-    # slowest few cost a worker little at the end.
-    return [_Task(grid, numerics, runner, max_rings, todo[i : i + batch_size]) for i in range(0, todo.size, batch_size)]
+    # slowest few cost a worker little at the end; the last batches shrink (to an eighth)
+    # so that the workers finish close together.
+    tasks = []
+    start = 0
+    while start < todo.size:
+        size = batch_size
+        while size > max(1, batch_size // 8) and todo.size - start < 2 * n_workers * size:
+            size //= 2
+        tasks.append(_Task(grid, numerics, runner, max_rings, todo[start : start + size]))
+        start += size
+    return tasks
 
 
 def _collect(batches, results: _Results, sink, progress, total: int) -> None:
