@@ -23,7 +23,8 @@ from .benchmarks import REFERENCE_NUMERICS, median_time, ring_error
 from .scipy_baseline import solve_ivp_rings
 
 SCIPY_METHODS = ("RK45", "LSODA", "Radau", "BDF")
-OURS = "reduced (DOP853 in ln V)"
+#: our kernel: DOP853 in ln V, Rodas4 where a stick phase is stiff
+OURS = "reduced (DOP853 + Rodas4, ln V)"
 #: the compiled general-purpose peer on our own transformed equations (the optional bench extra)
 PEER = "numbalsoda DOP853 (compiled, ln V)"
 
