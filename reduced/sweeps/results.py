@@ -320,7 +320,7 @@ def _template(grid_ds: xr.Dataset, grid: SweepGrid, width: int) -> xr.Dataset:
 #: points along the last axis in one HDF5 chunk of a ring-table variable, and rings
 RING_CHUNK = (128, 16)
 #: deflate level of the ring tables: level 1 compresses their chunks 1.2-1.7 times faster
-#: than level 4 and to within 1 % of the size (2.9 times smaller than raw)
+#: than level 4, to a file 2 % larger (radii and fractions 2.9 times smaller than raw)
 COMPLEVEL = 1
 
 
