@@ -36,10 +36,10 @@ from ..numerics import Numerics
 from ..simulate import run_summary
 from ..theory import CreepWarning
 from . import _batch
-from .executors import _dask, _local_pool, _serial, connect, default_workers
+from .executors import _dask, _local_pool, _serial, connect
 from .grid import make_grid
 from .results import _assemble, _encoding, _grid_dataset, _part_dataset, _Results, _Task, _template
-from .store import CHECKSUM_ATTR, StoreError, SweepStore, data_checksum, journal_path
+from .store import CHECKSUM_ATTR, StoreError, SweepStore, data_checksum, journal_path, usable_cores
 
 # s between saves: a crash loses at most this much finished work. Each save writes a
 # netCDF part (~0.1 s of the main process, nearly all per-file overhead, whatever the
@@ -169,7 +169,7 @@ def sweep(
     if not isinstance(numerics, Numerics):
         raise ValueError(f"numerics={numerics!r} must be a reduced.Numerics")
     if workers is None:
-        workers = default_workers()
+        workers = usable_cores()
     workers = check_integer("workers", workers, 1, 4096)
     if batch_size is not None:
         batch_size = check_integer("batch_size", batch_size, 1, 10**9)

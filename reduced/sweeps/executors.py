@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import re
 import signal
 import sys
@@ -17,14 +16,6 @@ class WorkerDiedError(RuntimeError):
 def _ignore_sigint() -> None:
     # Ctrl-C reaches the whole process group; the parent saves and stops the workers.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def default_workers() -> int:
-    """The number of cores this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not on Linux
-        return os.cpu_count() or 1
 
 
 def _serial(tasks):

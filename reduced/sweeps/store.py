@@ -439,8 +439,8 @@ def _gathered(name: str, layout: list, counts: np.ndarray, offsets: np.ndarray) 
     return out
 
 
-def _threads() -> int:
-    """Threads for the final write's compression: the cores this process may use (the workers are done)."""
+def usable_cores() -> int:
+    """The number of cores this process may use: a sweep's default workers, the final write's threads."""
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not on Linux
@@ -472,7 +472,7 @@ def _fill_ring_table(digest, name, target, flat, counts, shape) -> None:
     # a row padded to whole chunks, so that every chunk is a plain slice of it
     row_table = np.full((-(-last // chunk_points) * chunk_points, -(-width // chunk_rings) * chunk_rings), np.nan)
     with (
-        concurrent.futures.ThreadPoolExecutor(_threads()) as pool,
+        concurrent.futures.ThreadPoolExecutor(usable_cores()) as pool,  # the workers are done
         concurrent.futures.ThreadPoolExecutor(1) as hasher,
     ):
         for row in range(0, rows, step):
