@@ -307,28 +307,26 @@ def open_streamed(path: Path, widths: dict[str, int]) -> xr.Dataset:
     xarray turns a variable of strings into fixed-width text as it opens the file, reading all
     of it (600 bytes a point for the messages: 600 MB for a 1000 x 1000 map). Here the longest
     string of each is known from the write (`widths`), so the same text of the same dtype is
-    read a slab at a time, when used.
+    read a slab at a time, when used. The file is opened once (each opening reads the
+    metadata of every variable, ~0.1 s): xarray opens the Dataset from our store, which it
+    closes with the Dataset.
     """
-    ds = xr.open_dataset(path, engine=ENGINE, drop_variables=list(widths))
     store = xr.backends.H5NetCDFStore.open(str(path), mode="r")
-    raw, _ = store.load()
-    for name, width in widths.items():
-        text = xr.core.indexing.LazilyIndexedArray(_FixedWidthText(raw[name]._data, f"<U{max(width, 1)}"))
-        attrs = {k: v for k, v in raw[name].attrs.items() if k != "coordinates"}
-        ds[name] = xr.Variable(raw[name].dims, text, attrs)
-    opened = ds._close
-    ds = ds[[name for name in raw if name in ds.data_vars]]  # in the file's order
-    ds.set_close(_closing_both(opened, store.close))
+    try:
+        ds = xr.open_dataset(store, drop_variables=list(widths))
+        order = list(store.ds.variables)
+        for name, width in widths.items():
+            raw = store.open_store_variable(name, store.ds.variables[name])
+            text = xr.core.indexing.LazilyIndexedArray(_FixedWidthText(raw._data, f"<U{max(width, 1)}"))
+            attrs = {k: v for k, v in raw.attrs.items() if k != "coordinates"}
+            ds[name] = xr.Variable(raw.dims, text, attrs)
+    except BaseException:
+        store.close()
+        raise
+    close = ds._close
+    ds = ds[[name for name in order if name in ds.data_vars]]  # in the file's order
+    ds.set_close(close)
     return ds
-
-
-def _closing_both(first, second):
-    def close():
-        if first is not None:
-            first()
-        second()
-
-    return close
 
 
 class _CoordinatesOnly:
