@@ -9,7 +9,8 @@ Layers, lowest first: `reduced.contract` (the scene, result schema, outcomes, ri
 and validation shared with every model); the model (`numerics`, the compiled kernel,
 `simulate`, `deposit`, `theory`, `physical`); the analyses built on it (`sweeps`, `phase`);
 and `plotting`, the only module that draws (not imported here: ``import reduced`` does not
-load matplotlib).
+load matplotlib). `fit_rings` and `rings_from_image` are imported on first use: they pull
+in scipy.optimize and scipy.ndimage (~0.3 s), which a run of the model does not need.
 """
 
 from . import contract, phase, sweeps, theory, units
@@ -26,8 +27,6 @@ from .contract import (
     ring_table,
 )
 from .deposit import cumulative_deposit, deposit_profile, track_particles
-from .fit import fit_rings
-from .image import rings_from_image
 from .numerics import Numerics
 from .physical import PhysicalDrop, to_physical
 from .simulate import SimulationError, run_kernel, run_summary, simulate
@@ -65,3 +64,19 @@ __all__ = [
     "track_particles",
     "units",
 ]
+
+
+def __getattr__(name: str):
+    """`fit_rings` and `rings_from_image`, imported on first use (PEP 562): see the module docstring."""
+    if name == "fit_rings":
+        from .fit import fit_rings as value
+    elif name == "rings_from_image":
+        from .image import rings_from_image as value
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value  # later lookups find it without calling this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -21,7 +21,6 @@ import warnings
 
 import numpy as np
 import xarray as xr
-from scipy.optimize import brentq
 
 from . import theory
 from .contract import Scene, check_range
@@ -116,6 +115,10 @@ class PhysicalDrop:
         theory.warn_if_creeping(self.scene(), stacklevel=4)
 
     def _solve_evaporation_time(self) -> float:
+        # imported here: scipy.optimize costs ~0.3 s of ``import reduced``, and only a drop
+        # given by its drying time needs it
+        from scipy.optimize import brentq
+
         # tau_ev T(k_ev) = drying_time with k_ev = tau_re / tau_ev and T the model's
         # dimensionless drying time, T >= 1 (the line never grows, dV/dt = -R): solved in
         # ln tau_ev by Brent's method on a bracket that T in [1, 1e3] always holds

@@ -59,13 +59,18 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     ax = axes[0, 0]
     ax.plot(time, ds["contact_radius"].values, color="C0")
     ax.plot(rings["time_pin"].values, rings["radius_pin"].values, "o", ms=3, color="C3", label="pinning")
-    ax.set(xlabel=r"time $t/\tau_\mathrm{ev}$", ylabel=r"contact radius $R/R_0$", title="Contact line")
+    # titles at a fixed height, where matplotlib would put them: placing them automatically
+    # lays out every axis's tick labels once more (~0.1 s) to lift a title above tick labels
+    # on top, which these axes do not have
+    ax.set_title("Contact line", y=1.0)
+    ax.set(xlabel=r"time $t/\tau_\mathrm{ev}$", ylabel=r"contact radius $R/R_0$")
     ax.legend(loc="lower left")
     ax = axes[0, 1]
     ax.plot(time, ds["contact_angle"].values, color="C1")
     ax.axhline(ds.attrs["scene_theta_r"], color="0.5", ls="--", lw=1, label=r"$\theta_R$")
     ax.axhline(ds.attrs["scene_theta_e"], color="0.5", ls=":", lw=1, label=r"$\theta_e$")
-    ax.set(xlabel=r"time $t/\tau_\mathrm{ev}$", ylabel=r"contact angle $\theta$ (rad)", title="Contact angle")
+    ax.set_title("Contact angle", y=1.0)
+    ax.set(xlabel=r"time $t/\tau_\mathrm{ev}$", ylabel=r"contact angle $\theta$ (rad)")
     ax.legend(loc="lower left")
     ax = axes[1, 0]
     r = profile["radius"].values
@@ -75,18 +80,16 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     if np.isfinite(r_s):
         ax.axvline(r_s, color="C3", ls="--", lw=1, label=f"$R_S$ = {r_s:.4f}")
         ax.legend()
-    ax.set(
-        xlabel=r"radius $r/R_0$",
-        ylabel=r"deposit density $\mu$ (solute mass / $R_0^2$)",
-        title="Deposit profile (annulus means)",
-    )
+    ax.set_title("Deposit profile (annulus means)", y=1.0)
+    ax.set(xlabel=r"radius $r/R_0$", ylabel=r"deposit density $\mu$ (solute mass / $R_0^2$)")
     ax = axes[1, 1]
     image = top_view(profile)
     positive = image[np.isfinite(image) & (image > 0)]
     norm = LogNorm(vmin=max(positive.min(), positive.max() * 1e-4), vmax=positive.max()) if positive.size else None
     extent = [-profile["r_edge_high"].values[-1], profile["r_edge_high"].values[-1]] * 2
     shown = ax.imshow(np.where(image > 0, image, np.nan), cmap="copper", norm=norm, extent=extent, origin="lower")
-    ax.set(xlabel=r"$x/R_0$", ylabel=r"$y/R_0$", title="Dried spot, top view", facecolor="0.93")
+    ax.set_title("Dried spot, top view", y=1.0)
+    ax.set(xlabel=r"$x/R_0$", ylabel=r"$y/R_0$", facecolor="0.93")
     fig.colorbar(shown, ax=ax, label=r"$\mu$ (log scale)")
     fig.suptitle(
         f"multiring reduced model: {scene_title(ds.attrs)}, {ds.attrs['scene_friction']} friction", fontsize=10

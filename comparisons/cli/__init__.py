@@ -4,20 +4,23 @@ Each module of this package adds one subcommand with ``register(subparsers)`` an
 with a function set as ``func``; the options shared by several subcommands (the scene, the
 integrators' settings) are defined once, in `comparisons.cli.options`. Bad input raises
 ValueError, which `main` prints as one line with exit status 2.
+
+A command line that names a subcommand imports that subcommand's module only: some of
+them load the thin film, scipy.optimize or scipy.ndimage (~0.5 s together), which
+``multiring run`` should not wait for. ``multiring --help`` imports them all.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
+import importlib
 import os
 import sys
 import warnings
 
 from reduced import SimulationError, __version__
 from reduced.sweeps import StoreError, WorkerDiedError
-from thinfilm import ThinFilmError
-
-from . import fit, paper, phase_diagram, predict, report, run, sweep, theory, thinfilm
 
 #: exit statuses, as ``multiring --help`` lists them
 EXIT_RUN_FAILED = 1  # a run could not finish, or a dask scheduler did not answer
@@ -32,8 +35,18 @@ EXIT_CODES_HELP = (
     " died; 130 interrupted. A sweep keeps every finished point: run the same command again to resume."
 )
 
-#: the subcommands, in the order of --help
-SUBCOMMANDS = (run, theory, paper, sweep, phase_diagram, thinfilm, report, predict, fit)
+#: the subcommands, in the order of --help: name -> its module in this package
+SUBCOMMANDS = {
+    "run": "run",
+    "theory": "theory",
+    "paper": "paper",
+    "sweep": "sweep",
+    "phase-diagram": "phase_diagram",
+    "thinfilm": "thinfilm",
+    "report": "report",
+    "predict": "predict",
+    "fit": "fit",
+}
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -43,8 +56,8 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The parser of the multiring command with every subcommand."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser of the multiring command: with subcommand `command` only if that names one, else with all."""
     parser = OneLineParser(
         prog="multiring",
         description="Multi-ring deposits of drying drops (Wu, Man & Doi): the reduced Onsager model, "
@@ -53,14 +66,48 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"multiring {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=OneLineParser)
-    for module in SUBCOMMANDS:
-        module.register(subparsers)
+    for name in [command] if command in SUBCOMMANDS else SUBCOMMANDS:
+        importlib.import_module(f"{__name__}.{SUBCOMMANDS[name]}").register(subparsers)
     return parser
 
 
+def _named_command(argv: list[str]) -> str | None:
+    """The subcommand a command line names: its first word that is not an option (the
+    options before a subcommand take no value), or None."""
+    return next((word for word in argv if not word.startswith("-")), None)
+
+
+def _run_failures() -> tuple[type[Exception], ...]:
+    """The errors of a model run that could not finish, for exit status 1.
+
+    The thin film's error only once a command has imported the thin film: importing it for
+    this alone would cost every command ~0.5 s (py-pde and scipy), and a command that has
+    not imported it cannot raise its error.
+    """
+    solver = sys.modules.get("thinfilm.solver")
+    return (SimulationError,) if solver is None else (SimulationError, solver.ThinFilmError)
+
+
 def main(argv=None) -> int:
-    """Run the multiring command; returns the exit status."""
-    parser = build_parser()
+    """Run the multiring command; returns the exit status.
+
+    Without `argv`, the command line is the process's own (``sys.argv``), as the ``multiring``
+    script and ``python -m comparisons.cli`` call it, and the process ends with the command.
+    """
+    if argv is not None:
+        return _command(list(argv))
+    try:
+        return _command(sys.argv[1:])
+    finally:
+        # The process ends now: the cycle collector's passes at exit over the ~250k objects of
+        # numba, xarray and matplotlib (~0.4 s of ``multiring run``) would free only what the
+        # end of the process frees anyway. Frozen, they are left out; every file is closed.
+        gc.freeze()
+
+
+def _command(argv: list[str]) -> int:
+    """Run the subcommand `argv` names; its errors become one line on stderr and an exit status."""
+    parser = build_parser(_named_command(argv))
     args = parser.parse_args(argv)
 
     shown = set()
@@ -84,7 +131,7 @@ def main(argv=None) -> int:
     except (ValueError, TypeError) as err:
         print(f"multiring {args.command}: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except (SimulationError, ThinFilmError) as err:
+    except _run_failures() as err:
         print(f"multiring {args.command}: run failed: {err}", file=sys.stderr)
         return EXIT_RUN_FAILED
     except ConnectionError as err:

@@ -14,8 +14,6 @@ import sys
 from pathlib import Path
 
 from reduced import Numerics, PhysicalDrop, Scene
-from thinfilm.model import ThinFilmModel
-from thinfilm.numerics import ThinFilmNumerics
 
 #: help text of every scene field, with its units and range
 SCENE_HELP = {
@@ -27,23 +25,6 @@ SCENE_HELP = {
     "alpha": "contact-line friction k_cl in stick (dimensionless), >= 0; 'inf' pins the line",
     "friction": "'two-state' (Eq. 10, stick-slip) or 'constant' (k_cl = alpha throughout)",
 }
-
-#: help text of the thin film's model choices and numerics
-THINFILM_HELP = {
-    "cutoff_height": "film height below which evaporation tapers to zero (R0)",
-    "evaporation": "evaporative flux profile: uniform or diffusion-limited",
-    "angle": "contact angle driving Eq. 9: volume, fit or local",
-    "fit_extent": "outer end of the fitted interior for angle=fit (xi, 1)",
-    "pin_margin": "a slip phase ends only at an angle maximum this far above theta_R (rad)",
-    "peclet": "solute Peclet number R0^2/(D tau_ev) (1); 'inf' is no diffusion",
-    "n_cells": "finite-volume cells on xi = r/R (1)",
-    "rtol": "relative tolerance of the integrator (1)",
-    "atol": "absolute tolerance of the integrator (V0 per cell)",
-    "volume_end": "stop at the latest when V/V0 reaches this (1); a run ends by itself when the film has dried",
-    "output_interval": "time between output samples (tau_ev)",
-    "max_steps": "integrator steps before the run counts as diverging (1)",
-}
-
 
 #: the options of a drop given in SI units: field -> help (the units are parsed by pint)
 DROP_HELP = {
@@ -92,7 +73,8 @@ def output_file(path, option: str = "--output") -> Path:
     return path
 
 
-def _option(name: str) -> str:
+def option_flag(name: str) -> str:
+    """The option of a field: ``theta_0`` -> ``--theta-0``."""
     return "--" + name.replace("_", "-")
 
 
@@ -102,7 +84,7 @@ def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
     for field in dataclasses.fields(Scene):
         kind = str if field.name == "friction" else float
         group.add_argument(
-            _option(field.name),
+            option_flag(field.name),
             dest=field.name,
             type=kind,
             default=None,  # None: not given (a drop in SI units derives k_ev and C itself)
@@ -114,7 +96,7 @@ def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
         "the angles come from --theta-0/-e/-r, and the line pins truly (alpha = inf) unless --alpha is given"
     )
     for name, text in DROP_HELP.items():
-        drop.add_argument(_option(name), dest=f"drop_{name}", default=None, metavar="QUANTITY", help=text)
+        drop.add_argument(option_flag(name), dest=f"drop_{name}", default=None, metavar="QUANTITY", help=text)
     drop.add_argument(
         "--drop",
         dest="drop_file",
@@ -164,7 +146,7 @@ def _make_drop(args: argparse.Namespace) -> PhysicalDrop | None:
     for name in ("k_ev", "C"):
         if getattr(args, name) is not None:
             raise ValueError(
-                f"{_option(name)} is derived from the drop in SI units; leave it out, or give no SI quantities"
+                f"{option_flag(name)} is derived from the drop in SI units; leave it out, or give no SI quantities"
             )
     for name in ("theta_0", "theta_e", "theta_r", "alpha"):
         if getattr(args, name) is not None:
@@ -178,7 +160,7 @@ def _make_drop(args: argparse.Namespace) -> PhysicalDrop | None:
             raise ValueError(f"{name}={data[name]!r} has no units; give it with units, e.g. {DROP_HELP[name]}")
     missing = [n for n in ("radius", "viscosity", "surface_tension", "cutoff_length") if n not in data]
     if missing:
-        raise ValueError(f"a drop in SI units needs {', '.join(_option(n) for n in missing)} as well")
+        raise ValueError(f"a drop in SI units needs {', '.join(option_flag(n) for n in missing)} as well")
     return PhysicalDrop(**data)
 
 
@@ -212,30 +194,3 @@ def add_numerics_arguments(parser: argparse.ArgumentParser) -> None:
 def numerics_from_args(args: argparse.Namespace) -> Numerics:
     """The Numerics named by the options of `add_numerics_arguments`."""
     return Numerics(rtol=args.rtol, atol=args.atol, max_step=args.max_step)
-
-
-def add_thinfilm_arguments(parser: argparse.ArgumentParser) -> None:
-    """One option per field of `ThinFilmModel` and `ThinFilmNumerics`, in two groups."""
-    for title, cls in (("thin-film model", ThinFilmModel), ("thin-film numerics", ThinFilmNumerics)):
-        group = parser.add_argument_group(title)
-        for field in dataclasses.fields(cls):
-            if field.name not in THINFILM_HELP or not field.repr:  # deprecated fields have no option
-                continue
-            default = field.default
-            kind = float if isinstance(default, float) else type(default)
-            group.add_argument(
-                _option(field.name),
-                dest=field.name,
-                type=kind,
-                default=default,
-                help=f"{THINFILM_HELP[field.name]} (default: {default})",
-            )
-
-
-def thinfilm_from_args(args: argparse.Namespace) -> tuple[ThinFilmModel, ThinFilmNumerics]:
-    """The thin film's model choices and numerics named by `add_thinfilm_arguments`."""
-    model = ThinFilmModel(**{f.name: getattr(args, f.name) for f in dataclasses.fields(ThinFilmModel)})
-    numerics = ThinFilmNumerics(
-        **{f.name: getattr(args, f.name) for f in dataclasses.fields(ThinFilmNumerics) if f.repr}
-    )
-    return model, numerics

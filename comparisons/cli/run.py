@@ -9,6 +9,7 @@ import time
 import numpy as np
 
 from reduced import deposit_profile, ring_table, simulate, to_physical
+from reduced.contract import write_netcdf
 from reduced.units import format_length, format_time
 
 from .options import (
@@ -91,13 +92,13 @@ def command(args: argparse.Namespace) -> int:
     print(format_rings_summary(rings, scales))
     print(f"{ds.attrs['outcome_message']}")
     print(f"C = {scene.C:g} ({ds.attrs['C_source']}); computed in {1e3 * elapsed:.2f} ms")
-    ds.to_netcdf(out / "run.nc", engine="h5netcdf")
-    rings.to_netcdf(out / "rings.nc", engine="h5netcdf")
-    profile.to_dataset().assign_attrs(ds.attrs).to_netcdf(out / "profile.nc", engine="h5netcdf")
+    write_netcdf(ds, out / "run.nc")
+    write_netcdf(rings, out / "rings.nc")
+    write_netcdf(profile.to_dataset().assign_attrs(ds.attrs), out / "profile.nc")
     written = [out / "run.nc", out / "rings.nc", out / "profile.nc"]
     if drop is not None:
-        to_physical(ds).to_netcdf(out / "run_si.nc", engine="h5netcdf")
-        to_physical(rings).to_netcdf(out / "rings_si.nc", engine="h5netcdf")
+        write_netcdf(to_physical(ds), out / "run_si.nc")
+        write_netcdf(to_physical(rings), out / "rings_si.nc")
         written += [out / "run_si.nc", out / "rings_si.nc"]
     if not args.no_figure:
         # imported here: matplotlib costs ~0.5 s of start-up, which --no-figure should not pay

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 
 import numpy as np
@@ -12,17 +13,54 @@ import thinfilm
 from reduced import theory
 from reduced.contract import ring_table
 from reduced.units import format_length
+from thinfilm.model import ThinFilmModel
+from thinfilm.numerics import ThinFilmNumerics
 
 from ..progress import on_terminal
-from .options import (
-    add_out_argument,
-    add_scene_arguments,
-    add_thinfilm_arguments,
-    drop_from_args,
-    output_folder,
-    scene_from_args,
-    thinfilm_from_args,
-)
+from .options import add_out_argument, add_scene_arguments, drop_from_args, option_flag, output_folder, scene_from_args
+
+#: help text of the thin film's model choices and numerics
+THINFILM_HELP = {
+    "cutoff_height": "film height below which evaporation tapers to zero (R0)",
+    "evaporation": "evaporative flux profile: uniform or diffusion-limited",
+    "angle": "contact angle driving Eq. 9: volume, fit or local",
+    "fit_extent": "outer end of the fitted interior for angle=fit (xi, 1)",
+    "pin_margin": "a slip phase ends only at an angle maximum this far above theta_R (rad)",
+    "peclet": "solute Peclet number R0^2/(D tau_ev) (1); 'inf' is no diffusion",
+    "n_cells": "finite-volume cells on xi = r/R (1)",
+    "rtol": "relative tolerance of the integrator (1)",
+    "atol": "absolute tolerance of the integrator (V0 per cell)",
+    "volume_end": "stop at the latest when V/V0 reaches this (1); a run ends by itself when the film has dried",
+    "output_interval": "time between output samples (tau_ev)",
+    "max_steps": "integrator steps before the run counts as diverging (1)",
+}
+
+
+def add_thinfilm_arguments(parser: argparse.ArgumentParser) -> None:
+    """One option per field of `ThinFilmModel` and `ThinFilmNumerics`, in two groups."""
+    for title, cls in (("thin-film model", ThinFilmModel), ("thin-film numerics", ThinFilmNumerics)):
+        group = parser.add_argument_group(title)
+        for field in dataclasses.fields(cls):
+            if field.name not in THINFILM_HELP or not field.repr:  # deprecated fields have no option
+                continue
+            default = field.default
+            kind = float if isinstance(default, float) else type(default)
+            group.add_argument(
+                option_flag(field.name),
+                dest=field.name,
+                type=kind,
+                default=default,
+                help=f"{THINFILM_HELP[field.name]} (default: {default})",
+            )
+
+
+def thinfilm_from_args(args: argparse.Namespace) -> tuple[ThinFilmModel, ThinFilmNumerics]:
+    """The thin film's model choices and numerics named by `add_thinfilm_arguments`."""
+    model = ThinFilmModel(**{f.name: getattr(args, f.name) for f in dataclasses.fields(ThinFilmModel)})
+    numerics = ThinFilmNumerics(
+        **{f.name: getattr(args, f.name) for f in dataclasses.fields(ThinFilmNumerics) if f.repr}
+    )
+    return model, numerics
 
 
 def command(args: argparse.Namespace) -> int:

@@ -10,7 +10,8 @@ What a model promises, and what the sweeps, the comparisons and the command line
   are visible rings (`visible_rings`);
 - `profile_from_cumulative`: the annulus-mean deposit profile from any model's F(r);
 - `check_range` and its siblings: the one wording of every bad-input error;
-- `make_dataset`, `make_dataarray`: the result builders (a checked fast path).
+- `make_dataset`, `make_dataarray`: the result builders (a checked fast path);
+- `write_netcdf`: a result written as a netCDF file, as ``to_netcdf`` writes it but faster.
 
 It imports nothing else of the project: the reduced model, the thin film and the
 application layer all build on it.
@@ -18,6 +19,7 @@ application layer all build on it.
 
 from .attrs import dataclass_attrs, netcdf_safe
 from .build import make_dataarray, make_dataset
+from .netcdf import write_netcdf
 from .outcome import Outcome, outcome_attrs, succeeded
 from .profile import profile_from_cumulative
 from .rings import MIN_SOLUTE, RESOLUTION, cutoff_length, innermost_ring, ring_table, stick_phases, visible_rings
@@ -73,4 +75,5 @@ __all__ = [
     "stick_phases",
     "succeeded",
     "visible_rings",
+    "write_netcdf",
 ]

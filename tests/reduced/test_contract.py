@@ -18,6 +18,7 @@ from reduced.contract import (
     ring_table,
     rings,
     succeeded,
+    write_netcdf,
 )
 
 
@@ -335,3 +336,13 @@ def test_r_s_is_the_inner_edge_of_the_innermost_visible_ring():
     table = ring_table(reduced.simulate(scene))
     assert float(table.innermost_ring_radius) == pytest.approx(reduced.theory.innermost_ring_radius(scene), rel=1e-8)
     assert reduced.run_summary(scene)["innermost_ring_radius"] == float(table.innermost_ring_radius)
+
+
+def test_write_netcdf_writes_the_file_to_netcdf_writes(tmp_path):
+    ds = reduced.simulate(reduced.Scene(theta_r=0.2))
+    for name, result in (("run", ds), ("rings", ring_table(ds))):
+        result.to_netcdf(tmp_path / f"{name}_xarray.nc", engine="h5netcdf")
+        write_netcdf(result, tmp_path / f"{name}.nc")
+        assert (tmp_path / f"{name}.nc").read_bytes() == (tmp_path / f"{name}_xarray.nc").read_bytes()
+    with pytest.raises(ValueError, match="dask arrays"):
+        write_netcdf(ds.chunk(), tmp_path / "chunked.nc")
