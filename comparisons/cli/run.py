@@ -76,11 +76,24 @@ def command(args: argparse.Namespace) -> int:
     if not 2 <= args.bins <= 10**6:
         raise ValueError(f"bins={args.bins} must be an integer in [2, 1e6]")
     out = output_folder(args.out)
+    edges = np.linspace(0.0, 1.0, args.bins + 1)
+
+    def compute():
+        ds = simulate(scene, numerics) if drop is None else drop.simulate(numerics)
+        return ds, ring_table(ds), deposit_profile(ds, edges)
+
+    # The first call of a process also loads the compiled kernel and checks the result
+    # builders (~0.4 s), which says nothing of what a run of the model costs: that is the
+    # fastest of a few more calls (at most 5, within ~50 ms).
     start = time.perf_counter()
-    ds = simulate(scene, numerics) if drop is None else drop.simulate(numerics)
-    rings = ring_table(ds)
-    profile = deposit_profile(ds, np.linspace(0.0, 1.0, args.bins + 1))
-    elapsed = time.perf_counter() - start
+    ds, rings, profile = compute()
+    first = time.perf_counter() - start
+    repeats = []
+    while len(repeats) < 5 and sum(repeats) < 0.05:
+        start = time.perf_counter()
+        compute()
+        repeats.append(time.perf_counter() - start)
+    elapsed = min(repeats)
     scales = None if drop is None else drop.scales()
     if drop is not None:
         print(
@@ -91,7 +104,10 @@ def command(args: argparse.Namespace) -> int:
     print(format_ring_table(rings, scales))
     print(format_rings_summary(rings, scales))
     print(f"{ds.attrs['outcome_message']}")
-    print(f"C = {scene.C:g} ({ds.attrs['C_source']}); computed in {1e3 * elapsed:.2f} ms")
+    print(
+        f"C = {scene.C:g} ({ds.attrs['C_source']}); computed in {1e3 * elapsed:.3g} ms"
+        f" (the first call of this process, with its one-time loading of compiled code, {1e3 * first:.3g} ms)"
+    )
     write_netcdf(ds, out / "run.nc")
     write_netcdf(rings, out / "rings.nc")
     write_netcdf(profile.to_dataset().assign_attrs(ds.attrs), out / "profile.nc")
