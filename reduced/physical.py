@@ -25,7 +25,7 @@ import xarray as xr
 from . import theory
 from .contract import Scene, check_range
 from .simulate import run_summary, simulate
-from .units import to_si
+from .units import format_length, to_si
 
 #: relative tolerance of the evaporation time solved from a drying time; the drying time
 #: itself is computed by the kernel at rtol 1e-10, whose switch locations vary at ~1e-10
@@ -38,7 +38,51 @@ _SI_FIELDS = {
     "cutoff_length": "length",
     "evaporation_rate": "volume_rate",
     "drying_time": "time",
+    "density": "density",
 }
+
+#: standard gravity (m/s^2)
+STANDARD_GRAVITY = 9.80665
+#: density of water at 25 C (kg/m^3): a drop's density unless given (it enters only the gravity check)
+WATER_DENSITY = 997.0
+#: the relative change of a drop's volume at its contact angle, caused by gravity, above which
+#: `PhysicalDrop` warns: reached at R0 = 1.1387 l_c (`_RADIUS_AT_TOLERANCE`)
+GRAVITY_TOLERANCE = 0.05
+#: R0 / l_c where 1 - `cap_volume_ratio` equals `GRAVITY_TOLERANCE` (solved by bisection; tests check it)
+_RADIUS_AT_TOLERANCE = 1.1387467
+
+
+class GravityWarning(UserWarning):
+    """A drop wide enough against its capillary length that gravity flattens it: the model's cap is approximate."""
+
+
+def cap_volume_ratio(bond: float) -> float:
+    """The volume of a thin drop flattened by gravity over the spherical cap's (Eq. 2) at the same angle and radius.
+
+    With gravity, the small-slope Young-Laplace equation gamma (h'' + h'/r) - rho g h = -p
+    gives the profile h(r) = A (I0(x) - I0(r / l_c)), x = R / l_c = sqrt(bond), and at
+    contact angle theta = -h'(R) its volume is f(x) pi theta R^3 / 4 with
+    f = 4 I0(x) / (x I1(x)) - 8 / x^2 = 1 - x^2 / 24 + O(x^4), so that the cap of Eq. 2 is
+    the limit bond -> 0. Summed here as one series (the leading terms of the difference
+    cancel exactly), without scipy.special; for x > 500 from the expansion of I0 / I1.
+    """
+    bond = check_range("bond", bond, 0.0)
+    x = math.sqrt(bond)
+    if x == 0.0:
+        return 1.0
+    if x > 500.0:  # where the series' terms would approach overflow
+        return 4.0 / x * (1.0 + 0.5 / x + 0.375 / x**2 + 0.375 / x**3) - 8.0 / x**2
+    # 4 x I0 - 8 I1 = 4 x sum_k (x/2)^2k k / ((k + 1) k!^2), and I1 = (x/2) sum_k (x/2)^2k / (k! (k + 1)!)
+    q = bond / 4.0
+    term = 1.0  # (x/2)^2k / k!^2
+    numerator = denominator = 0.0
+    k = 0
+    while k < 2 or term > 1e-17 * numerator:
+        numerator += term * k / (k + 1)
+        denominator += term / (k + 1)
+        k += 1
+        term *= q / (k * k)
+    return 4.0 * x * numerator / (x * x * 0.5 * x * denominator)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -70,6 +114,11 @@ class PhysicalDrop:
     alpha : float
         Stick-state friction k_cl (dimensionless); the default ``inf`` pins the line truly.
         A finite alpha below the pinning threshold warns (`reduced.theory.CreepWarning`).
+    density : float
+        Density of the liquid rho (kg/m^3); the default is water's, `WATER_DENSITY`. It
+        enters only the check that gravity leaves the drop a spherical cap: a drop whose
+        volume at its angle gravity changes by more than `GRAVITY_TOLERANCE` warns
+        (`GravityWarning`).
     """
 
     radius: float
@@ -82,6 +131,7 @@ class PhysicalDrop:
     evaporation_rate: float | None = None
     drying_time: float | None = None
     alpha: float = math.inf
+    density: float = WATER_DENSITY
     _tau_ev: float = dataclasses.field(init=False, repr=False, compare=False, default=math.nan)
 
     def __post_init__(self):
@@ -113,6 +163,18 @@ class PhysicalDrop:
             raise ValueError(f"these quantities give an evaporation time tau_ev={tau_ev!r} s, which is not usable")
         set_(self, "_tau_ev", tau_ev)
         theory.warn_if_creeping(self.scene(), stacklevel=4)
+        flattening = 1.0 - cap_volume_ratio(self.bond_number)
+        if flattening > GRAVITY_TOLERANCE:
+            warnings.warn(
+                f"radius {format_length(self.radius)} is {self.radius / self.capillary_length:.3g} capillary lengths"
+                f" (l_c = sqrt(gamma/(rho g)) = {format_length(self.capillary_length)}, Bond number"
+                f" {self.bond_number:.3g}): gravity flattens the drop, whose volume at a given contact angle is"
+                f" {100 * flattening:.2g} % below the spherical cap's (Eq. 2) the model assumes; its results are"
+                f" approximate (the cap holds within {100 * GRAVITY_TOLERANCE:g} % up to R0 ="
+                f" {format_length(_RADIUS_AT_TOLERANCE * self.capillary_length)})",
+                GravityWarning,
+                stacklevel=3,
+            )
 
     def _solve_evaporation_time(self) -> float:
         # imported here: scipy.optimize costs ~0.3 s of ``import reduced``, and only a drop
@@ -146,6 +208,16 @@ class PhysicalDrop:
     def volume(self) -> float:
         """Initial volume V0 = pi theta_0 R0^3 / 4 (m^3), Eq. 2."""
         return math.pi * self.theta_0 * self.radius**3 / 4.0
+
+    @property
+    def capillary_length(self) -> float:
+        """l_c = sqrt(gamma / (rho g)) (m): the size above which gravity flattens a drop."""
+        return math.sqrt(self.surface_tension / (self.density * STANDARD_GRAVITY))
+
+    @property
+    def bond_number(self) -> float:
+        """(R0 / l_c)^2 = rho g R0^2 / gamma (dimensionless): gravity against surface tension."""
+        return (self.radius / self.capillary_length) ** 2
 
     @property
     def evaporation_time(self) -> float:
@@ -211,6 +283,9 @@ class PhysicalDrop:
             "k_ev": (self.k_ev, "1"),
             "C": (self.C, "1"),
             "alpha_pinning_threshold": (theory.CREEP_FACTOR * theory.alpha_pinning_threshold(self.scene()), "1"),
+            "capillary_length": (self.capillary_length, "m"),
+            "bond_number": (self.bond_number, "1"),
+            "cap_volume_ratio": (cap_volume_ratio(self.bond_number), "1"),
         }
 
 

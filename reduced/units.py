@@ -20,6 +20,7 @@ KINDS = {
     "viscosity": ("[mass] / [length] / [time]", "Pa*s", "1mPa.s"),
     "surface_tension": ("[mass] / [time] ** 2", "N/m", "72mN/m"),
     "volume_rate": ("[length] ** 3 / [time]", "m**3/s", "0.5nL/s"),
+    "density": ("[mass] / [length] ** 3", "kg/m**3", "1000kg/m^3"),
     "angle": ("", "rad", "0.4 or 23deg"),
 }
 

@@ -34,6 +34,8 @@ DROP_HELP = {
     "cutoff_length": "molecular cut-off length epsilon (gives C = ln(R0/2 epsilon) - 1), e.g. 1nm",
     "drying_time": "total drying time, e.g. 10min (or --evaporation-rate)",
     "evaporation_rate": "initial evaporation rate |dV/dt(0)|, e.g. 0.5nL/s (or --drying-time)",
+    "density": "liquid density, e.g. 1000kg/m^3 (default water's, 997 kg/m^3; used only to warn where gravity"
+    " flattens the drop)",
 }
 
 
@@ -104,7 +106,7 @@ def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="TOML",
         help="a TOML file with the drop: radius, viscosity, surface_tension, cutoff_length, drying_time or"
-        " evaporation_rate (strings with units), theta_0, theta_e, theta_r, alpha; options given override it",
+        " evaporation_rate, density (strings with units), theta_0, theta_e, theta_r, alpha; options given override it",
     )
 
 

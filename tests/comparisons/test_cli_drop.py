@@ -44,6 +44,18 @@ def test_a_creeping_stick_friction_warns_in_one_line(tmp_path):
     assert len(lines) == 1 and "warning: alpha=100 is below the pinning threshold" in lines[0]
 
 
+def test_a_drop_wider_than_its_capillary_length_warns_in_one_line(tmp_path):
+    wide = [*WATER[:1], "5mm", *WATER[2:]]
+    result = run_cli("run", *wide, "--out", str(tmp_path), "--no-figure")
+    assert result.returncode == 0
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "warning: radius 5 mm is 1.84 capillary lengths" in lines[0]
+    light = run_cli("run", *wide, "--density", "1kg/m^3", "--out", str(tmp_path), "--no-figure")
+    assert light.returncode == 0 and light.stderr == ""  # l_c = 86 mm
+    with xr.open_dataset(tmp_path / "run.nc") as run:
+        assert run.attrs["drop_density"] == 1.0
+
+
 def test_a_drop_file_gives_the_same_drop(tmp_path):
     drop = tmp_path / "drop.toml"
     drop.write_text(

@@ -188,3 +188,44 @@ def test_a_micro_ring_next_to_a_ring_does_not_hide_it():
     assert int(rings.stick_phase_count) == 3 and float(rings.solute_fraction[1]) > 0.05
     assert rings.radius_pin.values[1] - rings.radius_pin.values[2] < reduced.contract.RESOLUTION
     assert rings.visible.values.tolist() == [1, 1, 0] and int(rings.ring_count) == 2
+
+
+def test_the_gravity_flattened_volume_is_the_bessel_profile_s_and_tends_to_the_cap():
+    """`cap_volume_ratio` against scipy's Bessel functions, the profile integrated numerically, and its limit."""
+    from scipy.integrate import quad
+    from scipy.optimize import brentq
+    from scipy.special import i0, i0e, i1, i1e
+
+    from reduced.physical import _RADIUS_AT_TOLERANCE, GRAVITY_TOLERANCE, cap_volume_ratio
+
+    for bond in (1e-2, 0.5, 4.0, 100.0, 1e4, 499.0**2, 501.0**2, 1e7):
+        x = math.sqrt(bond)
+        assert cap_volume_ratio(bond) == pytest.approx(4 * i0e(x) / (x * i1e(x)) - 8 / x**2, rel=1e-10), bond
+    for bond in (1e-12, 1e-6, 1e-3, 0.25):  # the Taylor series, where the closed form cancels
+        assert cap_volume_ratio(bond) == pytest.approx(1 - bond / 24 + bond**2 / 384, abs=bond**3 / 1000 + 1e-15)
+    assert cap_volume_ratio(0.0) == 1.0
+    # the profile h = I0(x) - I0(r/l_c) (l_c = 1, R = x) integrated over the drop, at its angle -h'(R) = I1(x)
+    for x in (0.3, 1.0, 2.5):
+        volume = quad(lambda r, x=x: 2 * math.pi * r * (i0(x) - i0(r)), 0.0, x, epsabs=0, epsrel=1e-13)[0]
+        assert cap_volume_ratio(x * x) == pytest.approx(volume / (math.pi * i1(x) * x**3 / 4), rel=1e-10)
+    at_tolerance = brentq(lambda x: 1 - cap_volume_ratio(x * x) - GRAVITY_TOLERANCE, 0.1, 5.0, xtol=1e-12)
+    assert _RADIUS_AT_TOLERANCE == pytest.approx(at_tolerance, abs=1e-7)
+    with pytest.raises(ValueError, match="bond=-1.0"):
+        cap_volume_ratio(-1.0)
+
+
+def test_a_drop_wider_than_its_capillary_length_warns_that_gravity_flattens_it():
+    from reduced.physical import GravityWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", GravityWarning)
+        millimetre = water()  # Bond number 0.14: the cap holds within 0.6 %
+        water(radius="3mm")  # 1.1 capillary lengths, 4.8 %
+        water(radius="5mm", density="1kg/m^3")  # a liquid 1000 times lighter: l_c = 86 mm
+    assert millimetre.capillary_length == pytest.approx(math.sqrt(0.072 / (997.0 * 9.80665)))
+    assert millimetre.summary()["bond_number"][0] == pytest.approx((1e-3 / millimetre.capillary_length) ** 2)
+    with pytest.warns(GravityWarning, match=r"radius 5 mm is 1\.84 capillary lengths .* 12 % below the spherical cap"):
+        wide = water(radius="5mm")
+    assert wide.simulate().attrs["drop_density"] == 997.0  # recorded with the drop
+    with pytest.raises(ValueError, match="density='5mm' has"):
+        water(density="5mm")
