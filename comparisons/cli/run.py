@@ -99,7 +99,8 @@ def command(args: argparse.Namespace) -> int:
         print(
             f"drop: R0 = {format_length(drop.radius)}, dries in {format_time(drop.drying_time or math.nan)};"
             f" tau_ev = {format_time(scales['tau_ev_s'])}, tau_re = {scales['tau_re_s']:.3g} s,"
-            f" k_ev = {scene.k_ev:.4g}, C = {scene.C:.4g}, alpha = {scene.alpha:g}"
+            f" k_ev = {scene.k_ev:.4g}, C = {scene.C:.4g}, alpha = {scene.alpha:g};"
+            f" Bond number {drop.bond_number:.3g} (capillary length {format_length(drop.capillary_length)})"
         )
     print(format_ring_table(rings, scales))
     print(format_rings_summary(rings, scales))
