@@ -15,6 +15,7 @@ import xarray as xr
 
 import reduced
 from reduced import Scene, deposit_profile, ring_table, simulate, theory
+from reduced.contract import write_netcdf
 from reduced.plotting import pyplot
 
 from .progress import Stages
@@ -323,7 +324,7 @@ def draw_all(out: pathlib.Path, progress: bool = True, fmt: str = "png") -> list
             path = out / f"{name}.{fmt}"
             # Fig. 5's sweeps are one stage: no bar of their own under the stage's
             data = draw(path, progress=False) if draw is fig5_phase_diagram else draw(path)
-            data.to_netcdf(out / f"{name}.nc", engine="h5netcdf")
+            write_netcdf(data, out / f"{name}.nc")
             paths += [path, out / f"{name}.nc"]
     finally:
         stages.close()

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from reduced import fit_rings, rings_from_image
+from reduced.contract import write_netcdf
 from reduced.fit import RING_POSITIONS
 from reduced.units import to_si
 
@@ -183,9 +184,9 @@ def command(args: argparse.Namespace) -> int:
         f" ({fit.attrs['interval_method']}: {fit.attrs['interval_method_reason']})"
     )
     written = [out / "fit.nc"]
-    fit.to_netcdf(out / "fit.nc", engine="h5netcdf")
+    write_netcdf(fit, out / "fit.nc")
     if image_rings is not None:
-        image_rings.to_netcdf(out / "image_rings.nc", engine="h5netcdf")
+        write_netcdf(image_rings, out / "image_rings.nc")
         written.append(out / "image_rings.nc")
     if not args.no_figure:
         # imported here: matplotlib costs ~0.5 s of start-up, which --no-figure should not pay

@@ -11,7 +11,7 @@ import numpy as np
 import reduced
 import thinfilm
 from reduced import theory
-from reduced.contract import ring_table
+from reduced.contract import ring_table, write_netcdf
 from reduced.units import format_length
 from thinfilm.model import ThinFilmModel
 from thinfilm.numerics import ThinFilmNumerics
@@ -77,7 +77,7 @@ def command(args: argparse.Namespace) -> int:
     if drop is not None:
         ds = ds.assign_attrs(drop.as_attrs())
     path = out / "thinfilm.nc"
-    ds.to_netcdf(path, engine="h5netcdf")
+    write_netcdf(ds, path)
     rings = ring_table(ds)
     print(f"thinfilm: {ds.attrs['outcome_message']}; wrote {path}")
     print(

@@ -8,8 +8,8 @@ import xarray as xr
 from xarray.backends.locks import HDF5_LOCK
 
 
-def write_netcdf(ds: xr.Dataset, path) -> None:
-    """``ds.to_netcdf(path, engine="h5netcdf")`` for a result built in memory (numpy arrays).
+def write_netcdf(ds: xr.Dataset, path, encoding: dict | None = None) -> None:
+    """``ds.to_netcdf(path, engine="h5netcdf", encoding=encoding)`` for a result built in memory (numpy arrays).
 
     `Dataset.to_netcdf` asks dask which scheduler runs, to choose its file locks, and the
     asking imports dask.distributed (~0.3 s, more than a small result takes to write). A
@@ -21,6 +21,6 @@ def write_netcdf(ds: xr.Dataset, path) -> None:
         raise ValueError("write_netcdf writes Datasets held in memory; this one has dask arrays (use to_netcdf)")
     store = xr.backends.H5NetCDFStore.open(os.fspath(path), mode="w", lock=HDF5_LOCK)
     try:
-        ds.dump_to_store(store)
+        ds.dump_to_store(store, encoding=encoding)
     finally:
         store.close()

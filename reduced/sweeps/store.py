@@ -57,6 +57,8 @@ import xarray as xr
 from tqdm.auto import tqdm
 from xarray.backends.locks import HDF5_LOCK
 
+from ..contract import write_netcdf
+
 ENGINE = "h5netcdf"
 GRID_FILE = "grid.nc"
 PART_PREFIX = "part-"
@@ -213,7 +215,7 @@ def write_atomic(ds: xr.Dataset, path: Path, encoding: dict | None = None) -> No
     tmp = path.with_name(path.name + ".tmp")
     ds = ds.assign_attrs({CHECKSUM_ATTR: data_checksum(ds)})
     try:
-        ds.to_netcdf(tmp, engine=ENGINE, encoding=encoding or {})
+        write_netcdf(ds, tmp, encoding)
         _fsync(tmp)
         os.replace(tmp, path)
     except OSError as exc:

@@ -344,5 +344,9 @@ def test_write_netcdf_writes_the_file_to_netcdf_writes(tmp_path):
         result.to_netcdf(tmp_path / f"{name}_xarray.nc", engine="h5netcdf")
         write_netcdf(result, tmp_path / f"{name}.nc")
         assert (tmp_path / f"{name}.nc").read_bytes() == (tmp_path / f"{name}_xarray.nc").read_bytes()
+    encoding = {"contact_radius": {"zlib": True, "complevel": 1, "chunksizes": (16,)}}
+    ds.to_netcdf(tmp_path / "encoded_xarray.nc", engine="h5netcdf", encoding=encoding)
+    write_netcdf(ds, tmp_path / "encoded.nc", encoding)
+    assert (tmp_path / "encoded.nc").read_bytes() == (tmp_path / "encoded_xarray.nc").read_bytes()
     with pytest.raises(ValueError, match="dask arrays"):
         write_netcdf(ds.chunk(), tmp_path / "chunked.nc")

@@ -117,17 +117,19 @@ def test_a_damaged_finished_store_is_refused(tmp_path):
 
 def test_a_full_disk_stops_the_sweep_in_one_line_and_it_resumes(tmp_path, monkeypatch, capsys, reference):
     monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)
+    import reduced.sweeps.store as sweep_store
+
     store = tmp_path / "map.nc"
-    write = xr.Dataset.to_netcdf
+    write = sweep_store.write_netcdf  # how the store writes the grid and each part
     calls = []
 
-    def full_disk(self, path=None, *args, **kwargs):
+    def full_disk(ds, path, *args, **kwargs):
         calls.append(path)
         if len(calls) > 2:  # the grid and the first part fit, then the disk is full
             raise OSError(errno.ENOSPC, "No space left on device")
-        return write(self, path, *args, **kwargs)
+        return write(ds, path, *args, **kwargs)
 
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", full_disk)
+    monkeypatch.setattr(sweep_store, "write_netcdf", full_disk)
     with pytest.raises(StoreWriteError, match="No space left on device.*kept in"):
         Stop.after = 10**9
         sweep(reduced.Scene(), store=store, workers=1, batch_size=4, progress=False, runner=stopping_runner, **AXES)
@@ -138,7 +140,7 @@ def test_a_full_disk_stops_the_sweep_in_one_line_and_it_resumes(tmp_path, monkey
     assert main(argv) == EXIT_STORE
     stage, error = capsys.readouterr().err.strip().splitlines()  # a piped run: a stage line, then the error
     assert stage.startswith("multiring sweep: sweeping 2 points") and "No space left on device" in error
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", write)  # space again: the same sweep resumes
+    monkeypatch.setattr(sweep_store, "write_netcdf", write)  # space again: the same sweep resumes
     xr.testing.assert_identical(_resume(store), reference)
 
 
@@ -307,3 +309,17 @@ def test_the_streamed_store_equals_the_sweep_in_memory_over_any_number_of_axes(t
             assert streamed[name].values.tobytes() == in_memory[name].values.tobytes(), name
     streamed.close()
     assert store_checksum_of(store) == in_memory.attrs[CHECKSUM_ATTR]
+
+
+def test_a_local_sweep_into_a_store_does_not_import_dask_distributed(tmp_path):
+    """Writing the store asks dask for no scheduler: importing dask.distributed (~0.35 s) would double a small sweep."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, reduced;"
+        f" reduced.sweep(store={str(tmp_path / 'map.nc')!r}, workers=1, progress=False, k_ev=[1e-3, 1e-2]).close();"
+        " print('distributed' in sys.modules)"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip().splitlines()[-1] == "False"
