@@ -1,5 +1,8 @@
 """Shared test settings: floating-point errors raise, figures go to a file backend, slow opt-in."""
 
+import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -53,3 +56,15 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "slow" in item.keywords:
             item.add_marker(skip)
+
+
+@pytest.fixture
+def imported_by():
+    """A function: which of the modules `names` a fresh Python process has imported once it ran `code`."""
+
+    def run(code: str, names: set[str]) -> list[str]:
+        probe = f"{code}\nimport sys\nprint(sorted(set({sorted(names)!r}) & set(sys.modules)))"
+        result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+        return ast.literal_eval(result.stdout.strip().splitlines()[-1])
+
+    return run

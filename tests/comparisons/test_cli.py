@@ -28,15 +28,10 @@ def test_run_writes_table_netcdf_and_figure(tmp_path, capsys):
     assert f"{float(xr.open_dataset(tmp_path / 'rings.nc', engine='h5netcdf').radius_pin[1]):.7f}" in out
 
 
-def test_run_loads_only_what_it_needs(tmp_path):
+def test_run_loads_only_what_it_needs(tmp_path, imported_by):
     # the thin film (py-pde), scipy.optimize and dask.distributed cost ~1 s of start-up together
-    code = (
-        "import sys; from comparisons.cli import main;"
-        f" main(['run', '--no-figure', '--out', {str(tmp_path)!r}]);"
-        " print(sorted({'thinfilm', 'pde', 'scipy.optimize', 'distributed'} & set(sys.modules)))"
-    )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert result.stdout.strip().splitlines()[-1] == "[]"
+    code = f"from comparisons.cli import main; main(['run', '--no-figure', '--out', {str(tmp_path)!r}])"
+    assert imported_by(code, {"thinfilm", "pde", "scipy.optimize", "distributed"}) == []
 
 
 def test_run_every_scene_option(tmp_path):

@@ -311,15 +311,8 @@ def test_the_streamed_store_equals_the_sweep_in_memory_over_any_number_of_axes(t
     assert store_checksum_of(store) == in_memory.attrs[CHECKSUM_ATTR]
 
 
-def test_a_local_sweep_into_a_store_does_not_import_dask_distributed(tmp_path):
+def test_a_local_sweep_into_a_store_does_not_import_dask_distributed(tmp_path, imported_by):
     """Writing the store asks dask for no scheduler: importing dask.distributed (~0.35 s) would double a small sweep."""
-    import subprocess
-    import sys
-
-    code = (
-        "import sys, reduced;"
-        f" reduced.sweep(store={str(tmp_path / 'map.nc')!r}, workers=1, progress=False, k_ev=[1e-3, 1e-2]).close();"
-        " print('distributed' in sys.modules)"
-    )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert result.stdout.strip().splitlines()[-1] == "False"
+    store = str(tmp_path / "map.nc")
+    code = f"import reduced; reduced.sweep(store={store!r}, workers=1, progress=False, k_ev=[1e-3, 1e-2]).close()"
+    assert imported_by(code, {"distributed"}) == []
