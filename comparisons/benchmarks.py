@@ -21,8 +21,7 @@ from pathlib import Path
 import numpy as np
 
 import reduced
-from reduced import Numerics, Scene
-from reduced._kernel import integrate
+from reduced import Numerics, Scene, kernel
 from reduced.simulate import kernel_inputs
 
 from .scipy_baseline import solve_ivp_rings
@@ -120,7 +119,7 @@ def format_benchmark(result: dict) -> str:
 
 
 #: the compiled kernel's entry module (with `integrate`), newest layout first
-KERNEL_ENTRY_MODULES = ("_kernel", "_core")
+KERNEL_ENTRY_MODULES = ("kernel._machine", "_kernel", "_core")
 
 
 def git(*args: str, cwd: Path) -> str:
@@ -208,7 +207,31 @@ def load_kernel_at(revision: str, directory: Path):
     for init in [target, *{p.parent for p in target.rglob("*.py")}]:
         (init / "__init__.py").touch()
     import_package(package, target)
-    return importlib.import_module(f"{package}.{entry}")
+    entry_module = importlib.import_module(f"{package}.{entry}")
+    layout = f"{package}.{entry.rpartition('.')[0] + '.' if '.' in entry else ''}_layout"
+    entry_module.layout = importlib.import_module(layout) if importlib.util.find_spec(layout) else None
+    return entry_module
+
+
+def parameters_in_layout(layout, p: np.ndarray) -> np.ndarray:
+    """Our parameter vector `p` rewritten in the layout of another revision's kernel (its ``_layout`` module).
+
+    Earlier kernels took the stick weight with a flag for a pinned line (``P_ALPHA_INF``)
+    and one for constant friction (``P_FRICTION``) instead of the friction law's weights of
+    every state; their other entries have the same meaning under the same names.
+    """
+    if layout is None or getattr(layout, "N_PARAMS", None) == kernel.N_PARAMS and hasattr(layout, "P_SWITCHES"):
+        return p
+    ours = {name: getattr(kernel, name) for name in kernel.__all__ if name.startswith("P_")}
+    old = np.zeros(layout.N_PARAMS)
+    for name in dir(layout):
+        if name.startswith("P_") and name in ours:
+            old[getattr(layout, name)] = p[ours[name]]
+    if hasattr(layout, "P_ALPHA_INF"):
+        old[layout.P_ALPHA_INF] = float(p[ours["P_W_STICK"]] == 0.0)
+    if hasattr(layout, "P_FRICTION"):
+        old[layout.P_FRICTION] = 1.0 - p[ours["P_SWITCHES"]]
+    return old
 
 
 def compare_kernels(
@@ -216,25 +239,28 @@ def compare_kernels(
 ) -> dict:
     """Median run times of the working tree's kernel and of revision `against`'s, side by side.
 
-    Both get the same ``kernel_inputs(scene, numerics)`` vectors; the calls alternate (and
-    which goes first alternates too), so that both see the same state of the machine.
-    ``tables_identical`` says whether the two sample tables agree to the last bit.
+    Both get the ``kernel_inputs(scene, numerics)`` vectors (in the old kernel's layout:
+    `parameters_in_layout`); the calls alternate (and which goes first alternates too), so
+    that both see the same state of the machine. ``tables_identical`` says whether the two
+    sample tables agree to the last bit.
     """
     scene = Scene() if scene is None else scene
     numerics = Numerics() if numerics is None else numerics
     p, q = kernel_inputs(scene, numerics)
     with tempfile.TemporaryDirectory(prefix="multiring-baseline-") as tmp:
         old = load_kernel_at(against, Path(tmp))
+        p_old = parameters_in_layout(old.layout, p)
         start = time.perf_counter()
-        old_table, _old_info = old.integrate(p, q)  # compiles the old kernel, in the temporary directory
+        old_table, _old_info = old.integrate(p_old, q)  # compiles the old kernel, in the temporary directory
         old_compile = time.perf_counter() - start
-        new_table, _new_info = integrate(p, q)
+        new_table, _new_info = kernel.integrate(p, q)
         times = {"old": [], "new": []}
-        kernels = {"old": old.integrate, "new": integrate}
+        inputs = {"old": p_old, "new": p}
+        kernels = {"old": old.integrate, "new": kernel.integrate}
         for i in range(repeats):
             for name in ("old", "new") if i % 2 else ("new", "old"):
                 start = time.perf_counter()
-                kernels[name](p, q)
+                kernels[name](inputs[name], q)
                 times[name].append(time.perf_counter() - start)
     old_s = float(np.median(times["old"]))
     new_s = float(np.median(times["new"]))

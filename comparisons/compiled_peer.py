@@ -3,7 +3,7 @@
 numbalsoda (https://github.com/Nicholaswogan/numbalsoda) wraps Hairer's Fortran DOP853 so
 that numba functions can call it; it is the fastest ready-made way to integrate an ODE from
 compiled Python. The peer integrates exactly the kernel's transformed equations (sigma =
--ln V, state (ln R, t), the vector field `reduced._model.rhs` compiled into a C callback)
+-ln V, state (ln R, t), the vector field `reduced.kernel.rhs` compiled into a C callback)
 with the kernel's stick-slip state machine (the same initial state, watched switching
 functions, accumulation rule and closed-form pinned stick phase), so that a timing of the
 two measures the integrator and its event handling only.
@@ -36,14 +36,10 @@ import numba
 import numpy as np
 
 from reduced import Numerics, Scene, run_summary
-from reduced._events import RISING, UNWATCHED, _direction
-from reduced._inversion import hermite5
-from reduced._kernel import _accumulation, _initial_state, _pinned_stick_phase
-from reduced._layout import (
+from reduced.kernel import (
     I_RHS_EVALS,
     N_PARAMS,
     N_SWITCHING,
-    P_ALPHA_INF,
     P_LOG_THETAR,
     P_W_STICK,
     Q_ACC_RTOL,
@@ -51,11 +47,22 @@ from reduced._layout import (
     Q_MAX_EVENTS,
     Q_RTOL,
     Q_SIGMA_END,
+    RISING,
     SLIP,
     SLIP_RATE,
     STICK,
+    UNWATCHED,
+    accumulation,
+    angle_margin,
+    friction_weight,
+    hermite5,
+    initial_state,
+    pinned_stick_phase,
+    rhs,
+    second_derivative,
+    switching,
+    watched_direction,
 )
-from reduced._model import angle_margin, rhs, second_derivative, switching
 from reduced.simulate import kernel_inputs, run_kernel
 
 from .benchmarks import REFERENCE_NUMERICS, median_time, ring_error
@@ -104,7 +111,7 @@ if numbalsoda is not None:
 
     @numba.cfunc(numbalsoda.lsoda_sig, cache=True)
     def _rhs_callback(sigma, u, du, data):
-        """`reduced._model.rhs` as numbalsoda's C callback; data holds p, the weight w and a call counter."""
+        """`reduced.kernel.rhs` as numbalsoda's C callback; data holds p, the weight w and a call counter."""
         p = numba.carray(data, N_DATA)
         du[0], du[1] = rhs(sigma, u[0], p[D_WEIGHT], p)
         p[D_CALLS] += 1.0
@@ -231,12 +238,12 @@ if numbalsoda is not None:
         sigma_end = q[Q_SIGMA_END]
         acc_rtol = q[Q_ACC_RTOL]
         max_events = min(int(q[Q_MAX_EVENTS]), radii.size)
-        pinned_stick = p[P_ALPHA_INF] != 0.0
+        pinned_stick = p[P_W_STICK] == 0.0
         has_theta_r = p[P_LOG_THETAR] > -1e300
         data = np.zeros(N_DATA)
         data[:N_PARAMS] = p
-        state = _initial_state(p)
-        data[D_WEIGHT] = 1.0 if state == SLIP else p[P_W_STICK]  # as _kernel._friction_weight
+        state = initial_state(p)
+        data[D_WEIGHT] = friction_weight(state, p)
         sigma = 0.0
         rho = 0.0
         tt = 0.0
@@ -255,7 +262,7 @@ if numbalsoda is not None:
                 return n_radii, events, data[D_CALLS], data[D_STARTS], False
             switched = False
             if state == STICK and pinned_stick:
-                sigma, tt, switched = _pinned_stick_phase(sigma, rho, tt, sigma_end, p)
+                sigma, tt, switched = pinned_stick_phase(sigma, rho, tt, sigma_end, p)
                 if not switched:
                     break
             else:
@@ -267,7 +274,7 @@ if numbalsoda is not None:
                 first_rho = math.nan
                 first_t = math.nan
                 for kind in range(N_SWITCHING):
-                    direction = _direction(kind, state, has_theta_r, pin_allowed)
+                    direction = watched_direction(kind, state, has_theta_r, pin_allowed)
                     if direction == UNWATCHED:
                         continue
                     g0 = switching(kind, sigma, rho, p)
@@ -292,16 +299,15 @@ if numbalsoda is not None:
             if switched:
                 events += 1
                 if state == STICK:
-                    depinnings, r_acc = _accumulation(depinning_radii, depinnings, math.exp(rho), acc_rtol)
+                    depinnings, r_acc = accumulation(depinning_radii, depinnings, math.exp(rho), acc_rtol)
                     if not math.isnan(r_acc):
                         pin_allowed = False
                     state = SLIP
-                    data[D_WEIGHT] = 1.0
                 else:
                     state = STICK
-                    data[D_WEIGHT] = p[P_W_STICK]
                     radii[n_radii] = math.exp(rho)
                     n_radii += 1
+                data[D_WEIGHT] = friction_weight(state, p)
                 chunk = chunk_of_state[state]
         return n_radii, events, data[D_CALLS], data[D_STARTS], True
 

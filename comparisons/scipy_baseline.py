@@ -34,7 +34,8 @@ def solve_ivp_rings(
     """
     a_cap = scene.capillary_speed
     theta_0, theta_e2, theta_r = scene.theta_0, scene.theta_e**2, scene.theta_r
-    w_stick = 0.0 if math.isinf(scene.alpha) else 1.0 / (1.0 + scene.alpha)
+    law = scene.friction_law
+    w_slip, w_stick, w_constant = law.weights(scene.alpha)  # w = 1 / (1 + k_cl) of each state
 
     def drdt(v, r, w):
         theta = theta_0 * v / r**3
@@ -59,7 +60,7 @@ def solve_ivp_rings(
         return dtheta_sign(y, w_stick)
 
     def slip_rate_turns(t, y, w):
-        return dtheta_sign(y, 1.0)
+        return dtheta_sign(y, w_slip)
 
     def dried(t, y, w):
         return y[0] - final_volume
@@ -73,7 +74,7 @@ def solve_ivp_rings(
         event.terminal = True
         event.direction = direction
 
-    two_state = scene.friction == "two-state"
+    two_state = law.switches(scene.alpha)
     y = np.array([1.0, 1.0])
     t = 0.0
     theta = scene.theta_0
@@ -86,12 +87,12 @@ def solve_ivp_rings(
     status = "completed"
     for _ in range(max_events):
         if not two_state:
-            w, events = 1.0 / (1.0 + scene.alpha), [dried]
+            w, events = w_constant, [dried]
         elif stick:
             w = w_stick
             events = [stick_rate_turns, dried] + ([angle_reaches_theta_r] if theta_r > 0 else [])
         else:
-            w, events = 1.0, [slip_rate_turns, dried]
+            w, events = w_slip, [slip_rate_turns, dried]
         if w == 0.0:
             w = 1e-300  # pinned: dR/dt = 0 (keeps the same code path)
         try:

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import _inversion
+from . import kernel
 from .contract import STATE_SLIP, Scene, check_radii
 from .contract.profile import profile_from_annulus_means
 from .simulate import inversion_columns
@@ -34,7 +34,7 @@ def cumulative_deposit(ds: xr.Dataset, radii) -> np.ndarray:
     """Fraction of the initial solute deposited inside each radius (units of R0)."""
     columns = inversion_columns(ds)
     radii = check_radii(radii)
-    return _inversion.fractions(*columns, radii.ravel()).reshape(radii.shape)
+    return kernel.fractions(*columns, radii.ravel()).reshape(radii.shape)
 
 
 def deposit_profile(ds: xr.Dataset, edges) -> xr.DataArray:
@@ -53,7 +53,7 @@ def deposit_profile(ds: xr.Dataset, edges) -> xr.DataArray:
 
     def annulus_means(radii):
         # the edges as profile_from_annulus_means validated them: an increasing 1-D float array
-        return _inversion.annulus_means(*columns, radii, _inversion.log_radii(radii, rho))
+        return kernel.annulus_means(*columns, radii, kernel.log_radii(radii, rho))
 
     return profile_from_annulus_means(annulus_means, edges)
 

@@ -35,7 +35,7 @@ import xarray as xr
 from scipy.optimize import brentq, least_squares
 from scipy.special import chdtrc, chdtri
 
-from . import _inversion, _layout
+from . import kernel
 from .contract import (
     DEFAULT_C,
     FRICTION_RULES,
@@ -93,22 +93,22 @@ def model_rings(scene: Scene, numerics: Numerics, rings: int, position: str = "c
     need (near theta_e a drop has thousands). A failed run is not usable and gives radii 0.
     """
     table, info = run_kernel(scene, numerics)
-    outcome = Outcome(int(info[_layout.I_OUTCOME]))
-    first, last = stick_phases(table[:, _layout.COL_STATE])
+    outcome = Outcome(int(info[kernel.I_OUTCOME]))
+    first, last = stick_phases(table[:, kernel.COL_STATE])
     complete = first.size - int(outcome is Outcome.MAX_EVENTS)  # the last may be cut short
     positions = np.full(rings, _FAILED_RING)
     if not (outcome.succeeded or (outcome is Outcome.MAX_EVENTS and complete >= rings)):
         return positions, complete, math.nan, outcome, False
-    r_pin = np.exp(table[first[:complete], _layout.COL_RHO])
+    r_pin = np.exp(table[first[:complete], kernel.COL_RHO])
     # the padding: the accumulation limit where the run found one, else the innermost ring
-    r_s = float(info[_layout.I_R_ACC])
+    r_s = float(info[kernel.I_R_ACC])
     if math.isnan(r_s):
         r_s = float(r_pin[-1]) if r_pin.size else _FAILED_RING
     used = min(rings, r_pin.size)
     positions[:] = r_s
     positions[:used] = r_pin[:used]
     if position == "centroid" and used:
-        r_depin = np.exp(table[last[:used], _layout.COL_RHO])
+        r_depin = np.exp(table[last[:used], kernel.COL_RHO])
         width = r_pin[:used] - r_depin
         wide = np.flatnonzero(width > 1e-12 * r_pin[:used])
         if wide.size:
@@ -118,7 +118,7 @@ def model_rings(scene: Scene, numerics: Numerics, rings: int, position: str = "c
             ends = np.concatenate([nodes, r_depin[wide, None], r_pin[wide, None]], axis=1)
             order = np.argsort(ends, axis=None)  # the inversion is fastest on increasing radii
             flat = np.empty(ends.size)
-            flat[order] = _inversion.fraction_inside(table, ends.ravel()[order])
+            flat[order] = kernel.fraction_inside(table, ends.ravel()[order])
             values = flat.reshape(ends.shape)
             inside = (values[:, :-2] - values[:, -2:-1]) / (values[:, -1:] - values[:, -2:-1])
             positions[wide] = r_pin[wide] - half[:, 0] * (inside @ _GAUSS_WEIGHTS)

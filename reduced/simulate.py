@@ -8,22 +8,22 @@ import math
 import numpy as np
 import xarray as xr
 
-from . import _kernel, _layout, theory
-from ._layout import kernel_jit
+from . import kernel, theory
 from .contract import (
+    MIN_SOLUTE,
+    RESOLUTION,
     STATE_ATTRS,
     TIME_SERIES,
     Outcome,
     Scene,
-    innermost_ring,
     make_dataset,
     outcome_attrs,
     provenance_attrs,
     series_attrs,
-    stick_phases,
-    visible_rings,
 )
 from .contract.build import dataset_values
+from .contract.rings import innermost_radius, visible_flags
+from .kernel import COL_D2RHO, COL_DRHO, COL_RHO, COL_SIGMA, COL_STATE, COL_TIME, KernelRun, kernel_jit
 from .numerics import Numerics
 
 MODEL_NAME = "reduced"
@@ -63,30 +63,8 @@ class SimulationError(RuntimeError):
 
 
 def kernel_inputs(scene: Scene, numerics: Numerics) -> tuple[np.ndarray, np.ndarray]:
-    """The parameter and numerics vectors of the compiled kernel."""
-    p = np.empty(_layout.N_PARAMS)
-    p[_layout.P_THETA0] = scene.theta_0
-    p[_layout.P_THETAE2] = scene.theta_e**2
-    p[_layout.P_LOG_THETA0] = math.log(scene.theta_0)
-    p[_layout.P_LOG_THETAR] = math.log(scene.theta_r) if scene.theta_r > 0 else -math.inf
-    p[_layout.P_B] = scene.capillary_speed / scene.theta_0
-    p[_layout.P_W_STICK] = 0.0 if math.isinf(scene.alpha) else 1.0 / (1.0 + scene.alpha)
-    p[_layout.P_ALPHA_INF] = float(math.isinf(scene.alpha))
-    # alpha = 0 under the two-state rule: stick and slip obey the same law (k_cl = 0), so the
-    # line never sticks; switching on the angle's turning points would only chatter
-    # (thousands of "stick phases" of zero friction at small k_ev). It is solved as the
-    # constant friction k_cl = 0, whose samples carry the constant-friction state code.
-    two_state = scene.friction == "two-state" and scene.alpha > 0.0
-    p[_layout.P_FRICTION] = 0.0 if two_state else 1.0
-    q = np.empty(_layout.N_NUMERICS)
-    q[_layout.Q_RTOL] = numerics.rtol
-    q[_layout.Q_ATOL] = numerics.atol
-    q[_layout.Q_MAX_STEP] = numerics.max_step
-    q[_layout.Q_SIGMA_END] = -math.log(numerics.final_volume)
-    q[_layout.Q_ACC_RTOL] = numerics.accumulation_rtol
-    q[_layout.Q_MAX_STEPS] = numerics.max_steps
-    q[_layout.Q_MAX_EVENTS] = numerics.max_events
-    return p, q
+    """The parameter and numerics vectors of the compiled kernel (`reduced.kernel`)."""
+    return kernel.parameters(scene), kernel.numerics_vector(numerics)
 
 
 @functools.lru_cache(maxsize=_CACHED_SCENES)
@@ -101,21 +79,14 @@ def _prepared(scene: Scene, numerics: Numerics) -> tuple:
     return p, q, theory.line_creeps(scene), attrs
 
 
-#: the members of `Outcome` by code, and their attributes (`outcome_attrs`): an enum call costs 1 us
-_OUTCOMES = {int(member): member for member in Outcome}
 _OUTCOME_ATTRS = {int(member): outcome_attrs(member) for member in Outcome}
 
 
-def _outcome(info: np.ndarray) -> Outcome:
-    code = int(info[_layout.I_OUTCOME])
-    return _OUTCOMES[code] if code in _OUTCOMES else Outcome(code)
+def run_kernel(scene: Scene, numerics: Numerics | None = None) -> KernelRun:
+    """One run of the compiled kernel, without any Dataset wrapping: the entry point for many runs.
 
-
-def run_kernel(scene: Scene, numerics: Numerics | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The raw sample table and info vector of one run, without any Dataset wrapping.
-
-    This is the entry point for code that runs many scenes (sweeps); see `_layout` for the
-    column layout.
+    Returns a `reduced.kernel.KernelRun` (the sample table and info vector, read by name;
+    it unpacks as ``table, info``).
     """
     numerics = _DEFAULT_NUMERICS if numerics is None else numerics
     if not isinstance(scene, Scene):
@@ -126,60 +97,21 @@ def run_kernel(scene: Scene, numerics: Numerics | None = None) -> tuple[np.ndarr
     return _run(scene, numerics, p, q)
 
 
-def _run(scene: Scene, numerics: Numerics, p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _run(scene: Scene, numerics: Numerics, p: np.ndarray, q: np.ndarray) -> KernelRun:
     """`run_kernel` on checked arguments and their kernel inputs."""
-    table, info = _kernel.integrate(p.copy(), q.copy())
-    if _outcome(info).succeeded and invariant_error(scene, table) > 10.0 * numerics.rtol:
-        info[_layout.I_OUTCOME] = Outcome.INVARIANT_BROKEN
-    return table, info
+    table, info = kernel.integrate(p.copy(), q.copy())
+    kernel.check_invariants(table, info, math.log(scene.theta_0), math.log(scene.theta_e), numerics.rtol)
+    return KernelRun(table, info)
 
 
 def invariant_error(scene: Scene, table: np.ndarray) -> float:
-    """How far a solution breaks the model's invariants: 0 for an exact one.
-
-    With theta_0 <= theta_e the line only recedes (both terms of Eq. 9 are negative while
-    theta < theta_e) and the angle never rises above theta_e (at theta = theta_e it falls).
-    Returns the larger of the largest rise of ln R and of theta / theta_e - 1 beyond
-    round-off (measured: 0 at every rtol <= 1e-6 over 150 random scenes; at rtol = 1e-2,
-    rises of 0.2 in ln R and 7 % in theta broke 12 of 135 runs).
-    """
-    rise, top = _invariant_extremes(table, math.log(scene.theta_0))
-    above = math.expm1(top - math.log(scene.theta_e))
-    return max(rise, above - 1e-12, 0.0)
-
-
-@kernel_jit
-def _invariant_extremes(table, log_theta_0):
-    """max(0, largest rise of ln R) and the largest ln theta of a sample table; NaN if one is NaN."""
-    rise = 0.0
-    top = (log_theta_0 - table[0, _layout.COL_SIGMA]) - 3.0 * table[0, _layout.COL_RHO]
-    for i in range(1, table.shape[0]):
-        step = table[i, _layout.COL_RHO] - table[i - 1, _layout.COL_RHO]
-        if step > rise or step != step:
-            rise = step
-        log_theta = (log_theta_0 - table[i, _layout.COL_SIGMA]) - 3.0 * table[i, _layout.COL_RHO]
-        if log_theta > top or log_theta != log_theta:
-            top = log_theta
-    return rise, top
+    """How far a solution breaks the model's invariants: 0 for an exact one (`reduced.kernel.invariant_error`)."""
+    return float(kernel.invariant_error(table, math.log(scene.theta_0), math.log(scene.theta_e)))
 
 
 def outcome_message(info: np.ndarray, table: np.ndarray) -> str:
     """A sentence saying how a run ended, and where."""
-    outcome = _outcome(info)
-    last = table[-1].tolist()  # Python floats format faster than numpy's
-    sigma, rho, time = last[_layout.COL_SIGMA], last[_layout.COL_RHO], last[_layout.COL_TIME]
-    where = f"at t={time:.6g}, V={math.exp(-sigma):.3g}, R={math.exp(rho):.6g}"
-    if outcome is Outcome.COMPLETED:
-        return f"completed: dried {where}"
-    if outcome is Outcome.ACCUMULATED:
-        return (
-            f"completed: stick-slip switches accumulated at R_S={info[_layout.I_R_ACC]:.8g}"
-            f" (t={info[_layout.I_T_ACC]:.6g}); the line slipped from there and dried {where}"
-        )
-    return (
-        f"{outcome.message} after {int(info[_layout.I_STEPS])} steps and"
-        f" {int(info[_layout.I_EVENTS])} switching events, {where}"
-    )
+    return KernelRun(table, info).message()
 
 
 def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **options) -> xr.Dataset:
@@ -234,7 +166,7 @@ def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **opt
         theory.warn_if_creeping(scene)
     table, info = _run(scene, numerics, p, q)
     ds = _to_dataset(scene.theta_0, run_attrs, table, info)
-    if numerics.throw and not _outcome(info).succeeded:
+    if numerics.throw and not kernel.outcome_of(info[kernel.I_OUTCOME]).succeeded:
         raise SimulationError(ds.attrs["outcome_message"], ds)
     return ds
 
@@ -246,8 +178,8 @@ def to_dataset(scene: Scene, numerics: Numerics, table: np.ndarray, info: np.nda
 
 def _to_dataset(theta_0: float, run_attrs: dict, table: np.ndarray, info: np.ndarray) -> xr.Dataset:
     """`to_dataset`, given the scene's theta_0 and the attributes every run of it shares (copied here)."""
-    volume = np.exp(-table[:, _layout.COL_SIGMA])
-    radius = np.exp(table[:, _layout.COL_RHO])
+    volume = np.exp(-table[:, COL_SIGMA])
+    radius = np.exp(table[:, COL_RHO])
     series, state = _series(table, volume, radius, radius**3, theta_0)
     t = _T
     a = _SERIES_ATTRS
@@ -261,19 +193,19 @@ def _to_dataset(theta_0: float, run_attrs: dict, table: np.ndarray, info: np.nda
         "dlnR_dlnV": (t, series[3], _DRHO_ATTRS),
         "d2lnR_dlnV2": (t, series[4], _D2RHO_ATTRS),
     }
-    coords = {"time": (t, table[:, _layout.COL_TIME], a["time"])}
+    coords = {"time": (t, table[:, COL_TIME], a["time"])}
     numbers = info.tolist()
-    code = int(numbers[_layout.I_OUTCOME])
+    code = int(numbers[kernel.I_OUTCOME])
     attrs = run_attrs.copy()
     attrs.update(_OUTCOME_ATTRS[code] if code in _OUTCOME_ATTRS else outcome_attrs(Outcome(code)))
     attrs["outcome_message"] = outcome_message(info, table)
-    attrs["steps"] = int(numbers[_layout.I_STEPS])
-    attrs["rejected_steps"] = int(numbers[_layout.I_REJECTED])
-    attrs["switching_events"] = int(numbers[_layout.I_EVENTS])
-    attrs["rhs_evaluations"] = int(numbers[_layout.I_RHS_EVALS])
-    attrs["accumulation_radius"] = numbers[_layout.I_R_ACC]
-    attrs["accumulation_time"] = numbers[_layout.I_T_ACC]
-    attrs["drying_time"] = float(table[-1, _layout.COL_TIME])
+    attrs["steps"] = int(numbers[kernel.I_STEPS])
+    attrs["rejected_steps"] = int(numbers[kernel.I_REJECTED])
+    attrs["switching_events"] = int(numbers[kernel.I_EVENTS])
+    attrs["rhs_evaluations"] = int(numbers[kernel.I_RHS_EVALS])
+    attrs["accumulation_radius"] = numbers[kernel.I_R_ACC]
+    attrs["accumulation_time"] = numbers[kernel.I_T_ACC]
+    attrs["drying_time"] = float(table[-1, COL_TIME])
     return make_dataset(data_vars, coords, attrs)
 
 
@@ -293,11 +225,11 @@ def _series(table, volume, radius, radius_cubed, theta_0):
         theta = theta_0 * volume[i] / radius_cubed[i]
         series[0, i] = theta
         series[1, i] = 0.5 * theta * radius[i]
-        state[i] = np.int8(table[i, _layout.COL_STATE])
+        state[i] = np.int8(table[i, COL_STATE])
         rest = 1.0 - math.sqrt(volume[i])
         series[2, i] = rest * rest
-        series[3, i] = -table[i, _layout.COL_DRHO]
-        series[4, i] = table[i, _layout.COL_D2RHO]
+        series[3, i] = -table[i, COL_DRHO]
+        series[4, i] = table[i, COL_D2RHO]
     return series, state
 
 
@@ -305,13 +237,13 @@ def sample_table(ds: xr.Dataset) -> np.ndarray:
     """The kernel's sample table recovered from a reduced-model Dataset."""
     log_volume, log_radius, slope, curvature = inversion_columns(ds)
     var = ds.variables
-    table = np.empty((ds.sizes["t"], _layout.N_COLS))
-    table[:, _layout.COL_SIGMA] = -log_volume
-    table[:, _layout.COL_RHO] = log_radius
-    table[:, _layout.COL_TIME] = var["time"].values
-    table[:, _layout.COL_STATE] = var["state"].values
-    table[:, _layout.COL_DRHO] = -slope
-    table[:, _layout.COL_D2RHO] = curvature
+    table = np.empty((ds.sizes["t"], kernel.N_COLS))
+    table[:, COL_SIGMA] = -log_volume
+    table[:, COL_RHO] = log_radius
+    table[:, COL_TIME] = var["time"].values
+    table[:, COL_STATE] = var["state"].values
+    table[:, COL_DRHO] = -slope
+    table[:, COL_D2RHO] = curvature
     return table
 
 
@@ -354,23 +286,22 @@ def run_summary(scene: Scene, numerics: Numerics | None = None) -> dict:
     ``innermost_ring_radius`` and ``drying_time``. Failures are reported in ``outcome``,
     never raised.
     """
-    table, info = run_kernel(scene, numerics)
-    first, last = stick_phases(table[:, _layout.COL_STATE])
-    radius_pin = np.exp(table[first, _layout.COL_RHO])
-    radius_depin = np.exp(table[last, _layout.COL_RHO])
-    sqrt_v = np.exp(-0.5 * table[:, _layout.COL_SIGMA])
-    deposited = (1.0 - sqrt_v) ** 2
-    solute = deposited[last] - deposited[first]
-    visible = visible_rings(radius_pin, radius_depin, solute)
+    run = run_kernel(scene, numerics)
+    table = run.table
+    first, last = run.stick_phases()
+    radius_pin, radius_depin, solute = kernel.ring_values(
+        table[first, COL_RHO], table[last, COL_RHO], table[first, COL_SIGMA], table[last, COL_SIGMA]
+    )
+    flags, ring_count, innermost = visible_flags(radius_pin, radius_depin, solute, MIN_SOLUTE, RESOLUTION)
     return {
-        "outcome": _outcome(info),
-        "outcome_message": outcome_message(info, table),
-        "ring_count": int(visible.sum()),
+        "outcome": run.outcome,
+        "outcome_message": run.message(),
+        "ring_count": int(ring_count),
         "stick_phase_count": int(first.size),
         "radius_pin": radius_pin,
         "radius_depin": radius_depin,
         "solute_fraction": solute,
-        "visible": visible,
-        "innermost_ring_radius": innermost_ring(radius_pin, visible, float(info[_layout.I_R_ACC])),
-        "drying_time": float(table[-1, _layout.COL_TIME]),
+        "visible": flags.astype(bool),
+        "innermost_ring_radius": float(innermost_radius(radius_pin, innermost, run.accumulation_radius, RESOLUTION)),
+        "drying_time": run.drying_time,
     }

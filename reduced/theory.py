@@ -6,6 +6,11 @@ All of them rest on the same step: Eq. 9 rewritten for the contact angle (Eq. 16
                                   + V0^(1/3) theta^2 (theta_e^2 - theta^2) / (2 C theta_e^3 R),
 
 whose slip-state (k_cl = 0) zero is the curve R = g(theta) (Eq. 19).
+
+Each formula is written once, as a compiled function of the scene's fields (`critical_k_ev_of`,
+`innermost_ring_radius_of`, `alpha_pinning_threshold_of`, ...): the functions of a scene
+call them, and so does the compiled sweep (`reduced.sweeps`), which therefore gives the
+same bits.
 """
 
 from __future__ import annotations
@@ -16,12 +21,32 @@ import warnings
 import numpy as np
 
 from .contract import Scene, check_radii
+from .kernel import kernel_jit
+
+_SQRT_2PI = math.sqrt(2.0 * math.pi)
+_SQRT_2 = math.sqrt(2.0)
+
+
+#: alpha / alpha* below which the first stick phase creeps inwards further than one ring
+#: spacing (Eq. 15): the simulated threshold of `comparisons.reduced_methods`
+#: (`simulated_alpha_threshold`) is 1.53, 1.45 and 1.53 times Eq. 16's alpha* at
+#: (k_ev, theta_R) = (1e-5, 0.2), (1e-6, 0.3) and (3.7e-7, 0.2), theta_e = theta_0 = 0.4
+CREEP_FACTOR = 1.5
 
 
 def _scene(scene) -> Scene:
     if not isinstance(scene, Scene):
         raise TypeError(f"scene={scene!r} must be a reduced.Scene")
     return scene
+
+
+def _angle(scene: Scene, theta) -> np.ndarray:
+    """`theta` as a float array, or a ValueError unless it lies in [0, theta_e]."""
+    _scene(scene)
+    theta = np.asarray(theta, dtype=float)
+    if theta.size and not (np.all(np.isfinite(theta)) and theta.min() >= 0.0 and theta.max() <= scene.theta_e):
+        raise ValueError(f"theta={theta!r} must lie in [0, theta_e={scene.theta_e:g}] (rad)")
+    return theta
 
 
 def ring_spacing(scene: Scene, r):
@@ -34,9 +59,67 @@ def ring_spacing(scene: Scene, r):
     return check_radii(r, "r") * (1.0 - (scene.theta_r / scene.theta_e) ** (1.0 / 3.0))
 
 
-def _g_prefactor(scene: Scene) -> float:
-    # 2 C theta_e^3 V0^(2/3) k_ev / (pi R0), in units of R0 (V0/R0^3 = pi theta_0/4)
-    return 2.0 * scene.C * scene.theta_e**3 * scene.volume_factor ** (2.0 / 3.0) * scene.k_ev / math.pi
+@kernel_jit
+def g_prefactor_of(theta_0, theta_e, k_ev, C):
+    """2 C theta_e^3 V0^(2/3) k_ev / (pi R0), the factor of Eq. 19, in units of R0 (V0/R0^3 = pi theta_0/4)."""
+    return 2.0 * C * theta_e**3 * (math.pi * theta_0 / 4.0) ** (2.0 / 3.0) * k_ev / math.pi
+
+
+@kernel_jit
+def g_of(prefactor, theta, theta_e):
+    """Eq. 19 at one angle: prefactor / (theta^2 (theta_e^2 - theta^2)); inf at 0 and theta_e."""
+    return prefactor / (theta * theta * (theta_e * theta_e - theta * theta))
+
+
+@kernel_jit
+def _g_array(prefactor, theta, theta_e):
+    out = np.empty(theta.size)
+    for i in range(theta.size):
+        out[i] = g_of(prefactor, theta[i], theta_e)
+    return out
+
+
+@kernel_jit
+def critical_k_ev_of(theta_0, theta_e, theta_r, C):
+    """`critical_k_ev` (Eq. 17) from the fields themselves."""
+    tr2 = theta_r * theta_r
+    return tr2 * (theta_e * theta_e - tr2) / (C * (theta_0 / _SQRT_2PI) ** (2.0 / 3.0) * theta_e**3)
+
+
+@kernel_jit
+def multiring_possible_of(theta_0, theta_e, theta_r, k_ev, C):
+    """`multiring_possible` (Eq. 17) from the fields themselves."""
+    return 0.0 < theta_r < theta_e and k_ev <= critical_k_ev_of(theta_0, theta_e, theta_r, C)
+
+
+@kernel_jit
+def innermost_ring_radius_of(theta_0, theta_e, theta_r, k_ev, C):
+    """`innermost_ring_radius` (Eqs. 20, 21) from the fields themselves."""
+    if not multiring_possible_of(theta_0, theta_e, theta_r, k_ev, C):
+        return math.nan
+    if theta_r > theta_e / _SQRT_2:
+        return g_of(g_prefactor_of(theta_0, theta_e, k_ev, C), theta_r, theta_e)
+    return 8.0 * C * (math.pi * theta_0 / 4.0) ** (2.0 / 3.0) * k_ev / (math.pi * theta_e)
+
+
+@kernel_jit
+def alpha_pinning_threshold_at(theta_0, theta_e, k_ev, C, theta):
+    """`alpha_pinning_threshold` at the angle theta, from the fields themselves (Eq. 16)."""
+    threshold = (1.0 / g_of(g_prefactor_of(theta_0, theta_e, k_ev, C), theta, theta_e) - 1.0) / 4.0
+    return threshold if threshold > 0.0 else 0.0
+
+
+@kernel_jit
+def alpha_pinning_threshold_of(theta_0, theta_e, theta_r, k_ev, C):
+    """`alpha_pinning_threshold` at the worst angle of a stick phase, from the fields themselves."""
+    theta_c = theta_e / _SQRT_2
+    return alpha_pinning_threshold_at(theta_0, theta_e, k_ev, C, theta_c if theta_r < theta_c else theta_r)
+
+
+@kernel_jit
+def line_creeps_of(stick_friction, threshold):
+    """Whether a stick friction (NaN for a law without a stick state) is below `CREEP_FACTOR` x the threshold."""
+    return stick_friction < CREEP_FACTOR * threshold
 
 
 def g(scene: Scene, theta):
@@ -46,12 +129,11 @@ def g(scene: Scene, theta):
     angle keeps falling. Infinite at theta = 0 and theta = theta_e; `theta` must lie in
     [0, theta_e].
     """
-    _scene(scene)
-    theta = np.asarray(theta, dtype=float)
-    if theta.size and not (np.all(np.isfinite(theta)) and theta.min() >= 0.0 and theta.max() <= scene.theta_e):
-        raise ValueError(f"theta={theta!r} must lie in [0, theta_e={scene.theta_e:g}] (rad)")
-    with np.errstate(divide="ignore"):
-        return _g_prefactor(scene) / (theta**2 * (scene.theta_e**2 - theta**2))
+    theta = _angle(scene, theta)
+    prefactor = g_prefactor_of(scene.theta_0, scene.theta_e, scene.k_ev, scene.C)
+    if theta.ndim == 0:
+        return np.float64(g_of(prefactor, float(theta), scene.theta_e))
+    return _g_array(prefactor, theta.ravel(), scene.theta_e).reshape(theta.shape)
 
 
 def theta_c(scene: Scene) -> float:
@@ -71,16 +153,10 @@ def critical_k_ev(scene: Scene) -> float:
     return critical_k_ev_of(scene.theta_0, scene.theta_e, scene.theta_r, scene.C)
 
 
-def critical_k_ev_of(theta_0, theta_e, theta_r, C):
-    """`critical_k_ev` (Eq. 17) from the fields themselves, elementwise over arrays (for maps)."""
-    tr, te = theta_r, theta_e
-    return tr**2 * (te**2 - tr**2) / (C * (theta_0 / math.sqrt(2 * math.pi)) ** (2 / 3) * te**3)
-
-
 def multiring_possible(scene: Scene) -> bool:
     """Eq. 17: whether the line pins again after its first depinning (multi-ring)."""
     _scene(scene)
-    return 0.0 < scene.theta_r < scene.theta_e and scene.k_ev <= critical_k_ev(scene)
+    return multiring_possible_of(scene.theta_0, scene.theta_e, scene.theta_r, scene.k_ev, scene.C)
 
 
 def innermost_ring_radius(scene: Scene) -> float:
@@ -92,11 +168,7 @@ def innermost_ring_radius(scene: Scene) -> float:
     NaN where Eq. 17 forbids a second ring.
     """
     _scene(scene)
-    if not multiring_possible(scene):
-        return math.nan
-    if scene.theta_r > scene.theta_c:
-        return float(g(scene, scene.theta_r))
-    return 8.0 * scene.C * scene.volume_factor ** (2.0 / 3.0) * scene.k_ev / (math.pi * scene.theta_e)
+    return innermost_ring_radius_of(scene.theta_0, scene.theta_e, scene.theta_r, scene.k_ev, scene.C)
 
 
 def alpha_pinning_threshold(scene: Scene, theta=None) -> float:
@@ -109,15 +181,9 @@ def alpha_pinning_threshold(scene: Scene, theta=None) -> float:
     """
     _scene(scene)
     if theta is None:
-        theta = scene.theta_c if scene.theta_r < scene.theta_c else scene.theta_r
-    return max(0.0, (1.0 / float(g(scene, theta)) - 1.0) / 4.0)
-
-
-#: alpha / alpha* below which the first stick phase creeps inwards further than one ring
-#: spacing (Eq. 15): the simulated threshold of `comparisons.reduced_methods`
-#: (`simulated_alpha_threshold`) is 1.53, 1.45 and 1.53 times Eq. 16's alpha* at
-#: (k_ev, theta_R) = (1e-5, 0.2), (1e-6, 0.3) and (3.7e-7, 0.2), theta_e = theta_0 = 0.4
-CREEP_FACTOR = 1.5
+        return alpha_pinning_threshold_of(scene.theta_0, scene.theta_e, scene.theta_r, scene.k_ev, scene.C)
+    theta = float(_angle(scene, theta))
+    return alpha_pinning_threshold_at(scene.theta_0, scene.theta_e, scene.k_ev, scene.C, theta)
 
 
 class CreepWarning(UserWarning):
@@ -131,9 +197,7 @@ class CreepWarning(UserWarning):
 def line_creeps(scene: Scene) -> bool:
     """Whether the scene's stick friction is below the pinning threshold (with `CREEP_FACTOR`)."""
     _scene(scene)
-    if scene.friction != "two-state" or math.isinf(scene.alpha):
-        return False
-    return scene.alpha < CREEP_FACTOR * alpha_pinning_threshold(scene)
+    return line_creeps_of(scene.friction_law.stick_friction(scene.alpha), alpha_pinning_threshold(scene))
 
 
 def creep_message(scene: Scene) -> str:

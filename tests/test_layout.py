@@ -170,6 +170,59 @@ def test_the_thin_film_uses_only_the_contract_of_reduced():
     assert bad == []
 
 
+def _private_imports(module: str, path: Path):
+    """(imported dotted name, line) for every import of a file, a ``from`` import's names included."""
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name, node.lineno
+        elif isinstance(node, ast.ImportFrom):
+            base = package.split(".")[: len(package.split(".")) - (node.level - 1)] if node.level else []
+            source = ".".join(base + ([node.module] if node.module else []))
+            for alias in node.names:
+                yield f"{source}.{alias.name}", node.lineno
+
+
+def private_reach_ins(modules) -> list[str]:
+    """Imports of another package's underscore module or name, as ``file:line module -> target``.
+
+    ``a.b._c`` (a module, or a name of the package ``a.b``) and ``a.b.m._c`` (a name of the
+    module ``a.b.m``) belong to the package ``a.b``: only modules inside ``a.b`` may import
+    them. Everything else goes through the package's public surface.
+    """
+    bad = []
+    for module, path in modules:
+        for target, line in _private_imports(module, path):
+            parts = target.split(".")
+            if not _project(target):
+                continue
+            for i, part in enumerate(parts):
+                if part.startswith("_") and not part.startswith("__"):
+                    owner = ".".join(parts[:i])
+                    owner = owner if _is_package(owner) else owner.rpartition(".")[0]
+                    if not (module == owner or module.startswith(owner + ".")):
+                        bad.append(f"{path}:{line} {module} -> {target}")
+                    break
+    return bad
+
+
+def test_no_module_imports_another_packages_private_module_or_name():
+    assert private_reach_ins((module, path) for module, (path, _) in GRAPH.items()) == []
+
+
+def test_the_private_check_catches_a_reach_in(tmp_path):
+    peer = tmp_path / "peer.py"
+    peer.write_text("from reduced.kernel._machine import integrate\nfrom reduced.sweeps import _batch\n")
+    own = tmp_path / "own.py"
+    own.write_text("from reduced.kernel._machine import integrate\n")
+    found = private_reach_ins([("comparisons.peer", peer), ("reduced.kernel.own", own)])
+    assert found == [
+        f"{peer}:1 comparisons.peer -> reduced.kernel._machine.integrate",
+        f"{peer}:2 comparisons.peer -> reduced.sweeps._batch",
+    ]
+
+
 @pytest.mark.parametrize("package", ["reduced", "thinfilm"])
 def test_model_packages_have_no_command_line_and_draw_in_one_module(package):
     bad = []

@@ -58,7 +58,7 @@ import math
 import numpy as np
 import pde
 
-from reduced.contract import STATE_SLIP, Scene
+from reduced.contract import Scene
 
 from . import kernels
 from .film_system import FilmSystem
@@ -75,10 +75,8 @@ DRY_DEPOSIT_RATE = 100.0
 
 
 def friction_of(scene: Scene, state: int) -> float:
-    """k_cl of a contact-line state (Eq. 10): 0 in slip, alpha in stick and at constant friction."""
-    if state == STATE_SLIP:
-        return 0.0
-    return scene.alpha
+    """k_cl of a contact-line state, as the scene's friction law gives it (Eq. 10: 0 in slip, alpha in stick)."""
+    return scene.friction_law.k_cl(state, scene.alpha)
 
 
 class ThinFilmPDE(pde.PDEBase):

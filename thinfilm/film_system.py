@@ -95,7 +95,7 @@ class FilmSystem(StiffSystem):
 
     def initial_line_state(self, y) -> int:
         """The contact-line state at deposition: stick unless Eq. 10 says slip already."""
-        if self.scene.friction == "constant":
+        if not self.scene.friction_law.switches(self.scene.alpha):
             return STATE_CONSTANT
         return STATE_STICK if self.switch_function(y, STATE_STICK) > 0.0 else STATE_SLIP
 

@@ -14,17 +14,10 @@ import sys
 from pathlib import Path
 
 from reduced import Numerics, PhysicalDrop, Scene
+from reduced.contract.fields import SCENE_FIELDS
 
 #: help text of every scene field, with its units and range
-SCENE_HELP = {
-    "theta_0": "initial contact angle (rad), 0 < theta_0 <= theta_e",
-    "theta_e": "equilibrium contact angle (rad), 0 < theta_e < 1",
-    "theta_r": "receding contact angle (rad), 0 <= theta_r <= theta_e",
-    "k_ev": "evaporation rate tau_re/tau_ev (dimensionless), > 0",
-    "C": "ln(R/2 epsilon) - 1 (dimensionless), > 0; the paper gives no value: 10 is an assumption",
-    "alpha": "contact-line friction k_cl in stick (dimensionless), >= 0; 'inf' pins the line",
-    "friction": "'two-state' (Eq. 10, stick-slip) or 'constant' (k_cl = alpha throughout)",
-}
+SCENE_HELP = {name: field.help for name, field in SCENE_FIELDS.items()}
 
 #: the options of a drop given in SI units: field -> help (the units are parsed by pint)
 DROP_HELP = {

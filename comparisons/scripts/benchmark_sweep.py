@@ -4,7 +4,7 @@ python -m comparisons.scripts.benchmark_sweep [--size 200] [--workers 2] [--dask
 
 The grid is SIZE x SIZE over theta_R / theta_e in [0, 1] and k_ev in [1e-5, 1e-1] (the
 paper's Fig. 5 map). Printed: points, wall time, workers, the mean kernel time per point
-(`reduced._kernel.integrate` alone, CPU time over every point of the grid, run in as many
+(`reduced.kernel.integrate` alone, CPU time over every point of the grid, run in as many
 processes at once as the sweep has workers),
 the overhead per point (wall time x workers / points minus the kernel time; and the same
 from the CPU time of the whole process tree, which other load on the machine does not
@@ -34,9 +34,9 @@ import psutil
 import xarray as xr
 
 import reduced
-from reduced import _kernel
+from reduced import kernel
 from reduced.simulate import kernel_inputs, run_summary
-from reduced.sweeps import _batch, executors, make_grid, results
+from reduced.sweeps import make_grid, results
 
 
 def per_point_summary(scene, numerics):
@@ -97,16 +97,16 @@ _KERNEL_GRID = None
 
 
 def _kernel_cpu(points: np.ndarray, numerics: reduced.Numerics) -> float:
-    """CPU seconds of `_kernel.integrate` alone over some points of `_KERNEL_GRID` (inputs made untimed)."""
+    """CPU seconds of `kernel.integrate` alone over some points of `_KERNEL_GRID` (inputs made untimed)."""
     inputs = [kernel_inputs(_KERNEL_GRID.scene(int(i)), numerics) for i in points]
     start = time.process_time()
     for p, q in inputs:
-        _kernel.integrate(p, q)
+        kernel.integrate(p, q)
     return time.process_time() - start
 
 
 def kernel_time(axes: dict, numerics: reduced.Numerics, workers: int, sample: int | None = None, seed: int = 0):
-    """Mean CPU seconds of `_kernel.integrate` alone per point, with `workers` processes busy at once.
+    """Mean CPU seconds of `kernel.integrate` alone per point, with `workers` processes busy at once.
 
     Over every point of the grid (or a random `sample` of them), run the way the sweep runs
     them: in `workers` forked processes at the same time, so that they share the machine as
@@ -119,7 +119,7 @@ def kernel_time(axes: dict, numerics: reduced.Numerics, workers: int, sample: in
     points = np.arange(_KERNEL_GRID.size)
     if sample is not None and sample < points.size:
         points = np.sort(np.random.default_rng(seed).choice(points, size=sample, replace=False))
-    _kernel.integrate(*kernel_inputs(_KERNEL_GRID.scene(0), numerics))  # compiled or loaded before the fork
+    kernel.integrate(*kernel_inputs(_KERNEL_GRID.scene(0), numerics))  # compiled or loaded before the fork
     chunks = np.array_split(points, max(1, min(points.size, 64 * workers)))
     context = mp.get_context("fork")
     with cf.ProcessPoolExecutor(workers, mp_context=context) as pool:
@@ -130,47 +130,19 @@ def kernel_time(axes: dict, numerics: reduced.Numerics, workers: int, sample: in
 class BatchTime:
     """CPU seconds the local workers spend in the compiled batch calls, summed over a sweep.
 
-    `_batch.run_points` (the kernel of each point, the invariant check and the theory, in one
-    compiled call) is wrapped in this process before the workers are forked, so each worker
-    times its own calls and sends the time with its batch: the kernel's share of the sweep
-    measured in the same run, free of the run-to-run spread (3-5 %) of a separate pass.
+    Each worker times its compiled calls (the kernel of each point, the invariant check and
+    the theory) and sends the time with its batch (`reduced.sweeps.results.compiled_cpu_seconds`):
+    the kernel's share of the sweep measured in the same run, free of the run-to-run spread
+    (3-5 %) of a separate pass.
     """
 
-    KEY = "_batch_cpu_seconds"
-
     def __enter__(self):
+        self._start = results.compiled_cpu_seconds()
         self.seconds = 0.0
-        self._saved = (_batch.run_points, results._run_task, executors._run_task, results._Results.add)
-        run_points, run_task, _, add = self._saved
-        spent = [0.0]
-
-        def timed_run_points(*args):
-            start = time.process_time()
-            try:
-                return run_points(*args)
-            finally:
-                spent[0] += time.process_time() - start
-
-        def timed_run_task(task):
-            spent[0] = 0.0
-            batch = run_task(task)
-            batch[self.KEY] = spent[0]
-            return batch
-
-        # pickled by name to the workers: it must be found where the original is
-        timed_run_task.__module__, timed_run_task.__qualname__ = run_task.__module__, run_task.__qualname__
-
-        def counting_add(results_self, batch):
-            self.seconds += batch.get(self.KEY, 0.0)
-            add(results_self, batch)
-
-        _batch.run_points = timed_run_points
-        results._run_task = executors._run_task = timed_run_task
-        results._Results.add = counting_add
         return self
 
     def __exit__(self, *exc):
-        _batch.run_points, results._run_task, executors._run_task, results._Results.add = self._saved
+        self.seconds = results.compiled_cpu_seconds() - self._start
 
 
 def timed(run):
@@ -243,7 +215,7 @@ def main(argv=None):
     axes = dict(theta_r_ratio=np.linspace(0.0, 1.0, args.size), k_ev=np.geomspace(1e-5, 1e-1, args.size))
     points = args.size**2
     numerics = reduced.Numerics()
-    kernel = kernel_time(axes, numerics, args.workers, args.sample)
+    kernel_s = kernel_time(axes, numerics, args.workers, args.sample)
     tiny = dict(theta_r_ratio=[0.5, 0.6], k_ev=[1e-3, 1e-2])  # compiled or loaded from the cache before timing
     reduced.sweep(reduced.Scene(), workers=1, progress=False, **tiny)
     reduced.sweep(reduced.Scene(), workers=1, progress=False, runner=per_point_summary, **tiny)
@@ -261,7 +233,7 @@ def main(argv=None):
         with BatchTime() as batch:
             ds, wall, cpu, peak = timed(local)
         ds.close()
-        report("local", points, args.workers, wall, cpu, peak, kernel, batch.seconds / points)
+        report("local", points, args.workers, wall, cpu, peak, kernel_s, batch.seconds / points)
         if args.per_point:
 
             def per_point():
@@ -270,7 +242,7 @@ def main(argv=None):
                 )
 
             old, old_wall, old_cpu, old_peak = timed(per_point)
-            report("per-point path", points, args.workers, old_wall, old_cpu, old_peak, kernel)
+            report("per-point path", points, args.workers, old_wall, old_cpu, old_peak, kernel_s)
             with xr.open_dataset(local_store, engine="h5netcdf") as new:
                 same = all(
                     np.asarray(new[n].values).tobytes() == np.asarray(old[n].values).tobytes()

@@ -3,6 +3,8 @@
 What a model promises, and what the sweeps, the comparisons and the command line rely on:
 
 - `Scene`: the dimensionless physics of a drop (the paper's parameters), validated;
+- `FrictionLaw`: the contact-line friction in each state, one registered object per law
+  (`friction_law` by name);
 - `schema`: the names and units of the result variables, the contact-line state codes and
   the provenance attributes every result starts with;
 - `Outcome`: how a run ended, one vocabulary with a sentence per member;
@@ -19,6 +21,7 @@ application layer all build on it.
 
 from .attrs import dataclass_attrs, netcdf_safe
 from .build import make_dataarray, make_dataset
+from .friction import FrictionLaw, friction_law, friction_laws
 from .netcdf import write_netcdf
 from .outcome import Outcome, outcome_attrs, succeeded
 from .profile import profile_from_cumulative
@@ -52,6 +55,7 @@ __all__ = [
     "STATE_STICK",
     "TIME_SERIES",
     "UNITS_NOTE",
+    "FrictionLaw",
     "Outcome",
     "Scene",
     "at_time",
@@ -62,6 +66,8 @@ __all__ = [
     "check_radii",
     "check_range",
     "dataclass_attrs",
+    "friction_law",
+    "friction_laws",
     "innermost_ring",
     "make_dataarray",
     "make_dataset",

@@ -2,15 +2,10 @@
 
 from __future__ import annotations
 
+from .fields import SCENE_FIELDS
+
 #: the scene fields with the paper's symbols, in the order a title lists them
-SCENE_SYMBOLS = {
-    "theta_0": r"$\theta_0$",
-    "theta_e": r"$\theta_e$",
-    "theta_r": r"$\theta_R$",
-    "k_ev": r"$k_\mathrm{ev}$",
-    "C": "$C$",
-    "alpha": r"$\alpha$",
-}
+SCENE_SYMBOLS = {name: field.symbol for name, field in SCENE_FIELDS.items() if field.symbol}
 
 
 def scene_title(attrs) -> str:

@@ -14,9 +14,10 @@ at the limit of what such a micrograph shows. Accumulation micro-rings (closer t
 resolution), a stick phase with almost no solute, and a line that creeps across the drop
 while "stuck" are therefore not counted.
 
-The table's columns are defined by `ring_columns_reference` (numpy and Python, any value
-types); `ring_columns` computes the same values in one compiled pass over the samples, and
-`ring_table` takes it for what the models store (int8 states, float64 values).
+Each rule is one compiled function (`stick_phase_bounds`, `visible_flags`, `inner_edge`,
+`innermost_radius`), called by the ring table of any model (`ring_table`, through
+`ring_columns`), by `reduced.run_summary` and by the compiled sweep, so that all of them
+count the same rings.
 """
 
 from __future__ import annotations
@@ -37,8 +38,76 @@ MIN_SOLUTE = 1e-5
 RESOLUTION = 2e-3
 
 
+_compiled = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@_compiled
+def visible_flags(radius_pin, radius_depin, solute, min_solute, resolution):
+    """The visible-ring rule (see the module docstring), the one definition every model and sweep uses.
+
+    Takes float64 arrays over the stick phases, outermost first. Returns the flags (int8,
+    1 for a visible ring), their count and the index of the innermost visible ring (-1
+    without any). The next stick phase inwards that the resolution separates from each
+    (closer ones merge into it), or the centre, decides whether its band stands out; for
+    non-increasing radii (a receding line) that search only moves forwards.
+    """
+    count = radius_pin.size
+    monotone = True
+    for k in range(count - 1):
+        if not radius_pin[k] >= radius_pin[k + 1]:
+            monotone = False
+    flags = np.zeros(count, np.int8)
+    visible_count = 0
+    innermost = -1
+    last_pin = np.inf
+    j = 1
+    for k in range(count):
+        pin = radius_pin[k]
+        bound = pin - resolution
+        j = max(j, k + 1) if monotone else k + 1
+        while j < count and not radius_pin[j] <= bound:
+            j += 1
+        inner = radius_pin[j] if j < count else 0.0
+        stands_out = pin - radius_depin[k] <= 0.5 * (pin - inner)
+        if solute[k] >= min_solute and stands_out and last_pin - pin >= resolution:
+            flags[k] = 1
+            visible_count += 1
+            innermost = k
+            last_pin = pin
+    return flags, visible_count, innermost
+
+
+@_compiled
+def inner_edge(radius_pin, innermost, resolution):
+    """The index of the last stick phase less than `resolution` inside the visible ring `innermost`.
+
+    Such phases are part of that ring (`visible_flags` merges them into it), and the last of
+    them is the ring's inner edge: where the line last pinned before the solid circle. For
+    Eq. 20 the line's last pin is at g(theta_R), often within the resolution inside the ring
+    before it, with almost no solute: at theta_R = 0.3, k_ev = 0.01 it lies 3e-5 R0 inside
+    with 4e-10 of the solute; at theta_R = 0.32, k_ev = 1e-3, three micro-rings inside the
+    last visible one end at g(theta_R) to 1e-10, where that ring is 5 % outside it.
+    """
+    ring = radius_pin[innermost]
+    inner = innermost
+    for k in range(innermost + 1, radius_pin.size):
+        if ring - resolution < radius_pin[k] <= ring:
+            inner = k
+    return inner
+
+
+@_compiled
+def innermost_radius(radius_pin, innermost, accumulation_radius, resolution):
+    """R_S from the index of the innermost visible ring (`innermost_ring`); NaN without one."""
+    if innermost < 0:
+        return math.nan
+    if not math.isnan(accumulation_radius):
+        return accumulation_radius
+    return radius_pin[inner_edge(radius_pin, innermost, resolution)]
+
+
 def visible_rings(radius_pin, radius_depin, solute_fraction, *, min_solute=MIN_SOLUTE, resolution=RESOLUTION):
-    """Which stick phases (outermost first) are rings a person would count.
+    """Which stick phases (outermost first) are rings a person would count (`visible_flags`).
 
     Parameters
     ----------
@@ -58,25 +127,14 @@ def visible_rings(radius_pin, radius_depin, solute_fraction, *, min_solute=MIN_S
     """
     min_solute = _fraction_arg("min_solute", min_solute)
     resolution = _fraction_arg("resolution", resolution)
-    radius_pin = np.asarray(radius_pin, dtype=float)
-    bands = (radius_pin - np.asarray(radius_depin, dtype=float)).tolist()
-    solute = np.asarray(solute_fraction).tolist()
-    return np.array(_visible(radius_pin.tolist(), bands, solute, min_solute, resolution), dtype=bool)
+    flags, _, _ = visible_flags(
+        _floats(radius_pin), _floats(radius_depin), _floats(solute_fraction), min_solute, resolution
+    )
+    return flags.astype(bool)
 
 
-def _visible(pins: list, bands: list, solute: list, min_solute: float, resolution: float) -> list:
-    """`visible_rings` on Python floats: both loops are sequential and short, where numpy's per-call cost dominates."""
-    # the next stick phase inwards that the resolution separates from this one (closer ones
-    # merge into it), or the centre
-    inner = _next_apart(pins, resolution)
-    visible = [False] * len(pins)
-    last = math.inf
-    for i, pin in enumerate(pins):
-        stands_out = bands[i] <= 0.5 * (pin - inner[i])
-        if solute[i] >= min_solute and stands_out and last - pin >= resolution:
-            visible[i] = True
-            last = pin
-    return visible
+def _floats(values) -> np.ndarray:
+    return np.ascontiguousarray(values, dtype=np.float64).ravel()
 
 
 def _fraction_arg(name: str, value) -> float:
@@ -86,62 +144,16 @@ def _fraction_arg(name: str, value) -> float:
     return check_range(name, value, 0.0, 1.0)
 
 
-def _next_apart(pins: list, resolution: float) -> list:
-    """For each pinning radius, the first later one at least `resolution` inside it (else 0)."""
-    n = len(pins)
-    if all(a >= b for a, b in zip(pins, pins[1:])):
-        # non-increasing radii (a receding line): the bound pins[i] - resolution falls with
-        # i, so the first radius below it moves only forwards
-        inner = [0.0] * n
-        j = 1
-        for i, pin in enumerate(pins):
-            bound = pin - resolution
-            j = max(j, i + 1)
-            while j < n and not pins[j] <= bound:
-                j += 1
-            if j < n:
-                inner[i] = pins[j]
-        return inner
-    radius_pin = np.array(pins)
-    inner = []
-    for i in range(n):
-        apart = np.flatnonzero(radius_pin[i + 1 :] <= radius_pin[i] - resolution)
-        inner.append(float(radius_pin[i + 1 + apart[0]]) if apart.size else 0.0)
-    return inner
-
-
 def innermost_ring(radius_pin, visible, accumulation_radius=math.nan, *, resolution=RESOLUTION) -> float:
     """R_S: where the rings end and the solid circle begins (R0); NaN without a visible ring.
 
     The limit of an accumulation of stick-slip cycles where the run found one, else the
     inner edge of the innermost visible ring: the last pin of the line within `resolution`
-    inside it (`merged_inner`), the ring itself when there is none.
+    inside it (`inner_edge`), the ring itself when there is none.
     """
-    flags = visible if isinstance(visible, list) else np.asarray(visible).tolist()
-    if not any(flags):
-        return math.nan
-    if not math.isnan(accumulation_radius):
-        return float(accumulation_radius)
-    innermost = len(flags) - 1 - [bool(f) for f in reversed(flags)].index(True)
-    return float(radius_pin[merged_inner(radius_pin, innermost, resolution)])
-
-
-def merged_inner(radius_pin, innermost: int, resolution: float) -> int:
-    """The index of the last stick phase less than `resolution` inside the visible ring `innermost`.
-
-    Such phases are part of that ring (`visible_rings` merges them into it), and the last of
-    them is the ring's inner edge: where the line last pinned before the solid circle. For
-    Eq. 20 the line's last pin is at g(theta_R), often within the resolution inside the ring
-    before it, with almost no solute: at theta_R = 0.3, k_ev = 0.01 it lies 3e-5 R0 inside
-    with 4e-10 of the solute; at theta_R = 0.32, k_ev = 1e-3, three micro-rings inside the
-    last visible one end at g(theta_R) to 1e-10, where that ring is 5 % outside it.
-    """
-    ring = radius_pin[innermost]
-    inner = innermost
-    for k in range(innermost + 1, len(radius_pin)):
-        if ring - resolution < radius_pin[k] <= ring:
-            inner = k
-    return inner
+    flags = np.flatnonzero(np.asarray(visible, dtype=bool))
+    innermost = int(flags[-1]) if flags.size else -1
+    return float(innermost_radius(_floats(radius_pin), innermost, float(accumulation_radius), resolution))
 
 
 def cutoff_length(C: float) -> float:
@@ -149,13 +161,30 @@ def cutoff_length(C: float) -> float:
     return 0.5 * math.exp(-(C + 1.0))
 
 
+@_compiled
+def stick_phase_bounds(state):
+    """First and last sample index of each contiguous run of stick samples (any numeric state array)."""
+    n = state.size
+    count = 0
+    for i in range(n):  # a stick sample after a non-stick one (or at 0) opens a phase
+        if state[i] == STATE_STICK and (i == 0 or state[i - 1] != STATE_STICK):
+            count += 1
+    first = np.empty(count, np.int64)
+    last = np.empty(count, np.int64)
+    k = 0
+    for i in range(n):
+        if state[i] == STATE_STICK:
+            if i == 0 or state[i - 1] != STATE_STICK:
+                first[k] = i
+            if i == n - 1 or state[i + 1] != STATE_STICK:
+                last[k] = i
+                k += 1
+    return first, last
+
+
 def stick_phases(state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """First and last sample index of each contiguous run of stick samples."""
-    state = np.asarray(state)
-    padded = np.zeros(state.size + 2, dtype=bool)
-    np.equal(state.ravel(), STATE_STICK, out=padded[1:-1])
-    changes = (padded[1:] != padded[:-1]).nonzero()[0]  # alternately a run's start and end + 1
-    return changes[0::2], changes[1::2] - 1
+    """First and last sample index of each contiguous run of stick samples (`stick_phase_bounds`)."""
+    return stick_phase_bounds(np.ascontiguousarray(state).ravel())
 
 
 _NEEDED = ("state", "contact_radius", "time", "volume", "deposited_fraction")
@@ -171,119 +200,49 @@ FLOAT_COLUMNS = (
     "spacing",
     "creep",
 )
+_PIN, _DEPIN, _TIME_PIN, _TIME_DEPIN, _VOLUME_PIN, _VOLUME_DEPIN, _SOLUTE, _SPACING, _CREEP = range(len(FLOAT_COLUMNS))
 #: rows of the int8 block of `ring_columns`
 FLAG_COLUMNS = ("visible", "below_continuum")
+_VISIBLE, _BELOW_CONTINUUM = range(len(FLAG_COLUMNS))
 
 
-def ring_columns_reference(state, radius, time, volume, deposited, min_solute, resolution, epsilon):
-    """The ring table's columns by their definitions, in numpy and Python: the reference of `ring_columns`.
-
-    Returns ``(floats, flags, ring_count, innermost)``: the arrays of `FLOAT_COLUMNS` (of the
-    samples' types) and of `FLAG_COLUMNS` (int8) over the stick phases, the number of visible
-    rings and the index of the innermost visible one (-1 without any).
-    """
-    first, last = stick_phases(state)
-    radius_pin = radius[first]
-    radius_depin = radius[last]
-    solute = deposited[last] - deposited[first]
-    band = radius_pin - radius_depin
-    spacing = np.empty(radius_pin.shape)
-    spacing[:-1] = radius_pin[:-1] - radius_pin[1:]
-    spacing[-1:] = np.nan
-    visible = _visible(radius_pin.tolist(), band.tolist(), solute.tolist(), min_solute, resolution)
-    creep = band / radius_pin  # radii are positive: no division by zero
-    floats = [radius_pin, radius_depin, time[first], time[last], volume[first], volume[last], solute, spacing, creep]
-    flags = [np.array(visible, dtype=np.int8), (spacing < epsilon).astype(np.int8)]
-    innermost = len(visible) - 1 - visible[::-1].index(True) if any(visible) else -1
-    return floats, flags, sum(visible), innermost
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@_compiled
 def ring_columns(state, radius, time, volume, deposited, min_solute, resolution, epsilon):
-    """`ring_columns_reference` in one compiled pass over the samples (the same operations, so the same values)."""
-    n = state.size
-    count = 0
-    for i in range(n):  # stick phases: a stick sample after a non-stick one (or at 0) opens one
-        if state[i] == STATE_STICK and (i == 0 or state[i - 1] != STATE_STICK):
-            count += 1
-    first = np.empty(count, np.int64)
-    last = np.empty(count, np.int64)
-    k = 0
-    for i in range(n):
-        if state[i] == STATE_STICK:
-            if i == 0 or state[i - 1] != STATE_STICK:
-                first[k] = i
-            if i == n - 1 or state[i + 1] != STATE_STICK:
-                last[k] = i
-                k += 1
-    floats = np.empty((9, count))
-    flags = np.zeros((2, count), np.int8)
+    """The ring table's columns over the stick phases of a time series, in one compiled pass.
+
+    Returns ``(floats, flags, ring_count, innermost)``: the rows of `FLOAT_COLUMNS`
+    (float64) and of `FLAG_COLUMNS` (int8), the number of visible rings and the index of
+    the innermost visible one (-1 without any).
+    """
+    first, last = stick_phase_bounds(state)
+    count = first.size
+    floats = np.empty((len(FLOAT_COLUMNS), count))
+    flags = np.zeros((len(FLAG_COLUMNS), count), np.int8)
     for k in range(count):
         a = first[k]
         b = last[k]
-        pin = radius[a]
-        floats[0, k] = pin
-        floats[1, k] = radius[b]
-        floats[2, k] = time[a]
-        floats[3, k] = time[b]
-        floats[4, k] = volume[a]
-        floats[5, k] = volume[b]
-        floats[6, k] = deposited[b] - deposited[a]
-        floats[8, k] = (pin - radius[b]) / pin
-    monotone = True
-    for k in range(count):
-        if k + 1 < count:
-            spacing = floats[0, k] - floats[0, k + 1]
-            if not floats[0, k] >= floats[0, k + 1]:
-                monotone = False
-        else:
-            spacing = np.nan
-        floats[7, k] = spacing
-        if spacing < epsilon:
-            flags[1, k] = 1
-    # `_visible`: the next stick phase inwards that the resolution separates from each
-    # (`_next_apart`), then one walk outside in
-    visible_count = 0
-    innermost = -1
-    last_pin = np.inf
-    j = 1
-    for k in range(count):
-        pin = floats[0, k]
-        bound = pin - resolution
-        if monotone:
-            j = max(j, k + 1)
-        else:
-            j = k + 1
-        while j < count and not floats[0, j] <= bound:
-            j += 1
-        inner = floats[0, j] if j < count else 0.0
-        band = pin - floats[1, k]
-        stands_out = band <= 0.5 * (pin - inner)
-        if floats[6, k] >= min_solute and stands_out and last_pin - pin >= resolution:
-            flags[0, k] = 1
-            visible_count += 1
-            innermost = k
-            last_pin = pin
-    return floats, flags, visible_count, innermost
-
-
-def _fast_columns(state, radius, time, volume, deposited) -> bool:
-    """Whether `ring_columns` takes these samples: what the models store (int8 states, float64 values)."""
-    f64 = _FLOAT64
-    return (
-        type(state) is np.ndarray
-        and state.dtype == _INT8
-        and state.ndim == 1
-        and type(radius) is type(time) is type(volume) is type(deposited) is np.ndarray
-        and radius.dtype == f64
-        and time.dtype == f64
-        and volume.dtype == f64
-        and deposited.dtype == f64
-        and radius.shape == time.shape == volume.shape == deposited.shape == state.shape
+        floats[_PIN, k] = radius[a]
+        floats[_DEPIN, k] = radius[b]
+        floats[_TIME_PIN, k] = time[a]
+        floats[_TIME_DEPIN, k] = time[b]
+        floats[_VOLUME_PIN, k] = volume[a]
+        floats[_VOLUME_DEPIN, k] = volume[b]
+        floats[_SOLUTE, k] = deposited[b] - deposited[a]
+        floats[_CREEP, k] = (radius[a] - radius[b]) / radius[a]  # radii are positive
+        floats[_SPACING, k] = radius[a] - radius[first[k + 1]] if k + 1 < count else np.nan
+        if floats[_SPACING, k] < epsilon:
+            flags[_BELOW_CONTINUUM, k] = 1
+    visible, ring_count, innermost = visible_flags(
+        floats[_PIN], floats[_DEPIN], floats[_SOLUTE], min_solute, resolution
     )
+    flags[_VISIBLE] = visible
+    return floats, flags, ring_count, innermost
 
 
-_FLOAT64 = np.dtype(np.float64)
+def _is_int8(state) -> bool:
+    return type(state) is np.ndarray and state.dtype == _INT8 and state.ndim == 1
+
+
 _INT8 = np.dtype(np.int8)
 
 
@@ -316,15 +275,11 @@ def ring_table(ds: xr.Dataset, *, min_solute: float = MIN_SOLUTE, resolution: fl
     source = ds.attrs
     epsilon = cutoff_length(float(source["scene_C"])) if "scene_C" in source else math.nan
     limits = _fraction_arg("min_solute", min_solute), _fraction_arg("resolution", resolution)
-    columns = ring_columns if _fast_columns(*samples) else ring_columns_reference
-    floats, flags, ring_count, innermost = columns(*samples, *limits, epsilon)
+    state, *values = samples
+    state = state if _is_int8(state) else np.asarray(state, dtype=np.int8)
+    floats, flags, ring_count, innermost = ring_columns(state, *(_floats(v) for v in values), *limits, epsilon)
     accumulation_radius = float(source.get("accumulation_radius", math.nan))
-    if innermost < 0:  # `innermost_ring`
-        r_s = math.nan
-    elif not math.isnan(accumulation_radius):
-        r_s = accumulation_radius
-    else:
-        r_s = float(floats[0][merged_inner(floats[0], innermost, limits[1])])
+    r_s = float(innermost_radius(floats[_PIN], innermost, accumulation_radius, limits[1]))
     ring = _RING
     a = _RING_ATTRS
     radius_pin, radius_depin, time_pin, time_depin, volume_pin, volume_depin, solute, spacing, creep = floats

@@ -9,12 +9,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Literal
+
+import numba
 
 from .attrs import dataclass_attrs
-from .validation import check_choice, check_range
+from .friction import FrictionLaw, friction_law, friction_laws
+from .validation import check_range
 
-FRICTION_RULES = ("two-state", "constant")
+#: the friction laws defined in `reduced.contract.friction` (more may be registered)
+FRICTION_RULES = friction_laws()
 
 #: The paper gives no value for C = ln(R / 2 epsilon) - 1; this default is an assumption
 #: (R0 / epsilon ~ 1e5, a millimetre drop and a nanometre cut-off, gives C ~ 10).
@@ -49,7 +52,8 @@ class Scene:
     alpha : float
         Contact-line friction k_cl in the stick state, alpha >= 0; ``float("inf")`` is a
         truly pinned line.
-    friction : {"two-state", "constant"}
+    friction : str
+        The name of the contact-line friction law (`reduced.contract.friction`):
         "two-state" is Eq. 10 (k_cl = alpha in stick, 0 in slip); "constant" keeps
         k_cl = alpha at all times (the earlier Man-Doi ring-to-mountain model).
     """
@@ -60,7 +64,7 @@ class Scene:
     k_ev: float = 1e-3
     C: float = DEFAULT_C
     alpha: float = 100.0
-    friction: Literal["two-state", "constant"] = "two-state"
+    friction: str = "two-state"
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -76,12 +80,7 @@ class Scene:
         set_(self, "theta_r", check_range("theta_r", self.theta_r, 0.0, theta_e))
         set_(self, "k_ev", check_range("k_ev", self.k_ev, 0.0, low_open=True))
         set_(self, "C", check_range("C", self.C, 0.0, low_open=True))
-        check_choice("friction", self.friction, FRICTION_RULES)
-        set_(
-            self,
-            "alpha",
-            check_range("alpha", self.alpha, 0.0, allow_inf=self.friction == "two-state"),
-        )
+        set_(self, "alpha", friction_law(self.friction).check_alpha(self.alpha))
         # in-range extremes whose product under- or overflows (C = 5e-324, theta_e = 1e-108)
         product = self.C * self.theta_e**3 * self.k_ev
         if not 1e-300 < product < 1e300 or not self.theta_0 * self.theta_e**2 > 0:
@@ -103,7 +102,12 @@ class Scene:
         With tau_re = eta V0^(1/3) / (gamma theta_e^3) this is
         (V0/R0^3)^(1/3) / (6 C theta_e^3 k_ev).
         """
-        return self.volume_factor ** (1.0 / 3.0) / (6.0 * self.C * self.theta_e**3 * self.k_ev)
+        return capillary_speed(self.theta_0, self.theta_e, self.k_ev, self.C)
+
+    @property
+    def friction_law(self) -> FrictionLaw:
+        """The contact-line friction law named by `friction`."""
+        return friction_law(self.friction)
 
     @property
     def theta_c(self) -> float:
@@ -123,3 +127,10 @@ class Scene:
         """Rebuild the scene recorded in a result's attributes."""
         names = [f.name for f in dataclasses.fields(cls)]
         return cls(**{n: attrs[prefix + n] for n in names if prefix + n in attrs})
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def capillary_speed(theta_0, theta_e, k_ev, C):
+    """`Scene.capillary_speed` from the fields: the one definition, which compiled code calls too."""
+    volume_factor = math.pi * theta_0 / 4.0
+    return volume_factor ** (1.0 / 3.0) / (6.0 * C * theta_e**3 * k_ev)

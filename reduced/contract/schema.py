@@ -20,11 +20,9 @@ from importlib import metadata
 
 import numpy as np
 
+from .friction import STATE_CONSTANT, STATE_SLIP, STATE_STICK
 from .scene import DEFAULT_C
 
-STATE_SLIP = 0
-STATE_STICK = 1
-STATE_CONSTANT = 2
 STATE_NAMES = {STATE_SLIP: "slip", STATE_STICK: "stick", STATE_CONSTANT: "constant friction"}
 STATE_ATTRS = {
     "long_name": "contact-line state",

@@ -3,20 +3,34 @@
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable
 
 import numpy as np
 import xarray as xr
 
-from .. import theory
+from .. import kernel, theory
 from ..contract import MIN_SOLUTE, RESOLUTION, Outcome, netcdf_safe, provenance_attrs
 from ..numerics import Numerics
-from ..simulate import MODEL_NAME, RECORDED_PACKAGES, kernel_inputs, run_summary
+from ..simulate import MODEL_NAME, RECORDED_PACKAGES, run_summary
 from . import _batch
 from .grid import AXIS_ATTRS, DERIVED_AXES, SweepGrid
 from .store import ENTRY_COUNT, PART_ENTRY, PART_POINT, padded
 
 SWEEP_TITLE = "Sweep of the Wu-Man-Doi Onsager model of a drying drop"
+
+#: the key under which a batch carries the CPU seconds of its compiled call (not stored)
+COMPILED_CPU_KEY = "compiled_cpu_seconds"
+_compiled_cpu = [0.0]
+
+
+def compiled_cpu_seconds() -> float:
+    """CPU seconds spent in compiled batches (kernel and summary) whose results this process has collected.
+
+    Each worker times its own compiled calls and sends the time with the batch, so that a
+    benchmark measures the kernel's share of a sweep in the same run.
+    """
+    return _compiled_cpu[0]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -62,14 +76,16 @@ def _run_compiled(task: _Task) -> dict:
     """`_run_per_point` with `run_summary` as the runner, in compiled code (`_batch`): the same values."""
     points = task.points.astype(np.int64)
     fields = scene_fields(task.grid, points)
-    q = kernel_inputs(task.grid.base, task.numerics)[1]
+    q = kernel.numerics_vector(task.numerics)
     as_float = {name: np.ascontiguousarray(fields[name], dtype=float) for name in fields if name != "friction"}
-    two_state = (fields["friction"] == "two-state").astype(np.int64)
-    floats, ints, offsets, *logs = _batch.run_points(
+    friction, stick_friction = _batch.friction_columns(np.asarray(fields["friction"]), as_float["alpha"])
+    start = time.process_time()
+    floats, ints, offsets, *ends = _batch.run_points(
         as_float["theta_0"], as_float["theta_e"], as_float["theta_r"], as_float["k_ev"], as_float["C"],
-        as_float["alpha"], two_state, q, task.numerics.rtol, _batch.POWERS,
+        friction, stick_friction, q, task.numerics.rtol,
     )  # fmt: skip
-    radius_pin, radius_depin, solute = _batch.ring_values(*logs)
+    cpu = time.process_time() - start
+    radius_pin, radius_depin, solute = kernel.ring_values(*ends)
     stick_phases = ints[:, _batch.K_STICK_PHASES]
     ring_count, innermost, visible = _batch.summarise_rings(
         radius_pin, radius_depin, solute, offsets, floats[:, _batch.F_R_ACC], MIN_SOLUTE, RESOLUTION
@@ -95,6 +111,7 @@ def _run_compiled(task: _Task) -> dict:
         "radius_pin": radius_pin[keep],
         "solute_fraction": solute[keep],
         "visible": visible[keep],
+        COMPILED_CPU_KEY: cpu,
     }
 
 
@@ -237,6 +254,7 @@ class _Results:
         self.done[points] = True
 
     def add(self, batch: dict) -> None:
+        _compiled_cpu[0] += batch.get(COMPILED_CPU_KEY, 0.0)
         points = np.asarray(batch["point"], dtype=np.int64)
         if not self.keep:
             self.mark(points)

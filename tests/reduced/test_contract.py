@@ -236,6 +236,22 @@ def _ring_samples(ds):
     return [ds.variables[name].values for name in rings._NEEDED]
 
 
+def _ring_columns_by_definition(state, radius, time, volume, deposited, min_solute, resolution, epsilon):
+    """The ring table's columns by their definitions, in numpy and Python: the reference of `rings.ring_columns`."""
+    stick = np.concatenate([[False], np.asarray(state) == reduced.STATE_STICK, [False]])
+    changes = np.flatnonzero(stick[1:] != stick[:-1])  # alternately a run's start and its end + 1
+    first, last = changes[0::2], changes[1::2] - 1
+    radius_pin, radius_depin = radius[first], radius[last]
+    solute = deposited[last] - deposited[first]
+    spacing = np.append(radius_pin[:-1] - radius_pin[1:], np.nan) if first.size else np.empty(0)
+    visible = _visible_by_definition(radius_pin, radius_depin, solute, min_solute, resolution)
+    creep = (radius_pin - radius_depin) / radius_pin
+    floats = [radius_pin, radius_depin, time[first], time[last], volume[first], volume[last], solute, spacing, creep]
+    flags = [visible.astype(np.int8), (spacing < epsilon).astype(np.int8)]
+    innermost = int(np.flatnonzero(visible)[-1]) if visible.any() else -1
+    return floats, flags, int(visible.sum()), innermost
+
+
 def _assert_same_columns(compiled, reference):
     floats, flags, count, innermost = compiled
     assert floats.dtype == np.float64 and flags.dtype == np.int8
@@ -255,14 +271,12 @@ def test_the_compiled_ring_columns_are_the_definitions(scene):
         warnings.simplefilter("ignore", reduced.theory.CreepWarning)
         ds = reduced.simulate(scene)
     samples = _ring_samples(ds)
-    assert rings._fast_columns(*samples)  # a model's output takes the compiled path
     epsilon = rings.cutoff_length(scene.C)
     for min_solute, resolution in ((rings.MIN_SOLUTE, rings.RESOLUTION), (0.0, 0.0), (1e-2, 0.05), (0.5, 1.0)):
         compiled = rings.ring_columns(*samples, min_solute, resolution, epsilon)
-        _assert_same_columns(compiled, rings.ring_columns_reference(*samples, min_solute, resolution, epsilon))
-    # the ring table of the reference path (int64 states do not take the compiled one)
+        _assert_same_columns(compiled, _ring_columns_by_definition(*samples, min_solute, resolution, epsilon))
+    # a model that stores its states as int64 gets the same table
     as_int64 = ds.assign(state=ds["state"].astype(np.int64))
-    assert not rings._fast_columns(*_ring_samples(as_int64))
     table = ring_table(ds)
     xr.testing.assert_identical(table, ring_table(as_int64))
     assert [table[name].dtype for name in table.variables] == [ring_table(as_int64)[n].dtype for n in table.variables]
@@ -294,7 +308,7 @@ def test_the_compiled_ring_columns_are_the_definitions_on_any_series():
         min_solute = float(rng.choice([0.0, 1e-5, 1e-3]))
         epsilon = float(rng.choice([0.0, 1e-3, 0.1]))
         compiled = rings.ring_columns(*samples, min_solute, resolution, epsilon)
-        _assert_same_columns(compiled, rings.ring_columns_reference(*samples, min_solute, resolution, epsilon))
+        _assert_same_columns(compiled, _ring_columns_by_definition(*samples, min_solute, resolution, epsilon))
         visible = (
             _visible_by_definition(compiled[0][0], compiled[0][1], compiled[0][6], min_solute, resolution)
             if not np.isnan(radius).any()
@@ -327,7 +341,7 @@ def test_r_s_is_the_inner_edge_of_the_innermost_visible_ring():
     pins = np.array([1.0, 0.5, 0.4995, 0.4991])
     visible = rings.visible_rings(pins, pins, np.full(4, 0.1))
     assert visible.tolist() == [True, True, False, False]
-    assert rings.merged_inner(pins, 1, 2e-3) == 3
+    assert rings.inner_edge(pins, 1, 2e-3) == 3
     assert rings.innermost_ring(pins, visible) == 0.4991
     assert rings.innermost_ring(pins, visible, accumulation_radius=0.45) == 0.45  # a found limit wins
     # Eq. 20 (theta_R > theta_c): the line's last pin is at g(theta_R), 3e-5 R0 inside the last

@@ -9,7 +9,6 @@ import xarray as xr
 
 from reduced import (
     Scene,
-    _inversion,
     cumulative_deposit,
     deposit_profile,
     ring_table,
@@ -19,6 +18,7 @@ from reduced import (
 )
 from reduced.contract import profile as profile_module
 from reduced.contract import profile_from_cumulative
+from reduced.kernel import _inversion
 from reduced.simulate import sample_table
 
 

@@ -32,7 +32,7 @@ def test_a_loose_tolerance_that_breaks_an_invariant_is_not_completed():
         warnings.simplefilter("ignore", theory.CreepWarning)
         for scene in _random_scenes(60, seed=1):
             table, info = reduced.run_kernel(scene, Numerics(rtol=1e-2, atol=1e-4))
-            outcome = Outcome(int(info[reduced._layout.I_OUTCOME]))
+            outcome = Outcome(int(info[reduced.kernel.I_OUTCOME]))
             outcomes.append(outcome)
             if outcome.succeeded:
                 assert invariant_error(scene, table) <= 0.1
@@ -46,10 +46,13 @@ def test_a_loose_tolerance_that_breaks_an_invariant_is_not_completed():
 def test_default_tolerances_keep_every_invariant():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", theory.CreepWarning)
+        succeeded = 0
         for scene in _random_scenes(40, seed=2):
             table, info = reduced.run_kernel(scene)
-            if Outcome(int(info[reduced._layout.I_OUTCOME])).succeeded:  # else a documented failure
+            if Outcome(int(info[reduced.kernel.I_OUTCOME])).succeeded:  # else a documented failure
                 assert invariant_error(scene, table) == 0.0
+                succeeded += 1
+    assert succeeded >= 30  # most random scenes finish at the default tolerance, so the check is not empty
 
 
 @pytest.mark.parametrize("alpha", [100.0, math.inf])

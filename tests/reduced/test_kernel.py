@@ -1,4 +1,7 @@
-"""The compiled kernel: its Runge-Kutta table, interpolant and order, and what it reports."""
+"""The compiled kernel: its Runge-Kutta table, interpolant and order, and what it reports.
+
+These tests look inside `reduced.kernel` (its private modules), as the kernel's own tests.
+"""
 
 import dataclasses
 import json
@@ -13,7 +16,9 @@ import pytest
 from scipy.integrate import DOP853, solve_ivp
 
 from comparisons import compiled_peer
-from reduced import Numerics, Scene, _dop853, _events, _inversion, _kernel, _layout, _model, _stepper, run_summary
+from reduced import Numerics, Scene, run_summary
+from reduced.kernel import _dop853, _events, _inversion, _layout, _model, _stepper
+from reduced.kernel import _machine as _kernel
 from reduced.simulate import kernel_inputs
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -309,7 +314,10 @@ _PYTHON_RUN = textwrap.dedent(
     """
     import json, sys
     import numpy as np
-    from reduced import Numerics, Scene, _events, _kernel, _model, _stepper
+    import reduced.kernel
+    from reduced import Numerics, Scene
+    from reduced.kernel import _events, _model, _stepper
+    from reduced.kernel import _machine as _kernel
     from reduced.simulate import kernel_inputs
 
     # with NUMBA_DISABLE_JIT=1 the kernel is plain Python that looks its callees up in the
@@ -323,7 +331,7 @@ _PYTHON_RUN = textwrap.dedent(
             return _original(*args)
 
         holders = [m for m in list(sys.modules.values()) if getattr(m, name, None) is original]
-        assert {_model, _stepper, _events, _kernel} >= set(holders), holders
+        assert {_model, _stepper, _events, _kernel, reduced.kernel} >= set(holders), holders
         for module in holders:
             setattr(module, name, counted)
 

@@ -54,9 +54,15 @@ def test_ranges_are_stated():
     assert "(0, inf)" in str(info.value)
 
 
-@pytest.mark.parametrize("theta_r", [0.0, 0.4])
-def test_limits_of_theta_r_are_valid(theta_r):
-    assert Scene(theta_r=theta_r).theta_r == theta_r
+@pytest.mark.parametrize("theta_r, rings", [(0.0, 1), (0.4, 0)], ids=["coffee ring", "mountain"])
+def test_the_limits_of_theta_r_are_valid_scenes_with_their_limiting_deposits(theta_r, rings):
+    # theta_R = 0: a pinned line never depins (one ring at R0); theta_R = theta_e: it never pins
+    scene = Scene(theta_r=theta_r, alpha=math.inf)
+    assert scene.theta_r == theta_r
+    table = reduced.ring_table(reduced.simulate(scene))
+    assert int(table.ring_count) == rings
+    if rings:
+        assert float(table.radius_pin[0]) == 1.0 and float(table.radius_depin[0]) == 1.0
 
 
 def test_infinite_alpha_only_for_two_state():

@@ -305,16 +305,24 @@ def test_the_invariant_check_is_numpys():
         assert got == expected or (math.isnan(got) and math.isnan(expected)), trial
 
 
-def test_outcomes_by_code_are_the_vocabulary():
-    # simulate looks the outcome and its attributes up by code; the reference is the enum
+def test_every_outcome_code_reads_as_its_member_and_sentence():
+    # the one outcome sentence of the kernel, sweeps and simulate (`reduced.kernel.outcome_message`)
+    where = "at t=1.5, V=0.135, R=0.904837"  # sigma = 2 (V = e^-2), rho = -0.1
     for member in reduced.Outcome:
-        info = np.zeros(8)
-        info[0] = int(member)
-        assert simulate_module._outcome(info) is reduced.Outcome(int(member))
-        assert simulate_module._OUTCOME_ATTRS[int(member)] == reduced.contract.outcome_attrs(member)
-    info[0] = 99.0
+        message = reduced.kernel.outcome_message(int(member), 1.5, 2.0, -0.1, 0.3, 1.25, 10, 3)
+        assert reduced.kernel.outcome_of(int(member)) is member
+        if member is reduced.Outcome.COMPLETED:
+            assert message == f"completed: dried {where}"
+        elif member is reduced.Outcome.ACCUMULATED:
+            accumulated = "completed: stick-slip switches accumulated at R_S=0.3 (t=1.25)"
+            assert message == f"{accumulated}; the line slipped from there and dried {where}"
+        else:
+            assert message == f"{member.message} after 10 steps and 3 switching events, {where}"
     with pytest.raises(ValueError):
-        simulate_module._outcome(info)
+        reduced.kernel.outcome_of(99)
+    failed = reduced.run_kernel(Scene(), reduced.Numerics(max_steps=20))
+    assert failed.outcome is reduced.Outcome.MAX_STEPS and failed.steps == 20
+    assert failed.message() == simulate(Scene(), max_steps=20, throw=False).attrs["outcome_message"]
 
 
 def test_simulate_is_to_dataset_of_the_kernels_run():

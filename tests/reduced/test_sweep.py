@@ -17,6 +17,7 @@ import xarray as xr
 import reduced
 import reduced.sweeps.driver as sweep_driver
 from reduced import Outcome, sweep
+from reduced.contract import MIN_SOLUTE, RESOLUTION, innermost_ring, visible_rings
 from reduced.sweeps import StoreMismatchError, WorkerDiedError, journal_path
 
 RATIOS = np.linspace(0.0, 1.0, 6)
@@ -441,12 +442,13 @@ def _batch_of(grid, numerics, max_rings):
 @pytest.mark.parametrize("base, axes, numerics", EDGE_GRIDS)
 def test_compiled_batches_equal_run_summary_per_point(base, axes, numerics):
     """Every variable of a batch, bit for bit, from compiled code and from run_summary and the theory."""
-    from reduced.sweeps.results import _run_compiled, _run_per_point
+    from reduced.sweeps.results import COMPILED_CPU_KEY, _run_compiled, _run_per_point
 
     grid = reduced.sweeps.make_grid(base, axes)
     for max_rings in (None, 3):
         task = _batch_of(grid, numerics, max_rings)
         compiled, per_point = _run_compiled(task), _run_per_point(task)
+        assert compiled.pop(COMPILED_CPU_KEY) >= 0.0  # the batch's own timing, not a result
         assert compiled.keys() == per_point.keys()
         for name, values in per_point.items():
             assert compiled[name].dtype == values.dtype, name
@@ -473,9 +475,11 @@ def test_the_edge_grids_reach_every_outcome_and_creep():
     assert creeping > 0 and no_rings > 0 and accumulated > 0
 
 
-def test_compiled_visible_rings_equal_the_python_selection():
-    """`_batch.summarise_rings` against `visible_rings` and `innermost_ring` on made-up stick phases."""
-    from reduced.contract import MIN_SOLUTE, RESOLUTION, innermost_ring, visible_rings
+def test_compiled_visible_rings_per_point_are_those_of_each_points_stick_phases():
+    """`_batch.summarise_rings` on many points' stick phases, flat, against `visible_rings` of each point alone.
+
+    The rule itself is checked against its definition in `tests/reduced/test_contract.py`.
+    """
     from reduced.sweeps import _batch
 
     rng = np.random.default_rng(3)
@@ -497,16 +501,14 @@ def test_compiled_visible_rings_equal_the_python_selection():
     ring_count, innermost, visible = _batch.summarise_rings(*flat, offsets, np.array(r_acc), MIN_SOLUTE, RESOLUTION)
     for i in range(len(counts)):
         expected = visible_rings(pins[i], depins[i], solutes[i])
-        got = visible[offsets[i] : offsets[i + 1]]
-        np.testing.assert_array_equal(got, expected.astype(float))
+        np.testing.assert_array_equal(visible[offsets[i] : offsets[i + 1]], expected.astype(float))
         assert ring_count[i] == expected.sum()
         np.testing.assert_array_equal(innermost[i], innermost_ring(pins[i], expected, r_acc[i]))
     assert 0 < visible.mean() < 1  # both kinds occur
 
 
-def test_compiled_theory_equals_the_python_theory_at_random_scenes():
-    """Eqs. 16, 17, 20, 21 and the creep test at 300 random scenes: the same bits."""
-    from reduced.simulate import kernel_inputs
+def test_compiled_theory_equals_the_papers_formulas_at_random_scenes():
+    """Eqs. 16, 17, 20, 21 and the creep test of the compiled sweep at 300 random scenes against the formulas."""
     from reduced.sweeps import _batch
 
     rng = np.random.default_rng(5)
@@ -517,16 +519,32 @@ def test_compiled_theory_equals_the_python_theory_at_random_scenes():
     k_ev = 10 ** rng.uniform(-6, -1, n)
     C = rng.uniform(1.0, 20.0, n)
     alpha = rng.choice([0.0, 1.0, 30.0, np.inf], n)
-    q = kernel_inputs(reduced.Scene(), reduced.Numerics(max_steps=50))[1]
-    floats, ints, *_ = _batch.run_points(theta_0, theta_e, theta_r, k_ev, C, alpha, np.ones(n, np.int64), q, 1e-10,
-                                         _batch.POWERS)  # fmt: skip
-    for i in range(n):
+    q = reduced.kernel.numerics_vector(reduced.Numerics(max_steps=50))
+    friction, stick = _batch.friction_columns(np.full(n, "two-state"), alpha)
+    floats, ints, *_ = _batch.run_points(theta_0, theta_e, theta_r, k_ev, C, friction, stick, q, 1e-10)
+    # Eq. 17; Eq. 19's g with V0/R0^3 = pi theta_0 / 4; Eqs. 20, 21; Eq. 16 at the worst angle
+    critical = theta_r**2 * (theta_e**2 - theta_r**2) / (C * (theta_0 / np.sqrt(2 * np.pi)) ** (2 / 3) * theta_e**3)
+    v_factor = (np.pi * theta_0 / 4) ** (2 / 3)
+    multiring = (0 < theta_r) & (theta_r < theta_e) & (k_ev <= critical)
+    theta_c = theta_e / np.sqrt(2)
+
+    def g(theta):
+        return 2 * C * theta_e**3 * v_factor * k_ev / np.pi / (theta**2 * (theta_e**2 - theta**2))
+
+    with np.errstate(divide="ignore"):  # g is infinite at theta_R = 0 and theta_e
+        r_s = np.where(theta_r > theta_c, g(theta_r), 8 * C * v_factor * k_ev / (np.pi * theta_e))
+        threshold = np.maximum(0.0, (1 / g(np.where(theta_r < theta_c, theta_c, theta_r)) - 1) / 4)
+    np.testing.assert_allclose(floats[:, _batch.F_CRITICAL_K_EV], critical, rtol=1e-13)
+    np.testing.assert_allclose(floats[:, _batch.F_RS_THEORY], np.where(multiring, r_s, np.nan), rtol=1e-13)
+    np.testing.assert_allclose(floats[:, _batch.F_ALPHA_THRESHOLD], threshold, rtol=1e-13, atol=1e-300)
+    np.testing.assert_array_equal(ints[:, _batch.K_MULTIRING], multiring)
+    creeps = np.isfinite(alpha) & (alpha < 1.5 * threshold)
+    np.testing.assert_array_equal(ints[:, _batch.K_CREEPS], creeps)
+    assert 0 < creeps.sum() < n and 0 < multiring.sum() < n  # both kinds occur
+    for i in range(0, n, 10):  # and the theory of a scene, the same compiled functions, gives the same bits
         scene = reduced.Scene(theta_0=theta_0[i], theta_e=theta_e[i], theta_r=theta_r[i], k_ev=k_ev[i], C=C[i],
                               alpha=alpha[i])  # fmt: skip
         assert floats[i, _batch.F_CRITICAL_K_EV] == reduced.theory.critical_k_ev(scene)
-        np.testing.assert_array_equal(floats[i, _batch.F_RS_THEORY], reduced.theory.innermost_ring_radius(scene))
-        assert floats[i, _batch.F_ALPHA_THRESHOLD] == reduced.theory.alpha_pinning_threshold(scene)
-        assert ints[i, _batch.K_MULTIRING] == reduced.theory.multiring_possible(scene)
         assert ints[i, _batch.K_CREEPS] == reduced.theory.line_creeps(scene)
 
 

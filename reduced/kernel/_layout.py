@@ -1,16 +1,17 @@
 """The compiled kernel's conventions: the layout of what it reads and writes, its codes, its compiler.
 
-`reduced.simulate.kernel_inputs` fills the parameter vector ``p`` and the numerics vector
-``q``; `reduced._kernel.integrate` returns the sample table (one row per sample, columns
-``COL_*``) and the info vector (entries ``I_*``). The vectors are plain float64 arrays so that
-one compiled signature serves every scene.
+`reduced.kernel.fill_parameters` fills the parameter vector ``p`` and
+`reduced.kernel.numerics_vector` the numerics vector ``q``; `reduced.kernel.integrate`
+returns the sample table (one row per sample, columns ``COL_*``) and the info vector
+(entries ``I_*``), which `reduced.kernel.KernelRun` reads by name. The vectors are plain
+float64 arrays so that one compiled signature serves every scene and every friction law.
 
 Every compiled function of the kernel is decorated with `kernel_jit` (or
 `kernel_jit_inline`). Know one limitation of its cache when editing the kernel: numba
 invalidates a cached function only when the file that defines it changes, not when a
 function it calls (or a constant it reads) in another file does. After editing one kernel
 module, the functions of the others that call it may load stale machine code from
-``reduced/__pycache__`` (``*.nbi``, ``*.nbc``): delete those files, or run with
+``reduced/kernel/__pycache__`` (``*.nbi``, ``*.nbc``): delete those files, or run with
 ``NUMBA_CACHE_DIR`` set to an empty directory. ``tests/reduced/test_kernel.py`` compares
 the compiled kernel with its source run as plain Python, which catches a stale cache that
 computes differently.
@@ -20,8 +21,8 @@ from __future__ import annotations
 
 import numba
 
-from .contract.outcome import Outcome
-from .contract.schema import STATE_CONSTANT, STATE_SLIP, STATE_STICK
+from ..contract.outcome import Outcome
+from ..contract.schema import STATE_CONSTANT, STATE_SLIP, STATE_STICK
 
 # error_model="numpy": a trial step that overshoots gives inf or NaN (and is rejected by the
 # step-size control) instead of raising ZeroDivisionError inside the kernel.
@@ -47,10 +48,14 @@ MAX_STEPS = int(Outcome.MAX_STEPS)
 MAX_EVENTS = int(Outcome.MAX_EVENTS)
 STEP_TOO_SMALL = int(Outcome.STEP_TOO_SMALL)
 NON_FINITE = int(Outcome.NON_FINITE)
+INVARIANT_BROKEN = int(Outcome.INVARIANT_BROKEN)
 
-# layout of the parameter vector
-P_THETA0, P_THETAE2, P_LOG_THETA0, P_LOG_THETAR, P_B, P_W_STICK, P_ALPHA_INF, P_FRICTION = range(8)
-N_PARAMS = 8
+# layout of the parameter vector: the scene's terms, then the friction law's weight
+# w = 1 / (1 + k_cl) of each state (`P_WEIGHTS + state`) and whether the line switches
+P_THETA0, P_THETAE2, P_LOG_THETA0, P_LOG_THETAR, P_B, P_WEIGHTS = range(6)
+P_W_SLIP, P_W_STICK, P_W_CONSTANT = P_WEIGHTS + SLIP, P_WEIGHTS + STICK, P_WEIGHTS + CONSTANT
+P_SWITCHES = P_WEIGHTS + 3
+N_PARAMS = P_SWITCHES + 1
 # layout of the numerics vector
 (Q_RTOL, Q_ATOL, Q_MAX_STEP, Q_SIGMA_END, Q_ACC_RTOL, Q_MAX_STEPS, Q_MAX_EVENTS) = range(7)
 N_NUMERICS = 7

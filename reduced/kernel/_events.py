@@ -1,6 +1,6 @@
 """Switching events of Eq. 10: which switching function ends the current state, and where.
 
-After each accepted step the switching functions the state watches (`_direction`) are
+After each accepted step the switching functions the state watches (`watched_direction`) are
 compared at the step's two ends. A sign change in the watched direction is located by
 Illinois (modified regula falsi) iterations on the step's dense output
 (`_stepper.dense_output` of order 7 for DOP853, `_stepper.rosenbrock_dense_output` of
@@ -19,13 +19,13 @@ from ._layout import ANGLE, N_SWITCHING, P_LOG_THETAR, SLIP, SLIP_RATE, STICK, S
 from ._model import angle_margin, switching
 from ._stepper import dense_output, dense_value, dop853_step, rosenbrock_dense_output, rosenbrock_step
 
-DOP853, RODAS4 = 0, 1  # the step a phase is integrated with (`_kernel`)
+DOP853, RODAS4 = 0, 1  # the step a phase is integrated with (`_machine`)
 
 FALLING, UNWATCHED, RISING = -1, 0, 1
 
 
 @kernel_jit
-def _direction(kind, state, has_theta_r, pin_allowed):
+def watched_direction(kind, state, has_theta_r, pin_allowed):
     """How switching function `kind` ends `state`: FALLING or RISING through zero, or UNWATCHED.
 
     A stick phase ends when the angle falls to theta_R (if there is one) or when its angle
@@ -204,7 +204,7 @@ def first_switch(
     first_t = math.nan
     dense_built = False
     for kind in range(N_SWITCHING):
-        direction = _direction(kind, state, has_theta_r, pin_allowed)
+        direction = watched_direction(kind, state, has_theta_r, pin_allowed)
         if direction == UNWATCHED:
             continue
         g0 = switching(kind, sigma, rho, p)

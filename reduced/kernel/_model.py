@@ -8,14 +8,15 @@ With s = ln(V/V0) and rho = ln(R/R0), Eqs. 2, 3 and 9 become (paper units)
 with B = A / theta_0 and A = `Scene.capillary_speed`. The singular R dV/dt / 4V term of
 Eq. 9 becomes the constant 1/4: the equations stay smooth down to V ~ 1e-25, where the last
 1e-12 of the solute is deposited. The kernel integrates in sigma = -s (forward), and the
-friction enters as the weight w = 1 / (1 + k_cl): 1 in slip, `P_W_STICK` = 1 / (1 + alpha)
-in stick and with constant friction.
+friction enters as the weight w = 1 / (1 + k_cl) of the line's state (`friction_weight`),
+which the scene's friction law gives (`reduced.contract.friction`): for Eq. 10, 1 in slip
+and 1 / (1 + alpha) in stick.
 
 Since sign(d theta/dt) = sign(3 d rho/ds - 1), the switches of Eq. 10 are the zeros of
 
     ANGLE:       ln theta - ln theta_R                (stick -> slip as theta falls to theta_R)
-    STICK_RATE:  3 (1/4 + B X) / (1 + alpha) - 1      (stick -> slip as d theta/dt turns positive)
-    SLIP_RATE:   3 (1/4 + B X) - 1                    (slip -> stick as d theta/dt falls to 0)
+    STICK_RATE:  3 (1/4 + B X) w_stick - 1            (stick -> slip as d theta/dt turns positive)
+    SLIP_RATE:   3 (1/4 + B X) w_slip - 1             (slip -> stick as d theta/dt falls to 0)
 
 One evaluation of the right-hand side, as the kernel counts them (``info[I_RHS_EVALS]``),
 is one call of `rhs` or of `second_derivative`; the switching functions are not counted.
@@ -25,7 +26,25 @@ from __future__ import annotations
 
 import math
 
-from ._layout import ANGLE, P_B, P_LOG_THETA0, P_LOG_THETAR, P_THETA0, P_THETAE2, P_W_STICK, STICK_RATE, kernel_jit
+from ._layout import (
+    ANGLE,
+    P_B,
+    P_LOG_THETA0,
+    P_LOG_THETAR,
+    P_THETA0,
+    P_THETAE2,
+    P_W_SLIP,
+    P_W_STICK,
+    P_WEIGHTS,
+    STICK_RATE,
+    kernel_jit,
+)
+
+
+@kernel_jit
+def friction_weight(state, p):
+    """w = 1 / (1 + k_cl) of the contact-line state `state` (0 for a pinned line)."""
+    return p[P_WEIGHTS + state]
 
 
 @kernel_jit
@@ -80,8 +99,14 @@ def stick_rate_margin(sigma, rho, p):
 
 @kernel_jit
 def slip_rate_margin(sigma, rho, p):
-    """3 d rho/ds - 1 in slip (= 3 B X - 1/4): positive while the slipping angle rises."""
-    return 3.0 * _capillary_term(sigma, rho, p) - 0.25
+    """3 d rho/ds - 1 in slip: positive while the slipping angle rises.
+
+    Written as 3 B X w - (1 - 3 w / 4), which for a frictionless slip (w = 1) is 3 B X - 1/4
+    in the same operations: the difference of two numbers near 1/4, not near 1, keeps two
+    more bits where the switch is located.
+    """
+    w = p[P_W_SLIP]
+    return 3.0 * _capillary_term(sigma, rho, p) * w - (1.0 - 0.75 * w)
 
 
 @kernel_jit

@@ -1,4 +1,4 @@
-"""The compiled kernel of the reduced model: `integrate`, the stick-slip state machine.
+"""The stick-slip state machine of the reduced model: `integrate`, one scene to the end of drying.
 
 A run is a sequence of phases. A contact line that slips, sticks with finite friction, or
 has constant friction is integrated by the adaptive DOP853 stepper (`_stepper`) in sigma =
@@ -56,10 +56,9 @@ from ._layout import (
     MAX_STEPS,
     N_COLS,
     N_INFO,
-    P_ALPHA_INF,
-    P_FRICTION,
     P_LOG_THETA0,
     P_LOG_THETAR,
+    P_SWITCHES,
     P_W_STICK,
     Q_ACC_RTOL,
     Q_ATOL,
@@ -71,8 +70,9 @@ from ._layout import (
     SLIP,
     STICK,
     kernel_jit,
+    kernel_jit_inline,
 )
-from ._model import angle_margin, rho_jacobian, rhs, second_derivative, stick_rate_margin
+from ._model import angle_margin, friction_weight, rho_jacobian, rhs, second_derivative, stick_rate_margin
 from ._stepper import N_DENSE, N_STAGES_EXTENDED, adaptive_rosenbrock_step, adaptive_step
 
 INITIAL_STEP = 1e-3
@@ -84,21 +84,18 @@ STIFF_OFF = 2.0
 
 
 @kernel_jit
-def _initial_state(p):
-    """The state at deposition: slip if the angle is at or below theta_R or would rise in stick."""
-    if p[P_FRICTION] != 0.0:
+def initial_state(p):
+    """The state at deposition: slip if the angle is at or below theta_R or would rise in stick.
+
+    A friction law that does not switch keeps the line in the constant-friction state.
+    """
+    if p[P_SWITCHES] == 0.0:
         return CONSTANT
     if p[P_LOG_THETAR] > -1e300 and angle_margin(0.0, 0.0, p) <= 0.0:
         return SLIP
     if stick_rate_margin(0.0, 0.0, p) > 0.0:
         return SLIP
     return STICK
-
-
-@kernel_jit
-def _friction_weight(state, p):
-    """w = 1 / (1 + k_cl) of a state: 1 in slip, 1 / (1 + alpha) otherwise (0 if pinned)."""
-    return 1.0 if state == SLIP else p[P_W_STICK]
 
 
 @kernel_jit
@@ -128,8 +125,8 @@ def _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals):
 
 
 @kernel_jit
-def _pinned_stick_phase(sigma, rho, tt, sigma_end, p):
-    """End of a pinned stick phase (alpha = inf) in closed form.
+def pinned_stick_phase(sigma, rho, tt, sigma_end, p):
+    """End of a pinned stick phase (stick weight 0, alpha = inf) in closed form.
 
     R stays fixed and theta = theta_0 V / R^3 falls with V until it reaches theta_R. Returns
     the phase's final (sigma, t) and whether the line depins (False: the drop dries pinned).
@@ -147,7 +144,7 @@ def _pinned_stick_phase(sigma, rho, tt, sigma_end, p):
 
 
 @kernel_jit
-def _accumulation(last_radii, count, radius, acc_rtol):
+def accumulation(last_radii, count, radius, acc_rtol):
     """Note a depinning at `radius`; return the new depinning count and R_S, or NaN.
 
     Near the innermost ring the stick-slip cycles shrink geometrically towards an
@@ -168,6 +165,85 @@ def _accumulation(last_radii, count, radius, acc_rtol):
     return count, last_radii[2]
 
 
+@kernel_jit_inline
+def _method(state, method, sigma, rho, h, w, p):
+    """The step a phase takes next: Rodas4 where a stick phase is stiff (with hysteresis), else DOP853."""
+    if state != STICK:
+        return DOP853
+    stiffness = -rho_jacobian(sigma, rho, w, p)[0] * h
+    return RODAS4 if stiffness > (STIFF_OFF if method == RODAS4 else STIFF_ON) else DOP853
+
+
+@kernel_jit_inline
+def _step(method, sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals):
+    """One accepted adaptive step of `method`: (status, h, h_next, rejected, rho, t, f_rho, f_t) at its end."""
+    if method == DOP853:
+        return adaptive_step(sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals)
+    return adaptive_rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals)
+
+
+@kernel_jit_inline
+def _advance(
+    method,
+    state,
+    pin_allowed,
+    sigma,
+    rho,
+    tt,
+    f_rho,
+    f_t,
+    h,
+    h_of_state,
+    w,
+    p,
+    q,
+    k_rho,
+    k_t,
+    dense_rho,
+    dense_t,
+    evals,
+):
+    """One accepted step of `state`, cut short at the first switch inside it.
+
+    Returns (status, rejected trials, whether a switch fired, and sigma, rho, t, the slope
+    (f_rho, f_t) of the old state and the next step length there). ``h_of_state`` keeps
+    the accepted step of each state, to restart its next phase with.
+    """
+    status, h, h_next, step_rejected, new_rho, new_t, new_f_rho, new_f_t = _step(
+        method, sigma, rho, tt, f_rho, f_t, h, w, p, q[Q_RTOL], q[Q_ATOL], k_rho, k_t, evals
+    )
+    if status != COMPLETED:
+        return status, step_rejected, False, sigma, rho, tt, f_rho, f_t, h
+    h_of_state[state] = h
+    kind, tau, rho_tau, t_tau = first_switch(
+        method, state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, new_f_rho, new_f_t,
+        w, p, k_rho, k_t, dense_rho, dense_t, evals,
+    )  # fmt: skip
+    if kind < 0:
+        return status, step_rejected, False, sigma + h, new_rho, new_t, new_f_rho, new_f_t, h_next
+    sigma = sigma + tau
+    f_rho, f_t = rhs(sigma, rho_tau, w, p)  # the old state's slope, for its last sample
+    evals[0] += 1
+    return status, step_rejected, True, sigma, rho_tau, t_tau, f_rho, f_t, h
+
+
+@kernel_jit_inline
+def _next_state(state, rho, tt, depinning_radii, depinnings, q, info):
+    """The state after a switch out of `state`; a depinning is noted for the accumulation rule.
+
+    Returns the new state, the depinning count and whether the switches have accumulated
+    (then R_S and its time are written into ``info``).
+    """
+    if state != STICK:
+        return STICK, depinnings, False
+    depinnings, r_acc = accumulation(depinning_radii, depinnings, math.exp(rho), q[Q_ACC_RTOL])
+    if math.isnan(r_acc):
+        return SLIP, depinnings, False
+    info[I_R_ACC] = r_acc
+    info[I_T_ACC] = tt
+    return SLIP, depinnings, True
+
+
 @kernel_jit
 def integrate(p, q):
     """Integrate one scene to the end of drying.
@@ -177,14 +253,10 @@ def integrate(p, q):
     the info vector (outcome, steps, events, rejected steps, accumulation radius and time,
     right-hand-side evaluations).
     """
-    rtol = q[Q_RTOL]
-    atol = q[Q_ATOL]
-    max_step = q[Q_MAX_STEP]
     sigma_end = q[Q_SIGMA_END]
-    acc_rtol = q[Q_ACC_RTOL]
     max_steps = int(q[Q_MAX_STEPS])
     max_events = int(q[Q_MAX_EVENTS])
-    pinned_stick = p[P_ALPHA_INF] != 0.0
+    pinned_stick = p[P_W_STICK] == 0.0
 
     info = np.zeros(N_INFO)
     info[I_R_ACC] = np.nan
@@ -202,8 +274,8 @@ def integrate(p, q):
     sigma = 0.0
     rho = 0.0
     tt = 0.0
-    state = _initial_state(p)
-    w = _friction_weight(state, p)
+    state = initial_state(p)
+    w = friction_weight(state, p)
     f_rho, f_t = rhs(sigma, rho, w, p)
     evals[0] += 1
     table, n = _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals)
@@ -211,7 +283,7 @@ def integrate(p, q):
     steps = 0
     events = 0
     rejected = 0
-    h = min(INITIAL_STEP, max_step)
+    h = min(INITIAL_STEP, q[Q_MAX_STEP])
     h_of_state = np.full(3, h)  # last accepted step of each state, to restart a phase with
     pin_allowed = np.bool_(True)
     depinning_radii = np.zeros(3)
@@ -227,82 +299,31 @@ def integrate(p, q):
             outcome = MAX_EVENTS
             break
         if state == STICK and pinned_stick:
-            sigma, tt, switched = _pinned_stick_phase(sigma, rho, tt, sigma_end, p)
+            sigma, tt, switched = pinned_stick_phase(sigma, rho, tt, sigma_end, p)
             steps += 1
             table, n = _record(table, n, sigma, rho, tt, state, 0.0, 0.0, p, evals)
             if not switched:
                 break
         else:
-            h = min(h, max_step, sigma_end - sigma)
-            if state == STICK:
-                stiffness = -rho_jacobian(sigma, rho, w, p)[0] * h
-                method = RODAS4 if stiffness > (STIFF_OFF if method == RODAS4 else STIFF_ON) else DOP853
-            else:
-                method = DOP853
-            if method == DOP853:
-                status, h, h_next, step_rejected, new_rho, new_t, new_f_rho, new_f_t = adaptive_step(
-                    sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals
-                )
-            else:
-                status, h, h_next, step_rejected, new_rho, new_t, new_f_rho, new_f_t = adaptive_rosenbrock_step(
-                    sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals
-                )
+            h = min(h, q[Q_MAX_STEP], sigma_end - sigma)
+            method = _method(state, method, sigma, rho, h, w, p)
+            status, step_rejected, switched, sigma, rho, tt, f_rho, f_t, h = _advance(
+                method, state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, h_of_state, w, p, q,
+                k_rho, k_t, dense_rho, dense_t, evals,
+            )  # fmt: skip
             rejected += step_rejected
             if status != COMPLETED:
                 outcome = status
                 break
-            h_of_state[state] = h
             steps += 1
-            kind, tau, rho_tau, t_tau = first_switch(
-                method,
-                state,
-                pin_allowed,
-                sigma,
-                rho,
-                tt,
-                f_rho,
-                f_t,
-                h,
-                new_rho,
-                new_t,
-                new_f_rho,
-                new_f_t,
-                w,
-                p,
-                k_rho,
-                k_t,
-                dense_rho,
-                dense_t,
-                evals,
-            )
-            switched = kind >= 0
-            if switched:
-                sigma = sigma + tau
-                rho = rho_tau
-                tt = t_tau
-                f_rho, f_t = rhs(sigma, rho, w, p)  # the old state's slope, for its last sample
-                evals[0] += 1
-            else:
-                sigma = sigma + h
-                rho = new_rho
-                tt = new_t
-                f_rho = new_f_rho
-                f_t = new_f_t
-                h = h_next
             table, n = _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals)
         if switched:
             events += 1
-            if state == STICK:
-                depinnings, r_acc = _accumulation(depinning_radii, depinnings, math.exp(rho), acc_rtol)
-                if not math.isnan(r_acc):
-                    info[I_R_ACC] = r_acc
-                    info[I_T_ACC] = tt
-                    pin_allowed = False
-                    outcome = ACCUMULATED
-                state = SLIP
-            else:
-                state = STICK
-            w = _friction_weight(state, p)
+            state, depinnings, accumulated = _next_state(state, rho, tt, depinning_radii, depinnings, q, info)
+            if accumulated:
+                pin_allowed = False
+                outcome = ACCUMULATED
+            w = friction_weight(state, p)
             h = h_of_state[state]
             method = DOP853
             f_rho, f_t = rhs(sigma, rho, w, p)

@@ -1,0 +1,83 @@
+"""The kernel's input vectors: a scene's terms and friction weights, and the integrator's settings."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..contract.scene import capillary_speed
+from ._layout import (
+    N_NUMERICS,
+    N_PARAMS,
+    P_B,
+    P_LOG_THETA0,
+    P_LOG_THETAR,
+    P_SWITCHES,
+    P_THETA0,
+    P_THETAE2,
+    P_W_CONSTANT,
+    P_W_SLIP,
+    P_W_STICK,
+    Q_ACC_RTOL,
+    Q_ATOL,
+    Q_MAX_EVENTS,
+    Q_MAX_STEP,
+    Q_MAX_STEPS,
+    Q_RTOL,
+    Q_SIGMA_END,
+    kernel_jit,
+)
+
+
+@kernel_jit
+def fill_parameters(p, theta_0, theta_e, theta_r, k_ev, C, w_slip, w_stick, w_constant, switches):
+    """Fill the parameter vector ``p`` of one scene (the one definition; the compiled sweep calls it too).
+
+    ``w_*`` are the friction law's weights w = 1 / (1 + k_cl) of each state
+    (`reduced.contract.FrictionLaw.weights`), ``switches`` 1.0 if the line follows the
+    stick-slip rule, else 0.0.
+    """
+    p[P_THETA0] = theta_0
+    p[P_THETAE2] = theta_e * theta_e
+    p[P_LOG_THETA0] = math.log(theta_0)
+    p[P_LOG_THETAR] = math.log(theta_r) if theta_r > 0 else -math.inf
+    p[P_B] = capillary_speed(theta_0, theta_e, k_ev, C) / theta_0
+    p[P_W_SLIP] = w_slip
+    p[P_W_STICK] = w_stick
+    p[P_W_CONSTANT] = w_constant
+    p[P_SWITCHES] = switches
+    return p
+
+
+def friction_inputs(law, alpha: float) -> tuple[float, float, float, float]:
+    """A friction law's weights of slip, stick and constant friction at alpha, and 1.0 if the line switches."""
+    w_slip, w_stick, w_constant = law.weights(alpha)
+    return w_slip, w_stick, w_constant, 1.0 if law.switches(alpha) else 0.0
+
+
+def parameters(scene) -> np.ndarray:
+    """The parameter vector of a `reduced.Scene`."""
+    p = np.empty(N_PARAMS)
+    return fill_parameters(
+        p,
+        scene.theta_0,
+        scene.theta_e,
+        scene.theta_r,
+        scene.k_ev,
+        scene.C,
+        *friction_inputs(scene.friction_law, scene.alpha),
+    )
+
+
+def numerics_vector(numerics) -> np.ndarray:
+    """The numerics vector of a `reduced.Numerics`."""
+    q = np.empty(N_NUMERICS)
+    q[Q_RTOL] = numerics.rtol
+    q[Q_ATOL] = numerics.atol
+    q[Q_MAX_STEP] = numerics.max_step
+    q[Q_SIGMA_END] = -math.log(numerics.final_volume)
+    q[Q_ACC_RTOL] = numerics.accumulation_rtol
+    q[Q_MAX_STEPS] = numerics.max_steps
+    q[Q_MAX_EVENTS] = numerics.max_events
+    return q

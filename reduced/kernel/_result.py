@@ -1,0 +1,198 @@
+"""What a run of the kernel returns, read by name: `KernelRun`, its outcome sentence and its invariant check."""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..contract.outcome import Outcome
+from ..contract.rings import stick_phase_bounds
+from ._layout import (
+    ACCUMULATED,
+    COL_D2RHO,
+    COL_DRHO,
+    COL_RHO,
+    COL_SIGMA,
+    COL_STATE,
+    COL_TIME,
+    COMPLETED,
+    I_EVENTS,
+    I_OUTCOME,
+    I_R_ACC,
+    I_REJECTED,
+    I_RHS_EVALS,
+    I_STEPS,
+    I_T_ACC,
+    INVARIANT_BROKEN,
+    kernel_jit,
+)
+
+#: the members of `Outcome` by code: an enum call costs 1 us
+_OUTCOMES = {int(member): member for member in Outcome}
+
+
+def outcome_of(code) -> Outcome:
+    """The `Outcome` member of a code."""
+    code = int(code)
+    return _OUTCOMES[code] if code in _OUTCOMES else Outcome(code)
+
+
+def outcome_message(code, time, sigma, rho, accumulation_radius, accumulation_time, steps, events) -> str:
+    """A sentence saying how a run ended, and where (the last sample's t, sigma = -ln V and rho = ln R)."""
+    where = f"at t={time:.6g}, V={math.exp(-sigma):.3g}, R={math.exp(rho):.6g}"
+    if code == COMPLETED:
+        return f"completed: dried {where}"
+    if code == ACCUMULATED:
+        return (
+            f"completed: stick-slip switches accumulated at R_S={accumulation_radius:.8g}"
+            f" (t={accumulation_time:.6g}); the line slipped from there and dried {where}"
+        )
+    return f"{outcome_of(code).message} after {int(steps)} steps and {int(events)} switching events, {where}"
+
+
+class KernelRun(NamedTuple):
+    """One run of the kernel: the sample table and the info vector, with named views of both.
+
+    At each switch two samples share sigma: the old state's and the new one's.
+    """
+
+    table: np.ndarray
+    info: np.ndarray
+
+    @property
+    def log_volume(self) -> np.ndarray:
+        """ln(V / V0) of every sample."""
+        return -self.table[:, COL_SIGMA]
+
+    @property
+    def log_radius(self) -> np.ndarray:
+        """ln(R / R0) of every sample."""
+        return self.table[:, COL_RHO]
+
+    @property
+    def time(self) -> np.ndarray:
+        """t / tau_ev of every sample."""
+        return self.table[:, COL_TIME]
+
+    @property
+    def state(self) -> np.ndarray:
+        """The contact-line state code of every sample (float, as the table stores it)."""
+        return self.table[:, COL_STATE]
+
+    @property
+    def slope(self) -> np.ndarray:
+        """d ln R / d ln V of every sample, in its state."""
+        return -self.table[:, COL_DRHO]
+
+    @property
+    def curvature(self) -> np.ndarray:
+        """d2 ln R / d (ln V)2 of every sample, in its state."""
+        return self.table[:, COL_D2RHO]
+
+    @property
+    def outcome(self) -> Outcome:
+        return outcome_of(self.info[I_OUTCOME])
+
+    @property
+    def steps(self) -> int:
+        return int(self.info[I_STEPS])
+
+    @property
+    def events(self) -> int:
+        """Switches between stick and slip."""
+        return int(self.info[I_EVENTS])
+
+    @property
+    def rejected_steps(self) -> int:
+        return int(self.info[I_REJECTED])
+
+    @property
+    def rhs_evaluations(self) -> int:
+        return int(self.info[I_RHS_EVALS])
+
+    @property
+    def accumulation_radius(self) -> float:
+        """R_S where the stick-slip switches accumulated, NaN if they did not."""
+        return float(self.info[I_R_ACC])
+
+    @property
+    def accumulation_time(self) -> float:
+        return float(self.info[I_T_ACC])
+
+    @property
+    def drying_time(self) -> float:
+        return float(self.table[-1, COL_TIME])
+
+    def message(self) -> str:
+        """`outcome_message` of this run."""
+        last = self.table[-1].tolist()  # Python floats format faster than numpy's
+        numbers = self.info.tolist()
+        return outcome_message(
+            int(numbers[I_OUTCOME]), last[COL_TIME], last[COL_SIGMA], last[COL_RHO],
+            numbers[I_R_ACC], numbers[I_T_ACC], numbers[I_STEPS], numbers[I_EVENTS],
+        )  # fmt: skip
+
+    def stick_phases(self) -> tuple[np.ndarray, np.ndarray]:
+        """First and last sample index of each stick phase."""
+        return stick_phase_bounds(self.table[:, COL_STATE])
+
+
+@kernel_jit
+def _python_max3(a, b, c):
+    """``max(a, b, c)`` as Python computes it (the first of equals; NaN only where Python keeps it)."""
+    m = a
+    if b > m:
+        m = b
+    if c > m:
+        m = c
+    return m
+
+
+@kernel_jit
+def invariant_error(table, log_theta_0, log_theta_e):
+    """How far a solution breaks the model's invariants: 0 for an exact one.
+
+    With theta_0 <= theta_e the line only recedes (both terms of Eq. 9 are negative while
+    theta < theta_e) and the angle never rises above theta_e (at theta = theta_e it falls).
+    Returns the larger of the largest rise of ln R and of theta / theta_e - 1 beyond
+    round-off (measured: 0 at every rtol <= 1e-6 over 150 random scenes; at rtol = 1e-2,
+    rises of 0.2 in ln R and 7 % in theta broke 12 of 135 runs); NaN if a sample is NaN.
+    """
+    rise = 0.0
+    for j in range(1, table.shape[0]):
+        d = table[j, COL_RHO] - table[j - 1, COL_RHO]
+        if math.isnan(d) or math.isnan(rise):
+            rise = math.nan
+        elif d > rise:
+            rise = d
+    top = -math.inf
+    for j in range(table.shape[0]):
+        value = log_theta_0 - table[j, COL_SIGMA] - 3.0 * table[j, COL_RHO]
+        if math.isnan(value) or math.isnan(top):
+            top = math.nan
+        elif value > top:
+            top = value
+    return _python_max3(rise, math.expm1(top - log_theta_e) - 1e-12, 0.0)
+
+
+@kernel_jit
+def check_invariants(table, info, log_theta_0, log_theta_e, rtol):
+    """Mark a run that completed but breaks the invariants by more than 10 rtol as INVARIANT_BROKEN."""
+    outcome = info[I_OUTCOME]
+    if outcome == COMPLETED or outcome == ACCUMULATED:
+        if invariant_error(table, log_theta_0, log_theta_e) > 10.0 * rtol:
+            info[I_OUTCOME] = INVARIANT_BROKEN
+
+
+def ring_values(log_radius_pin, log_radius_depin, sigma_pin, sigma_depin):
+    """Pinning and depinning radius and solute fraction of stick phases, from ln R and sigma at their ends.
+
+    The deposited fraction at volume V is (1 - sqrt V)^2 (Eq. 13 integrated); NumPy takes
+    the exponentials, for every caller alike.
+    """
+    radius_pin = np.exp(log_radius_pin)
+    radius_depin = np.exp(log_radius_depin)
+    solute = (1.0 - np.exp(-0.5 * sigma_depin)) ** 2 - (1.0 - np.exp(-0.5 * sigma_pin)) ** 2
+    return radius_pin, radius_depin, solute
