@@ -58,4 +58,3 @@ SCENE_FIELDS = {
         "'two-state' (Eq. 10, stick-slip) or 'constant' (k_cl = alpha throughout)",
     ),
 }
-
