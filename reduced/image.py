@@ -18,6 +18,7 @@ a sub-pixel centre.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
@@ -211,16 +212,50 @@ def rings_from_image(
     """
     start = time.perf_counter()
     data, source = load_image(image)
-    if pixel_size is None:
-        unit, metres = "px", 1.0
-    else:
-        metres = _units.to_si("pixel_size", pixel_size, "length")
-        metres = check_range("pixel_size", metres, 0.0, low_open=True)
-        unit = "m"
+    unit, metres = _pixel_length(pixel_size)
     prominence = check_range("prominence", prominence, 0.0, low_open=True)
     min_width = check_range("min_width", min_width, 0.0)
     smoothing = check_range("smoothing", smoothing, 0.0)
+    given = None if center is None else _check_centre(center)
 
+    background, noise, polarity, signal = _substrate(data)
+    substrate = {"source": source, "shape": data.shape, "background": background, "noise": noise, "polarity": polarity}
+    located = _locate(signal, given)
+    if located is None:
+        message = "no rings: no deposit stands out of the background (the image is uniform within its noise)"
+        found = _Found(**substrate, centre=(math.nan, math.nan), center_source="not found", message=message)
+        return _result(found, unit, metres, start)
+    centre, center_source, footprint_radius, notes = located
+    rings, profile, summary = _detect(signal, centre, prominence, min_width, smoothing)
+    found = _Found(
+        **substrate,
+        centre=centre,
+        center_source=center_source,
+        message="; ".join([summary, *notes]),
+        rings=rings,
+        profile=profile,
+        footprint_radius=footprint_radius,
+    )
+    return _result(found, unit, metres, start)
+
+
+def _pixel_length(pixel_size) -> tuple[str, float]:
+    """The unit of the radii ("px" or "m") and the length of a pixel in it."""
+    if pixel_size is None:
+        return "px", 1.0
+    metres = _units.to_si("pixel_size", pixel_size, "length")
+    return "m", check_range("pixel_size", metres, 0.0, low_open=True)
+
+
+def _check_centre(center) -> tuple[float, float]:
+    centre = tuple(float(v) for v in np.asarray(center, dtype=float).ravel())
+    if len(centre) != 2 or not all(math.isfinite(v) for v in centre):
+        raise ValueError(f"center={center!r} must be two finite numbers (x, y) in pixels")
+    return centre
+
+
+def _substrate(data: np.ndarray) -> tuple[float, float, float, np.ndarray]:
+    """Background level and noise (from the border), polarity, and the deposit signal (positive)."""
     border = _border(data)
     background = float(np.median(border))
     noise = _robust_spread(border)
@@ -228,42 +263,24 @@ def rings_from_image(
     sample = data[:: max(1, data.shape[0] // 512), :: max(1, data.shape[1] // 512)] - background
     high, low = np.percentile(sample, [99.5, 0.5])
     polarity = 1.0 if high >= -low else -1.0
-    signal = polarity * (data - background)
+    return background, noise, polarity, polarity * (data - background)
 
-    messages = []
+
+def _locate(signal: np.ndarray, given):
+    """(centre, its source, footprint radius, notes), or None when no centre is given and no deposit found."""
     footprint = _footprint(signal)
-    footprint_radius = math.nan
-    if center is None:
-        if footprint is None:
-            message = "no rings: no deposit stands out of the background (the image is uniform within its noise)"
-            nowhere = (math.nan, math.nan)
-            return _result(
-                {},
-                source,
-                data.shape,
-                unit,
-                metres,
-                nowhere,
-                "not found",
-                polarity,
-                start,
-                message=message,
-                background=background,
-                noise=noise,
-            )
-        centre, footprint_radius, touches = footprint
-        center_source = "found: centroid of the deposit's footprint"
-        if touches:
-            messages.append("the deposit touches the image border: its centre (and so the radii) may be biased")
-    else:
-        centre = tuple(float(v) for v in np.asarray(center, dtype=float).ravel())
-        if len(centre) != 2 or not all(math.isfinite(v) for v in centre):
-            raise ValueError(f"center={center!r} must be two finite numbers (x, y) in pixels")
-        center_source = "given"
-        if footprint is not None:
-            footprint_radius = footprint[1]
+    if given is not None:
+        return given, "given", math.nan if footprint is None else footprint[1], []
+    if footprint is None:
+        return None
+    centre, radius, touches = footprint
+    notes = ["the deposit touches the image border: its centre (and so the radii) may be biased"] if touches else []
+    return centre, "found: centroid of the deposit's footprint", radius, notes
 
-    # signal.find_peaks / peak_widths: imported here, scipy.signal takes ~0.4 s to import
+
+def _detect(signal: np.ndarray, centre, prominence: float, min_width: float, smoothing: float):
+    """The rings of the radial profile about `centre`: (rings in pixels, profile, a summary)."""
+    # imported here: scipy.signal takes ~0.4 s to import
     from scipy.signal import find_peaks
 
     r, mean, error, counts = _azimuthal_profile(signal, centre)
@@ -286,52 +303,76 @@ def rings_from_image(
         "width_pixels": props["widths"][order] / BINS_PER_PIXEL,
     }
     if peaks.size:
-        messages.insert(0, f"{peaks.size} rings found, outermost at {radii.max():.1f} px")
+        summary = f"{peaks.size} rings found, outermost at {radii.max():.1f} px"
     else:
-        messages.insert(
-            0,
+        summary = (
             f"no rings: the radial profile has no peak standing out by {prominence:g} standard errors"
-            f" and {100 * RELATIVE_PROMINENCE:g} % of its range",
+            f" and {100 * RELATIVE_PROMINENCE:g} % of its range"
         )
-    return _result(
-        rings,
-        source,
-        data.shape,
-        unit,
-        metres,
-        centre,
-        center_source,
-        polarity,
-        start,
-        message="; ".join(messages),
-        background=background,
-        noise=noise,
-        profile=(r, mean, error),
-        footprint_radius=footprint_radius,
+    return rings, (r, mean, error), summary
+
+
+_RING_KEYS = ("radius_pixels", "uncertainty_pixels", "prominence", "width_pixels")
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Found:
+    """What the image shows, in pixels: the substrate, the centre, the rings and the profile."""
+
+    source: str
+    shape: tuple
+    background: float
+    noise: float
+    polarity: float  # +1 light deposit on a dark substrate, -1 dark on light
+    centre: tuple
+    center_source: str
+    message: str
+    rings: dict = dataclasses.field(default_factory=lambda: {k: np.empty(0) for k in _RING_KEYS})
+    profile: tuple | None = None  # (r, mean, standard error) of the azimuthal profile
+    footprint_radius: float = math.nan
+
+
+def _result(found: _Found, unit: str, metres: float, start: float) -> xr.Dataset:
+    """The Dataset `rings_from_image` returns, lengths in `unit` (`metres` per pixel)."""
+    data_vars, coords = _ring_vars(found.rings, unit, metres)
+    if found.profile is not None:
+        r, mean, error = found.profile
+        rdim = ("r",)
+        data_vars["profile"] = (
+            rdim,
+            mean,
+            {"units": "1", "long_name": "azimuthal mean of the deposit signal (background subtracted)"},
+        )
+        data_vars["profile_error"] = (rdim, error, {"units": "1", "long_name": "standard error of the azimuthal mean"})
+        coords["profile_radius"] = (rdim, r * metres, {"units": unit, "long_name": "radius of the annulus"})
+    attrs = {
+        "title": "rings detected in a top-view image of a deposit",
+        "multiring_version": package_version("multiring"),
+        "source": found.source,
+        "image_shape": f"{found.shape[0]} x {found.shape[1]}",
+        "units": unit,
+        "pixel_size": metres if unit == "m" else math.nan,
+        "center_x": float(found.centre[0]),
+        "center_y": float(found.centre[1]),
+        "center_source": found.center_source,
+        "polarity": "light-on-dark" if found.polarity > 0 else "dark-on-light",
+        "background": found.background,
+        "noise": found.noise,
+        "footprint_radius": found.footprint_radius * metres,
+        "ring_count": found.rings["radius_pixels"].size,
+        "message": found.message,
+        "seconds": time.perf_counter() - start,
+    }
+    return xr.Dataset(
+        {k: xr.Variable(*v) for k, v in data_vars.items()},
+        coords={k: xr.Variable(*v) for k, v in coords.items()},
+        attrs=attrs,
     )
 
 
-def _result(
-    rings,
-    source,
-    shape,
-    unit,
-    metres,
-    centre,
-    center_source,
-    polarity,
-    start,
-    *,
-    message,
-    background,
-    noise,
-    profile=None,
-    footprint_radius=math.nan,
-) -> xr.Dataset:
-    if not rings:
-        rings = {k: np.empty(0) for k in ("radius_pixels", "uncertainty_pixels", "prominence", "width_pixels")}
-    n = rings["radius_pixels"].size
-    ring, rdim = ("ring",), ("r",)
+def _ring_vars(rings: dict, unit: str, metres: float) -> tuple[dict, dict]:
+    """The variables over ``ring`` and its coordinate."""
+    ring = ("ring",)
     data_vars = {
         "radius": (ring, rings["radius_pixels"] * metres, {"units": unit, "long_name": "ring radius"}),
         "radius_uncertainty": (
@@ -351,36 +392,5 @@ def _result(
             {"units": unit, "long_name": "width of the ring at half its prominence"},
         ),
     }
-    coords = {"ring": (ring, np.arange(n), {"long_name": "ring, 0 the outermost"})}
-    if profile is not None:
-        r, mean, error = profile
-        data_vars["profile"] = (
-            rdim,
-            mean,
-            {"units": "1", "long_name": "azimuthal mean of the deposit signal (background subtracted)"},
-        )
-        data_vars["profile_error"] = (rdim, error, {"units": "1", "long_name": "standard error of the azimuthal mean"})
-        coords["profile_radius"] = (rdim, r * metres, {"units": unit, "long_name": "radius of the annulus"})
-    attrs = {
-        "title": "rings detected in a top-view image of a deposit",
-        "multiring_version": package_version("multiring"),
-        "source": source,
-        "image_shape": f"{shape[0]} x {shape[1]}",
-        "units": unit,
-        "pixel_size": metres if unit == "m" else math.nan,
-        "center_x": float(centre[0]),
-        "center_y": float(centre[1]),
-        "center_source": center_source,
-        "polarity": "light-on-dark" if polarity > 0 else "dark-on-light",
-        "background": background,
-        "noise": noise,
-        "footprint_radius": footprint_radius * metres,
-        "ring_count": n,
-        "message": message,
-        "seconds": time.perf_counter() - start,
-    }
-    return xr.Dataset(
-        {k: xr.Variable(*v) for k, v in data_vars.items()},
-        coords={k: xr.Variable(*v) for k, v in coords.items()},
-        attrs=attrs,
-    )
+    coords = {"ring": (ring, np.arange(rings["radius_pixels"].size), {"long_name": "ring, 0 the outermost"})}
+    return data_vars, coords
