@@ -131,11 +131,35 @@ def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = Non
         Failed points are crossed; points where the simulation leaves Eq. 17 by more than
         the grid spacing (see `boundary_disagreement`) are dotted.
     """
-    from matplotlib.colors import BoundaryNorm, ListedColormap
-
     plt = pyplot()
+    x, y = _phase_axes(ds.attrs["sweep_axes"].split(), x, y, at)
+    cut, others = _phase_cut(ds, x, y, at)
+    px, py = _positions(cut[x]), _positions(cut[y])
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.4, 4.8), constrained_layout=True)
+    _draw_ring_counts(plt, ax, cut, px, py)
+    fine_x, fine_y, margin = _fine_eq17_margin(ds, x, y, {d: cut[d].item() for d in others})
+    if (margin > 0).any() and (margin < 0).any():
+        ax.contour(fine_x, fine_y, margin, levels=[0.0], colors="red", linewidths=1.5)
+    ax.plot([], [], color="red", label="Eq. 17 boundary")
+    _mark_points(ax, cut, x, y, px, py)
+    for name, axis, scale in ((x, ax.xaxis, ax.set_xscale), (y, ax.yaxis, ax.set_yscale)):
+        if _discrete(cut[name]):  # strings or inf: one evenly spaced column per value
+            axis.set_ticks(np.arange(cut[name].size))
+            axis.set_ticklabels([f"{v:g}" if isinstance(v, float) else str(v) for v in cut[name].values.tolist()])
+        elif _log_spaced(cut[name].values):
+            scale("log")
+    ax.set_xlabel(_label(cut[x]))
+    ax.set_ylabel(_label(cut[y]))
+    title = ", ".join(f"{k}={cut[k].item():g}" if cut[k].dtype.kind == "f" else f"{k}={cut[k].item()}" for k in others)
+    ax.set_title(f"visible rings{'; ' + title if title else ''}", fontsize="medium")
+    # below the axes: inside, any corner may hide the boundary or the circled points
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncols=3, fontsize="small", frameon=False)
+    return ax
 
-    dims = ds.attrs["sweep_axes"].split()
+
+def _phase_axes(dims: list[str], x, y, at: dict) -> tuple[str, str]:
+    """The drawn axes (see `plot_phase_diagram`), checked against the sweep's axes with `at`."""
     if len(dims) == 1:
         raise ValueError(f"the sweep has one axis ({dims[0]}); a phase diagram needs two")
     if y is None:  # k_ev upwards, as in the paper's Fig. 5, unless the caller says otherwise
@@ -149,17 +173,25 @@ def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = Non
     unknown = set(at) - set(dims)
     if unknown:
         raise ValueError(f"at={sorted(unknown)} are not axes of the sweep; axes are {dims}")
+    return x, y
+
+
+def _phase_cut(ds: xr.Dataset, x: str, y: str, at: dict) -> tuple[xr.Dataset, dict]:
+    """The (y, x) plane at the other axes' values in `at` (nearest; default the first), and those values."""
+    dims = ds.attrs["sweep_axes"].split()
     others = {d: at.get(d, ds[d].values[0]) for d in dims if d not in (x, y)}
     exact = {d: v for d, v in others.items() if v in ds[d].values}
     cut = ds.sel(exact)
     if len(exact) < len(others):
         cut = cut.sel({d: v for d, v in others.items() if d not in exact}, method="nearest")
-    cut = cut.transpose(y, x, ...)
-    px, py = _positions(cut[x]), _positions(cut[y])
+    return cut.transpose(y, x, ...), others
 
-    if ax is None:
-        _, ax = plt.subplots(figsize=(6.4, 4.8), constrained_layout=True)
-    # ring counts in octaves (0, 1, 2, 3-4, 5-8, ...): a map spans one to hundreds of rings
+
+def _draw_ring_counts(plt, ax, cut: xr.Dataset, px: np.ndarray, py: np.ndarray) -> None:
+    """The visible-ring count in octaves (0, 1, 2, 3-4, 5-8, ...), with its colour bar."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    # octaves: a map spans one to hundreds of rings
     colors = [(0.85, 0.85, 0.85), (0.55, 0.55, 0.55)]
     colors += list(plt.get_cmap("viridis")(np.linspace(0.0, 1.0, len(_COUNT_LABELS) - 2)))
     cmap = ListedColormap(colors)
@@ -172,11 +204,9 @@ def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = Non
     bar.ax.set_yticklabels(_COUNT_LABELS)
     bar.set_label("visible rings (simulation)")
 
-    fine_x, fine_y, margin = _fine_eq17_margin(ds, x, y, {d: cut[d].item() for d in others})
-    if (margin > 0).any() and (margin < 0).any():
-        ax.contour(fine_x, fine_y, margin, levels=[0.0], colors="red", linewidths=1.5)
-    ax.plot([], [], color="red", label="Eq. 17 boundary")
 
+def _mark_points(ax, cut: xr.Dataset, x: str, y: str, px: np.ndarray, py: np.ndarray) -> None:
+    """Cross the failed points; circle those off Eq. 17 by more than the grid spacing."""
     failed = ~succeeded(cut["outcome"])
     if failed.any():
         yy, xx = np.nonzero(failed.values)
@@ -195,19 +225,6 @@ def plot_phase_diagram(ds: xr.Dataset, x: str | None = None, y: str | None = Non
             mew=0.6,
             label="off Eq. 17 beyond the grid spacing (the stuck line crept, see reduced.phase)",
         )
-    for name, axis, scale in ((x, ax.xaxis, ax.set_xscale), (y, ax.yaxis, ax.set_yscale)):
-        if _discrete(cut[name]):  # strings or inf: one evenly spaced column per value
-            axis.set_ticks(np.arange(cut[name].size))
-            axis.set_ticklabels([f"{v:g}" if isinstance(v, float) else str(v) for v in cut[name].values.tolist()])
-        elif _log_spaced(cut[name].values):
-            scale("log")
-    ax.set_xlabel(_label(cut[x]))
-    ax.set_ylabel(_label(cut[y]))
-    title = ", ".join(f"{k}={cut[k].item():g}" if cut[k].dtype.kind == "f" else f"{k}={cut[k].item()}" for k in others)
-    ax.set_title(f"visible rings{'; ' + title if title else ''}", fontsize="medium")
-    # below the axes: inside, any corner may hide the boundary or the circled points
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncols=3, fontsize="small", frameon=False)
-    return ax
 
 
 def _fine_eq17_margin(ds: xr.Dataset, x: str, y: str, others: dict, n: int = 401):
@@ -277,18 +294,32 @@ def plot_fit(fit: xr.Dataset, path=None, image_rings: xr.Dataset | None = None):
     `rings_from_image` result) is given, else measured against model radius per ring.
     Saved to `path` if given.
     """
-    from matplotlib.colors import LogNorm
-
     plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
     fig.subplots_adjust(left=0.08, right=0.96, bottom=0.07, top=0.9, wspace=0.28, hspace=0.32)
     scene = Scene.from_attrs(fit.attrs)
-    measured = fit["measured_radius"].values
-    sigma = fit["sigma"].values
-    model = fit["model_radius"].values
-    estimate = fit["estimate"]
+    _fit_deposit_panel(axes[0, 0], fit, scene)
+    _fit_residual_panel(axes[0, 1], fit)
+    tr, ck = _fit_surface_panel(fig, axes[1, 0], fit)
+    if image_rings is not None and "profile" in image_rings:
+        _image_profile_panel(axes[1, 1], image_rings)
+    else:
+        _fit_radii_panel(axes[1, 1], fit)
+    fig.suptitle(
+        rf"fit_rings: $\theta_R$ = {tr:.4g} rad, $C\,k_\mathrm{{ev}}$ = {ck:.3g} ($\theta_e$ = {scene.theta_e:g}, "
+        rf"$\alpha$ = {fit.attrs['alpha_setting']}; {fit.attrs['interval_method']}, "
+        rf"{100 * fit.attrs['confidence_level']:g} %)",
+        fontsize=10,
+    )
+    if path is not None:
+        fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})
+        plt.close(fig)
+    return fig
 
-    ax = axes[0, 0]
+
+def _fit_deposit_panel(ax, fit: xr.Dataset, scene: Scene) -> None:
+    """The fitted model's deposit profile, the measured rings (+- sigma) and the model's pinning radii."""
+    measured = fit["measured_radius"].values
     run = simulate(scene, throw=False)
     profile = deposit_profile(run, np.linspace(0.0, 1.0, 1001))
     positive = np.where(profile.values > 0, profile.values, np.nan)
@@ -298,7 +329,7 @@ def plot_fit(fit: xr.Dataset, path=None, image_rings: xr.Dataset | None = None):
     ax.errorbar(
         measured,
         np.full(measured.size, top * 2.0),
-        xerr=sigma,
+        xerr=fit["sigma"].values,
         fmt="v",
         color="C3",
         ms=6,
@@ -311,8 +342,10 @@ def plot_fit(fit: xr.Dataset, path=None, image_rings: xr.Dataset | None = None):
     ax.set_title("Measured rings against the fitted model's deposit", fontsize="medium")
     ax.legend(loc="lower left", fontsize="small")
 
-    ax = axes[0, 1]
-    index = np.arange(measured.size)
+
+def _fit_residual_panel(ax, fit: xr.Dataset) -> None:
+    """Each ring's residual in units of sigma, with chi2 in the title."""
+    index = np.arange(fit.sizes["ring"])
     ax.axhspan(-1, 1, color="C2", alpha=0.15, label=r"$\pm 1\sigma$")
     ax.axhline(0, color="0.4", lw=0.8)
     normalized = fit["normalized_residual"].values
@@ -326,34 +359,14 @@ def plot_fit(fit: xr.Dataset, path=None, image_rings: xr.Dataset | None = None):
     )
     ax.legend(loc="upper right", fontsize="small")
 
-    ax = axes[1, 0]
-    level = fit.attrs["confidence_level"]
+
+def _fit_surface_panel(fig, ax, fit: xr.Dataset) -> tuple[float, float]:
+    """The chi2 surface (if stored) and the best fit with its intervals; returns (theta_R, C k_ev)."""
+    estimate, lo, hi = fit["estimate"], fit["lower"], fit["upper"]
     tr = estimate.sel(parameter="theta_r").item()
     ck = estimate.sel(parameter="c_k_ev").item()
     if "chi2_surface" in fit:
-        rise = fit["chi2_surface"].values.T - fit.attrs["chi2_min"]
-        x, y = fit["surface_theta_r"].values, fit["surface_c_k_ev"].values
-        shown = ax.pcolormesh(
-            x, y, np.clip(rise, 1e-2, 1e4), norm=LogNorm(1e-2, 1e4), cmap="viridis_r", shading="nearest"
-        )
-        fig.colorbar(shown, ax=ax, label=r"$\chi^2 - \chi^2_{min}$")
-        # the valley is often narrower than a grid cell, where a contour line shrinks to dots:
-        # the cells inside the confidence region are outlined instead
-        inside_y, inside_x = np.nonzero(rise <= fit.attrs["delta_chi2"])
-        ax.plot(
-            x[inside_x],
-            y[inside_y],
-            "s",
-            ms=5,
-            mfc="none",
-            mec="C3",
-            mew=1.0,
-            label=rf"grid cells with $\Delta\chi^2 \leq$ {fit.attrs['delta_chi2']:.3g} ({100 * level:g} %)",
-        )
-        ax.plot(
-            x, fit["profile_c_k_ev"].values, color="k", lw=0.8, ls="--", label=r"valley floor (profile of $\theta_R$)"
-        )
-    lo, hi = fit["lower"], fit["upper"]
+        _draw_chi2_surface(fig, ax, fit)
     ax.errorbar(
         tr,
         ck,
@@ -370,28 +383,53 @@ def plot_fit(fit: xr.Dataset, path=None, image_rings: xr.Dataset | None = None):
     ax.set(yscale="log" if wide else "linear", xlabel=r"receding angle $\theta_R$ (rad)", ylabel=r"$C\,k_\mathrm{ev}$")
     ax.set_title("Likelihood surface" if "chi2_surface" in fit else "Best fit (no surface stored)", fontsize="medium")
     ax.legend(loc="lower right", fontsize="small", facecolor="0.9")
+    return tr, ck
 
-    ax = axes[1, 1]
-    if image_rings is not None and "profile" in image_rings:
-        rr = image_rings["profile_radius"]
-        ax.plot(rr.values, image_rings["profile"].values, color="0.3", lw=0.8, label="azimuthal mean")
-        for k, r in enumerate(image_rings["radius"].values):
-            ax.axvline(r, color="C3", lw=0.8, ls="--", label="detected rings" if k == 0 else None)
-        ax.set(xlabel=f"radius ({rr.attrs.get('units', 'px')})", ylabel="deposit signal (background subtracted)")
-        where = "given" if image_rings.attrs["center_source"] == "given" else "found"
-        ax.set_title(f"Image: {image_rings.attrs['polarity']} rings, centre {where}", fontsize="medium")
-    else:
-        ax.errorbar(index + 1, measured, yerr=sigma, fmt="o", color="C3", capsize=3, label="measured")
-        ax.plot(index + 1, model, "s", mfc="none", color="C0", label=f"model ({fit.attrs['ring_position']})")
-        ax.set(xlabel="ring (1 = outermost)", ylabel=r"radius $r/R_0$", xticks=index + 1)
-        ax.set_title("Ring radii", fontsize="medium")
-    ax.legend(loc="upper right", fontsize="small")
-    fig.suptitle(
-        rf"fit_rings: $\theta_R$ = {tr:.4g} rad, $C\,k_\mathrm{{ev}}$ = {ck:.3g} ($\theta_e$ = {scene.theta_e:g}, "
-        rf"$\alpha$ = {fit.attrs['alpha_setting']}; {fit.attrs['interval_method']}, {100 * level:g} %)",
-        fontsize=10,
+
+def _draw_chi2_surface(fig, ax, fit: xr.Dataset) -> None:
+    """chi2 - chi2_min over (theta_R, C k_ev), the cells inside the interval, and the valley's floor."""
+    from matplotlib.colors import LogNorm
+
+    rise = fit["chi2_surface"].values.T - fit.attrs["chi2_min"]
+    x, y = fit["surface_theta_r"].values, fit["surface_c_k_ev"].values
+    shown = ax.pcolormesh(x, y, np.clip(rise, 1e-2, 1e4), norm=LogNorm(1e-2, 1e4), cmap="viridis_r", shading="nearest")
+    fig.colorbar(shown, ax=ax, label=r"$\chi^2 - \chi^2_{min}$")
+    # the valley is often narrower than a grid cell, where a contour line shrinks to dots:
+    # the cells inside the confidence region are outlined instead
+    inside_y, inside_x = np.nonzero(rise <= fit.attrs["delta_chi2"])
+    ax.plot(
+        x[inside_x],
+        y[inside_y],
+        "s",
+        ms=5,
+        mfc="none",
+        mec="C3",
+        mew=1.0,
+        label=rf"grid cells with $\Delta\chi^2 \leq$ {fit.attrs['delta_chi2']:.3g} "
+        rf"({100 * fit.attrs['confidence_level']:g} %)",
     )
-    if path is not None:
-        fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})
-        plt.close(fig)
-    return fig
+    ax.plot(x, fit["profile_c_k_ev"].values, color="k", lw=0.8, ls="--", label=r"valley floor (profile of $\theta_R$)")
+
+
+def _image_profile_panel(ax, image_rings: xr.Dataset) -> None:
+    """The image's radial profile with the rings `rings_from_image` detected."""
+    rr = image_rings["profile_radius"]
+    ax.plot(rr.values, image_rings["profile"].values, color="0.3", lw=0.8, label="azimuthal mean")
+    for k, r in enumerate(image_rings["radius"].values):
+        ax.axvline(r, color="C3", lw=0.8, ls="--", label="detected rings" if k == 0 else None)
+    ax.set(xlabel=f"radius ({rr.attrs.get('units', 'px')})", ylabel="deposit signal (background subtracted)")
+    where = "given" if image_rings.attrs["center_source"] == "given" else "found"
+    ax.set_title(f"Image: {image_rings.attrs['polarity']} rings, centre {where}", fontsize="medium")
+    ax.legend(loc="upper right", fontsize="small")
+
+
+def _fit_radii_panel(ax, fit: xr.Dataset) -> None:
+    """Measured against model radius, ring by ring."""
+    index = np.arange(fit.sizes["ring"])
+    measured = fit["measured_radius"].values
+    ax.errorbar(index + 1, measured, yerr=fit["sigma"].values, fmt="o", color="C3", capsize=3, label="measured")
+    model_label = f"model ({fit.attrs['ring_position']})"
+    ax.plot(index + 1, fit["model_radius"].values, "s", mfc="none", color="C0", label=model_label)
+    ax.set(xlabel="ring (1 = outermost)", ylabel=r"radius $r/R_0$", xticks=index + 1)
+    ax.set_title("Ring radii", fontsize="medium")
+    ax.legend(loc="upper right", fontsize="small")
