@@ -12,7 +12,10 @@ import xarray as xr
 
 import reduced
 from reduced import Numerics, Scene, fit_rings
-from reduced.fit import DEFAULT_SIGMA, model_rings
+from reduced.fit import DEFAULT_SIGMA, delta_chi2, model_rings
+from reduced.fit.inputs import check_radii
+from reduced.fit.problem import Parameter, Problem
+from reduced.fit.profile import intervals
 
 TRUTH = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.2, k_ev=1e-3, C=10.0, alpha=100.0)
 PINNED = TRUTH.replace(alpha=math.inf)
@@ -179,11 +182,30 @@ def test_sets_the_model_cannot_produce_are_refused(radii, kwargs, match):
         fit_rings(radii, theta_e=0.4, **kwargs)
 
 
-def test_noise_within_three_sigma_is_not_refused():
+def test_noise_within_three_sigma_is_fitted_not_refused():
     # spacings that grow inwards by less than the noise allows are a noisy model set, not an error
     radii = rings_of(TRUTH, 5)
-    radii[2] += 0.004  # moves one spacing by 0.008 against a 3-sigma allowance of 0.03
-    fit_rings(radii, theta_e=0.4, sigma=0.005)
+    radii[2] += 0.004  # 0.8 sigma: moves one spacing by 0.008 against a 3-sigma allowance of 0.037
+    fit = fit_rings(radii, theta_e=0.4, sigma=0.005)
+    low, high = interval(fit, "theta_r")
+    assert low <= 0.2 <= high and high - low < 0.05  # the truth, to a tenth of theta_e
+    assert fit.attrs["goodness_of_fit_p"] > 0.05  # chi2 = 0.39 for 3 degrees of freedom
+    assert "consistent with sigma" in fit.attrs["identifiability"]
+
+
+@pytest.mark.parametrize(("factor", "refused"), [(0.97, False), (1.03, True)])
+def test_spacing_growth_is_refused_beyond_three_sigma_of_its_noise(factor, refused):
+    # the growth 2 r_1 - r_0 - r_2 of three rings with equal sigma has standard deviation
+    # sqrt(1 + 4 + 1) sigma: the allowance is 3 sqrt(6) sigma, within 3 % either side
+    sigma = np.full(5, 0.005)
+    radii = rings_of(TRUTH, 5)
+    growth = 2.0 * radii[2] - radii[1] - radii[3]  # negative: the model's spacings shrink inwards
+    radii[2] += 0.5 * (factor * 3.0 * math.sqrt(6.0) * 0.005 - growth)
+    if refused:
+        with pytest.raises(ValueError, match=r"radii\[1\]-radii\[2\]=.* < radii\[2\]-radii\[3\]"):
+            check_radii(radii, sigma, r0_known=True)
+    else:
+        check_radii(radii, sigma, r0_known=True)
 
 
 def test_the_result_is_a_netcdf_safe_dataset_with_provenance(tmp_path):
@@ -211,3 +233,85 @@ def test_the_fit_figure_is_drawn(tmp_path, drawn):
     fit = fit_rings(rings_of(TRUTH, 5), theta_e=0.4, sigma=3e-3, surface=15)
     plot_fit(fit, tmp_path / "fit.png")
     drawn(tmp_path / "fit.png", min_pixels=(900, 700))
+
+
+@pytest.mark.parametrize("alpha", [30.0, math.inf])
+def test_the_centroid_is_the_mean_radius_of_the_solute_of_the_stick_phase(alpha):
+    # reference: the mean radius r dF / dF of the deposit between depinning and pinning radius,
+    # a midpoint sum over 4001 points of reduced.cumulative_deposit; the 8-point Gauss rule of
+    # model_rings is within 5.4e-5 of each ring's width (the pinning radius is 0.3-0.6 widths off)
+    scene = TRUTH.replace(alpha=alpha)
+    run = reduced.simulate(scene)
+    table = reduced.ring_table(run)
+    centroid = rings_of(scene, 5)
+    for k in range(5):
+        low, high = float(table["radius_depin"][k]), float(table["radius_pin"][k])
+        if alpha == math.inf:  # a pinned line lays its ring at the pinning radius
+            assert centroid[k] == high
+            continue
+        r = np.linspace(low, high, 4001)
+        fraction = reduced.cumulative_deposit(run, r)
+        mean = float(0.5 * (r[1:] + r[:-1]) @ np.diff(fraction)) / (fraction[-1] - fraction[0])
+        assert abs(centroid[k] - mean) < 1e-4 * (high - low), k
+
+
+def test_an_unknown_r0_is_the_weighted_least_squares_scale():
+    # R0 profiled in closed form: the s minimising sum ((r - s m) / sigma)^2 (numpy's lstsq)
+    model = np.array([1.0, 0.71, 0.5, 0.33])
+    sigma = np.array([0.01, 0.02, 0.01, 0.03])
+    radii = 1.5 * model + np.array([0.004, -0.01, 0.002, 0.02])
+    problem = Problem(radii, sigma, TRUTH, Numerics(), "centroid", True, None, [], k_ev_given=False)
+    expected = np.linalg.lstsq((model / sigma)[:, None], radii / sigma, rcond=None)[0][0]
+    assert problem.scale(model) == pytest.approx(expected, rel=1e-12)
+    known = Problem(radii, sigma, TRUTH, Numerics(), "centroid", False, None, [], k_ev_given=False)
+    assert known.scale(model) == 1.0
+
+
+class _LinearProblem:
+    """chi2 = |A x - b|^2: quadratic, so a profile interval is x_j +- sqrt(delta (A^T A)^-1_jj) exactly."""
+
+    A = np.array([[1.0, 0.5], [0.3, 2.0], [1.0, 1.0], [0.2, -1.0]])
+    b = np.array([1.0, 2.0, 0.5, -0.3])
+
+    def __init__(self, high=10.0):
+        self.parameters = [Parameter(name, "value", -10.0, high, 1.0, "1", name) for name in ("a", "b")]
+
+    def residuals(self, x):
+        return self.A @ x - self.b
+
+    def chi2(self, x):
+        res = self.residuals(x)
+        return float(res @ res)
+
+    def usable(self, x):
+        return True
+
+
+def test_profile_intervals_of_a_quadratic_chi2_are_the_exact_ones():
+    problem = _LinearProblem()
+    best = np.linalg.lstsq(problem.A, problem.b, rcond=None)[0]
+    delta = delta_chi2(0.95)
+    assert delta == pytest.approx(1.959964**2, rel=1e-6)  # the 95 % point of a normal, squared
+    half = np.sqrt(delta * np.diag(np.linalg.inv(problem.A.T @ problem.A)))
+    ends, better, se = intervals(problem, best, problem.chi2(best), delta)
+    assert better is None
+    np.testing.assert_allclose(se * np.sqrt(delta), half, rtol=1e-6)
+    for j, (low, high, low_open, high_open) in enumerate(ends):
+        assert not low_open and not high_open
+        # the root finder's tolerance is a hundredth of a standard error
+        assert abs(low - (best[j] - half[j])) < 1e-2 * se[j]
+        assert abs(high - (best[j] + half[j])) < 1e-2 * se[j]
+
+
+def test_a_profile_open_at_the_search_limit_and_a_better_point_found_on_the_way():
+    problem = _LinearProblem()
+    best = np.linalg.lstsq(problem.A, problem.b, rcond=None)[0]
+    half = math.sqrt(delta_chi2(0.95) * np.linalg.inv(problem.A.T @ problem.A)[0, 0])
+    limited = _LinearProblem(high=best[0] + 0.5 * half)  # the threshold lies beyond the search
+    ends, better, _ = intervals(limited, best, limited.chi2(best), delta_chi2(0.95))
+    assert better is None
+    assert ends[0][1] == limited.parameters[0].high and ends[0][3] and not ends[0][2]
+    # starting off the minimum, the walk meets a lower chi2 and hands it back
+    start = best + np.array([0.3 * half, 0.0])
+    ends, better, _ = intervals(problem, start, problem.chi2(start), delta_chi2(0.95))
+    assert better is not None and problem.chi2(better) < problem.chi2(start) - 1e-3

@@ -13,6 +13,7 @@ import pytest
 import reduced
 from comparisons.fit_methods import synthetic_deposit_image
 from reduced import Scene, fit_rings, rings_from_image
+from reduced.image import _azimuthal_profile, _substrate
 
 PINNED = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.2, k_ev=1e-3, C=10.0, alpha=math.inf)
 R0_PIXELS = 200.0
@@ -122,3 +123,31 @@ def test_a_file_that_is_no_image_is_refused(tmp_path):
     path.write_text("not an image")
     with pytest.raises(ValueError, match="cannot be read as an image"):
         rings_from_image(path)
+
+
+def test_the_azimuthal_profile_of_the_radius_is_the_radius():
+    # an image whose value is the distance from the centre: each annulus (half a pixel wide)
+    # averages pixels from inside it, so its mean is its midpoint to a small fraction of the
+    # half-bin (0.25 px); measured 0.024 px at most beyond 20 px. A constant has no spread.
+    centre = (117.3, 96.8)
+    rows, cols = np.mgrid[:200, :240]
+    r, mean, error, counts = _azimuthal_profile(np.hypot(cols - centre[0], rows - centre[1]), centre)
+    outer = r > 20.0
+    np.testing.assert_array_less(np.abs(mean[outer] - r[outer]), 0.05)
+    r, mean, error, counts = _azimuthal_profile(np.full((200, 240), 0.4), centre)
+    np.testing.assert_allclose(mean, 0.4, rtol=1e-12)
+    np.testing.assert_array_less(error[np.isfinite(error)], 1e-6)
+
+
+def test_the_substrate_is_read_off_the_border():
+    # a disc 0.5 above a background of 0.3 with noise 0.02: median and robust spread of the
+    # border, and the polarity from the larger excursion (light disc: +1; the negative image: -1)
+    rng = np.random.default_rng(3)
+    y, x = np.mgrid[:300, :300]
+    image = 0.3 + rng.normal(0.0, 0.02, (300, 300)) + np.where(np.hypot(x - 150.0, y - 150.0) < 100.0, 0.5, 0.0)
+    for picture, background, polarity in ((image, 0.3, 1.0), (1.0 - image, 0.7, -1.0)):
+        level, noise, sign, signal = _substrate(picture)
+        assert level == pytest.approx(background, abs=3e-3)  # the border's median, 1500 pixels
+        assert noise == pytest.approx(0.02, rel=0.05)
+        assert sign == polarity
+        assert float(np.median(signal[140:160, 140:160])) == pytest.approx(0.5, abs=5e-3)  # the deposit, positive
