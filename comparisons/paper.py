@@ -27,10 +27,6 @@ FIG4B_K_EV = (5e-4, 1e-3, 2e-3, 5e-3, 1e-2)
 FIG5_THETA_E = (0.2, 0.4, 0.6)
 
 
-def _caption(fig, text):
-    fig.text(0.5, 0.005, text, ha="center", va="bottom", fontsize=8, color="0.3", wrap=True)
-
-
 def fig2_motion(path):
     """Fig. 2: stick-slip R(t) and theta(t) (k_ev = 1e-3, theta_R = 0.2)."""
     plt = pyplot()

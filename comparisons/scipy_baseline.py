@@ -18,6 +18,70 @@ from scipy.integrate import solve_ivp
 from reduced import Scene
 
 
+class _Equations:
+    """Eqs. 3 and 9 in time for one scene, the switching events of Eq. 10, and the weights of its friction law."""
+
+    def __init__(self, scene: Scene, final_volume: float, deadline: float):
+        self.a_cap = scene.capillary_speed
+        self.theta_0, self.theta_e2, self.theta_r = scene.theta_0, scene.theta_e**2, scene.theta_r
+        law = scene.friction_law
+        self.w_slip, self.w_stick, self.w_constant = law.weights(scene.alpha)  # w = 1 / (1 + k_cl) of each state
+        self.switches = law.switches(scene.alpha)
+        self.final_volume = final_volume
+        self.deadline = deadline
+        for event, direction in (
+            (self.angle_reaches_theta_r, -1),
+            (self.stick_rate_turns, 1),
+            (self.slip_rate_turns, -1),
+            (self.dried, -1),
+        ):
+            event.__func__.terminal = True
+            event.__func__.direction = direction
+
+    def drdt(self, v, r, w):
+        theta = self.theta_0 * v / r**3
+        return (-(r * r) / (4.0 * v) + self.a_cap * theta * (theta * theta - self.theta_e2)) * w
+
+    def rhs(self, t, y, w):
+        if _time.perf_counter() > self.deadline:
+            raise _Timeout
+        return [-y[1], self.drdt(y[0], y[1], w)]
+
+    def dtheta_sign(self, y, w):
+        # theta = theta_0 V / R^3: dtheta/dt ~ dV/dt / V - 3 dR/dt / R
+        v, r = y
+        return -r / v - 3.0 * self.drdt(v, r, w) / r
+
+    def angle(self, y) -> float:
+        return self.theta_0 * y[0] / y[1] ** 3
+
+    def angle_reaches_theta_r(self, t, y, w):
+        return self.angle(y) - self.theta_r
+
+    def stick_rate_turns(self, t, y, w):
+        return self.dtheta_sign(y, self.w_stick)
+
+    def slip_rate_turns(self, t, y, w):
+        return self.dtheta_sign(y, self.w_slip)
+
+    def dried(self, t, y, w):
+        return y[0] - self.final_volume
+
+    def starts_stuck(self, y) -> bool:
+        return self.switches and self.angle(y) > self.theta_r and self.dtheta_sign(y, self.w_stick) <= 0
+
+    def phase(self, stick: bool) -> tuple[float, list]:
+        """The friction weight and the watched events of a phase."""
+        if not self.switches:
+            w, events = self.w_constant, [self.dried]
+        elif stick:
+            w = self.w_stick
+            events = [self.stick_rate_turns, self.dried] + ([self.angle_reaches_theta_r] if self.theta_r > 0 else [])
+        else:
+            w, events = self.w_slip, [self.slip_rate_turns, self.dried]
+        return (1e-300 if w == 0.0 else w), events  # pinned: dR/dt = 0 (keeps the same code path)
+
+
 def solve_ivp_rings(
     scene: Scene,
     method: str = "LSODA",
@@ -32,72 +96,18 @@ def solve_ivp_rings(
     Returns a dict with ``radius_pin`` (array, outermost first), ``ring_count``, ``nfev``
     (right-hand-side calls), ``status`` ("completed", "failed: <message>" or "timeout").
     """
-    a_cap = scene.capillary_speed
-    theta_0, theta_e2, theta_r = scene.theta_0, scene.theta_e**2, scene.theta_r
-    law = scene.friction_law
-    w_slip, w_stick, w_constant = law.weights(scene.alpha)  # w = 1 / (1 + k_cl) of each state
-
-    def drdt(v, r, w):
-        theta = theta_0 * v / r**3
-        return (-(r * r) / (4.0 * v) + a_cap * theta * (theta * theta - theta_e2)) * w
-
-    deadline = _time.perf_counter() + timeout
-
-    def rhs(t, y, w):
-        if _time.perf_counter() > deadline:
-            raise _Timeout
-        return [-y[1], drdt(y[0], y[1], w)]
-
-    def dtheta_sign(y, w):
-        # theta = theta_0 V / R^3: dtheta/dt ~ dV/dt / V - 3 dR/dt / R
-        v, r = y
-        return -r / v - 3.0 * drdt(v, r, w) / r
-
-    def angle_reaches_theta_r(t, y, w):
-        return theta_0 * y[0] / y[1] ** 3 - theta_r
-
-    def stick_rate_turns(t, y, w):
-        return dtheta_sign(y, w_stick)
-
-    def slip_rate_turns(t, y, w):
-        return dtheta_sign(y, w_slip)
-
-    def dried(t, y, w):
-        return y[0] - final_volume
-
-    for event, direction in (
-        (angle_reaches_theta_r, -1),
-        (stick_rate_turns, 1),
-        (slip_rate_turns, -1),
-        (dried, -1),
-    ):
-        event.terminal = True
-        event.direction = direction
-
-    two_state = law.switches(scene.alpha)
+    eq = _Equations(scene, final_volume, _time.perf_counter() + timeout)
     y = np.array([1.0, 1.0])
     t = 0.0
-    theta = scene.theta_0
-    if not two_state:
-        stick = False
-    else:
-        stick = theta > theta_r and dtheta_sign(y, w_stick) <= 0
+    stick = eq.starts_stuck(y)
     radius_pin = [1.0] if stick else []
     nfev = 0
     status = "completed"
     for _ in range(max_events):
-        if not two_state:
-            w, events = w_constant, [dried]
-        elif stick:
-            w = w_stick
-            events = [stick_rate_turns, dried] + ([angle_reaches_theta_r] if theta_r > 0 else [])
-        else:
-            w, events = w_slip, [slip_rate_turns, dried]
-        if w == 0.0:
-            w = 1e-300  # pinned: dR/dt = 0 (keeps the same code path)
+        w, events = eq.phase(stick)
         try:
             with np.errstate(all="ignore"):
-                sol = solve_ivp(rhs, (t, math.inf), y, method=method, rtol=rtol, atol=atol, events=events, args=(w,))
+                sol = solve_ivp(eq.rhs, (t, math.inf), y, method=method, rtol=rtol, atol=atol, events=events, args=(w,))
         except _Timeout:
             status = "timeout"
             break
@@ -105,26 +115,16 @@ def solve_ivp_rings(
             status = f"failed: {err}"
             break
         nfev += sol.nfev
-        if sol.status == -1:
-            status = f"failed: {sol.message}"
+        status, event, t, y = _first_event(sol, events, t, y)
+        if status != "completed" or event == eq.dried:
             break
-        fired = [i for i, te in enumerate(sol.t_events) if te.size]
-        if not fired:
-            status = "failed: integration ended without an event"
-            break
-        which = min(fired, key=lambda i: sol.t_events[i][0])
-        event = events[which]
-        t = float(sol.t_events[which][0])
-        y = sol.y_events[which][0].copy()
-        if event is dried:
-            break
-        if event is slip_rate_turns:
-            if theta_0 * y[0] / y[1] ** 3 > theta_r:
+        if event == eq.slip_rate_turns:
+            if eq.angle(y) > eq.theta_r:
                 stick = True
                 radius_pin.append(float(y[1]))
             else:
                 # the angle turns below theta_R: the line keeps slipping; step past the root
-                t, y = _nudge(rhs, t, y, w)
+                t, y = _nudge(eq.rhs, t, y, w)
         else:
             stick = False
     else:
@@ -136,6 +136,17 @@ def solve_ivp_rings(
         "status": status,
         "method": method,
     }
+
+
+def _first_event(sol, events, t, y):
+    """(status, the event that ended the integration, and t, y there) of a `solve_ivp` solution."""
+    if sol.status == -1:
+        return f"failed: {sol.message}", None, t, y
+    fired = [i for i, te in enumerate(sol.t_events) if te.size]
+    if not fired:
+        return "failed: integration ended without an event", None, t, y
+    which = min(fired, key=lambda i: sol.t_events[i][0])
+    return "completed", events[which], float(sol.t_events[which][0]), sol.y_events[which][0].copy()
 
 
 class _Timeout(Exception):

@@ -80,6 +80,7 @@ def _prepared(scene: Scene, numerics: Numerics) -> tuple:
 
 
 _OUTCOME_ATTRS = {int(member): outcome_attrs(member) for member in Outcome}
+_SUCCEEDED = frozenset(int(member) for member in Outcome if member.succeeded)
 
 
 def run_kernel(scene: Scene, numerics: Numerics | None = None) -> KernelRun:
@@ -166,7 +167,7 @@ def simulate(scene: Scene | None = None, numerics: Numerics | None = None, **opt
         theory.warn_if_creeping(scene)
     table, info = _run(scene, numerics, p, q)
     ds = _to_dataset(scene.theta_0, run_attrs, table, info)
-    if numerics.throw and not kernel.outcome_of(info[kernel.I_OUTCOME]).succeeded:
+    if numerics.throw and ds.attrs["outcome"] not in _SUCCEEDED:
         raise SimulationError(ds.attrs["outcome_message"], ds)
     return ds
 
@@ -198,14 +199,18 @@ def _to_dataset(theta_0: float, run_attrs: dict, table: np.ndarray, info: np.nda
     code = int(numbers[kernel.I_OUTCOME])
     attrs = run_attrs.copy()
     attrs.update(_OUTCOME_ATTRS[code] if code in _OUTCOME_ATTRS else outcome_attrs(Outcome(code)))
-    attrs["outcome_message"] = outcome_message(info, table)
+    last = table[-1].tolist()  # Python floats format faster than numpy's
+    attrs["outcome_message"] = kernel.outcome_message(
+        code, last[COL_TIME], last[COL_SIGMA], last[COL_RHO],
+        numbers[kernel.I_R_ACC], numbers[kernel.I_T_ACC], numbers[kernel.I_STEPS], numbers[kernel.I_EVENTS],
+    )  # fmt: skip
     attrs["steps"] = int(numbers[kernel.I_STEPS])
     attrs["rejected_steps"] = int(numbers[kernel.I_REJECTED])
     attrs["switching_events"] = int(numbers[kernel.I_EVENTS])
     attrs["rhs_evaluations"] = int(numbers[kernel.I_RHS_EVALS])
     attrs["accumulation_radius"] = numbers[kernel.I_R_ACC]
     attrs["accumulation_time"] = numbers[kernel.I_T_ACC]
-    attrs["drying_time"] = float(table[-1, COL_TIME])
+    attrs["drying_time"] = last[COL_TIME]
     return make_dataset(data_vars, coords, attrs)
 
 

@@ -118,20 +118,6 @@ def _check_coordinates(specs: dict, coords: dict) -> None:
     raise ValueError(f"coordinates {sorted(clash)} share a dimension's name")
 
 
-def _sizes(variables) -> dict:
-    """The dimension sizes of some Variables, or a ValueError if two disagree."""
-    dims: dict = {}
-    for var in variables:
-        _add_sizes(dims, var._dims, var._data.shape)
-    return dims
-
-
-def _add_sizes(dims: dict, names: tuple, shape: tuple) -> None:
-    for dim, size in zip(names, shape):
-        if dims.setdefault(dim, size) != size:
-            raise ValueError(f"dimension {dim!r} has sizes {dims[dim]} and {size}")
-
-
 def make_dataset(data_vars: dict, coords: dict, attrs: dict) -> xr.Dataset:
     """A Dataset from ``name: (dims, values, attrs)`` tuples, identical to ``xr.Dataset(...)``.
 
@@ -209,14 +195,13 @@ def _variable(spec) -> xr.Variable:
 
 
 def _fast_variables(*groups: dict) -> tuple[dict, dict]:
-    """The Variables of some groups of specs (`_variable` on each) and their dimension sizes (`_sizes`)."""
+    """The Variables of some groups of specs (`_variable` on each) and their dimension sizes."""
     variables = {}
     sizes: dict = {}
     checked_dims = checked_shape = None
     new = object.__new__
     for specs in groups:
-        # `_variable` and `_add_sizes`, inlined: a result has up to 15 variables, and a call
-        # costs 0.1 us
+        # `_variable` inlined: a result has up to 15 variables, and a call costs 0.1 us
         for name, (dims, data, var_attrs) in specs.items():
             if type(data) is not np.ndarray:
                 data = np.asarray(data)

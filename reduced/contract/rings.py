@@ -207,12 +207,12 @@ _VISIBLE, _BELOW_CONTINUUM = range(len(FLAG_COLUMNS))
 
 
 @_compiled
-def ring_columns(state, radius, time, volume, deposited, min_solute, resolution, epsilon):
+def ring_columns(state, radius, time, volume, deposited, min_solute, resolution, epsilon, accumulation_radius):
     """The ring table's columns over the stick phases of a time series, in one compiled pass.
 
-    Returns ``(floats, flags, ring_count, innermost)``: the rows of `FLOAT_COLUMNS`
-    (float64) and of `FLAG_COLUMNS` (int8), the number of visible rings and the index of
-    the innermost visible one (-1 without any).
+    Returns ``(floats, flags, ring_count, innermost, r_s)``: the rows of `FLOAT_COLUMNS`
+    (float64) and of `FLAG_COLUMNS` (int8), the number of visible rings, the index of the
+    innermost visible one (-1 without any) and R_S (`innermost_radius`).
     """
     first, last = stick_phase_bounds(state)
     count = first.size
@@ -236,14 +236,20 @@ def ring_columns(state, radius, time, volume, deposited, min_solute, resolution,
         floats[_PIN], floats[_DEPIN], floats[_SOLUTE], min_solute, resolution
     )
     flags[_VISIBLE] = visible
-    return floats, flags, ring_count, innermost
+    r_s = innermost_radius(floats[_PIN], innermost, accumulation_radius, resolution)
+    return floats, flags, ring_count, innermost, r_s
 
 
 def _is_int8(state) -> bool:
     return type(state) is np.ndarray and state.dtype == _INT8 and state.ndim == 1
 
 
+def _is_float64(values) -> bool:
+    return type(values) is np.ndarray and values.dtype == _FLOAT64 and values.ndim == 1
+
+
 _INT8 = np.dtype(np.int8)
+_FLOAT64 = np.dtype(np.float64)
 
 
 def ring_table(ds: xr.Dataset, *, min_solute: float = MIN_SOLUTE, resolution: float = RESOLUTION) -> xr.Dataset:
@@ -277,9 +283,9 @@ def ring_table(ds: xr.Dataset, *, min_solute: float = MIN_SOLUTE, resolution: fl
     limits = _fraction_arg("min_solute", min_solute), _fraction_arg("resolution", resolution)
     state, *values = samples
     state = state if _is_int8(state) else np.asarray(state, dtype=np.int8)
-    floats, flags, ring_count, innermost = ring_columns(state, *(_floats(v) for v in values), *limits, epsilon)
+    values = [v if _is_float64(v) else _floats(v) for v in values]
     accumulation_radius = float(source.get("accumulation_radius", math.nan))
-    r_s = float(innermost_radius(floats[_PIN], innermost, accumulation_radius, limits[1]))
+    floats, flags, ring_count, _, r_s = ring_columns(state, *values, *limits, epsilon, accumulation_radius)
     ring = _RING
     a = _RING_ATTRS
     radius_pin, radius_depin, time_pin, time_depin, volume_pin, volume_depin, solute, spacing, creep = floats

@@ -244,6 +244,13 @@ def _next_state(state, rho, tt, depinning_radii, depinnings, q, info):
     return SLIP, depinnings, True
 
 
+@kernel_jit_inline
+def _work_space():
+    """The stages of a step, its dense output's coefficients, and the evaluation counter."""
+    stages = (np.empty(N_STAGES_EXTENDED), np.empty(N_STAGES_EXTENDED))
+    return stages[0], stages[1], np.empty(N_DENSE), np.empty(N_DENSE), np.zeros(1, dtype=np.int64)
+
+
 @kernel_jit
 def integrate(p, q):
     """Integrate one scene to the end of drying.
@@ -265,11 +272,7 @@ def integrate(p, q):
     # Counters and flags passed to compiled functions start as np.int64 / np.bool_: numba
     # types a literal 0 or True by its value and compiles a specialisation for it.
     n = np.int64(0)
-    k_rho = np.empty(N_STAGES_EXTENDED)
-    k_t = np.empty(N_STAGES_EXTENDED)
-    dense_rho = np.empty(N_DENSE)
-    dense_t = np.empty(N_DENSE)
-    evals = np.zeros(1, dtype=np.int64)
+    k_rho, k_t, dense_rho, dense_t, evals = _work_space()
 
     sigma = 0.0
     rho = 0.0

@@ -273,7 +273,7 @@ def test_the_compiled_ring_columns_are_the_definitions(scene):
     samples = _ring_samples(ds)
     epsilon = rings.cutoff_length(scene.C)
     for min_solute, resolution in ((rings.MIN_SOLUTE, rings.RESOLUTION), (0.0, 0.0), (1e-2, 0.05), (0.5, 1.0)):
-        compiled = rings.ring_columns(*samples, min_solute, resolution, epsilon)
+        compiled = rings.ring_columns(*samples, min_solute, resolution, epsilon, math.nan)[:4]
         _assert_same_columns(compiled, _ring_columns_by_definition(*samples, min_solute, resolution, epsilon))
     # a model that stores its states as int64 gets the same table
     as_int64 = ds.assign(state=ds["state"].astype(np.int64))
@@ -307,7 +307,7 @@ def test_the_compiled_ring_columns_are_the_definitions_on_any_series():
         resolution = float(rng.choice([0.0, 2e-3, 0.05]))
         min_solute = float(rng.choice([0.0, 1e-5, 1e-3]))
         epsilon = float(rng.choice([0.0, 1e-3, 0.1]))
-        compiled = rings.ring_columns(*samples, min_solute, resolution, epsilon)
+        compiled = rings.ring_columns(*samples, min_solute, resolution, epsilon, math.nan)[:4]
         _assert_same_columns(compiled, _ring_columns_by_definition(*samples, min_solute, resolution, epsilon))
         visible = (
             _visible_by_definition(compiled[0][0], compiled[0][1], compiled[0][6], min_solute, resolution)

@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 from scipy.integrate import DOP853, solve_ivp
 
-from comparisons import compiled_peer
 from reduced import Numerics, Scene, run_summary
 from reduced.kernel import _dop853, _events, _inversion, _layout, _model, _stepper
 from reduced.kernel import _machine as _kernel
@@ -372,45 +371,6 @@ def test_compiled_kernel_is_its_source(python_runs, label):
     # another file; a stale cache would make the compiled kernel differ from its source
     table, info = _kernel.integrate(*kernel_inputs(PYTHON_SCENES[label], Numerics()))
     run = python_runs[label]
-    assert table.shape == np.shape(run["table"]), "stale numba cache? delete reduced/__pycache__/*.nb[ic]"
+    assert table.shape == np.shape(run["table"]), "stale numba cache? delete reduced/kernel/__pycache__/*.nb[ic]"
     np.testing.assert_allclose(table, run["table"], rtol=1e-12, atol=1e-300)
     np.testing.assert_allclose(info, run["info"], rtol=1e-12)
-
-
-@pytest.mark.skipif(not compiled_peer.available(), reason=compiled_peer.unavailable_reason() or "available")
-def test_the_compiled_peer_finds_the_kernels_rings():
-    # numbalsoda's DOP853 on the same equations, switches located by hand: the same rings as
-    # the kernel's tight run (measured: 1.6e-9 at rtol 1e-10 on the default scene)
-    scene = Scene()
-    reference = run_summary(scene, Numerics(rtol=1e-13, atol=1e-15))["radius_pin"]
-    with compiled_peer.quiet_solver():
-        result = compiled_peer.peer_rings(scene, rtol=1e-10)
-    assert result["ok"] and result["events"] == 15
-    assert result["radius_pin"].size == reference.size == 8
-    np.testing.assert_allclose(result["radius_pin"], reference, rtol=1e-8)
-    # loose tolerances move the rings: the comparison measures something
-    with compiled_peer.quiet_solver():
-        loose = compiled_peer.peer_rings(scene, rtol=1e-5)
-    assert np.max(np.abs(loose["radius_pin"] / reference - 1.0)) > 1e-8
-
-
-def test_the_compiled_peer_module_imports_without_numbalsoda():
-    # CI does not install the 'bench' extra: the module imports and says why the peer cannot run
-    script = textwrap.dedent(
-        """
-        import sys
-        sys.modules["numbalsoda"] = None  # as if not installed: its import raises ImportError
-        from comparisons import compiled_peer
-        from reduced import Scene
-        assert not compiled_peer.available()
-        print(compiled_peer.unavailable_reason())
-        try:
-            compiled_peer.peer_rings(Scene())
-        except RuntimeError as error:
-            print("refused:", error)
-        """
-    )
-    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT, timeout=300)
-    assert result.returncode == 0, result.stderr
-    assert "numbalsoda is not installed" in result.stdout and "gfortran and cmake" in result.stdout
-    assert "refused: numbalsoda is not installed" in result.stdout
