@@ -3,7 +3,12 @@
 - `grid`: the axes and the points they make, validated before any run;
 - `results`: one batch of points run in a worker, and the assembly over the grid;
 - `executors`: this process, local worker processes, or a dask cluster;
-- `store`: the resumable on-disk store (a journal of atomic netCDF parts);
+- `store`: the resumable on-disk store, `SweepStore`, made of
+  - `journal`: the journal of atomic netCDF parts holding the points finished so far,
+  - `streamed`: the final file, written from the parts without holding the results whole,
+  - `finished`: a finished store opened for reading,
+  - `files` and `checksum`: each file written atomically with the SHA-256 of its data, checked when read,
+  - `errors`: why a store cannot be used;
 - `driver`: `sweep`, the entry point, with progress and saving.
 """
 

@@ -22,6 +22,7 @@ largest. See `reduced.phase` for the mechanism and the measured shift of the bou
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import sys
 import time
 import warnings
@@ -88,9 +89,9 @@ def sweep(
         point again. When every point is done the results are written to `store` and the
         journal removed, one part at a time (the results are never all in memory: the
         returned Dataset reads them from the file when used); asking again for a finished
-        sweep just reads it. A store holding a
-        different sweep raises `reduced.store.StoreMismatchError` (a ValueError). Why
-        netCDF in atomic parts rather than zarr or one growing file: see `reduced.store`.
+        sweep just reads it. A store holding a different sweep raises
+        `reduced.sweeps.StoreMismatchError` (a ValueError). Why netCDF in atomic parts
+        rather than zarr or one growing file: see `reduced.sweeps.store`.
     workers : int, optional
         Local processes; default all cores this process may use. 1 runs in this process.
         Ignored when `scheduler` is given.
@@ -157,14 +158,43 @@ def sweep(
     """
     if max_rings is not None:
         max_rings = check_integer("max_rings", max_rings, 0, 10**6)
-    memory_limit = check_range("memory_limit", memory_limit, 0.0, low_open=True)
-    estimate = memory_estimate(axes, max_rings, streamed=store is not None)
-    if estimate > memory_limit:
-        raise ValueError(
-            f"this sweep would hold about {estimate / 2**30:.3g} GiB of results; the limit is"
-            f" {memory_limit / 2**30:.3g} GiB (memory_limit=, or --memory-limit on the command line)"
-        )
+    _check_memory(axes, max_rings, memory_limit, streamed=store is not None)
     grid = make_grid(base_scene, axes)
+    settings = _checked_settings(numerics, runner, max_rings, workers, batch_size, timeout)
+    grid_ds = _grid_dataset(grid, settings.numerics, settings.runner, settings.max_rings)
+    if attrs:
+        grid_ds.attrs.update(netcdf_safe(dict(attrs)))
+    sink = None
+    if store is None:
+        results = _Results(grid.size)
+    else:
+        sink, finished = _open_store(store, grid_ds)
+        if finished is not None:
+            return finished
+        # Streamed: the results go to the journal as they arrive and reach memory only a
+        # part at a time, when the final file is written.
+        results = _Results(grid.size, keep=False)
+        results.mark(sink.open())
+    _run(grid, settings, results, sink, scheduler, progress)
+    ds = _final_dataset(grid_ds, grid, results, sink, progress)
+    _warn_if_creeping(ds, grid.size)
+    return ds
+
+
+@dataclasses.dataclass(frozen=True)
+class _Settings:
+    """How a sweep's points run: the checked options of `sweep`."""
+
+    numerics: Numerics
+    runner: Callable
+    max_rings: int | None
+    workers: int
+    batch_size: int | None
+    timeout: float
+
+
+def _checked_settings(numerics, runner, max_rings, workers, batch_size, timeout) -> _Settings:
+    """The options of `sweep` with their defaults, or a ValueError naming the bad one."""
     numerics = Numerics() if numerics is None else numerics
     if not isinstance(numerics, Numerics):
         raise ValueError(f"numerics={numerics!r} must be a reduced.Numerics")
@@ -176,63 +206,18 @@ def sweep(
     timeout = check_range("timeout", timeout, 0.0, low_open=True)
     if not callable(runner):
         raise ValueError(f"runner={runner!r} must be callable")
-    grid_ds = _grid_dataset(grid, numerics, runner, max_rings)
-    if attrs:
-        grid_ds.attrs.update(netcdf_safe(dict(attrs)))
+    return _Settings(numerics, runner, max_rings, workers, batch_size, timeout)
 
-    sink = None
-    if store is None:
-        results = _Results(grid.size)
-    else:
-        sink = SweepStore(store, grid_ds)
-        finished = sink.complete()
-        if finished is not None:
-            if journal_path(store).exists():  # left by a crash after the final write
-                sink.open()
-                sink.remove_journal()
-            return finished
-        # Streamed: the results go to the journal as they arrive and reach memory only a
-        # part at a time, when the final file is written.
-        results = _Results(grid.size, keep=False)
-        results.mark(sink.open())
 
-    client = owned = None
-    if scheduler is not None:
-        client, owned = connect(scheduler, timeout)  # fail before any run
-    try:
-        todo = np.flatnonzero(~results.done)
-        if todo.size:
-            n_workers = (len(client.scheduler_info()["workers"]) or 1) if client is not None else workers
-            tasks = _tasks(grid, numerics, runner, max_rings, todo, n_workers, batch_size)
-            if client is not None:
-                batches = _dask(tasks, client)
-            elif workers == 1 or len(tasks) == 1:
-                batches = _serial(tasks)
-            else:
-                if runner is run_summary:
-                    _batch.warm_up()  # once here, not in every forked worker
-                batches = _local_pool(tasks, min(workers, len(tasks)))
-            _collect(batches, results, sink, progress, grid.size)
-    finally:
-        if owned:
-            client.close()
-        if sink is not None and not results.done.all():
-            sink.close()
-    if sink is None:
-        ds = _assemble(grid_ds, grid, results)
-        ds.attrs[CHECKSUM_ATTR] = data_checksum(ds)  # as the store records it
-    else:
-        template = _template(grid_ds, grid, sink.ring_width)
-        ds = sink.finish_streamed(template, grid.names, _encoding(template), progress)
-    creeping = int(ds["line_creeps"].sum())
-    if creeping:
-        warnings.warn(
-            f"at {creeping} of {grid.size} points alpha is below the pinning threshold (1.5 x Eq. 16): the"
-            " 'stuck' line creeps there (variable line_creeps); alpha=inf pins it",
-            CreepWarning,
-            stacklevel=2,
+def _check_memory(axes: dict, max_rings: int | None, memory_limit: float, streamed: bool) -> None:
+    """Refuse a sweep whose results would take more than `memory_limit` bytes, before anything is allocated."""
+    memory_limit = check_range("memory_limit", memory_limit, 0.0, low_open=True)
+    estimate = memory_estimate(axes, max_rings, streamed=streamed)
+    if estimate > memory_limit:
+        raise ValueError(
+            f"this sweep would hold about {estimate / 2**30:.3g} GiB of results; the limit is"
+            f" {memory_limit / 2**30:.3g} GiB (memory_limit=, or --memory-limit on the command line)"
         )
-    return ds
 
 
 def memory_estimate(axes: dict, max_rings: int | None, streamed: bool = False) -> float:
@@ -255,11 +240,40 @@ def memory_estimate(axes: dict, max_rings: int | None, streamed: bool = False) -
     return 2.0 * points * per_point
 
 
-def _tasks(grid, numerics, runner, max_rings, todo, n_workers, batch_size) -> list[_Task]:
+def _open_store(store, grid_ds: xr.Dataset) -> tuple[SweepStore, xr.Dataset | None]:
+    """The store of the sweep `grid_ds`, and the finished sweep if the store holds it (else None)."""
+    sink = SweepStore(store, grid_ds)
+    finished = sink.complete()
+    if finished is not None and journal_path(store).exists():  # left by a crash after the final write
+        sink.open()
+        sink.remove_journal()
+    return sink, finished
+
+
+def _run(grid, settings: _Settings, results: _Results, sink, scheduler, progress) -> None:
+    """Run the points not yet done, locally or on dask, into `results` and the store's journal."""
+    client = owned = None
+    if scheduler is not None:
+        client, owned = connect(scheduler, settings.timeout)  # fail before any run
+    try:
+        todo = np.flatnonzero(~results.done)
+        if todo.size:
+            n_workers = (len(client.scheduler_info()["workers"]) or 1) if client is not None else settings.workers
+            tasks = _tasks(grid, settings, todo, n_workers)
+            _collect(_batches(tasks, client, settings), results, sink, progress, grid.size)
+    finally:
+        if owned:
+            client.close()
+        if sink is not None and not results.done.all():
+            sink.close()
+
+
+def _tasks(grid, settings: _Settings, todo: np.ndarray, n_workers: int) -> list[_Task]:
+    """The points `todo` in batches of consecutive points, smaller towards the end."""
+    batch_size = settings.batch_size
     if batch_size is None:
         # ~0.3 s of work per task at 0.3 ms a run, and at least 8 tasks per worker
         batch_size = int(np.clip(todo.size // (8 * n_workers), 1, 1024))
-    # Consecutive points: a batch is a few hyperslabs of the final file (`store.boxes`).
     # Costly points (many rings) cluster in the grid, but with many small batches the
     # slowest few cost a worker little at the end; the last batches shrink (to an eighth)
     # so that the workers finish close together.
@@ -269,25 +283,46 @@ def _tasks(grid, numerics, runner, max_rings, todo, n_workers, batch_size) -> li
         size = batch_size
         while size > max(1, batch_size // 8) and todo.size - start < 2 * n_workers * size:
             size //= 2
-        tasks.append(_Task(grid, numerics, runner, max_rings, todo[start : start + size]))
+        points = todo[start : start + size]
+        tasks.append(_Task(grid, settings.numerics, settings.runner, settings.max_rings, points))
         start += size
     return tasks
 
 
-def _collect(batches, results: _Results, sink, progress, total: int) -> None:
-    """Gather batches as they finish, saving them to the store every SAVE_INTERVAL seconds."""
-    pending: list[dict] = []
-    last_save = time.monotonic()
+def _batches(tasks: list[_Task], client, settings: _Settings):
+    """The finished batches of `tasks`, as they finish: on dask, in this process or on local workers."""
+    if client is not None:
+        return _dask(tasks, client)
+    if settings.workers == 1 or len(tasks) == 1:
+        return _serial(tasks)
+    if settings.runner is run_summary:
+        _batch.warm_up()  # once here, not in every forked worker
+    return _local_pool(tasks, min(settings.workers, len(tasks)))
 
-    def save():
-        nonlocal last_save
-        if sink is not None and pending:
-            sink.append(_part_dataset(pending))
-        pending.clear()
-        last_save = time.monotonic()
 
-    done = int(results.done.sum())
-    bar = tqdm(
+class _PartSaver:
+    """Saves finished batches to the store's journal as one part every `SAVE_INTERVAL` seconds."""
+
+    def __init__(self, sink: SweepStore):
+        self.sink = sink
+        self.pending: list[dict] = []
+        self.last_save = time.monotonic()
+
+    def add(self, batch: dict) -> None:
+        self.pending.append(batch)
+        if time.monotonic() - self.last_save >= SAVE_INTERVAL:
+            self.save()
+
+    def save(self) -> None:
+        if self.pending:
+            self.sink.append(_part_dataset(self.pending))
+        self.pending.clear()
+        self.last_save = time.monotonic()
+
+
+def _progress_bar(total: int, done: int, progress: bool | None):
+    """A bar of the runs done (rate and time remaining) on stderr; by default only on a terminal."""
+    return tqdm(
         total=total,
         initial=done,
         desc="sweep",
@@ -297,21 +332,48 @@ def _collect(batches, results: _Results, sink, progress, total: int) -> None:
         smoothing=0.1,
         dynamic_ncols=True,
     )
+
+
+def _collect(batches, results: _Results, sink, progress, total: int) -> None:
+    """Gather batches as they finish into `results`, saving them to the store every SAVE_INTERVAL seconds."""
+    saver = None if sink is None else _PartSaver(sink)
+    bar = _progress_bar(total, int(results.done.sum()), progress)
     try:
         for batch in batches:
             results.add(batch)
-            if sink is not None:
-                pending.append(batch)
             bar.update(batch["point"].size)
-            if time.monotonic() - last_save >= SAVE_INTERVAL:
-                save()
-        save()
+            if saver is not None:
+                saver.add(batch)
+        if saver is not None:
+            saver.save()
     except BaseException:
         # Ctrl-C, a dead worker, a failed write: keep what finished, then report the first error
-        with contextlib.suppress(StoreError):
-            save()
+        if saver is not None:
+            with contextlib.suppress(StoreError):
+                saver.save()
         raise
     finally:
         bar.close()
         if hasattr(batches, "close"):
             batches.close()  # stops the workers' remaining tasks
+
+
+def _final_dataset(grid_ds, grid, results: _Results, sink, progress) -> xr.Dataset:
+    """The sweep's Dataset: assembled in memory, or the store's final file written from its parts and opened."""
+    if sink is None:
+        ds = _assemble(grid_ds, grid, results)
+        ds.attrs[CHECKSUM_ATTR] = data_checksum(ds)  # as the store records it
+        return ds
+    template = _template(grid_ds, grid, sink.ring_width)
+    return sink.finish_streamed(template, grid.names, _encoding(template), progress)
+
+
+def _warn_if_creeping(ds: xr.Dataset, size: int) -> None:
+    creeping = int(ds["line_creeps"].sum())
+    if creeping:
+        warnings.warn(
+            f"at {creeping} of {size} points alpha is below the pinning threshold (1.5 x Eq. 16): the"
+            " 'stuck' line creeps there (variable line_creeps); alpha=inf pins it",
+            CreepWarning,
+            stacklevel=3,
+        )

@@ -10,7 +10,9 @@ import pytest
 import xarray as xr
 
 import reduced
+import reduced.sweeps.checksum as sweep_checksum
 import reduced.sweeps.driver as sweep_driver
+import reduced.sweeps.files as sweep_files
 from comparisons.cli import EXIT_STORE, main
 from reduced import sweep
 from reduced.sweeps import StoreCorruptError, StoreLockedError, StoreWriteError, journal_path
@@ -95,10 +97,14 @@ def test_random_bytes_in_a_part_never_reach_the_result(interrupted, reference):
     middle = len(data) // 2
     data[middle : middle + 64] = rng.integers(0, 256, 64, dtype=np.uint8).tobytes()
     parts[1].write_bytes(bytes(data))
-    with warnings.catch_warnings(record=True):
+    with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         ds = _resume(store)
     xr.testing.assert_identical(ds, reference)
+    # these bytes land in an HDF5 object header: the part cannot be read, is named and set aside
+    named = [str(w.message) for w in caught if w.category is RuntimeWarning and parts[1].name in str(w.message)]
+    assert len(named) == 1 and "cannot be read" in named[0], named
+    assert (journal_path(store) / "damaged" / parts[1].name).exists()
 
 
 def test_a_damaged_finished_store_is_refused(tmp_path):
@@ -117,10 +123,8 @@ def test_a_damaged_finished_store_is_refused(tmp_path):
 
 def test_a_full_disk_stops_the_sweep_in_one_line_and_it_resumes(tmp_path, monkeypatch, capsys, reference):
     monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)
-    import reduced.sweeps.store as sweep_store
-
     store = tmp_path / "map.nc"
-    write = sweep_store.write_netcdf  # how the store writes the grid and each part
+    write = sweep_files.write_netcdf  # how the store writes the grid and each part
     calls = []
 
     def full_disk(ds, path, *args, **kwargs):
@@ -129,7 +133,7 @@ def test_a_full_disk_stops_the_sweep_in_one_line_and_it_resumes(tmp_path, monkey
             raise OSError(errno.ENOSPC, "No space left on device")
         return write(ds, path, *args, **kwargs)
 
-    monkeypatch.setattr(sweep_store, "write_netcdf", full_disk)
+    monkeypatch.setattr(sweep_files, "write_netcdf", full_disk)
     with pytest.raises(StoreWriteError, match="No space left on device.*kept in"):
         Stop.after = 10**9
         sweep(reduced.Scene(), store=store, workers=1, batch_size=4, progress=False, runner=stopping_runner, **AXES)
@@ -140,7 +144,7 @@ def test_a_full_disk_stops_the_sweep_in_one_line_and_it_resumes(tmp_path, monkey
     assert main(argv) == EXIT_STORE
     stage, error = capsys.readouterr().err.strip().splitlines()  # a piped run: a stage line, then the error
     assert stage.startswith("multiring sweep: sweeping 2 points") and "No space left on device" in error
-    monkeypatch.setattr(sweep_store, "write_netcdf", write)  # space again: the same sweep resumes
+    monkeypatch.setattr(sweep_files, "write_netcdf", write)  # space again: the same sweep resumes
     xr.testing.assert_identical(_resume(store), reference)
 
 
@@ -163,26 +167,6 @@ def test_a_store_in_a_missing_folder_is_refused(tmp_path):
 
 
 # -- the streamed final file -------------------------------------------------------------------
-@pytest.mark.parametrize(
-    "shape, ranges",
-    [
-        ((7,), [(0, 7), (2, 5)]),
-        ((4, 5), [(0, 20), (3, 17), (5, 10), (6, 7)]),
-        ((3, 4, 5), [(0, 60), (7, 53), (19, 41)]),
-    ],
-)
-def test_boxes_cover_a_flat_range_exactly_once(shape, ranges):
-    from reduced.sweeps.store import boxes
-
-    for start, stop in ranges:
-        covered = np.zeros(shape, int)
-        for box in boxes(start, stop, shape):
-            covered[box] += 1
-        expected = np.zeros(np.prod(shape), int)
-        expected[start:stop] = 1
-        np.testing.assert_array_equal(covered.ravel(), expected)
-
-
 def test_the_streamed_store_reads_back_as_xarray_writes_the_whole_dataset(tmp_path, monkeypatch):
     """Parts written every batch; the final file, filled part by part, equals the in-memory sweep written at once."""
     monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)
@@ -214,10 +198,8 @@ def test_a_streamed_sweep_holds_its_results_a_part_at_a_time(tmp_path, monkeypat
     """Python's peak allocation while a sweep streams to a store is a fraction of its results' size."""
     import tracemalloc
 
-    import reduced.sweeps.store as sweep_store
-
     monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)  # a part a batch
-    monkeypatch.setattr(sweep_store, "SLAB_BYTES", 2**16)  # the checksum reads 64 kB at a time
+    monkeypatch.setattr(sweep_checksum, "SLAB_BYTES", 2**16)  # the checksum reads 64 kB at a time
 
     axes = dict(theta_r_ratio=np.linspace(0.5, 1.0, 40), k_ev=np.geomspace(1e-5, 1e-4, 40))  # many rings a point
     store = tmp_path / "map.nc"
@@ -236,13 +218,21 @@ def test_a_streamed_sweep_holds_its_results_a_part_at_a_time(tmp_path, monkeypat
 
 
 def test_a_finished_store_is_returned_open_and_checked_a_slab_at_a_time(tmp_path, monkeypatch):
-    import reduced.sweeps.store as sweep_store
-
     store = tmp_path / "map.nc"
     first = sweep(reduced.Scene(), store=store, workers=1, progress=False, **AXES)
-    monkeypatch.setattr(sweep_store, "SLAB_BYTES", 64)  # many slabs a variable
+    monkeypatch.setattr(sweep_checksum, "SLAB_BYTES", 64)  # many slabs a variable
+    hash_variable, slabs = sweep_checksum.hash_variable, {}
+
+    def counting(digest, name, shape, dtype, values):
+        values = list(values)
+        slabs[name] = len(values)
+        hash_variable(digest, name, shape, dtype, values)
+
+    monkeypatch.setattr(sweep_checksum, "hash_variable", counting)
     again = sweep(reduced.Scene(), store=store, workers=1, progress=False, **AXES)
     assert again["radius_pin"].variable._in_memory is False  # read when used
+    # the ring tables (4 x 4 x rings of 8 bytes) in slabs of 64 bytes: one row of the first axis at a time
+    assert slabs["radius_pin"] == slabs["outcome_message"] == AXES["theta_r_ratio"].size, slabs
     xr.testing.assert_identical(again.load(), first.load())
     first.close()
     again.close()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -176,9 +177,20 @@ def test_bad_axes_fail_before_any_run(axes, words, run_log, tmp_path):
 
 
 def test_bad_options_fail_before_any_run(run_log):
-    for options in ({"workers": 0}, {"max_rings": -1}, {"batch_size": 0}, {"scheduler": 8786}):
-        with pytest.raises(ValueError):
-            sweep(reduced.Scene(), k_ev=K_EV, runner=counting_runner, **options)
+    bad = [
+        {"workers": 0},
+        {"max_rings": -1},
+        {"batch_size": 0},
+        {"scheduler": 8786},
+        {"timeout": 0.0},
+        {"memory_limit": -1.0},
+        {"numerics": "fast"},
+        {"runner": "run_summary"},
+    ]
+    for options in bad:
+        ((name, value),) = options.items()
+        with pytest.raises(ValueError, match=f"^{re.escape(f'{name}={value!r}')}"):  # names the option and value
+            sweep(reduced.Scene(), k_ev=K_EV, **{"runner": counting_runner, **options})
     assert logged_points(run_log) == []
 
 
