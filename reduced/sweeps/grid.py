@@ -22,21 +22,16 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ..contract import Scene
+from ..contract.fields import SCENE_FIELDS as SCENE_FIELD_INFO
 
 #: derived axes: name -> (scene field, factor field); field = value * factor
 DERIVED_AXES = {"theta_r_ratio": ("theta_r", "theta_e"), "theta_0_ratio": ("theta_0", "theta_e")}
 
 SCENE_FIELDS = tuple(f.name for f in dataclasses.fields(Scene))
 
-#: units and long names of the axes
+#: units and long names of the axes: the scene fields' (`reduced.contract.fields`) and the derived ones
 AXIS_ATTRS = {
-    "theta_0": ("rad", "initial contact angle theta_0"),
-    "theta_e": ("rad", "equilibrium contact angle theta_e"),
-    "theta_r": ("rad", "receding contact angle theta_R"),
-    "k_ev": ("1", "evaporation rate k_ev = tau_re / tau_ev"),
-    "C": ("1", "friction logarithm C = ln(R / 2 epsilon) - 1"),
-    "alpha": ("1", "stick-state contact-line friction alpha"),
-    "friction": ("", "contact-line friction rule"),
+    **{name: (field.units, field.long_name) for name, field in SCENE_FIELD_INFO.items()},
     "theta_r_ratio": ("1", "receding over equilibrium angle theta_R / theta_e"),
     "theta_0_ratio": ("1", "initial over equilibrium angle theta_0 / theta_e"),
 }
