@@ -5,15 +5,16 @@
 >>> rings = reduced.ring_table(ds)
 >>> mu = reduced.deposit_profile(ds, edges=[0.0, 0.5, 1.0])
 
-Layers, lowest first: `reduced.contract` (the scene, result schema, outcomes, ring table
-and validation shared with every model); the model (`numerics`, the compiled kernel,
-`simulate`, `deposit`, `theory`, `physical`); the analyses built on it (`sweeps`, `phase`);
+Layers, lowest first: `reduced.contract` (the scene, friction laws, result schema,
+outcomes, ring table and validation shared with every model); the model (`numerics`, the
+compiled kernel `reduced.kernel` behind its public surface, `simulate`, `deposit`,
+`theory`, `physical`); the analyses built on it (`sweeps`, `phase`);
 and `plotting`, the only module that draws (not imported here: ``import reduced`` does not
 load matplotlib). `fit_rings` and `rings_from_image` are imported on first use: they pull
 in scipy.optimize and scipy.ndimage (~0.3 s), which a run of the model does not need.
 """
 
-from . import contract, phase, sweeps, theory, units
+from . import contract, kernel, phase, sweeps, theory, units
 from .contract import (
     DEFAULT_C,
     STATE_CONSTANT,
@@ -51,6 +52,7 @@ __all__ = [
     "cumulative_deposit",
     "deposit_profile",
     "fit_rings",
+    "kernel",
     "phase",
     "ring_table",
     "rings_from_image",

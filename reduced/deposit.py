@@ -25,7 +25,7 @@ import numpy as np
 import xarray as xr
 
 from . import kernel
-from .contract import STATE_SLIP, Scene, check_radii
+from .contract import Scene, check_radii
 from .contract.profile import profile_from_annulus_means
 from .simulate import inversion_columns
 
@@ -100,13 +100,10 @@ def track_particles(
         return y[0] - final_volume
 
     reach_final_volume.terminal = True
-    # phases: runs of equal state between the duplicated switching samples
-    starts = np.concatenate([[0], np.flatnonzero(np.diff(time) <= 0) + 1])
-    stops = np.concatenate([starts[1:] - 1, [time.size - 1]])
     acc = 0.0
     y = [volume[0], radius[0], 0.0]
-    for a, b in zip(starts, stops):
-        k_cl = 0.0 if state[a] == STATE_SLIP else scene.alpha
+    for a, b in _phases(time):
+        k_cl = scene.friction_law.k_cl(int(state[a]), scene.alpha)
         if np.isinf(k_cl):  # pinned: R fixed, V falls linearly
             k_cl = 1e300
         y = [volume[a], radius[a], acc]
@@ -122,19 +119,35 @@ def track_particles(
             dense_output=True,
             events=reach_final_volume,
         )
-        acc_end = sol.y[2, -1]
-        todo = np.flatnonzero(np.isnan(deposit_radius) & (targets <= acc_end))
-        if todo.size:
-            lo = np.full(todo.size, sol.t[0])
-            hi = np.full(todo.size, sol.t[-1])
-            for _ in range(60):  # bisect I(t) = target for all these particles at once
-                mid = 0.5 * (lo + hi)
-                below = sol.sol(mid)[2] < targets[todo]
-                lo = np.where(below, mid, lo)
-                hi = np.where(below, hi, mid)
-            deposit_radius[todo] = sol.sol(0.5 * (lo + hi))[1]
-        acc = acc_end
+        acc = sol.y[2, -1]
+        _land(sol, targets, deposit_radius)
         if sol.status == 1:
             break
     deposit_radius[np.isnan(deposit_radius)] = sol.y[1, -1]
     return deposit_radius, mass
+
+
+def _phases(time: np.ndarray):
+    """(first, last) sample of each phase: the runs of equal state between the duplicated switching samples."""
+    starts = np.concatenate([[0], np.flatnonzero(np.diff(time) <= 0) + 1])
+    stops = np.concatenate([starts[1:] - 1, [time.size - 1]])
+    return zip(starts, stops)
+
+
+def _land(sol, targets: np.ndarray, deposit_radius: np.ndarray) -> None:
+    """Put the particles that meet the line during a phase's solution where the line is then.
+
+    A particle meets the line when I(t) = int R / 4V dt reaches its target; I(t) is
+    bisected on the dense output for all of them at once.
+    """
+    todo = np.flatnonzero(np.isnan(deposit_radius) & (targets <= sol.y[2, -1]))
+    if not todo.size:
+        return
+    lo = np.full(todo.size, sol.t[0])
+    hi = np.full(todo.size, sol.t[-1])
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        below = sol.sol(mid)[2] < targets[todo]
+        lo = np.where(below, mid, lo)
+        hi = np.where(below, hi, mid)
+    deposit_radius[todo] = sol.sol(0.5 * (lo + hi))[1]

@@ -136,12 +136,6 @@ def g(scene: Scene, theta):
     return _g_array(prefactor, theta.ravel(), scene.theta_e).reshape(theta.shape)
 
 
-def theta_c(scene: Scene) -> float:
-    """Deprecated: use ``scene.theta_c`` (theta_e / sqrt(2), where g is smallest)."""
-    warnings.warn("reduced.theory.theta_c(scene) is deprecated; use scene.theta_c", DeprecationWarning, stacklevel=2)
-    return scene.theta_c
-
-
 def critical_k_ev(scene: Scene) -> float:
     """The largest k_ev that still forms a second ring (Eq. 17 with equality).
 

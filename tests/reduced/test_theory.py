@@ -94,8 +94,3 @@ def test_predictions_of_the_default_scene():
     assert pred["theta_c"] == pytest.approx(0.28284271247461906, rel=1e-14)
     assert pred["multiring_possible"] is True
     assert pred["innermost_ring_radius"] == pytest.approx(theory.g(Scene(), pred["theta_c"]))
-
-
-def test_theory_theta_c_is_deprecated():
-    with pytest.warns(DeprecationWarning, match="scene.theta_c"):
-        assert theory.theta_c(Scene()) == Scene().theta_c
