@@ -1,0 +1,25 @@
+"""The film's compiled kernels: right-hand side and Jacobian, linear algebra, step checks.
+
+Callers use the names below and the layout constants; the underscore modules are this
+package's own (`thinfilm.kernels._film` holds `evaluate` and its inlined steps).
+"""
+
+from ._film import evaluate
+from ._layout import BAND_ROWS, KL, KU
+from ._linalg import bordered_solve, factor, factor_bordered, solve
+from ._steps import admissible, error_norm, lay_faces, thickest_face
+
+__all__ = [
+    "BAND_ROWS",
+    "KL",
+    "KU",
+    "admissible",
+    "bordered_solve",
+    "error_norm",
+    "evaluate",
+    "factor",
+    "factor_bordered",
+    "lay_faces",
+    "solve",
+    "thickest_face",
+]

@@ -1,0 +1,598 @@
+"""The compiled right-hand side of the film and its Jacobian, assembled face by face.
+
+Both are written from the face fluxes: the volume flux Phi_j and the solute flux Psi_j of
+face j enter the two cells it separates with opposite signs, and so do their derivatives.
+The column sums of the Jacobian over the cells therefore vanish to round-off, which is what
+keeps the linearly implicit integrator conservative (`thinfilm.integrator`).
+
+`evaluate` is the entry point; every other function here is one of its steps, inlined
+into it by numba (``inline="always"``), so that the pieces cost nothing over one long
+loop. They live in this one module because numba's cache checks only the file of the
+function it compiled: a step edited in another file would leave a stale `evaluate`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ._layout import KU
+
+
+# ---------------------------------------------------------------------------- small functions
+@njit(cache=True, inline="always")
+def _taper(x):
+    """C^2 smooth step and its derivative on [0, 1]."""
+    if x <= 0.0:
+        return 0.0, 0.0
+    if x >= 1.0:
+        return 1.0, 0.0
+    value = x * x * x * (10.0 + x * (6.0 * x - 15.0))
+    slope = 30.0 * x * x * (1.0 - x) * (1.0 - x)
+    return value, slope
+
+
+@njit(cache=True, inline="always")
+def _dry_fraction(inner, outer, level):
+    """Fraction of a cell, its height linear from `inner` to `outer` across it, where the
+    height is below `level`; and its derivatives in inner and outer."""
+    if inner <= level and outer <= level:
+        return 1.0, 0.0, 0.0
+    if inner >= level and outer >= level:
+        return 0.0, 0.0, 0.0
+    span = inner - outer
+    square = span * span
+    if inner > level:  # the outer part is dry
+        return (level - outer) / span, -(level - outer) / square, (level - inner) / square
+    # the inner part is dry
+    return (level - inner) / -span, (level - outer) / square, -(level - inner) / square
+
+
+@njit(cache=True, inline="always")
+def _van_leer(a, b):
+    """van Leer's limited slope 2ab/(a+b) of two one-sided differences (0 unless they have
+    the same sign), and its derivatives in a and b."""
+    if not a * b > 0.0:
+        return 0.0, 0.0, 0.0
+    total = a + b
+    return 2.0 * a * b / total, 2.0 * b * b / (total * total), 2.0 * a * a / (total * total)
+
+
+# ---------------------------------------------------------------------------- cell quantities
+@njit(cache=True, inline="always")
+def _heights_and_concentrations(z, cell_factor, radius):
+    """Cell heights h_i = w_i cell_factor_i / R^2 and concentrations m_i / w_i (the line
+    cell's 0: it holds no solute)."""
+    n = cell_factor.shape[0]
+    r2 = radius * radius
+    h = np.empty(n)
+    for i in range(n):
+        h[i] = z[2 * i] * cell_factor[i] / r2
+    conc = np.zeros(n)
+    for i in range(n - 1):
+        conc[i] = z[2 * i + 1] / z[2 * i]
+    return h, conc
+
+
+@njit(cache=True, inline="always")
+def _limited_slopes(conc):
+    """van Leer's limited slope of the concentration in each solute cell, and its
+    derivatives in the differences to the inner (a) and outer (b) neighbour.
+
+    Zero in the centre cell (its mirror image is itself) and in the last solute cell (the
+    line cell holds no solute)."""
+    n = conc.shape[0]
+    slope = np.zeros(n)
+    slope_a = np.zeros(n)
+    slope_b = np.zeros(n)
+    for i in range(1, n - 2):
+        slope[i], slope_a[i], slope_b[i] = _van_leer(conc[i] - conc[i - 1], conc[i + 1] - conc[i])
+    return slope, slope_a, slope_b
+
+
+@njit(cache=True, inline="always")
+def _dry_fractions(h, cutoff, dry):
+    """Fill `dry` with each cell's dry fraction between its face heights (the centre's
+    face height is the centre cell's, the line's 0); return its derivatives in h_{i-1},
+    h_i, h_{i+1} as an (n, 3) array."""
+    n = h.shape[0]
+    dry[:] = 0.0
+    dry_dh = np.zeros((n, 3))
+    if cutoff > 0.0:
+        for i in range(n):
+            inner = h[0] if i == 0 else 0.5 * (h[i - 1] + h[i])
+            outer = 0.0 if i == n - 1 else 0.5 * (h[i] + h[i + 1])
+            dry[i], d_inner, d_outer = _dry_fraction(inner, outer, cutoff)
+            if i == 0:
+                dry_dh[i, 1] += d_inner
+            else:
+                dry_dh[i, 0] += 0.5 * d_inner
+                dry_dh[i, 1] += 0.5 * d_inner
+            if i < n - 1:
+                dry_dh[i, 1] += 0.5 * d_outer
+                dry_dh[i, 2] += 0.5 * d_outer
+    return dry_dh
+
+
+@njit(cache=True, inline="always")
+def _curvature(h, xi, xi_face, dxi):
+    """K_i = R^2 kappa_i, and the tridiagonal operator on h it is (h = 0 at the line: a
+    ghost cell -h beyond it): K, lower, diag, upper."""
+    n = h.shape[0]
+    kap = np.empty(n)
+    lower = np.zeros(n)
+    diag = np.zeros(n)
+    upper = np.zeros(n)
+    d2 = dxi * dxi
+    for i in range(n):
+        c = 1.0 / (xi[i] * d2)
+        if i > 0:
+            lower[i] = xi_face[i] * c
+        if i < n - 1:
+            upper[i] = xi_face[i + 1] * c
+            diag[i] = -(xi_face[i + 1] + xi_face[i]) * c
+        else:
+            diag[i] = -(2.0 * xi_face[i + 1] + xi_face[i]) * c
+        value = diag[i] * h[i]
+        if i > 0:
+            value += lower[i] * h[i - 1]
+        if i < n - 1:
+            value += upper[i] * h[i + 1]
+        kap[i] = value
+    return kap, lower, diag, upper
+
+
+# ---------------------------------------------------------------------------- one face
+# These take and return numbers only: an array handed to an inlined function is a new
+# reference, counted up and down at every call, which in the loop over the faces cost
+# 20 % of a right-hand side and 80 % of a Jacobian (measured at n_cells = 200).
+@njit(cache=True, inline="always")
+def _volume_flux(j, h_inner, h_outer, kap_inner, kap_outer, xf, speed, prefactor, flux_scale):
+    """The volume flux Phi_j through face j at xi = xf, between cells of heights h_inner
+    and h_outer and curvatures kap_inner and kap_outer; and its parts: face height,
+    curvature difference, capillary flux q, donor cell, grid-motion height and its slope.
+
+    Phi = 2 pi R xi / V0 (q - xi R' h) (`thinfilm.film`): the second term is the flux of
+    the mapped coordinate's motion. It carries the face height, but never more than twice
+    the donor cell's (the cell it leaves, inner for a receding line): a cell emptied by a
+    fast line over a thin film then stops draining instead of going negative (measured:
+    theta_R = 0.08, k_ev = 1e-3 failed at V = 0.17 without it); on a smooth film the
+    donor is never below half the face height, so nothing changes."""
+    hf = 0.5 * (h_inner + h_outer)
+    grad = kap_outer - kap_inner
+    q = flux_scale * hf * hf * hf * grad
+    donor = j - 1 if speed < 0.0 else j
+    h_donor = h_inner if speed < 0.0 else h_outer
+    h_grid = hf
+    dgrid_donor = 0.0
+    if 2.0 * h_donor < hf:
+        h_grid = 2.0 * h_donor
+        dgrid_donor = 2.0
+    phi = prefactor * xf * (q - xf * speed * h_grid)
+    return phi, hf, grad, q, donor, h_grid, dgrid_donor
+
+
+@njit(cache=True, inline="always")
+def _upwind(j, phi):
+    """The upwind cell of face j and the side of it the face is on (+-1/2): the solute
+    flux carries that cell's concentration reconstructed at the face."""
+    if phi > 0.0:
+        return j - 1, 0.5
+    return j, -0.5
+
+
+@njit(cache=True, inline="always")
+def _receiver(j, phi):
+    """The cell face j's flux flows into, and the flow's direction (+-1)."""
+    if phi > 0.0:
+        return j, 1.0
+    return j - 1, -1.0
+
+
+@njit(cache=True, inline="always")
+def _left_fraction(j, n, phi, cutoff, dry_receiver):
+    """The fraction of face j's advected solute left on the substrate at the face: the dry
+    fraction of the cell it flows into, all of it into the line cell."""
+    if j == n - 1 and phi > 0.0:
+        return 1.0
+    if cutoff > 0.0:
+        return dry_receiver
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def _diffusion_coefficient(diffusion, xf, v0, dxi):
+    """The factor of hf (c_j - c_{j-1}) in the diffusive solute flux of the face at xf."""
+    return 2.0 * math.pi * diffusion * xf / (v0 * dxi)
+
+
+# ---------------------------------------------------------------------------- fluxes of every face
+@njit(cache=True, inline="always")
+def _face_fluxes(
+    h, conc, slope, kap, dry, xi_face, speed, prefactor, flux_scale, cutoff, diffusion, v0, dxi,
+    f, phi_out, deposit_out,
+):  # fmt: skip
+    """Add the volume and solute fluxes of every interior face to the cells it separates,
+    and the solute it leaves on the substrate to D'; Phi_j into phi_out, the deposits into
+    deposit_out."""
+    n = h.shape[0]
+    nz = 2 * n - 1
+    for j in range(1, n):
+        xf = xi_face[j]
+        phi, hf, _, _, _, _, _ = _volume_flux(j, h[j - 1], h[j], kap[j - 1], kap[j], xf, speed, prefactor, flux_scale)
+        phi_out[j] = phi
+        up, side = _upwind(j, phi)
+        psi_adv = phi * (conc[up] + side * slope[up])
+        receiver, direction = _receiver(j, phi)
+        deposit = direction * _left_fraction(j, n, phi, cutoff, dry[receiver]) * psi_adv
+        deposit_out[j] = deposit
+        psi = psi_adv
+        if diffusion > 0.0 and j < n - 1:
+            psi -= _diffusion_coefficient(diffusion, xf, v0, dxi) * hf * (conc[j] - conc[j - 1])
+        f[2 * j] += phi
+        f[2 * (j - 1)] -= phi
+        f[2 * (j - 1) + 1] -= psi
+        if j < n - 1:
+            f[2 * j + 1] += psi
+        if receiver < n - 1:
+            f[2 * receiver + 1] -= deposit
+        f[nz + 3] += deposit
+
+
+# ---------------------------------------------------------------------------- Jacobian of the fluxes
+# One pass over the faces per block. The volume flux fills the film's rows (even), the
+# solute fluxes and deposits the solute's (odd) and D's: every entry takes its terms in
+# the order of the faces, as a single pass would add them.
+@njit(cache=True, inline="always")
+def _volume_flux_jacobian(
+    h, kap, lower, diag, upper, xi_face, radius, r2, cell_factor,
+    speed, dspeed_dradius, dspeed_dvolume, prefactor, flux_scale, band, col_radius, col_volume,
+):  # fmt: skip
+    """The derivatives of every face's Phi_j in h_{j-2} .. h_{j+1}, R and V, added to the
+    film's rows; returned as dphi_dh (n+1, 4), dphi_dradius and dphi_dvolume (n+1)."""
+    n = h.shape[0]
+    dphi_dh = np.zeros((n + 1, 4))
+    dphi_dradius = np.zeros(n + 1)
+    dphi_dvolume = np.zeros(n + 1)
+    dgrad = np.zeros(4)
+    for j in range(1, n):
+        xf = xi_face[j]
+        phi, hf, grad, q, donor, h_grid, dgrid_donor = _volume_flux(
+            j, h[j - 1], h[j], kap[j - 1], kap[j], xf, speed, prefactor, flux_scale
+        )
+        # grad = K_j - K_{j-1}: K_j depends on h_{j-1}, h_j, h_{j+1}; K_{j-1} on h_{j-2}, h_{j-1}, h_j
+        dgrad[:] = 0.0
+        dgrad[1] += lower[j]
+        dgrad[2] += diag[j]
+        dgrad[3] += upper[j]
+        dgrad[0] -= lower[j - 1]
+        dgrad[1] -= diag[j - 1]
+        dgrad[2] -= upper[j - 1]
+        a_donor = 1 if donor == j - 1 else 2
+        for a in range(4):
+            dq = flux_scale * hf * hf * hf * dgrad[a]
+            if a == 1 or a == 2:
+                dq += flux_scale * 1.5 * hf * hf * grad
+                if dgrid_donor == 0.0:
+                    dh_grid = 0.5
+                else:
+                    dh_grid = dgrid_donor if a == a_donor else 0.0
+                dphi_dh[j, a] = prefactor * xf * (dq - dh_grid * xf * speed)
+            else:
+                dphi_dh[j, a] = prefactor * xf * dq
+        dphi_dspeed = -prefactor * xf * xf * h_grid
+        # R at fixed h and speed: prefactor ~ R, flux_scale ~ R^-3
+        d_radius = (phi - 3.0 * prefactor * xf * q) / radius
+        for a in range(4):
+            k = j - 2 + a
+            if 0 <= k < n:
+                d_radius += dphi_dh[j, a] * (-2.0 * h[k] / radius)
+        d_radius += dphi_dspeed * dspeed_dradius
+        dphi_dradius[j] = d_radius
+        dphi_dvolume[j] = dphi_dspeed * dspeed_dvolume
+        for a in range(4):
+            k = j - 2 + a
+            if not 0 <= k < n:
+                continue
+            col = 2 * k
+            value = dphi_dh[j, a] * cell_factor[k] / r2
+            band[KU + 2 * j - col, col] += value
+            band[KU + 2 * (j - 1) - col, col] -= value
+        col_radius[2 * j] += dphi_dradius[j]
+        col_radius[2 * (j - 1)] -= dphi_dradius[j]
+        col_volume[2 * j] += dphi_dvolume[j]
+        col_volume[2 * (j - 1)] -= dphi_dvolume[j]
+    return dphi_dh, dphi_dradius, dphi_dvolume
+
+
+@njit(cache=True, inline="always")
+def _advective_solute_jacobian(
+    z, conc, slope, slope_a, slope_b, phi_face, cell_factor, r2, dphi_dh, dphi_dradius, dphi_dvolume
+):
+    """The derivatives of every face's advected solute flux Psi_j = Phi_j c_face in
+    z[2j-4 .. 2j+3], R and V: dpsi_dz (n+1, 8), dpsi_dradius and dpsi_dvolume (n+1)."""
+    n = conc.shape[0]
+    dpsi_dz = np.zeros((n + 1, 8))
+    dpsi_dradius = np.zeros(n + 1)
+    dpsi_dvolume = np.zeros(n + 1)
+    for j in range(1, n):
+        phi = phi_face[j]
+        up, side = _upwind(j, phi)
+        c_up = conc[up] + side * slope[up]
+        for a in range(4):
+            k = j - 2 + a
+            if 0 <= k < n:
+                dpsi_dz[j, 2 * a] = c_up * dphi_dh[j, a] * cell_factor[k] / r2
+        dpsi_dradius[j] = c_up * dphi_dradius[j]
+        dpsi_dvolume[j] = c_up * dphi_dvolume[j]
+        if up < n - 1:
+            # d c_face / d c_k for k = up - 1, up, up + 1 (the slope's stencil)
+            for k, dface in (
+                (up - 1, -side * slope_a[up]),
+                (up, 1.0 + side * (slope_a[up] - slope_b[up])),
+                (up + 1, side * slope_b[up]),
+            ):
+                if dface == 0.0 or k < 0 or k >= n - 1:
+                    continue
+                b_w = 2 * (k - (j - 2))
+                dpsi_dz[j, b_w] += -phi * dface * conc[k] / z[2 * k]
+                dpsi_dz[j, b_w + 1] += phi * dface / z[2 * k]
+    return dpsi_dz, dpsi_dradius, dpsi_dvolume
+
+
+@njit(cache=True, inline="always")
+def _face_deposit_jacobian(
+    h, conc, slope, dry, dry_dh, phi_face, radius, r2, cell_factor, cutoff, dpsi_dz, dpsi_dradius, dpsi_dvolume
+):  # fmt: skip
+    """The derivatives of every face's deposit direction left Psi_adv, direction (left
+    d Psi_adv + Psi_adv d left), from those of the advected flux: dadv_dz (n+1, 8) over
+    z[2j-4 .. 2j+3], ddep_dradius and ddep_dvolume (n+1)."""
+    n = h.shape[0]
+    dadv_dz = np.zeros((n + 1, 8))
+    ddep_dradius = np.zeros(n + 1)
+    ddep_dvolume = np.zeros(n + 1)
+    for j in range(1, n):
+        phi = phi_face[j]
+        up, side = _upwind(j, phi)
+        psi_adv = phi * (conc[up] + side * slope[up])
+        receiver, direction = _receiver(j, phi)
+        left = _left_fraction(j, n, phi, cutoff, dry[receiver])
+        for b in range(8):
+            dadv_dz[j, b] = direction * left * dpsi_dz[j, b]
+        d_radius = direction * left * dpsi_dradius[j]
+        ddep_dvolume[j] = direction * left * dpsi_dvolume[j]
+        if left != 1.0 and cutoff > 0.0 and psi_adv != 0.0:
+            for a in range(3):
+                k = receiver - 1 + a
+                if 0 <= k < n and dry_dh[receiver, a] != 0.0:
+                    dleft = direction * psi_adv * dry_dh[receiver, a]
+                    dadv_dz[j, 2 * (k - (j - 2))] += dleft * cell_factor[k] / r2
+                    d_radius += dleft * (-2.0 * h[k] / radius)
+        ddep_dradius[j] = d_radius
+    return dadv_dz, ddep_dradius, ddep_dvolume
+
+
+@njit(cache=True, inline="always")
+def _diffusive_solute_jacobian(z, h, conc, xi_face, radius, r2, cell_factor, diffusion, v0, dxi, dpsi_dz, dpsi_dradius):
+    """Add the derivatives of every face's diffusive flux -diff_coef hf (c_j - c_{j-1})
+    (none through the line cell's faces) to dpsi_dz and dpsi_dradius."""
+    n = h.shape[0]
+    for j in range(1, n - 1):
+        diff_coef = _diffusion_coefficient(diffusion, xi_face[j], v0, dxi)
+        hf = 0.5 * (h[j - 1] + h[j])
+        dc = conc[j] - conc[j - 1]
+        for k, sign in ((j - 1, -1.0), (j, 1.0)):
+            b_w = 2 * (k - (j - 2))
+            dh = -diff_coef * 0.5 * dc
+            dpsi_dz[j, b_w] += dh * cell_factor[k] / r2
+            dpsi_dradius[j] += dh * (-2.0 * h[k] / radius)
+            dcoef = -diff_coef * hf * sign
+            dpsi_dz[j, b_w] += dcoef * (-conc[k] / z[2 * k])
+            dpsi_dz[j, b_w + 1] += dcoef / z[2 * k]
+
+
+@njit(cache=True, inline="always")
+def _scatter_solute_jacobian(
+    phi_face, dpsi_dz, dpsi_dradius, dpsi_dvolume, dadv_dz, ddep_dradius, ddep_dvolume,
+    band, col_radius, col_volume, row_deposit,
+):  # fmt: skip
+    """Add every face's solute-flux derivatives to the rows of the cells it separates (+
+    and -), and its deposit's to the receiving cell's solute row and to D's row; return
+    dD'/dR and dD'/dV of the faces' deposits."""
+    n = phi_face.shape[0] - 1
+    nz = 2 * n - 1
+    dep_dradius = 0.0
+    dep_dvolume = 0.0
+    for j in range(1, n):
+        receiver, _ = _receiver(j, phi_face[j])
+        for b in range(8):
+            col = 2 * j - 4 + b
+            if col < 0 or col >= nz or (dpsi_dz[j, b] == 0.0 and dadv_dz[j, b] == 0.0):
+                continue
+            band[KU + 2 * (j - 1) + 1 - col, col] -= dpsi_dz[j, b]
+            if j < n - 1:
+                band[KU + 2 * j + 1 - col, col] += dpsi_dz[j, b]
+            if receiver < n - 1:
+                band[KU + 2 * receiver + 1 - col, col] -= dadv_dz[j, b]
+            row_deposit[col] += dadv_dz[j, b]
+        col_radius[2 * (j - 1) + 1] -= dpsi_dradius[j]
+        col_volume[2 * (j - 1) + 1] -= dpsi_dvolume[j]
+        if j < n - 1:
+            col_radius[2 * j + 1] += dpsi_dradius[j]
+            col_volume[2 * j + 1] += dpsi_dvolume[j]
+        if receiver < n - 1:
+            col_radius[2 * receiver + 1] -= ddep_dradius[j]
+            col_volume[2 * receiver + 1] -= ddep_dvolume[j]
+        dep_dradius += ddep_dradius[j]
+        dep_dvolume += ddep_dvolume[j]
+    return dep_dradius, dep_dvolume
+
+
+# ---------------------------------------------------------------------------- cell sources
+@njit(cache=True, inline="always")
+def _dry_cell_deposit(
+    z, h, radius, cell_factor, r2, nz, dry, dry_dh, dry_rate, want_jac,
+    f, deposit_out, band, col_radius, row_deposit, dep_dradius,
+):  # fmt: skip
+    """Lay down the solute each cell holds in its dry fraction at the rate dry_rate f_i;
+    return dD'/dR with its R derivatives added to `dep_dradius`."""
+    n = h.shape[0]
+    for i in range(n - 1):
+        if dry[i] == 0.0:
+            continue
+        row = 2 * i + 1
+        rate = dry_rate * dry[i]
+        sink = rate * z[row]
+        f[row] -= sink
+        f[nz + 3] += sink
+        deposit_out[n + 1 + i] = sink
+        if not want_jac:
+            continue
+        band[KU, row] -= rate
+        row_deposit[row] += rate
+        dsink_dradius = -sink / radius  # dry_rate ~ 1/R
+        for a in range(3):
+            k = i - 1 + a
+            if 0 <= k < n and dry_dh[i, a] != 0.0:
+                dsink_dh = dry_rate * dry_dh[i, a] * z[row]
+                band[KU + row - 2 * k, 2 * k] -= dsink_dh * cell_factor[k] / r2
+                row_deposit[2 * k] += dsink_dh * cell_factor[k] / r2
+                dsink_dradius += dsink_dh * (-2.0 * h[k] / radius)
+        col_radius[row] -= dsink_dradius
+        dep_dradius += dsink_dradius
+    return dep_dradius
+
+
+@njit(cache=True, inline="always")
+def _evaporation(h, radius, cell_factor, r2, flux_weight, cutoff, want_jac, f, band, col_radius, rank_u, rank_v):
+    """Subtract the evaporation e_i = R T_i / S from the cells, T_i = weight_i taper(h_i /
+    cutoff), S = sum T_i, so that sum e_i = R exactly; with want_jac its banded part, the
+    rank-one part -u v^T of the rescaling and its R column. False if S = 0 (the whole film
+    thinner than the cut-off)."""
+    n = h.shape[0]
+    total = 0.0
+    taper = np.ones(n)
+    taper_slope = np.zeros(n)
+    if cutoff > 0.0:
+        for i in range(n):
+            taper[i], taper_slope[i] = _taper(h[i] / cutoff)
+    for i in range(n):
+        total += flux_weight[i] * taper[i]
+    if not total > 0.0:
+        return False
+    for i in range(n):
+        e = radius * flux_weight[i] * taper[i] / total
+        f[2 * i] -= e
+        if want_jac and cutoff > 0.0:
+            dT = flux_weight[i] * taper_slope[i] / cutoff  # dT_i/dh_i
+            # de_i/dh_k = R dT_i/S delta_ik - (e_i/S) dT_k
+            band[KU, 2 * i] -= radius * dT / total * cell_factor[i] / r2
+            rank_u[2 * i] = e / total
+            rank_v[2 * i] = dT * cell_factor[i] / r2
+        if want_jac:
+            col_radius[2 * i] -= e / radius  # explicit R factor
+    if want_jac and cutoff > 0.0:
+        # through h ~ R^-2: de_i/dR = sum_k de_i/dh_k (-2 h_k / R)
+        s_dot = 0.0
+        for k in range(n):
+            s_dot += flux_weight[k] * taper_slope[k] / cutoff * (-2.0 * h[k] / radius)
+        for i in range(n):
+            dT = flux_weight[i] * taper_slope[i] / cutoff
+            e = radius * flux_weight[i] * taper[i] / total
+            col_radius[2 * i] -= radius * dT / total * (-2.0 * h[i] / radius) - e / total * s_dot
+    return True
+
+
+# ---------------------------------------------------------------------------- the entry point
+@njit(cache=True)
+def evaluate(
+    z, radius, speed, dspeed_dradius, dspeed_dvolume,
+    xi, xi_face, dxi, cell_factor, mobility, v0, flux_weight, cutoff, diffusion, dry_rate,
+    want_jac, f, band, col_radius, col_volume, rank_u, rank_v, row_deposit, phi_out, deposit_out, dry,
+):  # fmt: skip
+    """Fill f (length 2n+2: z part, then dR, dV, dE, dD) and, if want_jac, the Jacobian.
+
+    Parameters are in the units of `thinfilm.film`: radius (R0), speed = dR/dt (R0/tau_ev)
+    with its derivatives with respect to R and V, cell_factor_i = V0/(2 pi a_i) so that
+    h_i = w_i cell_factor_i / R^2, mobility = gamma/(3 eta), diffusion = 1/Pe.
+
+    Jacobian pieces: ``band[KU + i - j, j] = df_i/dz_j`` for the banded z block without
+    the rank-one part of the evaporation rescaling, which is ``rank_u rank_v^T``;
+    col_radius, col_volume are df_z/dR, df_z/dV; row_deposit is dD'/dz, and its R and V
+    derivatives are returned after the success flag (False: the whole film is thinner
+    than the cut-off). phi_out receives the face volume fluxes Phi_j.
+
+    Deposition: solute is left on the substrate where the film is thinner than the
+    cut-off, the drying edge of the drop (there it no longer evaporates and hardly flows,
+    mobility h^3). Each cell's dry fraction f_i (returned in `dry`) is the part of it
+    where the film, linear between the face heights, is thinner than the cut-off. The
+    solute a face carries into a cell is left at that face in the cell's dry fraction (all
+    of it into the line cell), and the solute a cell holds is laid down at the rate
+    dry_rate * f_i (the dry edge overtaking it as the drop thins; dry_rate = 100 J/cutoff,
+    `thinfilm.film.DRY_DEPOSIT_RATE`); rates at the faces, then the cells, go to
+    deposit_out. As the grid is refined this converges to one sharp rule, whatever the
+    number of cells across the tapered band: solute is deposited where it enters, or is
+    overtaken by, film thinner than the cut-off. A smooth fraction 1 - T(h/cutoff) of the
+    flux at every face would not converge: the finer the grid, the more faces take a
+    share. f_i is continuous in the heights, so the right-hand side is too.
+    """
+    n = xi.shape[0]
+    nz = 2 * n - 1
+    r2 = radius * radius
+    h, conc = _heights_and_concentrations(z, cell_factor, radius)
+    slope, slope_a, slope_b = _limited_slopes(conc)
+    dry_dh = _dry_fractions(h, cutoff, dry)
+    kap, lower, diag, upper = _curvature(h, xi, xi_face, dxi)
+
+    f[:] = 0.0
+    phi_out[0] = 0.0
+    phi_out[n] = 0.0
+    deposit_out[:] = 0.0
+    prefactor = 2.0 * math.pi * radius / v0
+    flux_scale = mobility / (r2 * radius * dxi)
+    _face_fluxes(
+        h, conc, slope, kap, dry, xi_face, speed, prefactor, flux_scale, cutoff, diffusion, v0, dxi,
+        f, phi_out, deposit_out,
+    )  # fmt: skip
+
+    dep_dradius = 0.0
+    dep_dvolume = 0.0
+    if want_jac:
+        band[:, :] = 0.0
+        col_radius[:] = 0.0
+        col_volume[:] = 0.0
+        rank_u[:] = 0.0
+        rank_v[:] = 0.0
+        row_deposit[:] = 0.0
+        dphi_dh, dphi_dradius, dphi_dvolume = _volume_flux_jacobian(
+            h, kap, lower, diag, upper, xi_face, radius, r2, cell_factor,
+            speed, dspeed_dradius, dspeed_dvolume, prefactor, flux_scale, band, col_radius, col_volume,
+        )  # fmt: skip
+        dpsi_dz, dpsi_dradius, dpsi_dvolume = _advective_solute_jacobian(
+            z, conc, slope, slope_a, slope_b, phi_out, cell_factor, r2, dphi_dh, dphi_dradius, dphi_dvolume
+        )
+        dadv_dz, ddep_dradius, ddep_dvolume = _face_deposit_jacobian(
+            h, conc, slope, dry, dry_dh, phi_out, radius, r2, cell_factor, cutoff, dpsi_dz, dpsi_dradius, dpsi_dvolume
+        )
+        if diffusion > 0.0:
+            _diffusive_solute_jacobian(
+                z, h, conc, xi_face, radius, r2, cell_factor, diffusion, v0, dxi, dpsi_dz, dpsi_dradius
+            )
+        dep_dradius, dep_dvolume = _scatter_solute_jacobian(
+            phi_out, dpsi_dz, dpsi_dradius, dpsi_dvolume, dadv_dz, ddep_dradius, ddep_dvolume,
+            band, col_radius, col_volume, row_deposit,
+        )  # fmt: skip
+
+    if cutoff > 0.0:
+        dep_dradius = _dry_cell_deposit(
+            z, h, radius, cell_factor, r2, nz, dry, dry_dh, dry_rate, want_jac,
+            f, deposit_out, band, col_radius, row_deposit, dep_dradius,
+        )  # fmt: skip
+    if not _evaporation(h, radius, cell_factor, r2, flux_weight, cutoff, want_jac, f, band, col_radius, rank_u, rank_v):
+        return False, 0.0, 0.0
+    f[nz] = speed
+    f[nz + 1] = -radius
+    f[nz + 2] = radius
+    return True, dep_dradius, dep_dvolume

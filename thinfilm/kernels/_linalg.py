@@ -1,0 +1,160 @@
+"""Compiled linear algebra of the film's linearly implicit steps: B = I - gh J.
+
+The film does not depend on the solute, so the z block of B is block lower triangular in
+(w, m): `factor` takes the LU factors of its two pentadiagonal diagonal blocks, and
+`solve` is block forward substitution. `factor_bordered` and `bordered_solve` add the
+contact radius and volume (a 2x2 block solved first) and the rank-one part of the
+rescaled evaporation (Sherman-Morrison) for the whole state [z, R, V, E, D].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ._layout import KL, KU
+
+
+@njit(cache=True)
+def factor(band, gh, lu_film, lu_solute):
+    """LU factors of the diagonal blocks of B = I - gh J_zz; False if a pivot is too small.
+
+    The film does not depend on the solute, so B is block lower triangular in (w, m): a
+    pentadiagonal film block (lu_film, rows 2 + i - k) and a pentadiagonal solute block
+    (lu_solute, rows 2 + i - k: the limited slope of the upwind cell reaches two cells),
+    each factored without pivoting. The solute block is an upwind-biased transport
+    operator, diagonally dominant but for the slope's terms; the film block is I plus a
+    fourth-order diffusion, whose pivots stay near its diagonal; a pivot below 1e-10 of
+    its row is reported so that the caller can shorten the step.
+    """
+    nz = band.shape[1]
+    n = (nz + 1) // 2
+    lu_film[:, :] = 0.0
+    lu_solute[:, :] = 0.0
+    for i in range(n):
+        for k in range(max(0, i - 2), min(n, i + 3)):
+            value = -gh * band[KU + 2 * i - 2 * k, 2 * k]
+            if i == k:
+                value += 1.0
+            lu_film[2 + i - k, k] = value
+    for i in range(n - 1):
+        for k in range(max(0, i - 2), min(n - 1, i + 3)):
+            value = -gh * band[KU + 2 * i - 2 * k, 2 * k + 1]
+            if i == k:
+                value += 1.0
+            lu_solute[2 + i - k, k] = value
+    if not _lu_inplace(lu_film, n, 2, 2):
+        return False
+    return _lu_inplace(lu_solute, n - 1, 2, 2)
+
+
+@njit(cache=True)
+def factor_bordered(band, gh, lu_film, lu_solute, rank_u, rank_v, col_radius, col_volume, pinned, bu, b_r, b_v, w, m):
+    """`factor`, then the pieces of the bordered solve (`bordered_solve`): bu = B^-1 gh u,
+    b_r = B^-1 dfz/dR and b_v = B^-1 dfz/dV (not for a pinned line); returns whether the
+    factorisation succeeded and the Sherman-Morrison denominator 1 - v^T bu."""
+    if not factor(band, gh, lu_film, lu_solute):
+        return False, 1.0
+    nz = band.shape[1]
+    for i in range(nz):
+        b_r[i] = gh * rank_u[i]
+    _solve_into(band, gh, lu_film, lu_solute, b_r, bu, w, m)
+    if not pinned:
+        _solve_into(band, gh, lu_film, lu_solute, col_radius, b_r, w, m)
+        _solve_into(band, gh, lu_film, lu_solute, col_volume, b_v, w, m)
+    denominator = 1.0
+    for i in range(nz):
+        denominator -= rank_v[i] * bu[i]
+    return True, denominator
+
+
+@njit(cache=True)
+def _lu_inplace(a, n, kl, ku):
+    for k in range(n - 1):
+        pivot = a[ku, k]
+        scale = 0.0
+        for j in range(k, min(n, k + ku + 1)):
+            scale = max(scale, abs(a[ku + k - j, j]))
+        if not abs(pivot) > 1e-10 * scale:
+            return False
+        for i in range(k + 1, min(n, k + kl + 1)):
+            factor_ = a[ku + i - k, k] / pivot
+            a[ku + i - k, k] = factor_
+            for j in range(k + 1, min(n, k + ku + 1)):
+                a[ku + i - j, j] -= factor_ * a[ku + k - j, j]
+    return abs(a[ku, n - 1]) > 0.0
+
+
+@njit(cache=True)
+def _lu_solve(a, n, kl, ku, x):
+    for k in range(n):
+        for i in range(k + 1, min(n, k + kl + 1)):
+            x[i] -= a[ku + i - k, k] * x[k]
+    for k in range(n - 1, -1, -1):
+        value = x[k]
+        for j in range(k + 1, min(n, k + ku + 1)):
+            value -= a[ku + k - j, j] * x[j]
+        x[k] = value / a[ku, k]
+
+
+@njit(cache=True)
+def solve(band, gh, lu_film, lu_solute, rhs, out):
+    """out = B^-1 rhs for the z block (block forward substitution: film, then solute)."""
+    n = (band.shape[1] + 1) // 2
+    _solve_into(band, gh, lu_film, lu_solute, rhs, out, np.empty(n), np.empty(n - 1))
+
+
+@njit(cache=True)
+def bordered_solve(
+    band, gh, lu_film, lu_solute, r, bu, b_radius, b_volume, rank_v, sm_denominator,
+    rv_a, rv_b, rv_c, row_deposit, dep_dradius, dep_dvolume, pinned, out, w, m,
+):  # fmt: skip
+    """out = (I - gh J)^-1 r for the whole state [z, R, V, E, D] (`thinfilm.film_system`).
+
+    The R and V rows do not read the cells (the film-measured angle's coupling is left
+    out of the Jacobian), so their 2x2 block [[rv_a, rv_b], [rv_c, 1]] is solved first;
+    the cells then take B^-1 of r_z + gh (dfz/dR dR + dfz/dV dV), with b_radius and
+    b_volume = B^-1 dfz/dR, B^-1 dfz/dV, and Sherman-Morrison for the rank-one part
+    -gh u v^T of the rescaled evaporation (bu = B^-1 gh u). E and D are passive integrals.
+    """
+    nz = band.shape[1]
+    d_r = (r[nz] - rv_b * r[nz + 1]) / (rv_a - rv_b * rv_c)
+    d_v = r[nz + 1] - rv_c * d_r
+    _solve_into(band, gh, lu_film, lu_solute, r, out, w, m)
+    if not pinned:
+        for i in range(nz):
+            out[i] += gh * (d_r * b_radius[i] + d_v * b_volume[i])
+    dot = 0.0
+    for i in range(nz):
+        dot += rank_v[i] * out[i]
+    scale = dot / sm_denominator
+    deposit = 0.0
+    for i in range(nz):
+        out[i] += bu[i] * scale
+        deposit += row_deposit[i] * out[i]
+    out[nz] = d_r
+    out[nz + 1] = d_v
+    out[nz + 2] = r[nz + 2] + gh * d_r
+    out[nz + 3] = r[nz + 3] + gh * (deposit + dep_dradius * d_r + dep_dvolume * d_v)
+
+
+@njit(cache=True)
+def _solve_into(band, gh, lu_film, lu_solute, rhs, out, w, m):
+    nz = band.shape[1]
+    n = (nz + 1) // 2
+    for i in range(n):
+        w[i] = rhs[2 * i]
+    _lu_solve(lu_film, n, 2, 2, w)
+    for i in range(n - 1):
+        value = rhs[2 * i + 1]
+        # + gh J_mw w: solute rows depend on the film cells within KL/KU of the band
+        row = 2 * i + 1
+        for col in range(max(0, row - KL), min(nz, row + KU + 1)):
+            if col % 2 == 0:
+                value += gh * band[KU + row - col, col] * w[col // 2]
+        m[i] = value
+    _lu_solve(lu_solute, n - 1, 2, 2, m)
+    for i in range(n):
+        out[2 * i] = w[i]
+    for i in range(n - 1):
+        out[2 * i + 1] = m[i]

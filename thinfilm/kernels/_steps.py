@@ -1,0 +1,95 @@
+"""Compiled checks and bookkeeping of each step: error norm, admissibility, the thickest
+face (the end-of-drying event) and laying the step's deposit on the substrate."""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+
+@njit(cache=True)
+def thickest_face(z, cell_factor, radius):
+    """The largest face height (R0) of the film, the centre's face height being the centre
+    cell's (every cell is thinner than the cut-off once this is)."""
+    n = cell_factor.shape[0]
+    r2 = radius * radius
+    h_last = z[0] * cell_factor[0] / r2
+    largest = h_last
+    for i in range(1, n):
+        h = z[2 * i] * cell_factor[i] / r2
+        face = 0.5 * (h + h_last)
+        if face > largest:
+            largest = face
+        h_last = h
+    return largest
+
+
+@njit(cache=True)
+def admissible(y, nz):
+    """Positive cell volumes, contact radius and volume (indices nz, nz + 1)."""
+    for i in range(0, nz, 2):
+        if not y[i] > 0.0:
+            return False
+    return y[nz] > 0.0 and y[nz + 1] > 0.0
+
+
+@njit(cache=True)
+def lay_faces(substrate, positions, weights, amount, radius_old, radius_new):
+    """Share `amount` among the sources at mapped positions `positions` (faces and cells)
+    by `weights` and spread each share evenly over the radii xi R it swept in the step,
+    on the equal bins of `substrate` over [0, 1]."""
+    n_bins = substrate.shape[0]
+    total = 0.0
+    for j in range(weights.shape[0]):
+        if weights[j] > 0.0:
+            total += weights[j]
+    for j in range(weights.shape[0]):
+        if total > 0.0:
+            if not weights[j] > 0.0:
+                continue
+            share = amount * weights[j] / total
+            a = positions[j] * radius_old
+            b = positions[j] * radius_new
+        else:  # nothing flows anywhere: the step's deposit (if any) goes to the line
+            if j > 0:
+                break
+            share = amount
+            a = radius_old
+            b = radius_new
+        lo = min(a, b)
+        hi = max(a, b)
+        if hi - lo < 1e-12:
+            substrate[min(n_bins - 1, int(lo * n_bins))] += share
+            continue
+        first = int(lo * n_bins)
+        last = min(n_bins - 1, int(hi * n_bins))
+        for k in range(first, last + 1):
+            overlap = min((k + 1.0) / n_bins, hi) - max(k / n_bins, lo)
+            if overlap > 0.0:
+                substrate[k] += share * overlap / (hi - lo)
+
+
+@njit(cache=True)
+def error_norm(y, y_new, k1, k2, h, rtol, atol, nz, line_weight, dry):
+    """Scaled error of a ROS2 step (embedded first-order solution y + h k1): RMS over
+    the cells, and R and V (indices nz, nz + 1) each on their own times line_weight.
+
+    The solute of a cell that is partly dry (dry fraction > 0) is left out: it is being
+    laid down, fast (the step need not follow that decay, which the L-stable method
+    damps), and what matters of it, the solute carried in and the deposit, is conserved
+    exactly and controlled in the wet cells upstream."""
+    total = 0.0
+    for i in range(nz):
+        if i % 2 == 1 and dry[i // 2] > 0.0:
+            continue
+        scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
+        e = 0.5 * h * (k1[i] + k2[i]) / scale
+        total += e * e
+    norm = math.sqrt(total / nz)
+    for i in (nz, nz + 1):
+        scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
+        e = abs(0.5 * h * (k1[i] + k2[i]) / scale) * line_weight
+        if not e <= norm:  # also when e or norm is NaN
+            norm = e if not math.isnan(norm) else norm
+    return norm if math.isfinite(norm) else math.inf
