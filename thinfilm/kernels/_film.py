@@ -308,25 +308,33 @@ def _volume_flux_jacobian(
 
 
 @njit(cache=True, inline="always")
-def _advective_solute_jacobian(
-    z, conc, slope, slope_a, slope_b, phi_face, cell_factor, r2, dphi_dh, dphi_dradius, dphi_dvolume
-):
-    """The derivatives of every face's advected solute flux Psi_j = Phi_j c_face in
-    z[2j-4 .. 2j+3], R and V: dpsi_dz (n+1, 8), dpsi_dradius and dpsi_dvolume (n+1)."""
-    n = conc.shape[0]
+def _solute_flux_jacobian(
+    z, h, conc, slope, slope_a, slope_b, dry, dry_dh, phi_face, xi_face, radius, r2, cell_factor,
+    cutoff, diffusion, v0, dxi, dphi_dh, dphi_dradius, dphi_dvolume,
+):  # fmt: skip
+    """The derivatives of every face's solute flux Psi_j (advected Phi_j c_face, and
+    diffusive -diff_coef hf (c_j - c_{j-1})) and of its deposit direction left Psi_adv in
+    z[2j-4 .. 2j+3], R and V: dpsi_dz and dadv_dz (n+1, 8), dpsi_dradius, dpsi_dvolume,
+    ddep_dradius, ddep_dvolume, and the fraction left at each face (n+1)."""
+    n = h.shape[0]
     dpsi_dz = np.zeros((n + 1, 8))
+    dadv_dz = np.zeros((n + 1, 8))
     dpsi_dradius = np.zeros(n + 1)
     dpsi_dvolume = np.zeros(n + 1)
+    ddep_dradius = np.zeros(n + 1)
+    ddep_dvolume = np.zeros(n + 1)
+    leaves = np.zeros(n + 1)
     for j in range(1, n):
         phi = phi_face[j]
         up, side = _upwind(j, phi)
         c_up = conc[up] + side * slope[up]
+        # advected: Psi_adv = Phi_j c_face
         for a in range(4):
             k = j - 2 + a
             if 0 <= k < n:
                 dpsi_dz[j, 2 * a] = c_up * dphi_dh[j, a] * cell_factor[k] / r2
-        dpsi_dradius[j] = c_up * dphi_dradius[j]
-        dpsi_dvolume[j] = c_up * dphi_dvolume[j]
+        d_radius = c_up * dphi_dradius[j]
+        d_volume = c_up * dphi_dvolume[j]
         if up < n - 1:
             # d c_face / d c_k for k = up - 1, up, up + 1 (the slope's stencil)
             for k, dface in (
@@ -339,74 +347,58 @@ def _advective_solute_jacobian(
                 b_w = 2 * (k - (j - 2))
                 dpsi_dz[j, b_w] += -phi * dface * conc[k] / z[2 * k]
                 dpsi_dz[j, b_w + 1] += phi * dface / z[2 * k]
-    return dpsi_dz, dpsi_dradius, dpsi_dvolume
-
-
-@njit(cache=True, inline="always")
-def _face_deposit_jacobian(
-    h, conc, slope, dry, dry_dh, phi_face, radius, r2, cell_factor, cutoff, dpsi_dz, dpsi_dradius, dpsi_dvolume
-):  # fmt: skip
-    """The derivatives of every face's deposit direction left Psi_adv, direction (left
-    d Psi_adv + Psi_adv d left), from those of the advected flux: dadv_dz (n+1, 8) over
-    z[2j-4 .. 2j+3], ddep_dradius and ddep_dvolume (n+1)."""
-    n = h.shape[0]
-    dadv_dz = np.zeros((n + 1, 8))
-    ddep_dradius = np.zeros(n + 1)
-    ddep_dvolume = np.zeros(n + 1)
-    for j in range(1, n):
-        phi = phi_face[j]
-        up, side = _upwind(j, phi)
-        psi_adv = phi * (conc[up] + side * slope[up])
+        # the deposit, direction (left d Psi_adv + Psi_adv d left): none where left = 0
+        # (the dry fraction's derivatives vanish with it)
         receiver, direction = _receiver(j, phi)
         left = _left_fraction(j, n, phi, cutoff, dry[receiver])
-        for b in range(8):
-            dadv_dz[j, b] = direction * left * dpsi_dz[j, b]
-        d_radius = direction * left * dpsi_dradius[j]
-        ddep_dvolume[j] = direction * left * dpsi_dvolume[j]
-        if left != 1.0 and cutoff > 0.0 and psi_adv != 0.0:
-            for a in range(3):
-                k = receiver - 1 + a
-                if 0 <= k < n and dry_dh[receiver, a] != 0.0:
-                    dleft = direction * psi_adv * dry_dh[receiver, a]
-                    dadv_dz[j, 2 * (k - (j - 2))] += dleft * cell_factor[k] / r2
-                    d_radius += dleft * (-2.0 * h[k] / radius)
-        ddep_dradius[j] = d_radius
-    return dadv_dz, ddep_dradius, ddep_dvolume
-
-
-@njit(cache=True, inline="always")
-def _diffusive_solute_jacobian(z, h, conc, xi_face, radius, r2, cell_factor, diffusion, v0, dxi, dpsi_dz, dpsi_dradius):
-    """Add the derivatives of every face's diffusive flux -diff_coef hf (c_j - c_{j-1})
-    (none through the line cell's faces) to dpsi_dz and dpsi_dradius."""
-    n = h.shape[0]
-    for j in range(1, n - 1):
-        diff_coef = _diffusion_coefficient(diffusion, xi_face[j], v0, dxi)
-        hf = 0.5 * (h[j - 1] + h[j])
-        dc = conc[j] - conc[j - 1]
-        for k, sign in ((j - 1, -1.0), (j, 1.0)):
-            b_w = 2 * (k - (j - 2))
-            dh = -diff_coef * 0.5 * dc
-            dpsi_dz[j, b_w] += dh * cell_factor[k] / r2
-            dpsi_dradius[j] += dh * (-2.0 * h[k] / radius)
-            dcoef = -diff_coef * hf * sign
-            dpsi_dz[j, b_w] += dcoef * (-conc[k] / z[2 * k])
-            dpsi_dz[j, b_w + 1] += dcoef / z[2 * k]
+        leaves[j] = left
+        if left != 0.0:
+            for b in range(8):
+                dadv_dz[j, b] = direction * left * dpsi_dz[j, b]
+            dep_radius = direction * left * d_radius
+            ddep_dvolume[j] = direction * left * d_volume
+            psi_adv = phi * c_up
+            if left != 1.0 and cutoff > 0.0 and psi_adv != 0.0:
+                for a in range(3):
+                    k = receiver - 1 + a
+                    if 0 <= k < n and dry_dh[receiver, a] != 0.0:
+                        dleft = direction * psi_adv * dry_dh[receiver, a]
+                        dadv_dz[j, 2 * (k - (j - 2))] += dleft * cell_factor[k] / r2
+                        dep_radius += dleft * (-2.0 * h[k] / radius)
+            ddep_dradius[j] = dep_radius
+        # diffusive (none through the line cell's faces)
+        if diffusion > 0.0 and j < n - 1:
+            diff_coef = _diffusion_coefficient(diffusion, xi_face[j], v0, dxi)
+            hf = 0.5 * (h[j - 1] + h[j])
+            dc = conc[j] - conc[j - 1]
+            for k, sign in ((j - 1, -1.0), (j, 1.0)):
+                b_w = 2 * (k - (j - 2))
+                dh = -diff_coef * 0.5 * dc
+                dpsi_dz[j, b_w] += dh * cell_factor[k] / r2
+                d_radius += dh * (-2.0 * h[k] / radius)
+                dcoef = -diff_coef * hf * sign
+                dpsi_dz[j, b_w] += dcoef * (-conc[k] / z[2 * k])
+                dpsi_dz[j, b_w + 1] += dcoef / z[2 * k]
+        dpsi_dradius[j] = d_radius
+        dpsi_dvolume[j] = d_volume
+    return dpsi_dz, dpsi_dradius, dpsi_dvolume, dadv_dz, ddep_dradius, ddep_dvolume, leaves
 
 
 @njit(cache=True, inline="always")
 def _scatter_solute_jacobian(
-    phi_face, dpsi_dz, dpsi_dradius, dpsi_dvolume, dadv_dz, ddep_dradius, ddep_dvolume,
+    phi_face, leaves, dpsi_dz, dpsi_dradius, dpsi_dvolume, dadv_dz, ddep_dradius, ddep_dvolume,
     band, col_radius, col_volume, row_deposit,
 ):  # fmt: skip
     """Add every face's solute-flux derivatives to the rows of the cells it separates (+
-    and -), and its deposit's to the receiving cell's solute row and to D's row; return
-    dD'/dR and dD'/dV of the faces' deposits."""
+    and -), and those of its deposit (if it leaves solute) to the receiving cell's solute
+    row and to D's row; return dD'/dR and dD'/dV of the faces' deposits."""
     n = phi_face.shape[0] - 1
     nz = 2 * n - 1
     dep_dradius = 0.0
     dep_dvolume = 0.0
     for j in range(1, n):
         receiver, _ = _receiver(j, phi_face[j])
+        deposits = leaves[j] != 0.0
         for b in range(8):
             col = 2 * j - 4 + b
             if col < 0 or col >= nz or (dpsi_dz[j, b] == 0.0 and dadv_dz[j, b] == 0.0):
@@ -414,19 +406,21 @@ def _scatter_solute_jacobian(
             band[KU + 2 * (j - 1) + 1 - col, col] -= dpsi_dz[j, b]
             if j < n - 1:
                 band[KU + 2 * j + 1 - col, col] += dpsi_dz[j, b]
-            if receiver < n - 1:
-                band[KU + 2 * receiver + 1 - col, col] -= dadv_dz[j, b]
-            row_deposit[col] += dadv_dz[j, b]
+            if deposits:
+                if receiver < n - 1:
+                    band[KU + 2 * receiver + 1 - col, col] -= dadv_dz[j, b]
+                row_deposit[col] += dadv_dz[j, b]
         col_radius[2 * (j - 1) + 1] -= dpsi_dradius[j]
         col_volume[2 * (j - 1) + 1] -= dpsi_dvolume[j]
         if j < n - 1:
             col_radius[2 * j + 1] += dpsi_dradius[j]
             col_volume[2 * j + 1] += dpsi_dvolume[j]
-        if receiver < n - 1:
-            col_radius[2 * receiver + 1] -= ddep_dradius[j]
-            col_volume[2 * receiver + 1] -= ddep_dvolume[j]
-        dep_dradius += ddep_dradius[j]
-        dep_dvolume += ddep_dvolume[j]
+        if deposits:
+            if receiver < n - 1:
+                col_radius[2 * receiver + 1] -= ddep_dradius[j]
+                col_volume[2 * receiver + 1] -= ddep_dvolume[j]
+            dep_dradius += ddep_dradius[j]
+            dep_dvolume += ddep_dvolume[j]
     return dep_dradius, dep_dvolume
 
 
@@ -570,18 +564,30 @@ def evaluate(
             h, kap, lower, diag, upper, xi_face, radius, r2, cell_factor,
             speed, dspeed_dradius, dspeed_dvolume, prefactor, flux_scale, band, col_radius, col_volume,
         )  # fmt: skip
-        dpsi_dz, dpsi_dradius, dpsi_dvolume = _advective_solute_jacobian(
-            z, conc, slope, slope_a, slope_b, phi_out, cell_factor, r2, dphi_dh, dphi_dradius, dphi_dvolume
+        dpsi_dz, dpsi_dradius, dpsi_dvolume, dadv_dz, ddep_dradius, ddep_dvolume, leaves = _solute_flux_jacobian(
+            z,
+            h,
+            conc,
+            slope,
+            slope_a,
+            slope_b,
+            dry,
+            dry_dh,
+            phi_out,
+            xi_face,
+            radius,
+            r2,
+            cell_factor,
+            cutoff,
+            diffusion,
+            v0,
+            dxi,
+            dphi_dh,
+            dphi_dradius,
+            dphi_dvolume,
         )
-        dadv_dz, ddep_dradius, ddep_dvolume = _face_deposit_jacobian(
-            h, conc, slope, dry, dry_dh, phi_out, radius, r2, cell_factor, cutoff, dpsi_dz, dpsi_dradius, dpsi_dvolume
-        )
-        if diffusion > 0.0:
-            _diffusive_solute_jacobian(
-                z, h, conc, xi_face, radius, r2, cell_factor, diffusion, v0, dxi, dpsi_dz, dpsi_dradius
-            )
         dep_dradius, dep_dvolume = _scatter_solute_jacobian(
-            phi_out, dpsi_dz, dpsi_dradius, dpsi_dvolume, dadv_dz, ddep_dradius, ddep_dvolume,
+            phi_out, leaves, dpsi_dz, dpsi_dradius, dpsi_dvolume, dadv_dz, ddep_dradius, ddep_dvolume,
             band, col_radius, col_volume, row_deposit,
         )  # fmt: skip
 
