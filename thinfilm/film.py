@@ -152,7 +152,7 @@ class ThinFilmPDE(pde.PDEBase):
         # solute in film thinner than the cut-off is laid down DRY_DEPOSIT_RATE times faster
         # than such a film evaporates: at the rate DRY_DEPOSIT_RATE J / cutoff, J = v0/(pi R)
         self.dry_rate_factor = DRY_DEPOSIT_RATE * self.v0 / (math.pi * self.cutoff) if self.cutoff > 0 else 0.0
-        #: where each deposition rate of `deposition_rates` lays its solute (xi): faces, then cells
+        #: where each deposition rate of the kernel (`workspace`) lays its solute (xi): faces, then cells
         self.deposit_positions = np.concatenate([self.xi_face, self.xi])
         self.diffusion = 0.0 if math.isinf(model.peclet) else 1.0 / model.peclet
         # the parabola h = H (1 - xi^2) averaged over each cell with weight xi
@@ -427,14 +427,6 @@ class ThinFilmPDE(pde.PDEBase):
         jac[self.i_deposit, self.i_radius] = dep_dr
         jac[self.i_deposit, self.i_volume] = dep_dv
         return jac
-
-    def deposition_rates(self, y, k_cl: float) -> np.ndarray:
-        """Rates (initial mass per tau_ev) at which solute is left on the substrate at each
-        face, then in each cell (`thinfilm.kernels.evaluate`, positions `deposit_positions`);
-        they sum to dD/dt."""
-        work = self.workspace()
-        self.evaluate(y, k_cl, False, work)
-        return work[8].copy()
 
     def film_velocity(self, y, k_cl: float, ydot=None) -> np.ndarray:
         """Depth-averaged velocity q/h of the film on the interior faces (R0/tau_ev, lab frame).

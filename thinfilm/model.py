@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import warnings
 
 from reduced.contract import check_choice, check_range, dataclass_attrs
 
@@ -83,23 +82,10 @@ class ThinFilmModel:
 
     @classmethod
     def from_attrs(cls, attrs, prefix: str = "film_") -> ThinFilmModel:
-        """Rebuild the model choices recorded in a result's attributes.
-
-        Files written before the split recorded them as ``numerics_*``; those are read too,
-        with a DeprecationWarning.
-        """
+        """Rebuild the model choices recorded in a result's attributes."""
         names = [f.name for f in dataclasses.fields(cls)]
-        found = {n: attrs[prefix + n] for n in names if prefix + n in attrs}
-        legacy = {n: attrs["numerics_" + n] for n in names if n not in found and "numerics_" + n in attrs}
-        if legacy:
-            warnings.warn(
-                f"reading thin-film model choices from numerics_* attributes ({', '.join(sorted(legacy))})"
-                " is deprecated; results now record them as film_*",
-                DeprecationWarning,
-                stacklevel=2,
-            )
-        return cls(**found, **legacy)
+        return cls(**{n: attrs[prefix + n] for n in names if prefix + n in attrs})
 
 
-#: the fields that moved from ThinFilmNumerics to ThinFilmModel
+#: the keywords that set a field of `ThinFilmModel`
 MODEL_FIELDS = tuple(f.name for f in dataclasses.fields(ThinFilmModel))

@@ -6,17 +6,8 @@ What is solved (flux shape, cut-off, angle rule, solute) is `thinfilm.ThinFilmMo
 from __future__ import annotations
 
 import dataclasses
-import warnings
 
 from reduced.contract import check_integer, check_range, dataclass_attrs
-
-from .model import MODEL_FIELDS, ThinFilmModel
-
-
-def _deprecated():
-    # the model fields ThinFilmNumerics held before ThinFilmModel: accepted for one
-    # release, with a DeprecationWarning, and passed on to the model of the run
-    return dataclasses.field(default=None, repr=False)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -35,16 +26,11 @@ class ThinFilmNumerics:
         A run normally ends at the end of drying, when the film is thinner than the
         evaporation cut-off everywhere (`ThinFilmModel.cutoff_height`; V ~ 1e-3 for a
         pinned drop, ~1e-6 for one that recedes): the solute it still holds then dries in
-        place. The default 1e-9 is reached before that only with no cut-off. (Until
-        multiring 0.1.0 the default was 0.01, and every run stopped there.)
+        place. The default 1e-9 is reached before that only with no cut-off.
     output_interval : float
         Time between output samples (tau_ev); switching events add samples of their own.
     max_steps : int
         A run that needs more integrator steps is treated as diverging.
-
-    The model choices ``cutoff_height``, ``evaporation``, ``angle``, ``fit_extent``,
-    ``pin_margin`` and ``peclet`` belong to `ThinFilmModel`; given here they still work for
-    this release, with a DeprecationWarning.
     """
 
     n_cells: int = 200
@@ -53,12 +39,6 @@ class ThinFilmNumerics:
     volume_end: float = 1e-9
     output_interval: float = 0.005
     max_steps: int = 200_000
-    cutoff_height: float | None = _deprecated()
-    evaporation: str | None = _deprecated()
-    angle: str | None = _deprecated()
-    fit_extent: float | None = _deprecated()
-    pin_margin: float | None = _deprecated()
-    peclet: float | None = _deprecated()
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -78,19 +58,6 @@ class ThinFilmNumerics:
             check_range("output_interval", self.output_interval, 1e-6, 1.0),
         )
         set_(self, "max_steps", check_integer("max_steps", self.max_steps, 1, 10**9))
-        legacy = self.legacy_model_fields()
-        if legacy:
-            warnings.warn(
-                f"ThinFilmNumerics({', '.join(f'{k}=...' for k in legacy)}) is deprecated: these are model"
-                " choices; give them to thinfilm.ThinFilmModel (or as keywords of thinfilm.simulate)",
-                DeprecationWarning,
-                stacklevel=3,
-            )
-            ThinFilmModel(**legacy)  # validated now, with the model's messages
-
-    def legacy_model_fields(self) -> dict:
-        """The deprecated model fields given to this object (empty for new code)."""
-        return {name: getattr(self, name) for name in MODEL_FIELDS if getattr(self, name) is not None}
 
     def replace(self, **changes) -> ThinFilmNumerics:
         """A copy with some fields changed (validated again)."""
@@ -103,5 +70,5 @@ class ThinFilmNumerics:
     @classmethod
     def from_attrs(cls, attrs, prefix: str = "numerics_") -> ThinFilmNumerics:
         """Rebuild the numerics recorded in a result's attributes."""
-        names = [f.name for f in dataclasses.fields(cls) if f.repr]
+        names = [f.name for f in dataclasses.fields(cls)]
         return cls(**{n: attrs[prefix + n] for n in names if prefix + n in attrs})

@@ -2,8 +2,7 @@
 
 Every entry point of the thin film (`thinfilm.simulate`, `thinfilm.ring_radii`,
 `thinfilm.film.ThinFilmPDE`) resolves its arguments here,
-so that they accept the same keywords, refuse the same mistakes with the same words and
-treat the model fields still given to `ThinFilmNumerics` (deprecated) the same way.
+so that they accept the same keywords and refuse the same mistakes with the same words.
 """
 
 from __future__ import annotations
@@ -15,8 +14,8 @@ from reduced.contract import Scene
 from .model import MODEL_FIELDS, ThinFilmModel
 from .numerics import ThinFilmNumerics
 
-#: the keywords that set a field of `ThinFilmNumerics` (its deprecated model fields excluded)
-NUMERICS_FIELDS = tuple(f.name for f in dataclasses.fields(ThinFilmNumerics) if f.repr)
+#: the keywords that set a field of `ThinFilmNumerics`
+NUMERICS_FIELDS = tuple(f.name for f in dataclasses.fields(ThinFilmNumerics))
 
 
 def check_instance(name: str, value, cls: type, what: str) -> None:
@@ -43,10 +42,7 @@ def resolve(
     """The model and numerics of a run from the caller's objects and keyword `fields`.
 
     A keyword sets the field of that name of either object (``n_cells=100, angle="fit"``);
-    an unknown keyword is a ValueError naming it and the allowed ones. Model fields given
-    to `ThinFilmNumerics` (deprecated; it warned when it was made) move to the model: a
-    ValueError if the model or a keyword asks for a different value of the same field.
-    The numerics returned hold no model field.
+    an unknown keyword is a ValueError naming it and the allowed ones.
     """
     fields = dict(fields or {})
     if model is not None:
@@ -63,21 +59,9 @@ def resolve(
     model_changes = {name: value for name, value in fields.items() if name in MODEL_FIELDS}
     numerics_changes = {name: value for name, value in fields.items() if name in NUMERICS_FIELDS}
 
-    legacy = numerics.legacy_model_fields()
-    given = {} if model is None else {name: getattr(model, name) for name in legacy}
-    for name, value in legacy.items():
-        # compared after validation, so that angle="fit" on both sides, or 1 and 1.0, agree
-        legacy_value = getattr(ThinFilmModel(**{name: value}), name)
-        for source, other in (("model", given), ("keyword", model_changes)):
-            if name in other and getattr(ThinFilmModel(**{name: other[name]}), name) != legacy_value:
-                raise ValueError(
-                    f"{name}={value!r} given to ThinFilmNumerics (deprecated) conflicts with"
-                    f" {name}={other[name]!r} of the {source}; give it to thinfilm.ThinFilmModel only"
-                )
     model = model or ThinFilmModel()
-    if legacy or model_changes:
-        model = model.replace(**{**legacy, **model_changes})
-    if legacy or numerics_changes:
-        # the deprecated fields are cleared, so the copy does not warn again
-        numerics = numerics.replace(**dict.fromkeys(legacy), **numerics_changes)
+    if model_changes:
+        model = model.replace(**model_changes)
+    if numerics_changes:
+        numerics = numerics.replace(**numerics_changes)
     return model, numerics

@@ -1,4 +1,4 @@
-"""The thin film's public API: model vs numerics, keywords, deprecation, attributes, outcomes."""
+"""The thin film's public API: model vs numerics, keywords, attributes, outcomes."""
 
 from __future__ import annotations
 
@@ -19,8 +19,6 @@ from thinfilm.rosenbrock import RosenbrockError, RosenbrockSolver
 
 PINNED = reduced.Scene(k_ev=1e-3, alpha=math.inf, theta_r=0.0)
 FAST = {"n_cells": 64, "rtol": 1e-5, "atol": 1e-9, "progress": False, "angle": "volume"}
-#: a short stick-slip run: the line depins (V = 0.47) and pins again (V = 0.36) before V = 0.3
-SHORT = {"n_cells": 48, "volume_end": 0.3, "progress": False}
 
 
 # ------------------------------------------------------------------------- validation
@@ -88,36 +86,11 @@ def test_keywords_set_fields_of_either_object_without_a_warning():
     assert ds.attrs["numerics_n_cells"] == 40 and ds.attrs["numerics_volume_end"] == 0.9
 
 
-# ------------------------------------------------------------------------- deprecated numerics fields
-def test_model_fields_on_the_numerics_warn_and_run_as_the_model():
-    """``ThinFilmNumerics(angle="volume")`` (the old API) warns, and its run is the run of
-    ``ThinFilmModel(angle="volume")`` to the last bit; the result records the angle as a
-    model choice only."""
-    with pytest.warns(DeprecationWarning, match="angle"):
-        legacy = ThinFilmNumerics(angle="volume", n_cells=SHORT["n_cells"])
-    assert legacy.legacy_model_fields() == {"angle": "volume"}
-    scene = reduced.Scene(k_ev=1e-3)
-    old = thinfilm.simulate(scene, numerics=legacy, volume_end=SHORT["volume_end"], progress=False)
-    new = thinfilm.simulate(scene, model=ThinFilmModel(angle="volume"), **SHORT)
-    assert old.attrs["switching_events"] >= 2
-    np.testing.assert_array_equal(old["contact_radius"].values, new["contact_radius"].values)
-    np.testing.assert_array_equal(old["time"].values, new["time"].values)
-    assert old.attrs["film_angle"] == "volume"
-    assert not any(key.startswith("numerics_") and key[9:] in ThinFilmModel.__dataclass_fields__ for key in old.attrs)
-
-
-def test_deprecated_fields_that_conflict_with_the_model_are_refused():
-    with pytest.warns(DeprecationWarning):
-        legacy = ThinFilmNumerics(angle="volume", n_cells=32)
-    with pytest.raises(ValueError, match="angle='volume'.*conflicts with angle='fit' of the model"):
-        thinfilm.simulate(PINNED, model=ThinFilmModel(angle="fit"), numerics=legacy)
-    with pytest.raises(ValueError, match="conflicts with angle='local' of the keyword"):
-        thinfilm.simulate(PINNED, numerics=legacy, angle="local")
-    # the same value twice is no conflict
-    ds = thinfilm.simulate(
-        PINNED, model=ThinFilmModel(angle="volume"), numerics=legacy, angle="volume", volume_end=0.9, progress=False
-    )
-    assert ds.attrs["film_angle"] == "volume"
+def test_model_fields_are_not_numerics():
+    """What is solved is the model's: ThinFilmNumerics has no field of ThinFilmModel."""
+    with pytest.raises(TypeError, match="angle"):
+        ThinFilmNumerics(angle="volume", n_cells=32)
+    assert not set(ThinFilmModel.__dataclass_fields__) & set(ThinFilmNumerics.__dataclass_fields__)
 
 
 # ------------------------------------------------------------------------- attributes and outcome
