@@ -350,7 +350,7 @@ class ThinFilmPDE(pde.PDEBase):
         ``ydot`` is the state's time derivative; by default f(y; k_cl). Between integrator
         steps the solver passes the derivative of its interpolant instead: f evaluated at an
         interpolated state carries the interpolation error times the film's stiffest rates
-        (~1e10), which made this rate wrong by tens of per cent (measured at n_cells = 100);
+        (~1e10), which makes this rate wrong by tens of per cent (measured at n_cells = 100);
         the interpolant's derivative equals f at the step ends and is smooth between.
         ``measure`` overrides `ThinFilmModel.angle`.
         """

@@ -15,9 +15,9 @@ import thinfilm
 def _raise_on_float_errors():
     """As the project's fixture: overflow, invalid operations and division by zero raise.
 
-    Underflow no longer raises here (it did while the film kernels never underflowed): the
-    solute a dry cell holds is laid down at a fast rate, and what is left of it decays
-    through the subnormal numbers to zero, which is the right value."""
+    Underflow does not raise: the solute a dry cell holds is laid down at a fast rate, and
+    what is left of it decays through the subnormal numbers to zero, which is the right
+    value."""
     old = np.seterr(all="raise", under="ignore")
     yield
     np.seterr(**old)

@@ -1,4 +1,4 @@
-"""Grid convergence of the solute and the deposit, and the run to the end of drying (issue 12)."""
+"""Grid convergence of the solute and the deposit, and the run to the end of drying."""
 
 from __future__ import annotations
 
@@ -34,8 +34,8 @@ def test_solute_transport_converges_at_second_order():
     of the pinned drop at V = 0.5, for N = 100, 200, 400, 800 (differences of successive
     grids; cut-off 2e-2, so that the tapered band spans cells on every grid, and rtol 1e-8).
     Measured: 3.4e-6, 8.9e-7, 2.3e-7 (r = 0.3) and 6.8e-6, 2.0e-6, 5.0e-7 (r = 0.7), fitted
-    orders 1.95-1.97 and 1.88; first-order upwind transport halved its error with each
-    doubling (the issue's measurement against a finite-element solution). Runs about 15 s."""
+    orders 1.95-1.97 and 1.88; first-order upwind transport halves its error with each
+    doubling (measured against a finite-element solution). Runs about 15 s."""
     sizes = np.array([100, 200, 400, 800])
     radii = (0.3, 0.5, 0.7)
     values = []
@@ -69,14 +69,14 @@ def deposit_sequence():
 
 @pytest.mark.slow
 def test_deposited_fraction_converges_with_the_grid(deposit_sequence):
-    """The deposition rule of issue 12 (solute is left where it enters, or is overtaken by,
-    film thinner than the cut-off) does not depend on the grid: the deposited fraction at
+    """The deposition rule (solute is left where it enters, or is overtaken by, film
+    thinner than the cut-off) does not depend on the grid: the deposited fraction at
     V = 0.25 and 0.1 converges. Measured: 0.2651, 0.2647, 0.2636, 0.2637 at V = 0.25 and
     0.5061, 0.5049, 0.5044, 0.5043 at V = 0.1 for N = 200, 400, 800, 1600, differences of
-    successive grids 3.5e-4, 1.1e-3, 6.1e-5 and 1.3e-3, 4.8e-4, 7.7e-5 (the rule
-    before gave 0.144, 0.132, 0.170, 0.228 at V = 0.25: it took a share of the flux at
-    every face of the tapered band, and the finer the grid, the more faces). The issue
-    asks for the differences to shrink at least 3 times from N = 200 to 1600. About 12 s."""
+    successive grids 3.5e-4, 1.1e-3, 6.1e-5 and 1.3e-3, 4.8e-4, 7.7e-5 (a rule that
+    takes a share of the flux at every face of the tapered band gives 0.144, 0.132, 0.170,
+    0.228 at V = 0.25: the finer the grid, the more faces). The bound: the differences
+    shrink at least 3 times from N = 200 to 1600. About 12 s."""
     differences = pairwise_differences(deposit_sequence)
     assert np.all(differences[-1] * 3.0 <= differences[0])
     assert np.all(differences[-1] < 2e-4)
@@ -88,8 +88,8 @@ def test_the_run_goes_to_the_end_of_drying():
     """The default run ends when the film is nowhere thicker than two cut-off heights
     (V = 1e-5, R = 0.029): the line has left its last rings (7 at N = 100 and 200, the
     innermost at 0.0340 R0; reduced: 8, R_S = 0.0386), and the film still held 0.56 % of
-    the solute, laid where it was (measured). Before issue 12 the run stopped at V = 0.01
-    with the line at R = 0.2, before the last two rings and R_S."""
+    the solute, laid where it was (measured). At V = 0.01 the line is at R = 0.2, before
+    the last two rings and R_S."""
     scene = reduced.Scene(k_ev=1e-3)
     ds = thinfilm.simulate(scene, n_cells=100, progress=False)
     assert "nowhere thicker than 2 cut-off heights" in ds.attrs["outcome_message"]

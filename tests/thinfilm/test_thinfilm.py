@@ -23,8 +23,7 @@ def pinning_radii(ds, count):
 def test_stick_slip_matches_reduced_with_the_volume_angle():
     """With the apparent angle theta_0 V / R^3 the line obeys the reduced model's ODE exactly;
     the film's ring radii differ from `reduced.simulate` only by the time integration
-    (measured 2.3e-4 at rtol=1e-5, 1.5e-4 before the Jacobian was kept over steps of
-    equal size), and switches come in pairs at equal times."""
+    (measured 2.3e-4 at rtol=1e-5), and switches come in pairs at equal times."""
     scene = reduced.Scene(k_ev=1e-3)
     ds = thinfilm.simulate(scene, **FAST)
     reference = pinning_radii(reduced.simulate(scene), 4)
@@ -43,8 +42,9 @@ def test_fit_angle_stick_slip_gives_clean_rings_near_reduced(alpha):
     """angle="fit": the line is driven by the parabola fitted to the interior, so the ring
     radii test the parabolic assumption instead of repeating the reduced model's ODE.
 
-    Before the switching rule read the apparent angle in its rising-angle stick branch,
-    this run unpinned just after every pinning (rings 6e-5 R0 apart). Reference:
+    The rising-angle stick branch of the switching rule reads the apparent angle: with
+    the fitted angle there, this run unpins just after every pinning (rings 6e-5 R0
+    apart). Reference:
     `reduced.simulate` of the same scene at k_ev = 1e-3. Measured first-four-ring
     differences 9.0e-3 (n_cells = 100) and 8.7e-3 (n_cells = 200) for alpha = 100, 9.2e-3
     for alpha = inf: converged to 3e-4, so the bound 1.5e-2 holds with margin, while the
@@ -109,7 +109,7 @@ def test_late_depinning_into_a_thin_film_completes():
 def test_local_angle_rings_near_reduced(k_ev):
     """angle="local" (slope at the line): first four rings against reduced, measured
     9.1e-3 (k_ev = 1e-4) and 1.02e-2 (1e-3) at n_cells = 100; the angle is grid dependent,
-    so the bound is the issue's 2 %. Its switching rate is the step's secant: with
+    so the bound is 2 %. Its switching rate is the step's secant: with
     grad theta . f the line never re-pinned after the first ring."""
     scene = reduced.Scene(k_ev=k_ev)
     ds = thinfilm.simulate(scene, n_cells=100, angle="local", progress=False)
@@ -125,7 +125,7 @@ def test_ring_radii_converge_with_the_grid():
     """Pinning radii of rings 2 and 3 (angle="fit", k_ev = 1e-3, cut-off 2e-2, rtol 1e-7)
     against N = 400: errors 3.7e-5, 1.6e-5, 8.8e-6 (ring 2) and 5.4e-5, 2.7e-5, 1.3e-5
     (ring 3) at N = 50, 100, 200 (measured), a fitted order near 1; the time error at
-    this rtol is below 1e-6. Runs about 40 s (2 minutes before issue 12)."""
+    this rtol is below 1e-6. Runs about 40 s."""
     scene = reduced.Scene(k_ev=1e-3)
     numerics = dict(cutoff_height=2e-2, rtol=1e-7, atol=1e-12, volume_end=0.05, progress=False)
     reference = pinning_radii(thinfilm.simulate(scene, n_cells=400, **numerics), 3)
@@ -141,12 +141,10 @@ def test_ring_radii_converge_with_the_grid():
 
 @pytest.mark.slow
 def test_speed_targets():
-    """Issue targets, measured side by side in one process: pinned drop at n_cells = 200,
-    now to its end of drying, within 1 s (measured 0.39 s; 0.33 s to V = 0.01, against
-    0.51 s for the release before issue 12, `comparisons.scripts.benchmark_thinfilm`), and
-    the default stick-slip scene at n_cells = 200 to V = 1e-3 through at least five rings
-    within 10 s (measured 1.5 s, six rings, angle="fit"; before: 1.8 s). The bounds carry
-    50 % for a loaded machine."""
+    """Speed targets: the pinned drop at n_cells = 200 to its end of drying within 1 s
+    (measured 0.39 s, `comparisons.scripts.benchmark_thinfilm`), and the default
+    stick-slip scene at n_cells = 200 to V = 1e-3 through at least five rings within 10 s
+    (measured 1.5 s, six rings, angle="fit"). The bounds carry 50 % for a loaded machine."""
     import time
 
     thinfilm.simulate(PINNED, n_cells=32, volume_end=0.5, progress=False)  # compiled kernels

@@ -99,10 +99,9 @@ def test_pinned_deposit_follows_eq11_while_the_drop_relaxes(pinned_run):
     0.3, 0.2, 0.1 (n_cells = 800: -3.1, -2.0, -1.4, +2.2, +7.5, +7.9 %). Late, the film
     deposits a little more than Eq. 11: its dry edge, where the film is thinner than the
     cut-off, lies inside the line and moves inwards as the drop thins, and the solute it
-    overtakes is laid down there (issue 12's rule). Re-measured for that rule: the rule
-    before counted the overtaken solute as still in the liquid, and this test asserted
-    the deficit it made (-34 % at V = 0.2); the final deposit profile is the same (the
-    outer tenth of the substrate holds 0.37 of the solute, before 0.36)."""
+    overtakes is laid down there. Counted as still in the liquid, that solute would make
+    a deficit (-34 % at V = 0.2) for the same final deposit profile (the outer tenth of
+    the substrate holds 0.37 of the solute)."""
     volume = pinned_run["volume"].values
     deposited = pinned_run["deposited_fraction"].values
     for v, bound in ((0.6, 0.2), (0.5, 0.15), (0.4, 0.12), (0.3, 0.05), (0.2, 0.15), (0.1, 0.15)):
@@ -118,8 +117,7 @@ def test_pinned_deposit_approaches_reduced_as_k_ev_shrinks():
     outer annulus holds 0.37, 0.50, 0.61 of it at k_ev = 1e-3, 1e-4, 1e-5 (measured; the
     rest is laid inside by the dry edge as the film thins in place: late, the capillary
     relaxation is slower than the drying) and the L1 difference of the annulus masses
-    falls 1.26, 0.99, 0.78. (To V = 0.01 with the rule before issue 12 these were 0.36,
-    0.50, 0.61 and 1.27, 1.00, 0.79.)"""
+    falls 1.26, 0.99, 0.78."""
     edges = np.linspace(0.0, 1.0, 11)
     area = math.pi * np.diff(edges**2)
     outer, l1 = [], []
@@ -144,7 +142,7 @@ def test_diagnostics_at_every_output_time_shrink_with_k_ev():
     angle 5.6e-2 / 5.5e-3, fitted angle 1.0e-2 / 8.2e-4 (relative): all O(k_ev), the
     lubrication correction to the parabola. The velocity comes from the cell balances of
     the interpolant (`ThinFilmPDE.film_velocity`); evaluated directly at interpolated
-    states it was off by 50 times Eq. 11 at k_ev = 1e-5."""
+    states it is off by 50 times Eq. 11 at k_ev = 1e-5."""
     names = ("velocity_deviation", "profile_deviation_max", "profile_deviation_l2", "local", "fit")
     measured = []
     for k_ev in (1e-3, 1e-4):
@@ -190,7 +188,7 @@ def test_profile_converges_at_second_order_in_space():
     keeps the time error below 1e-7 of H. The cut-off height is 2e-2, so that the taper
     (where h < cutoff, a band 0.1 R0 wide here) spans several cells on every grid: with the
     default 1e-3 the band is thinner than one cell, each refinement moves the line cell
-    across it, and the errors were not monotone (4.7e-4, 1.2e-4, 1.2e-4 at N = 32, 64, 128).
+    across it, and the errors are not monotone (4.7e-4, 1.2e-4, 1.2e-4 at N = 32, 64, 128).
     """
     cutoff = 2e-2
     reference = pinned_profile(256, cutoff)

@@ -147,7 +147,7 @@ def _curvature(h, xi, xi_face, dxi):
 # ---------------------------------------------------------------------------- one face
 # These take and return numbers only: an array handed to an inlined function is a new
 # reference, counted up and down at every call, which in the loop over the faces cost
-# 20 % of a right-hand side and 80 % of a Jacobian (measured at n_cells = 200).
+# 15-30 % of a right-hand side and 50-80 % of a Jacobian (measured at n_cells = 64, 200).
 @njit(cache=True, inline="always")
 def _volume_flux(j, h_inner, h_outer, kap_inner, kap_outer, xf, speed, prefactor, flux_scale):
     """The volume flux Phi_j through face j at xi = xf, between cells of heights h_inner
