@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import html
 import math
 
 import numpy as np
@@ -12,9 +11,6 @@ import reduced
 import thinfilm
 from reduced import Scene
 from reduced.contract import Outcome
-from reduced.plotting import pyplot
-
-from .html import table as table_html
 
 #: the angle measure the comparisons use: a fitted parabola is measured from the film, so
 #: the comparison can fail (the volume angle repeats the reduced model's Eq. 2 exactly)
@@ -262,141 +258,3 @@ def deposit_comparison(k_evs, theta_rs, n_cells: int = 100, angle: str = COMPARI
     coords = {"k_ev": np.asarray(k_evs, dtype=float), "theta_r": np.asarray(theta_rs, dtype=float)}
     coords["radius"] = DEPOSIT_RADII
     return xr.Dataset(data_vars, coords=coords, attrs={"n_cells": n_cells, "angle": angle})
-
-
-def deposit_scenes(settings) -> tuple[tuple, tuple]:
-    """The (k_ev, theta_R) grid of the report's deposit section: theta_R from 0 to theta_e.
-
-    The quick report leaves out k_ev = 1e-4, whose receding films take tens of thousands
-    of steps with the fitted angle (its coupling to the cells is not in the Jacobian).
-    """
-    theta_e = Scene().theta_e
-    quick = settings.n_cells < 100
-    k_evs = (1e-3, 1e-2) if quick else (1e-4, 1e-3, 1e-2)
-    theta_rs = (0.0, 0.5 * theta_e, theta_e) if quick else tuple(np.linspace(0.0, theta_e, 5))
-    return k_evs, theta_rs
-
-
-def deposit_scene_count(settings) -> int:
-    """How many scenes `section_deposits` runs (for the report's progress bar)."""
-    k_evs, theta_rs = deposit_scenes(settings)
-    return len(k_evs) * len(theta_rs)
-
-
-def section_deposits(rep, settings, progress) -> None:
-    """The report's comparison of the whole deposits: distance, R_S of both, F(r) drawn.
-
-    `rep` is a `comparisons.report.Report`, `settings` its `ReportSettings`; both models run
-    every scene of `deposit_scenes`, the thin film to its end of drying at settings.n_cells.
-    """
-    plt = pyplot()
-    k_evs, theta_rs = deposit_scenes(settings)
-    table = deposit_comparison(k_evs, theta_rs, n_cells=settings.n_cells, progress=progress)
-    rep.numbers["deposit_comparison"] = table
-    worst = (
-        float(np.nanmax(table["deposit_distance"].values)) if np.isfinite(table["deposit_distance"]).any() else math.nan
-    )
-    rep.numbers["deposit_distance_max"] = worst
-    left = table["dried_in_place"].values
-    left_range = (float(np.nanmin(left)), float(np.nanmax(left))) if np.isfinite(left).any() else (math.nan,) * 2
-    rep.numbers["dried_in_place_range"] = left_range
-    rep.section("7. The whole deposit: reduced model against thin film", "deposits")
-    rep.text(
-        f"<p>Both models to the end of drying (thin film at N = {settings.n_cells}, angle "
-        f"<code>'{html.escape(COMPARISON_ANGLE)}'</code>). Distance of the deposits: the L1 distance of the "
-        "cumulative deposits, &int;<sub>0</sub><sup>1</sup> |F<sub>film</sub>(r) - F<sub>reduced</sub>(r)| dr in "
-        f"R0 (moving all the solute by d moves it by d). Largest over the scenes: {worst:.3g} R0.</p>"
-        "<p class='note'><strong>Liquid left at the end of a thin-film run.</strong> The thin film is a continuum "
-        "film down to its evaporation cut-off height: it ends when the film is nowhere thicker than two cut-off "
-        "heights (or, with the line receding, is that thin on average), and the solute it still holds then dries "
-        f"in place, spread over each cell's annulus: here {100 * left_range[0]:.2g}-{100 * left_range[1]:.2g} % of "
-        "the solute ('dried in place' below). The reduced model has no cut-off and runs to V ~ 1e-25, when all "
-        "but 1e-12 of the solute is deposited, so this part of the film's deposit has no counterpart in it and "
-        "adds to the distance of the two deposits.</p>"
-    )
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
-    ax = axes[0]
-    for j, theta_r in enumerate(theta_rs):
-        ax.semilogx(k_evs, table["deposit_distance"].values[:, j], "o-", label=rf"$\theta_R$={theta_r:.2g}")
-    ax.set(
-        xlabel=r"evaporation rate $k_\mathrm{ev}$ (1)",
-        ylabel=r"$\int_0^1 |F_\mathrm{film} - F_\mathrm{red}|\,dr$ ($R_0$)",
-        title="distance of the deposits",
-    )
-    ax.legend(fontsize=8)
-    ax = axes[1]
-    i = int(np.argmin(np.abs(np.log(np.asarray(k_evs) / 1e-3))))  # the k_ev nearest the paper's 1e-3
-    middle = k_evs[i]
-    for j, theta_r in enumerate(theta_rs):
-        colour = f"C{j}"
-        ax.plot(DEPOSIT_RADII, table["cumulative_reduced"].values[i, j], color=colour, lw=1, ls="--")
-        ax.plot(
-            DEPOSIT_RADII,
-            table["cumulative_thinfilm"].values[i, j],
-            color=colour,
-            lw=1,
-            label=rf"$\theta_R$={theta_r:.2g}",
-        )
-    ax.set(
-        xlabel=r"$r/R_0$",
-        ylabel=r"$F(r)$: fraction of the solute deposited inside $r$ (1)",
-        title=rf"$F(r)$ at $k_\mathrm{{ev}}$ = {middle:g}",
-    )
-    handles = ax.get_legend_handles_labels()[0] + [
-        plt.Line2D([], [], color="0.3", lw=1, label="thin film"),
-        plt.Line2D([], [], color="0.3", lw=1, ls="--", label="reduced"),
-    ]
-    ax.legend(handles=handles, fontsize=8)
-    distances = table["deposit_distance"].values
-    far = np.unravel_index(np.nanargmax(distances), distances.shape) if np.isfinite(worst) else None
-    rep.figure(
-        fig,
-        "deposit_distance.png",
-        "Left: distance of the two models' whole deposits against k_ev for theta_R from 0 to theta_e. "
-        "Right: the cumulative deposits of both models at the middle k_ev. "
-        + (
-            f"The deposits are furthest apart ({worst:.2g} R0) at k_ev = {k_evs[far[0]]:g}, "
-            f"theta_R = {theta_rs[far[1]]:.2g}; elsewhere the two F(r) nearly coincide."
-            if far is not None
-            else "No thin-film run finished."
-        ),
-    )  # fmt: skip
-    rows = []
-    for i, k_ev in enumerate(k_evs):
-        for j, theta_r in enumerate(theta_rs):
-            rows.append(
-                [
-                    f"{k_ev:g}",
-                    f"{theta_r:.2g}",
-                    f"{table['deposit_distance'].values[i, j]:.3g}",
-                    f"{table['innermost_ring_reduced'].values[i, j]:.4g}",
-                    f"{table['innermost_ring_thinfilm'].values[i, j]:.4g}",
-                    f"{table['rings_reduced'].values[i, j]} / {table['rings_thinfilm'].values[i, j]}",
-                    f"{table['dried_in_place'].values[i, j]:.2g}",
-                    Outcome(int(table["film_outcome"].values[i, j])).label,
-                ]
-            )
-    header = ("k_ev", "theta_R", "distance (R0)", "R_S reduced", "R_S thin film", "rings red / film", "dried in place",
-              "thin-film outcome")  # fmt: skip
-    rep.text(table_html(header, rows))
-    typical = float(np.nanmedian(distances)) if np.isfinite(distances).any() else math.nan
-    rep.findings["deposits"] = (
-        f"Whole deposits: the cumulative deposits of the two models are {typical:.2g} R0 apart (L1, median over "
-        f"{np.isfinite(distances).sum()} scenes) and at most {worst:.2g} R0"
-        + (f" (k_ev = {k_evs[far[0]]:g}, theta_R = {theta_rs[far[1]]:.2g})" if far is not None else "")
-        + f"; the thin film leaves {100 * left_range[0]:.2g}-{100 * left_range[1]:.2g} % of the solute to dry in "
-        "place at its end."
-    )
-    rep.conclusion(
-        f"Beyond the ring radii the two deposits agree to a typical {typical:.2g} R0 in the L1 distance of F(r)"
-        + (
-            f"; the largest difference, at theta_R = {theta_rs[far[1]]:.2g}, "
-            + (
-                "comes from the scene: the thin film's liquid withdraws inside the stuck line (section 1)."
-                if theta_rs[far[1]] == 0.0
-                else f"is at k_ev = {k_evs[far[0]]:g}."
-            )
-            if far is not None
-            else "."
-        )
-    )

@@ -6,12 +6,11 @@ for a number of visible rings and a radius uncertainty and reports how wide the 
 are; `coverage` draws noisy ring sets and counts how often the intervals hold the truth;
 `synthetic_deposit_image` renders a top view of a scene's deposit (blur, noise, an
 off-centre drop) for `reduced.rings_from_image`; `benchmark_fit` times both steps.
-`section_fit` puts the map into the validation report.
+The report's section 6 (`comparisons.report.fit`) draws the map.
 """
 
 from __future__ import annotations
 
-import html
 import math
 import time
 
@@ -22,9 +21,6 @@ from scipy import ndimage
 import reduced
 from reduced import Numerics, Scene
 from reduced.fit import model_rings
-from reduced.plotting import pyplot
-
-from .html import table
 
 #: the scene of the paper's Fig. 2, with the paper's alpha: the map's truth
 MAP_SCENE = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.2, k_ev=1e-3, C=10.0, alpha=100.0)
@@ -254,153 +250,3 @@ def format_benchmark(result: dict) -> str:
             f" {result['image_rings']} rings found",
         ]
     )
-
-
-def _fit_grid(settings) -> dict:
-    """The map's grid and the coverage checks for the report's mode (quick or full)."""
-    if settings == type(settings).quick():  # the full map, without the coverage draws
-        return {"rings": (2, 3, 4, 5, 6, 7), "sigmas": (1e-3, 3e-3, 1e-2, 3e-2), "coverage": ()}
-    return {
-        "rings": (2, 3, 4, 5, 6, 7),
-        "sigmas": (1e-3, 3e-3, 1e-2, 3e-2),
-        "coverage": ((5, 3e-3, 0.68), (5, 3e-3, 0.95), (4, 1e-2, 0.68)),
-    }
-
-
-def fit_report_steps(settings) -> int:
-    """The progress steps `section_fit` takes (its share of the report's progress bar)."""
-    grid = _fit_grid(settings)
-    return len(grid["rings"]) * len(grid["sigmas"]) + len(grid["coverage"])
-
-
-def section_fit(rep, settings, progress):
-    """Report section: from the rings back to the drop, and how well the rings determine it."""
-    plt = pyplot()
-    grid = _fit_grid(settings)
-    scene = MAP_SCENE
-    rep.section("6. From a deposit back to the drop: what the rings determine", "fit")
-    rep.text(
-        "<p><code>reduced.fit_rings</code> estimates theta_R and C k_ev from ring radii (C and k_ev enter the "
-        "reduced equations only as their product) with profile-likelihood intervals. The map fits the exact "
-        f"outermost n rings of the Fig. 2 scene ({html.escape(str(scene))}; C k_ev = {scene.C * scene.k_ev:g}) "
-        "known to +- sigma, alpha given: the noise-free data set, whose intervals are the typical ones of noisy "
-        "data. Hatched: only a bound (the profile stays below the threshold to the search limit).</p>"
-    )
-    imap = identifiability_map(scene, grid["rings"], grid["sigmas"], progress=progress)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
-    panels = (
-        ("theta_r_relative_halfwidth", "theta_r_open", r"$\theta_R$: half-width of the 95 % interval / $\theta_R$"),
-        ("c_k_ev_decades", "c_k_ev_open", r"$C k_{ev}$: width of the 95 % interval (decades)"),
-    )
-    x = np.arange(imap.sizes["sigma"])
-    y = np.arange(imap.sizes["rings"])
-    for ax, (name, open_name, title) in zip(axes, panels):
-        values = imap[name].values
-        shown = np.log10(np.where(values > 0, values, np.nan))
-        mesh = ax.pcolormesh(x, y, shown, cmap="viridis", shading="nearest", vmin=-3, vmax=1)
-        fig.colorbar(mesh, ax=ax, label=r"$\log_{10}$ of the value in the cell")
-        for i in y:
-            for j in x:
-                bound = bool(imap[open_name].values[i, j])
-                if bound:
-                    ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", ec="w", lw=0))
-                text = "bound" if bound else f"{values[i, j]:.2g}"
-                ax.text(j, i, text, ha="center", va="center", color="w", fontsize=8)
-        ax.set_xticks(x, [f"{s:g}" for s in imap.sigma.values])
-        ax.set_yticks(y, [str(n) for n in imap.rings.values])
-        ax.set(xlabel=r"radius uncertainty $\sigma$ ($R_0$)", ylabel="visible rings (outermost n)")
-        ax.set_title(title, fontsize="medium")
-    finding = identifiability_sentence(imap)
-    rep.figure(
-        fig,
-        "fit_identifiability.png",
-        "Identifiability map: how well n rings known to +- sigma determine theta_R and C k_ev (Fig. 2 scene, "
-        f"alpha = 100 given, 95 % profile-likelihood intervals of the noise-free rings). {finding}",
-    )
-    rep.findings["fit"] = f"From a deposit back to the drop: {finding[0].lower()}{finding[1:]}"
-    rows = []
-    for i, n in enumerate(imap.rings.values):
-        for j, s in enumerate(imap.sigma.values):
-            tr = (imap.theta_r_lower.values[i, j], imap.theta_r_upper.values[i, j])
-            ck = (imap.c_k_ev_lower.values[i, j], imap.c_k_ev_upper.values[i, j])
-            rows.append(
-                [
-                    n,
-                    f"{s:g}",
-                    f"[{tr[0]:.4g}, {tr[1]:.4g}]" + (" (bound)" if imap.theta_r_open.values[i, j] else ""),
-                    f"[{ck[0]:.3g}, {ck[1]:.3g}]" + (" (bound)" if imap.c_k_ev_open.values[i, j] else ""),
-                    int(imap.model_runs.values[i, j]),
-                    f"{imap.fit_seconds.values[i, j]:.2f}",
-                ]
-            )
-    rep.text(table(["rings", "sigma (R0)", "theta_R", "C k_ev", "model runs", "seconds"], rows))
-    rep.numbers["fit_identifiability"] = imap
-    rep.numbers["fit_seconds_median"] = float(np.median(imap.fit_seconds.values))
-    if grid["coverage"]:
-        rows = []
-        for rings, sigma, level in grid["coverage"]:
-            result = coverage(scene, rings=rings, sigma=sigma, level=level)
-            rows.append(
-                [
-                    rings,
-                    f"{sigma:g}",
-                    f"{100 * level:g} %",
-                    f"{100 * result['theta_r']:.0f} %",
-                    f"{100 * result['c_k_ev']:.0f} %",
-                    f"+- {100 * result['binomial_error']:.0f} %",
-                    result["refused"],
-                ]
-            )
-            rep.numbers[f"fit_coverage_{rings}_{sigma:g}_{level:g}"] = (result["theta_r"], result["c_k_ev"])
-            if progress:
-                progress.update()
-        rep.text(
-            f"<p>Coverage over {result['draws']} noisy ring sets per row (Gaussian noise of sigma on each radius): "
-            "the fraction of intervals that hold the truth, against the nominal level and its binomial error. "
-            "With few rings the likelihood is a long curved valley (theta_R and C k_ev trade off) and the "
-            "chi2 approximation of the profile threshold fails: the fit says so in its identifiability "
-            "message.</p>"
-            + table(["rings", "sigma (R0)", "level", "theta_R covered", "C k_ev covered", "+-", "refused"], rows)
-        )
-    else:
-        rep.text(
-            "<p>The coverage of the intervals over noisy ring sets is checked in the full report and the tests.</p>"
-        )
-    width = imap.theta_r_relative_halfwidth.values
-    by_sigma = float(np.nanmedian(width[:, -1] / width[:, 0]))  # largest sigma against smallest, per ring count
-    by_rings = float(np.nanmedian(width[0, :] / width[-1, :]))  # fewest rings against most, per sigma
-    driver = (
-        "their uncertainty more than by their number"
-        if by_sigma > by_rings
-        else "their number more than by their uncertainty"
-    )
-    rep.conclusion(
-        f"What the rings determine is set by {driver} (theta_R's interval widens {by_sigma:.2g} times over the "
-        f"sigma range, {by_rings:.2g} times from the most rings to the fewest): {finding[0].lower()}{finding[1:]}"
-    )
-
-
-def identifiability_sentence(imap: xr.Dataset) -> str:
-    """What the identifiability map says, in one sentence with its numbers."""
-    parts = []
-    for j in (0, imap.sizes["sigma"] - 1):
-        sigma = float(imap.sigma.values[j])
-        closed = (imap.theta_r_open.values[:, j] == 0) & (imap.c_k_ev_open.values[:, j] == 0)
-        if closed.any():
-            i = int(np.flatnonzero(closed)[0])
-            parts.append(
-                f"at sigma = {sigma:g} R0, {int(imap.rings.values[i])} rings give theta_R to "
-                f"+-{100 * float(imap.theta_r_relative_halfwidth.values[i, j]):.2g} % and C k_ev to "
-                f"{float(imap.c_k_ev_decades.values[i, j]):.2g} decades"
-            )
-        else:
-            parts.append(f"at sigma = {sigma:g} R0 even {int(imap.rings.values[-1])} rings give only bounds")
-    fewest = int(imap.rings.values[0])
-    bound = bool(imap.theta_r_open.values[0].any() or imap.c_k_ev_open.values[0].any())
-    tail = (
-        f"; with {fewest} rings some intervals stay open (bounds only)"
-        if bound
-        else f"; even {fewest} rings close both"
-    )
-    text = ", and ".join(dict.fromkeys(parts)) + tail + "."
-    return text[0].upper() + text[1:]

@@ -119,6 +119,7 @@ def paper_run(tmp_path_factory):
     return out, time.perf_counter() - start
 
 
+@pytest.mark.slow
 def test_paper_redraws_figures_2_to_6(paper_run, drawn):
     out, _ = paper_run
     for name in PAPER_FIGURES:

@@ -133,14 +133,14 @@ def test_benchmark_reports_time_runs_and_image_step():
 
 
 def test_report_section_draws_the_identifiability_map(tmp_path, drawn):
-    from comparisons.report import Report, ReportSettings
+    from comparisons.report import ReportSettings, fit
 
-    rep = Report(tmp_path)
     settings = ReportSettings.quick()
-    fit_methods.section_fit(rep, settings, None)
-    text = "".join(rep.parts)
+    imap = fit.compute_fit(settings)
+    fig = fit.draw_fit(imap)["fit_identifiability"]
+    fig.savefig(tmp_path / "fit_identifiability.png", dpi=110)
+    text = fit.html_fit(imap, {"fit_identifiability": "fit_identifiability.png"})
     assert "6. From a deposit back to the drop" in text and 'src="fit_identifiability.png"' in text
     drawn(tmp_path / "fit_identifiability.png")
-    imap = rep.numbers["fit_identifiability"]
-    assert imap.sizes["rings"] * imap.sizes["sigma"] == fit_methods.fit_report_steps(settings)
-    assert rep.numbers["fit_seconds_median"] < 2.0
+    assert imap.sizes["rings"] * imap.sizes["sigma"] == fit.fit_steps(settings)
+    assert fit.numbers_fit(imap)["fit_seconds_median"] < 2.0

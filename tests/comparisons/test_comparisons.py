@@ -111,6 +111,7 @@ def test_predict_command(capsys, tmp_path):
     assert "model: Eq. 17" in out and "why:" in out
 
 
+@pytest.mark.slow
 def test_report_has_every_section_and_figure(quick_report, drawn):
     text = quick_report.path.read_text()
     for section in (
@@ -137,6 +138,7 @@ def test_report_has_every_section_and_figure(quick_report, drawn):
         drawn(quick_report.path.parent / png)
 
 
+@pytest.mark.slow
 def test_report_states_the_numbers_it_computed(quick_report):
     numbers = quick_report.numbers
     alpha_star, alpha_sim = numbers["alpha_threshold"]
