@@ -133,9 +133,12 @@ def test_benchmark_reports_time_runs_and_image_step():
 
 
 def test_report_section_draws_the_identifiability_map(tmp_path, drawn):
+    import dataclasses
+
     from comparisons.report import ReportSettings, fit
 
-    settings = ReportSettings.quick()
+    # a corner of the quick report's map: few and most rings, the least and most noise
+    settings = dataclasses.replace(ReportSettings.quick(), fit_rings=(3, 7), fit_sigmas=(1e-3, 3e-2))
     imap = fit.compute_fit(settings)
     fig = fit.draw_fit(imap)["fit_identifiability"]
     fig.savefig(tmp_path / "fit_identifiability.png", dpi=110)
