@@ -13,7 +13,7 @@ import math
 import numpy as np
 import xarray as xr
 
-from ..contract import check_choice, check_integer, check_range, friction_laws
+from ..contract import check_choice, check_integer, check_range, friction_law, friction_laws
 from ..numerics import Numerics
 from .rings import RING_POSITIONS
 
@@ -100,8 +100,8 @@ def check_settings(*, theta_e, theta_0, friction, ring_position, level, surface,
     C = None if C is None else check_range("C", C, 0.0, low_open=True)
     k_ev = None if k_ev is None else check_range("k_ev", k_ev, 0.0, low_open=True)
     alpha_fixed, alpha_label = parse_alpha(alpha)
-    if friction == "constant" and alpha_fixed is not None and math.isinf(alpha_fixed):
-        raise ValueError("alpha='pinned' needs friction='two-state' (a constant friction cannot be infinite)")
+    if not friction_law(friction).pinnable and alpha_fixed is not None and math.isinf(alpha_fixed):
+        raise ValueError(f"alpha='pinned' needs a law that can pin the line; friction={friction!r} cannot be infinite")
     return FitSettings(
         theta_e=theta_e,
         theta_0=theta_0,

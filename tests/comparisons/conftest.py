@@ -19,7 +19,14 @@ SLOW_FIXTURES = ("quick_report", "paper_run")
 
 
 def pytest_collection_modifyitems(config, items):
-    """Refuse a test that asks for a slow fixture without the slow marker (the quick tier stays quick)."""
+    """Refuse a test that asks for a slow fixture without the slow marker (the quick tier stays quick).
+
+    The tests of one slow fixture share a group, which pytest-xdist (``--dist loadgroup``) runs
+    in one worker: the fixture is built once, not once per worker.
+    """
+    for item in items:
+        for name in set(SLOW_FIXTURES) & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.xdist_group(name=name))
     unmarked = [
         item.nodeid
         for item in items

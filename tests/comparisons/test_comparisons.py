@@ -13,6 +13,7 @@ from comparisons.scipy_baseline import solve_ivp_rings
 from reduced import Scene, theory
 
 
+@pytest.mark.slow  # a work-precision comparison: 6 s
 def test_our_integrator_is_left_of_every_scipy_method_below_1e_6():
     wp = reduced_methods.work_precision(
         our_rtols=[1e-8, 1e-10, 1e-12], scipy_rtols=[1e-8, 1e-9, 1e-10], repeats=2, timeout=20.0, peer=False

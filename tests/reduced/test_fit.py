@@ -77,6 +77,7 @@ def _coverage(draws, level, seed):
     return hits / draws
 
 
+@pytest.mark.slow  # a coverage study: 12 s
 def test_intervals_cover_the_truth_at_their_nominal_rate():
     # 50 noisy ring sets; the 68 % level so that both too narrow and too wide intervals fail:
     # the binomial standard error is 6.6 %, and 3 of them bound the accepted range. Intervals from

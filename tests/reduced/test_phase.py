@@ -10,6 +10,10 @@ from reduced import sweep
 from reduced.phase import boundary_disagreement, simulated_critical_k_ev
 from reduced.plotting import plot_phase_diagram
 
+# the grids span the creeping region of the paper's alpha = 100 on purpose: its CreepWarning
+# is part of these scenes, not of what the tests check
+pytestmark = pytest.mark.filterwarnings("ignore::reduced.theory.CreepWarning")
+
 
 def test_without_creep_the_boundary_is_eq17():
     """alpha = inf: the line cannot move in stick, which is Eq. 17's assumption."""

@@ -20,6 +20,10 @@ from reduced.sweeps.grid import make_grid
 from reduced.sweeps.results import _grid_dataset
 from reduced.sweeps.store import CHECKSUM_ATTR, SweepStore, data_checksum, file_checksum
 
+# the grids span the creeping region of the paper's alpha = 100 on purpose: its CreepWarning
+# is part of these scenes, not of what the tests check
+pytestmark = pytest.mark.filterwarnings("ignore::reduced.theory.CreepWarning")
+
 AXES = dict(theta_r_ratio=np.linspace(0.0, 1.0, 4), k_ev=np.geomspace(1e-4, 1e-2, 4))
 
 
@@ -194,6 +198,7 @@ def store_checksum_of(path):
     return file_checksum(path)
 
 
+@pytest.mark.slow  # a memory measurement over a whole sweep: 7 s
 def test_a_streamed_sweep_holds_its_results_a_part_at_a_time(tmp_path, monkeypatch):
     """Python's peak allocation while a sweep streams to a store is a fraction of its results' size."""
     import tracemalloc

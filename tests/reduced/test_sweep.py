@@ -21,6 +21,10 @@ from reduced import Outcome, sweep
 from reduced.contract import MIN_SOLUTE, RESOLUTION, innermost_ring, visible_rings
 from reduced.sweeps import StoreMismatchError, WorkerDiedError, journal_path
 
+# the grids span the creeping region of the paper's alpha = 100 on purpose: its CreepWarning
+# is part of these scenes, not of what the tests check
+pytestmark = pytest.mark.filterwarnings("ignore::reduced.theory.CreepWarning")
+
 RATIOS = np.linspace(0.0, 1.0, 6)
 K_EV = np.geomspace(1e-5, 1e-1, 5)
 LOG_ENV = "MULTIRING_TEST_SWEEP_LOG"

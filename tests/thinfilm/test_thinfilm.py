@@ -76,6 +76,7 @@ def test_fit_angle_agreement_improves_as_k_ev_shrinks():
     assert error[1] < error[0] / 50
 
 
+@pytest.mark.filterwarnings("ignore::reduced.theory.CreepWarning")  # alpha = 100 creeps at k_ev = 1e-4
 @pytest.mark.parametrize("alpha", [100.0, math.inf])
 def test_fit_angle_rings_within_two_percent_at_small_k_ev(alpha):
     """Issue check: at k_ev = 1e-4 the first four ring radii of angle="fit" agree with
@@ -105,6 +106,7 @@ def test_late_depinning_into_a_thin_film_completes():
     assert ds.attrs["max_volume_error"] < 1e-9 and ds.attrs["max_solute_error"] < 1e-9
 
 
+@pytest.mark.filterwarnings("ignore::reduced.theory.CreepWarning")  # alpha = 100 creeps at k_ev = 1e-4
 @pytest.mark.parametrize("k_ev", [1e-4, 1e-3])
 def test_local_angle_rings_near_reduced(k_ev):
     """angle="local" (slope at the line): first four rings against reduced, measured
