@@ -1,6 +1,10 @@
 """Fixtures of the comparison tests: the quick report, built once for every test that reads it."""
 
+import warnings
+
 import pytest
+
+from reduced.theory import CreepWarning
 
 
 @pytest.fixture(scope="session")
@@ -11,7 +15,9 @@ def quick_report(tmp_path_factory):
     """
     from comparisons.report import build_report
 
-    return build_report(tmp_path_factory.mktemp("report"), quick=True, progress=False)
+    with warnings.catch_warnings():  # the report's k_ev series creeps at alpha = 100 on purpose
+        warnings.simplefilter("ignore", CreepWarning)
+        return build_report(tmp_path_factory.mktemp("report"), quick=True, progress=False)
 
 
 #: the fixtures that take minutes: a test that asks for one runs only with --runslow
