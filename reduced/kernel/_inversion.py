@@ -245,18 +245,24 @@ def annulus_means(log_volume, rho, slope, curvature, edges, log_edges):
 
 @kernel_jit
 def _fractions_into(out, log_volume, rho, slope, curvature, radii, log_radii):
-    """Fill `out` with `fractions` of `radii`."""
+    """Fill `out` with `fractions` of `radii`: find each radius's interval, solve for V* there, then F."""
     n = rho.size
-    m = radii.size
     r_end = math.exp(rho[n - 1])
     v_end = math.exp(log_volume[n - 1])
-    rest = 2.0 * math.sqrt(v_end) - v_end
-    target = log_radii
-    interval = np.empty(m, np.int64)
+    interval = np.empty(radii.size, np.int64)
     coef = np.empty((n, _N_COEF))
+    _locate_intervals(interval, coef, log_volume, rho, slope, curvature, radii, log_radii, r_end)
+    _solve_intervals(out, interval, coef, log_radii)
+    _fractions_from_volumes(out, interval, radii, r_end, 2.0 * math.sqrt(v_end) - v_end)
+
+
+@kernel_jit_inline
+def _locate_intervals(interval, coef, log_volume, rho, slope, curvature, radii, target, r_end):
+    """The interval of each radius, as `_sigma_at` finds it, and the coefficients of every interval used."""
+    n = rho.size
     filled = np.zeros(n, np.bool_)
     hint = n - 1
-    for i in range(m):  # the interval of each radius, as `_sigma_at` finds it
+    for i in range(radii.size):  # the interval of each radius, as `_sigma_at` finds it
         y = target[i]
         if radii[i] < r_end:
             interval[i] = _INSIDE_END
@@ -285,7 +291,12 @@ def _fractions_into(out, log_volume, rho, slope, curvature, radii, log_radii):
         if not filled[hi]:
             filled[hi] = True
             _interval_coefficients(coef[hi], log_volume, rho, slope, curvature, hi)
-    for i in range(m):  # sigma = -ln V* of each radius, in `out`
+
+
+@kernel_jit_inline
+def _solve_intervals(out, interval, coef, target):
+    """sigma = -ln V* of each radius (not inside the line's end), into `out`."""
+    for i in range(target.size):  # sigma = -ln V* of each radius, in `out`
         k = interval[i]
         if k == _INSIDE_END:
             continue
@@ -326,9 +337,14 @@ def _fractions_into(out, log_volume, rho, slope, curvature, radii, log_radii):
                     u = _bracketed_newton(d, c1, c2, c3, c4, c5, t)
                 sig = c[_S0] + u * c[_H]
         out[i] = sig
+
+
+@kernel_jit_inline
+def _fractions_from_volumes(out, interval, radii, r_end, rest):
+    """F = 2 sqrt(V*) - V* of each radius from its sigma in `out`, and the dried spot's share inside r_end."""
     # the exponentials in a pass of their own: calls to exp inside the Newton pass keep the
     # processor from overlapping as many radii (3 us of 28 for a 1000-bin profile)
-    for i in range(m):
+    for i in range(radii.size):
         if interval[i] == _INSIDE_END:
             r = radii[i]
             out[i] = rest * (r / r_end) ** 2
