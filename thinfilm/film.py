@@ -54,6 +54,7 @@ thinner than that on average (`THIN_HEIGHT`); what it still holds then dries in 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 import pde
@@ -77,6 +78,21 @@ DRY_DEPOSIT_RATE = 100.0
 def friction_of(scene: Scene, state: int) -> float:
     """k_cl of a contact-line state, as the scene's friction law gives it (Eq. 10: 0 in slip, alpha in stick)."""
     return scene.friction_law.k_cl(state, scene.alpha)
+
+
+class FilmWorkspace(NamedTuple):
+    """The arrays `kernels.evaluate` fills, by name (it unpacks in this order)."""
+
+    f: np.ndarray  #: dy/dt of the film's fields
+    band: np.ndarray  #: the banded part of the Jacobian
+    col_r: np.ndarray  #: d f_z / d R
+    col_v: np.ndarray  #: d f_z / d V
+    u: np.ndarray  #: the rank-one part u v^T of the Jacobian
+    v: np.ndarray
+    row_d: np.ndarray  #: d D' / d z
+    phi: np.ndarray  #: the volume flux Phi at the faces
+    deposit: np.ndarray  #: the deposition rates at each face and in each cell
+    dry: np.ndarray  #: the cells' dry fractions
 
 
 class ThinFilmPDE(pde.PDEBase):
@@ -389,11 +405,10 @@ class ThinFilmPDE(pde.PDEBase):
             raise FloatingPointError("the whole film is thinner than the evaporation cut-off")
         return f, (speed, ds_dr, ds_dv, dep_dr, dep_dv)
 
-    def workspace(self):
-        """Arrays the kernel fills: f, band, dfz/dR, dfz/dV, rank-one u and v, dD'/dz, Phi,
-        the deposition rates at each face and in each cell, and the cells' dry fractions."""
+    def workspace(self) -> FilmWorkspace:
+        """The arrays the kernel fills (`FilmWorkspace`)."""
         nz = self.nz
-        return (
+        return FilmWorkspace(
             np.zeros(self.size), np.zeros((kernels.BAND_ROWS, nz)), np.zeros(nz), np.zeros(nz),
             np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(self.n + 1), np.zeros(2 * self.n + 1),
             np.zeros(self.n),
@@ -437,7 +452,7 @@ class ThinFilmPDE(pde.PDEBase):
         """
         work = self.workspace()
         f, (speed, *_) = self.evaluate(y, k_cl, False, work)
-        phi_all = work[7]
+        phi_all = work.phi
         radius = y[self.i_radius]
         if ydot is not None:
             # e_i = Phi_i - Phi_{i+1} - f_w,i of the evaluation, a smooth function of h

@@ -105,7 +105,7 @@ class FilmSystem(StiffSystem):
         f, extras = film.evaluate(y, self.k_cl, want_jac, self.work)
         if want_jac:
             self._extras = extras
-        self._rates_latest = self.work[8].copy()
+        self._rates_latest = self.work.deposit.copy()
         return f.copy()
 
     def factor(self, gh):
@@ -139,7 +139,7 @@ class FilmSystem(StiffSystem):
     def error_norm(self, y, y_new, k1, k2, h, rtol, atol):
         # RMS over the cells, but R and V each on their own: diluted among the cells the
         # line position would be far less accurate than asked
-        return kernels.error_norm(y, y_new, k1, k2, h, rtol, atol, self.film.nz, LINE_WEIGHT, self.work[9])
+        return kernels.error_norm(y, y_new, k1, k2, h, rtol, atol, self.film.nz, LINE_WEIGHT, self.work.dry)
 
     def admissible(self, y):
         return kernels.admissible(y, self.film.nz)

@@ -196,7 +196,8 @@ def _advance(
     h_of_state,
     w,
     p,
-    q,
+    rtol,
+    atol,
     k_rho,
     k_t,
     dense_rho,
@@ -210,7 +211,7 @@ def _advance(
     the accepted step of each state, to restart its next phase with.
     """
     status, h, h_next, step_rejected, new_rho, new_t, new_f_rho, new_f_t = _step(
-        method, sigma, rho, tt, f_rho, f_t, h, w, p, q[Q_RTOL], q[Q_ATOL], k_rho, k_t, evals
+        method, sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals
     )
     if status != COMPLETED:
         return status, step_rejected, False, sigma, rho, tt, f_rho, f_t, h
@@ -260,6 +261,9 @@ def integrate(p, q):
     the info vector (outcome, steps, events, rejected steps, accumulation radius and time,
     right-hand-side evaluations).
     """
+    rtol = q[Q_RTOL]
+    atol = q[Q_ATOL]
+    max_step = q[Q_MAX_STEP]
     sigma_end = q[Q_SIGMA_END]
     max_steps = int(q[Q_MAX_STEPS])
     max_events = int(q[Q_MAX_EVENTS])
@@ -286,7 +290,7 @@ def integrate(p, q):
     steps = 0
     events = 0
     rejected = 0
-    h = min(INITIAL_STEP, q[Q_MAX_STEP])
+    h = min(INITIAL_STEP, max_step)
     h_of_state = np.full(3, h)  # last accepted step of each state, to restart a phase with
     pin_allowed = np.bool_(True)
     depinning_radii = np.zeros(3)
@@ -308,10 +312,10 @@ def integrate(p, q):
             if not switched:
                 break
         else:
-            h = min(h, q[Q_MAX_STEP], sigma_end - sigma)
+            h = min(h, max_step, sigma_end - sigma)
             method = _method(state, method, sigma, rho, h, w, p)
             status, step_rejected, switched, sigma, rho, tt, f_rho, f_t, h = _advance(
-                method, state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, h_of_state, w, p, q,
+                method, state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, h_of_state, w, p, rtol, atol,
                 k_rho, k_t, dense_rho, dense_t, evals,
             )  # fmt: skip
             rejected += step_rejected

@@ -2,6 +2,8 @@
 
 - `grid`: the axes and the points they make, validated before any run;
 - `results`: one batch of points run in a worker, and the assembly over the grid;
+- `_batch`: a batch of points run and summarised in compiled code, by the model's own
+  compiled functions;
 - `executors`: this process, local worker processes, or a dask cluster;
 - `store`: the resumable on-disk store, `SweepStore`, made of
   - `journal`: the journal of atomic netCDF parts holding the points finished so far,
@@ -12,7 +14,7 @@
 - `driver`: `sweep`, the entry point, with progress and saving.
 """
 
-from .driver import sweep
+from .driver import memory_estimate, sweep
 from .executors import WorkerDiedError
 from .grid import DERIVED_AXES, SweepGrid, make_grid, resolve_derived
 from .store import (
@@ -35,6 +37,7 @@ __all__ = [
     "WorkerDiedError",
     "journal_path",
     "make_grid",
+    "memory_estimate",
     "resolve_derived",
     "sweep",
 ]

@@ -15,7 +15,7 @@ from ..numerics import Numerics
 from ..simulate import MODEL_NAME, RECORDED_PACKAGES, run_summary
 from . import _batch
 from .grid import AXIS_ATTRS, DERIVED_AXES, SweepGrid
-from .store import ENTRY_COUNT, PART_ENTRY, PART_POINT, padded
+from .journal import ENTRY_COUNT, PART_ENTRY, PART_POINT, padded
 
 SWEEP_TITLE = "Sweep of the Wu-Man-Doi Onsager model of a drying drop"
 
