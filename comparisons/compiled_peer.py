@@ -228,6 +228,35 @@ if numbalsoda is not None:
         return hi, rho_hi, t_hi, True
 
     @numba.njit(error_model="numpy")  # x / 0 gives inf or NaN, caught by the bracket tests
+    def _first_switch(state, pin_allowed, sigma, rho, tt, sigma_to, r_to, t_to, data, rtol, atol, p):
+        """(ok, sigma, rho, t) of the earliest watched switch in the chunk from sigma to sigma_to (sigma inf if none).
+
+        The kernel's rules (`reduced.kernel.watched_direction`, and a pinning only above
+        theta_R), each crossing located by `_locate`.
+        """
+        has_theta_r = p[P_LOG_THETAR] > -1e300
+        first_sigma = math.inf
+        first_rho = math.nan
+        first_t = math.nan
+        for kind in range(N_SWITCHING):
+            direction = watched_direction(kind, state, has_theta_r, pin_allowed)
+            if direction == UNWATCHED:
+                continue
+            g0 = switching(kind, sigma, rho, p)
+            g1 = switching(kind, sigma_to, r_to, p)
+            crossed = (g0 <= 0.0 and g1 > 0.0) if direction == RISING else (g0 > 0.0 and g1 <= 0.0)
+            if not crossed:
+                continue
+            s_x, r_x, t_x, ok = _locate(kind, sigma, rho, tt, g0, sigma_to, r_to, t_to, g1, data, rtol, atol, p)
+            if not ok:
+                return False, first_sigma, first_rho, first_t
+            if kind == SLIP_RATE and has_theta_r and not angle_margin(s_x, r_x, p) > 0.0:
+                continue
+            if s_x < first_sigma:
+                first_sigma, first_rho, first_t = s_x, r_x, t_x
+        return True, first_sigma, first_rho, first_t
+
+    @numba.njit(error_model="numpy")  # x / 0 gives inf or NaN, caught by the bracket tests
     def _peer_run(p, q, radii):
         """The stick-slip run with numbalsoda's DOP853; fills ``radii`` with the pinning radii.
 
@@ -239,7 +268,6 @@ if numbalsoda is not None:
         acc_rtol = q[Q_ACC_RTOL]
         max_events = min(int(q[Q_MAX_EVENTS]), radii.size)
         pinned_stick = p[P_W_STICK] == 0.0
-        has_theta_r = p[P_LOG_THETAR] > -1e300
         data = np.zeros(N_DATA)
         data[:N_PARAMS] = p
         state = initial_state(p)
@@ -270,25 +298,11 @@ if numbalsoda is not None:
                 r_to, t_to, ok = _advance(sigma, rho, tt, sigma_to, data, rtol, atol)
                 if not ok:
                     return n_radii, events, data[D_CALLS], data[D_STARTS], False
-                first_sigma = math.inf
-                first_rho = math.nan
-                first_t = math.nan
-                for kind in range(N_SWITCHING):
-                    direction = watched_direction(kind, state, has_theta_r, pin_allowed)
-                    if direction == UNWATCHED:
-                        continue
-                    g0 = switching(kind, sigma, rho, p)
-                    g1 = switching(kind, sigma_to, r_to, p)
-                    crossed = (g0 <= 0.0 and g1 > 0.0) if direction == RISING else (g0 > 0.0 and g1 <= 0.0)
-                    if not crossed:
-                        continue
-                    s_x, r_x, t_x, ok = _locate(kind, sigma, rho, tt, g0, sigma_to, r_to, t_to, g1, data, rtol, atol, p)
-                    if not ok:
-                        return n_radii, events, data[D_CALLS], data[D_STARTS], False
-                    if kind == SLIP_RATE and has_theta_r and not angle_margin(s_x, r_x, p) > 0.0:
-                        continue
-                    if s_x < first_sigma:
-                        first_sigma, first_rho, first_t = s_x, r_x, t_x
+                ok, first_sigma, first_rho, first_t = _first_switch(
+                    state, pin_allowed, sigma, rho, tt, sigma_to, r_to, t_to, data, rtol, atol, p
+                )
+                if not ok:
+                    return n_radii, events, data[D_CALLS], data[D_STARTS], False
                 switched = first_sigma < math.inf
                 if switched:
                     chunk_of_state[state] = max(0.5 * (first_sigma - sigma), FIRST_CHUNK)
