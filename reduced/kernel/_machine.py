@@ -1,7 +1,7 @@
 """The stick-slip state machine of the reduced model: `integrate`, one scene to the end of drying.
 
 A run is a sequence of phases. A contact line that slips, sticks with finite friction, or
-has constant friction is integrated by the adaptive DOP853 stepper (`_stepper`) in sigma =
+keeps one friction (a law that never switches) is integrated by the adaptive DOP853 stepper (`_stepper`) in sigma =
 -ln V on (rho = ln R, t) with the vector field of `_model`. A stick phase where the line
 creeps (small k_ev) is stiff: rho relaxes to its slow solution at a rate |d f_rho/d rho|
 far above that of the evaporation, and DOP853's step would be bounded by its stability
@@ -9,10 +9,12 @@ far above that of the evaporation, and DOP853's step would be bounded by its sta
 (`_stepper.rosenbrock_step`): from when the rate times the step exceeds `STIFF_ON` until
 it falls below `STIFF_OFF` (the hysteresis keeps the choice from flickering). After every
 accepted step `_events.first_switch` locates the earliest switch of Eq. 10 inside it (on
-the step's dense output), and the run goes on in the other state from there. A truly pinned line (alpha =
-inf) keeps its radius, and its stick phase is solved in closed form (`_pinned_stick_phase`).
-When the stick-slip cycles accumulate towards the innermost ring, their limit is
-extrapolated (`_accumulation`) and the line slips from there to the end.
+the step's dense output), and the run goes on in the other state from there (`_next_state`),
+with the friction weight the law gives that state (`_model.friction_weight`): the state
+machine knows no law by name. A truly pinned line (stick weight 0, alpha = inf) keeps its
+radius, and its stick phase is solved in closed form (`pinned_stick_phase`). When the
+stick-slip cycles accumulate towards the innermost ring, their limit is extrapolated
+(`accumulation`) and the line slips from there to the end.
 
 Every sample is a table row (columns ``COL_*`` of `_layout`); at a switch two rows share
 sigma, the old state's and the new one's.
