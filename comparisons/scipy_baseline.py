@@ -29,14 +29,6 @@ class _Equations:
         self.switches = law.switches(scene.alpha)
         self.final_volume = final_volume
         self.deadline = deadline
-        for event, direction in (
-            (self.angle_reaches_theta_r, -1),
-            (self.stick_rate_turns, 1),
-            (self.slip_rate_turns, -1),
-            (self.dried, -1),
-        ):
-            event.__func__.terminal = True
-            event.__func__.direction = direction
 
     def drdt(self, v, r, w):
         theta = self.theta_0 * v / r**3
@@ -80,6 +72,17 @@ class _Equations:
         else:
             w, events = self.w_slip, [self.slip_rate_turns, self.dried]
         return (1e-300 if w == 0.0 else w), events  # pinned: dR/dt = 0 (keeps the same code path)
+
+
+# the events end the integration, each in its direction (solve_ivp reads these attributes)
+for _event, _direction in (
+    (_Equations.angle_reaches_theta_r, -1),
+    (_Equations.stick_rate_turns, 1),
+    (_Equations.slip_rate_turns, -1),
+    (_Equations.dried, -1),
+):
+    _event.terminal = True
+    _event.direction = _direction
 
 
 def solve_ivp_rings(

@@ -200,10 +200,7 @@ def _to_dataset(theta_0: float, run_attrs: dict, table: np.ndarray, info: np.nda
     attrs = run_attrs.copy()
     attrs.update(_OUTCOME_ATTRS[code] if code in _OUTCOME_ATTRS else outcome_attrs(Outcome(code)))
     last = table[-1].tolist()  # Python floats format faster than numpy's
-    attrs["outcome_message"] = kernel.outcome_message(
-        code, last[COL_TIME], last[COL_SIGMA], last[COL_RHO],
-        numbers[kernel.I_R_ACC], numbers[kernel.I_T_ACC], numbers[kernel.I_STEPS], numbers[kernel.I_EVENTS],
-    )  # fmt: skip
+    attrs["outcome_message"] = kernel.message_of(last, numbers)
     attrs["steps"] = int(numbers[kernel.I_STEPS])
     attrs["rejected_steps"] = int(numbers[kernel.I_REJECTED])
     attrs["switching_events"] = int(numbers[kernel.I_EVENTS])

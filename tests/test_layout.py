@@ -37,9 +37,11 @@ def _exists(module: str) -> bool:
     return _is_package(module) or (ROOT / (module.replace(".", "/") + ".py")).exists()
 
 
-def _imports(path: Path):
-    """(imported module, line, inside a function) for every import of a file."""
-    module = _module_name(path)
+def _imported_names(module: str, path: Path):
+    """(dotted name, the module it is imported from, line, inside a function) for every name a file imports.
+
+    ``import a.b`` gives ``a.b`` from ``a.b``; ``from .m import x`` gives ``pkg.m.x`` from ``pkg.m``.
+    """
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
     tree = ast.parse(path.read_text(), filename=str(path))
     functions = [n for n in ast.walk(tree) if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))]
@@ -48,7 +50,7 @@ def _imports(path: Path):
         inside = id(node) in nested
         if isinstance(node, ast.Import):
             for alias in node.names:
-                yield alias.name, node.lineno, inside
+                yield alias.name, alias.name, node.lineno, inside
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package.split(".")
@@ -57,9 +59,14 @@ def _imports(path: Path):
             else:
                 source = node.module
             for alias in node.names:
-                candidate = f"{source}.{alias.name}"
-                # "from pkg import submodule" depends on the submodule, else on pkg itself
-                yield (candidate if _exists(candidate) else source), node.lineno, inside
+                yield f"{source}.{alias.name}", source, node.lineno, inside
+
+
+def _imports(path: Path):
+    """(imported module, line, inside a function) for every import of a file."""
+    for name, source, line, inside in _imported_names(_module_name(path), path):
+        # "from pkg import submodule" depends on the submodule, else on pkg itself
+        yield (name if _exists(name) else source), line, inside
 
 
 def _graph():
@@ -170,20 +177,6 @@ def test_the_thin_film_uses_only_the_contract_of_reduced():
     assert bad == []
 
 
-def _private_imports(module: str, path: Path):
-    """(imported dotted name, line) for every import of a file, a ``from`` import's names included."""
-    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
-    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
-        if isinstance(node, ast.Import):
-            for alias in node.names:
-                yield alias.name, node.lineno
-        elif isinstance(node, ast.ImportFrom):
-            base = package.split(".")[: len(package.split(".")) - (node.level - 1)] if node.level else []
-            source = ".".join(base + ([node.module] if node.module else []))
-            for alias in node.names:
-                yield f"{source}.{alias.name}", node.lineno
-
-
 def private_reach_ins(modules) -> list[str]:
     """Imports of another package's underscore module or name, as ``file:line module -> target``.
 
@@ -193,7 +186,7 @@ def private_reach_ins(modules) -> list[str]:
     """
     bad = []
     for module, path in modules:
-        for target, line in _private_imports(module, path):
+        for target, _, line, _ in _imported_names(module, path):
             parts = target.split(".")
             if not _project(target):
                 continue

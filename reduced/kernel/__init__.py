@@ -68,7 +68,7 @@ from ._layout import (
 )
 from ._machine import accumulation, initial_state, integrate, pinned_stick_phase
 from ._model import angle_margin, friction_weight, rhs, second_derivative, switching
-from ._result import KernelRun, check_invariants, invariant_error, outcome_message, outcome_of, ring_values
+from ._result import KernelRun, check_invariants, invariant_error, message_of, outcome_message, outcome_of, ring_values
 
 #: the kernel's source files: a compiled function that calls the kernel contains its code,
 #: and numba's cache of it is keyed on its own file only (see `_layout`)
@@ -147,6 +147,7 @@ __all__ = [
     "kernel_jit",
     "kernel_jit_inline",
     "log_radii",
+    "message_of",
     "numerics_vector",
     "outcome_message",
     "outcome_of",

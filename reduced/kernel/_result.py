@@ -52,6 +52,14 @@ def outcome_message(code, time, sigma, rho, accumulation_radius, accumulation_ti
     return f"{outcome_of(code).message} after {int(steps)} steps and {int(events)} switching events, {where}"
 
 
+def message_of(last: list, numbers: list) -> str:
+    """`outcome_message` from a run's last sample row and info vector, both as Python lists."""
+    return outcome_message(
+        int(numbers[I_OUTCOME]), last[COL_TIME], last[COL_SIGMA], last[COL_RHO],
+        numbers[I_R_ACC], numbers[I_T_ACC], numbers[I_STEPS], numbers[I_EVENTS],
+    )  # fmt: skip
+
+
 class KernelRun(NamedTuple):
     """One run of the kernel: the sample table and the info vector, with named views of both.
 
@@ -127,12 +135,7 @@ class KernelRun(NamedTuple):
 
     def message(self) -> str:
         """`outcome_message` of this run."""
-        last = self.table[-1].tolist()  # Python floats format faster than numpy's
-        numbers = self.info.tolist()
-        return outcome_message(
-            int(numbers[I_OUTCOME]), last[COL_TIME], last[COL_SIGMA], last[COL_RHO],
-            numbers[I_R_ACC], numbers[I_T_ACC], numbers[I_STEPS], numbers[I_EVENTS],
-        )  # fmt: skip
+        return message_of(self.table[-1].tolist(), self.info.tolist())  # Python floats format faster
 
     def stick_phases(self) -> tuple[np.ndarray, np.ndarray]:
         """First and last sample index of each stick phase."""
