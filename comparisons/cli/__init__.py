@@ -46,6 +46,7 @@ SUBCOMMANDS = {
     "report": "report",
     "predict": "predict",
     "fit": "fit",
+    "verify": "verify",
 }
 
 

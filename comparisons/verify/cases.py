@@ -12,8 +12,8 @@ Tolerances of the cap class: a model of the paper's equations integrated to rtol
 puts ring radii and R_S within ~1e-7 R0; the rules that read theta(V), the end time and
 F(r) between samples add the sampling's interpolation error (up to ~1e-4 for the reduced
 model's own output), hence the looser bounds there. Tolerances of the film class: the
-converged film's error bar plus the discretisation error of a 100-cell film, measured
-when the references were made (see the README's verification section).
+discretisation error of a 100-cell film against the converged film, measured when the
+references were made, with a margin (below).
 """
 
 from __future__ import annotations
@@ -79,12 +79,14 @@ COUNT = {"atol": 0.0}
 ANGLE = {"rtol": 5e-4}
 TIME = {"rtol": 1e-5}
 DEPOSIT = {"atol": 1e-3}
-# film-class tolerances: a 100-cell film against the converged film
-FILM_RADII = {"rtol": 2e-2}
-FILM_ANGLE = {"rtol": 2e-2}
-FILM_TIME = {"rtol": 5e-3}
+# film-class tolerances: measured errors of the 100-cell film (resolution 1) against the
+# converged film, with a margin of 2-7: ring radii 3.1e-4 R0, theta(V = 0.5) 4.6e-5 rad,
+# F(r) 1.0e-2, t(V = 0.01) 8.5e-5, h(r) 1.4e-5 R0
+FILM_RADII = {"rtol": 2e-3}
+FILM_ANGLE = {"rtol": 1e-3}
+FILM_TIME = {"rtol": 5e-4}
 FILM_DEPOSIT = {"atol": 2e-2}
-FILM_PROFILE = {"rtol": 3e-2, "atol": 1e-3}
+FILM_PROFILE = {"rtol": 1e-3, "atol": 1e-5}
 
 V_HALF = {"volume": 0.5}
 F_RADII = {"radii": [0.5, 0.9]}

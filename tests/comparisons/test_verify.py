@@ -1,0 +1,207 @@
+"""The verification suite: references, verdicts for good, wrong and broken models, the CLI and the plugin."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import reduced
+from comparisons import verify
+from comparisons.cli import main
+from comparisons.verify import references
+from comparisons.verify.examples import scipy_model, shifted_ring
+from comparisons.verify.runner import CaseFailure, Runner, evaluate, score
+
+ROOT = Path(__file__).resolve().parents[2]
+REFS = verify.load_references()
+
+
+def _rows(model, case, model_class="cap"):
+    return score(evaluate(model, case, model_class), case, model_class, REFS)
+
+
+def test_every_case_has_a_reference_with_source_and_uncertainty_below_half_the_tolerance():
+    for name, case in verify.CASES.items():
+        for model_class, checks in case.checks.items():
+            stored = REFS["cases"][name][model_class]
+            for check in checks:
+                entry = stored[check.quantity]
+                assert entry["source"] and entry["method"] and entry["uncertainty"] >= 0.0
+    assert references.tolerance_problems(REFS) == []
+
+
+def test_closed_forms_are_what_the_paper_gives():
+    """Eq. 20 (R_S = g(theta_R), theta_R > theta_c) and the pinned drop's theta = theta_0 V, t = 1 - V."""
+    fig3 = verify.CASES["fig3"].scene
+    entry = REFS["cases"]["fig3"]["cap"]["innermost_ring_radius"]
+    assert entry["value"] == [float(reduced.theory.g(fig3, 0.32))] and entry["uncertainty"] == 0.0
+    # the converged reduced run agrees with Eq. 20 to 1e-9 relative
+    assert abs(entry["converged_reduced"][0] / entry["value"][0] - 1.0) < 1e-9
+    pinned = REFS["cases"]["pinned"]
+    assert pinned["cap"]["angle_at_volume"]["value"] == [0.2] and pinned["cap"]["end_time"]["value"] == [0.99]
+    # the film's angle is read from its profile: its reference is the converged film, not Eq. 2
+    assert pinned["film"]["angle_at_volume"]["source"].startswith("converged thin-film run")
+    # Eq. 21 is asymptotic: stored as a note, 24 % below the converged R_S of Fig. 2
+    fig2 = REFS["cases"]["fig2"]["cap"]["innermost_ring_radius"]
+    assert 0.7 < fig2["asymptotic"]["value"][0] / fig2["value"][0] < 0.8
+
+
+def test_the_reduced_model_passes_every_case():
+    for name in verify.CASES:
+        rows = _rows(verify.reduced_model, name)
+        assert [r.message() for r in rows if r.verdict != verify.PASS] == []
+
+
+def test_reduced_simulate_as_it_is_satisfies_the_protocol():
+    """Without its wrapper (no exact deposit, F(r) from the time series) it passes Fig. 2 too."""
+    rows = _rows(reduced.simulate, "fig2")
+    assert all(r.verdict == verify.PASS for r in rows), [r.message() for r in rows]
+
+
+def test_the_independent_scipy_model_passes_with_six_or_more_digits():
+    """The paper's equations by scipy's LSODA, sharing no code with the kernel: measured 5.3-9.4 digits."""
+    for name in ("fig2", "fig3", "pinned", "mountain"):
+        rows = _rows(scipy_model.simulate, name)
+        assert all(r.verdict == verify.PASS for r in rows), [r.message() for r in rows]
+        radii = [r for r in rows if r.quantity in ("ring_radii", "innermost_ring_radius")]
+        assert all(r.digits > 5.9 for r in radii)
+
+
+def test_the_shifted_ring_fails_where_there_is_a_second_ring_and_passes_elsewhere():
+    for name in ("fig2", "fig4", "small_k_ev"):
+        failed = {r.quantity for r in _rows(shifted_ring.simulate, name) if r.verdict == verify.FAIL}
+        assert "ring_radii" in failed
+        assert all(r.error == pytest.approx(0.01, rel=1e-3) for r in _rows(shifted_ring.simulate, name)
+                   if r.quantity == "ring_radii")  # fmt: skip
+    for name in ("pinned", "mountain", "coffee_ring"):
+        assert all(r.verdict == verify.PASS for r in _rows(shifted_ring.simulate, name))
+
+
+def test_assert_case_names_the_reference_and_the_tolerance():
+    ds = shifted_ring.simulate(verify.CASES["fig2"].scene)
+    with pytest.raises(CaseFailure, match=r"fig2/ring_radii: .* against the reference .* tolerance"):
+        verify.assert_case(ds, "fig2")
+    rows = verify.assert_case(reduced.simulate(verify.CASES["pinned"].scene), "pinned")
+    assert {r.verdict for r in rows} == {verify.PASS}
+
+
+def test_a_quantity_the_model_cannot_give_is_not_provided():
+    ds = reduced.simulate(verify.CASES["fig2"].scene)
+    rows = score(verify.runner.measure(ds, "fig2", "film"), "fig2", "film", REFS)
+    profile = next(r for r in rows if r.quantity == "height_profile")
+    assert profile.verdict == "not provided" and "film_height" in profile.reason
+
+
+# models of the bad-model tests: each breaks the protocol in one way
+def raising(scene):
+    raise RuntimeError("the solver diverged")
+
+
+def wrong_type(scene):
+    return {"contact_radius": [1.0]}
+
+
+def with_nans(scene):
+    ds = reduced.simulate(scene)
+    radius = ds["contact_radius"].values.copy()
+    radius[5] = np.nan
+    return ds.assign(contact_radius=ds["contact_radius"].copy(data=radius))
+
+
+def hangs(scene):
+    import time
+
+    time.sleep(60)
+
+
+def test_bad_models_get_a_verdict_with_the_reason():
+    cases = ["pinned"]
+    expected = {
+        "raising": "the model raised RuntimeError: the solver diverged",
+        "wrong_type": "wrong schema: the model returned dict",
+        "with_nans": "contact_radius holds 1 NaN",
+    }
+    for function, reason in expected.items():
+        result = verify.verify(f"tests.comparisons.test_verify:{function}", cases, timeout=60)
+        assert result["rows"] and all(r.verdict == verify.FAIL and reason in r.reason for r in result["rows"])
+    result = verify.verify("no_such_package.module:model", cases)
+    assert all("does not import: ModuleNotFoundError" in r.reason for r in result["rows"])
+
+
+def test_a_model_past_the_time_limit_is_stopped_and_the_next_case_runs():
+    with Runner("tests.comparisons.test_verify:hangs", timeout=3.0) as runner:
+        assert "timed out" in runner.run("pinned", "cap")["problem"]
+    result = verify.verify("shifted-ring", ["pinned", "mountain"], timeout=60)
+    assert {r.verdict for r in result["rows"]} == {verify.PASS}
+
+
+def test_cli_prints_the_table_writes_json_and_html_and_exits_1_on_a_failure(tmp_path, capsys):
+    status = main(["verify", "--model", "shifted-ring", "--cases", "fig2,pinned", "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert status == 1
+    assert "fig2" in out and "FAIL" in out and "reference +- uncertainty" in out
+    record = json.loads((tmp_path / "verify.json").read_text())
+    assert {r["verdict"] for r in record["rows"]} == {"pass", "FAIL"}
+    assert "Work-precision" in (tmp_path / "verify.html").read_text()
+    assert main(["verify", "--model", "reduced", "--cases", "pinned", "--out", str(tmp_path)]) == 0
+
+
+def test_cli_bad_input_is_one_line_with_status_2(tmp_path, capsys):
+    assert main(["verify", "--model", "no-colon", "--out", str(tmp_path)]) == 2
+    assert "must be package.module:function" in capsys.readouterr().err
+    assert main(["verify", "--resolutions", "1", "--out", str(tmp_path)]) == 2
+
+
+def test_resolutions_give_the_observed_order(tmp_path):
+    """The scipy model at rtol 1e-11 / r^4 for r = 0.25, 0.5, 1: the error of the first ring radius falls."""
+    result = verify.verify("scipy", ["fig4"], resolutions=[0.1, 0.2], timeout=60)
+    orders = verify.observed_orders(result["rows"])
+    assert any(o["quantity"] == "ring_spacing" and o["order"] > 1.0 for o in orders), orders
+    page = verify.html_page(result)
+    assert "Observed order of convergence" in page
+
+
+def _plugin_option():
+    names = {e.name for e in metadata.entry_points(group="pytest11")}
+    return [] if "multiring" in names else ["-p", "comparisons.verify.plugin"]
+
+
+def _pytest_plugin(tmp_path, *options):
+    (tmp_path / "test_nothing.py").write_text("def test_arithmetic():\n    assert 1 + 1 == 2\n")
+    command = [sys.executable, "-m", "pytest", *_plugin_option(), "-p", "no:xdist", "-p", "no:cacheprovider",
+               "-q", "--rootdir", str(tmp_path), str(tmp_path), *options]  # fmt: skip
+    return subprocess.run(command, capture_output=True, text=True, cwd=tmp_path, env={"PYTHONPATH": str(ROOT),
+                          "PATH": "/usr/bin:/bin"}, timeout=600)  # fmt: skip
+
+
+def test_plugin_runs_one_test_per_case_and_quantity(tmp_path):
+    run = _pytest_plugin(tmp_path, "--multiring-model=shifted-ring", "--multiring-cases=fig2,pinned")
+    assert run.returncode == 1, run.stdout + run.stderr
+    assert "2 failed, 9 passed" in run.stdout
+    assert "fig2/ring_radii: [1, 0.72505" in run.stdout and "tolerance" in run.stdout
+
+
+@pytest.mark.slow
+def test_plugin_passes_the_reduced_model_and_the_thin_film(tmp_path):
+    run = _pytest_plugin(tmp_path, "--multiring-model=reduced")
+    assert run.returncode == 0 and " failed" not in run.stdout, run.stdout
+    run = _pytest_plugin(tmp_path, "--multiring-model=thinfilm")
+    assert run.returncode == 0 and "10 passed" in run.stdout, run.stdout
+
+
+@pytest.mark.slow
+def test_the_film_references_come_from_a_converging_refinement():
+    """The stored film references: Richardson on 100, 200, 400 cells with an observed order in [0.9, 4.6]."""
+    for name in ("fig2", "pinned"):
+        for quantity, entry in REFS["cases"][name]["film"].items():
+            if entry["method"] == "exact":
+                assert abs(entry["converged_film"][0] - entry["value"][0]) <= 1e-9 or quantity == "end_time"
+                continue
+            assert entry["method"].startswith("richardson"), (name, quantity, entry["method"])
+            assert 0.9 < entry["observed_order"] < 4.6
