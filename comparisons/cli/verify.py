@@ -38,18 +38,32 @@ def register(subparsers) -> None:
         "schema, see comparisons.verify.protocol) on the benchmark cases; print a table, write verify.json and "
         "verify.html. Exit status 1 if a check fails.",
     )
-    parser.add_argument("--model", default="reduced",
-                        help=f"package.module:function, or one of {', '.join(NAMED_MODELS)} (default: reduced)")
-    parser.add_argument("--cases", type=_names, default=None, help=f"comma-separated cases (default: all of "
-                        f"{', '.join(CASES)})")
-    parser.add_argument("--model-class", choices=tuple(MODEL_CLASSES), default=None,
-                        help="the class of references to check (default: the model's model_class, else cap)")
+    parser.add_argument(
+        "--model",
+        default="reduced",
+        help=f"package.module:function, or one of {', '.join(NAMED_MODELS)} (default: reduced)",
+    )
+    parser.add_argument(
+        "--cases", type=_names, default=None, help=f"comma-separated cases (default: all of {', '.join(CASES)})"
+    )
+    parser.add_argument(
+        "--model-class",
+        choices=tuple(MODEL_CLASSES),
+        default=None,
+        help="the class of references to check (default: the model's model_class, else cap)",
+    )
     parser.add_argument("--timeout", type=float, default=TIMEOUT, help="time limit per case, s (default: %(default)s)")
-    parser.add_argument("--resolutions", type=_resolutions, default=None,
-                        help="refinement factors passed as resolution=..., e.g. 1,2,4: work-precision and the "
-                        "observed order")
-    parser.add_argument("--regenerate", action="store_true",
-                        help="make the references again and report every change beyond the stated uncertainty")
+    parser.add_argument(
+        "--resolutions",
+        type=_resolutions,
+        default=None,
+        help="refinement factors passed as resolution=..., e.g. 1,2,4: work-precision and the observed order",
+    )
+    parser.add_argument(
+        "--regenerate",
+        action="store_true",
+        help="make the references again and report every change beyond the stated uncertainty",
+    )
     parser.add_argument("--skip-film", action="store_true", help="with --regenerate: keep the film references")
     parser.add_argument("--references", default=None, help="the references file (default: the package's)")
     add_out_argument(parser)

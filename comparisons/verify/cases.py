@@ -56,7 +56,9 @@ class Case:
     def __post_init__(self):
         unknown = set(self.checks) - set(MODEL_CLASSES)
         if unknown:
-            raise ValueError(f"case {self.name!r}: model classes {sorted(unknown)} must be among {sorted(MODEL_CLASSES)}")
+            raise ValueError(
+                f"case {self.name!r}: model classes {sorted(unknown)} must be among {sorted(MODEL_CLASSES)}"
+            )
 
     @property
     def classes(self) -> tuple[str, ...]:

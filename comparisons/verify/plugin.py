@@ -20,8 +20,12 @@ import pytest
 
 def pytest_addoption(parser):
     group = parser.getgroup("multiring", "verification of a drying-drop model (multiring verify)")
-    group.addoption("--multiring-model", default=None, metavar="MODULE:FUNCTION",
-                    help="run the multiring benchmark cases on this model (or reduced, thinfilm, scipy)")
+    group.addoption(
+        "--multiring-model",
+        default=None,
+        metavar="MODULE:FUNCTION",
+        help="run the multiring benchmark cases on this model (or reduced, thinfilm, scipy)",
+    )
     group.addoption("--multiring-cases", default=None, metavar="CASES", help="comma-separated cases (default: all)")
     group.addoption("--multiring-class", default=None, metavar="CLASS", help="model class: cap or film")
     group.addoption("--multiring-timeout", default=300.0, type=float, metavar="S", help="time limit per case")

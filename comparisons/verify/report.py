@@ -29,7 +29,7 @@ def _short(values) -> str:
 def _cells(row) -> list[str]:
     reference = "-" if row.reference is None else f"{_short(row.reference)} +- {row.uncertainty:.2g}"
     verdict = row.verdict if not row.reason or row.verdict == PASS else f"{row.verdict}: {row.reason}"
-    number = (lambda x, f: "-" if not math.isfinite(x) else format(x, f))  # noqa: E731
+    number = lambda x, f: "-" if not math.isfinite(x) else format(x, f)  # noqa: E731
     case = row.case if row.resolution is None else f"{row.case} @{row.resolution:g}"
     return [case, row.quantity, _short(row.value), reference, number(row.error, ".2g"), number(row.tolerance, ".2g"),
             verdict, number(row.digits, ".1f"), number(row.cpu_time, ".2f")]  # fmt: skip
@@ -105,7 +105,7 @@ def work_precision_figure(rows):
         if group:
             ax.set_xscale("log")
             ax.legend(fontsize=7)
-    for ax in list(axes.flat)[len(cases):]:
+    for ax in list(axes.flat)[len(cases) :]:
         ax.set_visible(False)
     return fig
 
@@ -135,10 +135,10 @@ def html_page(result: dict) -> str:
         else "<p>Run with <code>--resolutions</code> for the observed order of convergence.</p>"
     )
     return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>multiring verify: {html.escape(result['model'])}</title>
+<html lang="en"><head><meta charset="utf-8"><title>multiring verify: {html.escape(result["model"])}</title>
 <style>body{{font-family:sans-serif;margin:2em}} table{{border-collapse:collapse;font-size:90%}}
 td,th{{border:1px solid #ccc;padding:2px 6px;text-align:left}}</style></head><body>
-<h1>Verification of {html.escape(result['model'])}</h1>
+<h1>Verification of {html.escape(result["model"])}</h1>
 <p>{html.escape(summary(result))}. Lengths in R0, volumes in V0, times in tau_ev. A case passes a quantity when
 |value - reference| &lt;= tolerance; significant correct digits are -log10 of the largest relative error.</p>
 <h2>Work-precision per case</h2><img alt="significant correct digits against CPU time per case"

@@ -40,9 +40,7 @@ def model_path(spec: str) -> str:
     spec = NAMED_MODELS.get(spec, spec)
     module, sep, function = spec.partition(":")
     if not sep or not module or not function.isidentifier():
-        raise ModelPathError(
-            f"model={spec!r} must be package.module:function or one of {', '.join(NAMED_MODELS)}"
-        )
+        raise ModelPathError(f"model={spec!r} must be package.module:function or one of {', '.join(NAMED_MODELS)}")
     return spec
 
 

@@ -110,7 +110,7 @@ def wrong_type(scene):
 def with_nans(scene):
     ds = reduced.simulate(scene)
     radius = ds["contact_radius"].values.copy()
-    radius[5] = np.nan
+    radius[-1] = np.nan
     return ds.assign(contact_radius=ds["contact_radius"].copy(data=radius))
 
 
@@ -120,20 +120,28 @@ def hangs(scene):
     time.sleep(60)
 
 
+def test_a_raising_model_and_one_that_does_not_import_get_a_verdict():
+    result = verify.verify("tests.comparisons.test_verify:raising", ["pinned", "mountain"], timeout=60)
+    assert len(result["rows"]) == 8
+    assert all(r.verdict == verify.FAIL and "raised RuntimeError: the solver diverged" in r.reason
+               for r in result["rows"])  # fmt: skip
+    result = verify.verify("no_such_package.module:model", ["pinned"])
+    assert all("does not import: ModuleNotFoundError" in r.reason for r in result["rows"])
+
+
+@pytest.mark.slow
 def test_bad_models_get_a_verdict_with_the_reason():
     cases = ["pinned"]
     expected = {
-        "raising": "the model raised RuntimeError: the solver diverged",
         "wrong_type": "wrong schema: the model returned dict",
         "with_nans": "contact_radius holds 1 NaN",
     }
     for function, reason in expected.items():
         result = verify.verify(f"tests.comparisons.test_verify:{function}", cases, timeout=60)
         assert result["rows"] and all(r.verdict == verify.FAIL and reason in r.reason for r in result["rows"])
-    result = verify.verify("no_such_package.module:model", cases)
-    assert all("does not import: ModuleNotFoundError" in r.reason for r in result["rows"])
 
 
+@pytest.mark.slow
 def test_a_model_past_the_time_limit_is_stopped_and_the_next_case_runs():
     with Runner("tests.comparisons.test_verify:hangs", timeout=3.0) as runner:
         assert "timed out" in runner.run("pinned", "cap")["problem"]
@@ -155,11 +163,14 @@ def test_cli_prints_the_table_writes_json_and_html_and_exits_1_on_a_failure(tmp_
 def test_cli_bad_input_is_one_line_with_status_2(tmp_path, capsys):
     assert main(["verify", "--model", "no-colon", "--out", str(tmp_path)]) == 2
     assert "must be package.module:function" in capsys.readouterr().err
-    assert main(["verify", "--resolutions", "1", "--out", str(tmp_path)]) == 2
+    with pytest.raises(SystemExit) as exit_info:  # argparse's own one-line error
+        main(["verify", "--resolutions", "1", "--out", str(tmp_path)])
+    assert exit_info.value.code == 2 and "--resolutions" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_resolutions_give_the_observed_order(tmp_path):
-    """The scipy model at rtol 1e-11 / r^4 for r = 0.25, 0.5, 1: the error of the first ring radius falls."""
+    """The scipy model at rtol 1e-11 / r^4 for r = 0.1, 0.2 (rtol 1e-7, 6e-9): Delta L's error falls faster than 1/r."""
     result = verify.verify("scipy", ["fig4"], resolutions=[0.1, 0.2], timeout=60)
     orders = verify.observed_orders(result["rows"])
     assert any(o["quantity"] == "ring_spacing" and o["order"] > 1.0 for o in orders), orders

@@ -133,7 +133,9 @@ def simulate(scene, resolution: float = 1.0):
             theta = scene.theta_0 * math.exp(y[1] - 3.0 * y[0])
             if theta <= scene.theta_r:  # a peak below theta_R: the angle falls again, still slip
                 y = y.copy()
-                times[-1], radii[-1], volumes[-1], states[-1] = (a[:-1] for a in (times[-1], radii[-1], volumes[-1], states[-1]))
+                times[-1], radii[-1], volumes[-1], states[-1] = (
+                    a[:-1] for a in (times[-1], radii[-1], volumes[-1], states[-1])
+                )
                 continue
         stick = not stick
     else:
