@@ -99,8 +99,8 @@ def closed_forms(case_name: str, model_class: str) -> dict:
 def asymptotic_notes(case_name: str) -> dict:
     """The paper's asymptotic estimates of a case (not checked): quantity -> note."""
     scene = CASES[case_name].scene
-    notes = {"ring_spacing": {"value": [float(theory.ring_spacing(scene, 1.0))],
-                              "source": "Eq. 15 at r = R0 (asymptotic: slow evaporation, jump at fixed volume)"}}  # fmt: skip
+    spacing = "Eq. 15 at r = R0 (asymptotic: slow evaporation, jump at fixed volume)"
+    notes = {"ring_spacing": {"value": [float(theory.ring_spacing(scene, 1.0))], "source": spacing}}
     if 0.0 < scene.theta_r <= scene.theta_c:
         notes["innermost_ring_radius"] = {
             "value": [theory.innermost_ring_radius(scene)],

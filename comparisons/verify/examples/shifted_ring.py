@@ -7,8 +7,6 @@ theta_R = theta_e): a check of the checks.
 
 from __future__ import annotations
 
-import numpy as np
-
 from reduced.contract import STATE_STICK, stick_phases
 
 from ..models import reduced_model
