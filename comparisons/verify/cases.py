@@ -81,13 +81,14 @@ COUNT = {"atol": 0.0}
 ANGLE = {"rtol": 5e-4}
 TIME = {"rtol": 1e-5}
 DEPOSIT = {"atol": 1e-3}
-# film-class tolerances: measured errors of the 100-cell film (resolution 1) against the
-# converged film, with a margin of 2-7: ring radii 3.1e-4 R0, theta(V = 0.5) 4.6e-5 rad,
-# F(r) 1.0e-2, t(V = 0.01) 8.5e-5, h(r) 1.4e-5 R0
-FILM_RADII = {"rtol": 2e-3}
+# film-class tolerances: the converged film's uncertainty (its 100, 200, 400-cell sequence
+# is not monotone in the ring radii, theta(V), F(r) and t(V): 1.1e-3 R0, 3.8e-5 rad,
+# 1.4e-2, 2.6e-4 tau_ev) at most half of each, and the 100-cell film's error within it
+# (measured 7e-4 R0, 4.6e-5 rad, 1.1e-2, 1.6e-4 tau_ev, h(r) 1.4e-5 R0)
+FILM_RADII = {"rtol": 3e-3}
 FILM_ANGLE = {"rtol": 1e-3}
 FILM_TIME = {"rtol": 5e-4}
-FILM_DEPOSIT = {"atol": 2e-2}
+FILM_DEPOSIT = {"atol": 3e-2}
 FILM_PROFILE = {"rtol": 1e-3, "atol": 1e-5}
 
 V_HALF = {"volume": 0.5}

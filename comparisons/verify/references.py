@@ -15,12 +15,15 @@ by which the uncertainty was estimated. A reference comes from one of three plac
   1e-10), whose error is far larger than the finer run's. theta(V) and t(V) are read
   between the samples by cubic Hermite interpolation with the derivatives the run holds
   (`hermite_angle`, `hermite_time`), not linearly as the protocol reads a model's;
-- a converged thin-film run (``converged thin-film run``): `models.thinfilm_model` at
-  resolutions 1, 2, 4 (100, 200, 400 cells), Richardson's extrapolation with the observed
-  order p; the value is the extrapolation, the uncertainty its difference to the finest
-  run (``richardson``), or, where the sequence does not converge monotonically, the finest
-  run with the largest difference of successive runs (``finest run``). When
-  `thinfilm.converge` is present, `film_reference` is where it is to be used.
+- a converged thin-film run (``converged thin-film run``): the film refined from 100 cells
+  and rtol 1e-5 by cells x 2 and rtol / 4 over three levels (`models.thinfilm_model` at
+  resolutions 1, 2, 4), Richardson's extrapolation with the observed order p where the
+  sequence converges monotonically (`richardson`): the value is the extrapolation, the
+  uncertainty its difference to the finest run; where it does not, the finest run with
+  the largest difference of successive runs. The ``method`` of each entry says which.
+  Where the thin film has `thinfilm.converge`, the quantities it knows (ring radii,
+  theta(V), F(r)) come from it (`converge_references`, method ``thinfilm.converge: ...``)
+  and only the others from the refinement run here.
 
 `regenerate` makes the references again and `changes` lists every one that moved by more
 than its stated uncertainty (old and new together).
@@ -35,6 +38,7 @@ from importlib import resources
 
 import numpy as np
 
+import thinfilm
 from reduced import package_version, theory
 
 from .cases import CASES
@@ -182,36 +186,109 @@ def reduced_reference(case_name: str) -> dict:
     return out
 
 
-def richardson(levels: list[np.ndarray], ratio: float = 2.0) -> tuple[np.ndarray, float, str, float]:
-    """(value, uncertainty, method, order) from three refinement levels, coarsest first.
+def richardson(levels, ratio: float = 2.0, formal_order: float = 2.0) -> tuple[np.ndarray, float, str, list]:
+    """(value, uncertainty, method, orders) from three refinement levels, coarsest first.
 
-    The observed order p = log2(|f1 - f2| / |f2 - f3|) (largest components); where it lies
-    in [0.5, 6], the value is Richardson's extrapolation f3 + (f3 - f2) / (2^p - 1) and the
-    uncertainty its difference to f3; otherwise the value is f3 with the largest difference
-    of successive levels.
+    Component by component, as `thinfilm.converge` estimates: the observed order p =
+    log(|f2 - f1| / |f3 - f2|) / log(ratio) is trusted where it is finite, at least half
+    the formal order and the two differences have the same sign (a monotone sequence);
+    then the value is Richardson's extrapolation f3 + (f3 - f2) / (ratio^p - 1) (p capped
+    at the formal order) and the uncertainty its difference to f3. Where it is not, the
+    value is f3 and the uncertainty the larger of the two differences. The uncertainty
+    returned is the largest component's.
     """
     f1, f2, f3 = (np.asarray(f, float) for f in levels)
-    d12, d23 = float(np.max(np.abs(f1 - f2))), float(np.max(np.abs(f2 - f3)))
-    if d23 == 0.0:
-        return f3, 0.0, "richardson (successive levels equal)", math.inf
-    order = math.log(d12 / d23, ratio) if d12 > 0.0 else math.nan
-    if 0.5 <= order <= 6.0:
-        value = f3 + (f3 - f2) / (ratio**order - 1.0)
-        return value, float(np.max(np.abs(value - f3))), f"richardson, observed order {order:.2f}", order
-    return f3, max(d12, d23), f"finest run (observed order {order:.2f} not in [0.5, 6])", order
+    d12, d23 = f2 - f1, f3 - f2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        orders = np.log(np.abs(d12) / np.abs(d23)) / math.log(ratio)
+    orders = np.where((d12 == 0.0) & (d23 == 0.0), formal_order, orders)
+    trusted = np.isfinite(orders) & (orders >= 0.5 * formal_order) & (np.sign(d12) * np.sign(d23) >= 0.0)
+    used = np.where(trusted, np.minimum(orders, formal_order), formal_order)
+    correction = np.where(trusted, d23 / (ratio**used - 1.0), 0.0)
+    value = f3 + correction
+    error = np.where(trusted, np.abs(correction), np.maximum(np.abs(d12), np.abs(d23)))
+    shown = ", ".join("-" if not np.isfinite(p) else f"{p:.2f}" for p in orders)
+    if np.all(trusted):
+        method = f"richardson, observed order {shown}"
+    elif not np.any(trusted):
+        method = f"finest run: the sequence is not monotone or not converging (orders {shown}); the largest difference"
+    else:
+        method = f"richardson where trusted (orders {shown}), else the finest run and the largest difference"
+    return value, float(np.max(error)), method, [None if not np.isfinite(p) else float(p) for p in orders]
+
+
+#: the quantities `thinfilm.converge` knows, by ours: (its name, the keyword that sets the parameter)
+CONVERGE_NAMES = {
+    "ring_radii": "ring_radius",
+    "angle_at_volume": "contact_angle",
+    "cumulative_deposit": "cumulative_deposit",
+}
+
+
+def converge_references(converge, case_name: str, levels=FILM_LEVELS) -> dict:
+    """The film references `thinfilm.converge` gives for a case: quantity -> entry (the others are left out).
+
+    The refinement is the one of `models.thinfilm_model` (cells x 2, rtol / 4 from 100
+    cells and rtol 1e-5, output every 0.005 tau_ev), over as many levels. A quantity whose
+    finest value `converge` reads differently from the protocol (its ring radii count every
+    stick phase, the protocol's visible rings only) is left to `film_reference`'s own
+    refinement.
+    """
+    checks = {c.quantity: c for c in CASES[case_name].checks["film"] if c.quantity in CONVERGE_NAMES}
+    if not checks:
+        return {}
+    options = {"rings": 1, "volumes": (0.5,), "radii": (0.5, 0.9)}
+    for quantity, check in checks.items():
+        if quantity == "ring_radii":
+            options["rings"] = check.params["count"]
+        elif quantity == "angle_at_volume":
+            options["volumes"] = (check.params["volume"],)
+        else:
+            options["radii"] = tuple(check.params["radii"])
+    result = converge(
+        CASES[case_name].scene, quantities=[CONVERGE_NAMES[q] for q in checks], target=1e-12, budget=math.inf,
+        refine="both", max_levels=len(levels), n_cells=int(round(100 * levels[0])), rtol=1e-5 / levels[0] ** 2,
+        output_interval=0.005, **options,
+    )  # fmt: skip
+    cells = ", ".join(str(n) for n in result.n_cells)
+    out = {}
+    for quantity, check in checks.items():
+        estimate = result.quantities[CONVERGE_NAMES[quantity]]
+        ours, _ = read_quantity(result.dataset, quantity, check.params)
+        if ours is None or ours.shape != estimate.finest.shape or not np.allclose(ours, estimate.finest, rtol=1e-12):
+            continue
+        orders = [None if not np.isfinite(p) else float(p) for p in estimate.order]
+        how = "richardson" if np.all(estimate.trusted) else "richardson where trusted, else the last difference"
+        entry = _entry(estimate.extrapolated, float(np.max(estimate.error)), f"converged thin-film run ({cells} cells)",
+                       f"thinfilm.converge: {how} (observed orders {orders})")  # fmt: skip
+        entry["levels"] = [[float(x) for x in row] for row in estimate.values]
+        entry["observed_order"] = orders
+        out[quantity] = entry
+    return out
 
 
 def film_reference(case_name: str, levels=FILM_LEVELS) -> dict:
-    """The film-class references of a case: closed forms where exact, else the refined thin film."""
-    runs = [_measure(thinfilm_model, case_name, "film", r) for r in levels]
+    """The film-class references of a case: closed forms where exact, else the refined thin film.
+
+    `thinfilm.converge` gives the quantities it knows where the film has it; the others
+    (and all of them without it) come from the same refinement run here.
+    """
+    converge = getattr(thinfilm, "converge", None)
+    from_converge = {} if converge is None else converge_references(converge, case_name, levels)
     exact = closed_forms(case_name, "film")
+    wanted = [c.quantity for c in CASES[case_name].checks["film"]]
+    own = [q for q in wanted if q not in from_converge or q in exact]
+    runs = [_measure(thinfilm_model, case_name, "film", r) for r in levels] if own else []
     cells = ", ".join(str(int(round(100 * r))) for r in levels)
     out = {}
-    for quantity in runs[0]:
+    for quantity in wanted:
+        if quantity in from_converge and quantity not in exact:
+            out[quantity] = from_converge[quantity]
+            continue
         sequence = [run[quantity][0] for run in runs]
         if any(v is None for v in sequence) or len({v.size for v in sequence}) > 1:
             continue  # a quantity the refinement does not give on every level has no film reference
-        value, uncertainty, method, order = richardson(sequence)
+        value, uncertainty, method, orders = richardson(sequence)
         if quantity in exact:
             exact_value, source = exact[quantity]
             entry = _entry(exact_value, 0.0, source, "exact")
@@ -220,7 +297,7 @@ def film_reference(case_name: str, levels=FILM_LEVELS) -> dict:
         else:
             entry = _entry(value, uncertainty, f"converged thin-film run ({cells} cells)", method)
             entry["levels"] = [[float(x) for x in v] for v in sequence]
-            entry["observed_order"] = order if math.isfinite(order) else None
+            entry["observed_order"] = orders
         out[quantity] = entry
     return out
 

@@ -19,11 +19,13 @@ COLUMNS = ("case", "quantity", "value", "reference +- uncertainty", "error", "to
 
 
 def _short(values) -> str:
+    """A value for the table: a number, or the first two of a list and how many there are."""
     if values is None:
         return "-"
     if len(values) == 1:
         return f"{values[0]:.8g}"
-    return f"[{values[0]:.6g}, ... {len(values)}]"
+    more = ", ..." if len(values) > 2 else ""
+    return f"[{values[0]:.6g}, {values[1]:.6g}{more}] ({len(values)})"
 
 
 def _cells(row) -> list[str]:
@@ -32,7 +34,7 @@ def _cells(row) -> list[str]:
     number = lambda x, f: "-" if not math.isfinite(x) else format(x, f)  # noqa: E731
     case = row.case if row.resolution is None else f"{row.case} @{row.resolution:g}"
     return [case, row.quantity, _short(row.value), reference, number(row.error, ".2g"), number(row.tolerance, ".2g"),
-            verdict, number(row.digits, ".1f"), number(row.cpu_time, ".2f")]  # fmt: skip
+            verdict, number(row.digits, ".1f"), number(row.cpu_time, ".2g")]  # fmt: skip
 
 
 def table(rows) -> str:
@@ -84,7 +86,8 @@ def observed_orders(rows) -> list[dict]:
         if len(usable) < 2:
             continue
         order = -np.polyfit(np.log([r.resolution for r in usable]), np.log([r.error for r in usable]), 1)[0]
-        out.append({"case": case, "quantity": quantity, "order": float(order), "levels": len(usable)})
+        note = "" if order >= 0.5 else "the error does not fall with resolution: a floor other than the numerics"
+        out.append({"case": case, "quantity": quantity, "order": float(order), "levels": len(usable), "note": note})
     return out
 
 
@@ -99,8 +102,13 @@ def work_precision_figure(rows):
     for ax, case in zip(axes.flat, cases):
         group = [r for r in rows if r.case == case and math.isfinite(r.digits) and math.isfinite(r.cpu_time)]
         for k, quantity in enumerate(dict.fromkeys(r.quantity for r in group)):
-            points = sorted((r.cpu_time, r.digits) for r in group if r.quantity == quantity)
-            ax.plot(*zip(*points), "o-", ms=4, color=f"C{k}", label=quantity)
+            # joined in the order of resolution (CPU time of fast runs is noisy, not monotone)
+            points = sorted((r.resolution or 1.0, r.cpu_time, r.digits) for r in group if r.quantity == quantity)
+            ax.plot([p[1] for p in points], [p[2] for p in points], "o-", ms=4, color=f"C{k}", label=quantity)
+        resolutions = sorted({(r.resolution, r.cpu_time) for r in group if r.resolution is not None})
+        for resolution, cpu in resolutions:
+            ax.annotate(f"{resolution:g}", (cpu, 0.02), xycoords=("data", "axes fraction"), fontsize=7, color="0.4",
+                        ha="center")  # fmt: skip
         ax.set(title=case, xlabel="CPU time (s)", ylabel="significant correct digits")
         if group:
             ax.set_xscale("log")
@@ -125,12 +133,14 @@ def html_page(result: dict) -> str:
     orders = observed_orders(result["rows"])
     order_rows = "".join(
         f"<tr><td>{html.escape(o['case'])}</td><td>{html.escape(o['quantity'])}</td><td>{o['order']:.2f}</td>"
-        f"<td>{o['levels']}</td></tr>"
+        f"<td>{o['levels']}</td><td>{html.escape(o['note'])}</td></tr>"
         for o in orders
     )
     order_table = (
-        f"<h2>Observed order of convergence</h2><table><tr><th>case</th><th>quantity</th><th>order</th>"
-        f"<th>levels</th></tr>{order_rows}</table>"
+        "<h2>Observed order of convergence</h2><p>The slope of log(error) against log(resolution), over the"
+        " resolutions whose error is above the reference's uncertainty; the grey numbers in the figure are the"
+        f" resolutions.</p><table><tr><th>case</th><th>quantity</th><th>order</th><th>levels</th><th>note</th></tr>"
+        f"{order_rows}</table>"
         if orders
         else "<p>Run with <code>--resolutions</code> for the observed order of convergence.</p>"
     )

@@ -29,6 +29,9 @@ from .references import load_references
 PASS, FAIL, NOT_PROVIDED_VERDICT, NO_REFERENCE = "pass", "FAIL", NOT_PROVIDED, "no reference"
 #: the default per-case time limit (s of wall time)
 TIMEOUT = 300.0
+#: a run faster than this (CPU s) is repeated `REPEATS` times, and the least CPU time kept
+FAST_RUN = 0.05
+REPEATS = 5
 
 
 class ModelPathError(ValueError):
@@ -92,6 +95,12 @@ def evaluate(model, case_name: str, model_class: str, resolution=None) -> dict:
         return {"problem": f"the model raised {_one_line(err)} ({os.path.basename(where.filename)}:{where.lineno})",
                 "cpu_time": time.process_time() - start}  # fmt: skip
     cpu = time.process_time() - start
+    # a fast model's CPU time is the least of a few repeats (as timeit measures): one run
+    # of a millisecond is mostly the noise of the machine and the first call's warm-up
+    for _ in range(REPEATS if cpu < FAST_RUN else 0):
+        again = time.process_time()
+        model(scene) if resolution is None else model(scene, resolution=resolution)
+        cpu = min(cpu, time.process_time() - again)
     try:
         result = measure(ds, case_name, model_class)
     except Exception as err:  # noqa: BLE001 - a result the readers cannot parse
@@ -162,11 +171,9 @@ class Runner:
         if resolution is not None and not info["resolution"]:
             return {"problem": "the model takes no resolution keyword"}
         self._conn.send((case_name, model_class, resolution))
-        start = time.monotonic()
         if not self._conn.poll(self.timeout):
             self.close()
-            return {"problem": f"timed out: no result within the time limit of {self.timeout:g} s",
-                    "cpu_time": time.monotonic() - start}  # fmt: skip
+            return {"problem": f"timed out: no result within the time limit of {self.timeout:g} s"}
         try:
             return self._conn.recv()
         except EOFError:
