@@ -85,22 +85,26 @@ def measure(ds, case_name: str, model_class: str) -> dict:
 def evaluate(model, case_name: str, model_class: str, resolution=None) -> dict:
     """Run `model` on a case and measure it; a raising model gives ``{"problem": ...}``."""
     scene = CASES[case_name].scene
+
+    def run():
+        return model(scene) if resolution is None else model(scene, resolution=resolution)
+
     start = time.process_time()
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            ds = model(scene) if resolution is None else model(scene, resolution=resolution)
+            ds = run()
+            cpu = time.process_time() - start
+            # a fast model's CPU time is the least of a few repeats (as timeit measures): one
+            # run of a millisecond is mostly the machine's noise and the first call's warm-up
+            for _ in range(REPEATS if cpu < FAST_RUN else 0):
+                again = time.process_time()
+                run()
+                cpu = min(cpu, time.process_time() - again)
     except Exception as err:  # noqa: BLE001 - any error of a user's model is a verdict
         where = traceback.extract_tb(err.__traceback__)[-1]
         return {"problem": f"the model raised {_one_line(err)} ({os.path.basename(where.filename)}:{where.lineno})",
                 "cpu_time": time.process_time() - start}  # fmt: skip
-    cpu = time.process_time() - start
-    # a fast model's CPU time is the least of a few repeats (as timeit measures): one run
-    # of a millisecond is mostly the noise of the machine and the first call's warm-up
-    for _ in range(REPEATS if cpu < FAST_RUN else 0):
-        again = time.process_time()
-        model(scene) if resolution is None else model(scene, resolution=resolution)
-        cpu = min(cpu, time.process_time() - again)
     try:
         result = measure(ds, case_name, model_class)
     except Exception as err:  # noqa: BLE001 - a result the readers cannot parse
@@ -225,6 +229,7 @@ class Row:
     source: str = ""
     reason: str = ""
     resolution: float | None = None
+    warnings: list = dataclasses.field(default_factory=list)  #: what the model warned while it ran
 
     def message(self) -> str:
         """One sentence for a failure: the case, the quantity, value against reference and tolerance."""
@@ -264,7 +269,8 @@ def score(measured: dict, case_name: str, model_class: str, references: dict, re
     cpu = float(measured.get("cpu_time", math.nan))
     rows = []
     for check in case.checks[model_class]:
-        row = Row(case_name, check.quantity, model_class, FAIL, cpu_time=cpu, resolution=resolution)
+        row = Row(case_name, check.quantity, model_class, FAIL, cpu_time=cpu, resolution=resolution,
+                  warnings=list(measured.get("warnings", [])))  # fmt: skip
         ref = stored.get(check.quantity)
         if ref is not None:
             row.reference, row.uncertainty, row.source = ref["value"], float(ref["uncertainty"]), ref["source"]

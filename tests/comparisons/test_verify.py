@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import reduced
+import thinfilm
 from comparisons import verify
 from comparisons.cli import main
 from comparisons.verify import references
@@ -50,6 +51,40 @@ def test_closed_forms_are_what_the_paper_gives():
     # Eq. 21 is asymptotic: stored as a note, 24 % below the converged R_S of Fig. 2
     fig2 = REFS["cases"]["fig2"]["cap"]["innermost_ring_radius"]
     assert 0.7 < fig2["asymptotic"]["value"][0] / fig2["value"][0] < 0.8
+
+
+def test_richardson_recovers_a_manufactured_limit_and_distrusts_an_oscillating_sequence():
+    """f(h) = 1 + 3 h^2 + 5 h^3 on h = 1/10, 1/20, 1/40: order ~2; the extrapolation leaves
+    the h^3 term's 1.0e-4 of the finest run's 1.95e-3 (a 19 times smaller error), and the
+    uncertainty covers the finest run's error; an oscillating sequence gives its finest
+    value and the largest difference."""
+    h = np.array([1 / 10, 1 / 20, 1 / 40])
+    value, uncertainty, method, orders = references.richardson([[1 + 3 * x**2 + 5 * x**3] for x in h])
+    finest_error = 3 * h[-1] ** 2 + 5 * h[-1] ** 3
+    assert abs(value[0] - 1.0) < finest_error / 15 and method.startswith("richardson") and 2.0 < orders[0] < 2.3
+    assert 0.8 * finest_error < uncertainty < 1.2 * finest_error
+    value, uncertainty, method, _ = references.richardson([[1.0], [1.2], [1.1]])
+    assert value[0] == 1.1 and uncertainty == pytest.approx(0.2) and method.startswith("finest run")
+
+
+def test_regenerate_reports_a_reference_that_moved_beyond_its_uncertainty(tmp_path, capsys):
+    """A stored value moved by 1e-6 (its uncertainty is 5e-10) is reported, and written back."""
+    path = tmp_path / "references.json"
+    data = json.loads(json.dumps(REFS))
+    data["cases"]["fig3"]["cap"]["ring_radii"]["value"][1] += 1e-6
+    references.write_references(data, path)
+    status = main(["verify", "--regenerate", "--skip-film", "--cases", "fig3", "--references", str(path)])
+    out = capsys.readouterr().out
+    assert status == 1 and "fig3/cap/ring_radii" in out and "1 reference(s) moved" in out
+    written = references.load_references(path)
+    assert written["cases"]["fig3"]["cap"] == REFS["cases"]["fig3"]["cap"] or all(
+        abs(a - b) <= 1e-9
+        for a, b in zip(
+            written["cases"]["fig3"]["cap"]["ring_radii"]["value"], REFS["cases"]["fig3"]["cap"]["ring_radii"]["value"]
+        )
+    )
+    assert written["cases"]["fig2"] == REFS["cases"]["fig2"]  # the other cases are kept as they were
+    assert main(["verify", "--regenerate", "--skip-film", "--cases", "fig3", "--references", str(path)]) == 0
 
 
 def test_the_reduced_model_passes_every_case():
@@ -216,3 +251,17 @@ def test_the_film_references_come_from_a_converging_refinement():
                 continue
             assert entry["method"].startswith("richardson"), (name, quantity, entry["method"])
             assert 0.9 < entry["observed_order"] < 4.6
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not hasattr(thinfilm, "converge"), reason="the thin film has no converge here")
+def test_film_references_from_thinfilm_converge_agree_with_the_stored_ones():
+    """The pinned film's theta(V) and F(r) by thinfilm.converge on 50, 100, 200 cells lie within
+    the stored references' uncertainties (measured with 100, 200, 400 cells: within them too)."""
+    entries = references.converge_references(thinfilm.converge, "pinned", levels=(0.5, 1.0, 2.0))
+    assert set(entries) == {"angle_at_volume", "cumulative_deposit"}
+    for quantity, entry in entries.items():
+        stored = REFS["cases"]["pinned"]["film"][quantity]
+        assert entry["method"].startswith("thinfilm.converge")
+        allowed = stored["uncertainty"] + entry["uncertainty"]
+        assert np.max(np.abs(np.subtract(entry["value"], stored["value"]))) <= allowed, (quantity, entry, stored)
