@@ -19,6 +19,7 @@ references were made, with a margin (below).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 from reduced import PhysicalDrop, Scene
@@ -46,11 +47,16 @@ class Check:
 
 @dataclasses.dataclass(frozen=True)
 class Case:
-    """A named benchmark: a scene and, per model class, the checks."""
+    """A named benchmark: a scene and, per model class, the checks.
+
+    `make_scene` is the scene, or a function that makes it (a drop given in SI units, whose
+    conversion runs the reduced model's compiled functions: made on first use only, so that
+    a worker process that runs another case does not pay for it).
+    """
 
     name: str
     description: str
-    scene: Scene
+    make_scene: object  # Scene, or a function () -> Scene
     checks: dict  # model class -> tuple of Check
 
     def __post_init__(self):
@@ -59,6 +65,11 @@ class Case:
             raise ValueError(
                 f"case {self.name!r}: model classes {sorted(unknown)} must be among {sorted(MODEL_CLASSES)}"
             )
+
+    @functools.cached_property
+    def scene(self) -> Scene:
+        """The scene of the case."""
+        return self.make_scene if isinstance(self.make_scene, Scene) else self.make_scene()
 
     @property
     def classes(self) -> tuple[str, ...]:
@@ -69,11 +80,17 @@ class Case:
 
 
 PAPER = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.2, k_ev=1e-3, C=10.0, alpha=100.0)
-#: a millimetre water drop that dries in ten minutes, with a truly pinned stick state
-WATER_DROP = PhysicalDrop(
-    radius="1mm", theta_0=0.4, theta_e=0.4, theta_r=0.2, viscosity=1e-3, surface_tension=0.072,
-    cutoff_length="1nm", drying_time="10min",
-)  # fmt: skip
+
+
+def water_drop() -> Scene:
+    """A 1 mm water drop (theta_0 = theta_e = 0.4, theta_R = 0.2) losing 5e-13 m^3/s at first
+    (tau_ev = V0/|dV/dt(0)| = 628 s), with a nanometre cut-off and a truly pinned stick state."""
+    drop = PhysicalDrop(
+        radius=1e-3, theta_0=0.4, theta_e=0.4, theta_r=0.2, viscosity=1e-3, surface_tension=0.072,
+        cutoff_length=1e-9, evaporation_rate=5e-13,
+    )  # fmt: skip
+    return drop.scene()
+
 
 # cap-class tolerances (see the module docstring)
 RADII = {"rtol": 1e-6, "atol": 1e-7}
@@ -220,8 +237,8 @@ CASES = {
         ),
         Case(
             "water_drop",
-            "A 1 mm water drop (eta = 1 mPa s, gamma = 72 mN/m, epsilon = 1 nm) that dries in 10 min, pinned stick",
-            WATER_DROP.scene(),
+            "A 1 mm water drop (eta = 1 mPa s, gamma = 72 mN/m, epsilon = 1 nm, tau_ev = 628 s), pinned stick",
+            water_drop,
             {
                 "cap": _cap(
                     ("ring_radii", {"count": 5}, RADII),

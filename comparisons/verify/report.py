@@ -107,8 +107,8 @@ def work_precision_figure(rows):
             ax.plot([p[1] for p in points], [p[2] for p in points], "o-", ms=4, color=f"C{k}", label=quantity)
         resolutions = sorted({(r.resolution, r.cpu_time) for r in group if r.resolution is not None})
         for resolution, cpu in resolutions:
-            ax.annotate(f"{resolution:g}", (cpu, 0.02), xycoords=("data", "axes fraction"), fontsize=7, color="0.4",
-                        ha="center")  # fmt: skip
+            ax.annotate(f"{resolution:g}", (cpu, 0.97), xycoords=("data", "axes fraction"), fontsize=7, color="0.4",
+                        ha="center", va="top")  # fmt: skip
         ax.set(title=case, xlabel="CPU time (s)", ylabel="significant correct digits")
         if group:
             ax.set_xscale("log")

@@ -155,13 +155,11 @@ def hangs(scene):
     time.sleep(60)
 
 
-def test_a_raising_model_and_one_that_does_not_import_get_a_verdict():
+def test_a_raising_model_gets_a_verdict_on_every_case():
     result = verify.verify("tests.comparisons.test_verify:raising", ["pinned", "mountain"], timeout=60)
     assert len(result["rows"]) == 8
     assert all(r.verdict == verify.FAIL and "raised RuntimeError: the solver diverged" in r.reason
                for r in result["rows"])  # fmt: skip
-    result = verify.verify("no_such_package.module:model", ["pinned"])
-    assert all("does not import: ModuleNotFoundError" in r.reason for r in result["rows"])
 
 
 @pytest.mark.slow
@@ -174,6 +172,8 @@ def test_bad_models_get_a_verdict_with_the_reason():
     for function, reason in expected.items():
         result = verify.verify(f"tests.comparisons.test_verify:{function}", cases, timeout=60)
         assert result["rows"] and all(r.verdict == verify.FAIL and reason in r.reason for r in result["rows"])
+    result = verify.verify("no_such_package.module:model", cases)
+    assert all("does not import: ModuleNotFoundError" in r.reason for r in result["rows"])
 
 
 @pytest.mark.slow
