@@ -7,6 +7,7 @@ import sys
 
 from ..verify import CASES, MODEL_CLASSES, NAMED_MODELS, html_page, json_report, regenerate, table
 from ..verify import references as stored
+from ..verify.protocol import describe
 from ..verify.report import summary
 from ..verify.runner import FAIL, TIMEOUT, verify
 from .options import add_out_argument, output_folder
@@ -60,6 +61,9 @@ def register(subparsers) -> None:
         help="refinement factors passed as resolution=..., e.g. 1,2,4: work-precision and the observed order",
     )
     parser.add_argument(
+        "--list", action="store_true", help="list the cases and the quantities (with the variables each needs)"
+    )
+    parser.add_argument(
         "--regenerate",
         action="store_true",
         help="make the references again and report every change beyond the stated uncertainty",
@@ -67,7 +71,7 @@ def register(subparsers) -> None:
     parser.add_argument("--skip-film", action="store_true", help="with --regenerate: keep the film references")
     parser.add_argument("--references", default=None, help="the references file (default: the package's)")
     add_out_argument(parser)
-    parser.set_defaults(func=command)  # fmt: skip
+    parser.set_defaults(func=command)
 
 
 def regenerate_command(args) -> int:
@@ -84,7 +88,20 @@ def regenerate_command(args) -> int:
     return 1 if moved else 0
 
 
+def list_command() -> int:
+    """Print the cases (classes, description, checked quantities) and the protocol's quantities."""
+    for case in CASES.values():
+        print(f"{case.name}: {case.description}")
+        for model_class, checks in case.checks.items():
+            print(f"  {model_class}: {', '.join(c.quantity for c in checks)}")
+    print()
+    print(describe())
+    return 0
+
+
 def command(args: argparse.Namespace) -> int:
+    if args.list:
+        return list_command()
     if args.regenerate:
         return regenerate_command(args)
     if args.timeout <= 0:

@@ -10,9 +10,13 @@ them. A model may take a keyword ``resolution`` (a refinement factor: 1 is its d
 2 twice as fine) for convergence studies; it must accept ``resolution=1``.
 
 `QUANTITIES` says, for each quantity a case checks, what it is and which variables it
-needs; a result that lacks them gives "not provided" for that quantity, not a failure. The
-ring quantities are read through `reduced.contract.ring_table`, so every model's rings are
-counted by the same rule (`reduced.contract.visible_rings`).
+needs (``multiring verify --list`` prints them); a result that lacks them gives "not
+provided" for that quantity, not a failure. The ring quantities are read through
+`reduced.contract.ring_table`, so every model's rings are counted by the same rule
+(`reduced.contract.visible_rings`); of the attributes it reads ``scene_C`` (the cut-off
+length, from `reduced.contract.provenance_attrs`) and, if the model found one, the limit
+``accumulation_radius`` of an accumulation of stick-slip cycles. F(r) reads a model's own
+deposit (``deposit`` on bins ``r_deposit``, as the thin film gives it) where it has one.
 
 A model may say which class of models it belongs to with an attribute ``model_class``
 (``"cap"``: a spherical-cap model of the paper's Eqs. 2, 3, 9 and 10, the default;
@@ -159,6 +163,15 @@ def height_profile(ds, volume: float, xi) -> np.ndarray:
     h, r, radius = ds["film_height"].values, ds["r"].values, ds["contact_radius"].values
     at = [np.interp(np.asarray(xi) * radius[j], r[j], h[j]) for j in (k - 1, k)]
     return (1.0 - w) * at[0] + w * at[1]
+
+
+def describe() -> str:
+    """The protocol's quantities as lines of text: name, units, the variables each needs, meaning."""
+    width = max(len(name) for name in QUANTITIES)
+    lines = [f"{'quantity'.ljust(width)}  units   needs  (meaning)"]
+    for q in QUANTITIES.values():
+        lines.append(f"{q.name.ljust(width)}  {q.units.ljust(6)}  {', '.join(q.needs)}  ({q.description})")
+    return "\n".join(lines)
 
 
 class QuantityError(Exception):

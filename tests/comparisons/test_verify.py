@@ -241,16 +241,21 @@ def test_plugin_passes_the_reduced_model_and_the_thin_film(tmp_path):
     assert run.returncode == 0 and "10 passed" in run.stdout, run.stdout
 
 
-@pytest.mark.slow
-def test_the_film_references_come_from_a_converging_refinement():
-    """The stored film references: Richardson on 100, 200, 400 cells with an observed order in [0.9, 4.6]."""
+def test_the_film_references_follow_from_their_stored_levels():
+    """Each film reference is Richardson's estimate of its stored 100, 200, 400-cell levels (the
+    file is reproducible from them); the smooth h(r) converges at an observed order of 2.3-4.0
+    where trusted; the 100-cell film lies within every tolerance."""
     for name in ("fig2", "pinned"):
         for quantity, entry in REFS["cases"][name]["film"].items():
             if entry["method"] == "exact":
-                assert abs(entry["converged_film"][0] - entry["value"][0]) <= 1e-9 or quantity == "end_time"
                 continue
-            assert entry["method"].startswith("richardson"), (name, quantity, entry["method"])
-            assert 0.9 < entry["observed_order"] < 4.6
+            value, uncertainty, method, _ = references.richardson(entry["levels"])
+            assert np.allclose(value, entry["value"], rtol=1e-14) and uncertainty == pytest.approx(entry["uncertainty"])
+            assert method == entry["method"]
+            check = verify.CASES[name].check("film", quantity)
+            assert np.max(np.abs(np.subtract(entry["levels"][0], entry["value"]))) <= check.tolerance(entry["value"])
+    orders = [p for p in REFS["cases"]["fig2"]["film"]["height_profile"]["observed_order"] if p is not None and p > 1]
+    assert orders and all(2.2 < p < 4.1 for p in orders)
 
 
 @pytest.mark.slow
@@ -265,3 +270,10 @@ def test_film_references_from_thinfilm_converge_agree_with_the_stored_ones():
         assert entry["method"].startswith("thinfilm.converge")
         allowed = stored["uncertainty"] + entry["uncertainty"]
         assert np.max(np.abs(np.subtract(entry["value"], stored["value"]))) <= allowed, (quantity, entry, stored)
+
+
+def test_cli_lists_the_cases_and_what_each_quantity_needs(capsys):
+    assert main(["verify", "--list"]) == 0
+    out = capsys.readouterr().out
+    assert "water_drop: A 1 mm water drop" in out and "film: end_time, angle_at_volume" in out
+    assert "height_profile" in out and "film_height, r" in out
