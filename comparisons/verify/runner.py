@@ -29,9 +29,11 @@ from .references import load_references
 PASS, FAIL, NOT_PROVIDED_VERDICT, NO_REFERENCE = "pass", "FAIL", NOT_PROVIDED, "no reference"
 #: the default per-case time limit (s of wall time)
 TIMEOUT = 300.0
-#: a run faster than this (CPU s) is repeated `REPEATS` times, and the least CPU time kept
-FAST_RUN = 0.05
+#: a run faster than this (CPU s) is repeated up to `REPEATS` times (for at most
+#: `REPEAT_BUDGET` s together), and the least CPU time kept
+FAST_RUN = 2.0
 REPEATS = 5
+REPEAT_BUDGET = 1.0
 
 
 class ModelPathError(ValueError):
@@ -96,11 +98,16 @@ def evaluate(model, case_name: str, model_class: str, resolution=None) -> dict:
             ds = run()
             cpu = time.process_time() - start
             # a fast model's CPU time is the least of a few repeats (as timeit measures): one
-            # run of a millisecond is mostly the machine's noise and the first call's warm-up
+            # run of a millisecond is mostly the machine's noise, and a worker's first run
+            # also loads the compiled code (0.5 s of the reduced model's first case)
+            spent = 0.0
             for _ in range(REPEATS if cpu < FAST_RUN else 0):
                 again = time.process_time()
                 run()
                 cpu = min(cpu, time.process_time() - again)
+                spent += time.process_time() - again
+                if spent > REPEAT_BUDGET:
+                    break
     except Exception as err:  # noqa: BLE001 - any error of a user's model is a verdict
         where = traceback.extract_tb(err.__traceback__)[-1]
         return {"problem": f"the model raised {_one_line(err)} ({os.path.basename(where.filename)}:{where.lineno})",
