@@ -177,11 +177,11 @@ def test_bad_models_get_a_verdict_with_the_reason():
 
 
 @pytest.mark.slow
-def test_a_model_past_the_time_limit_is_stopped_and_the_next_case_runs():
+def test_a_model_past_the_time_limit_is_stopped_and_the_next_case_runs(tmp_path):
     with Runner("tests.comparisons.test_verify:hangs", timeout=3.0) as runner:
         assert "timed out" in runner.run("pinned", "cap")["problem"]
-    result = verify.verify("shifted-ring", ["pinned", "mountain"], timeout=60)
-    assert {r.verdict for r in result["rows"]} == {verify.PASS}
+    # a model that passes: exit status 0
+    assert main(["verify", "--model", "shifted-ring", "--cases", "pinned,mountain", "--out", str(tmp_path)]) == 0
 
 
 def test_cli_prints_the_table_writes_json_and_html_and_exits_1_on_a_failure(tmp_path, capsys):
@@ -192,7 +192,6 @@ def test_cli_prints_the_table_writes_json_and_html_and_exits_1_on_a_failure(tmp_
     record = json.loads((tmp_path / "verify.json").read_text())
     assert {r["verdict"] for r in record["rows"]} == {"pass", "FAIL"}
     assert "Work-precision" in (tmp_path / "verify.html").read_text()
-    assert main(["verify", "--model", "reduced", "--cases", "pinned", "--out", str(tmp_path)]) == 0
 
 
 def test_cli_bad_input_is_one_line_with_status_2(tmp_path, capsys):
