@@ -7,7 +7,7 @@ theta_R = theta_e): a check of the checks.
 
 from __future__ import annotations
 
-from reduced.contract import STATE_STICK, stick_phases
+from reduced.contract import stick_phases
 
 from ..models import reduced_model
 
@@ -22,7 +22,6 @@ def simulate(scene, resolution: float = 1.0):
         return ds
     radius = ds["contact_radius"].values.copy()
     radius[first[1] : last[1] + 1] += SHIFT
-    assert ds["state"].values[first[1]] == STATE_STICK
     return ds.assign(contact_radius=ds["contact_radius"].copy(data=radius))
 
 
