@@ -31,14 +31,17 @@ from .units import format_length, to_si
 #: itself is computed by the kernel at rtol 1e-10, whose switch locations vary at ~1e-10
 DRYING_TIME_RTOL = 1e-9
 
-_SI_FIELDS = {
-    "radius": "length",
-    "viscosity": "viscosity",
-    "surface_tension": "surface_tension",
-    "cutoff_length": "length",
-    "evaporation_rate": "volume_rate",
-    "drying_time": "time",
-    "density": "density",
+#: every SI quantity of a drop: name -> (kind, lowest, highest value in SI units). The ranges
+#: are wide (from a nanometre drop to a metre one, from gases' viscosity to pitch's) and keep
+#: every derived number (V0, tau_re, l_c, the Bond number) a finite float
+SI_RANGES = {
+    "radius": ("length", 1e-9, 1.0),
+    "viscosity": ("viscosity", 1e-6, 1e8),
+    "surface_tension": ("surface_tension", 1e-5, 10.0),
+    "cutoff_length": ("length", 1e-15, 1.0),
+    "evaporation_rate": ("volume_rate", 1e-40, 1.0),
+    "drying_time": ("time", 1e-6, 1e9),
+    "density": ("density", 1e-3, 1e5),
 }
 
 #: standard gravity (m/s^2)
@@ -136,10 +139,10 @@ class PhysicalDrop:
 
     def __post_init__(self):
         set_ = object.__setattr__
-        for name, kind in _SI_FIELDS.items():
+        for name, (kind, low, high) in SI_RANGES.items():
             value = getattr(self, name)
             if value is not None:
-                set_(self, name, check_range(name, to_si(name, value, kind), 0.0, low_open=True))
+                set_(self, name, to_si(name, value, kind, low=low, high=high))
         for name in ("theta_0", "theta_e", "theta_r"):
             set_(self, name, to_si(name, getattr(self, name), "angle"))
         # the angles and alpha are validated as the scene validates them (C and k_ev aside)
@@ -155,12 +158,27 @@ class PhysicalDrop:
                 f"cutoff_length={self.cutoff_length!r} must be below radius/(2e)="
                 f"{self.radius / (2 * math.e):.3g} m so that C = ln(R0/2 eps) - 1 > 0"
             )
-        volume = self.volume
-        if not (math.isfinite(volume) and volume > 0 and math.isfinite(self.relaxation_time)):
-            raise ValueError(f"radius={self.radius!r} m gives a volume of {volume!r} m^3, which is not usable")
-        tau_ev = volume / self.evaporation_rate if self.drying_time is None else self._solve_evaporation_time()
-        if not (math.isfinite(tau_ev) and tau_ev > 0 and 0 < self.relaxation_time / tau_ev < math.inf):
-            raise ValueError(f"these quantities give an evaporation time tau_ev={tau_ev!r} s, which is not usable")
+        # within the ranges above V0 and l_c are finite; tau_re has theta_e^3, which a tiny angle underflows
+        relaxation = self.relaxation_time if self.theta_e**3 > 0.0 else math.inf
+        if not 0.0 < relaxation < math.inf:
+            raise ValueError(
+                f"theta_e={self.theta_e!r} with viscosity={self.viscosity!r} Pa s and surface_tension="
+                f"{self.surface_tension!r} N/m gives a relaxation time tau_re={relaxation!r} s, which is not a"
+                " usable number; give a larger theta_e"
+            )
+        tau_ev = self.volume / self.evaporation_rate if self.drying_time is None else self._solve_evaporation_time()
+        k_ev = relaxation / tau_ev if 0.0 < tau_ev < math.inf else math.nan
+        if not 0.0 < k_ev < math.inf:
+            given = (
+                f"evaporation_rate={self.evaporation_rate!r} m^3/s"
+                if self.drying_time is None
+                else f"drying_time={self.drying_time!r} s"
+            )
+            raise ValueError(
+                f"{given} gives tau_ev={tau_ev!r} s and k_ev = tau_re/tau_ev={k_ev!r}, outside the model's range"
+                " (0, inf); give a drying time nearer the drop's relaxation time"
+                f" {relaxation:.3g} s"
+            )
         set_(self, "_tau_ev", tau_ev)
         theory.warn_if_creeping(self.scene(), stacklevel=4)
         flattening = 1.0 - cap_volume_ratio(self.bond_number)
@@ -199,8 +217,14 @@ class PhysicalDrop:
             return log_tau + math.log(summary["drying_time"]) - target
 
         low, high = target - math.log(1e3), target
-        if mismatch(high) == 0.0:
+        at_high = mismatch(high)
+        if at_high == 0.0:
             return self.drying_time
+        if mismatch(low) * at_high > 0.0:  # never seen (T stays in [1, 1e3]); said in our words if it were
+            raise ValueError(
+                f"drying_time={self.drying_time!r} s: no evaporation time in [{math.exp(low):.3g},"
+                f" {math.exp(high):.3g}] s dries this drop in that time"
+            )
         log_tau = brentq(mismatch, low, high, xtol=1e-14, rtol=DRYING_TIME_RTOL / 4)
         return math.exp(log_tau)
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import math
 import numbers
+import re
 
 #: what each kind of quantity is, in pint's dimensions, its SI unit and an example
 KINDS = {
@@ -33,37 +34,72 @@ def registry():
     return pint.UnitRegistry()
 
 
-def to_si(name: str, value, kind: str, *, need_units: bool = False) -> float:
+#: text that starts with a number: a quantity must give one ("mm" alone is a unit, not a length)
+_NUMBER_FIRST = re.compile(r"^\s*[+-]?(\d|\.\d|inf\b|nan\b)", re.IGNORECASE)
+
+
+def _allowed(low: float, high: float, unit: str) -> str:
+    unit = f" {unit}" if unit else ""
+    return f"({low:g}, {high:g}]{unit}" if low == 0.0 else f"[{low:g}, {high:g}]{unit}"
+
+
+def to_si(
+    name: str, value, kind: str, *, need_units: bool = False, low: float | None = None, high: float | None = None
+) -> float:
     """`value` in the SI unit of `kind`, or a ValueError naming `name`, the value and what is expected.
 
     A plain number is taken to be in SI units already, unless `need_units` (the command
-    line: "--radius 1" would be ambiguous); a dimensionless angle needs no units.
+    line: "--radius 1" would be ambiguous); a dimensionless angle needs no units. A bool is a
+    TypeError; a string must start with its number ("mm" alone is refused). With `low` and
+    `high` (in the SI unit), a value outside ``[low, high]`` (``(0, high]`` for ``low = 0``),
+    also one that overflows in the conversion, is a ValueError that states the range.
     """
     dimension, unit, example = KINDS[kind]
     expected = f"{kind.replace('_', ' ')} such as {example}"
-    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+    if isinstance(value, bool) or isinstance(value, (bytes, bytearray)):
+        raise TypeError(f"{name}={value!r} must be a number (SI units) or a quantity such as {example}")
+    if isinstance(value, numbers.Real):
         if need_units and dimension:
             raise ValueError(f"{name}={value!r} has no units; give a {expected}")
         number = float(value)
     elif isinstance(value, str) or hasattr(value, "dimensionality"):
-        ureg = registry()
-        try:
-            quantity = ureg.Quantity(value) if isinstance(value, str) else value
-        except Exception:  # noqa: BLE001 - pint raises several kinds for text it cannot read
-            raise ValueError(f"{name}={value!r} is not a quantity pint can read; give a {expected}") from None
-        if not hasattr(quantity, "dimensionality"):  # pint returns plain numbers for "0.4"
-            quantity = ureg.Quantity(float(quantity))
-        if quantity.dimensionality != ureg.Quantity(1, unit).dimensionality:
-            got = str(quantity.dimensionality) if str(quantity.dimensionality) != "dimensionless" else "no units"
-            raise ValueError(f"{name}={value!r} has {got}; give a {expected}")
-        if dimension == "" and quantity.units != ureg.radian and not quantity.unitless:
-            quantity = quantity.to("radian")
-        number = float(quantity.to(unit).magnitude)
+        if isinstance(value, str) and not _NUMBER_FIRST.match(value):
+            raise ValueError(f"{name}={value!r} has no number; give a {expected}")
+        number = _convert(name, value, kind, expected)
     else:
-        raise ValueError(f"{name}={value!r} must be a number (SI units) or a quantity such as {example}")
+        raise TypeError(f"{name}={value!r} must be a number (SI units) or a quantity such as {example}")
     if math.isnan(number):
         raise ValueError(f"{name}={value!r} is NaN; give a {expected}")
+    if low is not None and high is not None:
+        too_low = number <= low if low == 0.0 else number < low
+        if too_low or not number <= high:  # an infinite number (an overflowed conversion) is above any range
+            shown = f"{number:.4g} {unit}" if unit and not isinstance(value, numbers.Real) else None
+            got = f" (= {shown})" if shown else ""
+            raise ValueError(f"{name}={value!r}{got} is outside the allowed range {_allowed(low, high, unit)}")
     return number
+
+
+def _convert(name: str, value, kind: str, expected: str) -> float:
+    """A string or pint quantity in the SI unit of `kind` (an overflow gives inf, for the range check)."""
+    dimension, unit, example = KINDS[kind]
+    ureg = registry()
+    try:
+        quantity = ureg.Quantity(value) if isinstance(value, str) else value
+    except Exception:  # noqa: BLE001 - pint raises several kinds for text it cannot read
+        raise ValueError(f"{name}={value!r} is not a quantity pint can read; give a {expected}") from None
+    if not hasattr(quantity, "dimensionality"):  # pint returns plain numbers for "0.4"
+        quantity = ureg.Quantity(float(quantity))
+    if quantity.dimensionality != ureg.Quantity(1, unit).dimensionality:
+        got = str(quantity.dimensionality) if str(quantity.dimensionality) != "dimensionless" else "no units"
+        raise ValueError(f"{name}={value!r} has {got}; give a {expected}")
+    try:
+        if dimension == "" and quantity.units != ureg.radian and not quantity.unitless:
+            quantity = quantity.to("radian")
+        return float(quantity.to(unit).magnitude)
+    except OverflowError:
+        return math.inf
+    except (TypeError, ValueError) as exc:  # a magnitude that is not a real number ("1j m")
+        raise ValueError(f"{name}={value!r} is not a real quantity ({exc}); give a {expected}") from None
 
 
 def format_length(metres: float) -> str:

@@ -7,7 +7,9 @@ ValueError, which `main` prints as one line with exit status 2.
 
 A command line that names a subcommand imports that subcommand's module only: some of
 them load the thin film, scipy.optimize or scipy.ndimage (~0.5 s together), which
-``multiring run`` should not wait for. ``multiring --help`` imports them all.
+``multiring run`` should not wait for. ``multiring --help`` imports them all. The models
+themselves (numpy, numba, xarray: ~1 s) are imported once `main` has set its Ctrl-C handler,
+so an interruption while they load is one line too.
 """
 
 from __future__ import annotations
@@ -16,11 +18,9 @@ import argparse
 import gc
 import importlib
 import os
+import signal
 import sys
 import warnings
-
-from reduced import SimulationError, __version__
-from reduced.sweeps import StoreError, WorkerDiedError
 
 #: exit statuses, as ``multiring --help`` lists them
 EXIT_RUN_FAILED = 1  # a run could not finish, or a dask scheduler did not answer
@@ -58,6 +58,8 @@ class OneLineParser(argparse.ArgumentParser):
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The parser of the multiring command: with subcommand `command` only if that names one, else with all."""
+    from reduced import __version__  # imported here: see the module docstring
+
     parser = OneLineParser(
         prog="multiring",
         description="Multi-ring deposits of drying drops (Wu, Man & Doi): the reduced Onsager model, "
@@ -84,21 +86,52 @@ def _run_failures() -> tuple[type[Exception], ...]:
     this alone would cost every command ~0.5 s (py-pde and scipy), and a command that has
     not imported it cannot raise its error.
     """
+    from reduced import SimulationError  # imported here: see the module docstring
+
     solver = sys.modules.get("thinfilm.solver")
     return (SimulationError,) if solver is None else (SimulationError, solver.ThinFilmError)
+
+
+#: set by the first Ctrl-C of a ``multiring`` process (see `_on_interrupt`)
+_interrupted = False
+
+
+def _on_interrupt(signum, frame):
+    """The first Ctrl-C raises KeyboardInterrupt where the command is (it saves what finished and
+    says so); a second one, while it does, ends the process at once, with the same status."""
+    global _interrupted
+    if _interrupted:
+        os.write(2, b"multiring: interrupted\n")
+        os._exit(EXIT_INTERRUPTED)
+    _interrupted = True
+    raise KeyboardInterrupt
+
+
+def _on_late_interrupt(signum, frame):
+    """A Ctrl-C after the command has returned, while the interpreter shuts down: no traceback."""
+    os.write(2, b"multiring: interrupted\n")
+    os._exit(EXIT_INTERRUPTED)
 
 
 def main(argv=None) -> int:
     """Run the multiring command; returns the exit status.
 
     Without `argv`, the command line is the process's own (``sys.argv``), as the ``multiring``
-    script and ``python -m comparisons.cli`` call it, and the process ends with the command.
+    script and ``python -m comparisons.cli`` call it, and the process ends with the command:
+    then Ctrl-C ends any command with status 130 and one line (`_on_interrupt`).
     """
+    global _interrupted
     if argv is not None:
         return _command(list(argv))
+    _interrupted = False
+    signal.signal(signal.SIGINT, _on_interrupt)
     try:
         return _command(sys.argv[1:])
+    except KeyboardInterrupt:  # between the command's own handlers (while importing, say)
+        print("multiring: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     finally:
+        signal.signal(signal.SIGINT, _on_late_interrupt)
         # The process ends now: the cycle collector's passes at exit over the ~250k objects of
         # numba, xarray and matplotlib (~0.4 s of ``multiring run``) would free only what the
         # end of the process frees anyway. Frozen, they are left out; every file is closed.
@@ -107,8 +140,15 @@ def main(argv=None) -> int:
 
 def _command(argv: list[str]) -> int:
     """Run the subcommand `argv` names; its errors become one line on stderr and an exit status."""
-    parser = build_parser(_named_command(argv))
-    args = parser.parse_args(argv)
+    name = _named_command(argv)
+    try:
+        parser = build_parser(name)
+        args = parser.parse_args(_joined_negative_values(argv))
+    except KeyboardInterrupt:
+        print(f"multiring{f' {name}' if name in SUBCOMMANDS else ''}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+    from reduced.sweeps import StoreError, WorkerDiedError  # imported here: see the module docstring
 
     shown = set()
 
@@ -124,12 +164,27 @@ def _command(argv: list[str]) -> int:
             warnings.simplefilter("always", UserWarning)
             warnings.showwarning = one_line
             return int(args.func(args) or 0)
+    except KeyboardInterrupt:
+        print(f"multiring {args.command}: interrupted; what finished is saved", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except SystemError:
+        # compiled code (numba) that an interruption reaches turns the KeyboardInterrupt into a
+        # SystemError "returned a result with an exception set"; any other one is a bug, shown
+        if not _interrupted:
+            raise
+        print(f"multiring {args.command}: interrupted; what finished is saved", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except BrokenPipeError:
         # the reader went away (``multiring run | head``): no traceback, and nothing more to say
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
     except (ValueError, TypeError) as err:
         print(f"multiring {args.command}: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ArithmeticError as err:
+        # a number a user gave that overflows on the way (every known case is a range error
+        # before this; this keeps an unforeseen one to one line with the input named)
+        print(f"multiring {args.command}: error: a number given is out of range ({err})", file=sys.stderr)
         return EXIT_BAD_INPUT
     except _run_failures() as err:
         print(f"multiring {args.command}: run failed: {err}", file=sys.stderr)
@@ -150,6 +205,18 @@ def _command(argv: list[str]) -> int:
     except MemoryError:
         print(f"multiring {args.command}: out of memory; ask for a smaller grid or fewer bins", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print(f"multiring {args.command}: interrupted; what finished is saved", file=sys.stderr)
-        return EXIT_INTERRUPTED
+
+
+def _joined_negative_values(argv: list[str]) -> list[str]:
+    """``--radius -1mm`` as ``--radius=-1mm``: argparse reads a word that starts with "-" and is not
+    a plain negative number as an option, so a negative quantity with units would be "expected one
+    argument" instead of the range error the option's own check gives."""
+    joined: list[str] = []
+    for word in argv:
+        previous = joined[-1] if joined else ""
+        negative = len(word) > 1 and word[0] == "-" and word[1] in "0123456789."
+        if negative and previous.startswith("--") and "=" not in previous and previous != "--":
+            joined[-1] = f"{previous}={word}"
+        else:
+            joined.append(word)
+    return joined

@@ -43,6 +43,8 @@ def add_out_argument(parser: argparse.ArgumentParser) -> None:
 
 def output_folder(path, option: str = "--out") -> Path:
     """The folder a command writes into, created now, before any computation; else a ValueError."""
+    if not str(path).strip():
+        raise ValueError(f"{option} {str(path)!r} is empty; give a folder (the default is {DEFAULT_OUT!r})")
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise ValueError(f"{option} {str(path)!r} exists and is not a folder")
@@ -57,6 +59,8 @@ def output_folder(path, option: str = "--out") -> Path:
 
 def output_file(path, option: str = "--output") -> Path:
     """A file a command will write, checked before any computation: its folder exists and is writable."""
+    if not str(path).strip():
+        raise ValueError(f"{option} {str(path)!r} is empty; give a file name")
     path = Path(path)
     if path.is_dir():
         raise ValueError(f"{option} {str(path)!r} is a folder; give a file name")
@@ -118,6 +122,13 @@ def _read_drop_file(path: Path) -> dict:
     unknown = sorted(set(data) - known)
     if unknown:
         raise ValueError(f"--drop {str(path)!r}: unknown key {unknown[0]!r}; the keys are {sorted(known)}")
+    if not data:
+        raise ValueError(f"--drop {str(path)!r} holds no quantity; give at least radius, viscosity, ... (see --help)")
+    for name, value in data.items():
+        if isinstance(value, bool) or not isinstance(value, (str, int, float)):
+            raise ValueError(
+                f"--drop {str(path)!r}: {name} = {value!r} must be a string with units (a number for an angle or alpha)"
+            )
     return data
 
 

@@ -7,9 +7,13 @@ import json
 import math
 
 from reduced import phase, ring_table, simulate, theory
+from reduced.contract import check_range
 
 from ..predict import format_value, json_safe
 from .options import add_scene_arguments, drop_from_args, scene_from_args
+
+#: the relative precision `theory` can be asked for: [lowest, highest]
+TOLERANCE_RANGE = (1e-12, 0.5)
 
 
 def rows(scene, tolerance: float) -> list[dict]:
@@ -67,6 +71,9 @@ def rows(scene, tolerance: float) -> list[dict]:
 
 def command(args: argparse.Namespace) -> int:
     """Print the paper's analytic predictions for a scene next to the simulated values."""
+    # the simulated critical k_ev is bisected to tolerance/10: below TOLERANCE_RANGE's floor the
+    # integrator's own rounding, not the tolerance, would decide when the search stops
+    check_range("--tolerance", args.tolerance, *TOLERANCE_RANGE)
     scene = scene_from_args(args)
     drop = drop_from_args(args)
     scales = None if drop is None else drop.scales()
@@ -97,7 +104,10 @@ def register(subparsers) -> None:
     )
     add_scene_arguments(parser)
     parser.add_argument(
-        "--tolerance", type=float, default=1e-3, help="relative precision of the values printed (default: %(default)g)"
+        "--tolerance",
+        type=float,
+        default=1e-3,
+        help="relative precision of the values printed, in [1e-12, 0.5] (default: %(default)g)",
     )
     parser.add_argument("--json", action="store_true", help="print the results as one JSON object")
     parser.set_defaults(func=command)

@@ -74,7 +74,7 @@ def test_a_drop_file_gives_the_same_drop(tmp_path):
         (["--radius", "5kg"], "radius='5kg' has [mass]; give a length such as 1mm"),
         (["--radius", "1"], "radius='1' has no units"),
         (["--viscosity", "1 m/s"], "viscosity='1 m/s' has"),
-        (["--drying-time", "soon"], "drying_time='soon' is not a quantity"),
+        (["--drying-time", "soon"], "drying_time='soon' has no number"),
         (["--k-ev", "1e-3"], "--k-ev is derived from the drop"),
         (["--drop", "missing.toml"], "is not a file"),
     ],

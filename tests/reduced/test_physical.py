@@ -1,14 +1,17 @@
 """Real drops: SI quantities with units, a stick state that pins, visible rings, continuum limits."""
 
 import math
+import re
 import warnings
 
 import numpy as np
 import pytest
 import xarray as xr
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import reduced
-from reduced import PhysicalDrop, Scene, ring_table, run_summary, simulate, theory, to_physical
+from reduced import PhysicalDrop, Scene, physical, ring_table, run_summary, simulate, theory, to_physical
 from reduced.theory import CreepWarning
 
 #: the 1 mm water drop of the issue: drying in 10 minutes, theta_e = 0.4, theta_R = 0.2
@@ -89,7 +92,7 @@ def test_a_sweep_says_where_the_line_creeps():
     [
         ({"radius": "5kg"}, "radius='5kg' has [mass]"),
         ({"viscosity": "72mN/m"}, "viscosity='72mN/m' has"),
-        ({"drying_time": "abc"}, "drying_time='abc' is not a quantity"),
+        ({"drying_time": "abc"}, "drying_time='abc' has no number"),
         ({"theta_0": -0.1}, "theta_0=-0.1"),
         ({"theta_r": 0.5}, "theta_r=0.5"),
         ({"theta_e": 0.0}, "theta_e=0.0"),
@@ -229,3 +232,57 @@ def test_a_drop_wider_than_its_capillary_length_warns_that_gravity_flattens_it()
     assert wide.simulate().attrs["drop_density"] == 997.0  # recorded with the drop
     with pytest.raises(ValueError, match="density='5mm' has"):
         water(density="5mm")
+
+
+#: a drop given by its initial evaporation rate (no drying time to solve for: constructing it is cheap)
+RATE = {**WATER, "drying_time": None, "evaporation_rate": "0.5nL/s"}
+
+
+@pytest.mark.parametrize(
+    "changes, error, words",
+    [
+        ({"radius": 1e308}, ValueError, "radius=1e+308 is outside the allowed range [1e-09, 1] m"),
+        ({"radius": "1e300km"}, ValueError, "radius='1e300km' (= 1e+303 m) is outside the allowed range"),
+        ({"surface_tension": 5e-324}, ValueError, "surface_tension=5e-324 is outside the allowed range [1e-05, 10]"),
+        ({"surface_tension": "1e-320N/m"}, ValueError, "surface_tension='1e-320N/m'"),
+        ({"density": 1e308}, ValueError, "density=1e+308 is outside the allowed range [0.001, 100000]"),
+        ({"radius": "mm"}, ValueError, "radius='mm' has no number; give a length such as 1mm"),
+        ({"radius": True}, TypeError, "radius=True must be a number"),
+        ({"viscosity": [1e-3]}, TypeError, "viscosity=[0.001] must be a number"),
+        ({"theta_e": False}, TypeError, "theta_e=False must be a number"),
+        ({"alpha": True}, ValueError, "alpha=True must be a number"),
+        ({"radius": "1 j mm"}, ValueError, "radius='1 j mm' is not a quantity"),
+        ({"evaporation_rate": "1e-300m^3/s"}, ValueError, "evaporation_rate='1e-300m^3/s'"),
+    ],
+)
+def test_wild_numbers_are_range_errors_of_the_right_kind(changes, error, words):
+    """The campaign's cases (OverflowError, ZeroDivisionError, "mm" read as 1 mm) in our words."""
+    with pytest.raises(error, match=re.escape(words)):
+        PhysicalDrop(**{**RATE, **changes})
+
+
+_FIELD_VALUES = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.booleans(),
+    st.sampled_from(["mm", "", "1e300km", "1e-320 m", "-1mm", "0 mm", "nan mm", "inf mm", "1e308 mPa.s", "35deg"]),
+    st.builds(lambda x, u: f"{x!r} {u}", st.floats(), st.sampled_from(["mm", "mPa.s", "mN/m", "nL/s", "kg/m^3", "s"])),
+)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(name=st.sampled_from([*physical.SI_RANGES.keys() - {"drying_time"}, "theta_e", "theta_r"]), value=_FIELD_VALUES)
+def test_any_value_of_any_quantity_gives_a_drop_or_an_error_naming_it(name, value):
+    """Over every field and any float, bool or string: a usable drop (finite scales, a valid scene)
+    or a ValueError/TypeError that names the field; never an OverflowError or ZeroDivisionError."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", physical.GravityWarning)
+            drop = PhysicalDrop(**{**RATE, name: value})
+    except (ValueError, TypeError) as err:
+        assert name in str(err) or "theta_0" in str(err) or "k_ev" in str(err), str(err)
+        return
+    assert all(math.isfinite(v) and v > 0 for v in drop.scales().values())
+    assert 0 < drop.k_ev < math.inf and 0 < drop.C < math.inf
+    if name in physical.SI_RANGES:
+        _, low, high = physical.SI_RANGES[name]
+        assert low <= getattr(drop, name) <= high
