@@ -22,10 +22,11 @@ import warnings
 import numpy as np
 import xarray as xr
 
-from . import theory
-from .contract import Scene, check_range
+from . import evaporation, liquids, theory
+from .contract import Scene, check_range, ring_table
+from .particles import POLYSTYRENE_DENSITY, Particles, particle_rings, rule_text
 from .simulate import run_summary, simulate
-from .units import format_length, to_si
+from .units import format_length, to_fraction, to_kelvin, to_si
 
 #: relative tolerance of the evaporation time solved from a drying time; the drying time
 #: itself is computed by the kernel at rtol 1e-10, whose switch locations vary at ~1e-10
@@ -43,6 +44,11 @@ SI_RANGES = {
     "drying_time": ("time", 1e-6, 1e9),
     "density": ("density", 1e-3, 1e5),
 }
+
+#: the molecular cut-off length unless given (m): a molecular size (the paper leaves epsilon open)
+DEFAULT_CUTOFF_LENGTH = 1e-9
+#: the temperature of a drop unless given (K): 25 C
+DEFAULT_TEMPERATURE = 298.15
 
 #: standard gravity (m/s^2)
 STANDARD_GRAVITY = 9.80665
@@ -92,21 +98,26 @@ def cap_volume_ratio(bond: float) -> float:
 class PhysicalDrop:
     """A drop in SI units; `scene()` gives the paper's dimensionless scene.
 
-    Exactly one of `evaporation_rate` and `drying_time` must be given. Every quantity may
-    be a number in SI units, or a string or pint quantity with units ("1mm", "10min").
+    Exactly one of `evaporation_rate`, `drying_time` and `humidity` must be given. Every
+    quantity may be a number in SI units, or a string or pint quantity with units ("1mm",
+    "10min"); the liquid's properties may come from its name (`liquid`, `temperature`).
 
     Parameters
     ----------
     radius : float
         Initial contact radius R0 (m).
     theta_0, theta_e, theta_r : float
-        Initial, equilibrium and receding contact angles (rad, or "23deg").
-    viscosity : float
-        Dynamic viscosity eta (Pa s).
-    surface_tension : float
-        Liquid-vapour surface tension gamma (N/m).
+        Initial, equilibrium and receding contact angles (rad, or "23deg"); theta_0 is
+        theta_e unless given (a drop deposited at its equilibrium angle).
+    viscosity : float, optional
+        Dynamic viscosity eta (Pa s); from `liquid` unless given.
+    surface_tension : float, optional
+        Liquid-vapour surface tension gamma (N/m); from `liquid` unless given.
     cutoff_length : float
         Molecular cut-off epsilon (m) of the contact-line dissipation; C = ln(R0/2 eps) - 1.
+        The paper leaves it open; a molecular size, `DEFAULT_CUTOFF_LENGTH` = 1 nm, unless
+        given (recorded as assumed: ``drop_cutoff_length_source``). The rings depend on C
+        and k_ev only through their product (`reduced.fit_rings`).
     evaporation_rate : float, optional
         Initial rate of volume loss |dV/dt(0)| (m^3/s).
     drying_time : float, optional
@@ -114,27 +125,51 @@ class PhysicalDrop:
         the line moves, so tau_ev = V0/|dV/dt(0)| is solved for (to `DRYING_TIME_RTOL`)
         such that the reduced model's drying time, t_end(k_ev) tau_ev, equals it (a pinned
         drop has t_end = tau_ev). Solved once, at construction.
+    humidity : float, optional
+        Relative humidity of the still air around a water drop (0 to 1, or "50%"): the
+        initial evaporation rate is the diffusion-limited one of `reduced.evaporation`
+        at `temperature`.
     alpha : float
         Stick-state friction k_cl (dimensionless); the default ``inf`` pins the line truly.
         A finite alpha below the pinning threshold warns (`reduced.theory.CreepWarning`).
-    density : float
-        Density of the liquid rho (kg/m^3); the default is water's, `WATER_DENSITY`. It
-        enters only the check that gravity leaves the drop a spherical cap: a drop whose
-        volume at its angle gravity changes by more than `GRAVITY_TOLERANCE` warns
-        (`GravityWarning`).
+    density : float, optional
+        Density of the liquid rho (kg/m^3); the liquid's, or water's (`WATER_DENSITY`),
+        unless given. It enters the check that gravity leaves the drop a spherical cap (a
+        drop whose volume at its angle gravity changes by more than `GRAVITY_TOLERANCE`
+        warns, `GravityWarning`) and the volume fraction of particles given in wt %.
+    liquid : str, optional
+        A liquid by name (`reduced.liquids`: "water", "ethanol", "water-glycerol:50wt%"):
+        density, viscosity and surface tension at `temperature` from CoolProp, each
+        recorded with its source; a value given overrides the library's.
+    temperature : float, optional
+        Temperature (K, or "25C"); 25 C unless given. Used with `liquid` and `humidity`.
+    concentration, particle_size, particle_density : optional
+        The suspended particles (`reduced.particles.Particles`): volume fraction ("2vol%",
+        a number) or mass fraction ("2wt%"), diameter ("100nm"), density (polystyrene's
+        unless given). With them, `ring_table` counts a ring visible where its deposit
+        makes a particle layer over a resolved width.
     """
 
     radius: float
-    theta_0: float
+    theta_0: float | None = None
     theta_e: float
     theta_r: float
-    viscosity: float
-    surface_tension: float
-    cutoff_length: float
+    viscosity: float | None = None
+    surface_tension: float | None = None
+    cutoff_length: float | None = None
     evaporation_rate: float | None = None
     drying_time: float | None = None
+    humidity: float | None = None
     alpha: float = math.inf
-    density: float = WATER_DENSITY
+    density: float | None = None
+    liquid: str | None = None
+    temperature: float | None = None
+    concentration: object = None
+    particle_size: object = None
+    particle_density: object = None
+    _sources: dict = dataclasses.field(init=False, repr=False, compare=False, default=None)
+    _particles: object = dataclasses.field(init=False, repr=False, compare=False, default=None)
+    _liquid: object = dataclasses.field(init=False, repr=False, compare=False, default=None)
     _tau_ev: float = dataclasses.field(init=False, repr=False, compare=False, default=math.nan)
 
     def __post_init__(self):
@@ -143,16 +178,47 @@ class PhysicalDrop:
             value = getattr(self, name)
             if value is not None:
                 set_(self, name, to_si(name, value, kind, low=low, high=high))
+        if self.theta_0 is None:
+            set_(self, "theta_0", self.theta_e)
         for name in ("theta_0", "theta_e", "theta_r"):
             set_(self, name, to_si(name, getattr(self, name), "angle"))
         # the angles and alpha are validated as the scene validates them (C and k_ev aside)
         Scene(theta_0=self.theta_0, theta_e=self.theta_e, theta_r=self.theta_r, alpha=self.alpha)
         set_(self, "alpha", float(self.alpha))
-        if (self.evaporation_rate is None) == (self.drying_time is None):
+        self._fill_liquid()
+        given = [n for n in ("evaporation_rate", "drying_time", "humidity") if getattr(self, n) is not None]
+        if len(given) != 1:
             raise ValueError(
-                "give exactly one of evaporation_rate (m^3/s) and drying_time (s); got"
-                f" evaporation_rate={self.evaporation_rate!r}, drying_time={self.drying_time!r}"
+                "give exactly one of evaporation_rate (m^3/s), drying_time (s) and humidity (with the temperature);"
+                f" got {', '.join(f'{n}={getattr(self, n)!r}' for n in given) or 'none'}"
             )
+        if self.humidity is not None:
+            set_(self, "humidity", to_fraction("humidity", self.humidity))
+            if self._liquid is None:
+                raise ValueError("humidity needs the liquid by name (liquid='water') for its vapour pressure")
+            rate = evaporation.initial_evaporation_rate(self._liquid, self.radius, self.theta_0, self.humidity)
+            _, low, high = SI_RANGES["evaporation_rate"]
+            set_(self, "evaporation_rate", to_si("evaporation_rate", rate, "volume_rate", low=low, high=high))
+            diffusivity = evaporation.water_vapour_diffusivity(self.temperature)
+            self._sources["evaporation_rate"] = (
+                f"diffusion-limited evaporation of a sessile cap (Hu & Larson 2002) at humidity {self.humidity:g},"
+                f" {self.temperature - 273.15:.4g} C; vapour diffusivity {diffusivity:.3g} m^2/s (Marrero & Mason 1972)"
+            )
+        if (self.concentration is None) != (self.particle_size is None):
+            raise ValueError(
+                f"give both concentration and particle_size, or neither; got concentration={self.concentration!r},"
+                f" particle_size={self.particle_size!r}"
+            )
+        if self.concentration is not None:
+            particles = Particles(
+                concentration=self.concentration,
+                size=self.particle_size,
+                density=POLYSTYRENE_DENSITY if self.particle_density is None else self.particle_density,
+                liquid_density=self.density,
+            )
+            set_(self, "_particles", particles)
+            set_(self, "particle_size", particles.size)
+            set_(self, "particle_density", particles.density)
         if self.cutoff_length * 2.0 * math.e >= self.radius:
             raise ValueError(
                 f"cutoff_length={self.cutoff_length!r} must be below radius/(2e)="
@@ -193,6 +259,43 @@ class PhysicalDrop:
                 GravityWarning,
                 stacklevel=3,
             )
+
+    def _fill_liquid(self) -> None:
+        """Density, viscosity and surface tension from the liquid's name where not given; their sources."""
+        set_ = object.__setattr__
+        sources = {}
+        liquid = None
+        if self.temperature is not None or self.liquid is not None or self.humidity is not None:
+            set_(
+                self,
+                "temperature",
+                to_kelvin("temperature", DEFAULT_TEMPERATURE if self.temperature is None else self.temperature),
+            )
+        if self.liquid is not None:
+            liquid = liquids.liquid_properties(self.liquid, self.temperature)
+            set_(self, "liquid", liquid.name)
+        for name in ("density", "viscosity", "surface_tension"):
+            if getattr(self, name) is not None:
+                sources[name] = "given"
+                continue
+            value = math.nan if liquid is None else getattr(liquid, name)
+            if math.isfinite(value):
+                set_(self, name, value)
+                sources[name] = liquid.sources[name]
+            elif name == "density":
+                set_(self, name, WATER_DENSITY)
+                sources[name] = "water's at 25 C (the default; used for gravity and wt %)"
+            elif liquid is not None:
+                raise ValueError(f"liquid={liquid.name!r}: the library has no {name.replace('_', ' ')}; give {name}")
+            else:
+                raise ValueError(f"give {name} (or the liquid by name, liquid='water')")
+        if self.cutoff_length is None:
+            set_(self, "cutoff_length", DEFAULT_CUTOFF_LENGTH)
+            sources["cutoff_length"] = "assumed: 1 nm, a molecular size (the paper leaves it open)"
+        else:
+            sources["cutoff_length"] = "given"
+        set_(self, "_sources", sources)
+        set_(self, "_liquid", liquid)
 
     def _solve_evaporation_time(self) -> float:
         # imported here: scipy.optimize costs ~0.3 s of ``import reduced``, and only a drop
@@ -286,11 +389,40 @@ class PhysicalDrop:
             "tau_re_s": self.relaxation_time,
         }
 
+    @property
+    def particles(self) -> Particles | None:
+        """The suspended particles, or None."""
+        return self._particles
+
+    @property
+    def sources(self) -> dict:
+        """Where each property came from: "given", the library's correlation, or an assumption."""
+        return dict(self._sources)
+
     def as_attrs(self) -> dict:
-        """The drop and its scales as netCDF-safe attributes (``drop_*``, ``scale_*``)."""
+        """The drop, where its properties came from, and its scales as netCDF-safe attributes
+        (``drop_*``, ``drop_*_source``, ``liquid_*``, ``scale_*``)."""
         drop = {f"drop_{f.name}": getattr(self, f.name) for f in dataclasses.fields(self) if f.repr}
-        drop = {k: v for k, v in drop.items() if v is not None}
+        drop = {k: v if isinstance(v, (int, float, str)) else str(v) for k, v in drop.items() if v is not None}
+        drop.update({f"drop_{name}_source": source for name, source in self._sources.items()})
+        if self._liquid is not None:
+            drop.update(self._liquid.as_attrs())
+        if self.humidity is not None:
+            drop["evaporation_flux_note"] = (
+                "the model spreads the flux evenly, J = -dV/dt / (pi R^2), with dV/dt ~ R (Eq. 3); diffusion gives"
+                f" J ~ (1 - r^2/R^2)^-{evaporation.edge_exponent(self.theta_0):.3g}, strongest at the line, and"
+                f" an angle factor 0.27 theta^2 + 1.30 that falls by up to"
+                f" {100 * (1 - 1.30 / evaporation.angle_factor(self.theta_0)):.2g} % as the angle does"
+            )
         return {**drop, **{f"scale_{k}": v for k, v in self.scales().items()}}
+
+    def ring_table(self, ds: xr.Dataset) -> xr.Dataset:
+        """`reduced.ring_table` of a run of this drop, with the particles' rule where particles are given
+        (`reduced.particles.particle_rings`); ``ring_rule`` states the rule in use."""
+        rings = ring_table(ds)
+        if self._particles is None:
+            return rings.assign_attrs(ring_rule=rule_text(rings))
+        return particle_rings(rings, self._particles, self.radius, self.volume)
 
     def simulate(self, numerics=None, **options) -> xr.Dataset:
         """`reduced.simulate` of this drop's scene, with the drop and its scales in the attributes."""

@@ -7,6 +7,7 @@ loads it.
 
 from __future__ import annotations
 
+import math
 import sys
 
 import numpy as np
@@ -19,6 +20,7 @@ from .deposit import deposit_profile
 from .phase import boundary_disagreement
 from .simulate import simulate
 from .sweeps.grid import resolve_derived
+from .units import format_length
 
 
 def pyplot():
@@ -47,49 +49,103 @@ def top_view(profile: xr.DataArray, pixels: int = 401) -> np.ndarray:
     return values[np.minimum(index, values.size - 1)]
 
 
-def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None):
-    """Four panels of a run: R(t), theta(t), mu(r) and the top view; saved if `path` given."""
+def _si_scales(attrs) -> dict:
+    """Units a person reads a drop's figure in: lengths in mm or um, times in s or min, angles in degrees."""
+    r0, tau = float(attrs["scale_R0_m"]), float(attrs["scale_tau_ev_s"])
+    length, per_metre = ("mm", 1e3) if r0 >= 1e-3 else ("um", 1e6)
+    time, per_second = ("min", 1 / 60) if tau >= 120 else ("s", 1.0)
+    return {
+        "length": length,
+        "R": r0 * per_metre,
+        "time": time,
+        "t": tau * per_second,
+        "angle": "deg",
+        "theta": 180 / math.pi,
+    }
+
+
+def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None, units: str = "paper"):
+    """Four panels of a run: R(t), theta(t), mu(r) and the top view; saved if `path` given.
+
+    `units` "paper" draws R/R0, t/tau_ev and radians; "si" (for a drop's run, which records its
+    scales ``scale_*``) lengths in mm or um, times in s or min and angles in degrees.
+    """
     from matplotlib.colors import LogNorm
 
+    if units not in ("paper", "si"):
+        raise ValueError(f"units={units!r} must be 'paper' or 'si'")
+    si = units == "si"
+    if si and "scale_R0_m" not in ds.attrs:
+        raise ValueError("units='si' needs a drop's run (its scales scale_R0_m, scale_tau_ev_s in the attributes)")
+    k = _si_scales(ds.attrs) if si else {"R": 1.0, "t": 1.0, "theta": 1.0}
+    if si:
+        r_label, t_label = f"({k['length']})", f"({k['time']})"
+        labels = {
+            "t": f"time $t$ {t_label}",
+            "R": f"contact radius $R$ {r_label}",
+            "theta": r"contact angle $\theta$ (deg)",
+            "r": f"radius $r$ {r_label}",
+            "mu": f"deposit density $\\mu$ (solute fraction / {k['length']}$^2$)",
+            "x": f"$x$ {r_label}",
+            "y": f"$y$ {r_label}",
+        }
+    else:
+        labels = {
+            "t": r"time $t/\tau_\mathrm{ev}$",
+            "R": r"contact radius $R/R_0$",
+            "theta": r"contact angle $\theta$ (rad)",
+            "r": r"radius $r/R_0$",
+            "mu": r"deposit density $\mu$ (solute mass / $R_0^2$)",
+            "x": r"$x/R_0$",
+            "y": r"$y/R_0$",
+        }
     plt = pyplot()
     # fixed margins: constrained layout would cost more than the whole run
     fig, axes = plt.subplots(2, 2, figsize=(10, 8))
     fig.subplots_adjust(left=0.08, right=0.95, bottom=0.07, top=0.92, wspace=0.3, hspace=0.3)
-    time = ds["time"].values
+    time = ds["time"].values * k["t"]
     ax = axes[0, 0]
-    ax.plot(time, ds["contact_radius"].values, color="C0")
-    ax.plot(rings["time_pin"].values, rings["radius_pin"].values, "o", ms=3, color="C3", label="pinning")
+    ax.plot(time, ds["contact_radius"].values * k["R"], color="C0")
+    ax.plot(
+        rings["time_pin"].values * k["t"], rings["radius_pin"].values * k["R"], "o", ms=3, color="C3", label="pinning"
+    )
     # titles at a fixed height, where matplotlib would put them: placing them automatically
     # lays out every axis's tick labels once more (~0.1 s) to lift a title above tick labels
     # on top, which these axes do not have
     ax.set_title("Contact line", y=1.0)
-    ax.set(xlabel=r"time $t/\tau_\mathrm{ev}$", ylabel=r"contact radius $R/R_0$")
+    ax.set(xlabel=labels["t"], ylabel=labels["R"])
     ax.legend(loc="lower left")
     ax = axes[0, 1]
-    ax.plot(time, ds["contact_angle"].values, color="C1")
-    ax.axhline(ds.attrs["scene_theta_r"], color="0.5", ls="--", lw=1, label=r"$\theta_R$")
-    ax.axhline(ds.attrs["scene_theta_e"], color="0.5", ls=":", lw=1, label=r"$\theta_e$")
+    ax.plot(time, ds["contact_angle"].values * k["theta"], color="C1")
+    ax.axhline(ds.attrs["scene_theta_r"] * k["theta"], color="0.5", ls="--", lw=1, label=r"$\theta_R$")
+    ax.axhline(ds.attrs["scene_theta_e"] * k["theta"], color="0.5", ls=":", lw=1, label=r"$\theta_e$")
     ax.set_title("Contact angle", y=1.0)
-    ax.set(xlabel=r"time $t/\tau_\mathrm{ev}$", ylabel=r"contact angle $\theta$ (rad)")
+    ax.set(xlabel=labels["t"], ylabel=labels["theta"])
     ax.legend(loc="lower left")
     ax = axes[1, 0]
-    r = profile["radius"].values
-    ax.step(r, profile.values, where="mid", color="k", lw=0.8)
+    r = profile["radius"].values * k["R"]
+    ax.step(r, profile.values / k["R"] ** 2, where="mid", color="k", lw=0.8)
     ax.set_yscale("log")
     r_s = float(rings["innermost_ring_radius"]) if rings.sizes["ring"] else np.nan
     if np.isfinite(r_s):
-        ax.axvline(r_s, color="C3", ls="--", lw=1, label=f"$R_S$ = {r_s:.4f}")
+        if si:
+            below = rings.attrs.get("innermost_ring_below_particle_size")
+            text = "below the particle size" if below else format_length(r_s * float(ds.attrs["scale_R0_m"]))
+            label = f"$R_S$ = {text}"
+        else:
+            label = f"$R_S$ = {r_s:.4g} $R_0$"
+        ax.axvline(r_s * k["R"], color="C3", ls="--", lw=1, label=label)
         ax.legend()
     ax.set_title("Deposit profile (annulus means)", y=1.0)
-    ax.set(xlabel=r"radius $r/R_0$", ylabel=r"deposit density $\mu$ (solute mass / $R_0^2$)")
+    ax.set(xlabel=labels["r"], ylabel=labels["mu"])
     ax = axes[1, 1]
     image = top_view(profile)
     positive = image[np.isfinite(image) & (image > 0)]
     norm = LogNorm(vmin=max(positive.min(), positive.max() * 1e-4), vmax=positive.max()) if positive.size else None
-    extent = [-profile["r_edge_high"].values[-1], profile["r_edge_high"].values[-1]] * 2
+    extent = [-profile["r_edge_high"].values[-1] * k["R"], profile["r_edge_high"].values[-1] * k["R"]] * 2
     shown = ax.imshow(np.where(image > 0, image, np.nan), cmap="copper", norm=norm, extent=extent, origin="lower")
     ax.set_title("Dried spot, top view", y=1.0)
-    ax.set(xlabel=r"$x/R_0$", ylabel=r"$y/R_0$", facecolor="0.93")
+    ax.set(xlabel=labels["x"], ylabel=labels["y"], facecolor="0.93")
     fig.colorbar(shown, ax=ax, label=r"$\mu$ (log scale)")
     fig.suptitle(
         f"multiring reduced model: {scene_title(ds.attrs)}, {ds.attrs['scene_friction']} friction", fontsize=10

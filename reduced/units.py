@@ -56,20 +56,21 @@ def to_si(
     """
     dimension, unit, example = KINDS[kind]
     expected = f"{kind.replace('_', ' ')} such as {example}"
+    expected = ("an " if expected[0] in "aeiou" else "a ") + expected
     if isinstance(value, bool) or isinstance(value, (bytes, bytearray)):
         raise TypeError(f"{name}={value!r} must be a number (SI units) or a quantity such as {example}")
     if isinstance(value, numbers.Real):
         if need_units and dimension:
-            raise ValueError(f"{name}={value!r} has no units; give a {expected}")
+            raise ValueError(f"{name}={value!r} has no units; give {expected}")
         number = float(value)
     elif isinstance(value, str) or hasattr(value, "dimensionality"):
         if isinstance(value, str) and not _NUMBER_FIRST.match(value):
-            raise ValueError(f"{name}={value!r} has no number; give a {expected}")
+            raise ValueError(f"{name}={value!r} has no number; give {expected}")
         number = _convert(name, value, kind, expected)
     else:
         raise TypeError(f"{name}={value!r} must be a number (SI units) or a quantity such as {example}")
     if math.isnan(number):
-        raise ValueError(f"{name}={value!r} is NaN; give a {expected}")
+        raise ValueError(f"{name}={value!r} is NaN; give {expected}")
     if low is not None and high is not None:
         too_low = number <= low if low == 0.0 else number < low
         if too_low or not number <= high:  # an infinite number (an overflowed conversion) is above any range
@@ -86,12 +87,12 @@ def _convert(name: str, value, kind: str, expected: str) -> float:
     try:
         quantity = ureg.Quantity(value) if isinstance(value, str) else value
     except Exception:  # noqa: BLE001 - pint raises several kinds for text it cannot read
-        raise ValueError(f"{name}={value!r} is not a quantity pint can read; give a {expected}") from None
+        raise ValueError(f"{name}={value!r} is not a quantity pint can read; give {expected}") from None
     if not hasattr(quantity, "dimensionality"):  # pint returns plain numbers for "0.4"
         quantity = ureg.Quantity(float(quantity))
     if quantity.dimensionality != ureg.Quantity(1, unit).dimensionality:
         got = str(quantity.dimensionality) if str(quantity.dimensionality) != "dimensionless" else "no units"
-        raise ValueError(f"{name}={value!r} has {got}; give a {expected}")
+        raise ValueError(f"{name}={value!r} has {got}; give {expected}")
     try:
         if dimension == "" and quantity.units != ureg.radian and not quantity.unitless:
             quantity = quantity.to("radian")
@@ -99,7 +100,70 @@ def _convert(name: str, value, kind: str, expected: str) -> float:
     except OverflowError:
         return math.inf
     except (TypeError, ValueError) as exc:  # a magnitude that is not a real number ("1j m")
-        raise ValueError(f"{name}={value!r} is not a real quantity ({exc}); give a {expected}") from None
+        raise ValueError(f"{name}={value!r} is not a real quantity ({exc}); give {expected}") from None
+
+
+def to_fraction(name: str, value) -> float:
+    """A fraction in [0, 1]: a number, or a string with "%" (or "wt%", a mass fraction: the caller
+    decides what it is a fraction of)."""
+    if isinstance(value, bool):
+        raise TypeError(f"{name}={value!r} must be a fraction: a number in [0, 1] or a percentage such as 50%")
+    if isinstance(value, str):
+        text, scale = value.strip().lower().replace(" ", ""), 1.0
+        for suffix in ("wt%", "vol%", "%"):
+            if text.endswith(suffix):
+                text, scale = text[: -len(suffix)], 0.01
+                break
+        try:
+            number = float(text) * scale
+        except ValueError:
+            raise ValueError(f"{name}={value!r} is not a fraction; give a number in [0, 1] or e.g. 50%") from None
+    elif isinstance(value, numbers.Real):
+        number = float(value)
+    else:
+        raise TypeError(f"{name}={value!r} must be a fraction: a number in [0, 1] or a percentage such as 50%")
+    if not 0.0 <= number <= 1.0:  # NaN fails too
+        raise ValueError(f"{name}={value!r} is outside the allowed range [0, 1] (0 to 100 %)")
+    return number
+
+
+#: temperature units a person writes: the unit -> (scale, offset) to kelvin
+_TEMPERATURE_UNITS = {
+    "k": (1.0, 0.0),
+    "c": (1.0, 273.15),
+    "degc": (1.0, 273.15),
+    "°c": (1.0, 273.15),
+    "celsius": (1.0, 273.15),
+    "f": (5.0 / 9.0, 273.15 - 32.0 * 5.0 / 9.0),
+    "degf": (5.0 / 9.0, 273.15 - 32.0 * 5.0 / 9.0),
+}
+_TEMPERATURE = re.compile(r"^\s*(?P<number>[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?)\s*(?P<unit>[a-zA-Z°]+)\s*$")
+
+
+def to_kelvin(name: str, value, *, need_units: bool = False) -> float:
+    """A temperature in K: a number (K, unless `need_units`), or a string "25C", "25degC", "298.15K", "77F".
+
+    pint reads "25C" as 25 coulomb and refuses arithmetic on degrees Celsius, so a
+    temperature is read here; at or below absolute zero is a ValueError.
+    """
+    if isinstance(value, bool):
+        raise TypeError(f"{name}={value!r} must be a temperature such as 25C or 298.15K")
+    if isinstance(value, numbers.Real):
+        if need_units:
+            raise ValueError(f"{name}={value!r} has no units; give a temperature such as 25C or 298.15K")
+        kelvin = float(value)
+    elif isinstance(value, str):
+        match = _TEMPERATURE.match(value)
+        unit = match["unit"].lower() if match else ""
+        if unit not in _TEMPERATURE_UNITS:
+            raise ValueError(f"{name}={value!r} is not a temperature; give one such as 25C, 25degC or 298.15K")
+        scale, offset = _TEMPERATURE_UNITS[unit]
+        kelvin = float(match["number"]) * scale + offset
+    else:
+        raise TypeError(f"{name}={value!r} must be a temperature such as 25C or 298.15K")
+    if not 0.0 < kelvin < 1e4:  # NaN fails too
+        raise ValueError(f"{name}={value!r} is outside the allowed range (0, 1e4) K")
+    return kelvin
 
 
 def format_length(metres: float) -> str:

@@ -15,21 +15,34 @@ from pathlib import Path
 
 from reduced import Numerics, PhysicalDrop, Scene
 from reduced.contract.fields import SCENE_FIELDS
+from reduced.units import to_kelvin, to_si
 
 #: help text of every scene field, with its units and range
 SCENE_HELP = {name: field.help for name, field in SCENE_FIELDS.items()}
 
 #: the options of a drop given in SI units: field -> help (the units are parsed by pint)
 DROP_HELP = {
-    "radius": "initial contact radius R0, e.g. 1mm",
-    "viscosity": "dynamic viscosity, e.g. 1mPa.s",
-    "surface_tension": "liquid-vapour surface tension, e.g. 72mN/m",
-    "cutoff_length": "molecular cut-off length epsilon (gives C = ln(R0/2 epsilon) - 1), e.g. 1nm",
-    "drying_time": "total drying time, e.g. 10min (or --evaporation-rate)",
+    "radius": "initial contact radius R0, e.g. 1.5mm",
+    "liquid": "the liquid by name, its density, viscosity and surface tension from CoolProp at --temperature:"
+    " water, ethanol, water-glycerol:50wt%% (options given override them)",
+    "temperature": "temperature, e.g. 25C, 298.15K (default 25C); with --liquid and --humidity",
+    "viscosity": "dynamic viscosity, e.g. 1mPa.s (or --liquid)",
+    "surface_tension": "liquid-vapour surface tension, e.g. 72mN/m (or --liquid)",
+    "cutoff_length": "molecular cut-off length epsilon of the line's friction, C = ln(R0/2 epsilon) - 1: a molecular"
+    " size, the paper gives none (default 1nm, an assumption; the rings depend on C k_ev only)",
+    "drying_time": "total drying time, e.g. 10min (or --humidity, or --evaporation-rate)",
+    "humidity": "relative humidity of still air around a water drop, e.g. 50%%: the drying time follows from"
+    " diffusion-limited evaporation (Hu & Larson 2002) at --temperature (or --drying-time)",
     "evaporation_rate": "initial evaporation rate |dV/dt(0)|, e.g. 0.5nL/s (or --drying-time)",
-    "density": "liquid density, e.g. 1000kg/m^3 (default water's, 997 kg/m^3; used only to warn where gravity"
-    " flattens the drop)",
+    "density": "liquid density, e.g. 1000kg/m^3 (default the liquid's, or water's 997 kg/m^3; used to warn where"
+    " gravity flattens the drop and for a concentration in wt%%)",
+    "concentration": "particles in the drop: 2wt%% (mass), 2vol%% or 0.02 (volume fraction); with --particle-size"
+    " they decide which rings are visible",
+    "particle_size": "particle diameter, e.g. 100nm",
+    "particle_density": "particle density, e.g. 1050kg/m^3 (default polystyrene's, 1050 kg/m^3)",
 }
+#: the scene fields that are angles: they take units (35deg, 0.6rad); a bare number is in radians
+ANGLE_FIELDS = ("theta_0", "theta_e", "theta_r")
 
 
 #: the folder every command writes into unless given --out
@@ -77,22 +90,45 @@ def option_flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
 
+def angle_type(name: str):
+    """The argparse type of an angle option: "35deg", "0.6rad" or a bare number (rad), as a float in rad.
+
+    Every command that takes an angle (run, theory, fit, ...) reads it through this, so all
+    of them take the same units.
+    """
+
+    def angle(text: str) -> float:
+        try:
+            return to_si(option_flag(name), text, "angle")
+        except (TypeError, ValueError) as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    angle.__name__ = "angle"
+    return angle
+
+
 def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
     """One option per Scene field, with its default, range and units in the help; and a drop in SI."""
-    group = parser.add_argument_group("scene (lengths in R0, volumes in V0, times in tau_ev)")
+    group = parser.add_argument_group(
+        "scene (angles in deg or rad, e.g. 35deg, a bare number in rad; lengths in R0, times in tau_ev)"
+    )
     for field in dataclasses.fields(Scene):
-        kind = str if field.name == "friction" else float
+        kind = str if field.name == "friction" else angle_type(field.name) if field.name in ANGLE_FIELDS else float
+        text = SCENE_HELP[field.name]
+        if field.name in ANGLE_FIELDS:
+            text = text.replace("(rad)", "(35deg or 0.6rad; a bare number in rad)")
+        default = "theta_e" if field.name == "theta_0" else field.default
         group.add_argument(
             option_flag(field.name),
             dest=field.name,
             type=kind,
             default=None,  # None: not given (a drop in SI units derives k_ev and C itself)
-            metavar=field.name.upper(),
-            help=f"{SCENE_HELP[field.name]} (default: {field.default})",
+            metavar="ANGLE" if field.name in ANGLE_FIELDS else field.name.upper(),
+            help=f"{text} (default: {default})",
         )
     drop = parser.add_argument_group(
-        "a drop in SI units (with units: 1mm, 1mPa.s, 72mN/m, 10min, 1nm); k_ev and C follow from it, "
-        "the angles come from --theta-0/-e/-r, and the line pins truly (alpha = inf) unless --alpha is given"
+        "a drop in SI units (quantities with units: 1.5mm, 1mPa.s, 72mN/m, 10min, 25C, 50%%); k_ev and C follow from"
+        " it, the angles come from --theta-0/-e/-r, and the line pins truly (alpha = inf) unless --alpha is given"
     )
     for name, text in DROP_HELP.items():
         drop.add_argument(option_flag(name), dest=f"drop_{name}", default=None, metavar="QUANTITY", help=text)
@@ -102,8 +138,9 @@ def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         default=None,
         metavar="TOML",
-        help="a TOML file with the drop: radius, viscosity, surface_tension, cutoff_length, drying_time or"
-        " evaporation_rate, density (strings with units), theta_0, theta_e, theta_r, alpha; options given override it",
+        help="a TOML file with the drop: the keys are the options' names (radius, liquid, temperature, humidity,"
+        " ...; strings with units), theta_0, theta_e, theta_r (angles: a number in rad or a string such as"
+        ' "35deg") and alpha; options given override it',
     )
 
 
@@ -119,6 +156,7 @@ def _read_drop_file(path: Path) -> dict:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"--drop {str(path)!r} is not valid TOML: {exc}") from None
     known = set(DROP_HELP) | {"theta_0", "theta_e", "theta_r", "alpha"}
+
     unknown = sorted(set(data) - known)
     if unknown:
         raise ValueError(f"--drop {str(path)!r}: unknown key {unknown[0]!r}; the keys are {sorted(known)}")
@@ -158,30 +196,44 @@ def _make_drop(args: argparse.Namespace) -> PhysicalDrop | None:
         if getattr(args, name) is not None:
             data[name] = getattr(args, name)
     defaults = Scene()
-    for name in ("theta_0", "theta_e", "theta_r"):
-        data.setdefault(name, getattr(defaults, name))
+    data.setdefault("theta_e", defaults.theta_e)
+    data.setdefault("theta_r", defaults.theta_r)
     data.setdefault("alpha", math.inf)
     for name in DROP_HELP:
         if name in data and not isinstance(data[name], str):
-            raise ValueError(f"{name}={data[name]!r} has no units; give it with units, e.g. {DROP_HELP[name]}")
-    missing = [n for n in ("radius", "viscosity", "surface_tension", "cutoff_length") if n not in data]
+            example = DROP_HELP[name].replace("%%", "%")
+            raise ValueError(f"{name}={data[name]!r} has no units; give it with units, e.g. {example}")
+    if "temperature" in data:
+        data["temperature"] = to_kelvin("--temperature", data["temperature"], need_units=True)
+    if "radius" not in data:
+        raise ValueError("a drop in SI units needs --radius as well")
+    missing = [n for n in ("viscosity", "surface_tension") if n not in data and "liquid" not in data]
     if missing:
-        raise ValueError(f"a drop in SI units needs {', '.join(option_flag(n) for n in missing)} as well")
+        raise ValueError(
+            f"a drop in SI units needs {', '.join(option_flag(n) for n in missing)} as well, or the liquid by name"
+            " (--liquid water)"
+        )
+    if not {"drying_time", "evaporation_rate", "humidity"} & set(data):
+        raise ValueError("a drop in SI units needs --drying-time, or --humidity (with --liquid water), as well")
     return PhysicalDrop(**data)
 
 
 def scene_from_args(args: argparse.Namespace) -> Scene:
-    """The Scene named by the options of `add_scene_arguments` (of the drop, if one is given)."""
+    """The Scene named by the options of `add_scene_arguments` (of the drop, if one is given).
+
+    theta_0 follows theta_e unless given: a drop deposited at its equilibrium angle.
+    """
     drop = drop_from_args(args)
     if drop is not None:
         return drop.scene()
     defaults = Scene()
-    return Scene(
-        **{
-            f.name: getattr(defaults, f.name) if getattr(args, f.name) is None else getattr(args, f.name)
-            for f in dataclasses.fields(Scene)
-        }
-    )
+    values = {
+        f.name: getattr(defaults, f.name) if getattr(args, f.name) is None else getattr(args, f.name)
+        for f in dataclasses.fields(Scene)
+    }
+    if getattr(args, "theta_0", None) is None:
+        values["theta_0"] = values["theta_e"]
+    return Scene(**values)
 
 
 def add_numerics_arguments(parser: argparse.ArgumentParser) -> None:

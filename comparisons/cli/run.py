@@ -10,6 +10,7 @@ import numpy as np
 
 from reduced import deposit_profile, ring_table, simulate, to_physical
 from reduced.contract import write_netcdf
+from reduced.particles import rule_text
 from reduced.units import format_length, format_time
 
 from .options import (
@@ -24,23 +25,38 @@ from .options import (
 
 
 def format_ring_table(rings, scales: dict | None = None) -> str:
-    """The ring table as aligned text; with a drop's `scales`, radii and times in SI beside."""
+    """The ring table as aligned text: in the paper's units (R0, tau_ev), or with a drop's `scales`
+    every radius, spacing and time in SI (mm or um, s or min)."""
     si = scales is not None
-    head = f"{'ring':>4} {'R_pin/R0':>11} {'R_depin/R0':>11} {'t_pin':>9} {'t_depin':>9} {'solute':>9} {'dL/R0':>9}"
-    head += f" {'creep':>8} {'seen':>4}" + (f" {'R_pin':>11} {'t_pin':>10}" if si else "")
+    coverage = "coverage" in rings
+    if si:
+        head = f"{'ring':>4} {'R_pin':>10} {'R_depin':>10} {'t_pin':>10} {'t_depin':>10} {'solute':>9} {'dL':>10}"
+    else:
+        head = f"{'ring':>4} {'R_pin/R0':>11} {'R_depin/R0':>11} {'t_pin':>9} {'t_depin':>9} {'solute':>9} {'dL/R0':>9}"
+    head += f" {'creep':>8}" + (f" {'layers':>8}" if coverage else "") + f" {'seen':>4}"
     lines = [head]
     for i in range(rings.sizes["ring"]):
         spacing = rings["spacing"].values[i]
-        line = (
-            f"{i + 1:>4} {rings['radius_pin'].values[i]:>11.7f} {rings['radius_depin'].values[i]:>11.7f}"
-            f" {rings['time_pin'].values[i]:>9.5f} {rings['time_depin'].values[i]:>9.5f}"
-            f" {100 * rings['solute_fraction'].values[i]:>8.3f}%"
-            f" {'-' if np.isnan(spacing) else f'{spacing:.5f}':>9}"
-            f" {rings['creep'].values[i]:>8.1e} {'yes' if rings['visible'].values[i] else 'no':>4}"
-        )
+        pin, depin = rings["radius_pin"].values[i], rings["radius_depin"].values[i]
+        t_pin, t_depin = rings["time_pin"].values[i], rings["time_depin"].values[i]
         if si:
-            line += f" {format_length(rings['radius_pin'].values[i] * scales['R0_m']):>11}"
-            line += f" {format_time(rings['time_pin'].values[i] * scales['tau_ev_s']):>10}"
+            r0, tau = scales["R0_m"], scales["tau_ev_s"]
+            line = (
+                f"{i + 1:>4} {format_length(pin * r0):>10} {format_length(depin * r0):>10}"
+                f" {format_time(t_pin * tau):>10} {format_time(t_depin * tau):>10}"
+                f" {100 * rings['solute_fraction'].values[i]:>8.3f}%"
+                f" {'-' if np.isnan(spacing) else format_length(spacing * r0):>10}"
+            )
+        else:
+            line = (
+                f"{i + 1:>4} {pin:>11.7f} {depin:>11.7f} {t_pin:>9.5f} {t_depin:>9.5f}"
+                f" {100 * rings['solute_fraction'].values[i]:>8.3f}%"
+                f" {'-' if np.isnan(spacing) else f'{spacing:.5f}':>9}"
+            )
+        line += f" {rings['creep'].values[i]:>8.1e}"
+        if coverage:
+            line += f" {rings['coverage'].values[i]:>8.3g}"
+        line += f" {'yes' if rings['visible'].values[i] else 'no':>4}"
         lines.append(line)
     if rings.sizes["ring"] == 0:
         lines.append("   (no stick phase: the line slips throughout, a mountain-like deposit)")
@@ -48,17 +64,19 @@ def format_ring_table(rings, scales: dict | None = None) -> str:
 
 
 def format_rings_summary(rings, scales: dict | None = None) -> str:
-    """Visible rings, R_S (or none), and the continuum and visibility limits, in words."""
+    """Visible rings, R_S (or none), and the rule that decides what is visible, in words."""
     count, phases = int(rings["ring_count"]), int(rings["stick_phase_count"])
     r_s = float(rings["innermost_ring_radius"])
-    text = (
-        f"{count} visible ring{'s' if count != 1 else ''} ({phases} stick phases; visible: at least"
-        f" {rings.attrs['ring_min_solute']:g} of the solute and {rings.attrs['ring_resolution_R0']:g} R0 apart)"
-    )
+    text = f"{count} visible ring{'s' if count != 1 else ''} ({phases} stick phases; {rule_text(rings)})"
     if np.isnan(r_s):
         return text + "; innermost ring radius R_S: none (no visible ring)"
-    where = f"{r_s:.7f} R0" + (f" = {format_length(r_s * scales['R0_m'])}" if scales else "")
-    text += f"; innermost ring radius R_S = {where} (solid circle inside)"
+    if rings.attrs.get("innermost_ring_below_particle_size"):
+        where = (
+            f"below the particle size ({format_length(rings.attrs['particle_size_m'])}; the model gives {r_s:.3g} R0)"
+        )
+    else:
+        where = format_length(r_s * scales["R0_m"]) if scales else f"{r_s:.7f} R0"
+    text += f"; innermost ring radius R_S {'=' if where[0].isdigit() else 'is'} {where} (solid circle inside)"
     if rings.attrs.get("innermost_ring_below_continuum"):
         text += "; R_S is below the molecular cut-off length: not a physical radius"
     elif rings.attrs.get("innermost_ring_below_resolution"):
@@ -66,6 +84,39 @@ def format_rings_summary(rings, scales: dict | None = None) -> str:
     if int(rings["below_continuum"].sum()):
         text += f"; {int(rings['below_continuum'].sum())} spacings below the cut-off length"
     return text
+
+
+def format_drop(drop, ds) -> list[str]:
+    """What a drop is, where its properties came from, and the numbers derived from it, in lines."""
+    scales = drop.scales()
+    dried = float(ds["time"].values[-1]) * scales["tau_ev_s"]
+    lines = [
+        f"drop: R0 = {format_length(drop.radius)}, theta_0 = {math.degrees(drop.theta_0):.3g} deg, theta_e ="
+        f" {math.degrees(drop.theta_e):.3g} deg, theta_R = {math.degrees(drop.theta_r):.3g} deg; dries in"
+        f" {format_time(dried)}; tau_ev = {format_time(scales['tau_ev_s'])}, tau_re = {scales['tau_re_s']:.3g} s,"
+        f" k_ev = {drop.k_ev:.4g}, C = {drop.C:.4g}, alpha = {drop.alpha:g}; Bond number {drop.bond_number:.3g}"
+        f" (capillary length {format_length(drop.capillary_length)})"
+    ]
+    sources = drop.sources
+    values = {
+        "density": f"{drop.density:.5g} kg/m^3",
+        "viscosity": f"{1e3 * drop.viscosity:.5g} mPa s",
+        "surface_tension": f"{1e3 * drop.surface_tension:.5g} mN/m",
+        "cutoff_length": format_length(drop.cutoff_length),
+    }
+    if drop.liquid is not None:
+        lines.append(f"liquid: {drop.liquid} at {drop.temperature - 273.15:.4g} C")
+    for name, value in values.items():
+        lines.append(f"  {name.replace('_', ' ')} {value}: {sources.get(name, 'given')}")
+    if "evaporation_rate" in sources:
+        lines.append(f"  initial evaporation rate {drop.evaporation_rate:.4g} m^3/s: {sources['evaporation_rate']}")
+    if drop.particles is not None:
+        p = drop.particles
+        lines.append(
+            f"particles: {format_length(p.size)}, volume fraction {p.volume_fraction:.4g} (given {p.concentration}),"
+            f" density {p.density:.5g} kg/m^3"
+        )
+    return lines
 
 
 def command(args: argparse.Namespace) -> int:
@@ -80,7 +131,8 @@ def command(args: argparse.Namespace) -> int:
 
     def compute():
         ds = simulate(scene, numerics) if drop is None else drop.simulate(numerics)
-        return ds, ring_table(ds), deposit_profile(ds, edges)
+        rings = ring_table(ds) if drop is None else drop.ring_table(ds)
+        return ds, rings, deposit_profile(ds, edges)
 
     # The first call of a process also loads the compiled kernel and checks the result
     # builders (~0.4 s), which says nothing of what a run of the model costs: that is the
@@ -94,26 +146,23 @@ def command(args: argparse.Namespace) -> int:
         compute()
         repeats.append(time.perf_counter() - start)
     elapsed = min(repeats)
-    scales = None if drop is None else drop.scales()
+    si = drop is not None and args.units == "si"
+    scales = drop.scales() if si else None
     if drop is not None:
-        print(
-            f"drop: R0 = {format_length(drop.radius)}, dries in {format_time(drop.drying_time or math.nan)};"
-            f" tau_ev = {format_time(scales['tau_ev_s'])}, tau_re = {scales['tau_re_s']:.3g} s,"
-            f" k_ev = {scene.k_ev:.4g}, C = {scene.C:.4g}, alpha = {scene.alpha:g};"
-            f" Bond number {drop.bond_number:.3g} (capillary length {format_length(drop.capillary_length)})"
-        )
+        print("\n".join(format_drop(drop, ds)))
     print(format_ring_table(rings, scales))
     print(format_rings_summary(rings, scales))
     print(f"{ds.attrs['outcome_message']}")
     print(
-        f"C = {scene.C:g} ({ds.attrs['C_source']}); computed in {1e3 * elapsed:.3g} ms"
+        f"C = {scene.C:g} ({ds.attrs['C_source'] if drop is None else drop.sources['cutoff_length']});"
+        f" computed in {1e3 * elapsed:.3g} ms"
         f" (the first call of this process, with its one-time loading of compiled code, {1e3 * first:.3g} ms)"
     )
     write_netcdf(ds, out / "run.nc")
     write_netcdf(rings, out / "rings.nc")
     write_netcdf(profile.to_dataset().assign_attrs(ds.attrs), out / "profile.nc")
     written = [out / "run.nc", out / "rings.nc", out / "profile.nc"]
-    if drop is not None:
+    if drop is not None:  # SI files whatever --units says: the tables' units are the printout's choice
         write_netcdf(to_physical(ds), out / "run_si.nc")
         write_netcdf(to_physical(rings), out / "rings_si.nc")
         written += [out / "run_si.nc", out / "rings_si.nc"]
@@ -121,7 +170,7 @@ def command(args: argparse.Namespace) -> int:
         # imported here: matplotlib costs ~0.5 s of start-up, which --no-figure should not pay
         from reduced.plotting import plot_run
 
-        plot_run(ds, rings, profile, out / "run.png")
+        plot_run(ds, rings, profile, out / "run.png", units="si" if si else "paper")
         written.append(out / "run.png")
     print("wrote " + ", ".join(str(p) for p in written))
     return 0
@@ -143,4 +192,11 @@ def register(subparsers) -> None:
         "--bins", type=int, default=400, help="annuli of the deposit profile on [0, R0] (default: %(default)s)"
     )
     parser.add_argument("--no-figure", action="store_true", help="skip the figure")
+    parser.add_argument(
+        "--units",
+        choices=("si", "paper"),
+        default="si",
+        help="a drop in SI units: its table and figure in SI (mm or um, s or min, degrees; the default) or in the"
+        " paper's units (R0, tau_ev, rad); a dimensionless scene is always in the paper's units",
+    )
     parser.set_defaults(func=command)
