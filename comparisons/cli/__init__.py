@@ -15,9 +15,11 @@ so an interruption while they load is one line too.
 from __future__ import annotations
 
 import argparse
+import difflib
 import gc
 import importlib
 import os
+import re
 import signal
 import sys
 import warnings
@@ -70,6 +72,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=OneLineParser)
     for name in [command] if command in SUBCOMMANDS else SUBCOMMANDS:
         importlib.import_module(f"{__name__}.{SUBCOMMANDS[name]}").register(subparsers)
+    parser.subcommands = subparsers.choices  # name -> its parser, for the unknown options' suggestions
     return parser
 
 
@@ -143,7 +146,9 @@ def _command(argv: list[str]) -> int:
     name = _named_command(argv)
     try:
         parser = build_parser(name)
-        args = parser.parse_args(_joined_negative_values(argv))
+        args, unknown = parser.parse_known_args(_joined_negative_values(argv))
+        if unknown:
+            return _unknown_options(parser, args.command, unknown)
     except KeyboardInterrupt:
         print(f"multiring{f' {name}' if name in SUBCOMMANDS else ''}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -205,6 +210,18 @@ def _command(argv: list[str]) -> int:
     except MemoryError:
         print(f"multiring {args.command}: out of memory; ask for a smaller grid or fewer bins", file=sys.stderr)
         return EXIT_BAD_INPUT
+
+
+def _unknown_options(parser: argparse.ArgumentParser, command: str, unknown: list[str]) -> int:
+    """One line naming the subcommand, the first unknown option and the nearest known one; status 2."""
+    known = sorted(set(re.findall(r"--[a-z0-9][a-z0-9-]*", parser.subcommands[command].format_help())))
+    word = unknown[0].split("=", 1)[0]
+    # compared without the leading "--", which every option shares
+    nearest = difflib.get_close_matches(word.lstrip("-"), [o[2:] for o in known], n=1, cutoff=0.7)
+    hint = f"; did you mean --{nearest[0]}?" if nearest else f"; see multiring {command} --help"
+    what = "option" if word.startswith("-") else "argument"
+    print(f"multiring {command}: error: unknown {what} {word}{hint}", file=sys.stderr)
+    return EXIT_BAD_INPUT
 
 
 def _joined_negative_values(argv: list[str]) -> list[str]:

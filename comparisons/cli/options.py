@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import errno
 import math
 import os
 import sys
@@ -149,8 +150,8 @@ def _read_drop_file(path: Path) -> dict:
         import tomllib
     else:  # pragma: no cover - the tomli backport (a dependency on Python 3.10)
         import tomli as tomllib
-    if not path.is_file():
-        raise ValueError(f"--drop {str(path)!r} is not a file")
+    if not path.is_file():  # a file that cannot be read: exit status 3, as for every file (see the README)
+        raise FileNotFoundError(errno.ENOENT, "--drop: no such file", str(path))
     try:
         data = tomllib.loads(path.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:

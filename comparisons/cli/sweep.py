@@ -20,7 +20,15 @@ import reduced
 from reduced.sweeps import make_grid
 from reduced.sweeps.executors import check_address
 
-from .options import add_numerics_arguments, add_scene_arguments, drop_from_args, numerics_from_args, scene_from_args
+from .options import (
+    DEFAULT_OUT,
+    add_numerics_arguments,
+    add_scene_arguments,
+    drop_from_args,
+    numerics_from_args,
+    output_folder,
+    scene_from_args,
+)
 
 AXIS_HELP = """\
 An axis: NAME=SPEC, repeated for each axis (the grid is their outer product, in the
@@ -171,6 +179,8 @@ def guarded(run):
 
 def command(args) -> int:
     """``multiring sweep``: run a sweep into a store."""
+    if args.store is None:  # the store in --out, as every command writes there
+        args.store = output_folder(args.out) / "sweep.nc"
     ds, code = guarded(lambda: run_sweep(args))
     if ds is None:
         return code
@@ -189,5 +199,10 @@ def register(subparsers) -> None:
         " streaming results to a netCDF store; an interrupted sweep resumes when run again.\n\n" + AXIS_HELP,
         formatter_class=fmt,
     )
-    add_run_options(p, store_required=True)
+    add_run_options(p, store_required=False)
+    p.add_argument(
+        "--out",
+        default=DEFAULT_OUT,
+        help="output folder: the store is %(default)s/sweep.nc unless --store names it (default: %(default)s)",
+    )
     p.set_defaults(func=command)

@@ -72,8 +72,10 @@ def test_run_every_scene_option(tmp_path):
         (["run", "--alpha", "nan"], "alpha=nan"),
         (["run", "--bins", "1"], "bins=1"),
         (["run", "--rtol", "0"], "rtol=0.0"),
-        (["run", "--bogus"], "unrecognized arguments"),
-        (["run", "--theta-r", "abc"], "invalid float value"),
+        (["run", "--bogus"], "multiring run: error: unknown option --bogus; see multiring run --help"),
+        (["run", "--theta-rr", "0.1"], "multiring run: error: unknown option --theta-rr; did you mean --theta-r?"),
+        (["run", "--theta-r", "abc"], "--theta-r='abc' has no number; give an angle such as 0.4 or 23deg"),
+        (["run", "--theta-r", "-1deg"], "theta_r=-0.017453292519943295 is outside the allowed range [0, 0.4]"),
         (["theory", "--theta-0", "-0.1"], "theta_0=-0.1"),
         (["nonsense"], "invalid choice"),
     ],
@@ -97,7 +99,7 @@ def test_theory_prints_the_predictions(capsys):
 def test_help_documents_units():
     result = run_cli("run", "--help")
     assert result.returncode == 0
-    for words in ("(rad)", "tau_re/tau_ev", "R0", "assumption"):
+    for words in ("35deg", "bare number in rad", "tau_re/tau_ev", "R0", "assumption", "--liquid"):
         assert words in result.stdout
 
 

@@ -76,7 +76,6 @@ def test_a_drop_file_gives_the_same_drop(tmp_path):
         (["--viscosity", "1 m/s"], "viscosity='1 m/s' has"),
         (["--drying-time", "soon"], "drying_time='soon' has no number"),
         (["--k-ev", "1e-3"], "--k-ev is derived from the drop"),
-        (["--drop", "missing.toml"], "is not a file"),
     ],
 )
 def test_unit_errors_are_one_line_and_exit_2(args, words, tmp_path):
@@ -91,10 +90,16 @@ def test_unit_errors_are_one_line_and_exit_2(args, words, tmp_path):
     assert "Traceback" not in result.stderr
 
 
+def test_a_missing_drop_file_is_an_io_error_status_3(tmp_path):
+    result = run_cli("run", "--drop", str(tmp_path / "missing.toml"), "--out", str(tmp_path), "--no-figure")
+    assert result.returncode == 3
+    assert result.stderr.strip() == f"multiring run: --drop: no such file ({tmp_path / 'missing.toml'})"
+
+
 def test_a_missing_quantity_is_named(tmp_path):
     result = run_cli("run", "--radius", "1mm", "--drying-time", "10min", "--out", str(tmp_path))
     assert result.returncode == 2
-    assert "needs --viscosity, --surface-tension, --cutoff-length" in result.stderr
+    assert "needs --viscosity, --surface-tension as well, or the liquid by name (--liquid water)" in result.stderr
 
 
 def test_theory_and_predict_speak_si_and_json(capsys, tmp_path):
