@@ -153,6 +153,12 @@ def to_kelvin(name: str, value, *, need_units: bool = False) -> float:
             raise ValueError(f"{name}={value!r} has no units; give a temperature such as 25C or 298.15K")
         kelvin = float(value)
     elif isinstance(value, str):
+        try:
+            float(value)
+        except ValueError:
+            pass
+        else:
+            raise ValueError(f"{name}={value!r} has no units; give a temperature such as 25C or 298.15K")
         match = _TEMPERATURE.match(value)
         unit = match["unit"].lower() if match else ""
         if unit not in _TEMPERATURE_UNITS:

@@ -195,7 +195,8 @@ def test_particles_decide_the_visible_rings_and_r_s_below_their_size_is_said():
         ({"concentration": True}, "concentration=True must be a fraction"),
         ({"particle_size": "1m"}, "particle_size='1m' (= 1 m) is outside the allowed range"),
         ({"humidity": "50"}, "humidity='50' is outside the allowed range [0, 1]"),
-        ({"temperature": "25"}, "temperature='25' is not a temperature"),
+        ({"temperature": "25"}, "temperature='25' has no units"),
+        ({"temperature": "25 kelvins"}, "temperature='25 kelvins' is not a temperature"),
         ({"temperature": "-300C"}, "temperature='-300C' is outside the allowed range (0, 1e4) K"),
     ],
 )
