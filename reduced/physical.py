@@ -170,10 +170,13 @@ class PhysicalDrop:
     _sources: dict = dataclasses.field(init=False, repr=False, compare=False, default=None)
     _particles: object = dataclasses.field(init=False, repr=False, compare=False, default=None)
     _liquid: object = dataclasses.field(init=False, repr=False, compare=False, default=None)
+    _given: dict = dataclasses.field(init=False, repr=False, compare=False, default=None)
     _tau_ev: float = dataclasses.field(init=False, repr=False, compare=False, default=math.nan)
 
     def __post_init__(self):
         set_ = object.__setattr__
+        # the arguments as given, for `replace` (the liquid's values and the derived rate are not arguments)
+        set_(self, "_given", {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init})
         for name, (kind, low, high) in SI_RANGES.items():
             value = getattr(self, name)
             if value is not None:
@@ -388,6 +391,11 @@ class PhysicalDrop:
             "tau_ev_s": self.evaporation_time,
             "tau_re_s": self.relaxation_time,
         }
+
+    def replace(self, **changes) -> PhysicalDrop:
+        """The same drop as given, with `changes`: a property the liquid gave follows the liquid,
+        unlike ``dataclasses.replace``, which would pass it on as given."""
+        return PhysicalDrop(**{**self._given, **changes})
 
     @property
     def particles(self) -> Particles | None:
