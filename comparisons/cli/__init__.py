@@ -95,6 +95,9 @@ def _run_failures() -> tuple[type[Exception], ...]:
     return (SimulationError,) if solver is None else (SimulationError, solver.ThinFilmError)
 
 
+#: a number in a warning's text: warnings that differ only in numbers have one cause
+_NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+
 #: set by the first Ctrl-C of a ``multiring`` process (see `_on_interrupt`)
 _interrupted = False
 
@@ -155,20 +158,31 @@ def _command(argv: list[str]) -> int:
 
     from reduced.sweeps import StoreError, WorkerDiedError  # imported here: see the module docstring
 
-    shown = set()
+    repeats: dict[tuple, int] = {}
 
     def one_line(message, category, filename, lineno, file=None, line=None):
         # a warning of the model (the line creeps, say) is one line, without source location,
-        # and once: the same warning from the drop and from its run is one warning
-        if str(message) not in shown:
-            shown.add(str(message))
+        # and once per cause: the same warning with other numbers (another run's k_ev) is counted,
+        # and the count said once at the end
+        cause = (category, _NUMBER.sub("#", str(message)))
+        if cause not in repeats:
             print(f"multiring {args.command}: warning: {message}", file=sys.stderr)
+        repeats[cause] = repeats.get(cause, -1) + 1
+
+    def say_repeats():
+        for (category, _), count in repeats.items():
+            if count:
+                more = f"{count} more time{'s' if count > 1 else ''}"
+                print(f"multiring {args.command}: ({category.__name__} {more}, with other numbers)", file=sys.stderr)
 
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("always", UserWarning)
             warnings.showwarning = one_line
-            return int(args.func(args) or 0)
+            try:
+                return int(args.func(args) or 0)
+            finally:
+                say_repeats()
     except KeyboardInterrupt:
         print(f"multiring {args.command}: interrupted; what finished is saved", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -115,3 +115,25 @@ def test_a_sweep_writes_into_out(tmp_path):
     assert main(["sweep", "--axis", "theta_r_ratio=0.2,0.5", "--out", str(out), "--no-progress"]) == 0
     with xr.open_dataset(out / "sweep.nc") as ds:
         assert ds.ring_count.size == 2
+
+
+@pytest.mark.slow
+def test_a_report_of_the_drop(tmp_path, capsys):
+    """``multiring report --drop``: its rings in SI, the film on the same drop, the open parameters."""
+    path = tmp_path / "drop.toml"
+    path.write_text(
+        'radius = "1.5mm"\nliquid = "water"\ntemperature = "25C"\nhumidity = "50%"\ntheta_e = "35deg"\n'
+        'theta_r = "15deg"\nconcentration = "2wt%"\nparticle_size = "100nm"\n'
+    )
+    assert main(["report", "--drop", str(path), "--quick", "--out", str(tmp_path / "r")]) == 0
+    page = (tmp_path / "r" / "index.html").read_text()
+    assert "CoolProp" in page and "Hu &amp; Larson" in page  # the sources
+    assert "<td>1.131 mm</td>" in page and "<td>12.66 min</td>" in page  # the second ring in SI
+    assert "the reduced model is trusted for it" in page  # the film within 2 % on the outer rings
+    assert "cutoff length = 10 nm" in page and "alpha = 10000" in page
+    assert "nan" not in page.replace("nanometre", "")
+    with xr.open_dataset(tmp_path / "r" / "film.nc") as film:
+        assert film.attrs["drop_liquid"] == "water"
+    # a dimensionless scene is not a drop: said, not silently ignored
+    assert main(["report", "--theta-r", "0.2", "--out", str(tmp_path / "s")]) == EXIT_BAD_INPUT
+    assert "the report of one drop takes it in SI units" in capsys.readouterr().err

@@ -115,3 +115,31 @@ def test_ctrl_c_ends_any_command_with_130_and_one_line(argv, delay, tmp_path):
     last = err.strip().splitlines()[-1]
     assert f"multiring {argv[0]}: interrupted" in last or "multiring: interrupted" in last
     assert sum("interrupted" in line for line in err.splitlines()) == 1
+
+
+def test_a_warning_is_shown_once_per_cause_and_its_repeats_counted(monkeypatch, capsys):
+    import warnings
+
+    from comparisons.cli import run
+    from reduced.theory import CreepWarning
+
+    def many_runs(args):
+        for k_ev in (1e-4, 2e-4, 3e-4):
+            warnings.warn(f"alpha=100 is below the pinning threshold at k_ev={k_ev:g}", CreepWarning, stacklevel=1)
+        warnings.warn("radius 5 mm is 1.84 capillary lengths", UserWarning, stacklevel=1)
+        return 0
+
+    monkeypatch.setattr(run, "command", many_runs)
+    assert main(["run"]) == 0
+    assert capsys.readouterr().err.splitlines() == [
+        "multiring run: warning: alpha=100 is below the pinning threshold at k_ev=0.0001",
+        "multiring run: warning: radius 5 mm is 1.84 capillary lengths",
+        "multiring run: (CreepWarning 2 more times, with other numbers)",
+    ]
+
+
+def test_fit_takes_angles_with_units_through_the_shared_options():
+    from comparisons.cli import build_parser
+
+    args = build_parser("fit").parse_args(["fit", "--rings", "1,0.7", "--theta-e", "35deg", "--theta-0", "0.5rad"])
+    assert args.theta_e == pytest.approx(0.6108652381980153, rel=1e-15) and args.theta_0 == 0.5
