@@ -130,8 +130,10 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     if np.isfinite(r_s):
         if si:
             below = rings.attrs.get("innermost_ring_below_particle_size")
-            text = "below the particle size" if below else format_length(r_s * float(ds.attrs["scale_R0_m"]))
-            label = f"$R_S$ = {text}"
+            if below:
+                label = f"$R_S$ below the particle size ({format_length(float(rings.attrs['particle_size_m']))})"
+            else:
+                label = f"$R_S$ = {format_length(r_s * float(ds.attrs['scale_R0_m']))}"
         else:
             label = f"$R_S$ = {r_s:.4g} $R_0$"
         ax.axvline(r_s * k["R"], color="C3", ls="--", lw=1, label=label)
@@ -147,9 +149,19 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     ax.set_title("Dried spot, top view", y=1.0)
     ax.set(xlabel=labels["x"], ylabel=labels["y"], facecolor="0.93")
     fig.colorbar(shown, ax=ax, label=r"$\mu$ (log scale)")
-    fig.suptitle(
-        f"multiring reduced model: {scene_title(ds.attrs)}, {ds.attrs['scene_friction']} friction", fontsize=10
-    )
+    if si:
+        a = ds.attrs
+        angles = ", ".join(
+            f"{symbol} = {math.degrees(a[f'scene_{name}']):.3g} deg"
+            for name, symbol in (("theta_0", r"$\theta_0$"), ("theta_e", r"$\theta_e$"), ("theta_r", r"$\theta_R$"))
+        )
+        title = (
+            f"$R_0$ = {format_length(float(a['scale_R0_m']))}, {angles}, $k_\\mathrm{{ev}}$ = {a['scene_k_ev']:.3g},"
+            f" $C$ = {a['scene_C']:.3g}, $\\alpha$ = {a['scene_alpha']:g}"
+        )
+    else:
+        title = scene_title(ds.attrs)
+    fig.suptitle(f"multiring reduced model: {title}, {ds.attrs['scene_friction']} friction", fontsize=10)
     if path is not None:
         fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})
         plt.close(fig)

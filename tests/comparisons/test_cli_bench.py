@@ -63,7 +63,12 @@ def test_the_figure_of_a_drop_is_drawn_in_si(tmp_path):
     assert labels[1] == ("time $t$ (min)", r"contact angle $\theta$ (deg)")
     assert labels[2][0] == "radius $r$ (mm)" and labels[3] == ("$x$ (mm)", "$y$ (mm)")
     legend = [t.get_text() for t in fig.axes[2].get_legend().get_texts()]
-    assert legend == ["$R_S$ = below the particle size"]
+    assert legend == ["$R_S$ below the particle size (100 nm)"]
+    without = drop.replace(concentration=None, particle_size=None)  # no particles: R_S in its unit
+    rings = without.ring_table(ds)
+    fig = plot_run(ds, rings, deposit_profile(ds, [i / 400 for i in range(401)]), units="si")
+    r_s = float(rings.innermost_ring_radius) * 1.5e-3
+    assert [t.get_text() for t in fig.axes[2].get_legend().get_texts()] == [f"$R_S$ = {r_s * 1e9:.4g} nm"]
     assert fig.axes[0].get_xlim()[1] == pytest.approx(float(ds.time[-1]) * drop.evaporation_time / 60, rel=0.1)
     paper = plot_run(ds, rings.assign_attrs(innermost_ring_below_particle_size=0), deposit_profile(ds, [0, 0.5, 1]))
     assert paper.axes[0].get_xlabel() == r"time $t/\tau_\mathrm{ev}$"
