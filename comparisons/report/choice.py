@@ -24,8 +24,9 @@ THIN_FILM_CELLS = 50
 
 
 def _answer_text(answer) -> str:
-    if isinstance(answer, np.ndarray):
-        return np.array2string(answer[:4], precision=4) + (" ..." if answer.size > 4 else "")
+    if isinstance(answer, np.ndarray):  # a list of radii: the first four, as a person writes them
+        shown = ", ".join(f"{float(x):.4g}" for x in np.ravel(answer)[:4])
+        return shown + (f", ... ({answer.size} in all)" if answer.size > 4 else "")
     if isinstance(answer, float):
         return f"{answer:.6g}"
     return str(answer)

@@ -154,6 +154,14 @@ def failure_summary(fmap) -> dict:
     return out
 
 
+#: each verdict other than OK as the words of a sentence ("RK45 gives up at k_ev ...")
+_VERDICT_WORDS = {
+    "wrong": "completes with a ring missing, extra or misplaced",
+    "failed": "gives up",
+    "stalled": "hits its time or step limit",
+}
+
+
 def failure_sentence(fmap) -> str:
     """Which integrator fails how, and where, over the failure map's k_ev."""
     k = fmap.k_ev.values
@@ -162,7 +170,7 @@ def failure_sentence(fmap) -> str:
     parts = []
     for method, bad in summary.items():
         for verdict, where in bad.items():
-            parts.append(f"{method} is {verdict} at k_ev {span(where)}")
+            parts.append(f"{method} {_VERDICT_WORDS[verdict]} at k_ev {span(where)}")
     k_span = f"k_ev {sci(k.min())} to {sci(k.max())}"
     sentence = "; ".join(parts) if parts else "no integrator fails"
     if right:

@@ -116,7 +116,10 @@ def test_failures_html_states_each_verdict_and_the_thresholds():
     page = failures.html_failures(ds, {"failure_map": "fm.png", "alpha_threshold": "at.png"})
     assert page.startswith('<h2 id="failures">4. Where methods fail</h2>')
     assert 'src="fm.png"' in page and 'src="at.png"' in page
-    assert "RK45 is stalled at k_ev 1e-8 to 1e-6" in page and "BDF is wrong at k_ev 0.01" in page
+    assert (
+        "RK45 hits its time or step limit at k_ev 1e-8 to 1e-6" in page
+        and "BDF completes with a ring missing, extra or misplaced at k_ev 0.01" in page
+    )
     assert "alpha* = 849.5; simulated (first ring creeps past one ring spacing) 1304, ratio 1.54" in page
     assert page.count("blows up") == 2 and page.count(">stable<") == 2
     assert "Only ours stay right over the whole k_ev range at a 1 s budget" in page
@@ -130,7 +133,10 @@ def test_failure_and_speed_sentences_name_each_method():
     fmap = _failures_ds()
     assert failures.failure_summary(fmap) == {"ours": {}, "RK45": {"stalled": [1e-8, 1e-6]}, "BDF": {"wrong": [1e-2]}}
     sentence = failures.failure_sentence(fmap)
-    assert "RK45 is stalled at k_ev 1e-8 to 1e-6" in sentence and "BDF is wrong at k_ev 0.01" in sentence
+    assert (
+        "RK45 hits its time or step limit at k_ev 1e-8 to 1e-6" in sentence
+        and "BDF completes with a ring missing, extra or misplaced at k_ev 0.01" in sentence
+    )
     assert "ours is right over all of k_ev 1e-8 to 0.01" in sentence
     wp = xr.Dataset(
         {"error": ("point", [1e-4, 1e-7, 1e-5, 3e-7, 2e-6]), "wall_time": ("point", [1e-4, 3e-4, 0.01, 0.03, 0.5])},
@@ -363,7 +369,7 @@ def test_report_opens_with_its_conclusions_then_contents_and_ends_with_provenanc
     assert f"{1e3 * n['speed_at_accuracy'][reduced_methods.OURS]:.3g} ms" in opening
     for method in reduced_methods.SCIPY_METHODS:
         assert method in opening
-    assert "RK45 is stalled" in opening  # RK45 cannot step through k_ev = 1e-8 within the timeout
+    assert "RK45 hits its time or step limit" in opening  # RK45 cannot step through k_ev = 1e-8 within the timeout
     assert n["summary"].startswith("Ring agreement:")
 
 
