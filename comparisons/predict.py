@@ -174,9 +174,11 @@ def _answer(scene, question, tolerance, thin_film_cells):
     estimate = reduced_error_estimate(scene)
     reduced_ok = estimate <= tolerance
     why_reduced = (
-        f"the parabola holds to ~{estimate:.2g} (6.2 k_ev) <= tolerance {tolerance:g}"
+        f"the reduced model's estimated error, 6.2 k_ev = {estimate:.2g} (a typical deviation of the film from the"
+        f" parabola on pinned drops), is within the tolerance {tolerance:g}"
         if reduced_ok
-        else f"the parabola is off by ~{estimate:.2g} (6.2 k_ev) > tolerance {tolerance:g}"
+        else f"the reduced model's estimated error, 6.2 k_ev = {estimate:.2g} (a typical deviation of the film from"
+        f" the parabola on pinned drops), is above the tolerance {tolerance:g}"
     )
     if question == "multiring":
         k_c = theory.critical_k_ev(scene)
@@ -238,5 +240,8 @@ def _thin_film_answer(scene, question, n_cells, why_reduced):
         value = _ring_answer(rings, question)
     else:
         deviation = float(ds.profile_deviation_max.max())
-        value = f"largest deviation from the parabola {deviation:.3g}"
+        value = (
+            f"this film's largest deviation from the parabola over the whole run, max |h - parabola| / height ="
+            f" {deviation:.3g} (the worst instant of the run; the estimate 6.2 k_ev is a typical value)"
+        )
     return value, f"thinfilm (N={n_cells})", why_reduced

@@ -200,7 +200,7 @@ def speed_sentence(ds: xr.Dataset) -> str:
     if reduced_methods.PEER in by_method:
         peer = f"the compiled peer, {cost(reduced_methods.PEER)}; "
     else:
-        peer = f"(the compiled peer, numbalsoda, was not run: {ds.attrs['peer']}) "
+        peer = "(the compiled peer, numbalsoda, was not run: see the note below the formulas) "
     return (
         f"At a ring-radius error of {sci(ds.attrs['speed_accuracy'])} the reduced kernel takes {1e3 * ours:.3g} ms "
         "a run; " + peer + "scipy's " + ", ".join(cost(m) for m in reduced_methods.SCIPY_METHODS) + "."
@@ -260,6 +260,9 @@ def html_cost(ds: xr.Dataset, figure_paths: dict) -> str:
                 + speed_sentence(ds),
             ),
             html.table(["formula", "error against simulation", "cost (s)"], formulas),
+            ""
+            if reduced_methods.PEER in speeds(ds)
+            else html.note("The compiled peer was not run:", str(ds.attrs["peer"])),
             html.figure(figure_paths["work_precision_thinfilm"], _film_caption(ds)),
             html.conclusion(_conclusion(ds)),
         ]

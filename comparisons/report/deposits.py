@@ -140,14 +140,19 @@ def _caption(ds: xr.Dataset) -> str:
     )
 
 
+def _r_s(value: float) -> str:
+    """R_S as the table writes it: without a visible ring there is none (not NaN)."""
+    return f"{value:.4g}" if math.isfinite(value) else "none (no ring)"
+
+
 def _table(ds: xr.Dataset) -> str:
     rows = [
         [
             f"{k_ev:g}",
             f"{theta_r:.2g}",
             f"{ds['deposit_distance'].values[i, j]:.3g}",
-            f"{ds['innermost_ring_reduced'].values[i, j]:.4g}",
-            f"{ds['innermost_ring_thinfilm'].values[i, j]:.4g}",
+            _r_s(ds["innermost_ring_reduced"].values[i, j]),
+            _r_s(ds["innermost_ring_thinfilm"].values[i, j]),
             f"{ds['rings_reduced'].values[i, j]} / {ds['rings_thinfilm'].values[i, j]}",
             f"{ds['dried_in_place'].values[i, j]:.2g}",
             Outcome(int(ds["film_outcome"].values[i, j])).label,
