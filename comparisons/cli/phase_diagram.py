@@ -17,7 +17,7 @@ from .sweep import AXIS_HELP, add_run_options, guarded, run_sweep
 def command(args) -> int:
     """``multiring phase-diagram``: draw a store's ring count with the Eq. 17 boundary."""
     if args.output is None:
-        args.output = output_folder(DEFAULT_OUT) / "phase_diagram.png"
+        args.output = output_folder(args.out) / "phase_diagram.png"
     output_file(args.output)
     if not 10 <= args.dpi <= 1200:
         raise ValueError(f"dpi={args.dpi:g} must be in [10, 1200]")
@@ -75,7 +75,10 @@ def register(subparsers) -> None:
         type=Path,
         default=None,
         metavar="PNG",
-        help=f"image file to write (default: {DEFAULT_OUT}/phase_diagram.png)",
+        help="image file to write (default: phase_diagram.png in --out)",
+    )
+    plot.add_argument(
+        "--out", default=DEFAULT_OUT, help="output folder of the image unless --output names it (default: %(default)s)"
     )
     plot.add_argument("--x", default=None, metavar="AXIS", help="horizontal axis (default: the second axis)")
     plot.add_argument("--y", default=None, metavar="AXIS", help="vertical axis (default: the first axis)")

@@ -142,3 +142,15 @@ def test_a_report_of_the_drop(tmp_path, capsys):
     # a dimensionless scene is not a drop: said, not silently ignored
     assert main(["report", "--theta-r", "0.2", "--out", str(tmp_path / "s")]) == EXIT_BAD_INPUT
     assert "the report of one drop takes it in SI units" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["run", "predict", "thinfilm", "report", "paper", "sweep", "phase-diagram", "fit"])
+def test_every_command_that_writes_takes_out(command):
+    from comparisons.cli import build_parser
+
+    args = build_parser(command).parse_args([command, *_required(command)])
+    assert args.out == "multiring-out"
+
+
+def _required(command):
+    return {"fit": ["--rings", "1,0.7", "--theta-e", "0.4"]}.get(command, [])
