@@ -84,8 +84,8 @@ def _conclusion(ds: xr.Dataset) -> str:
         if by_model[key]:
             parts.append(f"{len(by_model[key])} by {name} (at most {fmt(max(by_model[key]), '.2g')} s)")
     return (
-        ", ".join(parts) + ": a question costs a thin-film run only where the reduced model's parabola is off by "
-        "more than the tolerance."
+        ", ".join(parts) + ": a question costs a thin-film run only where the reduced model's estimated error is above "
+        "the tolerance."
     )
 
 
