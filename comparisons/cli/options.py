@@ -62,12 +62,13 @@ def output_folder(path, option: str = "--out") -> Path:
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise ValueError(f"{option} {str(path)!r} exists and is not a folder")
+    # a folder that cannot be made or written is an I/O failure (exit status 3), as the README says
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ValueError(f"{option} {str(path)!r}: cannot create the folder ({exc.strerror or exc})") from None
+        raise OSError(exc.errno, f"{option}: cannot create the folder ({exc.strerror or exc})", str(path)) from None
     if not os.access(path, os.W_OK | os.X_OK):
-        raise ValueError(f"{option} {str(path)!r}: the folder is not writable")
+        raise PermissionError(errno.EACCES, f"{option}: the folder is not writable", str(path))
     return path
 
 
@@ -82,7 +83,7 @@ def output_file(path, option: str = "--output") -> Path:
     if not folder.is_dir():
         raise ValueError(f"{option} {str(path)!r}: the folder {str(folder)!r} does not exist")
     if not os.access(folder, os.W_OK | os.X_OK):
-        raise ValueError(f"{option} {str(path)!r}: the folder {str(folder)!r} is not writable")
+        raise PermissionError(errno.EACCES, f"{option}: the folder {str(folder)!r} is not writable", str(path))
     return path
 
 

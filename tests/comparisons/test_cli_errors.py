@@ -143,3 +143,13 @@ def test_fit_takes_angles_with_units_through_the_shared_options():
 
     args = build_parser("fit").parse_args(["fit", "--rings", "1,0.7", "--theta-e", "35deg", "--theta-0", "0.5rad"])
     assert args.theta_e == pytest.approx(0.6108652381980153, rel=1e-15) and args.theta_0 == 0.5
+
+
+def test_an_out_folder_that_cannot_be_made_is_an_io_error_status_3(tmp_path, capsys):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    assert main(["run", "--no-figure", "--out", str(blocker / "sub")]) == 3
+    err = capsys.readouterr().err.strip()
+    assert err == f"multiring run: --out: cannot create the folder (Not a directory) ({blocker / 'sub'})"
+    assert main(["run", "--no-figure", "--out", str(blocker)]) == EXIT_BAD_INPUT  # a file named as the folder
+    assert "exists and is not a folder" in capsys.readouterr().err
