@@ -158,21 +158,21 @@ def _command(argv: list[str]) -> int:
 
     from reduced.sweeps import StoreError, WorkerDiedError  # imported here: see the module docstring
 
-    repeats: dict[tuple, int] = {}
+    seen: dict[tuple, set] = {}
 
     def one_line(message, category, filename, lineno, file=None, line=None):
         # a warning of the model (the line creeps, say) is one line, without source location,
-        # and once per cause: the same warning with other numbers (another run's k_ev) is counted,
-        # and the count said once at the end
+        # and once per cause: the same text again is not repeated, the same warning with other
+        # numbers (another run's k_ev) is counted, and the count said once at the end
         cause = (category, _NUMBER.sub("#", str(message)))
-        if cause not in repeats:
+        if cause not in seen:
             print(f"multiring {args.command}: warning: {message}", file=sys.stderr)
-        repeats[cause] = repeats.get(cause, -1) + 1
+        seen.setdefault(cause, set()).add(str(message))
 
     def say_repeats():
-        for (category, _), count in repeats.items():
-            if count:
-                more = f"{count} more time{'s' if count > 1 else ''}"
+        for (category, _), texts in seen.items():
+            if len(texts) > 1:
+                more = f"{len(texts) - 1} more time{'s' if len(texts) > 2 else ''}"
                 print(f"multiring {args.command}: ({category.__name__} {more}, with other numbers)", file=sys.stderr)
 
     try:
