@@ -132,11 +132,12 @@ def particle_rings(
     visible = visible_rings(pin, depin, reached, min_solute=1.0, resolution=resolution_r0)
     accumulation = float(rings.attrs.get("accumulation_radius", math.nan))
     r_s = innermost_ring(pin, visible, accumulation, resolution=resolution_r0)
-    out = rings.copy()
-    out["coverage"] = ("ring", coverage, {"units": "1", "long_name": "particle layers the stick phase's deposit makes"})
-    out["visible"] = ("ring", visible.astype(np.int8), rings["visible"].attrs)
-    out["ring_count"] = ((), int(visible.sum()), rings["ring_count"].attrs)
-    out["innermost_ring_radius"] = ((), r_s, rings["innermost_ring_radius"].attrs)
+    out = rings.assign(  # one assignment: each of xarray's costs ~2 ms on a ring table
+        coverage=("ring", coverage, {"units": "1", "long_name": "particle layers the stick phase's deposit makes"}),
+        visible=("ring", visible.astype(np.int8), rings["visible"].attrs),
+        ring_count=((), int(visible.sum()), rings["ring_count"].attrs),
+        innermost_ring_radius=((), r_s, rings["innermost_ring_radius"].attrs),
+    )
     out.attrs.update(particles.as_attrs())
     out.attrs.update(
         ring_min_coverage=min_coverage,
