@@ -110,6 +110,7 @@ def format_drop(drop, ds) -> list[str]:
         lines.append(f"  {name.replace('_', ' ')} {value}: {sources.get(name, 'given')}")
     if "evaporation_rate" in sources:
         lines.append(f"  initial evaporation rate {drop.evaporation_rate:.4g} m^3/s: {sources['evaporation_rate']}")
+        lines.append(f"  evaporation flux: {drop.as_attrs()['evaporation_flux_note']}")
     if drop.particles is not None:
         p = drop.particles
         lines.append(

@@ -286,3 +286,27 @@ def test_any_value_of_any_quantity_gives_a_drop_or_an_error_naming_it(name, valu
     if name in physical.SI_RANGES:
         _, low, high = physical.SI_RANGES[name]
         assert low <= getattr(drop, name) <= high
+
+
+@settings(max_examples=400, deadline=None)
+@given(
+    text=st.one_of(
+        st.text(max_size=20),
+        st.builds(lambda x, u: f"{x}{u}", st.floats(), st.sampled_from(["", "mm", " km", "C", "degC", "%", "K"])),
+    ),
+    kind=st.sampled_from(sorted(reduced.units.KINDS)),
+)
+def test_any_text_is_a_quantity_or_an_error_in_our_words(text, kind):
+    """Every reader of quantities (to_si, to_kelvin, to_fraction) returns a float or raises a ValueError or
+    TypeError naming the argument: no pint error, OverflowError or UnicodeError escapes."""
+    for read in (
+        lambda: reduced.units.to_si("q", text, kind, low=1e-9, high=1.0),
+        lambda: reduced.units.to_kelvin("q", text),
+        lambda: reduced.units.to_fraction("q", text),
+    ):
+        try:
+            value = read()
+        except (ValueError, TypeError) as err:
+            assert str(err).startswith("q="), str(err)
+        else:
+            assert isinstance(value, float) and not math.isnan(value)
