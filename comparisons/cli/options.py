@@ -129,11 +129,14 @@ def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
             help=f"{text} (default: {default})",
         )
     drop = parser.add_argument_group(
-        "a drop in SI units (quantities with units: 1.5mm, 1mPa.s, 72mN/m, 10min, 25C, 50%%); k_ev and C follow from"
+        "a drop in SI units (quantities with units: 1.5mm, 1mPa.s, 72mN/m, 10min, 25C, 50%); k_ev and C follow from"
         " it, the angles come from --theta-0/-e/-r, and the line pins truly (alpha = inf) unless --alpha is given"
     )
+    metavars = {"liquid": "NAME", "temperature": "TEMPERATURE", "humidity": "PERCENT", "concentration": "FRACTION"}
     for name, text in DROP_HELP.items():
-        drop.add_argument(option_flag(name), dest=f"drop_{name}", default=None, metavar="QUANTITY", help=text)
+        drop.add_argument(
+            option_flag(name), dest=f"drop_{name}", default=None, metavar=metavars.get(name, "QUANTITY"), help=text
+        )
     drop.add_argument(
         "--drop",
         dest="drop_file",
