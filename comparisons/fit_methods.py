@@ -11,6 +11,7 @@ The report's section 6 (`comparisons.report.fit`) draws the map.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 
@@ -21,6 +22,7 @@ from scipy import ndimage
 import reduced
 from reduced import Numerics, Scene
 from reduced.fit import model_rings
+from reduced.image_geometry import elliptic_radius
 
 #: the scene of the paper's Fig. 2, with the paper's alpha: the map's truth
 MAP_SCENE = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.2, k_ev=1e-3, C=10.0, alpha=100.0)
@@ -34,10 +36,17 @@ def true_rings(scene: Scene, rings: int, position: str = "centroid") -> np.ndarr
     return positions
 
 
+@functools.lru_cache(maxsize=8)
+def _deposit_density(scene: Scene, step: float) -> np.ndarray:
+    """The deposit density mu of a scene on bins of `step` (R0) from 0 to 1 + 2 steps."""
+    edges = np.arange(0.0, 1.0 + 2.0 * step, step)
+    return edges, reduced.deposit_profile(reduced.simulate(scene), edges).values
+
+
 def synthetic_deposit_image(
     scene: Scene,
     *,
-    pixels: int = 512,
+    pixels: int | tuple = 512,
     radius_pixels: float = 200.0,
     center: tuple | None = None,
     blur: float = 1.5,
@@ -45,33 +54,101 @@ def synthetic_deposit_image(
     dark_rings: bool = False,
     supersample: int = 4,
     saturation: float = 2.0,
+    substrate: float | None = None,
+    contrast: float | None = None,
+    axis_ratio: float = 1.0,
+    axis_angle: float = 0.0,
+    gradient: float = 0.0,
+    vignetting: float = 0.0,
+    dust: int = 0,
+    scale_bar: bool = False,
     seed: int = 0,
 ) -> np.ndarray:
-    """A top view of a scene's deposit as a camera might record it (values in [0, 1]).
+    """A top view of a scene's deposit as a camera might record it (values clipped to [0, 1]).
 
     The deposit density mu of `reduced.deposit_profile` (bins a quarter of a sub-pixel
     wide) is laid out about `center` (x, y in pixels; default a little off the image
     centre) on a grid `supersample` times finer than the pixels, blurred by a Gaussian
     point-spread function of `blur` pixels, turned into optical density 1 - exp(-mu /
-    saturation) (a detector that saturates), integrated over each pixel and given Gaussian
-    noise of `noise`. Light rings on a dark substrate, or (`dark_rings`) dark on light.
+    saturation) (a detector that saturates) and integrated over each pixel. The substrate
+    is at `substrate` and the deposit changes it by `contrast` times the optical density:
+    up (light rings on a dark substrate, default 0.08 + 0.8) or, with `dark_rings`, down
+    (default 0.9 - 0.7). The effects of a real photograph, each optional:
+
+    - a tilted camera: the deposit an ellipse of `axis_ratio` (minor / major) whose major
+      axis (the true radius, `radius_pixels`) points `axis_angle` degrees from the x axis;
+    - uneven illumination, multiplying the intensity: a linear ramp of total relative
+      change `gradient` across the frame (along the diagonal) and vignetting, a fall-off by
+      `vignetting` from the frame's centre to its corners (quadratic in the distance);
+    - `dust` specks (discs of 1.5-5 pixels, light or dark, at random places) and a scale bar
+      (`scale_bar`: a white bar 15 % of the width, 1 % high, in the lower right corner);
+    - Gaussian noise of `noise`, then clipping to [0, 1] (a substrate above 1 is a clipped,
+      saturated background).
+
+    `pixels` is the side, or (height, width). Everything random comes from `seed`.
     """
-    pixels = int(pixels)
-    center = (0.53 * pixels, 0.47 * pixels) if center is None else center
-    fine = pixels * supersample
-    coords = (np.arange(fine, dtype=np.float32) + 0.5) / supersample - 0.5
-    radius = np.hypot(coords[None, :] - np.float32(center[0]), coords[:, None] - np.float32(center[1]))
+    height, width = (int(pixels), int(pixels)) if np.ndim(pixels) == 0 else (int(pixels[0]), int(pixels[1]))
+    center = (0.53 * width, 0.47 * height) if center is None else center
+    coords_x = (np.arange(width * supersample, dtype=np.float32) + 0.5) / supersample - 0.5
+    coords_y = (np.arange(height * supersample, dtype=np.float32) + 0.5) / supersample - 0.5
+    e = 1.0 - axis_ratio
+    e1, e2 = e * math.cos(math.radians(2 * axis_angle)), e * math.sin(math.radians(2 * axis_angle))
+    radius = elliptic_radius(
+        coords_x[None, :] - np.float32(center[0]), coords_y[:, None] - np.float32(center[1]), e1, e2
+    ).astype(np.float32)
     radius /= np.float32(radius_pixels)  # units of R0
-    step = 1.0 / (4.0 * radius_pixels * supersample)
-    edges = np.arange(0.0, 1.0 + 2.0 * step, step)
-    mu = reduced.deposit_profile(reduced.simulate(scene), edges).values
+    edges, mu = _deposit_density(scene, 1.0 / (4.0 * radius_pixels * supersample))
     index = np.minimum(np.searchsorted(edges, radius, side="right") - 1, mu.size)
     density = np.append(mu, 0.0).astype(np.float32)[index]
     optical = 1.0 - np.exp(-ndimage.gaussian_filter(density, blur * supersample) / saturation)
-    optical = optical.reshape(pixels, supersample, pixels, supersample).mean(axis=(1, 3))
+    optical = optical.reshape(height, supersample, width, supersample).mean(axis=(1, 3))
     rng = np.random.default_rng(seed)
-    image = 0.9 - 0.7 * optical if dark_rings else 0.08 + 0.8 * optical
-    return np.clip(image + rng.normal(0.0, noise, image.shape), 0.0, 1.0)
+    if dark_rings:
+        level = (0.9 if substrate is None else substrate) - (0.7 if contrast is None else contrast) * optical
+    else:
+        level = (0.08 if substrate is None else substrate) + (0.8 if contrast is None else contrast) * optical
+    if gradient or vignetting:
+        y, x = np.mgrid[:height, :width].astype(np.float32)
+        ramp = ((x - 0.5 * width) / width + (y - 0.5 * height) / height) / 2.0
+        corner = (x - 0.5 * width) ** 2 + (y - 0.5 * height) ** 2
+        level = level * (1.0 + gradient * ramp) * (1.0 - vignetting * corner / corner.max())
+    image = level + rng.normal(0.0, noise, level.shape)
+    if dust:
+        y, x = np.ogrid[:height, :width]
+        for _ in range(int(dust)):
+            cx, cy, r = rng.uniform(0, width), rng.uniform(0, height), rng.uniform(1.5, 5.0)
+            image[(x - cx) ** 2 + (y - cy) ** 2 <= r * r] = rng.choice([0.0, 1.0])
+    if scale_bar:
+        bar_h, bar_w = max(2, height // 100), max(8, int(0.15 * width))
+        image[height - 4 * bar_h : height - 3 * bar_h, width - bar_w - 3 * bar_h : width - 3 * bar_h] = 1.0
+    return np.clip(image, 0.0, 1.0)
+
+
+def ring_contrasts(scene: Scene, *, radius_pixels: float, blur: float = 1.5, saturation: float = 2.0, contrast=0.8):
+    """(true radii in pixels, each ring's contrast): the rings of the photograph `synthetic_deposit_image` draws.
+
+    The radii are the model's ring centroids (`model_rings`, what `rings_from_image`
+    measures); a ring's contrast is the prominence of its peak in the noise-free radial
+    intensity profile (the deposit blurred and saturated as in the image, times
+    `contrast`); divided by the noise it is the ring's contrast-to-noise ratio.
+    """
+    from scipy.signal import find_peaks  # imported here: scipy.signal takes ~0.4 s to import
+
+    run = reduced.simulate(scene)
+    count = reduced.ring_table(run).sizes["ring"]
+    radii = model_rings(scene, Numerics(), count, "centroid")[0] * radius_pixels
+    step = 1.0 / (8.0 * radius_pixels)
+    edges, mu = _deposit_density(scene, step)
+    profile = contrast * (1.0 - np.exp(-ndimage.gaussian_filter1d(mu, blur * 8.0) / saturation))
+    r = 0.5 * (edges[1:] + edges[:-1]) * radius_pixels
+    peaks, props = find_peaks(profile, prominence=1e-9)
+    contrasts = np.zeros(radii.size)
+    for k, radius in enumerate(radii):
+        if peaks.size:
+            j = int(np.argmin(np.abs(r[peaks] - radius)))
+            if abs(r[peaks[j]] - radius) < 3.0 * blur + 2.0:
+                contrasts[k] = props["prominences"][j]
+    return radii, contrasts
 
 
 def identifiability_map(

@@ -1,15 +1,21 @@
 """`rings_from_image`: the ring radii of a dried deposit from a top-view photograph.
 
-The image (an array, or a PNG/TIFF/JPEG file) is reduced to one greyscale channel; the
-background level and noise are read off the image border, which also tells whether the
-deposit is darker or lighter than the substrate. The deposit's footprint (pixels that
-stand out from the background after light smoothing, holes filled) gives the centre when
-none is given. The azimuthal mean about the centre is a radial profile with a standard
-error per bin (from the spread over each annulus), and the rings are its peaks
-(`scipy.signal.find_peaks`, with a prominence of several standard errors and a minimum
-width). Each ring's radius is the area-weighted centroid of the peak's upper half: the
-peak itself for a sharp ring, the middle of a band for a line that crept while stuck,
-which is what `fit_rings` compares with (``ring_position="centroid"``).
+The image (an array, or a PNG/TIFF/JPEG file read by `image_read`, 8- or 16-bit, grey or
+colour) is reduced to one greyscale channel. Pixels clipped at the exposure's ends are
+marked and left out; the pixel noise is read from differences of neighbouring unclipped
+pixels (`image_geometry.pixel_noise`), which survives clipping and smooth illumination.
+The centre and the ellipse of a tilted camera come from the rings themselves
+(`image_geometry.find_geometry`: the radial-symmetry centre of the band-passed image,
+refined to the sharpest azimuthal profile). The azimuthal mean about that centre, in
+radii along the ellipse's major axis, is a radial profile with a standard error per bin;
+pixels that stand far out of their annulus (dust, a scale bar, a frame) are masked and the
+profile is taken again. The deposit's polarity (light on dark or dark on light) is the
+sign of the band-passed profile's skewness: rings are narrow excesses of solute. The rings
+are the profile's peaks (`scipy.signal.find_peaks`, with a prominence of several standard
+errors and of a fraction of the strongest ring's). Each ring's radius is the area-weighted
+centroid of the peak's upper half: the peak itself for a sharp ring, the middle of a band
+for a line that crept while stuck, which is what `fit_rings` compares with
+(``ring_position="centroid"``).
 
 An error of the centre by d pixels moves every pixel of a ring by d cos(phi): the
 azimuthal mean broadens, but its centroid moves only by ~d^2 / 2r, so radii do not need
@@ -29,114 +35,66 @@ from scipy import ndimage
 
 from . import units as _units
 from .contract import check_range, package_version
+from .image_geometry import clipped_mask, ellipse_axes, elliptic_radius, find_geometry, pixel_noise
+from .image_read import read_file, to_grey
 
 #: rings must stand out of the profile by this many standard errors
 DEFAULT_PROMINENCE = 5.0
-#: and by this fraction of the profile's range, so that a noise-free image's ripples are not rings
+#: and by this fraction of the strongest ring's prominence, so that a noise-free image's ripples are not rings
 RELATIVE_PROMINENCE = 0.02
 #: radial bins per pixel of the azimuthal profile
 BINS_PER_PIXEL = 2
 #: the uncertainty no ring radius goes below (pixels): the pixel grid's, for a centroid over pixels
 RADIUS_FLOOR = 0.2
-#: the largest side of the image on which the footprint (and so the centre) is found
-FOOTPRINT_SIDE = 512
-_LUMA = np.array([0.299, 0.587, 0.114])  # ITU-R BT.601 weights of R, G, B
+#: the fraction of an annulus that must lie inside the image (and off masked pixels) for the profile
+MIN_ANNULUS_FRACTION = 0.3
+#: pixels this many noise deviations from their annulus (after smooth illumination is removed) are masked
+OUTLIER_DEVIATIONS = 6.0
+#: the profile's smoothing allowed (pixels): 0 (none) or in this range
+SMOOTHING_RANGE = (0.05, 50.0)
+#: the largest prominence (standard errors) and ring width (pixels) asked for
+MAX_PROMINENCE = 1e6
 
 
 def load_image(image) -> tuple[np.ndarray, str]:
-    """A greyscale float image from an array or a PNG/TIFF/JPEG file, and where it came from."""
+    """A greyscale float image (0-1 scale of its type) from an array or an image file, and where it came from."""
     source = "array"
-    if isinstance(image, (str, os.PathLike)):
-        source = os.fspath(image)
-        if not os.path.isfile(source):
-            raise ValueError(f"image={source!r} is not a file")
-        # imported here: Pillow (installed with matplotlib) is needed only to read a file
-        from PIL import Image, UnidentifiedImageError
-
-        try:
-            with Image.open(source) as opened:
-                picture = opened.convert("RGB") if opened.mode in ("P", "PA", "CMYK", "YCbCr") else opened.copy()
-        except (UnidentifiedImageError, OSError) as exc:
-            raise ValueError(f"image={source!r} cannot be read as an image: {exc}") from None
-        if picture.mode in ("LA", "RGBA"):
-            picture = picture.convert(picture.mode[:-1])  # drop the alpha channel
-        image = np.asarray(picture)
-    array = np.asarray(image)
-    if array.dtype.kind not in "uif":
-        raise ValueError(f"image has dtype {array.dtype}; give a numeric array or an image file")
-    if array.ndim == 3 and array.shape[2] in (3, 4):
-        array = array[..., :3].astype(float) @ _LUMA
-    elif array.ndim != 2:
-        raise ValueError(f"image has shape {array.shape}; give a 2-D greyscale or an (H, W, 3|4) colour image")
-    scale = float(np.iinfo(np.asarray(image).dtype).max) if np.asarray(image).dtype.kind in "ui" else 1.0
-    array = np.asarray(array, dtype=float) / scale
-    if min(array.shape) < 16:
-        raise ValueError(f"image of {array.shape[0]} x {array.shape[1]} pixels is too small (at least 16 x 16)")
-    if not np.isfinite(array).all():
-        raise ValueError("image has NaN or infinite pixels")
-    return array, source
+    if isinstance(image, (str, bytes)) or hasattr(image, "__fspath__"):
+        source = os.fsdecode(image)
+        image = read_file(source)
+    grey, _ = to_grey(image, source)
+    return grey, source
 
 
-def _border(image: np.ndarray) -> np.ndarray:
-    width = max(2, min(image.shape) // 50)
-    return np.concatenate(
-        [image[:width].ravel(), image[-width:].ravel(), image[:, :width].ravel(), image[:, -width:].ravel()]
-    )
+def _azimuthal_profile(signal: np.ndarray, centre, ellipse=(0.0, 0.0), mask=None, noise: float = 0.0) -> tuple:
+    """Mean, standard error and pixel count of the signal on annuli of 1/BINS_PER_PIXEL pixel.
 
-
-def _robust_spread(values: np.ndarray) -> float:
-    """Standard deviation from the median absolute deviation (outliers do not count)."""
-    return 1.4826 * float(np.median(np.abs(values - np.median(values))))
-
-
-def _block_mean(image: np.ndarray, factor: int) -> np.ndarray:
-    if factor == 1:
-        return image
-    h, w = (image.shape[0] // factor) * factor, (image.shape[1] // factor) * factor
-    return image[:h, :w].reshape(h // factor, factor, w // factor, factor).mean(axis=(1, 3))
-
-
-def _footprint(signal: np.ndarray):
-    """Centre (x, y), equivalent radius (pixels) and border contact of the deposit, or None."""
-    factor = max(1, math.ceil(max(signal.shape) / FOOTPRINT_SIDE))
-    small = ndimage.gaussian_filter(_block_mean(signal, factor), 2.0)
-    # the smoothed background's own spread sets the threshold (block mean and filter shrink the noise)
-    spread = _robust_spread(_border(small))
-    threshold = max(5.0 * spread, 1e-3 * float(np.ptp(small)))
-    mask = small > threshold
-    labels, count = ndimage.label(mask)
-    if count == 0:
-        return None
-    sizes = np.bincount(labels.ravel())[1:]
-    largest = int(np.argmax(sizes)) + 1
-    if sizes[largest - 1] < 4:
-        return None
-    disc = ndimage.binary_fill_holes(labels == largest)
-    cy, cx = ndimage.center_of_mass(disc)
-    touches = bool(disc[0].any() or disc[-1].any() or disc[:, 0].any() or disc[:, -1].any())
-    # block (i, j) covers pixels i*f .. i*f + f - 1: its centre is at i*f + (f - 1)/2
-    centre = (cx * factor + 0.5 * (factor - 1), cy * factor + 0.5 * (factor - 1))
-    radius = math.sqrt(disc.sum() / math.pi) * factor
-    return centre, radius, touches
-
-
-def _azimuthal_profile(signal: np.ndarray, centre) -> tuple:
-    """Mean, standard error and pixel count of the signal on annuli of 1/BINS_PER_PIXEL pixel."""
+    Radii are along the major axis of `ellipse` (e1, e2) about `centre`; pixels in `mask`
+    are left out. The standard error is the annulus' spread over the root of its count, at
+    least `noise` over it (a clipped annulus has no spread but is no more certain). Annuli
+    with less than `MIN_ANNULUS_FRACTION` of their pixels are dropped from the outside in.
+    """
     rows, cols = np.ogrid[: signal.shape[0], : signal.shape[1]]
-    radius = np.hypot((cols - centre[0]).astype(np.float32), (rows - centre[1]).astype(np.float32))
-    index = (radius * BINS_PER_PIXEL).astype(np.intp).ravel()
-    values = signal.ravel()
-    counts = np.bincount(index)
-    sums = np.bincount(index, weights=values)
-    squares = np.bincount(index, weights=values * values)
+    radius = elliptic_radius(
+        (cols - centre[0]).astype(np.float32), (rows - centre[1]).astype(np.float32), *ellipse
+    ).astype(np.float32)
+    full_index = (radius * BINS_PER_PIXEL).astype(np.intp).ravel()
+    index, values = full_index, signal.ravel()
+    if mask is not None and mask.any():
+        keep = ~mask.ravel()
+        index, values = index[keep], values[keep]
+    size = int(full_index.max()) + 1
+    counts = np.bincount(index, minlength=size)
+    sums = np.bincount(index, weights=values, minlength=size)
+    squares = np.bincount(index, weights=values * values, minlength=size)
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = sums / counts
         variance = np.maximum(squares / counts - mean**2, 0.0) * counts / np.maximum(counts - 1, 1)
-        error = np.sqrt(variance / counts)
+        error = np.sqrt(np.maximum(variance, noise**2) / counts)
     r = (np.arange(counts.size) + 0.5) / BINS_PER_PIXEL
-    # keep annuli that lie mostly inside the image (a full annulus has 2 pi r / bins pixels)
-    full = 2.0 * math.pi * r / BINS_PER_PIXEL
-    keep = (counts >= 3) & (counts >= 0.5 * full)
+    # keep annuli that lie enough inside the image (a full annulus has 2 pi r / bins pixels, 1/q more on an ellipse)
+    full = 2.0 * math.pi * r / BINS_PER_PIXEL / ellipse_axes(*ellipse)[0]
+    keep = (counts >= 3) & (counts >= MIN_ANNULUS_FRACTION * full)
     last = int(np.flatnonzero(keep)[-1]) + 1 if keep.any() else 0
     r, mean, error, counts = r[:last], mean[:last], error[:last], counts[:last]
     # near the centre an annulus can miss every pixel centre: interpolate it, with no weight
@@ -145,6 +103,20 @@ def _azimuthal_profile(signal: np.ndarray, centre) -> tuple:
         mean[empty] = np.interp(r[empty], r[~empty], mean[~empty])
         error[empty] = np.inf
     return r, mean, error, counts
+
+
+def _outliers(signal: np.ndarray, centre, ellipse, profile, noise: float, clipped: np.ndarray) -> np.ndarray:
+    """Pixels far out of their annulus once smooth illumination is removed: dust, a scale bar, the frame."""
+    r, mean = profile[0], profile[1]
+    if r.size < 2 or not noise > 0:
+        return clipped
+    rows, cols = np.ogrid[: signal.shape[0], : signal.shape[1]]
+    radius = elliptic_radius((cols - centre[0]).astype(np.float32), (rows - centre[1]).astype(np.float32), *ellipse)
+    residual = signal - np.interp(radius, r, mean)
+    residual[clipped] = 0.0
+    local = residual - ndimage.gaussian_filter(residual, 8.0)
+    mask = np.abs(local) > OUTLIER_DEVIATIONS * noise
+    return ndimage.binary_dilation(mask, iterations=2) | clipped
 
 
 def _ring_centroids(r, mean, error, peaks, left, right, level):
@@ -175,6 +147,7 @@ def rings_from_image(
     *,
     pixel_size=None,
     center=None,
+    tilt: bool = True,
     prominence: float = DEFAULT_PROMINENCE,
     min_width: float = 1.0,
     smoothing: float = 0.5,
@@ -184,59 +157,109 @@ def rings_from_image(
     Parameters
     ----------
     image : array_like, str or path
-        A greyscale (H, W) or colour (H, W, 3|4) array, or a PNG/TIFF/JPEG file. Rings
-        darker than the substrate and rings lighter than it both work.
+        A greyscale (H, W) or colour (H, W, 3|4) array (integer, float or boolean), or an
+        image file (PNG, TIFF, JPEG, ...). Rings darker than the substrate and rings lighter
+        than it both work; clipped backgrounds, uneven illumination, dust and a scale bar
+        are tolerated (see the module docstring).
     pixel_size : float or str, optional
         The length of one pixel: metres, or a quantity such as "2um". Without it, radii
         are in pixels.
     center : (x, y), optional
         The deposit's centre in pixels (x the column, y the row, from the top-left pixel's
-        centre); found from the deposit's footprint when not given.
+        centre), inside the image; found from the rings when not given.
+    tilt : bool
+        Fit the ellipse of a tilted camera (axis ratio down to 0.8) and measure radii along
+        its major axis; False takes the rings as circles.
     prominence : float
         How far a ring must stand out of the radial profile, in standard errors of the
-        profile (and at least 2 % of its range).
+        profile (and at least 2 % of the strongest ring's prominence); in (0, 1e6].
     min_width : float
-        Smallest width of a ring at half its prominence (pixels).
+        Smallest width of a ring at half its prominence (pixels), in [0, the image's side].
     smoothing : float
-        Gaussian smoothing of the profile before the peak search (pixels; 0: none).
+        Gaussian smoothing of the profile before the peak search (pixels): 0 (none) or in
+        [0.05, 50].
 
     Returns
     -------
     xarray.Dataset
         Over ``ring`` (outermost first): ``radius``, ``radius_uncertainty`` (standard
         error from the profile's noise, at least 0.2 pixel), ``radius_pixels``,
-        ``prominence``, ``width``; over ``r``: the azimuthal ``profile`` (background
-        subtracted, deposit positive) and ``profile_error``. Attributes: ``center_x``,
-        ``center_y``, ``center_source``, ``polarity``, ``footprint_radius``,
+        ``prominence``, ``contrast_to_noise`` (prominence over the pixel noise), ``width``;
+        over ``r``: the azimuthal ``profile`` (background subtracted, deposit positive)
+        and ``profile_error``. Attributes: ``center_x``, ``center_y``, ``center_source``,
+        ``axis_ratio`` and ``major_axis_angle`` (degrees from the x axis) of the rings'
+        ellipse, ``tilt_angle`` (arccos of the axis ratio, degrees), ``polarity``,
+        ``background``, ``noise``, ``clipped_fraction``, ``masked_fraction``,
         ``ring_count``, ``message`` (what was found, or why nothing was), ``seconds``.
     """
     start = time.perf_counter()
     data, source = load_image(image)
     unit, metres = _pixel_length(pixel_size)
-    prominence = check_range("prominence", prominence, 0.0, low_open=True)
-    min_width = check_range("min_width", min_width, 0.0)
-    smoothing = check_range("smoothing", smoothing, 0.0)
-    given = None if center is None else _check_centre(center)
+    prominence = check_range("prominence", prominence, 0.0, MAX_PROMINENCE, low_open=True)
+    min_width = check_range("min_width", min_width, 0.0, float(max(data.shape)))
+    smoothing = check_range("smoothing", smoothing, 0.0, SMOOTHING_RANGE[1])
+    if 0.0 < smoothing < SMOOTHING_RANGE[0]:
+        raise ValueError(
+            f"smoothing={smoothing!r} is outside the allowed range: 0 (none) or [{SMOOTHING_RANGE[0]:g},"
+            f" {SMOOTHING_RANGE[1]:g}] pixels"
+        )
+    if not isinstance(tilt, (bool, np.bool_)):
+        raise TypeError(f"tilt={tilt!r} must be True or False")
+    given = None if center is None else _check_centre(center, data.shape)
 
-    background, noise, polarity, signal = _substrate(data)
-    substrate = {"source": source, "shape": data.shape, "background": background, "noise": noise, "polarity": polarity}
-    located = _locate(signal, given)
-    if located is None:
-        message = "no rings: no deposit stands out of the background (the image is uniform within its noise)"
-        found = _Found(**substrate, centre=(math.nan, math.nan), center_source="not found", message=message)
+    clipped = clipped_mask(data)
+    noise = pixel_noise(data, clipped)
+    background = float(np.median(_border(data)))
+    substrate = {
+        "source": source,
+        "shape": data.shape,
+        "background": background,
+        "noise": noise,
+        "clipped_fraction": float(clipped.mean()),
+    }
+    geometry = find_geometry(data, clipped, given, bool(tilt))
+    if geometry is None:
+        message = "no rings: nothing in the image stands out of the background (uniform within its noise)"
+        found = _Found(
+            **substrate, polarity=1.0, centre=(math.nan, math.nan), center_source="not found", message=message
+        )
         return _result(found, unit, metres, start)
-    centre, center_source, footprint_radius, notes = located
-    rings, profile, summary = _detect(signal, centre, prominence, min_width, smoothing)
+    centre, ellipse, center_source = geometry
+    polarity = _polarity(data, centre, ellipse, clipped)
+    signal = polarity * (data - background)
+    first = _azimuthal_profile(signal, centre, ellipse, clipped, noise)
+    mask = _outliers(signal, centre, ellipse, first, noise, clipped)
+    rings, profile, summary = _detect(signal, centre, ellipse, mask, noise, prominence, min_width, smoothing)
+    notes = []
+    if rings["radius_pixels"].size:
+        outer = float(rings["radius_pixels"][0])
+        q, angle = ellipse_axes(*ellipse)
+        # the outermost ring's ellipse: does it leave the frame?
+        reach_x, reach_y = outer, outer
+        if centre[0] - reach_x < 0 or centre[0] + reach_x > data.shape[1] or centre[1] - reach_y < 0:
+            notes.append("the outermost ring is cut by the image border: its radius comes from the part inside")
+        elif centre[1] + reach_y > data.shape[0]:
+            notes.append("the outermost ring is cut by the image border: its radius comes from the part inside")
+        del q, angle
     found = _Found(
         **substrate,
+        polarity=polarity,
         centre=centre,
+        ellipse=ellipse,
         center_source=center_source,
+        masked_fraction=float((mask & ~clipped).mean()),
         message="; ".join([summary, *notes]),
         rings=rings,
         profile=profile,
-        footprint_radius=footprint_radius,
     )
     return _result(found, unit, metres, start)
+
+
+def _border(image: np.ndarray) -> np.ndarray:
+    width = max(2, min(image.shape) // 50)
+    return np.concatenate(
+        [image[:width].ravel(), image[-width:].ravel(), image[:, :width].ravel(), image[:, -width:].ravel()]
+    )
 
 
 def _pixel_length(pixel_size) -> tuple[str, float]:
@@ -244,54 +267,57 @@ def _pixel_length(pixel_size) -> tuple[str, float]:
     if pixel_size is None:
         return "px", 1.0
     metres = _units.to_si("pixel_size", pixel_size, "length")
-    return "m", check_range("pixel_size", metres, 0.0, low_open=True)
+    return "m", check_range("pixel_size", metres, 0.0, 1.0, low_open=True)
 
 
-def _check_centre(center) -> tuple[float, float]:
-    centre = tuple(float(v) for v in np.asarray(center, dtype=float).ravel())
-    if len(centre) != 2 or not all(math.isfinite(v) for v in centre):
+def _check_centre(center, shape) -> tuple[float, float]:
+    """The given centre as two floats inside the image (x in [-0.5, W - 0.5], y in [-0.5, H - 0.5])."""
+    try:
+        values = np.asarray(center, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(f"center={center!r} must be two finite numbers (x, y) in pixels") from None
+    if isinstance(center, (str, bytes)) or values.size != 2 or not np.isfinite(values).all():
         raise ValueError(f"center={center!r} must be two finite numbers (x, y) in pixels")
-    return centre
+    x, y = float(values[0]), float(values[1])
+    width, height = shape[1], shape[0]
+    if not (-0.5 <= x <= width - 0.5 and -0.5 <= y <= height - 0.5):
+        raise ValueError(
+            f"center={center!r} is outside the image: x must be in [-0.5, {width - 0.5:g}] and y in"
+            f" [-0.5, {height - 0.5:g}] pixels"
+        )
+    return x, y
 
 
-def _substrate(data: np.ndarray) -> tuple[float, float, float, np.ndarray]:
-    """Background level and noise (from the border), polarity, and the deposit signal (positive)."""
-    border = _border(data)
-    background = float(np.median(border))
-    noise = _robust_spread(border)
-    # which way the deposit goes: the larger excursion from the background, light or dark
-    sample = data[:: max(1, data.shape[0] // 512), :: max(1, data.shape[1] // 512)] - background
-    high, low = np.percentile(sample, [99.5, 0.5])
-    polarity = 1.0 if high >= -low else -1.0
-    return background, noise, polarity, polarity * (data - background)
+def _polarity(data: np.ndarray, centre, ellipse, clipped: np.ndarray) -> float:
+    """+1 when the rings are lighter than their surroundings, -1 when darker (the band-passed profile's skewness)."""
+    r, mean, error, counts = _azimuthal_profile(data, centre, ellipse, clipped)
+    if r.size < 16:
+        return 1.0
+    detail = mean - ndimage.gaussian_filter1d(mean, 8.0 * BINS_PER_PIXEL)
+    weights = counts.astype(float)
+    detail = detail - float(weights @ detail) / float(weights.sum())
+    skew = float(weights @ detail**3)
+    return 1.0 if skew >= 0 else -1.0
 
 
-def _locate(signal: np.ndarray, given):
-    """(centre, its source, footprint radius, notes), or None when no centre is given and no deposit found."""
-    footprint = _footprint(signal)
-    if given is not None:
-        return given, "given", math.nan if footprint is None else footprint[1], []
-    if footprint is None:
-        return None
-    centre, radius, touches = footprint
-    notes = ["the deposit touches the image border: its centre (and so the radii) may be biased"] if touches else []
-    return centre, "found: centroid of the deposit's footprint", radius, notes
-
-
-def _detect(signal: np.ndarray, centre, prominence: float, min_width: float, smoothing: float):
+def _detect(signal, centre, ellipse, mask, noise, prominence: float, min_width: float, smoothing: float):
     """The rings of the radial profile about `centre`: (rings in pixels, profile, a summary)."""
     # imported here: scipy.signal takes ~0.4 s to import
     from scipy.signal import find_peaks
 
-    r, mean, error, counts = _azimuthal_profile(signal, centre)
+    r, mean, error, counts = _azimuthal_profile(signal, centre, ellipse, mask, noise)
     if r.size < 8:
         raise ValueError(f"center={centre} leaves fewer than 4 pixels of radial profile inside the image")
     smooth = ndimage.gaussian_filter1d(mean, smoothing * BINS_PER_PIXEL) if smoothing > 0 else mean
     smooth_error = error / math.sqrt(max(1.0, 2.0 * math.sqrt(math.pi) * smoothing * BINS_PER_PIXEL))
-    outer = r >= 2.0
-    needed = np.maximum(prominence * smooth_error, RELATIVE_PROMINENCE * float(np.ptp(smooth[outer])))
+    needed = prominence * smooth_error
     needed[r < 2.0] = np.inf  # the few pixels at the very centre are no ring
     peaks, props = find_peaks(smooth, prominence=needed, width=min_width * BINS_PER_PIXEL, rel_height=0.5)
+    if peaks.size:
+        # a ring is also a fair fraction of the strongest: a noise-free image's ripples are not rings
+        strong = props["prominences"] >= RELATIVE_PROMINENCE * float(props["prominences"].max())
+        peaks = peaks[strong]
+        props = {key: value[strong] for key, value in props.items()}
     radii, spread = _ring_centroids(
         r, mean, error, peaks, props["left_ips"], props["right_ips"], props["width_heights"]
     )
@@ -305,10 +331,7 @@ def _detect(signal: np.ndarray, centre, prominence: float, min_width: float, smo
     if peaks.size:
         summary = f"{peaks.size} rings found, outermost at {radii.max():.1f} px"
     else:
-        summary = (
-            f"no rings: the radial profile has no peak standing out by {prominence:g} standard errors"
-            f" and {100 * RELATIVE_PROMINENCE:g} % of its range"
-        )
+        summary = f"no rings: the radial profile has no peak standing out by {prominence:g} standard errors"
     return rings, (r, mean, error), summary
 
 
@@ -323,18 +346,20 @@ class _Found:
     shape: tuple
     background: float
     noise: float
+    clipped_fraction: float
     polarity: float  # +1 light deposit on a dark substrate, -1 dark on light
     centre: tuple
     center_source: str
     message: str
+    ellipse: tuple = (0.0, 0.0)
+    masked_fraction: float = 0.0
     rings: dict = dataclasses.field(default_factory=lambda: {k: np.empty(0) for k in _RING_KEYS})
     profile: tuple | None = None  # (r, mean, standard error) of the azimuthal profile
-    footprint_radius: float = math.nan
 
 
 def _result(found: _Found, unit: str, metres: float, start: float) -> xr.Dataset:
     """The Dataset `rings_from_image` returns, lengths in `unit` (`metres` per pixel)."""
-    data_vars, coords = _ring_vars(found.rings, unit, metres)
+    data_vars, coords = _ring_vars(found.rings, unit, metres, found.noise)
     if found.profile is not None:
         r, mean, error = found.profile
         rdim = ("r",)
@@ -355,10 +380,14 @@ def _result(found: _Found, unit: str, metres: float, start: float) -> xr.Dataset
         "center_x": float(found.centre[0]),
         "center_y": float(found.centre[1]),
         "center_source": found.center_source,
+        "axis_ratio": ellipse_axes(*found.ellipse)[0],
+        "major_axis_angle": ellipse_axes(*found.ellipse)[1],
+        "tilt_angle": math.degrees(math.acos(ellipse_axes(*found.ellipse)[0])),
         "polarity": "light-on-dark" if found.polarity > 0 else "dark-on-light",
         "background": found.background,
         "noise": found.noise,
-        "footprint_radius": found.footprint_radius * metres,
+        "clipped_fraction": found.clipped_fraction,
+        "masked_fraction": found.masked_fraction,
         "ring_count": found.rings["radius_pixels"].size,
         "message": found.message,
         "seconds": time.perf_counter() - start,
@@ -370,9 +399,11 @@ def _result(found: _Found, unit: str, metres: float, start: float) -> xr.Dataset
     )
 
 
-def _ring_vars(rings: dict, unit: str, metres: float) -> tuple[dict, dict]:
+def _ring_vars(rings: dict, unit: str, metres: float, noise: float) -> tuple[dict, dict]:
     """The variables over ``ring`` and its coordinate."""
     ring = ("ring",)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cnr = rings["prominence"] / noise if noise > 0 else np.full(rings["prominence"].shape, np.inf)
     data_vars = {
         "radius": (ring, rings["radius_pixels"] * metres, {"units": unit, "long_name": "ring radius"}),
         "radius_uncertainty": (
@@ -385,6 +416,11 @@ def _ring_vars(rings: dict, unit: str, metres: float) -> tuple[dict, dict]:
             ring,
             rings["prominence"],
             {"units": "1", "long_name": "how far the ring stands out of the profile (image intensity, 0-1 scale)"},
+        ),
+        "contrast_to_noise": (
+            ring,
+            cnr,
+            {"units": "1", "long_name": "the ring's prominence over the pixel noise (contrast-to-noise ratio)"},
         ),
         "width": (
             ring,
