@@ -14,12 +14,14 @@ from __future__ import annotations
 import functools
 import math
 import time
+import warnings
 
 import numpy as np
 import xarray as xr
 from scipy import ndimage
 
 import reduced
+import reduced.fit
 from reduced import Numerics, Scene
 from reduced.fit import model_rings
 from reduced.image_geometry import elliptic_radius
@@ -273,6 +275,64 @@ def coverage(
         "refused": refused,
         "median_seconds": float(np.median(seconds)) if seconds else math.nan,
         "median_runs": float(np.median(runs)) if runs else math.nan,
+    }
+
+
+def coverage_alpha_unknown(draws: int = 100, rings: int = 6, sigma: float = 3e-3, level: float = 0.95, seed: int = 7):
+    """How often `fit_rings`'s default (alpha unknown, fitted) intervals hold the truth.
+
+    Each draw is a drop with theta_e = theta_0 = 0.4: theta_R uniform in [0.1, 0.32], C k_ev
+    log-uniform in [3e-3, 3e-2], alpha log-uniform in [30, 1e4] or (one draw in four) a
+    pinned line; drops with fewer than `rings` rings are drawn again. Its outermost rings
+    get Gaussian noise of `sigma` (R0) and are fitted with alpha unknown. Returns the
+    fraction of draws whose interval holds theta_R, C k_ev and both, the draws the model
+    refused (counted as misses), how many fits said alpha was not determined, and the
+    median and largest seconds per fit.
+    """
+    rng = np.random.default_rng(seed)
+    hits = np.zeros(3)
+    refused, undetermined, seconds = 0, 0, []
+    for _ in range(draws):
+        while True:
+            alpha = math.inf if rng.uniform() < 0.25 else 10.0 ** rng.uniform(math.log10(30.0), 4.0)
+            scene = Scene(
+                theta_0=0.4,
+                theta_e=0.4,
+                theta_r=rng.uniform(0.1, 0.32),
+                k_ev=10.0 ** rng.uniform(math.log10(3e-3), math.log10(3e-2)) / 10.0,
+                C=10.0,
+                alpha=alpha,
+            )
+            positions, count, _, _, usable = model_rings(scene, Numerics(), rings, "centroid")
+            if usable and count >= rings:
+                break
+        radii = positions + rng.normal(0.0, sigma, rings)
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", reduced.fit.AlphaUndeterminedWarning)
+                fit = reduced.fit_rings(radii, theta_e=0.4, sigma=sigma, level=level)
+        except ValueError:
+            refused += 1
+            continue
+        undetermined += any(issubclass(w.category, reduced.fit.AlphaUndeterminedWarning) for w in caught)
+        inside = []
+        for name, value in (("theta_r", scene.theta_r), ("c_k_ev", scene.C * scene.k_ev)):
+            low, high = fit["lower"].sel(parameter=name).item(), fit["upper"].sel(parameter=name).item()
+            inside.append(low <= value <= high)
+        hits += [inside[0], inside[1], inside[0] and inside[1]]
+        seconds.append(fit.attrs["fit_seconds"])
+    return {
+        "draws": draws,
+        "rings": rings,
+        "sigma": sigma,
+        "level": level,
+        "theta_r": hits[0] / draws,
+        "c_k_ev": hits[1] / draws,
+        "both": hits[2] / draws,
+        "refused": refused,
+        "alpha_undetermined": undetermined,
+        "median_seconds": float(np.median(seconds)) if seconds else math.nan,
+        "max_seconds": float(np.max(seconds)) if seconds else math.nan,
     }
 
 

@@ -37,6 +37,23 @@ def _lengths(option: str, text: str) -> tuple[np.ndarray, bool]:
     return np.array(lengths), True
 
 
+def _angle(option: str, text):
+    """An angle option: a plain number (rad) or with units ("35deg"), in rad."""
+    return None if text is None else to_si(option, text, "angle")
+
+
+def _centre(text: str) -> np.ndarray:
+    """--center X,Y: two plain numbers, pixels."""
+    items = [item.strip() for item in text.split(",")]
+    try:
+        values = np.array([float(item) for item in items])
+    except ValueError:
+        values = np.array([])
+    if values.size != 2 or not np.isfinite(values).all():
+        raise ValueError(f"--center {text!r} must be two numbers X,Y in pixels (x the column, y the row)")
+    return values
+
+
 def _given_c_or_k_ev(args: argparse.Namespace, r0_metres: float | None) -> tuple:
     """(C, k_ev) as given: at most one; C from --cutoff-length with --radius."""
     C, k_ev = args.C, args.k_ev
@@ -67,13 +84,17 @@ def _refuse_unused(args: argparse.Namespace) -> None:
             " and --cutoff-length (which gives C)"
         )
     if args.fit_alpha and args.alpha is not None:
-        raise ValueError("--alpha and --fit-alpha: give alpha, or let the fit estimate it, not both")
+        raise ValueError("--alpha and --fit-alpha: give alpha, or let the fit estimate it (the default), not both")
 
 
 def _inputs(args: argparse.Namespace) -> dict:
     """The radii, their uncertainty, R0 and the image rings the options name."""
+    if args.photo is not None:
+        if args.image is not None:
+            raise ValueError(f"the image is given twice: {args.photo!r} and --image {args.image!r}")
+        args.image = args.photo
     if (args.rings is None) == (args.image is None):
-        raise ValueError("give the rings either as --rings R1,R2,... (outermost first) or as --image FILE")
+        raise ValueError("give the rings either as --rings R1,R2,... (outermost first) or as an image FILE")
     r0_metres = None if args.drop_radius is None else to_si("--radius", args.drop_radius, "length", need_units=True)
     image_rings = None
     if args.rings is not None:
@@ -87,15 +108,16 @@ def _inputs(args: argparse.Namespace) -> dict:
     else:
         center = None
         if args.center is not None:
-            center = _lengths("--center", args.center)[0]
-            if center.size != 2:
-                raise ValueError(f"--center {args.center!r} must be two numbers X,Y (pixels)")
+            center = _centre(args.center)
         pixel = None if args.pixel_size is None else to_si("--pixel-size", args.pixel_size, "length", need_units=True)
         if r0_metres is not None and pixel is None:
             raise ValueError("--radius with --image needs --pixel-size to turn pixels into lengths")
         image_rings = rings_from_image(args.image, pixel_size=pixel, center=center)
-        if image_rings.attrs["ring_count"] == 0:
-            raise ValueError(f"{args.image}: {image_rings.attrs['message']}")
+        if image_rings.attrs["ring_count"] < 2:
+            raise ValueError(
+                f"{args.image}: the image is too poor to fit: {image_rings.attrs['message']}"
+                + ("" if image_rings.attrs["ring_count"] == 0 else " (a fit needs at least 2 rings)")
+            )
         radii = image_rings["radius"].values
         R0 = r0_metres if r0_metres is not None else "fit"
         unit_r0 = r0_metres if r0_metres is not None else radii[0]
@@ -126,6 +148,33 @@ def _inputs(args: argparse.Namespace) -> dict:
     }
 
 
+def format_image_rings(name: str, rings) -> str:
+    """What the image gave: the centre, the ellipse, and each ring's radius with its uncertainty."""
+    a = rings.attrs
+    tilt = (
+        f"; the rings are ellipses of axis ratio {a['axis_ratio']:.4f} (major axis at {a['major_axis_angle']:.1f} deg,"
+        f" a camera tilted by {a['tilt_angle']:.1f} deg): radii along the major axis"
+        if a["axis_ratio"] < 0.9995
+        else "; the rings are circles (axis ratio > 0.9995)"
+    )
+    lines = [
+        f"{name}: {a['message']}",
+        f"centre ({a['center_x']:.2f}, {a['center_y']:.2f}) px, {a['center_source']}{tilt}",
+        f"{a['polarity']}, background {a['background']:.3g}, noise {a['noise']:.3g}"
+        f" ({100 * a['clipped_fraction']:.1f} % clipped, {100 * a['masked_fraction']:.1f} % masked as dust or marks)",
+        f"{'ring':>5} {'radius (px)':>12} {'+-':>6} {'radius':>11} {'units':<5} {'CNR':>6}",
+    ]
+    units = rings["radius"].attrs["units"]
+    for k in range(rings.sizes["ring"]):
+        px = float(rings["radius_pixels"][k])
+        value, error = float(rings["radius"][k]), float(rings["radius_uncertainty"][k])
+        lines.append(
+            f"{k + 1:>5} {px:>12.2f} {error / value * px:>6.2f} {value:>11.5g} {units:<5}"
+            f" {float(rings['contrast_to_noise'][k]):>6.1f}"
+        )
+    return "\n".join(lines)
+
+
 def format_fit(fit) -> str:
     """The estimates with their intervals, one line each, and what is and is not determined."""
     level = fit.attrs["confidence_level"]
@@ -145,7 +194,9 @@ def format_fit(fit) -> str:
 
 
 def command(args: argparse.Namespace) -> int:
-    """Fit the rings; print the estimates; write fit.nc (and image_rings.nc) and fit.png."""
+    """Fit the rings; print the estimates; write fit.nc and fit.png (and image_rings.nc, rings.png)."""
+    args.theta_e = _angle("--theta-e", args.theta_e)
+    args.theta_0 = _angle("--theta-0", args.theta_0)
     _refuse_unused(args)
     out = output_folder(args.out)
     given = _inputs(args)
@@ -154,8 +205,11 @@ def command(args: argparse.Namespace) -> int:
         raise ValueError(f"--surface {args.surface} must be >= 0")
     # scene options not given keep fit_rings' defaults (the Scene's)
     options = {} if args.friction is None else {"friction": args.friction}
-    if args.fit_alpha or args.alpha is not None:
-        options["alpha"] = "fit" if args.fit_alpha else args.alpha
+    if args.alpha is not None:
+        options["alpha"] = args.alpha  # else fitted: alpha unknown
+    image_rings = given["image_rings"]
+    if image_rings is not None:
+        print(format_image_rings(args.image, image_rings))
     fit = fit_rings(
         given["radii"],
         theta_e=args.theta_e,
@@ -171,9 +225,6 @@ def command(args: argparse.Namespace) -> int:
         units=given["units"],
         **options,
     )
-    image_rings = given["image_rings"]
-    if image_rings is not None:
-        print(f"{args.image}: {image_rings.attrs['message']} (centre {image_rings.attrs['center_source']})")
     print(
         f"{fit.sizes['ring']} rings, R0 = {float(fit['R0']):.6g} {fit['R0'].attrs['units']}"
         f" ({fit.attrs['R0_source']}), sigma {fit.attrs['sigma_source']}"
@@ -190,10 +241,14 @@ def command(args: argparse.Namespace) -> int:
         written.append(out / "image_rings.nc")
     if not args.no_figure:
         # imported here: matplotlib costs ~0.5 s of start-up, which --no-figure should not pay
+        from reduced.image_plot import plot_image_rings
         from reduced.plotting import plot_fit
 
         plot_fit(fit, out / "fit.png", image_rings=image_rings)
         written.append(out / "fit.png")
+        if image_rings is not None:
+            plot_image_rings(args.image, image_rings, out / "rings.png")
+            written.append(out / "rings.png")
     print("wrote " + ", ".join(str(p) for p in written))
     return 0
 
@@ -202,14 +257,28 @@ def register(subparsers) -> None:
     """Add ``fit``."""
     parser = subparsers.add_parser(
         "fit",
+        # --theta-e and --theta-0 are given again below (angles with units): the later definition wins
+        conflict_handler="resolve",
         help="from ring radii or a photograph of a deposit back to the drop: theta_R and C k_ev with intervals",
-        description="Estimate the receding angle theta_R and C k_ev (C and k_ev enter only as their product; "
-        "optionally alpha) from measured ring radii or a top-view image of the deposit, with profile-likelihood "
-        "intervals and what the rings do and do not determine. Writes fit.nc, fit.png (and image_rings.nc) "
-        "into --out. Scene options not fitted (--theta-e, --theta-0, --alpha, --friction, --C or --k-ev) are "
-        "taken as given; of a drop in SI units, --radius is R0 and --cutoff-length gives C.",
+        description="Estimate the receding angle theta_R, C k_ev (C and k_ev enter only as their product) and "
+        "alpha (unless --alpha gives it) from measured ring radii or a top-view image of the deposit, with "
+        "profile-likelihood intervals and what the rings do and do not determine. Writes fit.nc, fit.png (and "
+        "image_rings.nc and rings.png, the detected rings over the image) into --out. Scene options not fitted "
+        "(--theta-e, --theta-0, --alpha, --friction, --C or --k-ev) are taken as given; of a drop in SI units, "
+        "--radius is R0 and --cutoff-length gives C.",
     )
     add_scene_arguments(parser)
+    for name in ("theta_e", "theta_0"):
+        flag = "--" + name.replace("_", "-")
+        parser.add_argument(
+            flag,
+            dest=name,
+            default=None,
+            metavar="ANGLE",
+            help=f"{'equilibrium' if name == 'theta_e' else 'initial'} contact angle: rad, or with units (35deg)"
+            + (" (default: theta_e)" if name == "theta_0" else ""),
+        )
+    parser.add_argument("photo", nargs="?", metavar="IMAGE", help="a top-view image of the deposit (as --image)")
     group = parser.add_argument_group("the deposit")
     group.add_argument(
         "--rings",
@@ -232,7 +301,11 @@ def register(subparsers) -> None:
         " ring inside the measured ones is penalised (default: unseen inner rings are not used)",
     )
     fit = parser.add_argument_group("the fit")
-    fit.add_argument("--fit-alpha", action="store_true", help="estimate alpha too (else --alpha, default 100)")
+    fit.add_argument(
+        "--fit-alpha",
+        action="store_true",
+        help="estimate alpha (the default unless --alpha gives it: the intervals then include its uncertainty)",
+    )
     fit.add_argument(
         "--ring-position",
         choices=RING_POSITIONS,

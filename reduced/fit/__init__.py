@@ -2,8 +2,8 @@
 
 The reduced model maps a scene to ring radii; this package inverts that map for one
 deposit. Given the radii (outermost first) and their measurement uncertainty, it
-estimates the receding angle theta_R and the product C k_ev (optionally the stick
-friction alpha) with the rest of the scene given, by least squares on
+estimates the receding angle theta_R, the product C k_ev and (unless given) the stick
+friction alpha with the rest of the scene given, by least squares on
 
     chi2(p) = sum_i ((r_i - s m_i(p)) / sigma_i)^2,
 
@@ -29,7 +29,7 @@ finds the minimum, `profile` the intervals, `estimate` combines the two; `identi
 and `dataset` report.
 """
 
-from .core import fit_rings
+from .core import AlphaUndeterminedWarning, fit_rings
 from .dataset import FIT_TITLE, INTERVAL_METHOD, MODEL_NAME
 from .inputs import DEFAULT_SIGMA
 from .problem import C_K_EV_FLOOR, LOG10_ALPHA_RANGE, MAX_FIT_STEPS, c_k_ev_ceiling
@@ -37,6 +37,7 @@ from .profile import delta_chi2
 from .rings import RING_POSITIONS, model_rings
 
 __all__ = [
+    "AlphaUndeterminedWarning",
     "C_K_EV_FLOOR",
     "DEFAULT_SIGMA",
     "FIT_TITLE",

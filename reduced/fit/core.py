@@ -8,14 +8,19 @@ what was found. None of them looks inside the others' records.
 from __future__ import annotations
 
 import time
+import warnings
 
 import xarray as xr
 
 from ..numerics import Numerics
-from .dataset import fit_dataset
+from .dataset import alpha_determination, fit_dataset
 from .estimate import estimate
 from .inputs import check_settings, measure, read_radii
 from .problem import make_problem
+
+
+class AlphaUndeterminedWarning(UserWarning):
+    """The rings do not determine the stick friction alpha: its interval is open at an end."""
 
 
 def fit_rings(
@@ -25,7 +30,7 @@ def fit_rings(
     theta_0: float | None = None,
     sigma=None,
     R0=None,
-    alpha=100.0,
+    alpha="fit",
     C: float | None = None,
     k_ev: float | None = None,
     friction: str = "two-state",
@@ -55,9 +60,13 @@ def fit_rings(
     R0 : float or "fit", optional
         The initial contact radius in the units of `radii`; "fit" estimates it from the
         rings (in closed form, no extra runs).
-    alpha : float, "pinned" or "fit"
-        Stick friction: given (default the paper's 100), a pinned line (inf), or fitted
-        (log10 alpha in [-1, 8]; an open upper end means "as good as pinned").
+    alpha : "fit", float or "pinned"
+        Stick friction. Default "fit": alpha is unknown and fitted (log10 alpha in [-1, 8],
+        from a creeping to a pinned line), and the intervals of the other parameters are
+        profiled over it, so they include its uncertainty. When the rings do not determine
+        alpha (its interval open at an end: an open upper end means "as good as pinned"),
+        an `AlphaUndeterminedWarning` says so and ``alpha_determined`` records it. A value
+        (such as the paper's 100) or "pinned" (inf) takes alpha as known.
     C, k_ev : float, optional
         At most one of them: the other follows from the fitted C k_ev. Neither: k_ev is
         reported for the assumed C = 10.
@@ -91,7 +100,8 @@ def fit_rings(
         (``model_*``); ``R0``; optionally ``chi2_surface``. Attributes: the best-fit scene
         (``scene_*``), ``identifiability`` (what is and is not determined), the interval
         method and why, ``chi2_min``, ``degrees_of_freedom``, ``goodness_of_fit_p``,
-        ``model_runs``, ``fit_seconds`` and provenance.
+        ``model_runs``, ``fit_seconds``, ``alpha_determined`` ("given", "yes",
+        "lower bound only", "upper bound only" or "no") and provenance.
 
     Raises
     ------
@@ -116,6 +126,10 @@ def fit_rings(
     )
     measured = measure(radii, sigma, R0, units, resolution)
     problem = make_problem(measured, settings)
-    ds = fit_dataset(problem, measured, settings, estimate(problem, settings))
+    found = estimate(problem, settings)
+    ds = fit_dataset(problem, measured, settings, found)
+    state, sentence = alpha_determination(problem, settings, found)
+    if state not in ("given", "yes"):
+        warnings.warn(sentence, AlphaUndeterminedWarning, stacklevel=2)
     ds.attrs["fit_seconds"] = time.perf_counter() - start
     return ds

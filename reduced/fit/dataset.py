@@ -48,6 +48,7 @@ def fit_dataset(problem: Problem, measured: Measurement, settings: FitSettings, 
         model_count=rings.sizes["ring"],
         dof=dof,
         p_value=p_value,
+        alpha_sentence=alpha_determination(problem, settings, estimate)[1],
     )
     ring_vars, scale = _ring_vars(problem, estimate, measured)
     data_vars = {**_parameter_vars(table, settings.level), **ring_vars}
@@ -218,4 +219,29 @@ def _fit_attrs(problem, measured, settings, estimate, dof, p_value, scale) -> di
         "alpha_setting": settings.alpha_label,
         "resolution": math.nan if problem.resolution is None else problem.resolution / scale,
         "pinned_delta_chi2": estimate.pinned_delta,
+        "alpha_determined": alpha_determination(problem, settings, estimate)[0],
     }
+
+
+def alpha_determination(problem: Problem, settings: FitSettings, estimate: Estimate) -> tuple[str, str]:
+    """("given", "yes", "lower bound only", "upper bound only" or "no"; a sentence saying what it means)."""
+    if not settings.fit_alpha:
+        return "given", ""
+    j = next(i for i, p in enumerate(problem.parameters) if p.name == "alpha")
+    low, high, low_open, high_open = estimate.intervals[j]
+    pct = f"{100 * settings.level:g} %"
+    if not (low_open or high_open):
+        return "yes", ""
+    if low_open and high_open:
+        state, what = "no", "every alpha from creeping (0.1) to pinned fits"
+    elif high_open:
+        state, what = (
+            "lower bound only",
+            (f"alpha >= {10.0**low:.3g} at {pct}: the rings cannot tell a line stuck that firmly from a pinned one"),
+        )
+    else:
+        state, what = "upper bound only", f"alpha <= {10.0**high:.3g} at {pct}: a creeping line fits as well"
+    return state, (
+        f"The rings do not determine alpha ({what}); the intervals of theta_R and C k_ev are profiled over every"
+        " alpha allowed, so they include that uncertainty."
+    )

@@ -12,7 +12,16 @@ _PRODUCT_PARAMETERS = ("c_k_ev", "k_ev", "C")
 
 
 def identifiability(
-    rows, settings: FitSettings, estimate: Estimate, *, rings: int, resolution, model_count: int, dof: int, p_value
+    rows,
+    settings: FitSettings,
+    estimate: Estimate,
+    *,
+    rings: int,
+    resolution,
+    model_count: int,
+    dof: int,
+    p_value,
+    alpha_sentence: str = "",
 ) -> str:
     """One sentence per parameter (rows of (name, (value, lo, hi, lo_open, hi_open), units)), then the rest.
 
@@ -26,6 +35,8 @@ def identifiability(
     lines.append(f"Given, not fitted: {given}.")
     if settings.fit_alpha:
         lines.append(_pinned_sentence(estimate.pinned_delta, settings.level))
+        if alpha_sentence:
+            lines.append(alpha_sentence)
     if estimate.quadratic:
         lines.append(
             f"The likelihood is far from quadratic in {', '.join(estimate.quadratic)} (the profile interval differs"

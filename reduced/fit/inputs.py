@@ -19,6 +19,20 @@ from .rings import RING_POSITIONS
 
 #: the radius uncertainty assumed when none is given (units of R0)
 DEFAULT_SIGMA = 0.01
+#: the uncertainties allowed (units of R0): below, chi2 overflows; above, no ring would be seen
+SIGMA_RANGE = (1e-9, 1.0)
+#: where the outermost ring may lie (units of R0): the model's outermost ring is the drop's edge, at R0
+OUTER_RING_RANGE = (0.5, 1.5)
+
+
+def _numbers(name: str, value) -> np.ndarray:
+    """`value` as a float array; booleans and strings are refused (a TypeError naming `name`)."""
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise TypeError(f"{name}={value!r} must be a number or an array of numbers")
+    array = np.asarray(value)
+    if array.dtype.kind not in "iuf":
+        raise TypeError(f"{name}={value!r} must be a number or an array of numbers, not of {array.dtype}")
+    return array.astype(float)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,7 +83,7 @@ def read_radii(radii, sigma, R0):
         if R0 is None:
             R0 = "fit"
         radii = radii["radius"].values
-    radii = np.asarray(radii, dtype=float)
+    radii = _numbers("radii", radii)
     if radii.ndim != 1:
         raise ValueError(f"radii must be one-dimensional, got shape {radii.shape}")
     if radii.size < 2:
@@ -130,7 +144,8 @@ def measure(radii, sigma, R0, units: str, resolution) -> Measurement:
     """The rings in working units, sigma and the resolution with them; the radii checked."""
     if isinstance(R0, str):
         check_choice("R0", R0, ("fit",))
-        unit, fit_scale, r0_source = 1.0, True, "fitted (closed form, from the rings)"
+        # working unit: the outermost ring (so that neither tiny nor huge radii overflow chi2)
+        unit, fit_scale, r0_source = float(radii[0]), True, "fitted (closed form, from the rings)"
         r0_guess = radii[0]
     elif R0 is None:
         unit, fit_scale, r0_source = 1.0, False, "radii given in units of R0"
@@ -138,10 +153,24 @@ def measure(radii, sigma, R0, units: str, resolution) -> Measurement:
     else:
         unit = check_range("R0", R0, 0.0, low_open=True)
         fit_scale, r0_source, r0_guess = False, "given", unit
+    if not fit_scale:
+        outer = radii[0] / unit
+        if not OUTER_RING_RANGE[0] <= outer <= OUTER_RING_RANGE[1]:
+            given = "radii are in units of R0" if R0 is None else f"R0={R0!r}"
+            raise ValueError(
+                f"{given} puts the outermost ring at radii[0]/R0 = {outer:.4g}; the model's outermost ring is the"
+                f" drop's edge, at R0 (allowed {OUTER_RING_RANGE[0]:g} to {OUTER_RING_RANGE[1]:g}; is R0 right?)"
+            )
     sigma_in, sigma_source = _sigma(sigma, radii, r0_guess)
     if resolution is not None:
         resolution = check_range("resolution", resolution, 0.0, low_open=True) / unit
     radii_w, sigma_w = radii / unit, sigma_in / unit
+    low, high = SIGMA_RANGE
+    if (sigma_w < low).any() or (sigma_w > high).any():
+        raise ValueError(
+            f"sigma={sigma!r} is {sigma_w.min():.3g} to {sigma_w.max():.3g} R0; allowed {low:g} to {high:g} R0"
+            " (below, chi2 overflows; above, the rings would not be seen)"
+        )
     check_radii(radii_w, sigma_w, r0_known=not fit_scale)
     return Measurement(
         radii=radii_w,
@@ -159,7 +188,7 @@ def _sigma(sigma, radii: np.ndarray, r0_guess: float) -> tuple[np.ndarray, str]:
     """One uncertainty per ring (units of the radii), and where it came from."""
     if sigma is None:
         return np.full(radii.size, DEFAULT_SIGMA * r0_guess), f"assumed default ({DEFAULT_SIGMA:g} R0; none was given)"
-    sigma_in = np.asarray(sigma, dtype=float)
+    sigma_in = _numbers("sigma", sigma)
     if sigma_in.ndim == 0:
         sigma_in = np.full(radii.size, float(sigma_in))
     if sigma_in.shape != radii.shape:

@@ -20,6 +20,9 @@ from scipy.special import chdtri
 from .problem import Problem, bounds
 from .search import local_fit
 
+#: the tolerance of the fits along a profile: chi2 to ~1e-6, far below the delta of 1-7 an end is set by
+PROFILE_TOL = 1e-6
+
 
 def delta_chi2(level: float) -> float:
     """The chi2 rise that bounds a one-parameter profile interval at `level`."""
@@ -105,7 +108,7 @@ def _step_out(problem, best, j, direction, limit, step, chi2_min, delta, tol):
         at_limit = direction * (v - limit) >= 0
         if at_limit:
             v = limit
-        x = local_fit(problem, previous_x, {j: v})
+        x = local_fit(problem, previous_x, {j: v}, tol=PROFILE_TOL)
         if not problem.usable(x):
             return previous_v, True, None
         value = problem.chi2(x)
@@ -126,7 +129,7 @@ def _crossing(problem, bracket: _Bracket, j, chi2_min, delta, tol, xtol):
 
     def signed_root(u):
         # sqrt(chi2 rise) is close to linear in u near the ends: few root-finding steps
-        y = local_fit(problem, bracket.inside_x, {j: u})
+        y = local_fit(problem, bracket.inside_x, {j: u}, tol=PROFILE_TOL)
         value = problem.chi2(y)
         if value < lowest["chi2"]:  # the valley dips below the fit: report it, restart there
             lowest.update(chi2=value, x=y)

@@ -7,9 +7,13 @@ from scipy.optimize import least_squares
 
 from .problem import Problem, bounds
 
+#: the scan of `global_fit` when alpha is fitted: C k_ev points, and log10 alpha values
+SCAN_POINTS_WITH_ALPHA = 13
+SCAN_LOG10_ALPHA = (0.5, 2.5, 6.0)
 
-def local_fit(problem: Problem, x0, fixed: dict | None = None, max_nfev: int = 200) -> np.ndarray:
-    """Least squares from x0; parameters in `fixed` (index: value) are held."""
+
+def local_fit(problem: Problem, x0, fixed: dict | None = None, max_nfev: int = 200, tol: float = 1e-8) -> np.ndarray:
+    """Least squares from x0; parameters in `fixed` (index: value) are held; `tol` the relative tolerances."""
     fixed = fixed or {}
     free = [i for i in range(len(problem.parameters)) if i not in fixed]
     low, high = bounds(problem.parameters)
@@ -24,7 +28,9 @@ def local_fit(problem: Problem, x0, fixed: dict | None = None, max_nfev: int = 2
         full[free] = y
         return problem.residuals(full)
 
-    y0 = np.clip(x[free], low[free] + 1e-12, high[free] - 1e-12)
+    # start strictly inside the bounds (a relative margin: a range can be narrow)
+    margin = 1e-9 * (high[free] - low[free])
+    y0 = np.clip(x[free], low[free] + margin, high[free] - margin)
     # finite-difference steps well above the kernel's noise (radii reproducible to ~1e-12)
     result = least_squares(
         residuals,
@@ -33,10 +39,10 @@ def local_fit(problem: Problem, x0, fixed: dict | None = None, max_nfev: int = 2
         method="trf",
         x_scale=np.array([problem.parameters[i].step for i in free]),
         diff_step=1e-6,
-        # chi2 to ~1e-8 relative: far below the 1e-3 that moves an interval's end visibly
-        xtol=1e-8,
-        ftol=1e-8,
-        gtol=1e-8,
+        # chi2 to ~1e-8 relative by default: far below the 1e-3 that moves an interval's end visibly
+        xtol=tol,
+        ftol=tol,
+        gtol=tol,
         max_nfev=max_nfev,
     )
     x[free] = result.x
@@ -54,15 +60,16 @@ def global_fit(problem: Problem) -> np.ndarray:
     ratio = problem.radii[1] / problem.radii[0]
     theta_r = problem.base.theta_e * min(max(ratio, 0.05), 0.99) ** 3
     theta_r = min(max(theta_r, pars[0].low), pars[0].high)
-    scans = [np.linspace(pars[1].low, pars[1].high, 17)]
+    scans = [np.linspace(pars[1].low, pars[1].high, 17 if len(pars) == 2 else SCAN_POINTS_WITH_ALPHA)]
     if len(pars) > 2:
-        scans.append(np.linspace(pars[2].low, pars[2].high, 4))
+        # creeping, sticking and pinned: the valley's floor in alpha is broad (alpha is fitted after)
+        scans.append(np.array(SCAN_LOG10_ALPHA))
     grid = np.stack(np.meshgrid(*scans, indexing="ij"), axis=-1).reshape(-1, len(scans))
     candidates = []
     for point in grid:
         x = np.concatenate([[theta_r], point])
         fixed = {j + 1: v for j, v in enumerate(point)}
-        candidates.append(local_fit(problem, x, fixed, max_nfev=30))
+        candidates.append(local_fit(problem, x, fixed, max_nfev=30 if len(pars) == 2 else 12, tol=1e-6))
         theta_r = candidates[-1][0]  # the valley's floor moves smoothly along the scan
     candidates.sort(key=problem.chi2)
     fits = [local_fit(problem, x) for x in candidates[:3]]
