@@ -21,6 +21,8 @@ from .rings import RING_POSITIONS
 DEFAULT_SIGMA = 0.01
 #: the uncertainties allowed (units of R0): below, chi2 overflows; above, no ring would be seen
 SIGMA_RANGE = (1e-9, 1.0)
+#: the smallest contact angle fitted (rad, 0.06 degrees): below it the search's ranges (fractions of theta_0) vanish
+MIN_ANGLE = 1e-3
 #: where the outermost ring may lie (units of R0): the model's outermost ring is the drop's edge, at R0
 OUTER_RING_RANGE = (0.5, 1.5)
 
@@ -98,8 +100,8 @@ def read_radii(radii, sigma, R0):
 
 def check_settings(*, theta_e, theta_0, friction, ring_position, level, surface, numerics, C, k_ev, alpha):
     """The scene's given fields and the fit's options, validated (see `fit_rings`)."""
-    theta_e = check_range("theta_e", theta_e, 0.0, 1.0, low_open=True, high_open=True)
-    theta_0 = theta_e if theta_0 is None else check_range("theta_0", theta_0, 0.0, theta_e, low_open=True)
+    theta_e = check_range("theta_e", theta_e, MIN_ANGLE, 1.0, high_open=True)
+    theta_0 = theta_e if theta_0 is None else check_range("theta_0", theta_0, MIN_ANGLE, theta_e)
     check_choice("friction", friction, friction_laws())
     check_choice("ring_position", ring_position, RING_POSITIONS)
     level = check_range("level", level, 0.0, 1.0, low_open=True, high_open=True)
@@ -154,11 +156,12 @@ def measure(radii, sigma, R0, units: str, resolution) -> Measurement:
         unit = check_range("R0", R0, 0.0, low_open=True)
         fit_scale, r0_source, r0_guess = False, "given", unit
     if not fit_scale:
-        outer = radii[0] / unit
-        if not OUTER_RING_RANGE[0] <= outer <= OUTER_RING_RANGE[1]:
+        log_outer = math.log(radii[0]) - math.log(unit)  # no overflow for R0 = 5e-324 or 1e308
+        if not math.log(OUTER_RING_RANGE[0]) <= log_outer <= math.log(OUTER_RING_RANGE[1]):
+            outer = f"{math.exp(log_outer):.4g}" if abs(log_outer) < 700 else f"1e{log_outer / math.log(10):+.0f}"
             given = "radii are in units of R0" if R0 is None else f"R0={R0!r}"
             raise ValueError(
-                f"{given} puts the outermost ring at radii[0]/R0 = {outer:.4g}; the model's outermost ring is the"
+                f"{given} puts the outermost ring at radii[0]/R0 = {outer}; the model's outermost ring is the"
                 f" drop's edge, at R0 (allowed {OUTER_RING_RANGE[0]:g} to {OUTER_RING_RANGE[1]:g}; is R0 right?)"
             )
     sigma_in, sigma_source = _sigma(sigma, radii, r0_guess)

@@ -31,12 +31,21 @@ def local_fit(problem: Problem, x0, fixed: dict | None = None, max_nfev: int = 2
     # start strictly inside the bounds (a relative margin: a range can be narrow)
     margin = 1e-9 * (high[free] - low[free])
     y0 = np.clip(x[free], low[free] + margin, high[free] - margin)
-    # finite-difference steps well above the kernel's noise (radii reproducible to ~1e-12)
-    result = least_squares(
+    # the trust-region step of scipy may overflow in a near-singular direction (alpha far in the pinned
+    # plateau) and rejects that step itself; the residuals it sees are ours and finite
+    with np.errstate(over="ignore", under="ignore"):
+        result = _least_squares(residuals, y0, low[free], high[free], problem, free, max_nfev, tol)
+    x[free] = result.x
+    return x
+
+
+def _least_squares(residuals, y0, low, high, problem, free, max_nfev, tol):
+    return least_squares(
         residuals,
         y0,
-        bounds=(low[free], high[free]),
+        bounds=(low, high),
         method="trf",
+        # finite-difference steps well above the kernel's noise (radii reproducible to ~1e-12)
         x_scale=np.array([problem.parameters[i].step for i in free]),
         diff_step=1e-6,
         # chi2 to ~1e-8 relative by default: far below the 1e-3 that moves an interval's end visibly
@@ -45,8 +54,6 @@ def local_fit(problem: Problem, x0, fixed: dict | None = None, max_nfev: int = 2
         gtol=tol,
         max_nfev=max_nfev,
     )
-    x[free] = result.x
-    return x
 
 
 def global_fit(problem: Problem) -> np.ndarray:

@@ -109,7 +109,7 @@ def test_thin_film_rings_fitted_with_the_reduced_model_give_its_theta_r():
     model = reduced.ring_table(reduced.simulate(scene))["radius_pin"].values[:4]
     ring_error = float(np.max(np.abs(film - model)))
     assert 1e-4 < ring_error < 0.01  # the measured disagreement between the models
-    fit = fit_rings(film, theta_e=0.4, sigma=ring_error, ring_position="pin")
+    fit = fit_rings(film, theta_e=0.4, sigma=ring_error, ring_position="pin", alpha=scene.alpha)
     low, high = fit["lower"].sel(parameter="theta_r").item(), fit["upper"].sel(parameter="theta_r").item()
     assert low <= 0.2 <= high
     assert abs(fit["estimate"].sel(parameter="theta_r").item() - 0.2) < 0.01  # 5 %: one ring error's worth

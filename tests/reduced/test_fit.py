@@ -9,8 +9,11 @@ import math
 import numpy as np
 import pytest
 import xarray as xr
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import reduced
+import reduced.fit
 from reduced import Numerics, Scene, fit_rings
 from reduced.fit import DEFAULT_SIGMA, delta_chi2, model_rings
 from reduced.fit.inputs import check_radii
@@ -36,7 +39,7 @@ def estimate(fit, name):
 
 
 def test_exact_rings_give_back_the_scene_with_intervals_around_it():
-    fit = fit_rings(rings_of(TRUTH, 5), theta_e=0.4, sigma=3e-3)
+    fit = fit_rings(rings_of(TRUTH, 5), theta_e=0.4, sigma=3e-3, alpha=100.0)
     assert estimate(fit, "theta_r") == pytest.approx(0.2, abs=1e-5)
     assert estimate(fit, "c_k_ev") == pytest.approx(0.01, rel=1e-4)
     assert estimate(fit, "k_ev") == pytest.approx(1e-3, rel=1e-4)  # C = 10 assumed
@@ -55,8 +58,8 @@ def test_exact_rings_give_back_the_scene_with_intervals_around_it():
 def test_intervals_follow_the_chi2_threshold():
     # a wider level widens the interval as the profile says: the 99 % interval holds the 68 % one
     radii = rings_of(TRUTH, 5) + np.array([2e-3, -1e-3, 3e-3, -2e-3, 1e-3])
-    narrow = fit_rings(radii, theta_e=0.4, sigma=3e-3, level=0.68)
-    wide = fit_rings(radii, theta_e=0.4, sigma=3e-3, level=0.99)
+    narrow = fit_rings(radii, theta_e=0.4, sigma=3e-3, level=0.68, alpha=100.0)
+    wide = fit_rings(radii, theta_e=0.4, sigma=3e-3, level=0.99, alpha=100.0)
     assert narrow.attrs["delta_chi2"] == pytest.approx(0.9889, rel=1e-3)  # chi2.ppf(0.68, 1)
     for name in ("theta_r", "c_k_ev"):
         (a, b), (c, d) = interval(narrow, name), interval(wide, name)
@@ -70,7 +73,7 @@ def _coverage(draws, level, seed):
     rng = np.random.default_rng(seed)
     hits = np.zeros(2)
     for _ in range(draws):
-        fit = fit_rings(truth + rng.normal(0.0, 3e-3, truth.size), theta_e=0.4, sigma=3e-3, level=level)
+        fit = fit_rings(truth + rng.normal(0.0, 3e-3, truth.size), theta_e=0.4, sigma=3e-3, level=level, alpha=100.0)
         for k, (name, value) in enumerate((("theta_r", 0.2), ("c_k_ev", 0.01))):
             low, high = interval(fit, name)
             hits[k] += low <= value <= high
@@ -97,9 +100,9 @@ def test_rings_determine_c_times_k_ev_and_not_each():
     radii = rings_of(TRUTH, 5)
     # C = 2, k_ev = 5e-3 gives the same rings as C = 10, k_ev = 1e-3
     np.testing.assert_allclose(rings_of(TRUTH.replace(C=2.0, k_ev=5e-3), 5), radii, rtol=1e-9)
-    assumed = fit_rings(radii, theta_e=0.4, sigma=3e-3)
-    with_c = fit_rings(radii, theta_e=0.4, sigma=3e-3, C=2.0)
-    with_k = fit_rings(radii, theta_e=0.4, sigma=3e-3, k_ev=5e-3)
+    assumed = fit_rings(radii, theta_e=0.4, sigma=3e-3, alpha=100.0)
+    with_c = fit_rings(radii, theta_e=0.4, sigma=3e-3, C=2.0, alpha=100.0)
+    with_k = fit_rings(radii, theta_e=0.4, sigma=3e-3, k_ev=5e-3, alpha=100.0)
     assert estimate(with_c, "c_k_ev") == pytest.approx(estimate(assumed, "c_k_ev"), rel=1e-6)
     assert estimate(with_c, "k_ev") == pytest.approx(5e-3, rel=1e-4)
     assert estimate(with_k, "C") == pytest.approx(2.0, rel=1e-4)
@@ -113,7 +116,7 @@ def test_rings_determine_c_times_k_ev_and_not_each():
 
 def test_rings_missing_at_the_inside_are_fitted_to_the_outermost_model_rings():
     radii = rings_of(TRUTH, 4)  # the model has 8 stick phases; the inner 4 unseen
-    fit = fit_rings(radii, theta_e=0.4, sigma=2e-3)
+    fit = fit_rings(radii, theta_e=0.4, sigma=2e-3, alpha=100.0)
     low, high = interval(fit, "theta_r")
     assert low <= 0.2 <= high
     assert "the 4 measured are its outermost, the inner 4 are taken as unresolved" in fit.attrs["identifiability"]
@@ -134,7 +137,8 @@ def test_a_resolution_makes_unseen_rings_count():
 
 
 def test_alpha_fitted_says_whether_the_line_was_pinned():
-    pinned = fit_rings(rings_of(PINNED, 6), theta_e=0.4, sigma=2e-3, alpha="fit")
+    with pytest.warns(reduced.fit.AlphaUndeterminedWarning, match="alpha >= "):
+        pinned = fit_rings(rings_of(PINNED, 6), theta_e=0.4, sigma=2e-3, alpha="fit")
     assert int(pinned["upper_open"].sel(parameter="alpha")) == 1  # only a lower bound
     assert pinned.attrs["pinned_delta_chi2"] < 1e-6
     assert "consistent with a pinned line" in pinned.attrs["identifiability"]
@@ -147,13 +151,13 @@ def test_alpha_fitted_says_whether_the_line_was_pinned():
 
 def test_radii_in_si_units_with_r0_given_or_fitted():
     radii = rings_of(TRUTH, 5)
-    in_r0 = fit_rings(radii, theta_e=0.4, sigma=3e-3)
-    in_m = fit_rings(radii * 1.5e-3, theta_e=0.4, sigma=3e-3 * 1.5e-3, R0=1.5e-3, units="m")
+    in_r0 = fit_rings(radii, theta_e=0.4, sigma=3e-3, alpha=100.0)
+    in_m = fit_rings(radii * 1.5e-3, theta_e=0.4, sigma=3e-3 * 1.5e-3, R0=1.5e-3, units="m", alpha=100.0)
     assert estimate(in_m, "theta_r") == pytest.approx(estimate(in_r0, "theta_r"), abs=1e-7)
     assert interval(in_m, "theta_r") == pytest.approx(interval(in_r0, "theta_r"), abs=1e-6)
     assert float(in_m["R0"]) == 1.5e-3 and in_m["R0"].attrs["units"] == "m"
     # R0 unknown: estimated from the rings; one parameter more, so wider intervals
-    unknown = fit_rings(radii * 1.5e-3, theta_e=0.4, sigma=3e-3 * 1.5e-3, R0="fit")
+    unknown = fit_rings(radii * 1.5e-3, theta_e=0.4, sigma=3e-3 * 1.5e-3, R0="fit", alpha=100.0)
     assert float(unknown["R0"]) == pytest.approx(1.5e-3, rel=1e-5)
     assert estimate(unknown, "theta_r") == pytest.approx(0.2, abs=1e-4)
     low, high = interval(unknown, "theta_r")
@@ -187,7 +191,7 @@ def test_noise_within_three_sigma_is_fitted_not_refused():
     # spacings that grow inwards by less than the noise allows are a noisy model set, not an error
     radii = rings_of(TRUTH, 5)
     radii[2] += 0.004  # 0.8 sigma: moves one spacing by 0.008 against a 3-sigma allowance of 0.037
-    fit = fit_rings(radii, theta_e=0.4, sigma=0.005)
+    fit = fit_rings(radii, theta_e=0.4, sigma=0.005, alpha=100.0)
     low, high = interval(fit, "theta_r")
     assert low <= 0.2 <= high and high - low < 0.05  # the truth, to a tenth of theta_e
     assert fit.attrs["goodness_of_fit_p"] > 0.05  # chi2 = 0.39 for 3 degrees of freedom
@@ -210,7 +214,7 @@ def test_spacing_growth_is_refused_beyond_three_sigma_of_its_noise(factor, refus
 
 
 def test_the_result_is_a_netcdf_safe_dataset_with_provenance(tmp_path):
-    fit = fit_rings(rings_of(TRUTH, 4), theta_e=0.4, surface=9)
+    fit = fit_rings(rings_of(TRUTH, 4), theta_e=0.4, surface=9, alpha=100.0)
     assert fit.attrs["sigma_source"].startswith("assumed")
     assert fit["sigma"].values[0] == DEFAULT_SIGMA
     for key, value in fit.attrs.items():
@@ -231,7 +235,7 @@ def test_the_result_is_a_netcdf_safe_dataset_with_provenance(tmp_path):
 def test_the_fit_figure_is_drawn(tmp_path, drawn):
     from reduced.plotting import plot_fit
 
-    fit = fit_rings(rings_of(TRUTH, 5), theta_e=0.4, sigma=3e-3, surface=15)
+    fit = fit_rings(rings_of(TRUTH, 5), theta_e=0.4, sigma=3e-3, surface=15, alpha=100.0)
     plot_fit(fit, tmp_path / "fit.png")
     drawn(tmp_path / "fit.png", min_pixels=(900, 700))
 
@@ -316,3 +320,131 @@ def test_a_profile_open_at_the_search_limit_and_a_better_point_found_on_the_way(
     start = best + np.array([0.3 * half, 0.0])
     ends, better, _ = intervals(problem, start, problem.chi2(start), delta_chi2(0.95))
     assert better is not None and problem.chi2(better) < problem.chi2(start) - 1e-3
+
+
+# ----------------------------------------------------------------------------- alpha unknown
+ISSUE_PINNED = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.25, k_ev=2e-3, C=10.0, alpha=math.inf)
+
+
+def test_the_default_fits_alpha_and_its_intervals_hold_a_pinned_truth():
+    # rings of a pinned line with 0.3 % noise: alpha = 100 given would miss the truth (theta_R 0.25,
+    # C k_ev 0.02); the default fits alpha, says it is only bounded below, and the intervals profiled
+    # over it hold the truth and are wider than those of alpha known
+    radii = rings_of(ISSUE_PINNED, 6) + np.random.default_rng(0).normal(0.0, 3e-3, 6)
+    with pytest.warns(reduced.fit.AlphaUndeterminedWarning, match="do not determine alpha"):
+        fit = fit_rings(radii, theta_e=0.4, sigma=3e-3)
+    assert fit.attrs["alpha_setting"] == "fit" and fit.attrs["alpha_determined"] == "lower bound only"
+    assert int(fit["upper_open"].sel(parameter="alpha")) == 1
+    assert "The rings do not determine alpha" in fit.attrs["identifiability"]
+    known = fit_rings(radii, theta_e=0.4, sigma=3e-3, alpha="pinned")
+    assert known.attrs["alpha_determined"] == "given"
+    for name, value in (("theta_r", 0.25), ("c_k_ev", 0.02)):
+        low, high = interval(fit, name)
+        assert low <= value <= high, (name, low, high)
+        k_low, k_high = interval(known, name)
+        # alpha's uncertainty widens them: they hold the pinned line's, and reach further (measured 25 %)
+        assert low <= k_low * (1 + 1e-6) and high >= k_high * (1 - 1e-6)
+        assert high - low > 1.15 * (k_high - k_low), (name, low, high, k_low, k_high)
+    given = fit_rings(radii, theta_e=0.4, sigma=3e-3, alpha=100.0)
+    assert not interval(given, "theta_r")[0] <= 0.25 <= interval(given, "theta_r")[1]  # the wrong assumption
+
+
+def test_alpha_determined_by_rings_of_a_creeping_line_gives_no_warning():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fit = fit_rings(rings_of(TRUTH.replace(alpha=30.0), 6), theta_e=0.4, sigma=2e-3)
+    assert fit.attrs["alpha_determined"] == "yes"
+    low, high = interval(fit, "alpha")
+    assert low < 30.0 < high
+
+
+def test_a_six_ring_fit_with_alpha_unknown_takes_under_two_seconds_of_cpu():
+    # CPU time of this process (the machine is shared: wall time would measure the neighbours)
+    import time
+
+    radii = rings_of(TRUTH.replace(alpha=300.0), 6) + np.random.default_rng(2).normal(0.0, 3e-3, 6)
+    fit_rings(radii[:3], theta_e=0.4, sigma=3e-3, alpha=100.0)  # warm-up: the compiled kernel loaded
+    times = []
+    for _ in range(2):
+        start = time.process_time()
+        with pytest.warns(reduced.fit.AlphaUndeterminedWarning):
+            fit = fit_rings(radii, theta_e=0.4, sigma=3e-3)
+        times.append(time.process_time() - start)
+    assert min(times) < 2.0, times
+    assert fit.sizes["ring"] == 6
+
+
+@pytest.mark.slow  # 100 fits with alpha unknown: about 100 s of CPU
+def test_intervals_with_alpha_unknown_cover_the_truth_of_100_drops():
+    from comparisons.fit_methods import coverage_alpha_unknown
+
+    # theta_R in [0.1, 0.32], C k_ev in [3e-3, 3e-2], alpha from 30 to inf (a quarter pinned), six rings
+    # with 0.3 % noise; 95 % intervals: at least 90 % must hold the truth (the binomial standard
+    # error of 95 % over 100 draws is 2.2 %: 90 % is 2.3 of them below)
+    result = coverage_alpha_unknown(draws=100)
+    assert result["theta_r"] >= 0.90 and result["c_k_ev"] >= 0.90, result
+    assert result["alpha_undetermined"] > 0  # pinned lines among them: said so
+    assert result["refused"] <= 5
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"R0": 5e-324}, ValueError, "R0=5e-324 puts the outermost ring"),
+        ({"R0": 1e308}, ValueError, "R0=1e.308 puts the outermost ring"),
+        ({"sigma": True}, TypeError, "sigma=True must be a number"),
+        ({"sigma": "0.01"}, TypeError, "sigma='0.01' must be a number"),
+        ({"sigma": 5e-324}, ValueError, "sigma=5e-324 is .* R0; allowed 1e-09 to 1 R0"),
+        ({"sigma": 2.0}, ValueError, "allowed 1e-09 to 1 R0"),
+        ({"R0": True}, ValueError, "R0=True must be a number"),
+        ({"level": True}, ValueError, "level=True"),
+        ({"theta_0": 1e-300}, ValueError, r"theta_0=1e-300 is outside the allowed range \[0.001, 0.4\]"),
+        ({"theta_e": 5e-324}, ValueError, "theta_e=5e-324 is outside"),
+    ],
+)
+def test_wild_arguments_are_refused_in_our_words(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        fit_rings([1.0, 0.72, 0.5, 0.33], **{"theta_e": 0.4, "alpha": 100.0, **kwargs})
+
+
+def test_radii_that_are_not_numbers_are_refused():
+    with pytest.raises(TypeError, match="radii=.* must be a number or an array of numbers"):
+        fit_rings([True, False], theta_e=0.4)
+    with pytest.raises(TypeError, match="radii="):
+        fit_rings(["1", "0.5"], theta_e=0.4)
+
+
+def test_r0_fitted_for_radii_of_any_magnitude():
+    # the working unit is the outermost ring: radii in metres or in light years fit alike
+    radii = rings_of(TRUTH, 4)
+    for scale in (1e-300, 1e300):
+        fit = fit_rings(radii * scale, theta_e=0.4, sigma=3e-3 * scale, R0="fit", alpha=100.0)
+        assert estimate(fit, "theta_r") == pytest.approx(0.2, abs=1e-4)
+        assert float(fit["R0"]) == pytest.approx(scale, rel=1e-5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    r0=st.floats(min_value=0.0, max_value=1e308, allow_subnormal=True),
+    sigma=st.floats(min_value=0.0, max_value=1e308, allow_subnormal=True),
+)
+def test_any_r0_and_sigma_are_refused_or_give_finite_residuals(r0, sigma):
+    # what the checks let through, the least-squares search can start from (no scipy error)
+    from reduced.fit.inputs import check_settings, measure
+    from reduced.fit.problem import make_problem
+
+    radii = np.array([1.0, 0.72, 0.5, 0.33]) * 1e-3
+    try:
+        measured = measure(radii, sigma, r0, "m", None)
+    except ValueError as err:
+        assert "R0=" in str(err) or "sigma=" in str(err)
+        return
+    settings_ = check_settings(
+        theta_e=0.4, theta_0=None, friction="two-state", ring_position="centroid", level=0.95, surface=0,
+        numerics=None, C=None, k_ev=None, alpha=100.0,
+    )  # fmt: skip
+    problem = make_problem(measured, settings_)
+    x0 = np.array([0.1, -2.0])
+    assert np.isfinite(problem.residuals(x0)).all()
