@@ -141,16 +141,168 @@ def ring_contrasts(scene: Scene, *, radius_pixels: float, blur: float = 1.5, sat
     radii = model_rings(scene, Numerics(), count, "centroid")[0] * radius_pixels
     step = 1.0 / (8.0 * radius_pixels)
     edges, mu = _deposit_density(scene, step)
+    mu = np.concatenate([mu, np.zeros(int(10 * blur * 8.0) + 8)])  # the substrate beyond R0
     profile = contrast * (1.0 - np.exp(-ndimage.gaussian_filter1d(mu, blur * 8.0) / saturation))
-    r = 0.5 * (edges[1:] + edges[:-1]) * radius_pixels
+    r = (np.arange(mu.size) + 0.5) * step * radius_pixels
     peaks, props = find_peaks(profile, prominence=1e-9)
     contrasts = np.zeros(radii.size)
-    for k, radius in enumerate(radii):
-        if peaks.size:
-            j = int(np.argmin(np.abs(r[peaks] - radius)))
-            if abs(r[peaks[j]] - radius) < 3.0 * blur + 2.0:
-                contrasts[k] = props["prominences"][j]
+    # each peak of the blurred profile belongs to the ring nearest it: rings merged by the blur share one
+    for j, peak in enumerate(peaks):
+        k = int(np.argmin(np.abs(radii - r[peak])))
+        if abs(radii[k] - r[peak]) < 3.0 * blur + 2.0:
+            contrasts[k] = max(contrasts[k], props["prominences"][j])
     return radii, contrasts
+
+
+#: the scene of the photographs: the Fig. 2 drop with a pinned line (each ring sharp at its pinning radius)
+PHOTO_SCENE = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.2, k_ev=1e-3, C=10.0, alpha=math.inf)
+#: the photograph of every effect: 640 x 640 pixels, R0 = 250 pixels, blur 1.5 px, noise 0.02
+PHOTO_BASE = {"pixels": 640, "radius_pixels": 250.0, "center": (330.3, 297.8), "noise": 0.02, "supersample": 2}
+#: each effect of a real photograph: the keywords of `synthetic_deposit_image`, and a file format
+PHOTO_EFFECTS = {
+    "clean: light rings on a dark substrate": {},
+    "dark rings on a light substrate": {"dark_rings": True},
+    "saturated background, clipped at white": {"dark_rings": True, "substrate": 1.05, "contrast": 0.6},
+    # the light falls by 0.4 x 0.6 = 0.24 across the frame: 3.2 times the strongest ring's contrast (0.076)
+    "illumination gradient, 3x the ring contrast": {"substrate": 0.4, "contrast": 0.1, "gradient": 0.6, "noise": 0.005},
+    "vignetting, 3x the ring contrast": {"substrate": 0.4, "contrast": 0.1, "vignetting": 0.6, "noise": 0.005},
+    "off-centre, cut by the frame": {"center": (425.0, 440.0)},
+    "tilted camera, axis ratio 0.95": {"axis_ratio": 0.95, "axis_angle": 30.0},
+    "dust specks and a scale bar": {"dust": 40, "scale_bar": True},
+    "8-bit RGB JPEG (quality 85)": {"file": "jpeg"},
+    "16-bit RGB TIFF": {"file": "tiff16"},
+    "16-bit grey PNG": {"file": "png16"},
+    "low contrast (rings at CNR 2-6)": {"substrate": 0.3, "contrast": 0.16},
+    "all at once (clipped, vignetting, tilt, cut, dust, bar, JPEG)": {
+        "dark_rings": True,
+        "substrate": 1.05,
+        "contrast": 0.6,
+        "vignetting": 0.2,
+        "axis_ratio": 0.96,
+        "axis_angle": -20.0,
+        "center": (400.0, 420.0),
+        "dust": 30,
+        "scale_bar": True,
+        "file": "jpeg",
+    },
+}
+#: the goals: the centre within 2 px, each ring of CNR >= 5 within 1 px, weaker rings within 2 stated uncertainties
+PHOTO_GOALS = {"centre": 2.0, "radius": 1.0, "cnr": 5.0, "uncertainties": 2.0}
+
+
+def save_photograph(image: np.ndarray, path, kind: str) -> None:
+    """Write a [0, 1] image as a camera would: "jpeg" (8-bit RGB, quality 85), "tiff16" (16-bit RGB), "png16"."""
+    from PIL import Image  # imported here: only writing files needs them
+
+    if kind == "jpeg":
+        grey = (image * 255).round().astype(np.uint8)
+        Image.fromarray(np.stack([grey] * 3, axis=-1)).save(path, format="JPEG", quality=85)
+    elif kind == "tiff16":
+        import tifffile
+
+        grey = (image * 65535).round().astype(np.uint16)
+        tifffile.imwrite(path, np.stack([grey] * 3, axis=-1), photometric="rgb")
+    elif kind == "png16":
+        Image.fromarray((image * 65535).round().astype(np.uint16)).save(path, format="PNG")
+    else:
+        raise ValueError(f"kind={kind!r} must be 'jpeg', 'tiff16' or 'png16'")
+
+
+def photograph_check(effect: str, folder, seed: int = 1) -> dict:
+    """`rings_from_image` on the synthetic photograph of one of `PHOTO_EFFECTS`, scored against the truth.
+
+    Returns the centre error (px), the rings in the deposit and their contrast-to-noise
+    ratios (the true ring contrast over the noise), the found ring matched to each (within
+    a third of the spacing to the next ring), the largest radius error of the rings at CNR
+    >= 5, the weaker rings found and whether they are within 2 stated uncertainties,
+    spurious rings (matching no true ring), and whether the goals (`PHOTO_GOALS`) are met.
+    """
+    import os
+
+    options = {**PHOTO_BASE, **PHOTO_EFFECTS[effect]}
+    kind = options.pop("file", None)
+    image = synthetic_deposit_image(PHOTO_SCENE, seed=seed, **options)
+    source = image
+    if kind is not None:
+        source = os.path.join(os.fspath(folder), f"photo-{seed}.{ {'jpeg': 'jpg', 'tiff16': 'tif'}.get(kind, 'png') }")
+        save_photograph(image, source, kind)
+    found = reduced.rings_from_image(source)
+    contrast = options.get("contrast", 0.7 if options.get("dark_rings") else 0.8)
+    truth, contrasts = ring_contrasts(PHOTO_SCENE, radius_pixels=options["radius_pixels"], contrast=contrast)
+    cnr = contrasts / options["noise"]
+    radii = found["radius_pixels"].values
+    uncertainty = found["radius_uncertainty"].values * (
+        radii / np.where(found["radius"].values > 0, found["radius"].values, 1)
+    )
+    gaps = np.abs(np.diff(truth))
+    window = np.minimum(np.concatenate([gaps, [np.inf]]), np.concatenate([[np.inf], gaps])) / 3.0
+    matched, errors, used = [], [], set()
+    for k, r in enumerate(truth):
+        j = int(np.argmin(np.abs(radii - r))) if radii.size else -1
+        if j >= 0 and abs(radii[j] - r) <= window[k]:
+            matched.append(j)
+            errors.append(radii[j] - r)
+            used.add(j)
+        else:
+            matched.append(-1)
+            errors.append(math.nan)
+    errors = np.array(errors)
+    strong = cnr >= PHOTO_GOALS["cnr"]
+    weak_found = [k for k in range(truth.size) if not strong[k] and matched[k] >= 0]
+    weak_ok = all(abs(errors[k]) <= PHOTO_GOALS["uncertainties"] * uncertainty[matched[k]] for k in weak_found)
+    centre = options["center"]
+    centre_error = math.hypot(found.attrs["center_x"] - centre[0], found.attrs["center_y"] - centre[1])
+    strong_errors = np.abs(errors[strong])
+    largest = float(np.max(strong_errors)) if strong.any() else math.nan
+    spurious = radii.size - len(used)
+    return {
+        "effect": effect,
+        "noise": options["noise"],
+        "centre_error": centre_error,
+        "axis_ratio": found.attrs["axis_ratio"],
+        "true_rings": int(truth.size),
+        "strong_rings": int(strong.sum()),
+        "strong_found": int(np.sum(strong & (np.array(matched) >= 0))),
+        "largest_radius_error": largest,
+        "min_strong_cnr": float(cnr[strong].min()) if strong.any() else math.nan,
+        "weak_rings": int((~strong).sum()),
+        "weak_found": len(weak_found),
+        "weak_within_uncertainty": bool(weak_ok),
+        "spurious": int(spurious),
+        "seconds": found.attrs["seconds"],
+        "goals_met": bool(
+            centre_error <= PHOTO_GOALS["centre"]
+            and np.all(np.isfinite(strong_errors))
+            and (not strong.any() or largest <= PHOTO_GOALS["radius"])
+            and weak_ok
+            and spurious == 0
+        ),
+    }
+
+
+def photograph_table(folder, seed: int = 1) -> list[dict]:
+    """`photograph_check` of every effect (the README's table)."""
+    return [photograph_check(effect, folder, seed) for effect in PHOTO_EFFECTS]
+
+
+def format_photograph_table(rows: list[dict]) -> str:
+    """The table as Markdown: per effect the centre error and the largest radius error at CNR >= 5."""
+    lines = [
+        "| effect | noise | centre error (px) | rings at CNR >= 5: found / in the deposit (weakest CNR) |"
+        " largest radius error at CNR >= 5 (px) | rings at CNR < 5: found (within 2 stated uncertainties) |"
+        " spurious rings | goals met |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        weak = f"{row['weak_found']} of {row['weak_rings']}" + (
+            "" if not row["weak_found"] else (" (yes)" if row["weak_within_uncertainty"] else " (NO)")
+        )
+        lines.append(
+            f"| {row['effect']} | {row['noise']:g} | {row['centre_error']:.2f} | {row['strong_found']} / {row['strong_rings']}"
+            f" ({row['min_strong_cnr']:.1f}) | {row['largest_radius_error']:.2f} | {weak} | {row['spurious']} |"
+            f" {'yes' if row['goals_met'] else 'NO'} |"
+        )
+    return "\n".join(lines)
 
 
 def identifiability_map(
