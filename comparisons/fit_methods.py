@@ -298,8 +298,9 @@ def format_photograph_table(rows: list[dict]) -> str:
             "" if not row["weak_found"] else (" (yes)" if row["weak_within_uncertainty"] else " (NO)")
         )
         lines.append(
-            f"| {row['effect']} | {row['noise']:g} | {row['centre_error']:.2f} | {row['strong_found']} / {row['strong_rings']}"
-            f" ({row['min_strong_cnr']:.1f}) | {row['largest_radius_error']:.2f} | {weak} | {row['spurious']} |"
+            f"| {row['effect']} | {row['noise']:g} | {row['centre_error']:.2f} |"
+            f" {row['strong_found']} / {row['strong_rings']} ({row['min_strong_cnr']:.1f}) |"
+            f" {row['largest_radius_error']:.2f} | {weak} | {row['spurious']} |"
             f" {'yes' if row['goals_met'] else 'NO'} |"
         )
     return "\n".join(lines)
