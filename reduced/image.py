@@ -46,6 +46,9 @@ RELATIVE_PROMINENCE = 0.02
 BINS_PER_PIXEL = 2
 #: the uncertainty no ring radius goes below (pixels): the pixel grid's, for a centroid over pixels
 RADIUS_FLOOR = 0.2
+#: and stand out of the profile by at least this many pixel-noise deviations (contrast-to-noise ratio):
+#: the centre is chosen to make the profile sharpest, which makes the sharpest noise ripple look significant
+MIN_CONTRAST_TO_NOISE = 1.0
 #: the fraction of an annulus that must lie inside the image (and off masked pixels) for the profile
 MIN_ANNULUS_FRACTION = 0.3
 #: pixels this many noise deviations from their annulus (after smooth illumination is removed) are masked
@@ -315,7 +318,9 @@ def _detect(signal, centre, ellipse, mask, noise, prominence: float, min_width: 
     peaks, props = find_peaks(smooth, prominence=needed, width=min_width * BINS_PER_PIXEL, rel_height=0.5)
     if peaks.size:
         # a ring is also a fair fraction of the strongest: a noise-free image's ripples are not rings
-        strong = props["prominences"] >= RELATIVE_PROMINENCE * float(props["prominences"].max())
+        strong = (props["prominences"] >= RELATIVE_PROMINENCE * float(props["prominences"].max())) & (
+            props["prominences"] >= MIN_CONTRAST_TO_NOISE * noise
+        )
         peaks = peaks[strong]
         props = {key: value[strong] for key, value in props.items()}
     radii, spread = _ring_centroids(
@@ -331,7 +336,10 @@ def _detect(signal, centre, ellipse, mask, noise, prominence: float, min_width: 
     if peaks.size:
         summary = f"{peaks.size} rings found, outermost at {radii.max():.1f} px"
     else:
-        summary = f"no rings: the radial profile has no peak standing out by {prominence:g} standard errors"
+        summary = (
+            f"no rings: the radial profile has no peak standing out by {prominence:g} standard errors and"
+            f" {MIN_CONTRAST_TO_NOISE:g} pixel noise"
+        )
     return rings, (r, mean, error), summary
 
 

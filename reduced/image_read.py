@@ -17,6 +17,8 @@ import numpy as np
 
 #: the largest image read (pixels); a camera's frame has 1e6-6e7. Raise it for larger trusted images.
 MAX_PIXELS = 100_000_000
+#: the longest side at most this many times the shortest
+MAX_ASPECT = 10
 #: working memory of `rings_from_image` per pixel (bytes): the float image, radii, bin indices, masks
 BYTES_PER_PIXEL = 48
 _LUMA = np.array([0.299, 0.587, 0.114])  # ITU-R BT.601 weights of R, G, B
@@ -132,6 +134,11 @@ def to_grey(image, source: str) -> tuple[np.ndarray, float]:
         raise ValueError(f"image has shape {array.shape}; give a 2-D greyscale or an (H, W, 3|4) colour image")
     if min(height, width) < 16:
         raise ValueError(f"image of {height} x {width} pixels is too small (at least 16 x 16)")
+    if max(height, width) > MAX_ASPECT * min(height, width):
+        raise ValueError(
+            f"image of {height} x {width} pixels is more than {MAX_ASPECT} times as long as it is wide; a deposit's"
+            " rings need a frame closer to square: crop the image around the deposit"
+        )
     check_size(height, width, source)
     if array.dtype.kind == "b":
         scale = 1.0

@@ -1,19 +1,24 @@
-"""rings_from_image: ring radii from a top view of a deposit, checked on rendered deposits.
+"""rings_from_image: ring radii from a top view of a deposit, checked on rendered photographs.
 
 The images are rendered from the model's own deposit profile
 (`comparisons.fit_methods.synthetic_deposit_image`: blur, saturating optical density, pixel
-integration, noise, an off-centre drop), so the true radii are the model's pinning radii.
+integration, noise, an off-centre drop, and the effects of a real camera: clipping, uneven
+illumination, tilt, dust, a scale bar, file formats), so the true radii are the model's.
 """
 
 import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import reduced
+from comparisons import fit_methods
 from comparisons.fit_methods import synthetic_deposit_image
 from reduced import Scene, fit_rings, rings_from_image
-from reduced.image import _azimuthal_profile, _substrate
+from reduced.image import _azimuthal_profile
+from reduced.image_geometry import clipped_mask, pixel_noise
 
 PINNED = Scene(theta_0=0.4, theta_e=0.4, theta_r=0.2, k_ev=1e-3, C=10.0, alpha=math.inf)
 R0_PIXELS = 200.0
@@ -90,7 +95,7 @@ def test_an_image_without_rings_says_so():
     blank = 0.5 + rng.normal(0.0, 0.02, (300, 300))
     found = rings_from_image(blank)
     assert found.sizes["ring"] == 0 and found.attrs["ring_count"] == 0
-    assert found.attrs["message"].startswith("no rings: no deposit")
+    assert found.attrs["message"].startswith("no rings")
     # a uniform disc (a mountain-like deposit) stands out but has no ring
     y, x = np.mgrid[:300, :300]
     disc = np.where(np.hypot(x - 140.0, y - 160.0) < 100.0, 0.3, 0.8) + rng.normal(0.0, 0.02, (300, 300))
@@ -118,13 +123,6 @@ def test_bad_images_are_refused(image, kwargs, match):
         rings_from_image(image, **kwargs)
 
 
-def test_a_file_that_is_no_image_is_refused(tmp_path):
-    path = tmp_path / "deposit.png"
-    path.write_text("not an image")
-    with pytest.raises(ValueError, match="cannot be read as an image"):
-        rings_from_image(path)
-
-
 def test_the_azimuthal_profile_of_the_radius_is_the_radius():
     # an image whose value is the distance from the centre: each annulus (half a pixel wide)
     # averages pixels from inside it, so its mean is its midpoint to a small fraction of the
@@ -139,15 +137,187 @@ def test_the_azimuthal_profile_of_the_radius_is_the_radius():
     np.testing.assert_array_less(error[np.isfinite(error)], 1e-6)
 
 
-def test_the_substrate_is_read_off_the_border():
-    # a disc 0.5 above a background of 0.3 with noise 0.02: median and robust spread of the
-    # border, and the polarity from the larger excursion (light disc: +1; the negative image: -1)
+def test_the_noise_survives_a_clipped_background():
+    # a dark disc on a background clipped at white (0.02 noise about 1.05): the border is flat at 1.0,
+    # so its spread says 0; neighbour differences of unclipped pixels give the noise back
     rng = np.random.default_rng(3)
     y, x = np.mgrid[:300, :300]
-    image = 0.3 + rng.normal(0.0, 0.02, (300, 300)) + np.where(np.hypot(x - 150.0, y - 150.0) < 100.0, 0.5, 0.0)
-    for picture, background, polarity in ((image, 0.3, 1.0), (1.0 - image, 0.7, -1.0)):
-        level, noise, sign, signal = _substrate(picture)
-        assert level == pytest.approx(background, abs=3e-3)  # the border's median, 1500 pixels
-        assert noise == pytest.approx(0.02, rel=0.05)
-        assert sign == polarity
-        assert float(np.median(signal[140:160, 140:160])) == pytest.approx(0.5, abs=5e-3)  # the deposit, positive
+    level = np.where(np.hypot(x - 150.0, y - 150.0) < 100.0, 0.5, 1.05)
+    image = np.clip(level + rng.normal(0.0, 0.02, level.shape), 0.0, 1.0)
+    clipped = clipped_mask(image)
+    assert clipped.mean() > 0.4 and not clipped[150, 150]
+    assert pixel_noise(image, clipped) == pytest.approx(0.02, rel=0.05)
+    border = np.concatenate([image[:5].ravel(), image[-5:].ravel()])
+    assert 1.4826 * np.median(np.abs(border - np.median(border))) < 0.005  # what the border said
+
+
+def test_the_clipped_photograph_that_fooled_the_footprint():
+    # 1024 x 1024, dark rings on a substrate overexposed past white (clipped), noise 0.02, centre
+    # (530.3, 497.8): a threshold of the frame took the whole image as the deposit (centre at
+    # 511.5, 511.5, radii off by up to 21.7 px); the rings' own symmetry finds it
+    centre = (530.3, 497.8)
+    image = synthetic_deposit_image(
+        PINNED, pixels=1024, radius_pixels=400.0, center=centre, dark_rings=True, substrate=1.05, contrast=0.6,
+        supersample=2, seed=5,
+    )  # fmt: skip
+    assert (image == 1.0).mean() > 0.3
+    found = rings_from_image(image)
+    assert math.hypot(found.attrs["center_x"] - centre[0], found.attrs["center_y"] - centre[1]) < 0.5
+    truth = reduced.ring_table(reduced.simulate(PINNED))["radius_pin"].values * 400.0
+    radii = found["radius"].values
+    assert radii.size >= 6
+    np.testing.assert_array_less(np.abs(radii - truth[: radii.size]), 1.0)
+    assert found.attrs["polarity"] == "dark-on-light" and found.attrs["clipped_fraction"] > 0.3
+
+
+def test_a_tilted_camera_is_found_reported_and_corrected():
+    image = synthetic_deposit_image(
+        PINNED, pixels=512, radius_pixels=R0_PIXELS, center=CENTRE, axis_ratio=0.95, axis_angle=120.0, seed=4
+    )
+    found = rings_from_image(image)
+    assert found.attrs["axis_ratio"] == pytest.approx(0.95, abs=2e-3)
+    assert found.attrs["major_axis_angle"] == pytest.approx(120.0, abs=2.0)
+    assert found.attrs["tilt_angle"] == pytest.approx(math.degrees(math.acos(0.95)), abs=0.5)
+    truth = reduced.ring_table(reduced.simulate(PINNED))["radius_pin"].values * R0_PIXELS
+    np.testing.assert_array_less(np.abs(found["radius"].values - truth[: found.sizes["ring"]]), 1.0)
+    # as circles, the outermost ring (10 px narrower across than along) is smeared off by more
+    circles = rings_from_image(image, tilt=False)
+    assert circles.attrs["axis_ratio"] == 1.0
+    assert abs(circles["radius"].values[0] - truth[0]) > 2.0
+
+
+@pytest.mark.parametrize(
+    "effect",
+    [
+        "illumination gradient, 3x the ring contrast",
+        "off-centre, cut by the frame",
+        "all at once (clipped, vignetting, tilt, cut, dust, bar, JPEG)",
+    ],
+)
+def test_photographs_meet_the_goals(effect, tmp_path):
+    # centre within 2 px, every ring of CNR >= 5 within 1 px, weaker rings within 2 stated
+    # uncertainties or not reported, no spurious ring (the README table's rows)
+    row = fit_methods.photograph_check(effect, tmp_path)
+    assert row["goals_met"], row
+    assert row["strong_found"] == row["strong_rings"] >= 5
+
+
+@pytest.mark.slow  # the README table: 13 photographs, about 10 s
+def test_every_effect_of_the_readme_table_meets_the_goals(tmp_path):
+    rows = fit_methods.photograph_table(tmp_path, seed=2)
+    assert all(row["goals_met"] for row in rows), fit_methods.format_photograph_table(rows)
+
+
+def test_one_bit_and_sixteen_bit_files_are_read(tmp_path):
+    from PIL import Image
+
+    rings = np.hypot(*np.mgrid[-100:100, -100:100]) % 30 < 3  # rings 3 px wide every 30 px
+    Image.fromarray(rings).convert("1").save(tmp_path / "one.png")
+    found = rings_from_image(tmp_path / "one.png")
+    assert found.sizes["ring"] >= 3
+    # the rings' pixels span r in [30 k, 30 k + 3): centroids at 30 k + 1.5 (the innermost, a disc, is no ring)
+    np.testing.assert_allclose(found["radius"].values[-3:], [91.5, 61.5, 31.5], atol=0.3)
+    grey = (synthetic_deposit_image(PINNED, pixels=256, radius_pixels=100.0, seed=1) * 65535).astype(np.uint16)
+    Image.fromarray(grey).save(tmp_path / "sixteen.png")
+    reference = rings_from_image(grey)["radius"].values
+    np.testing.assert_allclose(rings_from_image(tmp_path / "sixteen.png")["radius"].values, reference, atol=1e-9)
+
+
+def _png_header(width: int, height: int) -> bytes:
+    """A PNG whose header says width x height (grey, 8 bit), with a token image stream: what a reader sees first."""
+    import struct
+    import zlib
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    header = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    return (
+        b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(b"\0" * 16)) + chunk(b"IEND", b"")
+    )
+
+
+def test_a_huge_png_is_refused_before_it_is_decoded(tmp_path):
+    path = tmp_path / "huge.png"
+    path.write_bytes(_png_header(20000, 20000))
+    with pytest.raises(ValueError, match=r"more than .* pixels.*raise PIL.Image.MAX_IMAGE_PIXELS"):
+        rings_from_image(path)
+    path.write_bytes(_png_header(12000, 12000))  # under Pillow's guard, over ours
+    with pytest.raises(ValueError, match=r"12000 x 12000 = 144,000,000 pixels, more than the limit.*MAX_PIXELS"):
+        rings_from_image(path)
+
+
+def test_a_huge_array_is_refused_before_it_is_converted():
+    huge = np.zeros((20000, 20000), dtype=np.float32)  # 1.6 GB of untouched (lazily zeroed) pages
+    with pytest.raises(ValueError, match="400,000,000 pixels, more than the limit"):
+        rings_from_image(huge)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"center": (1e9, 1e9)}, r"center=\(1000000000.0, 1000000000.0\) is outside the image"),
+        ({"center": (-3.0, 10.0)}, "outside the image: x must be in"),
+        ({"center": "a,b"}, "must be two finite numbers"),
+        ({"smoothing": 1e308}, r"smoothing=1e\+308 is outside the allowed range"),
+        ({"smoothing": 5e-324}, r"smoothing=5e-324 is outside the allowed range: 0 \(none\) or"),
+        ({"smoothing": 1e-300}, "smoothing=1e-300"),
+        ({"prominence": 1e308}, "prominence="),
+        ({"min_width": 1e308}, "min_width="),
+        ({"pixel_size": 1e308}, "pixel_size="),
+    ],
+)
+def test_wild_settings_are_refused_in_our_words(light_on_dark, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        rings_from_image(light_on_dark, **kwargs)
+
+
+@settings(max_examples=40, deadline=None)
+@given(smoothing=st.floats(min_value=0.0, allow_nan=False, allow_infinity=False, allow_subnormal=True))
+def test_any_smoothing_is_refused_or_used(smoothing):
+    image = synthetic_deposit_image(PINNED, pixels=64, radius_pixels=25.0, supersample=1, seed=0)
+    try:
+        found = rings_from_image(image, smoothing=smoothing)
+    except ValueError as err:
+        assert "smoothing=" in str(err)
+        assert smoothing > 50.0 or 0.0 < smoothing < 0.05
+        return
+    assert smoothing == 0.0 or 0.05 <= smoothing <= 50.0
+    radii = found["radius"].values
+    assert np.isfinite(radii).all() and (radii > 0).all() and (radii < 64).all()
+
+
+@settings(max_examples=25, deadline=None)
+@given(height=st.integers(16, 40), width=st.integers(16, 100_000), seed=st.integers(0, 3))
+def test_images_of_any_shape_give_no_ring_or_a_clear_error(height, width, seed):
+    # noise only (no deposit) at any aspect ratio: a 16 x 100000 strip once failed inside numpy
+    image = 0.5 + np.random.default_rng(seed).normal(0.0, 0.02, (height, width))
+    try:
+        found = rings_from_image(image)
+    except ValueError as err:
+        assert f"image of {height} x {width} pixels is more than 10 times as long" in str(err)
+        assert width > 10 * height
+        return
+    assert found.attrs["ring_count"] == 0, found["radius"].values
+
+
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (lambda p: p.write_bytes(b""), "is an empty file"),
+        (lambda p: p.write_text("not an image"), "cannot be read as an image"),
+    ],
+)
+def test_files_that_are_no_image_are_refused(tmp_path, make, match):
+    path = tmp_path / "deposit.png"
+    make(path)
+    with pytest.raises(ValueError, match=match):
+        rings_from_image(path)
+
+
+def test_constant_and_noise_only_images_have_no_rings():
+    assert rings_from_image(np.full((100, 100), 0.3)).attrs["ring_count"] == 0
+    assert rings_from_image(np.zeros((100, 100), dtype=np.uint8)).attrs["message"].startswith("no rings")
+    noise = np.random.default_rng(1).uniform(0.0, 1.0, (400, 400))
+    found = rings_from_image(noise)
+    assert found.attrs["ring_count"] == 0, found["radius"].values
