@@ -1,8 +1,10 @@
 """``multiring fit`` on radii and on an image; the thin film's rings fitted with the reduced model."""
 
 import math
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,7 +19,22 @@ from reduced import Scene, fit_rings
 
 def test_fit_from_radii_prints_intervals_and_writes_dataset_and_figure(tmp_path, capsys, drawn):
     assert (
-        main(["fit", "--rings", "1,0.72,0.50,0.33", "--theta-e", "0.4", "--surface", "15", "--out", str(tmp_path)]) == 0
+        main(
+            [
+                "fit",
+                "--rings",
+                "1,0.72,0.50,0.33",
+                "--theta-e",
+                "0.4",
+                "--alpha",
+                "100",
+                "--surface",
+                "15",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
     )
     out = capsys.readouterr().out
     assert "95 % interval" in out and "theta_r" in out and "c_k_ev" in out
@@ -42,7 +59,7 @@ def test_fit_from_an_image_with_pixel_size_and_radius(tmp_path, capsys):
     Image.fromarray((image * 255).round().astype(np.uint8)).save(path)
     # 2 um pixels: R0 = 250 px = 0.5 mm
     args = ["fit", "--image", str(path), "--pixel-size", "2um", "--radius", "0.5mm", "--theta-e", "0.4"]
-    assert main([*args, "--alpha", "inf", "--no-figure", "--out", str(tmp_path)]) == 0
+    assert main([*args, "--alpha", "inf", "--no-figure", "--out", str(tmp_path)]) == 0  # alpha given: no warning
     out = capsys.readouterr().out
     assert "rings found" in out and "R0 = 0.0005 m (given)" in out
     with xr.open_dataset(tmp_path / "fit.nc", engine="h5netcdf") as fit:
@@ -72,12 +89,79 @@ def test_cutoff_length_gives_c_and_so_k_ev(tmp_path, capsys):
         (["--rings", "1mm,0.7"], "mixes plain numbers"),
         (["--rings", "1,0.7,0.5", "--viscosity", "1mPa.s"], "--viscosity is not used by fit"),
         (["--image", "no-such.png"], "is not a file"),
+        (["no-such.png"], "is not a file"),
+        (["--image", "x.png", "y.png"], "the image is given twice"),
     ],
 )
 def test_bad_input_is_one_line_with_status_2(args, message, tmp_path, capsys):
     assert main(["fit", *args, "--theta-e", "0.4", "--no-figure", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def _photo(tmp_path, **options):
+    from PIL import Image
+
+    scene = Scene(theta_r=0.2, k_ev=1e-3, alpha=math.inf)
+    image = fit_methods.synthetic_deposit_image(
+        scene, pixels=500, radius_pixels=200.0, center=(260.2, 238.9), supersample=2, seed=4, **options
+    )
+    path = tmp_path / "photo.png"
+    Image.fromarray((image * 255).round().astype(np.uint8)).convert("RGB").save(path)
+    return path
+
+
+def test_fit_of_a_photograph_with_angles_in_degrees_draws_the_rings_over_it(tmp_path, capsys, drawn):
+    # the command an experimenter types: the image as the argument, the angle in degrees; a tilted
+    # camera on a clipped background with dust; alpha unknown (fitted: the warning says it is bounded)
+    path = _photo(tmp_path, dark_rings=True, substrate=1.05, contrast=0.6, axis_ratio=0.96, axis_angle=40.0, dust=20)
+    args = ["fit", str(path), "--pixel-size", "2um", "--theta-e", "22.918deg", "--surface", "0"]
+    assert main([*args, "--out", str(tmp_path / "out")]) == 0
+    captured = capsys.readouterr()
+    out = captured.out
+    assert "centre (260." in out and "238." in out and "axis ratio 0.96" in out
+    assert "radius (px)" in out and "CNR" in out
+    assert "alpha" in out and "The rings do not determine alpha" in out
+    assert "warning: The rings do not determine alpha" in captured.err and captured.err.count("\n") == 1
+    with xr.open_dataset(tmp_path / "out" / "fit.nc", engine="h5netcdf") as fit:
+        assert fit.attrs["scene_theta_e"] == pytest.approx(0.4, abs=1e-4)  # 22.918 deg
+        assert fit.attrs["alpha_setting"] == "fit"
+        for name, value in (("theta_r", 0.2), ("c_k_ev", 0.01)):
+            assert float(fit["lower"].sel(parameter=name)) <= value <= float(fit["upper"].sel(parameter=name))
+    with xr.open_dataset(tmp_path / "out" / "image_rings.nc", engine="h5netcdf") as rings:
+        assert abs(rings.attrs["center_x"] - 260.2) < 1.0 and abs(rings.attrs["center_y"] - 238.9) < 1.0
+        assert rings.attrs["axis_ratio"] == pytest.approx(0.96, abs=3e-3)
+    drawn(tmp_path / "out" / "rings.png", min_pixels=(1000, 500))
+
+
+@pytest.mark.parametrize(
+    ("center", "message"),
+    [
+        ("1e9,1e9", "is outside the image"),
+        ("a,b", "--center 'a,b' must be two numbers X,Y in pixels"),
+        ("1,2,3", "must be two numbers"),
+    ],
+)
+def test_a_wild_centre_is_bad_input_in_one_line(center, message, tmp_path, capsys):
+    path = _photo(tmp_path)
+    assert main(["fit", str(path), "--center", center, "--theta-e", "0.4", "--no-figure", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+
+
+def test_a_huge_image_is_bad_input_in_one_line(tmp_path, capsys):
+    import struct
+    import zlib
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    path = tmp_path / "huge.png"
+    header = struct.pack(">IIBBBBB", 20000, 20000, 8, 0, 0, 0, 0)
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IEND", b""))
+    assert main(["fit", str(path), "--theta-e", "0.4", "--no-figure", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "MAX_IMAGE_PIXELS" in err and err.count("\n") == 1
 
 
 def test_an_image_without_rings_is_bad_input_in_one_line(tmp_path):
@@ -92,9 +176,18 @@ def test_an_image_without_rings_is_bad_input_in_one_line(tmp_path):
         capture_output=True,
         text=True,
         cwd=tmp_path,
+        # this checkout's code, not an installed one
+        env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])},
     )
     assert result.returncode == 2
-    assert result.stderr.count("\n") == 1 and "no rings" in result.stderr
+    assert result.stderr.count("\n") == 1 and "too poor to fit: no rings" in result.stderr
+
+
+def test_an_angle_without_angle_units_is_bad_input(tmp_path, capsys):
+    args = ["fit", "--rings", "1,0.7,0.5", "--theta-e", "35kg", "--no-figure", "--out", str(tmp_path)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "--theta-e" in err and err.count("\n") == 1
 
 
 def test_thin_film_rings_fitted_with_the_reduced_model_give_its_theta_r():
