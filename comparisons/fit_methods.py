@@ -490,12 +490,14 @@ def coverage_alpha_unknown(draws: int = 100, rings: int = 6, sigma: float = 3e-3
 
 
 def benchmark_fit(repeats: int = 5, image_pixels: int = 2048) -> dict:
-    """Wall time of a two-parameter fit with intervals, its model runs, and the image step.
+    """Wall time of a two-parameter fit with intervals, its model runs, the alpha-unknown fit and the image step.
 
     The fit: the Fig. 2 scene's five outermost rings with 0.3 % noise (theta_R and C k_ev
-    free, alpha = 100 given), median of `repeats` after one warm-up. The image: a
+    free, alpha = 100 given), median of `repeats` after one warm-up. The default fit: six
+    rings of the scene with alpha = 300, alpha unknown (fitted), median CPU time of this
+    process (the wall time on a shared machine measures the neighbours too). The image: a
     synthetic `image_pixels`-square top view, median of `repeats` calls of
-    `rings_from_image` (the centre found, not given).
+    `rings_from_image` (the centre and ellipse found, not given).
     """
     scene = MAP_SCENE
     radii = true_rings(scene, 5) + np.random.default_rng(3).normal(0.0, 3e-3, 5)
@@ -506,6 +508,15 @@ def benchmark_fit(repeats: int = 5, image_pixels: int = 2048) -> dict:
         start = time.perf_counter()
         fit = reduced.fit_rings(radii, **options)
         fits.append(time.perf_counter() - start)
+    six = true_rings(scene.replace(alpha=300.0), 6) + np.random.default_rng(2).normal(0.0, 3e-3, 6)
+    unknown, unknown_cpu = [], []
+    for _ in range(repeats):
+        start, cpu = time.perf_counter(), time.process_time()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", reduced.fit.AlphaUndeterminedWarning)
+            default = reduced.fit_rings(six, theta_e=scene.theta_e, sigma=3e-3)
+        unknown.append(time.perf_counter() - start)
+        unknown_cpu.append(time.process_time() - cpu)
     image = synthetic_deposit_image(
         scene.replace(alpha=math.inf), pixels=image_pixels, radius_pixels=0.4 * image_pixels, supersample=1
     )
@@ -520,6 +531,10 @@ def benchmark_fit(repeats: int = 5, image_pixels: int = 2048) -> dict:
         "fit_seconds_max": float(np.max(fits)),
         "model_runs": int(fit.attrs["model_runs"]),
         "seconds_per_run": float(np.median(fits)) / int(fit.attrs["model_runs"]),
+        "alpha_unknown_seconds": float(np.median(unknown)),
+        "alpha_unknown_cpu_seconds": float(np.median(unknown_cpu)),
+        "alpha_unknown_cpu_max": float(np.max(unknown_cpu)),
+        "alpha_unknown_runs": int(default.attrs["model_runs"]),
         "image_pixels": image_pixels,
         "image_seconds": float(np.median(images)),
         "image_seconds_max": float(np.max(images)),
@@ -535,7 +550,11 @@ def format_benchmark(result: dict) -> str:
             f"two-parameter fit with {100 * 0.95:g} % profile-likelihood intervals (5 rings, theta_R and C k_ev):",
             f"  {result['fit_seconds']:.3f} s median (max {result['fit_seconds_max']:.3f} s over {result['repeats']}),"
             f" {result['model_runs']} model runs ({1e3 * result['seconds_per_run']:.2f} ms per run with overhead)",
-            f"rings_from_image on {result['image_pixels']} x {result['image_pixels']} pixels (centre found):",
+            "the default fit, alpha unknown (6 rings, theta_R, C k_ev and alpha):",
+            f"  {result['alpha_unknown_cpu_seconds']:.3f} s CPU median (max {result['alpha_unknown_cpu_max']:.3f} s;"
+            f" {result['alpha_unknown_seconds']:.3f} s wall), {result['alpha_unknown_runs']} model runs",
+            f"rings_from_image on {result['image_pixels']} x {result['image_pixels']} pixels"
+            " (centre and ellipse found):",
             f"  {result['image_seconds']:.3f} s median (max {result['image_seconds_max']:.3f} s),"
             f" {result['image_rings']} rings found",
         ]

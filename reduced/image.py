@@ -234,16 +234,8 @@ def rings_from_image(
     mask = _outliers(signal, centre, ellipse, first, noise, clipped)
     rings, profile, summary = _detect(signal, centre, ellipse, mask, noise, prominence, min_width, smoothing)
     notes = []
-    if rings["radius_pixels"].size:
-        outer = float(rings["radius_pixels"][0])
-        q, angle = ellipse_axes(*ellipse)
-        # the outermost ring's ellipse: does it leave the frame?
-        reach_x, reach_y = outer, outer
-        if centre[0] - reach_x < 0 or centre[0] + reach_x > data.shape[1] or centre[1] - reach_y < 0:
-            notes.append("the outermost ring is cut by the image border: its radius comes from the part inside")
-        elif centre[1] + reach_y > data.shape[0]:
-            notes.append("the outermost ring is cut by the image border: its radius comes from the part inside")
-        del q, angle
+    if rings["radius_pixels"].size and _leaves_frame(rings["radius_pixels"][0], centre, ellipse, data.shape):
+        notes.append("the outermost ring is cut by the image border: its radius comes from the part inside")
     found = _Found(
         **substrate,
         polarity=polarity,
@@ -256,6 +248,16 @@ def rings_from_image(
         profile=profile,
     )
     return _result(found, unit, metres, start)
+
+
+def _leaves_frame(radius: float, centre, ellipse, shape) -> bool:
+    """Whether the ellipse of `radius` (along its major axis) about `centre` reaches past the image's edge."""
+    q, angle = ellipse_axes(*ellipse)
+    c, s = math.cos(math.radians(angle)), math.sin(math.radians(angle))
+    half_x = radius * math.hypot(c, q * s)  # the bounding box of the ellipse
+    half_y = radius * math.hypot(s, q * c)
+    x, y = centre
+    return x - half_x < -0.5 or y - half_y < -0.5 or x + half_x > shape[1] - 0.5 or y + half_y > shape[0] - 0.5
 
 
 def _border(image: np.ndarray) -> np.ndarray:
@@ -326,6 +328,10 @@ def _detect(signal, centre, ellipse, mask, noise, prominence: float, min_width: 
     radii, spread = _ring_centroids(
         r, mean, error, peaks, props["left_ips"], props["right_ips"], props["width_heights"]
     )
+    # a peak within two of its widths of the centre is the solid spot there (its edge), not a ring
+    ring = radii > 2.0 * props["widths"] / BINS_PER_PIXEL
+    peaks, radii, spread = peaks[ring], radii[ring], spread[ring]
+    props = {key: value[ring] for key, value in props.items()}
     order = np.argsort(-radii)
     rings = {
         "radius_pixels": radii[order],
