@@ -241,8 +241,7 @@ def command(args: argparse.Namespace) -> int:
         written.append(out / "image_rings.nc")
     if not args.no_figure:
         # imported here: matplotlib costs ~0.5 s of start-up, which --no-figure should not pay
-        from reduced.image_plot import plot_image_rings
-        from reduced.plotting import plot_fit
+        from reduced.plotting import plot_fit, plot_image_rings
 
         plot_fit(fit, out / "fit.png", image_rings=image_rings)
         written.append(out / "fit.png")
