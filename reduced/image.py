@@ -115,9 +115,9 @@ def _outliers(signal: np.ndarray, centre, ellipse, profile, noise: float, clippe
         return clipped
     rows, cols = np.ogrid[: signal.shape[0], : signal.shape[1]]
     radius = elliptic_radius((cols - centre[0]).astype(np.float32), (rows - centre[1]).astype(np.float32), *ellipse)
-    residual = signal - np.interp(radius, r, mean)
+    residual = (signal - np.interp(radius, r, mean)).astype(np.float32)
     residual[clipped] = 0.0
-    local = residual - ndimage.gaussian_filter(residual, 8.0)
+    local = residual - ndimage.uniform_filter(residual, 17)  # a 17-pixel box: smooth illumination only
     mask = np.abs(local) > OUTLIER_DEVIATIONS * noise
     return ndimage.binary_dilation(mask, iterations=2) | clipped
 
@@ -228,10 +228,10 @@ def rings_from_image(
         )
         return _result(found, unit, metres, start)
     centre, ellipse, center_source = geometry
-    polarity = _polarity(data, centre, ellipse, clipped)
+    r, mean, error, counts = _azimuthal_profile(data, centre, ellipse, clipped, noise)
+    polarity = _polarity(mean, counts)
     signal = polarity * (data - background)
-    first = _azimuthal_profile(signal, centre, ellipse, clipped, noise)
-    mask = _outliers(signal, centre, ellipse, first, noise, clipped)
+    mask = _outliers(signal, centre, ellipse, (r, polarity * (mean - background)), noise, clipped)
     rings, profile, summary = _detect(signal, centre, ellipse, mask, noise, prominence, min_width, smoothing)
     notes = []
     if rings["radius_pixels"].size and _leaves_frame(rings["radius_pixels"][0], centre, ellipse, data.shape):
@@ -293,10 +293,9 @@ def _check_centre(center, shape) -> tuple[float, float]:
     return x, y
 
 
-def _polarity(data: np.ndarray, centre, ellipse, clipped: np.ndarray) -> float:
+def _polarity(mean: np.ndarray, counts: np.ndarray) -> float:
     """+1 when the rings are lighter than their surroundings, -1 when darker (the band-passed profile's skewness)."""
-    r, mean, error, counts = _azimuthal_profile(data, centre, ellipse, clipped)
-    if r.size < 16:
+    if mean.size < 16:
         return 1.0
     detail = mean - ndimage.gaussian_filter1d(mean, 8.0 * BINS_PER_PIXEL)
     weights = counts.astype(float)
