@@ -277,6 +277,14 @@ def register(subparsers) -> None:
             help=f"{'equilibrium' if name == 'theta_e' else 'initial'} contact angle: rad, or with units (35deg)"
             + (" (default: theta_e)" if name == "theta_0" else ""),
         )
+    parser.add_argument(
+        "--alpha",
+        dest="alpha",
+        type=float,
+        default=None,
+        metavar="ALPHA",
+        help="stick friction, when known (inf: a pinned line); default: unknown, fitted from creeping to pinned",
+    )
     parser.add_argument("photo", nargs="?", metavar="IMAGE", help="a top-view image of the deposit (as --image)")
     group = parser.add_argument_group("the deposit")
     group.add_argument(

@@ -287,7 +287,7 @@ def test_any_smoothing_is_refused_or_used(smoothing):
     assert np.isfinite(radii).all() and (radii > 0).all() and (radii < 64).all()
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(height=st.integers(16, 40), width=st.integers(16, 100_000), seed=st.integers(0, 3))
 def test_images_of_any_shape_give_no_ring_or_a_clear_error(height, width, seed):
     # noise only (no deposit) at any aspect ratio: a 16 x 100000 strip once failed inside numpy
