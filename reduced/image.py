@@ -46,9 +46,8 @@ RELATIVE_PROMINENCE = 0.02
 BINS_PER_PIXEL = 2
 #: the uncertainty no ring radius goes below (pixels): the pixel grid's, for a centroid over pixels
 RADIUS_FLOOR = 0.2
-#: and stand out of the profile by at least this many pixel-noise deviations (contrast-to-noise ratio):
-#: the centre is chosen to make the profile sharpest, which makes the sharpest noise ripple look significant
-MIN_CONTRAST_TO_NOISE = 1.0
+#: a ring's base (its prominence's reference) is looked for within this distance of its peak (pixels)
+BASE_WINDOW = 25.0
 #: the fraction of an annulus that must lie inside the image (and off masked pixels) for the profile
 MIN_ANNULUS_FRACTION = 0.3
 #: pixels this many noise deviations from their annulus (after smooth illumination is removed) are masked
@@ -314,14 +313,15 @@ def _detect(signal, centre, ellipse, mask, noise, prominence: float, min_width: 
         raise ValueError(f"center={centre} leaves fewer than 4 pixels of radial profile inside the image")
     smooth = ndimage.gaussian_filter1d(mean, smoothing * BINS_PER_PIXEL) if smoothing > 0 else mean
     smooth_error = error / math.sqrt(max(1.0, 2.0 * math.sqrt(math.pi) * smoothing * BINS_PER_PIXEL))
-    needed = prominence * smooth_error
+    # a peak stands out of its base: both are noisy, so the difference has sqrt(2) standard errors
+    needed = prominence * math.sqrt(2.0) * smooth_error
     needed[r < 2.0] = np.inf  # the few pixels at the very centre are no ring
-    peaks, props = find_peaks(smooth, prominence=needed, width=min_width * BINS_PER_PIXEL, rel_height=0.5)
+    # bases within BASE_WINDOW of the peak: against a far base, the widest swing of the noise looks like a ring
+    window = 2 * int(BASE_WINDOW * BINS_PER_PIXEL) + 1
+    peaks, props = find_peaks(smooth, prominence=needed, width=min_width * BINS_PER_PIXEL, rel_height=0.5, wlen=window)
     if peaks.size:
         # a ring is also a fair fraction of the strongest: a noise-free image's ripples are not rings
-        strong = (props["prominences"] >= RELATIVE_PROMINENCE * float(props["prominences"].max())) & (
-            props["prominences"] >= MIN_CONTRAST_TO_NOISE * noise
-        )
+        strong = props["prominences"] >= RELATIVE_PROMINENCE * float(props["prominences"].max())
         peaks = peaks[strong]
         props = {key: value[strong] for key, value in props.items()}
     radii, spread = _ring_centroids(
@@ -341,10 +341,7 @@ def _detect(signal, centre, ellipse, mask, noise, prominence: float, min_width: 
     if peaks.size:
         summary = f"{peaks.size} rings found, outermost at {radii.max():.1f} px"
     else:
-        summary = (
-            f"no rings: the radial profile has no peak standing out by {prominence:g} standard errors and"
-            f" {MIN_CONTRAST_TO_NOISE:g} pixel noise"
-        )
+        summary = f"no rings: the radial profile has no peak standing out of its base by {prominence:g} standard errors"
     return rings, (r, mean, error), summary
 
 

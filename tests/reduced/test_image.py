@@ -318,6 +318,7 @@ def test_files_that_are_no_image_are_refused(tmp_path, make, match):
 def test_constant_and_noise_only_images_have_no_rings():
     assert rings_from_image(np.full((100, 100), 0.3)).attrs["ring_count"] == 0
     assert rings_from_image(np.zeros((100, 100), dtype=np.uint8)).attrs["message"].startswith("no rings")
-    noise = np.random.default_rng(1).uniform(0.0, 1.0, (400, 400))
-    found = rings_from_image(noise)
-    assert found.attrs["ring_count"] == 0, found["radius"].values
+    for seed in range(4):  # seed 0 once gave a ring of CNR 0.18 against a base 100 px away
+        noise = np.random.default_rng(seed).uniform(0.0, 1.0, (400, 400))
+        found = rings_from_image(noise)
+        assert found.attrs["ring_count"] == 0, (seed, found["radius"].values)
