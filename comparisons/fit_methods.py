@@ -3,9 +3,12 @@
 `reduced.fit_rings` inverts the reduced model for one deposit; this module asks how well it
 can: `identifiability_map` fits the exact rings of a scene (no noise: the median data set)
 for a number of visible rings and a radius uncertainty and reports how wide the intervals
-are; `coverage` draws noisy ring sets and counts how often the intervals hold the truth;
-`synthetic_deposit_image` renders a top view of a scene's deposit (blur, noise, an
-off-centre drop) for `reduced.rings_from_image`; `benchmark_fit` times both steps.
+are; `coverage` draws noisy ring sets and counts how often the intervals hold the truth
+(alpha given), `coverage_alpha_unknown` does so over drops of every alpha with the default
+fit; `synthetic_deposit_image` renders a seeded photograph of a scene's deposit (blur,
+noise, an off-centre drop, and a camera's effects: clipping, uneven illumination, tilt,
+dust, a scale bar) for `reduced.rings_from_image`, `photograph_check` scores one effect
+against the truth (`photograph_table`: the README's table); `benchmark_fit` times the steps.
 The report's section 6 (`comparisons.report.fit`) draws the map.
 """
 
