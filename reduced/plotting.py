@@ -8,6 +8,7 @@ loads it.
 from __future__ import annotations
 
 import sys
+import warnings
 
 import numpy as np
 import xarray as xr
@@ -321,7 +322,9 @@ def plot_fit(fit: xr.Dataset, path=None, image_rings: xr.Dataset | None = None):
 def _fit_deposit_panel(ax, fit: xr.Dataset, scene: Scene) -> None:
     """The fitted model's deposit profile, the measured rings (+- sigma) and the model's pinning radii."""
     measured = fit["measured_radius"].values
-    run = simulate(scene, throw=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", theory.CreepWarning)  # a fitted alpha that creeps is the fit's finding
+        run = simulate(scene, throw=False)
     profile = deposit_profile(run, np.linspace(0.0, 1.0, 1001))
     positive = np.where(profile.values > 0, profile.values, np.nan)
     ax.step(profile["radius"].values, positive, where="mid", color="0.3", lw=0.8, label="fitted model's deposit")

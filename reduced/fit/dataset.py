@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import xarray as xr
@@ -10,6 +11,7 @@ from scipy.special import chdtrc
 
 from ..contract import DEFAULT_C, Outcome, outcome_attrs, provenance_attrs, ring_table
 from ..simulate import simulate
+from ..theory import CreepWarning
 from .estimate import Estimate
 from .identifiability import identifiability
 from .inputs import FitSettings, Measurement
@@ -35,7 +37,10 @@ def fit_dataset(problem: Problem, measured: Measurement, settings: FitSettings, 
     dof = n - len(problem.parameters) - int(problem.fit_scale)
     p_value = float(chdtrc(dof, estimate.chi2_min)) if dof > 0 else math.nan
     best_scene = problem.scene(estimate.best)
-    run = simulate(best_scene, problem.numerics.replace(throw=False))
+    with warnings.catch_warnings():
+        # a fitted alpha that creeps is a finding of the fit (said in `identifiability`), not a scene to correct
+        warnings.simplefilter("ignore", CreepWarning)
+        run = simulate(best_scene, problem.numerics.replace(throw=False))
     rings = ring_table(run)
     centroids = model_rings(best_scene, problem.numerics, rings.sizes["ring"], "centroid")[0]
     problem.runs += 2
