@@ -156,6 +156,8 @@ def _command(argv: list[str]) -> int:
     except KeyboardInterrupt:
         print(f"multiring{f' {name}' if name in SUBCOMMANDS else ''}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except SystemExit as exit_:  # argparse's one-line error (status 2), --help or --version (0)
+        return exit_.code
 
     from reduced.sweeps import StoreError, WorkerDiedError  # imported here: see the module docstring
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import xarray as xr
@@ -10,6 +11,7 @@ from scipy.special import chdtrc
 
 from ..contract import DEFAULT_C, Outcome, outcome_attrs, provenance_attrs, ring_table
 from ..simulate import simulate
+from ..theory import CreepWarning
 from .estimate import Estimate
 from .identifiability import identifiability
 from .inputs import FitSettings, Measurement
@@ -35,7 +37,10 @@ def fit_dataset(problem: Problem, measured: Measurement, settings: FitSettings, 
     dof = n - len(problem.parameters) - int(problem.fit_scale)
     p_value = float(chdtrc(dof, estimate.chi2_min)) if dof > 0 else math.nan
     best_scene = problem.scene(estimate.best)
-    run = simulate(best_scene, problem.numerics.replace(throw=False))
+    with warnings.catch_warnings():
+        # a fitted alpha that creeps is a finding of the fit (said in `identifiability`), not a scene to correct
+        warnings.simplefilter("ignore", CreepWarning)
+        run = simulate(best_scene, problem.numerics.replace(throw=False))
     rings = ring_table(run)
     centroids = model_rings(best_scene, problem.numerics, rings.sizes["ring"], "centroid")[0]
     problem.runs += 2
@@ -48,6 +53,7 @@ def fit_dataset(problem: Problem, measured: Measurement, settings: FitSettings, 
         model_count=rings.sizes["ring"],
         dof=dof,
         p_value=p_value,
+        alpha_sentence=alpha_determination(problem, settings, estimate)[1],
     )
     ring_vars, scale = _ring_vars(problem, estimate, measured)
     data_vars = {**_parameter_vars(table, settings.level), **ring_vars}
@@ -218,4 +224,29 @@ def _fit_attrs(problem, measured, settings, estimate, dof, p_value, scale) -> di
         "alpha_setting": settings.alpha_label,
         "resolution": math.nan if problem.resolution is None else problem.resolution / scale,
         "pinned_delta_chi2": estimate.pinned_delta,
+        "alpha_determined": alpha_determination(problem, settings, estimate)[0],
     }
+
+
+def alpha_determination(problem: Problem, settings: FitSettings, estimate: Estimate) -> tuple[str, str]:
+    """("given", "yes", "lower bound only", "upper bound only" or "no"; a sentence saying what it means)."""
+    if not settings.fit_alpha:
+        return "given", ""
+    j = next(i for i, p in enumerate(problem.parameters) if p.name == "alpha")
+    low, high, low_open, high_open = estimate.intervals[j]
+    pct = f"{100 * settings.level:g} %"
+    if not (low_open or high_open):
+        return "yes", ""
+    if low_open and high_open:
+        state, what = "no", "every alpha from creeping (0.1) to pinned fits"
+    elif high_open:
+        state, what = (
+            "lower bound only",
+            (f"alpha >= {10.0**low:.3g} at {pct}: the rings cannot tell a line stuck that firmly from a pinned one"),
+        )
+    else:
+        state, what = "upper bound only", f"alpha <= {10.0**high:.3g} at {pct}: a creeping line fits as well"
+    return state, (
+        f"The rings do not determine alpha ({what}); the intervals of theta_R and C k_ev are profiled over every"
+        " alpha allowed, so they include that uncertainty."
+    )

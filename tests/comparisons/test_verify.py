@@ -197,9 +197,9 @@ def test_cli_prints_the_table_writes_json_and_html_and_exits_1_on_a_failure(tmp_
 def test_cli_bad_input_is_one_line_with_status_2(tmp_path, capsys):
     assert main(["verify", "--model", "no-colon", "--out", str(tmp_path)]) == 2
     assert "must be package.module:function" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as exit_info:  # argparse's own one-line error
-        main(["verify", "--resolutions", "1", "--out", str(tmp_path)])
-    assert exit_info.value.code == 2 and "--resolutions" in capsys.readouterr().err
+    # argparse's own one-line error
+    assert main(["verify", "--resolutions", "1", "--out", str(tmp_path)]) == 2
+    assert "--resolutions" in capsys.readouterr().err
 
 
 @pytest.mark.slow
