@@ -78,6 +78,7 @@ class RosenbrockIntegrator:
         self.t_old = self.t
         self.y_old = self.y.copy()
         self.f_old = self.f.copy()
+        self.k1_old = self.f.copy()  # the first stage of the last step, for dense output
 
     def _initial_step(self):
         scale = self.atol + self.rtol * np.abs(self.y)
@@ -130,7 +131,7 @@ class RosenbrockIntegrator:
             else:
                 self._jacobian_age = 0
                 self._factored_h = None
-            self.t_old, self.y_old, self.f_old = self.t, self.y, self.f
+            self.t_old, self.y_old, self.f_old, self.k1_old = self.t, self.y, self.f, k1
             self.t = self.t + h
             self.y, self.f = y_new, f_new
             self.h = h if freeze else h * factor
@@ -145,24 +146,33 @@ class RosenbrockIntegrator:
             self._jacobian_age = 0
 
     def dense(self, t, components=slice(None)):
-        """Cubic Hermite interpolant of the last step at time t (t_old <= t <= t)."""
+        """The state at time t in the last step (t_old <= t <= t): y_old + s h k1 + s^2 (y - y_old - h k1).
+
+        The quadratic through both ends with the first stage k1 = (I - gamma h J)^-1 f as
+        its slope at the start: for the film's smooth modes k1 = f + O(h) and the
+        interpolant is second order, like the step; its stiff modes k1 damps, where the
+        cubic Hermite interpolant's end slopes h f carry the stiffest rates times the
+        state's residual there (measured: a sign-alternating oscillation of the height,
+        fourth difference 1.7e-7 in the inner fifth of the pinned drop at n_cells = 1600,
+        6.5e-15 at the step's ends). Output samples and the states a run restarts from
+        after a switch are taken from here.
+        """
         h = self.t - self.t_old
         if h <= 0.0:
             return self.y[components].copy()
         s = (t - self.t_old) / h
-        h00 = (1.0 + 2.0 * s) * (1.0 - s) ** 2
-        h10 = s * (1.0 - s) ** 2
-        h01 = s * s * (3.0 - 2.0 * s)
-        h11 = s * s * (s - 1.0)
-        return (
-            h00 * self.y_old[components]
-            + h * h10 * self.f_old[components]
-            + h01 * self.y[components]
-            + h * h11 * self.f[components]
-        )
+        y_old = self.y_old[components]
+        start = h * self.k1_old[components]
+        return y_old + s * start + s * s * (self.y[components] - y_old - start)
 
     def dense_derivative(self, t, components=slice(None)):
-        """Time derivative of the cubic Hermite interpolant at t (equals f at the step ends)."""
+        """Time derivative at t of the cubic Hermite interpolant of the step (f at its ends).
+
+        The rate the switching rule reads (`thinfilm.film.ThinFilmPDE.angle_rate`):
+        continuous across steps, equal to f at their ends; the angle measures it is
+        contracted with are smooth in the cells, so the stiff residual in f, at the grid
+        scale, hardly enters.
+        """
         h = self.t - self.t_old
         if h <= 0.0 or t == self.t:
             return self.f[components].copy()

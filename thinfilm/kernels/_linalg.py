@@ -136,6 +136,35 @@ def bordered_solve(
     out[nz + 1] = d_v
     out[nz + 2] = r[nz + 2] + gh * d_r
     out[nz + 3] = r[nz + 3] + gh * (deposit + dep_dradius * d_r + dep_dvolume * d_v)
+    _restore_invariant(r, out, 0, nz + 2)
+    _restore_invariant(r, out, 1, nz + 3)
+
+
+@njit(cache=True)
+def _restore_invariant(r, out, first, total_index):
+    """Give back to out the conserved sum of r: the liquid (cells w, first = 0, with E)
+    or the solute (cells m, first = 1, with D).
+
+    Every column of J sums to zero over the cells and E (liquid) or D (solute): the face
+    fluxes enter two cells with opposite signs, the evaporation is rescaled to R, the
+    deposit goes to D. So B = I - gh J keeps these sums, e^T B^-1 r = e^T r, in exact
+    arithmetic; the banded LU solve keeps them only to its backward error, eps |gh J| |out|,
+    which grows like n^4 with the film's stiffest rate (measured on the pinned drop at
+    k_ev = 1e-3: solute drift 1.6e-9 at n_cells = 400, 5e-8 at 1600). The defect, at the
+    solve's round-off, is taken back from the cells in proportion to |out_i|, the size
+    of each component's own round-off."""
+    nz = total_index - 2 - first
+    wanted = r[total_index]
+    have = out[total_index]
+    weight = 0.0
+    for i in range(first, nz, 2):
+        wanted += r[i]
+        have += out[i]
+        weight += abs(out[i])
+    if weight > 0.0:
+        scale = (have - wanted) / weight
+        for i in range(first, nz, 2):
+            out[i] -= scale * abs(out[i])
 
 
 @njit(cache=True)

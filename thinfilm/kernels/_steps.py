@@ -75,14 +75,27 @@ def error_norm(y, y_new, k1, k2, h, rtol, atol, nz, line_weight, dry):
     """Scaled error of a ROS2 step (embedded first-order solution y + h k1): RMS over
     the cells, and R and V (indices nz, nz + 1) each on their own times line_weight.
 
-    The solute of a cell that is partly dry (dry fraction > 0) is left out: it is being
-    laid down, fast (the step need not follow that decay, which the L-stable method
-    damps), and what matters of it, the solute carried in and the deposit, is conserved
-    exactly and controlled in the wet cells upstream."""
+    The solute of a cell that is partly dry (dry fraction > 0), or within three cells
+    inside one (the reach of the solute flux's stencil: the dry edge's kink reaches it
+    through the limited slopes), is left out: it is being laid down, fast (the step need not
+    follow that decay, which the L-stable method damps), and what matters of it, the
+    solute carried in and the deposit, is conserved exactly and controlled in the wet
+    cells upstream. The onset of that decay is a kink in time (the dry fraction starts
+    linearly as the edge enters the cell) whose size grows with the number of cells:
+    held in the norm, the cells inside the edge rejected 22 % of the steps at
+    n_cells = 1600 on the pinned drop."""
     total = 0.0
+    n = dry.shape[0]
     for i in range(nz):
-        if i % 2 == 1 and dry[i // 2] > 0.0:
-            continue
+        if i % 2 == 1:
+            cell = i // 2
+            if dry[cell] > 0.0:
+                continue
+            near_edge = False
+            for k in range(cell + 1, min(cell + 4, n - 1)):
+                near_edge = near_edge or dry[k] > 0.0
+            if near_edge:
+                continue
         scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
         e = 0.5 * h * (k1[i] + k2[i]) / scale
         total += e * e
