@@ -78,6 +78,9 @@ class FilmSystem(StiffSystem):
         self._rates_latest = np.zeros(2 * n + 1)
         self._rates_old = self._rates_new = self._rates_latest
         self._laid = None  # (t, deposit, radius) up to which the substrate is laid
+        #: (t, theta) of the measured angle at the last accepted step ends of this phase,
+        #: for the slip phase's rate (`angle_trend_rate`)
+        self._angle_history: list[tuple[float, float]] = []
 
     # ------------------------------------------------------------------------ state
     def pack(self, data):
@@ -159,7 +162,7 @@ class FilmSystem(StiffSystem):
                 events.append(Event(THIN, lambda t, y, ydot: film.mean_height(y) - thin, -1))
         if state != STATE_CONSTANT:
             direction = -1 if state == STATE_STICK else +1
-            events.append(Event(SWITCH, lambda t, y, ydot: self.switch_function(y, state, ydot), direction))
+            events.append(Event(SWITCH, lambda t, y, ydot: self.switch_function(y, state, ydot, t), direction))
         return tuple(events)
 
     def handle_event(self, name, t, y, ydot):
@@ -170,7 +173,7 @@ class FilmSystem(StiffSystem):
         self._pinned = math.isinf(self.k_cl)
         return y, False
 
-    def switch_function(self, y, state: int, ydot=None) -> float:
+    def switch_function(self, y, state: int, ydot=None, t=None) -> float:
         """min(theta - theta_R, -dtheta/dt): positive exactly where Eq. 10 says stick.
 
         The rate is that of the current state's dynamics (``ydot``, by default f(y)); a
@@ -188,6 +191,15 @@ class FilmSystem(StiffSystem):
         pinned the line 3e-3 R0 inside the ring it had just left. A slip phase therefore
         ends only at a maximum above theta_R + pin_margin (`ThinFilmModel`); the
         reduced model's maxima lie near theta_e, far above, and are not moved.
+
+        The slip phase's rate (at time ``t`` of the current phase, once it has taken a
+        step) is that of the measured angle's own values at the step ends
+        (`angle_trend_rate`), not grad theta . dy/dt: the maximum ends a slow approach to
+        the quasi-static angle, where the rate is ~1e-5 rad/tau_ev and falls by ~0.16 per
+        tau_ev, and grad theta . f carried the line-angle loop's residual of each step
+        (integrated explicitly: the fitted angle's dependence on the cells is not in the
+        Jacobian), ~3e-4 rad/tau_ev: ring 2 of theta_R = 0.2, k_ev = 1e-3 moved by 9.6e-4
+        R0 from rtol 1e-5 to 1e-6.
         """
         film = self.film
         k_cl = film.friction(state)
@@ -197,7 +209,28 @@ class FilmSystem(StiffSystem):
             return min(theta - self.scene.theta_r, -film.angle_rate(y, k_cl, ydot, measure=measure))
         # a slip phase ends at a maximum of the angle at least pin_margin above theta_R
         margin = self.model.pin_margin
-        return min(theta - self.scene.theta_r - margin, -film.angle_rate(y, k_cl, ydot))
+        rate = self.angle_trend_rate(t) if t is not None and len(self._angle_history) >= 2 else None
+        if rate is None:
+            rate = film.angle_rate(y, k_cl, ydot)
+        return min(theta - self.scene.theta_r - margin, -rate)
+
+    def angle_trend_rate(self, t: float) -> float:
+        """d theta / dt at t of the parabola through the measured angle at the last three
+        step ends of this phase (the line through two after its first step).
+
+        The accepted states carry the step's local error, not the stiff rates times it,
+        so the angle's values there are smooth in time; the parabola's slope is second
+        order in the step."""
+        points = self._angle_history[-3:]
+        if len(points) == 2:
+            (t0, a0), (t1, a1) = points
+            return (a1 - a0) / (t1 - t0)
+        (t0, a0), (t1, a1), (t2, a2) = points
+        return (
+            a0 * ((t - t1) + (t - t2)) / ((t0 - t1) * (t0 - t2))
+            + a1 * ((t - t0) + (t - t2)) / ((t1 - t0) * (t1 - t2))
+            + a2 * ((t - t0) + (t - t1)) / ((t2 - t0) * (t2 - t1))
+        )
 
     def trajectory_rate(self, integrator, t):
         """dy/dt of the computed trajectory in the last step, for the switching rule.
@@ -216,10 +249,13 @@ class FilmSystem(StiffSystem):
     def integrator_started(self, integrator):
         # the last evaluation was at the start
         self._rates_new = self._rates_latest
+        self._angle_history = [(integrator.t, self.film.angle(integrator.y))]
 
     def step_accepted(self, integrator):
         # the last evaluation was at the end of the step
         self._rates_old, self._rates_new = self._rates_new, self._rates_latest
+        self._angle_history.append((integrator.t, self.film.angle(integrator.y)))
+        del self._angle_history[:-3]
 
     def record_until(self, integrator, t):
         """Lay the solute deposited since the last call, up to t inside the current step.
