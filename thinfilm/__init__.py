@@ -19,6 +19,7 @@ film with py-pde's trackers and storages, and any py-pde PDE can use the stepper
 
 from reduced.contract import ring_table
 
+from .convergence import ConvergenceResult, QuantityEstimate, converge
 from .deposit import cumulative_deposit, deposit_profile
 from .film import ThinFilmPDE
 from .model import ThinFilmModel
@@ -29,10 +30,13 @@ from .solver import ThinFilmError, ring_radii, simulate
 __all__ = [
     "RosenbrockError",
     "RosenbrockSolver",
+    "ConvergenceResult",
+    "QuantityEstimate",
     "ThinFilmError",
     "ThinFilmModel",
     "ThinFilmNumerics",
     "ThinFilmPDE",
+    "converge",
     "cumulative_deposit",
     "deposit_profile",
     "ring_radii",
