@@ -11,9 +11,10 @@ and every quantity asked for is read off each level. From the last three levels,
     e_k = \frac{|f_k - f_{k-1}|}{r^p - 1},
 
 the observed order p, Richardson's extrapolation and the estimated error of the finest
-level (Roache's grid convergence index is 1.25 e_k). With two levels only, or where the
-observed order (taken as the formal one where it is higher) is not that of a converging sequence (not finite, or below half the
-formal order: the differences do not shrink as they should), the order is not trusted:
+level (Roache's grid convergence index is 1.25 e_k); an observed order above the formal
+one is taken as the formal one. With two levels only, or where the observed order is not
+that of a converging sequence (not finite, or below half the formal order: the
+differences do not shrink as they should), the order is not trusted:
 the estimate is then the last difference itself, |f_k - f_{k-1}|, which bounds the error
 of the finest level whenever the sequence converges with r^p >= 2 (e_{k-1} - e_k = e_k
 (r^p - 1) >= e_k); the two differences must also have the same sign (a monotone
