@@ -339,8 +339,8 @@ class ThinFilmPDE(pde.PDEBase):
     def line_speed(self, y, k_cl: float) -> tuple[float, float, float]:
         """dR/dt from Eq. 9 with dV/dt = -R (Eq. 3), and its derivatives in R and V.
 
-        The film-measured angles depend on the cells too; that dependence is left out of
-        the derivatives (the integrator needs a good, not an exact, Jacobian there).
+        The film-measured angles depend on the cells too: that row of the Jacobian is
+        `speed_row`.
         """
         if math.isinf(k_cl):
             return 0.0, 0.0, 0.0
@@ -357,6 +357,33 @@ class ThinFilmPDE(pde.PDEBase):
         if self.model.angle == "volume":
             dspeed_dvolume += dspeed_dtheta * theta / volume
         return speed, dspeed_dradius, dspeed_dvolume
+
+    def speed_row(self, y, k_cl: float) -> np.ndarray:
+        """d(dR/dt)/dz at fixed R and V: the line speed's dependence on the cells through the
+        measured angle (`line_speed` holds its R and V parts), for the Jacobian.
+
+        Without it the loop line - angle - film is integrated explicitly, and a receding
+        line takes steps at its stability limit (measured on theta_R = 0.2, k_ev = 1e-3:
+        12,500 steps at rtol = 1e-5 whatever n_cells).
+        """
+        row = np.zeros(self.nz)
+        measure = self.model.angle
+        if math.isinf(k_cl) or measure == "volume":
+            return row
+        theta = self.angle(y)
+        if not math.isfinite(theta):
+            return row
+        dspeed_dtheta = self.capillary_speed * (3.0 * theta * theta - self.scene.theta_e**2) / (1.0 + k_cl)
+        if measure == "local":
+            row[self.nz - 1] = dspeed_dtheta * theta / y[self.nz - 1]
+            return row
+        # theta = 2 sqrt(top c) / R with (top, c) = F h over the fitted cells, h_i = w_i s_i
+        radius = y[self.i_radius]
+        scale = self.cell_factor[: self.n_fit] / (radius * radius)
+        top, curvature = self.fit_operator @ (y[0 : 2 * self.n_fit : 2] * scale)
+        dtheta_dh = 0.5 * theta * (self.fit_operator[0] / top + self.fit_operator[1] / curvature)
+        row[0 : 2 * self.n_fit : 2] = dspeed_dtheta * dtheta_dh * scale
+        return row
 
     def angle_rate(self, y, k_cl: float, ydot=None, measure=None) -> float:
         """d theta / dt along the semi-discrete solution, grad theta(y) . dy/dt (Eq. 10's rule).
@@ -430,13 +457,19 @@ class ThinFilmPDE(pde.PDEBase):
             for i in range(max(0, j - ku), min(nz, j + kernels.KL + 1)):
                 jac[i, j] = band[ku + i - j, j]
         jac[:nz, :nz] += np.outer(u, v)
+        speed_row = self.speed_row(y, k_cl)
+        if ds_dv != 0.0:  # the cells read the speed through the grid motion: dfz/dS = dfz/dV / dS/dV
+            jac[:nz, :nz] += np.outer(col_v / ds_dv, speed_row)
         jac[:nz, self.i_radius] = col_r
         jac[:nz, self.i_volume] = col_v
+        jac[self.i_radius, :nz] = speed_row
         jac[self.i_radius, self.i_radius] = ds_dr
         jac[self.i_radius, self.i_volume] = ds_dv
         jac[self.i_volume, self.i_radius] = -1.0
         jac[self.i_evaporated, self.i_radius] = 1.0
         jac[self.i_deposit, :nz] = row_d
+        if ds_dv != 0.0:
+            jac[self.i_deposit, :nz] += dep_dv / ds_dv * speed_row
         jac[self.i_deposit, self.i_radius] = dep_dr
         jac[self.i_deposit, self.i_volume] = dep_dv
         return jac

@@ -66,6 +66,8 @@ class FilmSystem(StiffSystem):
         self._buffers = (np.empty(n), np.empty(n - 1))
         self._bu, self._b_r, self._b_v = np.empty(nz), np.empty(nz), np.empty(nz)
         self._extras = (0.0, 0.0, 0.0, 0.0, 0.0)
+        self._speed_row = np.zeros(nz)  # dR'/dz through the measured angle
+        self._speed_scaled, self._speed_reply = self._speed_row, np.zeros(3)
         self._y = np.array(y0, dtype=float)  # the unknowns beyond the field, as last packed
         self.line_state = self.initial_line_state(self._y)
         self.k_cl = film.friction(self.line_state)
@@ -108,6 +110,7 @@ class FilmSystem(StiffSystem):
         f, extras = film.evaluate(y, self.k_cl, want_jac, self.work)
         if want_jac:
             self._extras = extras
+            self._speed_row = film.speed_row(y, self.k_cl)
         self._rates_latest = self.work.deposit.copy()
         return f.copy()
 
@@ -123,8 +126,20 @@ class FilmSystem(StiffSystem):
             return False
         _, ds_dr, ds_dv, _, _ = self._extras
         self._gh = gh
-        # 2x2 block of R and V:  [[1 - gh dR'/dR, -gh dR'/dV], [gh, 1]]
-        self._rv = (1.0 - gh * ds_dr, -gh * ds_dv, gh)
+        # 2x2 block of R and V:  [[1 - gh dR'/dR, -gh dR'/dV], [gh, 1]], its R row reduced
+        # by the cells' reply through the measured angle (`kernels.bordered_solve`)
+        a, b = 1.0 - gh * ds_dr, -gh * ds_dv
+        self._speed_scaled = self._speed_row
+        self._speed_reply = np.zeros(3)
+        if not self._pinned and ds_dv != 0.0 and np.any(self._speed_row):
+            g = self._speed_row
+            beta_r, beta_v = float(g @ self._b_r), float(g @ self._b_v)
+            kappa = 1.0 / (1.0 - gh * beta_v / ds_dv)
+            a -= gh * gh * kappa * beta_r
+            b -= gh * gh * kappa * beta_v
+            self._speed_scaled = kappa * g
+            self._speed_reply = np.array([kappa * beta_r, kappa * beta_v, 1.0 / ds_dv])
+        self._rv = (a, b, gh)
         return True
 
     def solve(self, r):
@@ -135,7 +150,8 @@ class FilmSystem(StiffSystem):
         w, m = self._buffers
         kernels.bordered_solve(
             band, self._gh, self._lu_film, self._lu_solute, r, self._bu, self._b_r, self._b_v, v,
-            self._sm_denominator, a, b, c, row_d, dep_dr, dep_dv, self._pinned, out, w, m,
+            self._sm_denominator, a, b, c, self._speed_scaled, self._speed_reply, row_d, dep_dr, dep_dv,
+            self._pinned, out, w, m,
         )  # fmt: skip
         return out
 

@@ -11,6 +11,7 @@ import reduced
 from reduced.contract import STATE_SLIP, STATE_STICK
 from thinfilm import ThinFilmModel, ThinFilmNumerics
 from thinfilm.film import ThinFilmPDE, friction_of
+from thinfilm.film_system import SWITCH, FilmSystem
 
 PINNED = reduced.Scene(k_ev=1e-3, alpha=math.inf, theta_r=0.0)
 
@@ -22,6 +23,8 @@ PINNED = reduced.Scene(k_ev=1e-3, alpha=math.inf, theta_r=0.0)
         ("volume", 0.0, 2e-2),
         ("volume", 100.0, 2e-2),
         ("fit", math.inf, 2e-2),
+        ("fit", 0.0, 2e-2),  # a moving line reads every fitted cell through its angle
+        ("local", 10.0, 2e-2),
         ("volume", 0.0, 6e-2),  # three cells partly dry: the deposit at three faces
         ("volume", math.inf, 6e-2),
     ],
@@ -29,10 +32,10 @@ PINNED = reduced.Scene(k_ev=1e-3, alpha=math.inf, theta_r=0.0)
 def test_jacobian_matches_finite_differences(angle, k_cl, cutoff):
     """The analytic Jacobian against central differences of the right-hand side.
 
-    Reference: central differences, relative error ~1e-10 of the largest entry. The
-    film-measured angle's coupling of the line speed to every cell is left out on purpose
-    (see `ThinFilmPDE.line_speed`), so that angle is compared with a pinned line only.
-    The state is perturbed at random, so the limited slopes of the solute flux take both
+    Reference: central differences, relative error ~1e-10 of the largest entry. A moving
+    line with a film-measured angle couples the line speed to the cells it reads
+    (`ThinFilmPDE.speed_row`) and, through the grid motion, every cell back to them. The
+    state is perturbed at random, so the limited slopes of the solute flux take both
     of their branches.
     """
     model = ThinFilmModel(cutoff_height=cutoff, peclet=50.0, angle=angle)
@@ -136,3 +139,36 @@ def test_the_film_refuses_arguments_of_the_wrong_kind():
         ThinFilmPDE(PINNED, ThinFilmModel(), ThinFilmModel())
     with pytest.raises(ValueError, match="scene"):
         ThinFilmPDE({"k_ev": 1e-3})
+
+
+@pytest.mark.parametrize("angle", ["fit", "local", "volume"])
+def test_bordered_solve_is_the_dense_solve(angle):
+    """The solver's structured solve of (I - gh J) x = r (banded cells, Sherman-Morrison for
+    the evaporation, the line speed's row and the grid motion's reply) against numpy's dense
+    solve with `dense_jacobian`, on a receding line: equal to the dense solve's round-off."""
+    film = ThinFilmPDE(reduced.Scene(k_ev=1e-3, theta_r=0.2), ThinFilmModel(angle=angle), ThinFilmNumerics(n_cells=40))
+    y = film.initial_state()
+    rng = np.random.default_rng(2)
+    y[: film.nz] *= 1 + 0.05 * rng.standard_normal(film.nz)
+    y[film.i_radius], y[film.i_volume] = 0.9, 0.8
+    system = FilmSystem(film, y)
+    if system.mode != STATE_SLIP:
+        system.handle_event(SWITCH, 0.0, y, None)  # stick -> slip
+    assert system.mode == STATE_SLIP
+    system.evaluate(0.0, y, True)
+    jac = film.dense_jacobian(y, 0.0)
+    for gh in (1e-6, 1e-3):
+        assert system.factor(gh)
+        r = rng.standard_normal(film.size)
+        expected = np.linalg.solve(np.eye(film.size) - gh * jac, r)
+        assert np.max(np.abs(system.solve(r) - expected)) < 1e-9 * np.max(np.abs(expected))
+        # the liquid (cells, E) and the solute (cells, D) sums of r are kept to round-off
+        x = system.solve(r)
+        assert (
+            abs(x[film.sl_w].sum() + x[film.i_evaporated] - r[film.sl_w].sum() - r[film.i_evaporated])
+            < 1e-13 * np.abs(r).sum()
+        )
+        assert (
+            abs(x[film.sl_m].sum() + x[film.i_deposit] - r[film.sl_m].sum() - r[film.i_deposit])
+            < 1e-13 * np.abs(r).sum()
+        )

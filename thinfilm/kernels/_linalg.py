@@ -51,21 +51,35 @@ def factor(band, gh, lu_film, lu_solute):
 @njit(cache=True)
 def factor_bordered(band, gh, lu_film, lu_solute, rank_u, rank_v, col_radius, col_volume, pinned, bu, b_r, b_v, w, m):
     """`factor`, then the pieces of the bordered solve (`bordered_solve`): bu = B^-1 gh u,
-    b_r = B^-1 dfz/dR and b_v = B^-1 dfz/dV (not for a pinned line); returns whether the
-    factorisation succeeded and the Sherman-Morrison denominator 1 - v^T bu."""
+    and b_r = M^-1 dfz/dR and b_v = M^-1 dfz/dV (not for a pinned line), M = B - gh u v^T
+    the whole z block (Sherman-Morrison); returns whether the factorisation succeeded and
+    the Sherman-Morrison denominator 1 - v^T bu."""
     if not factor(band, gh, lu_film, lu_solute):
         return False, 1.0
     nz = band.shape[1]
     for i in range(nz):
         b_r[i] = gh * rank_u[i]
     _solve_into(band, gh, lu_film, lu_solute, b_r, bu, w, m)
-    if not pinned:
-        _solve_into(band, gh, lu_film, lu_solute, col_radius, b_r, w, m)
-        _solve_into(band, gh, lu_film, lu_solute, col_volume, b_v, w, m)
     denominator = 1.0
     for i in range(nz):
         denominator -= rank_v[i] * bu[i]
+    if not pinned:
+        _solve_into(band, gh, lu_film, lu_solute, col_radius, b_r, w, m)
+        _solve_into(band, gh, lu_film, lu_solute, col_volume, b_v, w, m)
+        _sherman_morrison(b_r, bu, rank_v, denominator)
+        _sherman_morrison(b_v, bu, rank_v, denominator)
     return True, denominator
+
+
+@njit(cache=True)
+def _sherman_morrison(x, bu, rank_v, denominator):
+    """x <- M^-1 r from x = B^-1 r, M = B - gh u v^T: x + bu (v^T x) / (1 - v^T bu)."""
+    dot = 0.0
+    for i in range(x.shape[0]):
+        dot += rank_v[i] * x[i]
+    scale = dot / denominator
+    for i in range(x.shape[0]):
+        x[i] += bu[i] * scale
 
 
 @njit(cache=True)
@@ -107,35 +121,45 @@ def solve(band, gh, lu_film, lu_solute, rhs, out):
 @njit(cache=True)
 def bordered_solve(
     band, gh, lu_film, lu_solute, r, bu, b_radius, b_volume, rank_v, sm_denominator,
-    rv_a, rv_b, rv_c, row_deposit, dep_dradius, dep_dvolume, pinned, out, w, m,
+    rv_a, rv_b, rv_c, speed_row, speed_reply, row_deposit, dep_dradius, dep_dvolume, pinned, out, w, m,
 ):  # fmt: skip
     """out = (I - gh J)^-1 r for the whole state [z, R, V, E, D] (`thinfilm.film_system`).
 
-    The R and V rows do not read the cells (the film-measured angle's coupling is left
-    out of the Jacobian), so their 2x2 block [[rv_a, rv_b], [rv_c, 1]] is solved first;
-    the cells then take B^-1 of r_z + gh (dfz/dR dR + dfz/dV dV), with b_radius and
-    b_volume = B^-1 dfz/dR, B^-1 dfz/dV, and Sherman-Morrison for the rank-one part
-    -gh u v^T of the rescaled evaporation (bu = B^-1 gh u). E and D are passive integrals.
+    The cells first: x = M^-1 r_z (M the z block with the rank-one part -gh u v^T of the
+    rescaled evaporation, by Sherman-Morrison: bu = B^-1 gh u). The line speed S reads the
+    cells through the film-measured angle, dS/dz = g, and the cells read S through the
+    grid motion, dfz/dS = dfz/dV / (dS/dV) (V enters the cells only through S): with
+    sigma = g . z, the unknowns z, sigma, R, V close on a 3x3 system that `FilmSystem.factor`
+    reduces to the 2x2 one of R and V, [[rv_a, rv_b], [rv_c, 1]], whose R row has the
+    right-hand side r_R + gh speed_row . x (speed_row = g / (1 - gh g . M^-1 dfz/dS)).
+    Then sigma = speed_row . x + gh (dR reply_r + dV reply_v) (``speed_reply``: reply_r,
+    reply_v and 1 / (dS/dV)), and the cells add gh (dR b_radius + dV b_volume + sigma
+    b_volume / (dS/dV)), b_radius and b_volume = M^-1 dfz/dR, M^-1 dfz/dV; D, which reads
+    the speed through the deposit the faces carry, likewise. E and D are passive integrals.
     """
     nz = band.shape[1]
-    d_r = (r[nz] - rv_b * r[nz + 1]) / (rv_a - rv_b * rv_c)
-    d_v = r[nz + 1] - rv_c * d_r
     _solve_into(band, gh, lu_film, lu_solute, r, out, w, m)
+    _sherman_morrison(out[:nz], bu, rank_v, sm_denominator)
+    seen = 0.0  # speed_row . x
     if not pinned:
         for i in range(nz):
-            out[i] += gh * (d_r * b_radius[i] + d_v * b_volume[i])
-    dot = 0.0
-    for i in range(nz):
-        dot += rank_v[i] * out[i]
-    scale = dot / sm_denominator
+            seen += speed_row[i] * out[i]
+    d_r = (r[nz] + gh * seen - rv_b * r[nz + 1]) / (rv_a - rv_b * rv_c)
+    d_v = r[nz + 1] - rv_c * d_r
+    speed_part = 0.0  # sigma / (dS/dV): what the cells and D read of the speed beyond R and V
+    if not pinned:
+        reply_r, reply_v, inverse_ds_dv = speed_reply[0], speed_reply[1], speed_reply[2]
+        sigma = seen + gh * (d_r * reply_r + d_v * reply_v)
+        speed_part = sigma * inverse_ds_dv
+        for i in range(nz):
+            out[i] += gh * (d_r * b_radius[i] + (d_v + speed_part) * b_volume[i])
     deposit = 0.0
     for i in range(nz):
-        out[i] += bu[i] * scale
         deposit += row_deposit[i] * out[i]
     out[nz] = d_r
     out[nz + 1] = d_v
     out[nz + 2] = r[nz + 2] + gh * d_r
-    out[nz + 3] = r[nz + 3] + gh * (deposit + dep_dradius * d_r + dep_dvolume * d_v)
+    out[nz + 3] = r[nz + 3] + gh * (deposit + dep_dradius * d_r + dep_dvolume * (d_v + speed_part))
     _restore_invariant(r, out, 0, nz + 2)
     _restore_invariant(r, out, 1, nz + 3)
 
