@@ -1,0 +1,125 @@
+"""Solution verification of the film: a clean discretisation, and monotone observed orders.
+
+References: the film's own refinement (differences of successive levels, Richardson);
+no external solution. The cost of the slow ones is stated in each.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import reduced
+import thinfilm
+from thinfilm.convergence import estimate
+
+PINNED = reduced.Scene(k_ev=1e-3, theta_r=0.0)
+FIG2 = reduced.Scene(theta_r=0.2, k_ev=1e-3)  # the paper's Fig. 2 stick-slip scene
+
+
+def grid_scale_oscillation(height: np.ndarray) -> float:
+    """Largest fourth difference of h over the inner fifth of the drop, relative to max h:
+    a smooth profile's is O(dxi^4) (~1e-14 at n_cells = 1600), a sign-alternating
+    oscillation of amplitude a gives 16 a."""
+    n = height.size
+    return float(np.max(np.abs(np.diff(height[: n // 5], 4))) / np.max(height))
+
+
+@pytest.mark.parametrize("n_cells", [400, 1600])
+def test_pinned_drop_is_clean_conserved_and_rarely_rejects(n_cells):
+    """Pinned drop (k_ev = 1e-3) to V = 0.75 (an output interpolated inside a step):
+    no grid-scale oscillation (fourth difference below 1e-10 of the height; the cubic
+    Hermite interpolant gave 1.7e-7 at n_cells = 1600), liquid and solute conserved to
+    1e-12 relative (measured 2e-16 .. 7e-16; 1.6e-9 and 5e-8 solute drift before the
+    solves gave the sums back), at most 20 % of the steps rejected."""
+    ds = thinfilm.simulate(PINNED, n_cells=n_cells, volume_end=0.75, progress=False)
+    assert grid_scale_oscillation(ds["film_height"].values[-1]) < 1e-10
+    assert ds.attrs["max_volume_error"] < 1e-12
+    assert ds.attrs["max_solute_error"] < 1e-12
+    assert ds.attrs["rejected_steps"] <= 0.2 * ds.attrs["steps"]
+
+
+def test_the_end_of_drying_lays_every_bit_of_solute():
+    """To the end of drying the deposit F(r) reaches 1 at r = R0 to round-off (measured
+    1e-15 for the pinned drop at n_cells = 200)."""
+    ds = thinfilm.simulate(PINNED, n_cells=100, progress=False)
+    assert abs(1.0 - thinfilm.cumulative_deposit(ds, [1.0])[0]) < 1e-12
+
+
+def observed(values, ratio):
+    """Differences of successive levels and the observed orders between them."""
+    differences = np.diff(np.asarray(values, dtype=float), axis=0)
+    orders = np.log(np.abs(differences[:-1] / differences[1:])) / math.log(ratio)
+    return differences, orders
+
+
+@pytest.mark.slow
+def test_fig2_rings_converge_in_rtol_at_first_order():
+    """Rings 2-4 of the Fig. 2 scene at n_cells = 200 for rtol = 1e-5, 1e-6, 1e-7: monotone,
+    observed order in rtol 0.6..1.6 per decade (the integrator's error control keeps the
+    global error proportional to rtol). Measured ring 2: 0.714261, 0.714278, 0.714280
+    (order 0.93); before the slip phase's end was read off the angle's step-end values:
+    0.714913, 0.713965, 0.714286, no order. About 13 s."""
+    rings = []
+    for rtol in (1e-5, 1e-6, 1e-7):
+        ds = thinfilm.simulate(FIG2, n_cells=200, rtol=rtol, output_interval=0.05, progress=False)
+        rings.append(thinfilm.ring_table(ds)["radius_pin"].values[1:4])
+    differences, orders = observed(rings, 10.0)
+    assert np.all(np.sign(differences[0]) == np.sign(differences[1])), differences
+    assert np.all((orders > 0.6) & (orders < 1.6)), orders
+    assert np.all(np.abs(differences[-1]) < 1e-5)
+
+
+@pytest.mark.slow
+def test_pinned_drop_converges_in_the_grid_at_second_order():
+    """The pinned drop to V = 0.25 at rtol 1e-7 on n_cells = 200, 400, 800, 1600: the
+    height at the axis and the angle at V = 0.3 converge monotonically, observed orders
+    1.6..3 (second-order fluxes; measured h(0): 2.2, 2.4; theta(0.3): 2.0, 2.8). n_cells
+    = 100 is left out: its line cell is in the tapered band (cut-off 1e-3), and the angle
+    moves the other way there. About 6 s."""
+    heights, angles = [], []
+    for n in (200, 400, 800, 1600):
+        ds = thinfilm.simulate(PINNED, n_cells=n, rtol=1e-7, volume_end=0.25, output_interval=0.01, progress=False)
+        heights.append(ds["film_height"].values[-1, 0])
+        order = np.argsort(ds["volume"].values)
+        angles.append(np.interp(0.3, ds["volume"].values[order], ds["contact_angle"].values[order]))
+    for values in (heights, angles):
+        differences, orders = observed(values, 2.0)
+        assert np.all(np.sign(differences) == np.sign(differences[0])), differences
+        assert np.all((orders > 1.6) & (orders < 3.0)), orders
+
+
+def test_richardson_estimate_of_a_known_sequence():
+    """`estimate` on f(h) = 1 + h^2 (h = 1/8 .. 1/32) extrapolates to 1 within 1e-12 and
+    observes order 2; on a sequence with a sign change it falls back on the last difference."""
+    h = np.array([1 / 8, 1 / 16, 1 / 32])
+    extrapolated, error, order, trusted = estimate((1 + h**2)[:, None], 2.0, 2.0)
+    assert abs(extrapolated[0] - 1.0) < 1e-12 and abs(order[0] - 2.0) < 1e-12 and trusted[0]
+    assert abs(error[0] - h[-1] ** 2) < 1e-12
+    _, error, _, trusted = estimate(np.array([[1.0], [1.1], [1.05]]), 2.0, 2.0)
+    assert not trusted[0] and abs(error[0] - 0.05) < 1e-12
+
+
+def test_converge_stops_at_the_target_or_the_budget():
+    """`thinfilm.converge` on the pinned drop's angle at V = 0.5: a loose target is met on
+    the third level at the latest, with the estimate in the Dataset; a budget smaller than
+    one level stops after the first and says so."""
+    result = thinfilm.converge(
+        PINNED, ["contact_angle"], target=1e-3, budget=60.0, refine="n_cells", n_cells=50, volumes=[0.5],
+        volume_end=0.45,
+    )  # fmt: skip
+    assert result.stop_reason == "target"
+    assert len(result.n_cells) <= 3 and result.n_cells[:2] == (50, 100)
+    assert np.all(result.quantities["contact_angle"].relative_error <= 1e-3)
+    assert "contact_angle_error" in result.dataset and result.dataset.attrs["convergence_stop_reason"] == "target"
+    assert "stopped at the target" in result.summary()
+    tiny = thinfilm.converge(
+        PINNED, ["contact_angle"], target=1e-9, budget=1e-3, n_cells=50, volumes=[0.5], volume_end=0.45
+    )
+    assert tiny.stop_reason == "budget" and len(tiny.n_cells) == 1
+    with pytest.raises(ValueError, match="refine"):
+        thinfilm.converge(PINNED, refine="dt")
+    with pytest.raises(ValueError, match="quantities"):
+        thinfilm.converge(PINNED, ["ring_count"])
