@@ -14,6 +14,7 @@ import xarray as xr
 import reduced
 import thinfilm
 from reduced import Scene
+from thinfilm.convergence import estimate
 from thinfilm.numerics import ThinFilmNumerics
 
 from .agreement import COMPARISON_ANGLE
@@ -79,6 +80,70 @@ def work_precision(
             "reference_wall_time": ref_seconds,
             "angle": angle,
         },
+    )
+
+
+def estimated_work_precision(
+    scene: Scene | None = None,
+    n_cells=(50, 100, 200, 400),
+    rtols=(1e-4, 1e-5, 1e-6, 1e-7),
+    fixed_rtol: float = 1e-7,
+    fixed_cells: int = 200,
+    rings: int = 4,
+    angle: str = COMPARISON_ANGLE,
+    progress=None,
+) -> xr.Dataset:
+    """The film's own work-precision: each run's estimated ring error against its CPU time.
+
+    Two refinements of the film of `scene`: the grid (`n_cells` at `fixed_rtol`) and the
+    tolerance (`rtols` at `fixed_cells`). Each run's error is its largest relative
+    distance over rings 2..`rings` from the refinement's own Richardson extrapolation
+    (`thinfilm.convergence.estimate` on its last three levels; the finest value where the
+    order is not trusted, then the finest run's error is its estimate, the last difference).
+    No external reference: this is what the film says of itself.
+    """
+    scene = Scene() if scene is None else scene
+    rows = []
+    for refine, levels in (("n_cells", tuple(n_cells)), ("rtol", tuple(rtols))):
+        radii, cpu = [], []
+        for level in levels:
+            n, rtol = (level, fixed_rtol) if refine == "n_cells" else (fixed_cells, level)
+            start = time.process_time()
+            ds = thinfilm.simulate(scene, n_cells=n, rtol=rtol, angle=angle, output_interval=0.05, progress=False)
+            cpu.append(time.process_time() - start)
+            found = reduced.ring_table(ds).radius_pin.values[1:rings]
+            row = np.full(rings - 1, np.nan)
+            row[: found.size] = found
+            radii.append(row)
+            if progress is not None:
+                progress.update()
+        values = np.array(radii)
+        ratio = 2.0 if refine == "n_cells" else float(levels[0] / levels[1])
+        formal = 2.0 if refine == "n_cells" else 1.0
+        extrapolated, error, order, _ = estimate(values, ratio, formal)
+        errors = np.nanmax(np.abs(values - extrapolated) / np.abs(extrapolated), axis=1)
+        errors[-1] = float(np.nanmax(error / np.abs(extrapolated)))
+        for k, level in enumerate(levels):
+            rows.append((refine, float(level), cpu[k], errors[k], float(np.nanmedian(order))))
+    refine, level, cpu, errors, order = map(np.array, zip(*rows))
+    point = ("estimate_point",)
+    return xr.Dataset(
+        {
+            "estimated_error": (
+                point,
+                errors,
+                {
+                    "units": "1",
+                    "long_name": (
+                        f"largest relative distance of rings 2-{rings} from the refinement's Richardson extrapolation"
+                    ),
+                },
+            ),
+            "cpu_time": (point, cpu, {"units": "s", "long_name": "CPU time of one run"}),
+            "observed_order": (point, order, {"units": "1", "long_name": "median observed order of the refinement"}),
+        },
+        coords={"refine": (point, refine.astype(str)), "level": (point, level)},
+        attrs={**scene.as_attrs(), "fixed_rtol": fixed_rtol, "fixed_cells": fixed_cells, "angle": angle},
     )
 
 

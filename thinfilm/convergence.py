@@ -80,7 +80,7 @@ QUANTITIES: dict[str, tuple[Callable, str]] = {
     "ring_radius": (lambda ds, v, r, n: _rings(ds, n), "radius at pinning of ring k (R0)"),
     "ring_spacing": (lambda ds, v, r, n: _spacing(ds, n - 1), "Delta L between rings k and k+1 (R0)"),
     "innermost_ring_radius": (
-        lambda ds, v, r, n: np.array([float(ring_table(ds).attrs.get("innermost_ring_radius", math.nan))]),
+        lambda ds, v, r, n: np.array([float(ring_table(ds)["innermost_ring_radius"])]),
         "R_S, radius of the innermost ring (R0)",
     ),
     "deposited_fraction": (

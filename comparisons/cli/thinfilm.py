@@ -36,6 +36,10 @@ THINFILM_HELP = {
 }
 
 
+#: what `multiring thinfilm --converge` estimates
+CONVERGE_QUANTITIES = ("ring_radius", "innermost_ring_radius", "contact_angle")
+
+
 def add_thinfilm_arguments(parser: argparse.ArgumentParser) -> None:
     """One option per field of `ThinFilmModel` and `ThinFilmNumerics`, in two groups."""
     for title, cls in (("thin-film model", ThinFilmModel), ("thin-film numerics", ThinFilmNumerics)):
@@ -71,9 +75,23 @@ def command(args: argparse.Namespace) -> int:
     model, numerics = thinfilm_from_args(args)
     out = output_folder(args.out)
     theory.warn_if_creeping(scene)
-    if not on_terminal():  # no bar when piped: one line for the stage instead
-        print(f"multiring thinfilm: solving the film on {numerics.n_cells} cells ...", file=sys.stderr, flush=True)
-    ds = thinfilm.simulate(scene, model=model, numerics=numerics, progress=True)
+    convergence = None
+    if args.converge:
+        print(
+            f"multiring thinfilm: refining the film from {numerics.n_cells} cells, rtol {numerics.rtol:g}"
+            f" ({args.refine}) to {args.target:g} or {args.budget:g} CPU s ...",
+            file=sys.stderr,
+            flush=True,
+        )
+        convergence = thinfilm.converge(
+            scene, CONVERGE_QUANTITIES, target=args.target, budget=args.budget, refine=args.refine,
+            model=model, numerics=numerics,
+        )  # fmt: skip
+        ds = convergence.dataset
+    else:
+        if not on_terminal():  # no bar when piped: one line for the stage instead
+            print(f"multiring thinfilm: solving the film on {numerics.n_cells} cells ...", file=sys.stderr, flush=True)
+        ds = thinfilm.simulate(scene, model=model, numerics=numerics, progress=True)
     if drop is not None:
         ds = ds.assign_attrs(drop.as_attrs())
     path = out / "thinfilm.nc"
@@ -91,6 +109,8 @@ def command(args: argparse.Namespace) -> int:
     else:
         radii = ", ".join(f"{r:.4f} ({format_length(r * drop.radius)})" for r in visible)
     print(f"  visible rings (radius at pinning, R0): {radii or 'none'}")
+    if convergence is not None:
+        print(convergence.summary())
     if not args.no_figure:
         # imported here: matplotlib costs ~0.5 s of start-up, which --no-figure should not pay
         from thinfilm.plotting import plot_run
@@ -113,4 +133,23 @@ def register(subparsers) -> None:
     add_thinfilm_arguments(parser)
     add_out_argument(parser)
     parser.add_argument("--no-figure", action="store_true", help="write the dataset only")
+    group = parser.add_argument_group("error estimate (thinfilm.converge)")
+    group.add_argument(
+        "--converge",
+        action="store_true",
+        help="refine from the given numerics until the estimated errors of the rings, R_S and theta(V) reach"
+        " --target, and print the estimates (the dataset carries them)",
+    )
+    group.add_argument(
+        "--target", type=float, default=1e-4, help="relative error estimate to stop at (1) (default: 1e-4)"
+    )
+    group.add_argument(
+        "--budget", type=float, default=60.0, help="CPU seconds the refinement may take (s) (default: 60)"
+    )
+    group.add_argument(
+        "--refine",
+        choices=tuple(thinfilm.convergence.REFINEMENTS),
+        default="both",
+        help="refine n_cells (x2), rtol (/4) or both at each level (default: both)",
+    )
     parser.set_defaults(func=command)

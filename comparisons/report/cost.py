@@ -101,6 +101,13 @@ def compute_cost(settings: ReportSettings, progress=None) -> xr.Dataset:
         n_cells=settings.wp_cells, rtols=settings.wp_rtols, reference_cells=settings.wp_reference_cells, progress=bar
     )
     update(bar)  # the reference run
+    grid_levels = (*settings.wp_cells, settings.wp_reference_cells)
+    rtol_levels = (*settings.wp_rtols, min(settings.wp_rtols) / 10.0)
+    bar = stage(progress, "thin-film error estimates", len(grid_levels) + len(rtol_levels))
+    ewp = thinfilm_methods.estimated_work_precision(
+        n_cells=grid_levels, rtols=rtol_levels, fixed_rtol=min(rtol_levels), fixed_cells=settings.wp_cells[-1],
+        progress=bar,
+    )  # fmt: skip
     coords = {
         "reduced_method": ("reduced_point", wp.method.values.astype(str)),
         "reduced_rtol": ("reduced_point", wp.rtol.values, {"units": "1"}),
@@ -108,13 +115,23 @@ def compute_cost(settings: ReportSettings, progress=None) -> xr.Dataset:
         "method": ("method", list(dict.fromkeys(wp.method.values.astype(str)))),
         "film_n_cells": ("film_point", twp.n_cells.values),
         "film_rtol": ("film_point", twp.rtol.values, {"units": "1"}),
+        "estimate_refine": ("estimate_point", ewp.refine.values),
+        "estimate_level": ("estimate_point", ewp.level.values),
     }
     attrs = {**wp.attrs, "speed_accuracy": SPEED_ACCURACY, "film_accuracy": FILM_ACCURACY, "ours": reduced_methods.OURS}
     attrs.update(
         {f"film_{key}": twp.attrs[key] for key in ("reference_cells", "reference_rtol", "reference_wall_time")}
     )
     attrs.update(wp_cells=np.asarray(settings.wp_cells), wp_rtols=np.asarray(settings.wp_rtols))
-    return xr.Dataset({**_reduced_variables(wp, analytic), **_film_variables(twp, settings)}, coords, attrs)
+    attrs.update(estimate_fixed_rtol=ewp.attrs["fixed_rtol"], estimate_fixed_cells=ewp.attrs["fixed_cells"])
+    estimates = {
+        "estimate_error": ("estimate_point", ewp.estimated_error.values, ewp.estimated_error.attrs),
+        "estimate_cpu_time": ("estimate_point", ewp.cpu_time.values, ewp.cpu_time.attrs),
+        "estimate_order": ("estimate_point", ewp.observed_order.values, ewp.observed_order.attrs),
+    }
+    return xr.Dataset(
+        {**_reduced_variables(wp, analytic), **_film_variables(twp, settings), **estimates}, coords, attrs
+    )
 
 
 # ----------------------------------------------------------------------------- draw
@@ -169,11 +186,36 @@ def draw_work_precision_thinfilm(ds: xr.Dataset):
     return fig
 
 
+def draw_work_precision_estimated(ds: xr.Dataset):
+    """The film's estimated ring error against CPU time, refining the grid and the tolerance."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6.8, 4.4), constrained_layout=True)
+    for j, (refine, label) in enumerate(
+        (("n_cells", f"grid N (rtol = {ds.attrs['estimate_fixed_rtol']:g})"),
+         ("rtol", f"tolerance rtol (N = {ds.attrs['estimate_fixed_cells']})"))
+    ):  # fmt: skip
+        sel = ds.estimate_refine.values == refine
+        x, y = ds.estimate_cpu_time.values[sel], np.clip(ds.estimate_error.values[sel], 1e-12, None)
+        ax.loglog(x, y, "o-", color=f"C{j}", label=label)
+        for level, xi, yi in zip(ds.estimate_level.values[sel], x, y):
+            text = f"{int(level)}" if refine == "n_cells" else f"{level:.0e}"
+            ax.annotate(text, (xi, yi), textcoords="offset points", xytext=(4, 4), fontsize=7, color=f"C{j}")
+    ax.margins(x=0.15, y=0.25)
+    ax.set(
+        xlabel="CPU time of one run (s)",
+        ylabel="estimated relative error of rings 2-4 (1)",
+        title=r"thin film, $\theta_R$ = 0.2, $k_\mathrm{ev}$ = 1e-3: error from its own refinement",
+    )
+    ax.legend(fontsize=8)
+    return fig
+
+
 def draw_cost(ds: xr.Dataset) -> dict:
     """Figure name -> Figure of section 3."""
     return {
         "work_precision_reduced": draw_work_precision_reduced(ds),
         "work_precision_thinfilm": draw_work_precision_thinfilm(ds),
+        "work_precision_estimated": draw_work_precision_estimated(ds),
     }
 
 
@@ -229,6 +271,24 @@ def _film_caption(ds: xr.Dataset) -> str:
     )
 
 
+def _estimate_caption(ds: xr.Dataset) -> str:
+    """What the film's refinement says of its own error, and at what cost."""
+    parts = []
+    for refine, what in (("n_cells", "grid"), ("rtol", "tolerance")):
+        sel = ds.estimate_refine.values == refine
+        error, seconds = ds.estimate_error.values[sel], ds.estimate_cpu_time.values[sel]
+        order = float(ds.estimate_order.values[sel][0])
+        parts.append(
+            f"refining the {what}, the finest run ({seconds[-1]:.2g} s CPU) is estimated within {sci(error[-1])}"
+            f" (median observed order {order:.2g})"
+        )
+    return (
+        "The thin film's work-precision by its own error estimate: each run's ring radii against the Richardson "
+        "extrapolation of its refinement (no external reference; an estimate where the order is not trusted is the "
+        "last difference). " + "; ".join(parts) + "."
+    )
+
+
 def _conclusion(ds: xr.Dataset) -> str:
     by_method = speeds(ds)
     ours = by_method[ds.attrs["ours"]][0]
@@ -261,6 +321,7 @@ def html_cost(ds: xr.Dataset, figure_paths: dict) -> str:
             ),
             html.table(["formula", "error against simulation", "cost (s)"], formulas),
             html.figure(figure_paths["work_precision_thinfilm"], _film_caption(ds)),
+            html.figure(figure_paths["work_precision_estimated"], _estimate_caption(ds)),
             html.conclusion(_conclusion(ds)),
         ]
     )
