@@ -61,13 +61,46 @@ def theta_r_zero_facts(red, film) -> dict:
 
 
 # ----------------------------------------------------------------------------- compute
+def film_with_error(scene: Scene, n_cells: int, rings: int = 4):
+    """The thin film of `scene` on n_cells and on the next level (2 n_cells, rtol / 4), and
+    the estimated error of the finer one's first `rings` pinning radii (R0).
+
+    The estimate is the difference of the two levels (`thinfilm.converge` with two levels:
+    the last difference, which bounds the finer level's error when the sequence converges
+    with ratio^order >= 2). Returns (reduced run, finer film or None, outcome message,
+    error per ring, NaN where the film failed or laid no such ring).
+    """
+    red = reduced.simulate(scene)
+    try:
+        result = thinfilm.converge(
+            scene, ["ring_radius"], target=1e-12, budget=math.inf, refine="both", max_levels=2, rings=rings,
+            n_cells=n_cells, angle=agreement.COMPARISON_ANGLE,
+        )  # fmt: skip
+    except (thinfilm.ThinFilmError, ValueError) as err:
+        return red, None, str(err), np.full(rings, np.nan)
+    film = result.dataset
+    return red, film, film.attrs.get("outcome_message", ""), result.quantities["ring_radius"].error
+
+
+def significant(difference: np.ndarray, error: np.ndarray) -> np.ndarray:
+    """Where a film-vs-reduced ring difference is a model difference: larger than the film's
+    own estimated error (both relative to the reduced radius); False where either is NaN."""
+    with np.errstate(invalid="ignore"):
+        return np.abs(difference) > error
+
+
 def _fig3_scene(scene: Scene, n_cells: int) -> dict:
-    """Both models on one Fig. 3 scene: deposit profiles, ring differences, what the film left."""
-    red, film, message = agreement.run_both(scene, n_cells=n_cells)
+    """Both models on one Fig. 3 scene: deposit profiles, ring differences with the film's
+    error, what the film left."""
+    red, film, message, error = film_with_error(scene, n_cells)
+    radius_reduced = np.full(4, np.nan)
+    found = reduced.ring_table(red).radius_pin.values[:4]
+    radius_reduced[: found.size] = found
     row = {
         "deposit_reduced": reduced.deposit_profile(red, PROFILE_EDGES),
         "deposit_thinfilm": np.full(PROFILE_EDGES.size - 1, np.nan),
         "ring_difference": agreement.ring_difference(red, film),
+        "ring_film_error": error / radius_reduced,
         "dried_in_place": math.nan,
         "liquid_edge": math.nan,
         "line_radius": math.nan,
@@ -96,6 +129,10 @@ def _fig3_variables(rows: list[dict]) -> dict:
                              {"units": "1/R0^2", "long_name": "deposit density mu, thin film (annulus means)"}),
         "ring_difference": (("theta_r", "ring"), column("ring_difference"),
                             {"units": "1", "long_name": "pinning radius, thin film / reduced - 1"}),
+        "ring_film_error": (("theta_r", "ring"), column("ring_film_error"),
+                            {"units": "1", "long_name": (
+                                "thin film's estimated error of its pinning radius / reduced radius "
+                                "(difference of its two levels)")}),
         "dried_in_place": (by_scene, column("dried_in_place"),
                            {"units": "1", "long_name": "solute the thin film held at its end"}),
         "liquid_edge": (by_scene, column("liquid_edge"),
@@ -151,7 +188,8 @@ def compute_rings(settings: ReportSettings, progress=None) -> xr.Dataset:
             "k_ev": ("k_ev", np.asarray(settings.k_ev_series, dtype=float), {"units": "1"}),
         },
         attrs={
-            "n_cells": settings.n_cells,
+            "n_cells": 2 * settings.n_cells,
+            "n_cells_coarse": settings.n_cells,
             "angle": agreement.COMPARISON_ANGLE,
             "scene_k_ev": Scene().k_ev,
             "series_theta_r": Scene().theta_r,
@@ -213,9 +251,38 @@ def draw_rings_vs_kev(ds: xr.Dataset):
     return fig
 
 
+def draw_rings_error_bars(ds: xr.Dataset):
+    """Each Fig. 3 scene's |ring difference| (film / reduced - 1, filled) against the film's
+    own estimated error of that ring (its error bar, open), rings 2-4 on a log scale."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6.8, 4.2), constrained_layout=True)
+    rings = ds.ring.values[1:]
+    n = ds.sizes["theta_r"]
+    for i, theta_r in enumerate(ds.theta_r.values):
+        diff, err = np.abs(ds.ring_difference.values[i, 1:]), ds.ring_film_error.values[i, 1:]
+        if not np.isfinite(diff).any():
+            continue
+        x = rings + 0.1 * (i - (n - 1) / 2)
+        ax.semilogy(x, diff, "o", color=f"C{i}", label=rf"$\theta_R$ = {theta_r:g}: |difference|")
+        ax.semilogy(x, np.clip(err, 1e-12, None), "v", mfc="none", color=f"C{i}", label="film's error")
+        ax.vlines(x, np.clip(err, 1e-12, None), diff, color=f"C{i}", lw=0.6, alpha=0.6)
+    ax.set(
+        xticks=rings,
+        xlabel="ring (outermost first; ring 1 is R0 in both)",
+        ylabel=r"$|R_\mathrm{pin}^\mathrm{film}/R_\mathrm{pin}^\mathrm{red} - 1|$ (1)",
+        title=f"film (N = {ds.attrs['n_cells']}) against reduced, and the film's own error",
+    )
+    ax.legend(fontsize=7, ncols=2)
+    return fig
+
+
 def draw_rings(ds: xr.Dataset) -> dict:
     """Figure name -> Figure of section 1."""
-    return {"rings_overlay": draw_rings_overlay(ds), "rings_vs_kev": draw_rings_vs_kev(ds)}
+    return {
+        "rings_overlay": draw_rings_overlay(ds),
+        "rings_error_bars": draw_rings_error_bars(ds),
+        "rings_vs_kev": draw_rings_vs_kev(ds),
+    }
 
 
 # ----------------------------------------------------------------------------- html
@@ -261,15 +328,36 @@ def _withdrawn_sentences(ds: xr.Dataset) -> str:
     )
 
 
+def _ring_cell(difference: float, error: float) -> str:
+    """A ring difference with the film's error; marked where it is within that error."""
+    if not math.isfinite(difference):
+        return fmt(difference, ".2e")
+    if difference == 0.0 and error == 0.0:  # the first ring: both models pin at R0
+        return "0 (both at R0)"
+    text = f"{fmt(difference, '.2e')} \u00b1 {fmt(error, '.1e')}"
+    return text if significant(np.array(difference), np.array(error)) else text + " (within the film's error)"
+
+
 def _fig3_table(ds: xr.Dataset) -> str:
     rows = [
         [float(t), ds.attrs["scene_k_ev"]]
-        + [fmt(d, ".2e") for d in ds.ring_difference.values[i]]
+        + [_ring_cell(d, e) for d, e in zip(ds.ring_difference.values[i], ds.ring_film_error.values[i])]
+        + [fmt(float(np.nanmax(ds.ring_film_error.values[i])) if np.isfinite(ds.ring_film_error.values[i]).any()
+               else math.nan, ".1e")]
         + [pct(float(ds.dried_in_place.values[i])), str(ds.film_outcome.values[i])]
         for i, t in enumerate(ds.theta_r.values)
-    ]
-    header = ["theta_R", "k_ev", "ring 1", "ring 2", "ring 3", "ring 4", "left to dry in place", "thin-film outcome"]
+    ]  # fmt: skip
+    header = ["theta_R", "k_ev", "ring 1", "ring 2", "ring 3", "ring 4", "film's estimated error (largest)",
+              "left to dry in place", "thin-film outcome"]  # fmt: skip
     return html.table(header, rows)
+
+
+def model_differences(ds: xr.Dataset) -> tuple[int, int]:
+    """How many of the Fig. 3 ring differences (rings 2-4: the first is R0 in both) exceed
+    the film's error, of how many measured."""
+    diff, err = ds.ring_difference.values[:, 1:], ds.ring_film_error.values[:, 1:]
+    measured = np.isfinite(diff) & np.isfinite(err)
+    return int(np.count_nonzero(significant(diff, err) & measured)), int(np.count_nonzero(measured))
 
 
 def _series_table(ds: xr.Dataset) -> str:
@@ -280,6 +368,15 @@ def _series_table(ds: xr.Dataset) -> str:
         for i, k in enumerate(ds.k_ev.values)
     ]
     return html.table(["k_ev", "ring 2", "ring 3", "ring 4", "max deviation from parabola"], rows)
+
+
+def _error_bar_caption(ds: xr.Dataset) -> str:
+    model, measured = model_differences(ds)
+    return (
+        "Ring differences of the Fig. 3 scenes (filled) and the thin film's estimated error of each ring (open): "
+        f"{model} of the {measured} measured differences of rings 2-4 exceed the film's error and are differences "
+        "of the models; the others are within what the film can resolve."
+    )
 
 
 def _fig3_worst(ds: xr.Dataset) -> list[float]:
@@ -316,8 +413,11 @@ def html_rings(ds: xr.Dataset, figure_paths: dict) -> str:
         html.heading(TITLE, ANCHOR),
         f"<p>Thin film at N = {ds.attrs['n_cells']} cells, angle measured by a parabola fitted to the film "
         f"(<code>angle='{ds.attrs['angle']}'</code>), run to its end of drying. "
-        "Relative differences of the first four pinning radii; 'left to dry in place' is the solute the thin film "
-        "still held when it ended (nowhere thicker than two cut-off heights), which it lays down where it is.</p>",
+        "Relative differences of the first four pinning radii, each with the film's own estimated error (the "
+        f"difference from its run at N = {ds.attrs['n_cells_coarse']} and four times the tolerance); a difference "
+        "counts as a model difference only where it exceeds that error. 'Left to dry in place' is the solute the "
+        "thin film still held when it ended (nowhere thicker than two cut-off heights), which it lays down where "
+        "it is.</p>",
         html.figure(
             figure_paths["rings_overlay"],
             "Deposit profiles (annulus means, 100 bins) of the paper's Fig. 3 scenes: where the line slips the rings "
@@ -325,6 +425,7 @@ def html_rings(ds: xr.Dataset, figure_paths: dict) -> str:
             + (f" (first four rings within {pct(max(fig3_worst))})" if fig3_worst else "")
             + "; at theta_R = 0 the thin film's floor across the spot comes from its receding film (below).",
         ),
+        html.figure(figure_paths["rings_error_bars"], _error_bar_caption(ds)),
         _fig3_table(ds),
     ]
     facts = zero_facts(ds)
