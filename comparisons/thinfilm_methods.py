@@ -189,7 +189,7 @@ def explicit_stability(
 
 
 #: the revision of the previous release's thin film (its own solver, driver and deposit rule)
-PREVIOUS_RELEASE = "cbf4f2a"
+PREVIOUS_RELEASE = "b9de486"
 
 
 def load_thinfilm_at(revision: str, directory: Path):
@@ -210,7 +210,9 @@ def load_thinfilm_at(revision: str, directory: Path):
     target = directory / package
     target.mkdir(parents=True, exist_ok=True)
     for path in files:
-        (target / Path(path).name).write_text(git("show", f"{commit}:{path}", cwd=root))
+        destination = target / Path(path).relative_to("thinfilm")  # sub-packages (kernels/) keep their place
+        destination.parent.mkdir(parents=True, exist_ok=True)
+        destination.write_text(git("show", f"{commit}:{path}", cwd=root))
     return import_package(package, target)
 
 
@@ -219,7 +221,11 @@ def load_thinfilm_at(revision: str, directory: Path):
 SPEED_CASES = {
     "pinned": (Scene(k_ev=1e-3, theta_r=0.0, alpha=math.inf), {"volume_end": 0.01}),
     "stick-slip": (Scene(), {"volume_end": 1e-3}),
+    "stick-slip, rtol 1e-6": (Scene(), {"volume_end": 1e-3, "rtol": 1e-6}),
 }
+#: the reference of the benchmark's ring errors: the working tree's film on the default
+#: (Fig. 2) scene at this grid and tolerance (its estimated error ~3e-6, `thinfilm.converge`)
+REFERENCE_NUMERICS = {"n_cells": 400, "rtol": 1e-7}
 
 
 def benchmark_against_revision(against: str = PREVIOUS_RELEASE, repeats: int = 5, n_cells: int = 200) -> dict:
@@ -252,6 +258,9 @@ def benchmark_against_revision(against: str = PREVIOUS_RELEASE, repeats: int = 5
                     results[(case, name)] = ds
     out = {"against": against, "against_module": old.__name__, "compile_s": compile_s, "n_cells": n_cells}
     out["repeats"] = repeats
+    reference = reduced.ring_table(
+        thinfilm.simulate(Scene(), volume_end=1e-3, progress=False, **REFERENCE_NUMERICS)
+    ).radius_pin.values
     for case in SPEED_CASES:
         medians = {name: float(np.median(times[(case, name)])) for name in (*runs, "new to the end")}
         rings = {name: reduced.ring_table(results[(case, name)]).radius_pin.values for name in runs}
@@ -265,10 +274,18 @@ def benchmark_against_revision(against: str = PREVIOUS_RELEASE, repeats: int = 5
             "new_steps": int(results[(case, "new")].attrs["steps"]),
             "new_to_the_end_steps": int(results[(case, "new to the end")].attrs["steps"]),
             "ring_difference": float(np.max(np.abs(rings["new"][:m] - rings["old"][:m]))) if m else math.nan,
+            "old_ring_error": _ring_error_against(rings["old"], reference) if case != "pinned" else math.nan,
+            "new_ring_error": _ring_error_against(rings["new"], reference) if case != "pinned" else math.nan,
             "times_old": times[(case, "old")],
             "times_new": times[(case, "new")],
         }
     return out
+
+
+def _ring_error_against(radii: np.ndarray, reference: np.ndarray, rings: int = 4) -> float:
+    """Largest relative error of rings 2..`rings` against the reference run's."""
+    m = min(radii.size, reference.size, rings)
+    return float(np.max(np.abs(radii[1:m] / reference[1:m] - 1.0))) if m > 1 else math.nan
 
 
 def format_revision_benchmark(result: dict) -> str:
@@ -284,5 +301,11 @@ def format_revision_benchmark(result: dict) -> str:
             f" new {r['new_s']:.3f} s ({r['new_steps']} steps), new/old = {r['ratio']:.3f};"
             f" rings differ by {r['ring_difference']:.1e}; new to the end of drying {r['new_to_the_end_s']:.3f} s"
             f" ({r['new_to_the_end_steps']} steps)"
+            + (
+                f"; ring error against N = {REFERENCE_NUMERICS['n_cells']}, rtol = {REFERENCE_NUMERICS['rtol']:g}:"
+                f" old {r['old_ring_error']:.1e}, new {r['new_ring_error']:.1e}"
+                if math.isfinite(r["new_ring_error"])
+                else ""
+            )
         )
     return "\n".join(lines)

@@ -1,8 +1,9 @@
 """Benchmark: the thin film against the thin film of an earlier git revision, side by side.
 
-Times `thinfilm.simulate` and the revision's (default cbf4f2a, the release before the film
-moved onto py-pde) on the pinned drop and the default stick-slip scene, interleaved in one
-process, and the working tree's run to its own end of drying.
+Times `thinfilm.simulate` and the revision's (default b9de486, the previous release) on the
+pinned drop and the default (the paper's Fig. 2) stick-slip scene at two tolerances,
+interleaved in one process, with each version's ring error against a fine run of the
+working tree, and the working tree's run to its own end of drying.
 
     python -m comparisons.scripts.benchmark_thinfilm [--repeats 5] [--against REV] [--n-cells 200]
 """

@@ -70,6 +70,7 @@ def _rings_ds(zero=True):
             "deposit_reduced": (("theta_r", "radius"), [[1e-3, 1e-2, 10.0], [1e-2, 1.0, 5.0]]),
             "deposit_thinfilm": (("theta_r", "radius"), [[0.1, 0.2, 8.0], [1e-2, 1.1, 4.0]]),
             "ring_difference": (("theta_r", "ring"), fig3),
+            "ring_film_error": (("theta_r", "ring"), [[0.0, 0.001, 0.003, np.nan], [0.0, 0.001, 0.001, 0.002]]),
             "dried_in_place": ("theta_r", [0.022, 0.006]),
             "liquid_edge": ("theta_r", [np.nan, 0.5]),
             "line_radius": ("theta_r", [np.nan, 0.8]),
@@ -79,7 +80,7 @@ def _rings_ds(zero=True):
             "series_worst": ("k_ev", np.max(np.abs(diff[:, 1:]), axis=1)),
         },
         coords={"theta_r": [0.0, 0.16], "radius": [0.1, 0.5, 0.9], "ring": [1, 2, 3, 4], "k_ev": [1e-4, 1e-3, 1e-2]},
-        attrs={"n_cells": 50, "angle": "fit", "scene_k_ev": 1e-3, "ring_tolerance": 0.02},
+        attrs={"n_cells": 100, "n_cells_coarse": 50, "angle": "fit", "scene_k_ev": 1e-3, "ring_tolerance": 0.02},
     )
     facts = {"film_inside_half": 0.23, "reduced_inside_half": 3.5e-13, "edge_at_0.1": 0.76, "edge_at_0.01": 0.37}
     facts.update(line_radius=0.952, film_left=0.022, cutoff=1e-3)
@@ -143,8 +144,11 @@ def test_failure_and_speed_sentences_name_each_method():
 
 def test_rings_html_reads_agreement_and_the_theta_r_zero_note_from_the_dataset():
     ds = _rings_ds()
-    page = rings.html_rings(ds, {"rings_overlay": "o.png", "rings_vs_kev": "k.png"})
+    page = rings.html_rings(ds, {"rings_overlay": "o.png", "rings_error_bars": "e.png", "rings_vs_kev": "k.png"})
     assert "first four rings within 0.6 %" in page  # the largest |difference| of the slipping scene
+    # a difference is a model difference only above the film's error: 0.004, 0.003, 0.006 of 5
+    assert rings.model_differences(ds) == (3, 5) and "3 of the 5 measured differences" in page
+    assert "2.00e-03 \u00b1 3.0e-03 (within the film&#x27;s error)" in page
     assert "grows from 0.9 % at k_ev = 1e-4 to 22 % at k_ev = 0.01" in page
     assert "within 2 %, for k_ev &lt;= 1e-3 (theta_R = 0.2); at k_ev = 0.01 its rings are 22 % off" in page
     assert "Why theta_R = 0 differs." in page and "0.37 R0 at V = 0.01 V0" in page
@@ -158,7 +162,9 @@ def test_rings_html_reads_agreement_and_the_theta_r_zero_note_from_the_dataset()
     )
     assert "leaves 23 % inside r = 0.5 R0" in found["theta_r_zero"]
     without = _rings_ds(zero=False)
-    assert "Why theta_R = 0" not in rings.html_rings(without, {"rings_overlay": "o", "rings_vs_kev": "k"})
+    assert "Why theta_R = 0" not in rings.html_rings(
+        without, {"rings_overlay": "o", "rings_error_bars": "e", "rings_vs_kev": "k"}
+    )
     assert rings.numbers_rings(without) == {} and "theta_r_zero" not in rings.findings_rings(without)
 
 
