@@ -19,7 +19,9 @@ the estimate is then the last difference itself, |f_k - f_{k-1}|, which bounds t
 of the finest level whenever the sequence converges with r^p >= 2 (e_{k-1} - e_k = e_k
 (r^p - 1) >= e_k); the two differences must also have the same sign (a monotone
 sequence) for the order to be trusted. The refinement stops when
-every quantity's relative estimate is at most ``target``, when the next level would
+every quantity's relative estimate is at most ``target`` (components the finest run does
+not have, a ring it did not lay or a volume it did not reach, are reported as not
+measured and left out), when the next level would
 overrun ``budget`` (CPU seconds; the cost of a level is predicted from the last one and
 the growth of the two before), or after ``max_levels``; `ConvergenceResult.stop_reason`
 says which.
@@ -110,6 +112,11 @@ class QuantityEstimate:
     trusted: np.ndarray  #: whether the observed order was used (else the estimate is the last difference)
 
     @property
+    def measured(self) -> np.ndarray:
+        """Components with a value at the finest level (a ring the run laid, a volume it reached)."""
+        return np.isfinite(self.finest)
+
+    @property
     def relative_error(self) -> np.ndarray:
         """error / |finest| (inf where the finest value is 0 or missing)."""
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -136,8 +143,9 @@ class ConvergenceResult:
 
     @property
     def largest_relative_error(self) -> float:
-        """The largest relative error estimate over every component of every quantity."""
-        return max(float(np.max(q.relative_error)) for q in self.quantities.values())
+        """The largest relative error estimate over the measured components of every quantity."""
+        errors = [q.relative_error[q.measured] for q in self.quantities.values()]
+        return max((float(np.max(e)) for e in errors if e.size), default=math.inf)
 
     def summary(self) -> str:
         """The levels, their cost and each quantity's estimate, as lines of text."""
@@ -145,7 +153,7 @@ class ConvergenceResult:
             f"refinement in {self.refine} (ratio {self.ratio:g}, formal order {self.formal_order:g}):"
             f" stopped at the {self.stop_reason}"
             + {
-                STOP_TARGET: f" (every relative estimate <= {self.target:g})",
+                STOP_TARGET: f" (every relative estimate <= {self.target:g}; components not measured left out)",
                 STOP_BUDGET: f" (the next level would exceed {self.budget:g} CPU s)",
                 STOP_LEVELS: " (the largest number of levels)",
             }[self.stop_reason],
@@ -156,6 +164,9 @@ class ConvergenceResult:
         lines.append("  quantity               finest        extrapolated  error est.  relative  order")
         for q in self.quantities.values():
             for j in range(q.finest.size):
+                if not q.measured[j]:
+                    lines.append(f"  {q.name + f'[{j}]':22s} not measured (no such ring, or the run ended before)")
+                    continue
                 order = f"{q.order[j]:5.2f}" if np.isfinite(q.order[j]) else "  -  "
                 flag = "" if q.trusted[j] else " (last difference)"
                 lines.append(
@@ -294,7 +305,8 @@ def converge(
         for name in names:
             values[name].append(np.atleast_1d(QUANTITIES[name][0](ds, volumes, radii, rings)).astype(float))
         current = {name: _quantity(name, values[name], ratio, formal) for name in names}
-        if level >= 1 and all(np.all(current[n].relative_error <= target) for n in names):
+        reached = [np.all(current[n].relative_error[current[n].measured] <= target) for n in names]
+        if level >= 1 and all(reached) and any(np.any(current[n].measured) for n in names):
             stop = STOP_TARGET
             break
         if level + 1 < max_levels and sum(cpu) + _next_cost(cpu) > budget:

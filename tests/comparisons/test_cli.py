@@ -144,3 +144,18 @@ def test_paper_in_pdf(tmp_path):
 @pytest.mark.slow
 def test_paper_within_its_time_budget(paper_run):
     assert paper_run[1] < 120  # the budget
+
+
+def test_thinfilm_converge_prints_and_writes_the_estimates(tmp_path, capsys):
+    args = ["thinfilm", "--theta-r", "0", "--volume-end", "0.45", "--n-cells", "32", "--converge"]
+    args += ["--refine", "n_cells", "--target", "1e-2", "--no-figure", "--out", str(tmp_path)]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "refinement in n_cells (ratio 2, formal order 2): stopped at the target" in out
+    assert "contact_angle[0]" in out and "extrapolated" in out
+    with xr.open_dataset(tmp_path / "thinfilm.nc", engine="h5netcdf") as ds:
+        assert ds.attrs["convergence_stop_reason"] == "target"
+        # theta at V = 0.5 is measured, at V = 0.25 (after the run's end) not
+        error, finest = ds["contact_angle_error"].values, ds["contact_angle_finest"].values
+        assert error[0] / finest[0] <= 1e-2 and np.isnan(finest[1])
+    assert "contact_angle[1]       not measured" in out
