@@ -9,7 +9,8 @@ r/R(t) with a two-state (stick/slip) contact line driven by Eq. 9 of Wu, Man & D
 is solved beyond the scene is a `ThinFilmModel` (flux shape, cut-off, angle rule,
 solute), how well a `ThinFilmNumerics` (grid, tolerances, output); keywords of
 `simulate` set fields of either. See `thinfilm.film` for the equations and
-`thinfilm.integrator` for the time stepping.
+`thinfilm.integrator` for the time stepping. `converge` refines a run and returns each
+quantity's value with its estimated error, observed order and cost.
 
 The film is a py-pde PDE (`ThinFilmPDE`) and its stiff stepper a py-pde solver
 (`RosenbrockSolver`, registered as ``"rosenbrock"`` by this import), so

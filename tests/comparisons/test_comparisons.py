@@ -133,6 +133,8 @@ def test_report_has_every_section_and_figure(quick_report, drawn):
         "failure_map.png",
         "alpha_threshold.png",
         "work_precision_thinfilm.png",
+        "work_precision_estimated.png",
+        "rings_error_bars.png",
         "deposit_distance.png",
     ):
         assert f'src="{png}"' in text
