@@ -109,22 +109,32 @@ def estimated_work_precision(
         for level in levels:
             n, rtol = (level, fixed_rtol) if refine == "n_cells" else (fixed_cells, level)
             start = time.process_time()
-            ds = thinfilm.simulate(scene, n_cells=n, rtol=rtol, angle=angle, output_interval=0.05, progress=False)
-            cpu.append(time.process_time() - start)
-            found = reduced.ring_table(ds).radius_pin.values[1:rings]
             row = np.full(rings - 1, np.nan)
-            row[: found.size] = found
+            try:
+                ds = thinfilm.simulate(scene, n_cells=n, rtol=rtol, angle=angle, output_interval=0.05, progress=False)
+            except thinfilm.ThinFilmError:  # a failed level: no rings, its error unknown
+                ds = None
+            cpu.append(time.process_time() - start)
+            if ds is not None:
+                found = reduced.ring_table(ds).radius_pin.values[1:rings]
+                row[: found.size] = found
             radii.append(row)
             if progress is not None:
                 progress.update()
         values = np.array(radii)
+        values = values[:, np.isfinite(values[-1])]  # the rings the finest run laid
         ratio = 2.0 if refine == "n_cells" else float(levels[0] / levels[1])
         formal = 2.0 if refine == "n_cells" else 1.0
         extrapolated, error, order, _ = estimate(values, ratio, formal)
-        errors = np.nanmax(np.abs(values - extrapolated) / np.abs(extrapolated), axis=1)
-        errors[-1] = float(np.nanmax(error / np.abs(extrapolated)))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            distance = np.abs(values - extrapolated) / np.abs(extrapolated)
+            last = error / np.abs(extrapolated)
+        distance[~np.isfinite(distance)] = np.inf  # a level without a ring the finest has
+        errors = np.max(distance, axis=1, initial=0.0)
+        errors[-1] = float(np.max(np.where(np.isfinite(last), last, np.inf), initial=0.0))
+        median_order = float(np.median(order[np.isfinite(order)])) if np.isfinite(order).any() else math.nan
         for k, level in enumerate(levels):
-            rows.append((refine, float(level), cpu[k], errors[k], float(np.nanmedian(order))))
+            rows.append((refine, float(level), cpu[k], errors[k], median_order))
     refine, level, cpu, errors, order = map(np.array, zip(*rows))
     point = ("estimate_point",)
     return xr.Dataset(
