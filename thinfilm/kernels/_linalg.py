@@ -3,8 +3,10 @@
 The film does not depend on the solute, so the z block of B is block lower triangular in
 (w, m): `factor` takes the LU factors of its two pentadiagonal diagonal blocks, and
 `solve` is block forward substitution. `factor_bordered` and `bordered_solve` add the
-contact radius and volume (a 2x2 block solved first) and the rank-one part of the
-rescaled evaporation (Sherman-Morrison) for the whole state [z, R, V, E, D].
+rank-one part of the rescaled evaporation (Sherman-Morrison), the contact radius and
+volume with the line speed's coupling to the cells (reduced to a 2x2 system after the
+cells' solve) for the whole state [z, R, V, E, D], and give each solve's result back the
+liquid and solute sums of its right-hand side, which B keeps exactly.
 """
 
 from __future__ import annotations
