@@ -96,14 +96,15 @@ def compute_cost(settings: ReportSettings, progress=None) -> xr.Dataset:
     )
     analytic = reduced_methods.analytic_points()
     update(bar)
-    bar = stage(progress, "thin-film grid and tolerance", len(settings.wp_cells) * len(settings.wp_rtols) + 1)
+    grid_levels = (*settings.wp_cells, settings.wp_reference_cells)
+    rtol_levels = (*settings.wp_rtols, min(settings.wp_rtols) / 10.0)
+    runs = len(settings.wp_cells) * len(settings.wp_rtols) + 1 + len(grid_levels) + len(rtol_levels)
+    bar = stage(progress, "thin-film grid and tolerance", runs)
     twp = thinfilm_methods.work_precision(
         n_cells=settings.wp_cells, rtols=settings.wp_rtols, reference_cells=settings.wp_reference_cells, progress=bar
     )
     update(bar)  # the reference run
-    grid_levels = (*settings.wp_cells, settings.wp_reference_cells)
-    rtol_levels = (*settings.wp_rtols, min(settings.wp_rtols) / 10.0)
-    bar = stage(progress, "thin-film error estimates", len(grid_levels) + len(rtol_levels))
+    # the film's own error estimates, by refining the grid and the tolerance (same stage)
     ewp = thinfilm_methods.estimated_work_precision(
         n_cells=grid_levels, rtols=rtol_levels, fixed_rtol=min(rtol_levels), fixed_cells=settings.wp_cells[-1],
         progress=bar,
