@@ -14,6 +14,7 @@ import xarray as xr
 import reduced
 import thinfilm
 from reduced import Scene
+from thinfilm.convergence import estimate
 from thinfilm.numerics import ThinFilmNumerics
 
 from .agreement import COMPARISON_ANGLE
@@ -82,6 +83,80 @@ def work_precision(
     )
 
 
+def estimated_work_precision(
+    scene: Scene | None = None,
+    n_cells=(50, 100, 200, 400),
+    rtols=(1e-4, 1e-5, 1e-6, 1e-7),
+    fixed_rtol: float = 1e-7,
+    fixed_cells: int = 200,
+    rings: int = 4,
+    angle: str = COMPARISON_ANGLE,
+    progress=None,
+) -> xr.Dataset:
+    """The film's own work-precision: each run's estimated ring error against its CPU time.
+
+    Two refinements of the film of `scene`: the grid (`n_cells` at `fixed_rtol`) and the
+    tolerance (`rtols` at `fixed_cells`). Each run's error is its largest relative
+    distance over rings 2..`rings` from the refinement's own Richardson extrapolation
+    (`thinfilm.convergence.estimate` on its last three levels; the finest value where the
+    order is not trusted, then the finest run's error is its estimate, the last difference).
+    No external reference: this is what the film says of itself.
+    """
+    scene = Scene() if scene is None else scene
+    rows = []
+    for refine, levels in (("n_cells", tuple(n_cells)), ("rtol", tuple(rtols))):
+        radii, cpu = [], []
+        for level in levels:
+            n, rtol = (level, fixed_rtol) if refine == "n_cells" else (fixed_cells, level)
+            start = time.process_time()
+            row = np.full(rings - 1, np.nan)
+            try:
+                ds = thinfilm.simulate(scene, n_cells=n, rtol=rtol, angle=angle, output_interval=0.05, progress=False)
+            except thinfilm.ThinFilmError:  # a failed level: no rings, its error unknown
+                ds = None
+            cpu.append(time.process_time() - start)
+            if ds is not None:
+                found = reduced.ring_table(ds).radius_pin.values[1:rings]
+                row[: found.size] = found
+            radii.append(row)
+            if progress is not None:
+                progress.update()
+        values = np.array(radii)
+        values = values[:, np.isfinite(values[-1])]  # the rings the finest run laid
+        ratio = 2.0 if refine == "n_cells" else float(levels[0] / levels[1])
+        formal = 2.0 if refine == "n_cells" else 1.0
+        extrapolated, error, order, _ = estimate(values, ratio, formal)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            distance = np.abs(values - extrapolated) / np.abs(extrapolated)
+            last = error / np.abs(extrapolated)
+        distance[~np.isfinite(distance)] = np.inf  # a level without a ring the finest has
+        errors = np.max(distance, axis=1, initial=0.0)
+        errors[-1] = float(np.max(np.where(np.isfinite(last), last, np.inf), initial=0.0))
+        median_order = float(np.median(order[np.isfinite(order)])) if np.isfinite(order).any() else math.nan
+        for k, level in enumerate(levels):
+            rows.append((refine, float(level), cpu[k], errors[k], median_order))
+    refine, level, cpu, errors, order = map(np.array, zip(*rows))
+    point = ("estimate_point",)
+    return xr.Dataset(
+        {
+            "estimated_error": (
+                point,
+                errors,
+                {
+                    "units": "1",
+                    "long_name": (
+                        f"largest relative distance of rings 2-{rings} from the refinement's Richardson extrapolation"
+                    ),
+                },
+            ),
+            "cpu_time": (point, cpu, {"units": "s", "long_name": "CPU time of one run"}),
+            "observed_order": (point, order, {"units": "1", "long_name": "median observed order of the refinement"}),
+        },
+        coords={"refine": (point, refine.astype(str)), "level": (point, level)},
+        attrs={**scene.as_attrs(), "fixed_rtol": fixed_rtol, "fixed_cells": fixed_cells, "angle": angle},
+    )
+
+
 def explicit_stability(
     n_cells=(16, 32, 64), steps_per_limit=(0.5, 0.9, 1.5, 3.0), k_ev: float = 1e-3, n_steps: int = 400
 ) -> xr.Dataset:
@@ -124,7 +199,7 @@ def explicit_stability(
 
 
 #: the revision of the previous release's thin film (its own solver, driver and deposit rule)
-PREVIOUS_RELEASE = "cbf4f2a"
+PREVIOUS_RELEASE = "b9de486"
 
 
 def load_thinfilm_at(revision: str, directory: Path):
@@ -145,7 +220,9 @@ def load_thinfilm_at(revision: str, directory: Path):
     target = directory / package
     target.mkdir(parents=True, exist_ok=True)
     for path in files:
-        (target / Path(path).name).write_text(git("show", f"{commit}:{path}", cwd=root))
+        destination = target / Path(path).relative_to("thinfilm")  # sub-packages (kernels/) keep their place
+        destination.parent.mkdir(parents=True, exist_ok=True)
+        destination.write_text(git("show", f"{commit}:{path}", cwd=root))
     return import_package(package, target)
 
 
@@ -154,7 +231,11 @@ def load_thinfilm_at(revision: str, directory: Path):
 SPEED_CASES = {
     "pinned": (Scene(k_ev=1e-3, theta_r=0.0, alpha=math.inf), {"volume_end": 0.01}),
     "stick-slip": (Scene(), {"volume_end": 1e-3}),
+    "stick-slip, rtol 1e-6": (Scene(), {"volume_end": 1e-3, "rtol": 1e-6}),
 }
+#: the reference of the benchmark's ring errors: the working tree's film on the default
+#: (Fig. 2) scene at this grid and tolerance (its estimated error ~3e-6, `thinfilm.converge`)
+REFERENCE_NUMERICS = {"n_cells": 400, "rtol": 1e-7}
 
 
 def benchmark_against_revision(against: str = PREVIOUS_RELEASE, repeats: int = 5, n_cells: int = 200) -> dict:
@@ -187,6 +268,9 @@ def benchmark_against_revision(against: str = PREVIOUS_RELEASE, repeats: int = 5
                     results[(case, name)] = ds
     out = {"against": against, "against_module": old.__name__, "compile_s": compile_s, "n_cells": n_cells}
     out["repeats"] = repeats
+    reference = reduced.ring_table(
+        thinfilm.simulate(Scene(), volume_end=1e-3, progress=False, **REFERENCE_NUMERICS)
+    ).radius_pin.values
     for case in SPEED_CASES:
         medians = {name: float(np.median(times[(case, name)])) for name in (*runs, "new to the end")}
         rings = {name: reduced.ring_table(results[(case, name)]).radius_pin.values for name in runs}
@@ -200,10 +284,18 @@ def benchmark_against_revision(against: str = PREVIOUS_RELEASE, repeats: int = 5
             "new_steps": int(results[(case, "new")].attrs["steps"]),
             "new_to_the_end_steps": int(results[(case, "new to the end")].attrs["steps"]),
             "ring_difference": float(np.max(np.abs(rings["new"][:m] - rings["old"][:m]))) if m else math.nan,
+            "old_ring_error": _ring_error_against(rings["old"], reference) if case != "pinned" else math.nan,
+            "new_ring_error": _ring_error_against(rings["new"], reference) if case != "pinned" else math.nan,
             "times_old": times[(case, "old")],
             "times_new": times[(case, "new")],
         }
     return out
+
+
+def _ring_error_against(radii: np.ndarray, reference: np.ndarray, rings: int = 4) -> float:
+    """Largest relative error of rings 2..`rings` against the reference run's."""
+    m = min(radii.size, reference.size, rings)
+    return float(np.max(np.abs(radii[1:m] / reference[1:m] - 1.0))) if m > 1 else math.nan
 
 
 def format_revision_benchmark(result: dict) -> str:
@@ -219,5 +311,11 @@ def format_revision_benchmark(result: dict) -> str:
             f" new {r['new_s']:.3f} s ({r['new_steps']} steps), new/old = {r['ratio']:.3f};"
             f" rings differ by {r['ring_difference']:.1e}; new to the end of drying {r['new_to_the_end_s']:.3f} s"
             f" ({r['new_to_the_end_steps']} steps)"
+            + (
+                f"; ring error against N = {REFERENCE_NUMERICS['n_cells']}, rtol = {REFERENCE_NUMERICS['rtol']:g}:"
+                f" old {r['old_ring_error']:.1e}, new {r['new_ring_error']:.1e}"
+                if math.isfinite(r["new_ring_error"])
+                else ""
+            )
         )
     return "\n".join(lines)

@@ -66,6 +66,8 @@ class FilmSystem(StiffSystem):
         self._buffers = (np.empty(n), np.empty(n - 1))
         self._bu, self._b_r, self._b_v = np.empty(nz), np.empty(nz), np.empty(nz)
         self._extras = (0.0, 0.0, 0.0, 0.0, 0.0)
+        self._speed_row = np.zeros(nz)  # dR'/dz through the measured angle
+        self._speed_scaled, self._speed_reply = self._speed_row, np.zeros(3)
         self._y = np.array(y0, dtype=float)  # the unknowns beyond the field, as last packed
         self.line_state = self.initial_line_state(self._y)
         self.k_cl = film.friction(self.line_state)
@@ -78,6 +80,9 @@ class FilmSystem(StiffSystem):
         self._rates_latest = np.zeros(2 * n + 1)
         self._rates_old = self._rates_new = self._rates_latest
         self._laid = None  # (t, deposit, radius) up to which the substrate is laid
+        #: (t, theta) of the measured angle at the last accepted step ends of this phase,
+        #: for the slip phase's rate (`angle_trend_rate`)
+        self._angle_history: list[tuple[float, float]] = []
 
     # ------------------------------------------------------------------------ state
     def pack(self, data):
@@ -105,6 +110,7 @@ class FilmSystem(StiffSystem):
         f, extras = film.evaluate(y, self.k_cl, want_jac, self.work)
         if want_jac:
             self._extras = extras
+            self._speed_row = film.speed_row(y, self.k_cl)
         self._rates_latest = self.work.deposit.copy()
         return f.copy()
 
@@ -120,8 +126,20 @@ class FilmSystem(StiffSystem):
             return False
         _, ds_dr, ds_dv, _, _ = self._extras
         self._gh = gh
-        # 2x2 block of R and V:  [[1 - gh dR'/dR, -gh dR'/dV], [gh, 1]]
-        self._rv = (1.0 - gh * ds_dr, -gh * ds_dv, gh)
+        # 2x2 block of R and V:  [[1 - gh dR'/dR, -gh dR'/dV], [gh, 1]], its R row reduced
+        # by the cells' reply through the measured angle (`kernels.bordered_solve`)
+        a, b = 1.0 - gh * ds_dr, -gh * ds_dv
+        self._speed_scaled = self._speed_row
+        self._speed_reply = np.zeros(3)
+        if not self._pinned and ds_dv != 0.0 and np.any(self._speed_row):
+            g = self._speed_row
+            beta_r, beta_v = float(g @ self._b_r), float(g @ self._b_v)
+            kappa = 1.0 / (1.0 - gh * beta_v / ds_dv)
+            a -= gh * gh * kappa * beta_r
+            b -= gh * gh * kappa * beta_v
+            self._speed_scaled = kappa * g
+            self._speed_reply = np.array([kappa * beta_r, kappa * beta_v, 1.0 / ds_dv])
+        self._rv = (a, b, gh)
         return True
 
     def solve(self, r):
@@ -132,7 +150,8 @@ class FilmSystem(StiffSystem):
         w, m = self._buffers
         kernels.bordered_solve(
             band, self._gh, self._lu_film, self._lu_solute, r, self._bu, self._b_r, self._b_v, v,
-            self._sm_denominator, a, b, c, row_d, dep_dr, dep_dv, self._pinned, out, w, m,
+            self._sm_denominator, a, b, c, self._speed_scaled, self._speed_reply, row_d, dep_dr, dep_dv,
+            self._pinned, out, w, m,
         )  # fmt: skip
         return out
 
@@ -159,7 +178,7 @@ class FilmSystem(StiffSystem):
                 events.append(Event(THIN, lambda t, y, ydot: film.mean_height(y) - thin, -1))
         if state != STATE_CONSTANT:
             direction = -1 if state == STATE_STICK else +1
-            events.append(Event(SWITCH, lambda t, y, ydot: self.switch_function(y, state, ydot), direction))
+            events.append(Event(SWITCH, lambda t, y, ydot: self.switch_function(y, state, ydot, t), direction))
         return tuple(events)
 
     def handle_event(self, name, t, y, ydot):
@@ -170,7 +189,7 @@ class FilmSystem(StiffSystem):
         self._pinned = math.isinf(self.k_cl)
         return y, False
 
-    def switch_function(self, y, state: int, ydot=None) -> float:
+    def switch_function(self, y, state: int, ydot=None, t=None) -> float:
         """min(theta - theta_R, -dtheta/dt): positive exactly where Eq. 10 says stick.
 
         The rate is that of the current state's dynamics (``ydot``, by default f(y)); a
@@ -188,6 +207,15 @@ class FilmSystem(StiffSystem):
         pinned the line 3e-3 R0 inside the ring it had just left. A slip phase therefore
         ends only at a maximum above theta_R + pin_margin (`ThinFilmModel`); the
         reduced model's maxima lie near theta_e, far above, and are not moved.
+
+        The slip phase's rate (at time ``t`` of the current phase, once it has taken a
+        step) is that of the measured angle's own values at the step ends
+        (`angle_trend_rate`), not grad theta . dy/dt: the maximum ends a slow approach to
+        the quasi-static angle, where the rate is ~1e-5 rad/tau_ev and falls by ~0.16 per
+        tau_ev, and grad theta . f carried the line-angle loop's residual of each step
+        (integrated explicitly: the fitted angle's dependence on the cells is not in the
+        Jacobian), ~3e-4 rad/tau_ev: ring 2 of theta_R = 0.2, k_ev = 1e-3 moved by 9.6e-4
+        R0 from rtol 1e-5 to 1e-6.
         """
         film = self.film
         k_cl = film.friction(state)
@@ -197,7 +225,28 @@ class FilmSystem(StiffSystem):
             return min(theta - self.scene.theta_r, -film.angle_rate(y, k_cl, ydot, measure=measure))
         # a slip phase ends at a maximum of the angle at least pin_margin above theta_R
         margin = self.model.pin_margin
-        return min(theta - self.scene.theta_r - margin, -film.angle_rate(y, k_cl, ydot))
+        rate = self.angle_trend_rate(t) if t is not None and len(self._angle_history) >= 2 else None
+        if rate is None:
+            rate = film.angle_rate(y, k_cl, ydot)
+        return min(theta - self.scene.theta_r - margin, -rate)
+
+    def angle_trend_rate(self, t: float) -> float:
+        """d theta / dt at t of the parabola through the measured angle at the last three
+        step ends of this phase (the line through two after its first step).
+
+        The accepted states carry the step's local error, not the stiff rates times it,
+        so the angle's values there are smooth in time; the parabola's slope is second
+        order in the step."""
+        points = self._angle_history[-3:]
+        if len(points) == 2:
+            (t0, a0), (t1, a1) = points
+            return (a1 - a0) / (t1 - t0)
+        (t0, a0), (t1, a1), (t2, a2) = points
+        return (
+            a0 * ((t - t1) + (t - t2)) / ((t0 - t1) * (t0 - t2))
+            + a1 * ((t - t0) + (t - t2)) / ((t1 - t0) * (t1 - t2))
+            + a2 * ((t - t0) + (t - t1)) / ((t2 - t0) * (t2 - t1))
+        )
 
     def trajectory_rate(self, integrator, t):
         """dy/dt of the computed trajectory in the last step, for the switching rule.
@@ -216,10 +265,13 @@ class FilmSystem(StiffSystem):
     def integrator_started(self, integrator):
         # the last evaluation was at the start
         self._rates_new = self._rates_latest
+        self._angle_history = [(integrator.t, self.film.angle(integrator.y))]
 
     def step_accepted(self, integrator):
         # the last evaluation was at the end of the step
         self._rates_old, self._rates_new = self._rates_new, self._rates_latest
+        self._angle_history.append((integrator.t, self.film.angle(integrator.y)))
+        del self._angle_history[:-3]
 
     def record_until(self, integrator, t):
         """Lay the solute deposited since the last call, up to t inside the current step.
