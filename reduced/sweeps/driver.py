@@ -40,7 +40,7 @@ from . import _batch
 from .executors import _dask, _local_pool, _serial, connect
 from .grid import make_grid
 from .results import _assemble, _encoding, _grid_dataset, _part_dataset, _Results, _Task, _template
-from .store import CHECKSUM_ATTR, StoreError, SweepStore, data_checksum, journal_path, usable_cores
+from .store import CHECKSUM_ATTR, StoreError, StoreWriteError, SweepStore, data_checksum, journal_path, usable_cores
 
 # s between saves: a crash loses at most this much finished work. Each save writes a
 # netCDF part (~0.1 s of the main process, nearly all per-file overhead, whatever the
@@ -161,6 +161,7 @@ def sweep(
     _check_memory(axes, max_rings, memory_limit, streamed=store is not None)
     grid = make_grid(base_scene, axes)
     settings = _checked_settings(numerics, runner, max_rings, workers, batch_size, timeout)
+    progress = check_progress(progress)
     grid_ds = _grid_dataset(grid, settings.numerics, settings.runner, settings.max_rings)
     if attrs:
         grid_ds.attrs.update(netcdf_safe(dict(attrs)))
@@ -207,6 +208,13 @@ def _checked_settings(numerics, runner, max_rings, workers, batch_size, timeout)
     if not callable(runner):
         raise ValueError(f"runner={runner!r} must be callable")
     return _Settings(numerics, runner, max_rings, workers, batch_size, timeout)
+
+
+def check_progress(progress) -> bool | None:
+    """`progress` if it is True, False or None (a terminal decides), else a TypeError naming it."""
+    if progress is None or isinstance(progress, (bool, np.bool_)):
+        return None if progress is None else bool(progress)
+    raise TypeError(f"progress={progress!r} must be True, False or None (a bar only on a terminal)")
 
 
 def _check_memory(axes: dict, max_rings: int | None, memory_limit: float, streamed: bool) -> None:
@@ -314,8 +322,20 @@ class _PartSaver:
             self.save()
 
     def save(self) -> None:
+        """Save the pending batches as one part; if it does not fit, as many as fit one batch a part.
+
+        On a nearly full disk every finished batch that fits is kept: the error is raised
+        after the first batch that does not, the batches not saved staying pending.
+        """
         if self.pending:
-            self.sink.append(_part_dataset(self.pending))
+            try:
+                self.sink.append(_part_dataset(self.pending))
+            except StoreWriteError:
+                if len(self.pending) == 1:
+                    raise
+                while self.pending:
+                    self.sink.append(_part_dataset(self.pending[:1]))
+                    del self.pending[0]
         self.pending.clear()
         self.last_save = time.monotonic()
 

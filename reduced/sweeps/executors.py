@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import os
 import re
 import signal
 import sys
+import threading
+import time
 
 from .results import _run_task
 
@@ -13,9 +18,36 @@ class WorkerDiedError(RuntimeError):
     """A worker process ended abruptly (killed, out of memory, a crash in compiled code)."""
 
 
-def _ignore_sigint() -> None:
-    # Ctrl-C reaches the whole process group; the parent saves and stops the workers.
+#: s between a worker's checks that its parent is alive
+PARENT_CHECK_INTERVAL = 0.5
+#: prctl's option that has the kernel signal a process when its parent dies (linux/prctl.h)
+_PR_SET_PDEATHSIG = 1
+
+
+def _start_worker(parent: int) -> None:
+    """Set up a local worker process: Ctrl-C is for its parent; it ends when its parent ends.
+
+    Ctrl-C reaches the whole process group; the parent saves and stops the workers. A parent
+    that dies without stopping them (SIGKILL, a crash) would leave them running their queue
+    for minutes: on Linux the kernel kills a worker when its parent dies (PR_SET_PDEATHSIG);
+    everywhere a thread of the worker checks every `PARENT_CHECK_INTERVAL` s that its parent
+    is still `parent` (an orphan is adopted by another process) and ends the worker if not.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent:  # the parent died before the line above
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="parent-watchdog").start()
+
+
+def _watch_parent(parent: int) -> None:
+    # A worker in compiled code holds the GIL for up to a batch (~0.3 s); this thread runs between.
+    while os.getppid() == parent:
+        time.sleep(PARENT_CHECK_INTERVAL)
+    os._exit(1)
 
 
 def _serial(tasks):
@@ -32,7 +64,8 @@ def _local_pool(tasks, workers: int):
     # script without an ``if __name__ == "__main__"`` guard works. The kernel holds no
     # threads or locks, which is what makes forking safe. Elsewhere fork is unsafe or absent.
     ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    with cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_ignore_sigint) as pool:
+    pool = cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_start_worker, initargs=(os.getpid(),))
+    with pool:
         # A set, each future dropped once its batch is handed on: a finished future holds
         # its batch, and a large sweep's batches do not fit in memory together.
         futures = {pool.submit(_run_task, t) for t in tasks}

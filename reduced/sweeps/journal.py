@@ -92,6 +92,8 @@ class Journal:
         self.verified: set[Path] = set()
         #: the widest ring dimension of the parts saved so far
         self.ring_width = 0
+        #: the points saved in the journal's parts
+        self.saved_count = 0
 
     def open(self, grid: xr.Dataset) -> np.ndarray:
         """Create or reopen the journal of sweep `grid`, lock it; return the flat indices of the points saved."""
@@ -100,10 +102,14 @@ class Journal:
         except OSError as exc:
             raise StoreWriteError(f"cannot create {self.directory}: {exc.strerror or exc}") from None
         self._lock()
-        self._check_grid(grid)
-        for stale in self.directory.glob("*.tmp"):  # a write cut short: its points are not done
-            stale.unlink()
-        return self._saved_points()
+        try:
+            self._check_grid(grid)
+            for stale in self.directory.glob("*.tmp"):  # a write cut short: its points are not done
+                stale.unlink()
+            return self._saved_points()
+        except BaseException:
+            self.close()  # a grid that cannot be written (a full disk) leaves no lock behind
+            raise
 
     def parts(self) -> list[Path]:
         """The parts in the journal, oldest first."""
@@ -116,11 +122,12 @@ class Journal:
             write_atomic(part, path)
         except StoreWriteError as exc:
             raise StoreWriteError(
-                f"{exc}; the points finished before are kept in {self.directory}: run the same sweep again"
-                " once the cause is gone"
+                f"{exc}; the {self.saved_count} points saved before are kept in {self.directory}: run the"
+                " same sweep again once the cause is gone"
             ) from None
         self._next_part += 1
         self.verified.add(path)
+        self.saved_count += part.sizes[PART_POINT]
         self.ring_width = max(self.ring_width, int(part[ENTRY_COUNT].values.max(initial=0)))
 
     def remove(self) -> None:
@@ -166,7 +173,9 @@ class Journal:
             self.verified.add(part_path)
             saved.append(part[PART_POINT].values)
             self.ring_width = max(self.ring_width, int(part[ENTRY_COUNT].values.max(initial=0)))
-        return np.concatenate(saved) if saved else np.empty(0, np.int64)
+        saved = np.concatenate(saved) if saved else np.empty(0, np.int64)
+        self.saved_count = saved.size
+        return saved
 
     def _set_aside(self, path: Path, reason: Exception) -> None:
         """Move a damaged file out of the journal (kept for inspection) and say so."""

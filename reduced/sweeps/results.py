@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
 import xarray as xr
@@ -147,6 +147,7 @@ def _run_per_point(task: _Task) -> dict:
             out["outcome_message"][i] = f"{type(exc).__name__}: {exc}"
             rings.append((np.empty(0), np.empty(0), np.empty(0)))
             continue
+        _check_summary(task.runner, summary)
         out["outcome"][i] = summary["outcome"]
         out["outcome_message"][i] = summary["outcome_message"]
         out["ring_count"][i] = summary["ring_count"]
@@ -163,6 +164,33 @@ def _run_per_point(task: _Task) -> dict:
         kept = [np.asarray(ring[column][:k], dtype=float) for ring, k in zip(rings, entries)]
         out[name] = np.concatenate(kept) if kept else np.empty(0)
     return out
+
+
+#: the keys every runner's summary must have (those of `reduced.run_summary` that a sweep stores)
+SUMMARY_KEYS = (
+    "outcome", "outcome_message", "ring_count", "innermost_ring_radius", "drying_time", "radius_pin",
+    "solute_fraction",
+)  # fmt: skip
+
+
+def _check_summary(runner: Callable, summary) -> None:
+    """A TypeError or ValueError naming `runner` unless `summary` is a mapping with `SUMMARY_KEYS`.
+
+    A runner that raises is that point's outcome; one that returns something else is a bug
+    of the runner, which stops the sweep.
+    """
+    name = getattr(runner, "__qualname__", repr(runner))
+    if not isinstance(summary, Mapping):
+        raise TypeError(
+            f"runner={name} returned {type(summary).__name__}; it must return a dict with the keys of"
+            " reduced.run_summary"
+        )
+    missing = [key for key in SUMMARY_KEYS if key not in summary]
+    if missing:
+        raise ValueError(
+            f"runner={name} returned a dict without {', '.join(map(repr, missing))}; it must return the keys"
+            f" {', '.join(SUMMARY_KEYS)} (those of reduced.run_summary)"
+        )
 
 
 POINT_VARS = {

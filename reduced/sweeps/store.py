@@ -20,7 +20,10 @@ read: a part that fails the check, or cannot be read at all, is named in a warni
 ``<store>.parts/damaged/`` and its points run again; a damaged finished store is refused
 with `StoreCorruptError`. A write that fails (a full disk, a read-only folder) removes its
 temporary file and raises `StoreWriteError` naming the file and the cause: the parts saved
-before stay, and the same sweep resumes once the cause is gone. A second process sweeping
+before stay, and the same sweep resumes once the cause is gone. If a part of many batches
+does not fit, the batches are saved a part each until one does not, so that a nearly full
+disk keeps what it can. HDF5 itself never sees the failed write (`reduced.sweeps.files`):
+it cannot recover from one and would crash the process. A second process sweeping
 into the same store gets `StoreLockedError`. All three are `StoreError`s.
 """
 

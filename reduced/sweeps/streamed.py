@@ -26,7 +26,7 @@ from tqdm.auto import tqdm
 from xarray.backends.locks import HDF5_LOCK
 
 from .checksum import CHECKSUM_ATTR, STRING_BYTES, hash_variable, slab_rows
-from .files import read_verified, replaced_atomically
+from .files import GuardedFile, read_verified, replaced_atomically
 from .journal import ENTRY_COUNT, PART_POINT, padded
 
 #: the dim of the ring table in the final file
@@ -57,27 +57,39 @@ def write_streamed(
     """
     shape = tuple(template.sizes[d] for d in point_dims)
     with replaced_atomically(path) as tmp:
-        _to_netcdf(template, tmp, encoding, writer=_CoordinatesOnly(set(template.data_vars)))
-        coords = {name: np.asarray(variable.values) for name, variable in template.coords.items()}
-        # filled through h5py itself: a write through h5netcdf's variables costs ~10 ms
-        # (it looks up the dimension scales every time), one through h5py ~50 us
-        with h5py.File(tmp, "r+") as f:
-            targets = {name: f[name] for name in template.data_vars}
-            parts = _PartIndex(template, targets, part_paths, shape, progress, trusted)
-            checksum, widths = _fill(targets, template, coords, parts, threads)
-        with h5netcdf.File(tmp, "a") as f:
-            f.attrs[CHECKSUM_ATTR] = checksum
+        # Every HDF5 opening of the file goes through one GuardedFile, and each is closed
+        # (in the order opened) before the next: HDF5 never sees a failed write, and no HDF5
+        # object outlives its block. A write that failed is raised (an OSError) at the next
+        # step of ours, and the open ``with`` closes the HDF5 file on its way out.
+        disk = GuardedFile(tmp)
+        try:
+            _to_netcdf(template, disk, encoding, writer=_CoordinatesOnly(set(template.data_vars)))
+            disk.raise_error()
+            coords = {name: np.asarray(variable.values) for name, variable in template.coords.items()}
+            # filled through h5py itself: a write through h5netcdf's variables costs ~10 ms
+            # (it looks up the dimension scales every time), one through h5py ~50 us
+            with h5py.File(disk, "r+") as f:
+                targets = {name: f[name] for name in template.data_vars}
+                parts = _PartIndex(template, targets, part_paths, shape, progress, trusted)
+                checksum, widths = _fill(targets, template, coords, parts, threads, disk)
+                del targets
+            disk.raise_error()
+            with h5netcdf.File(disk, "a") as f:
+                f.attrs[CHECKSUM_ATTR] = checksum
+            disk.raise_error()
+        finally:
+            disk.close()
     return widths
 
 
-def _to_netcdf(ds: xr.Dataset, path: Path, encoding: dict, writer) -> None:
+def _to_netcdf(ds: xr.Dataset, path, encoding: dict, writer) -> None:
     """``ds.to_netcdf(path, engine="h5netcdf", encoding=encoding)`` for numpy arrays, the values through `writer`.
 
     The calls `to_netcdf` makes into xarray's netCDF store, with a writer that may leave some
     values out (`_CoordinatesOnly`), and the HDF5 lock xarray takes when dask has no
     scheduler (asking dask imports dask.distributed).
     """
-    store = xr.backends.H5NetCDFStore.open(str(path), mode="w", lock=HDF5_LOCK)
+    store = xr.backends.H5NetCDFStore.open(path, mode="w", lock=HDF5_LOCK)
     try:
         variables, attrs = xr.conventions.encode_dataset_coordinates(ds)
         for name, settings in encoding.items():
@@ -176,13 +188,14 @@ class _PartIndex:
         return out
 
 
-def _fill(targets, template, coords, parts: _PartIndex, threads: int) -> tuple[str, dict]:
+def _fill(targets, template, coords, parts: _PartIndex, threads: int, disk: GuardedFile) -> tuple[str, dict]:
     """Fill the data variables from the parts; return the checksum of the whole file and the widths of its strings.
 
     The variables over the points only are written in one call each; the messages and each
     ring table are gathered from the parts one variable at a time (in their compact,
     unpadded form) and written and hashed a block of points at a time, so that no padded
     table is ever held whole. Variables are hashed in name order, as `data_checksum` does.
+    A write to `disk` that failed stops the filling after the variable or block at hand.
     """
     digest = hashlib.sha256()
     widths = {}
@@ -193,27 +206,31 @@ def _fill(targets, template, coords, parts: _PartIndex, threads: int) -> tuple[s
         elif name in parts.light:
             values = parts.light.pop(name).reshape(parts.shape)
             targets[name][...] = values
+            disk.raise_error()
             hash_variable(digest, name, values.shape, values.dtype, [values])
         elif RING_DIM in template[name].dims:
-            _fill_ring_table(digest, name, targets[name], parts.gathered(name), parts, threads)
+            _fill_ring_table(digest, name, targets[name], parts.gathered(name), parts, threads, disk)
         else:
             values = parts.gathered(name).reshape(parts.shape)
-            widths[name] = _fill_strings(digest, name, targets[name], values)
+            widths[name] = _fill_strings(digest, name, targets[name], values, disk)
             del values
     return digest.hexdigest(), widths
 
 
-def _fill_strings(digest, name: str, target, values: np.ndarray) -> int:
+def _fill_strings(digest, name: str, target, values: np.ndarray, disk: GuardedFile) -> int:
     """Write and hash a variable of strings, given whole, a slab at a time; return the longest string's length."""
     step = slab_rows(values.shape, STRING_BYTES)
     slabs = [values[start : start + step] for start in range(0, values.shape[0], step)]
     for start, slab in zip(range(0, values.shape[0], step), slabs):
         target[start : start + step] = slab
+        disk.raise_error()
     hash_variable(digest, name, values.shape, values.dtype, slabs)
     return max(map(len, values.ravel().tolist()), default=0)
 
 
-def _fill_ring_table(digest, name: str, target, flat: np.ndarray, parts: _PartIndex, threads: int) -> None:
+def _fill_ring_table(
+    digest, name: str, target, flat: np.ndarray, parts: _PartIndex, threads: int, disk: GuardedFile
+) -> None:
     """Write and hash a ring table, given flat in C order of the points, a block of whole rows at a time.
 
     Only the chunks holding some entry are written (`_RowChunks`): the rest is NaN padding,
@@ -245,6 +262,7 @@ def _fill_ring_table(digest, name: str, target, flat: np.ndarray, parts: _PartIn
             for key, data in zip(keys, pool.map(row_chunks.compress, chunks)):
                 target.id.write_direct_chunk(key, data)
             hashed.result()
+            disk.raise_error()
 
 
 class _RowChunks:

@@ -3,11 +3,22 @@
 from __future__ import annotations
 
 import errno
+import gc
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
 import warnings
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import reduced
 import reduced.sweeps.checksum as sweep_checksum
@@ -128,16 +139,16 @@ def test_a_damaged_finished_store_is_refused(tmp_path):
 def test_a_full_disk_stops_the_sweep_in_one_line_and_it_resumes(tmp_path, monkeypatch, capsys, reference):
     monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)
     store = tmp_path / "map.nc"
-    write = sweep_files.write_netcdf  # how the store writes the grid and each part
+    write = sweep_files.write_bytes  # how the store writes the grid and each part
     calls = []
 
-    def full_disk(ds, path, *args, **kwargs):
+    def full_disk(data, path):
         calls.append(path)
         if len(calls) > 2:  # the grid and the first part fit, then the disk is full
             raise OSError(errno.ENOSPC, "No space left on device")
-        return write(ds, path, *args, **kwargs)
+        return write(data, path)
 
-    monkeypatch.setattr(sweep_files, "write_netcdf", full_disk)
+    monkeypatch.setattr(sweep_files, "write_bytes", full_disk)
     with pytest.raises(StoreWriteError, match="No space left on device.*kept in"):
         Stop.after = 10**9
         sweep(reduced.Scene(), store=store, workers=1, batch_size=4, progress=False, runner=stopping_runner, **AXES)
@@ -148,7 +159,7 @@ def test_a_full_disk_stops_the_sweep_in_one_line_and_it_resumes(tmp_path, monkey
     assert main(argv) == EXIT_STORE
     stage, error = capsys.readouterr().err.strip().splitlines()  # a piped run: a stage line, then the error
     assert stage.startswith("multiring sweep: sweeping 2 points") and "No space left on device" in error
-    monkeypatch.setattr(sweep_files, "write_netcdf", write)  # space again: the same sweep resumes
+    monkeypatch.setattr(sweep_files, "write_bytes", write)  # space again: the same sweep resumes
     xr.testing.assert_identical(_resume(store), reference)
 
 
@@ -311,3 +322,160 @@ def test_a_local_sweep_into_a_store_does_not_import_dask_distributed(tmp_path, i
     store = str(tmp_path / "map.nc")
     code = f"import reduced; reduced.sweep(store={store!r}, workers=1, progress=False, k_ev=[1e-3, 1e-2]).close()"
     assert imported_by(code, {"distributed"}) == []
+
+
+# -- a full disk -------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def budget_reference():
+    return sweep(reduced.Scene(), workers=1, progress=False, **BUDGET_AXES)
+
+
+def budgeted_pwrite(budget: int):
+    """`reduced.sweeps.files.pwrite` on a disk with `budget` bytes free: a short write, then ENOSPC."""
+    left = [budget]
+
+    def pwrite(fd, data, offset):
+        if left[0] <= 0:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        n = min(len(data), left[0])
+        left[0] -= n
+        return os.pwrite(fd, bytes(data[:n]), offset)
+
+    return pwrite
+
+
+#: the sweep of the full-disk property: its grid, two parts and final file take 124,445 bytes (measured)
+BUDGET_AXES = dict(theta_r_ratio=np.linspace(0.0, 1.0, 4), k_ev=[1e-4, 1e-2])
+FULL_SWEEP_BYTES = 124_445
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(budget=st.integers(0, FULL_SWEEP_BYTES + 1000))
+def test_a_disk_full_at_any_byte_is_an_error_and_the_sweep_resumes(monkeypatch, budget_reference, budget):
+    """Whichever write the disk fills at (the grid, a part, the final file's data or metadata):
+    a StoreWriteError, no crash of HDF5 (its objects are all closed, none is left to a
+    finaliser), no temporary file, the saved parts intact; with space again the same sweep
+    resumes to the uninterrupted result."""
+    monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)
+    with tempfile.TemporaryDirectory() as folder:
+        store = Path(folder) / "map.nc"
+        run = dict(store=store, workers=1, batch_size=4, progress=False, **BUDGET_AXES)
+        monkeypatch.setattr(sweep_files, "pwrite", budgeted_pwrite(budget))
+        try:
+            ds = sweep(reduced.Scene(), **run)
+        except StoreWriteError as exc:
+            assert "No space left on device" in str(exc)
+            gc.collect()  # a finaliser of a half-closed HDF5 object would crash here
+            assert not list(Path(folder).rglob("*.tmp"))
+            assert not store.exists()
+            monkeypatch.setattr(sweep_files, "pwrite", os.pwrite)
+            ds = sweep(reduced.Scene(), **run)
+        else:
+            assert budget >= FULL_SWEEP_BYTES  # it all fitted: only a budget of the whole may get here
+        xr.testing.assert_identical(ds.load(), budget_reference)
+        ds.close()
+
+
+def _on_small_disk(folder: Path, size: str, argv: list[str]) -> tuple[list[str], Callable]:
+    """`argv` to run with a tmpfs of `size` mounted at `folder`, and the clean-up; skips where no mount is possible.
+
+    As root the tmpfs is mounted here; elsewhere in a user and mount namespace of its own
+    (``unshare -rm``), where it lives as long as the command.
+    """
+    folder.mkdir()
+    if not sys.platform.startswith("linux"):
+        pytest.skip("a small filesystem is mounted as a Linux tmpfs")
+    if os.geteuid() == 0:
+        mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)], check=False)
+        if mounted.returncode == 0:
+            return argv, lambda: subprocess.run(["umount", str(folder)], check=False)
+    unshare = shutil.which("unshare")
+    if unshare and subprocess.run([unshare, "-rm", "true"], check=False, capture_output=True).returncode == 0:
+        shell = 'mount -t tmpfs -o size="$1" tmpfs "$2" && shift 2 && exec "$@"'
+        return [unshare, "-rm", "sh", "-c", shell, "sh", size, str(folder), *argv], lambda: None
+    pytest.skip("mounting a small tmpfs needs root or unprivileged user namespaces (unshare -rm); neither is allowed")
+
+
+#: runs ``multiring`` with the arguments given, then copies the store's journal to a folder outside the small disk
+CLI_THEN_KEEP = """
+import shutil, sys
+from comparisons.cli import main
+journal, kept, *argv = sys.argv[1:]
+code = main(argv)
+shutil.copytree(journal, kept)
+sys.exit(code)
+"""
+SMALL_DISK_AXES = dict(theta_r_ratio=np.linspace(0.0, 1.0, 60), k_ev=np.geomspace(1e-5, 1e-1, 60))
+SMALL_DISK_ARGS = [
+    *("--axis", "theta_r_ratio=0:1:60", "--axis", "k_ev=log:1e-5:1e-1:60"),
+    *("--workers", "2", "--no-progress"),
+]
+
+
+def _sweep_on_small_disk(tmp_path, size: str):
+    """``multiring sweep`` into a tmpfs of `size`; its exit status, its stderr lines and the journal it left."""
+    disk, kept = tmp_path / "disk", tmp_path / "kept"
+    store = disk / "map.nc"
+    argv = [sys.executable, "-c", CLI_THEN_KEEP, str(journal_path(store)), str(kept), "sweep", "--store", str(store)]
+    argv, clean_up = _on_small_disk(disk, size, [*argv, *SMALL_DISK_ARGS])
+    root = Path(__file__).parents[2]
+    try:
+        proc = subprocess.run(
+            argv, cwd=root, env={**os.environ, "PYTHONPATH": str(root)}, capture_output=True, text=True, timeout=300
+        )
+    finally:
+        clean_up()
+    return proc.returncode, proc.stderr.strip().splitlines(), kept
+
+
+def _resumed_from(kept: Path, tmp_path) -> xr.Dataset:
+    """The sweep resumed on a disk with space from the journal `kept`, with the points it holds."""
+    store = tmp_path / "resumed.nc"
+    shutil.copytree(kept, journal_path(store))
+    saved = 0
+    for part in journal_path(store).glob("part-*.nc"):
+        with xr.open_dataset(part) as p:
+            saved += p.sizes["point"]
+    return sweep(reduced.Scene(), store=store, workers=1, progress=False, **SMALL_DISK_AXES), saved
+
+
+@pytest.fixture(scope="module")
+def small_disk_reference():
+    return sweep(reduced.Scene(), workers=1, progress=False, **SMALL_DISK_AXES)
+
+
+@pytest.mark.slow
+def test_a_disk_too_small_for_a_part_is_exit_status_3_in_one_line_and_keeps_what_fits(tmp_path, small_disk_reference):
+    """A real 1 MB filesystem: the sweep's one part of 3600 points (~1.7 MB) does not fit, nor do all its batches."""
+    code, lines, kept = _sweep_on_small_disk(tmp_path, "1m")
+    assert code == EXIT_STORE, lines
+    assert len(lines) == 2 and lines[0].startswith("multiring sweep: sweeping 3600 points"), lines
+    saved_said = re.search(r"No space left on device; the (\d+) points saved before are kept in", lines[1])
+    assert saved_said, lines[1]
+    resumed, saved = _resumed_from(kept, tmp_path)
+    assert 0 < saved == int(saved_said.group(1)) < 3600  # the batches that fitted, one part each
+    xr.testing.assert_identical(resumed.load(), small_disk_reference)
+    resumed.close()
+
+
+@pytest.mark.slow
+def test_a_disk_full_during_the_final_file_is_exit_status_3_and_keeps_every_point(tmp_path, small_disk_reference):
+    """A real filesystem with room for the journal and half the final file."""
+    probe = tmp_path / "probe.nc"
+    with pytest.raises(KeyboardInterrupt), pytest.MonkeyPatch.context() as patch:
+        patch.setattr(SweepStore, "finish_streamed", _interrupt)
+        sweep(reduced.Scene(), store=probe, workers=2, progress=False, **SMALL_DISK_AXES)
+    journal_bytes = sum(p.stat().st_size for p in journal_path(probe).iterdir())
+    sweep(reduced.Scene(), store=probe, workers=1, progress=False, **SMALL_DISK_AXES).close()
+    size = f"{(journal_bytes + probe.stat().st_size // 2) // 1024 + 64}k"  # + room for a part laid out otherwise
+    code, lines, kept = _sweep_on_small_disk(tmp_path, size)
+    assert code == EXIT_STORE, lines
+    assert len(lines) == 2 and "map.nc: No space left on device; every point is kept in" in lines[1], lines
+    resumed, saved = _resumed_from(kept, tmp_path)
+    assert saved == 3600
+    xr.testing.assert_identical(resumed.load(), small_disk_reference)
+    resumed.close()
+
+
+def _interrupt(*args, **kwargs):
+    raise KeyboardInterrupt

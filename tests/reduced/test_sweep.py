@@ -199,6 +199,64 @@ def test_bad_options_fail_before_any_run(run_log):
     assert logged_points(run_log) == []
 
 
+def empty_runner(scene, numerics):
+    return {}
+
+
+def test_a_progress_that_is_not_a_switch_and_a_runner_breaking_the_contract_name_the_argument(run_log):
+    with pytest.raises(TypeError, match=r"^progress='x' must be True, False or None"):
+        sweep(reduced.Scene(), k_ev=K_EV, runner=counting_runner, progress="x")
+    assert logged_points(run_log) == []  # refused before any run
+    with pytest.raises(ValueError, match=r"^runner=empty_runner returned a dict without 'outcome', 'outcome_message'"):
+        sweep(reduced.Scene(), k_ev=K_EV, workers=1, runner=empty_runner, progress=False)
+    with pytest.raises(TypeError, match=r"^runner=.*<lambda> returned int; it must return a dict"):
+        sweep(reduced.Scene(), k_ev=K_EV, workers=1, runner=lambda scene, numerics: 3, progress=False)
+
+
+def _children(pid: int) -> set[int]:
+    """The pids of the child processes of `pid` (Linux)."""
+    try:
+        return {int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()}
+    except FileNotFoundError:
+        return set()
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="finds the workers through Linux's /proc")
+def test_the_workers_end_with_their_parent_also_on_sigkill():
+    """The parent of a parallel sweep killed with SIGKILL (it cannot stop its workers): they end too, within seconds."""
+    script = textwrap.dedent(
+        f"""
+        import numpy as np, reduced, sys
+        sys.path.insert(0, {str(Path(__file__).parent)!r})
+        from test_sweep import slow_runner
+        reduced.sweep(reduced.Scene(), workers=2, batch_size=4, runner=slow_runner, progress=False,
+                      theta_r_ratio=np.linspace(0, 1, 100), k_ev=np.geomspace(1e-5, 1e-1, 100))
+        """
+    )
+    root = Path(__file__).parents[2]
+    env = {**os.environ, "PYTHONPATH": str(root), LOG_ENV: os.devnull}
+    proc = subprocess.Popen([sys.executable, "-c", script], cwd=root, env=env)
+    deadline = time.monotonic() + 60
+    while len(workers := _children(proc.pid)) < 2:
+        assert proc.poll() is None, "the sweep ended before it could be killed"
+        assert time.monotonic() < deadline, "no workers started"
+        time.sleep(0.05)
+    time.sleep(0.5)  # the workers are running batches
+    proc.kill()
+    proc.wait()
+    deadline = time.monotonic() + 5
+    while alive := {w for w in workers if Path(f"/proc/{w}").exists() and _state(w) != "Z"}:
+        assert time.monotonic() < deadline, f"workers {sorted(alive)} outlived their parent by 5 s"
+        time.sleep(0.05)
+
+
+def _state(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, IndexError):
+        return "gone"
+
+
 # -- failing points ----------------------------------------------------------------------------
 def test_a_raising_run_is_recorded_and_the_sweep_goes_on(reference):
     ds = sweep(reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, workers=2, batch_size=3, runner=raising_runner)
