@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -11,6 +12,7 @@ import reduced
 import thinfilm
 from reduced import Scene
 from reduced.contract import Outcome
+from reduced.sweeps import SweepModel
 
 #: the angle measure the comparisons use: a fitted parabola is measured from the film, so
 #: the comparison can fail (the volume angle repeats the reduced model's Eq. 2 exactly)
@@ -44,31 +46,124 @@ def film_deposit_profile(film: xr.Dataset, edges: np.ndarray) -> np.ndarray:
     return thinfilm.deposit_profile(film, edges).values
 
 
+class ThinFilmSweepModel(SweepModel):
+    """The thin film with its numerics as a model of the sweep engine (`reduced.sweep`'s ``model=``).
+
+    Each scene runs `thinfilm.simulate` with ``throw=False``: a film that fails keeps its
+    outcome and message, and the sweep goes on. Besides the ring table and outcome the store
+    holds the extras below. `cost` is the reduced model's count of stick phases (each a
+    slip and a re-pinning the film resolves in many steps; 0.2 ms to find), by which the
+    costliest scenes are handed out first.
+
+    Parameters
+    ----------
+    n_cells : int
+        The film's cells (`thinfilm.ThinFilmNumerics.n_cells`).
+    angle : str
+        The angle measure of the contact line (`thinfilm.ThinFilmModel.angle`).
+    **fields
+        Other fields of `thinfilm.ThinFilmNumerics` or `thinfilm.ThinFilmModel` by name,
+        e.g. ``volume_end=0.05``; checked here, before any run.
+    """
+
+    name = "thinfilm"
+    title = "Sweep of the axisymmetric thin-film (lubrication) model of a drying drop"
+    packages = ("numpy", "numba", "xarray", "py-pde")
+    extras = {
+        "max_profile_deviation": ("1", "largest |h - parabola| / H while V >= 0.1"),
+        "steps": ("1", "time steps of the film's integrator"),
+        "volume_error": ("1", "largest |volume - (1 - evaporated)| of the run, relative to V0"),
+        "solute_error": ("1", "largest relative error of the solute balance of the run"),
+        "wall_time": ("s", "wall-clock seconds of the film's run (differs run to run)"),
+    }
+
+    def __init__(self, n_cells: int = 100, angle: str = COMPARISON_ANGLE, **fields):
+        numerics_names = {f.name for f in dataclasses.fields(thinfilm.ThinFilmNumerics)}
+        model_names = {f.name for f in dataclasses.fields(thinfilm.ThinFilmModel)}
+        unknown = sorted(set(fields) - numerics_names - model_names)
+        if unknown:
+            raise ValueError(
+                f"{unknown[0]}={fields[unknown[0]]!r} is not a field of thinfilm.ThinFilmNumerics or ThinFilmModel"
+            )
+        self.numerics = thinfilm.ThinFilmNumerics(
+            n_cells=n_cells, **{k: v for k, v in fields.items() if k in numerics_names}
+        )
+        self.film_model = thinfilm.ThinFilmModel(angle=angle, **{k: v for k, v in fields.items() if k in model_names})
+        self.settings = {"n_cells": n_cells, "angle": angle, **fields}
+
+    def __call__(self, scene: Scene) -> dict:
+        film = thinfilm.simulate(scene, model=self.film_model, numerics=self.numerics, progress=False, throw=False)
+        table = reduced.ring_table(film)
+        keep = film.volume.values >= 0.1
+        return {
+            "outcome": int(film.attrs["outcome"]),
+            "outcome_message": str(film.attrs.get("outcome_message", "")),
+            "ring_count": int(table["ring_count"]),
+            "stick_phase_count": int(table["stick_phase_count"]),
+            "innermost_ring_radius": float(table["innermost_ring_radius"]),
+            "drying_time": float(film.time.values[-1]),
+            "radius_pin": table.radius_pin.values,
+            "solute_fraction": table.solute_fraction.values,
+            "visible": table.visible.values,
+            "max_profile_deviation": worst_deviation(film) if keep.any() else math.nan,
+            "steps": float(film.attrs.get("steps", math.nan)),
+            "volume_error": float(np.abs(film.volume_error.values).max()),
+            "solute_error": float(np.abs(film.solute_error.values).max()),
+            "wall_time": float(film.attrs.get("wall_time", math.nan)),
+        }
+
+    def attrs(self) -> dict:
+        return {**self.numerics.as_attrs(), **{f"film_{k}": v for k, v in self.settings.items() if k != "n_cells"}}
+
+    def cost(self, scene: Scene) -> float:
+        return 1.0 + reduced.run_summary(scene)["stick_phase_count"]
+
+    def warm_up(self) -> None:
+        # the film's compiled functions, once in the parent: forked workers start with them
+        thinfilm.simulate(Scene(), model=self.film_model, n_cells=16, volume_end=0.9, progress=False, throw=False)
+
+
 def comparison_table(
-    scenes: list[Scene], n_cells: int = 100, rings: int = 4, progress=None, **film_numerics
+    scenes: list[Scene],
+    n_cells: int = 100,
+    rings: int = 4,
+    progress=None,
+    *,
+    store=None,
+    workers: int | None = None,
+    scheduler=None,
+    **film_numerics,
 ) -> xr.Dataset:
     """Ring radii of both models over a list of scenes, and their differences.
 
     `film_numerics` are fields of `thinfilm.ThinFilmNumerics` (``volume_end=0.05`` compares
-    the rings laid down while V >= 0.05, at a third of the cost of a run to the end).
+    the rings laid down while V >= 0.05, at a third of the cost of a run to the end). The
+    thin films run through the sweep engine (`reduced.sweep` with `ThinFilmSweepModel`) on
+    `workers` local processes (default all cores) or a dask `scheduler`, into `store` if
+    given: a finished store is read, not run again, and an interrupted one resumes. The
+    reduced model runs over the same scenes in memory (0.2 ms a scene). `progress`: a bar
+    of the film's scenes (True, False, None: on a terminal), or an object with
+    ``update(n)`` told the scenes done at the end.
     """
-    diffs = np.full((len(scenes), rings), np.nan)
-    red_r = np.full((len(scenes), rings), np.nan)
-    film_r = np.full((len(scenes), rings), np.nan)
-    deviation = np.full(len(scenes), np.nan)
-    messages = []
-    for i, scene in enumerate(scenes):
-        red, film, message = run_both(scene, n_cells=n_cells, **film_numerics)
-        a = reduced.ring_table(red).radius_pin.values[:rings]
-        red_r[i, : a.size] = a
-        if film is not None:
-            b = reduced.ring_table(film).radius_pin.values[:rings]
-            film_r[i, : b.size] = b
-            diffs[i] = ring_difference(red, film, rings)
-            deviation[i] = worst_deviation(film)
-        messages.append(message)
-        if progress is not None:
-            progress.update()
+    engine_progress = progress if progress is None or isinstance(progress, bool) else False
+    film = reduced.sweep(
+        scenes=scenes,
+        model=ThinFilmSweepModel(n_cells=n_cells, angle=COMPARISON_ANGLE, **film_numerics),
+        store=store,
+        workers=workers,
+        scheduler=scheduler,
+        max_rings=rings,
+        progress=engine_progress,
+    )
+    red = reduced.sweep(scenes=scenes, workers=1, max_rings=rings, progress=False)
+    red_r = _first_rings(red.radius_pin.values, rings)
+    film_r = _first_rings(film.radius_pin.values, rings)
+    diffs = film_r / red_r - 1.0
+    deviation = film.max_profile_deviation.values
+    messages = film.outcome_message.values.astype(str)
+    film.close()
+    if hasattr(progress, "update"):
+        progress.update(len(scenes))
     dims = ("scene", "ring")
     return xr.Dataset(
         {
@@ -89,17 +184,39 @@ def comparison_table(
     )
 
 
-def validity_map(k_evs, theta_rs, n_cells: int = 100, rings: int = 4, progress=None, **film_numerics) -> xr.Dataset:
+def _first_rings(radius_pin: np.ndarray, rings: int) -> np.ndarray:
+    """The first `rings` columns of a sweep's (scene, ring) table, NaN-padded to `rings`."""
+    out = np.full((radius_pin.shape[0], rings), np.nan)
+    width = min(rings, radius_pin.shape[1])
+    out[:, :width] = radius_pin[:, :width]
+    return out
+
+
+def validity_map(
+    k_evs,
+    theta_rs,
+    n_cells: int = 100,
+    rings: int = 4,
+    progress=None,
+    *,
+    store=None,
+    workers: int | None = None,
+    scheduler=None,
+    **film_numerics,
+) -> xr.Dataset:
     """Largest profile deviation and ring-radius difference over (k_ev, theta_R).
 
     The ring difference is the largest |film/reduced - 1| of rings 2 to `rings` that both
     models laid down (the first ring is at R0 in both); NaN where they share no second
     ring (a single ring, or a thin film stopped by ``volume_end`` before the second), with
-    the radius of the worst ring beside it. `film_numerics` go to every thin-film run (see
-    `comparison_table`).
+    the radius of the worst ring beside it. `film_numerics` go to every thin-film run, and
+    `store`, `workers` and `scheduler` to the sweep engine (see `comparison_table`).
     """
     scenes = [Scene(k_ev=k, theta_r=t) for k in k_evs for t in theta_rs]
-    table = comparison_table(scenes, n_cells=n_cells, rings=rings, progress=progress, **film_numerics)
+    table = comparison_table(
+        scenes, n_cells=n_cells, rings=rings, progress=progress, store=store, workers=workers, scheduler=scheduler,
+        **film_numerics,
+    )  # fmt: skip
     shape = (len(k_evs), len(theta_rs))
     inner = np.abs(table.relative_difference.values[:, 1:])
     compared = np.isfinite(inner).any(axis=1)

@@ -1,6 +1,7 @@
-"""Sweeps of the reduced model over grids of scenes: the engine behind phase diagrams.
+"""Sweeps of a model (the reduced one by default) over grids of scenes: phase diagrams, model comparisons.
 
-- `grid`: the axes and the points they make, validated before any run;
+- `grid`: the axes and the points they make (or a list of scenes), validated before any run;
+- `model`: the model run at each point: the reduced one by default, or any `SweepModel`;
 - `results`: one batch of points run in a worker, and the assembly over the grid;
 - `_batch`: a batch of points run and summarised in compiled code, by the model's own
   compiled functions;
@@ -16,7 +17,8 @@
 
 from .driver import memory_estimate, sweep
 from .executors import WorkerDiedError
-from .grid import DERIVED_AXES, SweepGrid, make_grid, resolve_derived
+from .grid import DERIVED_AXES, SweepGrid, make_grid, resolve_derived, scene_list
+from .model import FunctionModel, SweepModel, as_model
 from .store import (
     StoreCorruptError,
     StoreError,
@@ -28,16 +30,20 @@ from .store import (
 
 __all__ = [
     "DERIVED_AXES",
+    "FunctionModel",
     "StoreCorruptError",
     "StoreError",
     "StoreLockedError",
     "StoreMismatchError",
     "StoreWriteError",
     "SweepGrid",
+    "SweepModel",
     "WorkerDiedError",
+    "as_model",
     "journal_path",
     "make_grid",
     "memory_estimate",
     "resolve_derived",
+    "scene_list",
     "sweep",
 ]

@@ -34,11 +34,12 @@ from tqdm.auto import tqdm
 
 from ..contract import Scene, check_integer, check_range, netcdf_safe
 from ..numerics import Numerics
-from ..simulate import run_summary
+from ..simulate import MODEL_NAME, run_summary
 from ..theory import CreepWarning
 from . import _batch
 from .executors import _dask, _local_pool, _serial, connect
-from .grid import make_grid
+from .grid import make_grid, scene_list
+from .model import SweepModel, as_model
 from .results import _assemble, _encoding, _grid_dataset, _part_dataset, _Results, _Task, _template
 from .store import CHECKSUM_ATTR, StoreError, StoreWriteError, SweepStore, data_checksum, journal_path, usable_cores
 
@@ -66,9 +67,11 @@ def sweep(
     runner: Callable = run_summary,
     memory_limit: float = MEMORY_LIMIT,
     attrs: dict | None = None,
+    model=None,
+    scenes=None,
     **axes,
 ) -> xr.Dataset:
-    """Run the reduced model at every point of a grid of scenes.
+    """Run a model (the reduced one by default) at every point of a grid of scenes.
 
     Parameters
     ----------
@@ -116,6 +119,18 @@ def sweep(
         Bytes the results may take in memory (default 4 GiB); a larger sweep is refused
         before anything is allocated, with the estimate (`memory_estimate`). With a store
         the results stream to disk and only which points are done is held.
+    model : SweepModel or callable, optional
+        The model to run instead of the reduced one: a `reduced.sweeps.SweepModel` (a
+        name, a run of one scene returning the keys of `reduced.run_summary` and its own
+        extra numbers, which the store holds as variables over the points; see
+        `reduced.sweeps.model`) or a module-level function ``f(scene) -> dict`` of those
+        keys. Its scenes are run one a task by default, the costliest first by the model's
+        `SweepModel.cost`, each handed to the next free worker. The store, resume and
+        progress are the same as for the reduced model; `numerics` and `runner` are the
+        reduced model's and cannot be given with it.
+    scenes : sequence of Scene, optional
+        Run these scenes (dim ``scene``, each field a coordinate over it) instead of the
+        grid of `**axes`.
     runner : callable
         ``runner(scene, numerics) -> dict`` with the keys of `reduced.run_summary` (the
         default). It must be a module-level function (it is pickled to the workers). With
@@ -158,23 +173,30 @@ def sweep(
     """
     if max_rings is not None:
         max_rings = check_integer("max_rings", max_rings, 0, 10**6)
-    _check_memory(axes, max_rings, memory_limit, streamed=store is not None)
-    grid = make_grid(base_scene, axes)
-    settings = _checked_settings(numerics, runner, max_rings, workers, batch_size, timeout)
+    if scenes is not None:
+        if axes:
+            raise ValueError(f"give scenes= or axes ({', '.join(axes)}), not both")
+        grid = scene_list(scenes)
+        _check_memory({"scene": grid.scenes}, max_rings, memory_limit, streamed=store is not None)
+    else:
+        _check_memory(axes, max_rings, memory_limit, streamed=store is not None)
+        grid = make_grid(base_scene, axes)
+    settings = _checked_settings(numerics, runner, max_rings, workers, batch_size, timeout, model)
     progress = check_progress(progress)
-    grid_ds = _grid_dataset(grid, settings.numerics, settings.runner, settings.max_rings)
+    grid_ds = _grid_dataset(grid, settings.numerics, settings.runner, settings.max_rings, settings.model)
     if attrs:
         grid_ds.attrs.update(netcdf_safe(dict(attrs)))
     sink = None
+    extras = settings.model.extras if settings.model is not None else None
     if store is None:
-        results = _Results(grid.size)
+        results = _Results(grid.size, extras=extras)
     else:
         sink, finished = _open_store(store, grid_ds)
         if finished is not None:
             return finished
         # Streamed: the results go to the journal as they arrive and reach memory only a
         # part at a time, when the final file is written.
-        results = _Results(grid.size, keep=False)
+        results = _Results(grid.size, keep=False, extras=extras)
         results.mark(sink.open())
     _run(grid, settings, results, sink, scheduler, progress)
     ds = _final_dataset(grid_ds, grid, results, sink, progress)
@@ -192,10 +214,22 @@ class _Settings:
     workers: int
     batch_size: int | None
     timeout: float
+    model: SweepModel | None = None  # None: the reduced model
+
+    @property
+    def model_name(self) -> str:
+        return MODEL_NAME if self.model is None else self.model.name
 
 
-def _checked_settings(numerics, runner, max_rings, workers, batch_size, timeout) -> _Settings:
+def _checked_settings(numerics, runner, max_rings, workers, batch_size, timeout, model=None) -> _Settings:
     """The options of `sweep` with their defaults, or a ValueError naming the bad one."""
+    if model is not None:
+        model = as_model(model)
+        if numerics is not None or runner is not run_summary:
+            raise ValueError(
+                f"model={model.name}: numerics= and runner= are the reduced model's; give the model's"
+                " settings to the model instead"
+            )
     numerics = Numerics() if numerics is None else numerics
     if not isinstance(numerics, Numerics):
         raise ValueError(f"numerics={numerics!r} must be a reduced.Numerics")
@@ -207,7 +241,7 @@ def _checked_settings(numerics, runner, max_rings, workers, batch_size, timeout)
     timeout = check_range("timeout", timeout, 0.0, low_open=True)
     if not callable(runner):
         raise ValueError(f"runner={runner!r} must be callable")
-    return _Settings(numerics, runner, max_rings, workers, batch_size, timeout)
+    return _Settings(numerics, runner, max_rings, workers, batch_size, timeout, model)
 
 
 def check_progress(progress) -> bool | None:
@@ -268,7 +302,8 @@ def _run(grid, settings: _Settings, results: _Results, sink, scheduler, progress
         if todo.size:
             n_workers = (len(client.scheduler_info()["workers"]) or 1) if client is not None else settings.workers
             tasks = _tasks(grid, settings, todo, n_workers)
-            _collect(_batches(tasks, client, settings), results, sink, progress, grid.size)
+            bar = _progress_bar(grid.size, int(results.done.sum()), progress, settings.model_name)
+            _collect(_batches(tasks, client, settings), results, sink, bar, results.extras)
     finally:
         if owned:
             client.close()
@@ -277,8 +312,17 @@ def _run(grid, settings: _Settings, results: _Results, sink, scheduler, progress
 
 
 def _tasks(grid, settings: _Settings, todo: np.ndarray, n_workers: int) -> list[_Task]:
-    """The points `todo` in batches of consecutive points, smaller towards the end."""
+    """The points `todo` in batches of consecutive points, smaller towards the end.
+
+    A model's scenes (`SweepModel`) go one a task by default, the costliest first by its
+    `SweepModel.cost`: a pool hands each task to the next free worker, so the workers
+    finish within about one cheap scene of each other (longest-processing-time-first).
+    """
     batch_size = settings.batch_size
+    if settings.model is not None:
+        batch_size = settings.model.batch_size if batch_size is None else batch_size
+        costs = np.array([float(settings.model.cost(grid.scene(int(p)))) for p in todo])
+        todo = todo[np.argsort(-costs, kind="stable")]
     if batch_size is None:
         # ~0.3 s of work per task at 0.3 ms a run, and at least 8 tasks per worker
         batch_size = int(np.clip(todo.size // (8 * n_workers), 1, 1024))
@@ -292,7 +336,7 @@ def _tasks(grid, settings: _Settings, todo: np.ndarray, n_workers: int) -> list[
         while size > max(1, batch_size // 8) and todo.size - start < 2 * n_workers * size:
             size //= 2
         points = todo[start : start + size]
-        tasks.append(_Task(grid, settings.numerics, settings.runner, settings.max_rings, points))
+        tasks.append(_Task(grid, settings.numerics, settings.runner, settings.max_rings, points, settings.model))
         start += size
     return tasks
 
@@ -303,16 +347,19 @@ def _batches(tasks: list[_Task], client, settings: _Settings):
         return _dask(tasks, client)
     if settings.workers == 1 or len(tasks) == 1:
         return _serial(tasks)
-    if settings.runner is run_summary:
-        _batch.warm_up()  # once here, not in every forked worker
+    if settings.model is not None:
+        settings.model.warm_up()  # once here, not in every forked worker
+    elif settings.runner is run_summary:
+        _batch.warm_up()
     return _local_pool(tasks, min(settings.workers, len(tasks)))
 
 
 class _PartSaver:
     """Saves finished batches to the store's journal as one part every `SAVE_INTERVAL` seconds."""
 
-    def __init__(self, sink: SweepStore):
+    def __init__(self, sink: SweepStore, extras: dict | None = None):
         self.sink = sink
+        self.extras = extras
         self.pending: list[dict] = []
         self.last_save = time.monotonic()
 
@@ -329,24 +376,24 @@ class _PartSaver:
         """
         if self.pending:
             try:
-                self.sink.append(_part_dataset(self.pending))
+                self.sink.append(_part_dataset(self.pending, self.extras))
             except StoreWriteError:
                 if len(self.pending) == 1:
                     raise
                 while self.pending:
-                    self.sink.append(_part_dataset(self.pending[:1]))
+                    self.sink.append(_part_dataset(self.pending[:1], self.extras))
                     del self.pending[0]
         self.pending.clear()
         self.last_save = time.monotonic()
 
 
-def _progress_bar(total: int, done: int, progress: bool | None):
-    """A bar of the runs done (rate and time remaining) on stderr; by default only on a terminal."""
+def _progress_bar(total: int, done: int, progress: bool | None, model: str):
+    """A bar of the scenes done (rate and time left) on stderr, named by the model; by default only on a terminal."""
     return tqdm(
         total=total,
         initial=done,
-        desc="sweep",
-        unit="run",
+        desc=f"{model} sweep",
+        unit="scene",
         disable=None if progress is None else not progress,
         file=sys.stderr,
         smoothing=0.1,
@@ -354,10 +401,9 @@ def _progress_bar(total: int, done: int, progress: bool | None):
     )
 
 
-def _collect(batches, results: _Results, sink, progress, total: int) -> None:
+def _collect(batches, results: _Results, sink, bar, extras) -> None:
     """Gather batches as they finish into `results`, saving them to the store every SAVE_INTERVAL seconds."""
-    saver = None if sink is None else _PartSaver(sink)
-    bar = _progress_bar(total, int(results.done.sum()), progress)
+    saver = None if sink is None else _PartSaver(sink, extras)
     try:
         for batch in batches:
             results.add(batch)
@@ -384,7 +430,7 @@ def _final_dataset(grid_ds, grid, results: _Results, sink, progress) -> xr.Datas
         ds = _assemble(grid_ds, grid, results)
         ds.attrs[CHECKSUM_ATTR] = data_checksum(ds)  # as the store records it
         return ds
-    template = _template(grid_ds, grid, sink.ring_width)
+    template = _template(grid_ds, grid, sink.ring_width, results.extras)
     return sink.finish_streamed(template, grid.names, _encoding(template), progress)
 
 

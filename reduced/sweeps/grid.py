@@ -28,12 +28,15 @@ from ..contract.fields import SCENE_FIELDS as SCENE_FIELD_INFO
 DERIVED_AXES = {"theta_r_ratio": ("theta_r", "theta_e"), "theta_0_ratio": ("theta_0", "theta_e")}
 
 SCENE_FIELDS = tuple(f.name for f in dataclasses.fields(Scene))
+#: the dim of a sweep over a list of scenes
+SCENE_DIM = "scene"
 
 #: units and long names of the axes: the scene fields' (`reduced.contract.fields`) and the derived ones
 AXIS_ATTRS = {
     **{name: (field.units, field.long_name) for name, field in SCENE_FIELD_INFO.items()},
     "theta_r_ratio": ("1", "receding over equilibrium angle theta_R / theta_e"),
     "theta_0_ratio": ("1", "initial over equilibrium angle theta_0 / theta_e"),
+    SCENE_DIM: ("", "index of the scene in the list swept"),
 }
 
 # Fields whose allowed values depend on one another (Scene.__post_init__): points are
@@ -51,6 +54,8 @@ class SweepGrid:
     base: Scene
     names: tuple[str, ...]
     values: tuple[np.ndarray, ...]
+    #: a sweep over a list of scenes (one axis, `SCENE_DIM`): the scenes; else None
+    scenes: tuple[Scene, ...] | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -67,6 +72,8 @@ class SweepGrid:
 
     def scene(self, flat: int) -> Scene:
         """The scene at flat (C-order) index `flat`."""
+        if self.scenes is not None:
+            return self.scenes[flat]
         return self.base.replace(**self.changes(np.unravel_index(flat, self.shape)))
 
 
@@ -114,6 +121,19 @@ def _axis_values(name: str, values) -> np.ndarray:
                 bracket = "(0, 1]" if low_open else "[0, 1]"
                 raise ValueError(f"axis {name} holds {v!r}, outside the allowed range {bracket}")
     return arr
+
+
+def scene_list(scenes) -> SweepGrid:
+    """The grid of a sweep over a list of scenes (dim `SCENE_DIM`), or a ValueError naming `scenes`."""
+    if isinstance(scenes, (str, bytes, Scene)) or not hasattr(scenes, "__len__"):
+        raise ValueError(f"scenes={scenes!r} must be a list of reduced.Scene")
+    scenes = tuple(scenes)
+    if not scenes:
+        raise ValueError("scenes=[] is empty; give at least one reduced.Scene")
+    for i, scene in enumerate(scenes):
+        if not isinstance(scene, Scene):
+            raise ValueError(f"scenes[{i}]={scene!r} must be a reduced.Scene")
+    return SweepGrid(scenes[0], (SCENE_DIM,), (np.arange(len(scenes)),), scenes)
 
 
 #: coupled points from which checking a grid shows a progress bar

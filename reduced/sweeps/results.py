@@ -14,8 +14,9 @@ from ..contract import MIN_SOLUTE, RESOLUTION, Outcome, netcdf_safe, provenance_
 from ..numerics import Numerics
 from ..simulate import MODEL_NAME, RECORDED_PACKAGES, run_summary
 from . import _batch
-from .grid import AXIS_ATTRS, DERIVED_AXES, SweepGrid
+from .grid import AXIS_ATTRS, DERIVED_AXES, SCENE_DIM, SCENE_FIELDS, SweepGrid
 from .journal import ENTRY_COUNT, PART_ENTRY, PART_POINT, padded
+from .model import SweepModel, model_attrs
 
 SWEEP_TITLE = "Sweep of the Wu-Man-Doi Onsager model of a drying drop"
 
@@ -40,6 +41,7 @@ class _Task:
     runner: Callable
     max_rings: int | None
     points: np.ndarray  # flat indices
+    model: SweepModel | None = None  # None: the reduced model through `runner`
 
 
 def _run_task(task: _Task) -> dict:
@@ -48,7 +50,7 @@ def _run_task(task: _Task) -> dict:
     Returns arrays over the points (``point``, `POINT_VARS`, ``ENTRY_COUNT``: how many ring
     table entries each point has) and the ring table (`RING_VARS`) flat, point after point.
     """
-    if task.runner is run_summary:
+    if task.model is None and task.runner is run_summary:
         return _run_compiled(task)
     return _run_per_point(task)
 
@@ -59,6 +61,12 @@ def scene_fields(grid: SweepGrid, points: np.ndarray) -> dict[str, np.ndarray]:
     The same values as ``grid.scene(point)`` field by field: a derived axis multiplies in
     float64 as `resolve_derived` does.
     """
+    if grid.scenes is not None:
+        scenes = [grid.scenes[i] for i in points.tolist()]
+        return {
+            name: np.array([getattr(s, name) for s in scenes], dtype=None if name == "friction" else float)
+            for name in ("theta_0", "theta_e", "theta_r", "k_ev", "C", "alpha", "friction")
+        }
     index = dict(zip(grid.names, np.unravel_index(points, grid.shape)))
     fields = {}
     for name in ("theta_0", "theta_e", "theta_r", "k_ev", "C", "alpha", "friction"):
@@ -116,7 +124,16 @@ def _run_compiled(task: _Task) -> dict:
 
 
 def _run_per_point(task: _Task) -> dict:
-    """Run the points of one batch one scene at a time through `task.runner`."""
+    """Run the points of one batch one scene at a time, through `task.model` or else `task.runner`."""
+    if task.model is not None:
+        run, extras, label = task.model, task.model.extras, f"model={task.model.name}"
+    else:
+        runner, extras = task.runner, {}
+        label = f"runner={getattr(runner, '__qualname__', repr(runner))}"
+
+        def run(scene):
+            return runner(scene, task.numerics)
+
     n = task.points.size
     out = {
         "point": task.points.astype(np.int64),
@@ -131,6 +148,7 @@ def _run_per_point(task: _Task) -> dict:
         "critical_k_ev": np.empty(n),
         "alpha_pinning_threshold": np.empty(n),
         "outcome_message": np.empty(n, dtype=object),
+        **{name: np.full(n, np.nan) for name in extras},
     }
     rings = []
     for i, flat in enumerate(task.points):
@@ -141,13 +159,15 @@ def _run_per_point(task: _Task) -> dict:
         out["alpha_pinning_threshold"][i] = theory.alpha_pinning_threshold(scene)
         out["line_creeps"][i] = theory.line_creeps(scene)
         try:
-            summary = task.runner(scene, task.numerics)
+            summary = run(scene)
         except Exception as exc:  # noqa: BLE001 - any failure of one run is that point's outcome
             out["outcome"][i] = Outcome.RAISED
             out["outcome_message"][i] = f"{type(exc).__name__}: {exc}"
             rings.append((np.empty(0), np.empty(0), np.empty(0)))
             continue
-        _check_summary(task.runner, summary)
+        _check_summary(label, summary)
+        for name in extras:
+            out[name][i] = summary.get(name, np.nan)
         out["outcome"][i] = summary["outcome"]
         out["outcome_message"][i] = summary["outcome_message"]
         out["ring_count"][i] = summary["ring_count"]
@@ -173,22 +193,20 @@ SUMMARY_KEYS = (
 )  # fmt: skip
 
 
-def _check_summary(runner: Callable, summary) -> None:
-    """A TypeError or ValueError naming `runner` unless `summary` is a mapping with `SUMMARY_KEYS`.
+def _check_summary(label: str, summary) -> None:
+    """A TypeError or ValueError naming the runner or model (`label`) unless `summary` has `SUMMARY_KEYS`.
 
-    A runner that raises is that point's outcome; one that returns something else is a bug
-    of the runner, which stops the sweep.
+    A run that raises is that point's outcome; one that returns something else is a bug of
+    the runner or model, which stops the sweep.
     """
-    name = getattr(runner, "__qualname__", repr(runner))
     if not isinstance(summary, Mapping):
         raise TypeError(
-            f"runner={name} returned {type(summary).__name__}; it must return a dict with the keys of"
-            " reduced.run_summary"
+            f"{label} returned {type(summary).__name__}; it must return a dict with the keys of reduced.run_summary"
         )
     missing = [key for key in SUMMARY_KEYS if key not in summary]
     if missing:
         raise ValueError(
-            f"runner={name} returned a dict without {', '.join(map(repr, missing))}; it must return the keys"
+            f"{label} returned a dict without {', '.join(map(repr, missing))}; it must return the keys"
             f" {', '.join(SUMMARY_KEYS)} (those of reduced.run_summary)"
         )
 
@@ -219,8 +237,8 @@ RING_VARS = {
 }
 
 
-def _var_attrs(name: str) -> dict:
-    units, long_name = {**POINT_VARS, **RING_VARS}[name]
+def _var_attrs(name: str, extras: dict | None = None) -> dict:
+    units, long_name = {**POINT_VARS, **RING_VARS, **(extras or {})}[name]
     attrs = {"long_name": long_name}
     if units:
         attrs["units"] = units
@@ -229,20 +247,36 @@ def _var_attrs(name: str) -> dict:
     return attrs
 
 
-def _grid_dataset(grid: SweepGrid, numerics: Numerics, runner: Callable, max_rings) -> xr.Dataset:
+def _grid_dataset(
+    grid: SweepGrid, numerics: Numerics, runner: Callable, max_rings, model: SweepModel | None = None
+) -> xr.Dataset:
     """Coordinates and attrs of a sweep: what identifies it in a store."""
     coords = {}
     for name, values in zip(grid.names, grid.values):
         units, long_name = AXIS_ATTRS[name]
         attrs = {"long_name": long_name, **({"units": units} if units else {})}
         coords[name] = ((name,), values, attrs)
+    if grid.scenes is not None:  # a list of scenes: each field is a coordinate over them
+        for name in SCENE_FIELDS:
+            units, long_name = AXIS_ATTRS[name]
+            values = np.array([getattr(s, name) for s in grid.scenes], dtype=str if name == "friction" else float)
+            coords[name] = ((SCENE_DIM,), values, {"long_name": long_name, **({"units": units} if units else {})})
+    if model is None:
+        identity = {
+            **provenance_attrs(MODEL_NAME, SWEEP_TITLE, grid.base, RECORDED_PACKAGES),
+            **numerics.as_attrs(),
+            "sweep_runner": f"{runner.__module__}.{runner.__qualname__}",
+        }
+    else:
+        identity = {**provenance_attrs(model.name, model.title, grid.base, model.packages), **model_attrs(model)}
+    note = "scene_* attrs are the base scene; each axis overrides its field"
+    if grid.scenes is not None:
+        note = "scene_* attrs are the first scene; the scenes' fields are coordinates over dim scene"
     attrs = {
-        **provenance_attrs(MODEL_NAME, SWEEP_TITLE, grid.base, RECORDED_PACKAGES),
-        **numerics.as_attrs(),
+        **identity,
         "sweep_axes": " ".join(grid.names),
-        "sweep_base_scene_note": "scene_* attrs are the base scene; each axis overrides its field",
+        "sweep_base_scene_note": note,
         "sweep_max_rings": -1 if max_rings is None else int(max_rings),
-        "sweep_runner": f"{runner.__module__}.{runner.__qualname__}",
     }
     return xr.Dataset(coords={k: xr.Variable(*v) for k, v in coords.items()}, attrs=netcdf_safe(attrs))
 
@@ -253,9 +287,11 @@ class _Results:
     With ``keep=False`` only which points are done is kept (the results stream to a store).
     """
 
-    def __init__(self, size: int, keep: bool = True):
+    def __init__(self, size: int, keep: bool = True, extras: dict | None = None):
         self.size = size
         self.keep = keep
+        #: the model's extra variables: name -> (units, long name)
+        self.extras = dict(extras or {})
         self.done = np.zeros(size, bool)
         self.data = {
             "outcome": np.zeros(size, np.int8),
@@ -269,6 +305,7 @@ class _Results:
             "alpha_pinning_threshold": np.full(size, np.nan),
             "drying_time": np.full(size, np.nan),
             "outcome_message": np.full(size, "", dtype=object),
+            **{name: np.full(size, np.nan) for name in self.extras},
         }
         if not keep:
             self.data = {name: values[:0] for name, values in self.data.items()}
@@ -303,10 +340,10 @@ class _Results:
         self.done[points] = True
 
 
-def _part_dataset(batches: list[dict]) -> xr.Dataset:
+def _part_dataset(batches: list[dict], extras: dict | None = None) -> xr.Dataset:
     """Several batches as one part of the store: over dim ``point``, the ring table over ``entry``."""
     data = {}
-    for name in ("point", *POINT_VARS, ENTRY_COUNT):
+    for name in ("point", *POINT_VARS, *(extras or {}), ENTRY_COUNT):
         data[name] = ((PART_POINT,), np.concatenate([b[name] for b in batches]))
     for name in RING_VARS:
         data[name] = ((PART_ENTRY,), np.concatenate([b[name] for b in batches]))
@@ -330,7 +367,7 @@ def _assemble(grid_ds: xr.Dataset, grid: SweepGrid, results: _Results) -> xr.Dat
     dims = grid.names
     data_vars = {}
     for name, values in results.data.items():
-        data_vars[name] = (dims, values.reshape(grid.shape), _var_attrs(name))
+        data_vars[name] = (dims, values.reshape(grid.shape), _var_attrs(name, results.extras))
     width = results.rings["radius_pin"].shape[1]
     for name in RING_VARS:
         data_vars[name] = ((*dims, "ring"), results.rings[name].reshape(*grid.shape, width), _var_attrs(name))
@@ -346,16 +383,16 @@ def _assemble(grid_ds: xr.Dataset, grid: SweepGrid, results: _Results) -> xr.Dat
     return ds
 
 
-def _template(grid_ds: xr.Dataset, grid: SweepGrid, width: int) -> xr.Dataset:
+def _template(grid_ds: xr.Dataset, grid: SweepGrid, width: int, extras: dict | None = None) -> xr.Dataset:
     """The sweep's result Dataset without its values (each variable a read-only broadcast of one value).
 
     What `SweepStore.finish_streamed` needs to create the final file: dims, dtypes and attrs.
     """
-    example = {name: np.zeros((), dtype=values.dtype) for name, values in _Results(0).data.items()}
+    example = {name: np.zeros((), dtype=values.dtype) for name, values in _Results(0, extras=extras).data.items()}
     example["outcome_message"] = np.array("", dtype=str)
     data_vars = {}
     for name, value in example.items():
-        data_vars[name] = xr.Variable(grid.names, np.broadcast_to(value, grid.shape), _var_attrs(name))
+        data_vars[name] = xr.Variable(grid.names, np.broadcast_to(value, grid.shape), _var_attrs(name, extras))
     for name in RING_VARS:
         data_vars[name] = xr.Variable(
             (*grid.names, "ring"), np.broadcast_to(np.nan, (*grid.shape, width)), _var_attrs(name)

@@ -151,7 +151,8 @@ def test_max_rings_truncates_the_ring_table_only():
 def test_progress_bar_shows_rate_and_time_left(capsys):
     sweep(reduced.Scene(), k_ev=K_EV, workers=1, progress=True, batch_size=1)
     err = capsys.readouterr().err
-    assert "run/s" in err and "5/5" in err and "<" in err  # "[elapsed<remaining, rate]"
+    assert "reduced sweep" in err  # names the model
+    assert "scene/s" in err and "5/5" in err and "<" in err  # counts scenes: "[elapsed<remaining, rate]"
     sweep(reduced.Scene(), k_ev=K_EV, workers=1, progress=False)
     assert capsys.readouterr().err == ""
 
