@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 
 import numpy as np
 import xarray as xr
@@ -75,6 +76,7 @@ class ThinFilmSweepModel(SweepModel):
         "volume_error": ("1", "largest |volume - (1 - evaporated)| of the run, relative to V0"),
         "solute_error": ("1", "largest relative error of the solute balance of the run"),
         "wall_time": ("s", "wall-clock seconds of the film's run (differs run to run)"),
+        "cpu_time": ("s", "CPU seconds of the film's run in its process (differs run to run)"),
     }
 
     def __init__(self, n_cells: int = 100, angle: str = COMPARISON_ANGLE, **fields):
@@ -92,7 +94,9 @@ class ThinFilmSweepModel(SweepModel):
         self.settings = {"n_cells": n_cells, "angle": angle, **fields}
 
     def __call__(self, scene: Scene) -> dict:
+        cpu = time.process_time()
         film = thinfilm.simulate(scene, model=self.film_model, numerics=self.numerics, progress=False, throw=False)
+        cpu = time.process_time() - cpu
         table = reduced.ring_table(film)
         keep = film.volume.values >= 0.1
         return {
@@ -110,6 +114,7 @@ class ThinFilmSweepModel(SweepModel):
             "volume_error": float(np.abs(film.volume_error.values).max()),
             "solute_error": float(np.abs(film.solute_error.values).max()),
             "wall_time": float(film.attrs.get("wall_time", math.nan)),
+            "cpu_time": cpu,
         }
 
     def attrs(self) -> dict:

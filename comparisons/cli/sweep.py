@@ -1,6 +1,12 @@
-"""``multiring sweep``: the reduced model over a grid of scenes, streamed to a resumable store.
+"""``multiring sweep``: a model over a grid of scenes, streamed to a resumable store.
 
     multiring sweep --axis theta_r_ratio=0:1:200 --axis k_ev=log:1e-5:1e-1:200 --store map.nc
+    multiring sweep --model thinfilm --n-cells 100 --axis theta_r=0.04:0.36:16 \
+        --axis k_ev=log:1e-4:1e-2:16 --store film.nc
+
+The reduced model runs by default; ``--model thinfilm`` runs the thin film
+(`comparisons.agreement.ThinFilmSweepModel`) through the same engine and store, one scene a
+task, the costliest first.
 
 Bad input raises ValueError (the main command prints it on one line and exits with 2); an
 unreachable dask scheduler is reported in one line with exit status 1, Ctrl-C with 130
@@ -19,7 +25,9 @@ import numpy as np
 import reduced
 from reduced.sweeps import make_grid
 from reduced.sweeps.executors import check_address
+from thinfilm import ThinFilmNumerics
 
+from ..agreement import COMPARISON_ANGLE, ThinFilmSweepModel
 from .options import add_numerics_arguments, add_scene_arguments, drop_from_args, numerics_from_args, scene_from_args
 
 AXIS_HELP = """\
@@ -69,6 +77,42 @@ def _count(text: str, whole: str) -> int:
     if not 1 <= num <= MAX_AXIS_POINTS:
         raise ValueError(f"--axis {whole!r}: NUM={num} must be in [1, {MAX_AXIS_POINTS:.0e}]")
     return num
+
+
+#: the models `multiring sweep` runs
+MODELS = ("reduced", "thinfilm")
+
+
+def add_model_options(parser: argparse.ArgumentParser) -> None:
+    """--model and the thin film's settings a sweep of it takes."""
+    group = parser.add_argument_group("model")
+    group.add_argument("--model", choices=MODELS, default="reduced", help="the model to run (default: reduced)")
+    film = {
+        "n_cells": ThinFilmNumerics().n_cells,
+        "volume_end": ThinFilmNumerics().volume_end,
+        "angle": COMPARISON_ANGLE,
+    }
+    group.add_argument(
+        "--n-cells", type=int, default=film["n_cells"], metavar="N", help="thin film: cells (default: %(default)s)"
+    )
+    group.add_argument(
+        "--volume-end",
+        type=float,
+        default=film["volume_end"],
+        metavar="V",
+        help="thin film: stop at V/V0 = V at the latest (default: %(default)g)",
+    )
+    group.add_argument(
+        "--angle", default=film["angle"], help="thin film: the angle driving the line, volume, fit or local"
+        " (default: %(default)s)"
+    )  # fmt: skip
+
+
+def model_from_args(args):
+    """The model `--model` names: None for the reduced one, else the thin film's `SweepModel`."""
+    if getattr(args, "model", "reduced") == "reduced":
+        return None
+    return ThinFilmSweepModel(n_cells=args.n_cells, angle=args.angle, volume_end=args.volume_end)
 
 
 def add_run_options(parser: argparse.ArgumentParser, store_required: bool) -> None:
@@ -143,11 +187,14 @@ def run_sweep(args):
     if args.no_progress or not sys.stderr.isatty():  # no bar: one line for the stage instead
         points = make_grid(scene_from_args(args), axes).size  # (validates every point first)
         where = f" into {args.store}" if args.store else ""
-        print(f"multiring {args.command}: sweeping {points} points{where} ...", file=sys.stderr, flush=True)
+        model = getattr(args, "model", "reduced")
+        print(f"multiring {args.command}: sweeping {points} {model} scenes{where} ...", file=sys.stderr, flush=True)
     drop = drop_from_args(args)
+    model = model_from_args(args)
     return reduced.sweep(
         scene_from_args(args),
-        numerics=numerics_from_args(args),
+        numerics=numerics_from_args(args) if model is None else None,
+        model=model,
         store=args.store,
         workers=args.workers,
         scheduler=args.scheduler,
@@ -175,7 +222,7 @@ def command(args) -> int:
     if ds is None:
         return code
     failed = int((~reduced.contract.succeeded(ds["outcome"])).sum())
-    print(f"{ds['outcome'].size} points in {args.store} ({failed} failed runs)")
+    print(f"{ds['outcome'].size} {ds.attrs['model']} scenes in {args.store} ({failed} failed runs)")
     return 0
 
 
@@ -184,10 +231,12 @@ def register(subparsers) -> None:
     fmt = argparse.RawDescriptionHelpFormatter
     p = subparsers.add_parser(
         "sweep",
-        help="run the reduced model over a grid of scenes into a netCDF store",
-        description="Run the reduced model at every point of a grid of scenes, in parallel,"
+        help="run a model (reduced or thin film) over a grid of scenes into a netCDF store",
+        description="Run a model (the reduced one, or --model thinfilm) at every point of a grid of scenes, in"
+        " parallel,"
         " streaming results to a netCDF store; an interrupted sweep resumes when run again.\n\n" + AXIS_HELP,
         formatter_class=fmt,
     )
+    add_model_options(p)
     add_run_options(p, store_required=True)
     p.set_defaults(func=command)

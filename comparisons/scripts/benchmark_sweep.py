@@ -1,6 +1,7 @@
-"""Benchmark: a sweep of the reduced model into a store, locally and on a dask LocalCluster.
+"""Benchmark: a sweep of the reduced model (or the thin film) into a store, locally and on a dask LocalCluster.
 
 python -m comparisons.scripts.benchmark_sweep [--size 200] [--workers 2] [--dask] [--per-point]
+python -m comparisons.scripts.benchmark_sweep --model thinfilm [--size 16] [--workers 2] [--dask]
 
 The grid is SIZE x SIZE over theta_R / theta_e in [0, 1] and k_ev in [1e-5, 1e-1] (the
 paper's Fig. 5 map). Printed: points, wall time, workers, the mean kernel time per point
@@ -15,6 +16,15 @@ that the imports the first netCDF write of a process makes (~0.7 s) are not coun
 worker processes and prints the ratio of its wall time to the local one and whether the two stores hold the same bits.
 ``--per-point`` also runs the sweep through the per-point Python path (`run_summary` per
 scene), in memory, and compares it with the local store.
+
+``--model thinfilm`` times the thin film instead, over the report's validity map (SIZE x
+SIZE scenes, k_ev in [1e-4, 1e-2], theta_R in [0.04, 0.36] rad, 32 cells to V = 0.05 as
+its quick mode): the serial loop (`thinfilm.simulate` scene after scene, in this process,
+as the comparisons ran before the engine), then the engine on `--workers` local processes
+and (``--dask``) on a LocalCluster. Printed: each wall time, the total CPU time of the
+scenes (from the serial loop), the ideal time (CPU / workers) and the ratio to it, the
+speed-up over the serial loop, whether the stores hold the same bits (every variable but
+the film's run time), and the extrapolation to N cores from the measured per-scene cost.
 """
 
 from __future__ import annotations
@@ -34,6 +44,8 @@ import psutil
 import xarray as xr
 
 import reduced
+import thinfilm
+from comparisons import agreement
 from reduced import kernel
 from reduced.simulate import kernel_inputs, run_summary
 from reduced.sweeps import make_grid, results
@@ -200,9 +212,79 @@ def report(
         )
 
 
+def same_film_bits(a: xr.Dataset, b: xr.Dataset) -> bool:
+    """Whether two film sweeps hold the same bits in every variable but the run times (which differ run to run)."""
+    timings = {"wall_time", "cpu_time"}
+    names = [n for n in a.variables if n not in timings]
+    if sorted(names) != sorted(n for n in b.variables if n not in timings):
+        return False
+    for name in names:
+        p, q = np.asarray(a[name].values), np.asarray(b[name].values)
+        if p.shape != q.shape or (p.tobytes() != q.tobytes() if p.dtype.kind in "fiu" else not np.array_equal(p, q)):
+            return False
+    return True
+
+
+def film_main(args) -> None:
+    """The thin film over the validity map: serial loop, local workers, LocalCluster (see the module docstring)."""
+    warnings.simplefilter("ignore")
+    model = agreement.ThinFilmSweepModel(n_cells=32, volume_end=0.05)
+    k_evs, theta_rs = np.geomspace(1e-4, 1e-2, args.size), np.linspace(0.04, 0.36, args.size)
+    scenes = [reduced.Scene(k_ev=k, theta_r=t) for k in k_evs for t in theta_rs]
+    model.warm_up()  # compiled before any timing
+    start, costs = time.perf_counter(), []
+    for scene in scenes:
+        cpu = time.process_time()
+        thinfilm.simulate(scene, model=model.film_model, numerics=model.numerics, progress=False, throw=False)
+        costs.append(time.process_time() - cpu)
+    serial = time.perf_counter() - start
+    costs = np.array(costs)
+    total = costs.sum()
+    print(f"thin film, {len(scenes)} scenes ({args.size} x {args.size}), 32 cells to V = 0.05")
+    print(f"serial loop: {serial:.1f} s wall, {total:.1f} s CPU; per scene {costs.min():.2f} to {costs.max():.2f} s"
+          f" (x{costs.max() / costs.min():.0f}), mean {costs.mean():.3f} s")  # fmt: skip
+    with tempfile.TemporaryDirectory(dir=args.folder) as folder:
+        start = time.perf_counter()
+        local = reduced.sweep(scenes=scenes, model=model, store=Path(folder) / "local.nc", workers=args.workers,
+                              progress=False)  # fmt: skip
+        wall = time.perf_counter() - start
+        ideal = total / args.workers
+        busy = float(local.wall_time.sum()) / args.workers
+        print(f"  the workers' own wall time per scene summed / {args.workers} = {busy:.1f} s: the schedule's"
+              f" makespan is {wall / busy:.3f} x the workers' mean load (other load included)")  # fmt: skip
+        print(f"engine, {args.workers} local workers (one scene a task, costliest first, to the next free worker):"
+              f" {wall:.1f} s wall; ideal CPU/{args.workers} = {ideal:.1f} s: {wall / ideal:.3f} x ideal;"
+              f" {serial / wall:.2f} x faster than the serial loop")  # fmt: skip
+        if args.dask:
+            import distributed
+
+            with (
+                distributed.LocalCluster(
+                    n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None
+                ) as cluster,
+                distributed.Client(cluster) as client,
+            ):
+                client.wait_for_workers(args.workers)
+                start = time.perf_counter()
+                on_dask = reduced.sweep(scenes=scenes, model=model, store=Path(folder) / "dask.nc", scheduler=client,
+                                        progress=False)  # fmt: skip
+                dask_wall = time.perf_counter() - start
+            print(f"engine on a LocalCluster of {args.workers}: {dask_wall:.1f} s wall"
+                  f" ({dask_wall / ideal:.3f} x ideal, {serial / dask_wall:.2f} x faster than the serial loop);"
+                  f" same bits as local:"
+                  f" {same_film_bits(local, on_dask)}")  # fmt: skip
+            on_dask.close()
+        local.close()
+    for cores in (8, 64, 512):
+        # the LPT bound: no worse than the mean load plus the costliest scene
+        print(f"extrapolated to {cores} cores: {total / cores:.1f} s of work each, at most"
+              f" {total / cores + costs.max():.1f} s with the costliest scene last")  # fmt: skip
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--size", type=int, default=200, help="points along each of the two axes")
+    parser.add_argument("--model", choices=("reduced", "thinfilm"), default="reduced", help="the model swept")
+    parser.add_argument("--size", type=int, default=None, help="points along each of the two axes (200; film 16)")
     parser.add_argument("--workers", type=int, default=2, help="worker processes")
     parser.add_argument(
         "--sample", type=int, default=None, help="points of the grid the kernel is timed on (default: all)"
@@ -211,6 +293,10 @@ def main(argv=None):
     parser.add_argument("--per-point", action="store_true", help="also run the per-point Python path (in memory)")
     parser.add_argument("--folder", type=Path, default=None, help="where the stores go (default: a temporary folder)")
     args = parser.parse_args(argv)
+    if args.model == "thinfilm":
+        args.size = args.size or 16
+        return film_main(args)
+    args.size = args.size or 200
     warnings.simplefilter("ignore", reduced.theory.CreepWarning)
     axes = dict(theta_r_ratio=np.linspace(0.0, 1.0, args.size), k_ev=np.geomspace(1e-5, 1e-1, args.size))
     points = args.size**2

@@ -158,7 +158,7 @@ def test_a_full_disk_stops_the_sweep_in_one_line_and_it_resumes(tmp_path, monkey
     calls.clear()
     assert main(argv) == EXIT_STORE
     stage, error = capsys.readouterr().err.strip().splitlines()  # a piped run: a stage line, then the error
-    assert stage.startswith("multiring sweep: sweeping 2 points") and "No space left on device" in error
+    assert stage.startswith("multiring sweep: sweeping 2 reduced scenes") and "No space left on device" in error
     monkeypatch.setattr(sweep_files, "write_bytes", write)  # space again: the same sweep resumes
     xr.testing.assert_identical(_resume(store), reference)
 
@@ -449,7 +449,7 @@ def test_a_disk_too_small_for_a_part_is_exit_status_3_in_one_line_and_keeps_what
     """A real 1 MB filesystem: the sweep's one part of 3600 points (~1.7 MB) does not fit, nor do all its batches."""
     code, lines, kept = _sweep_on_small_disk(tmp_path, "1m")
     assert code == EXIT_STORE, lines
-    assert len(lines) == 2 and lines[0].startswith("multiring sweep: sweeping 3600 points"), lines
+    assert len(lines) == 2 and lines[0].startswith("multiring sweep: sweeping 3600 reduced scenes"), lines
     saved_said = re.search(r"No space left on device; the (\d+) points saved before are kept in", lines[1])
     assert saved_said, lines[1]
     resumed, saved = _resumed_from(kept, tmp_path)
