@@ -150,25 +150,36 @@ def comparison_table(
     of the film's scenes (True, False, None: on a terminal), or an object with
     ``update(n)`` told the scenes done at the end.
     """
+    film, red = _film_and_reduced(dict(scenes=scenes), n_cells, progress, store, workers, scheduler, film_numerics)
+    return _comparison(film, red, scenes, rings, n_cells, film_numerics)
+
+
+def _film_and_reduced(grid: dict, n_cells, progress, store, workers, scheduler, film_numerics):
+    """The thin film's sweep (through the engine, into `store`) and the reduced model's (in memory) of `grid`.
+
+    `grid` is ``scenes=[...]`` or the axes. The film's store keeps the engine's default
+    ring limit, so that a store of ``multiring sweep --model thinfilm`` over the same axes
+    and settings is the same sweep.
+    """
     engine_progress = progress if progress is None or isinstance(progress, bool) else False
+    model = ThinFilmSweepModel(n_cells=n_cells, angle=COMPARISON_ANGLE, **film_numerics)
     film = reduced.sweep(
-        scenes=scenes,
-        model=ThinFilmSweepModel(n_cells=n_cells, angle=COMPARISON_ANGLE, **film_numerics),
-        store=store,
-        workers=workers,
-        scheduler=scheduler,
-        max_rings=rings,
-        progress=engine_progress,
+        model=model, store=store, workers=workers, scheduler=scheduler, progress=engine_progress, **grid
     )
-    red = reduced.sweep(scenes=scenes, workers=1, max_rings=rings, progress=False)
+    red = reduced.sweep(workers=1, progress=False, **grid)
+    if hasattr(progress, "update"):
+        progress.update(film.outcome.size)
+    return film, red
+
+
+def _comparison(film: xr.Dataset, red: xr.Dataset, scenes: list[Scene], rings: int, n_cells, film_numerics):
+    """`comparison_table`'s Dataset from the two models' sweeps over `scenes` (in C order of their grid)."""
     red_r = _first_rings(red.radius_pin.values, rings)
     film_r = _first_rings(film.radius_pin.values, rings)
     diffs = film_r / red_r - 1.0
-    deviation = film.max_profile_deviation.values
-    messages = film.outcome_message.values.astype(str)
+    deviation = film.max_profile_deviation.values.reshape(-1)
+    messages = film.outcome_message.values.astype(str).reshape(-1)
     film.close()
-    if hasattr(progress, "update"):
-        progress.update(len(scenes))
     dims = ("scene", "ring")
     return xr.Dataset(
         {
@@ -190,10 +201,11 @@ def comparison_table(
 
 
 def _first_rings(radius_pin: np.ndarray, rings: int) -> np.ndarray:
-    """The first `rings` columns of a sweep's (scene, ring) table, NaN-padded to `rings`."""
-    out = np.full((radius_pin.shape[0], rings), np.nan)
-    width = min(rings, radius_pin.shape[1])
-    out[:, :width] = radius_pin[:, :width]
+    """The first `rings` rings of a sweep's ring table (its points flat in C order), NaN-padded to `rings`."""
+    table = radius_pin.reshape(-1, radius_pin.shape[-1])
+    out = np.full((table.shape[0], rings), np.nan)
+    width = min(rings, table.shape[1])
+    out[:, :width] = table[:, :width]
     return out
 
 
@@ -215,13 +227,15 @@ def validity_map(
     models laid down (the first ring is at R0 in both); NaN where they share no second
     ring (a single ring, or a thin film stopped by ``volume_end`` before the second), with
     the radius of the worst ring beside it. `film_numerics` go to every thin-film run, and
-    `store`, `workers` and `scheduler` to the sweep engine (see `comparison_table`).
+    `store`, `workers` and `scheduler` to the sweep engine (see `comparison_table`): its
+    films are a sweep over the axes ``k_ev`` and ``theta_r`` (in this order), so a store of
+    ``multiring sweep --model thinfilm --axis k_ev=... --axis theta_r=... --angle fit``
+    with the same values and settings is read as it is.
     """
     scenes = [Scene(k_ev=k, theta_r=t) for k in k_evs for t in theta_rs]
-    table = comparison_table(
-        scenes, n_cells=n_cells, rings=rings, progress=progress, store=store, workers=workers, scheduler=scheduler,
-        **film_numerics,
-    )  # fmt: skip
+    axes = {"k_ev": np.asarray(k_evs, dtype=float), "theta_r": np.asarray(theta_rs, dtype=float)}
+    film, red = _film_and_reduced(axes, n_cells, progress, store, workers, scheduler, film_numerics)
+    table = _comparison(film, red, scenes, rings, n_cells, film_numerics)
     shape = (len(k_evs), len(theta_rs))
     inner = np.abs(table.relative_difference.values[:, 1:])
     compared = np.isfinite(inner).any(axis=1)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from .options import add_out_argument, output_folder
 
@@ -13,7 +14,9 @@ def command(args: argparse.Namespace) -> int:
     # commands should not pay for at start-up
     from ..report import build_report
 
-    result = build_report(output_folder(args.out), quick=args.quick, progress=not args.no_progress)
+    result = build_report(
+        output_folder(args.out), quick=args.quick, progress=not args.no_progress, map_store=args.map_store
+    )
     print(f"wrote {result.path}")
     return 0
 
@@ -30,6 +33,15 @@ def register(subparsers) -> None:
         "--quick",
         action="store_true",
         help="coarse settings: 8 x 8 maps, about 1.5 minutes on two cores (the full report several times as long)",
+    )
+    parser.add_argument(
+        "--map-store",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="a sweep store (netCDF) of the validity map's thin films: a finished one is read, not run again;"
+        " an interrupted one resumes; else the map is written to it (e.g. from `multiring sweep --model thinfilm`"
+        " or an earlier report with the same settings)",
     )
     parser.add_argument(
         "--no-progress",

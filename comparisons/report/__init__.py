@@ -60,15 +60,18 @@ def write_section(section: Section, ds, out: pathlib.Path) -> str:
     return section.html(ds, paths)
 
 
-def build_report(out, quick: bool = False, progress: bool = True) -> ReportResult:
+def build_report(out, quick: bool = False, progress: bool = True, map_store=None) -> ReportResult:
     """Compute the report and write ``index.html``, its figures, their data and ``numbers.json`` into `out`.
 
     `progress`: on a terminal a bar per stage, piped one line per stage on stderr
-    (`ReportProgress`); False is silent.
+    (`ReportProgress`); False is silent. `map_store`: the validity map's sweep store
+    (`ReportSettings.map_store`).
     """
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     settings = ReportSettings.quick() if quick else ReportSettings.full()
+    if map_store is not None:
+        settings = dataclasses.replace(settings, map_store=str(map_store))
     start = time.perf_counter()
     stages = ReportProgress(enabled=progress)
     data, bodies = {}, []

@@ -109,6 +109,7 @@ def compute_profile(settings: ReportSettings, progress=None) -> xr.Dataset:
         settings.map_theta_r,
         n_cells=settings.map_cells,
         progress=bar,
+        store=settings.map_store,
         volume_end=settings.map_volume_end,
     )
     theta_e = Scene().theta_e

@@ -29,7 +29,8 @@ class ReportSettings:
     The work-precision runs take `wp_our_rtols` (the reduced kernel) and `wp_scipy_rtols`,
     `wp_repeats` timings each; the identifiability map fits `fit_rings` x `fit_sigmas` and
     `fit_coverage` lists (rings, sigma, level) of the coverage checks; the whole deposits
-    are compared over `deposit_k_ev` x `deposit_theta_r` (rad).
+    are compared over `deposit_k_ev` x `deposit_theta_r` (rad). The validity map's films
+    run through the sweep engine on every core, into `map_store` if given.
     """
 
     n_cells: int
@@ -55,6 +56,8 @@ class ReportSettings:
     fit_coverage: tuple
     deposit_k_ev: tuple
     deposit_theta_r: tuple
+    #: a sweep store of the validity map's thin films: read if finished, resumed if not, else written
+    map_store: str | None = None
 
     @classmethod
     def quick(cls) -> ReportSettings:
@@ -92,8 +95,8 @@ class ReportSettings:
             n_cells=100,
             fig3_theta_r=(0.0, 0.08, 0.16, 0.24, 0.32, 0.4),
             k_ev_series=(1e-4, 3e-4, 1e-3, 3e-3, 1e-2),
-            map_k_ev=tuple(float(k) for k in np.geomspace(1e-4, 1e-2, 10)),
-            map_theta_r=tuple(float(t) for t in np.linspace(0.04, 0.36, 10)),
+            map_k_ev=tuple(float(k) for k in np.geomspace(1e-4, 1e-2, 24)),
+            map_theta_r=tuple(float(t) for t in np.linspace(0.04, 0.36, 24)),
             map_cells=50,
             map_volume_end=1e-9,
             wp_cells=(25, 50, 100, 200),

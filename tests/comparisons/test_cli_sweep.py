@@ -30,7 +30,7 @@ def test_sweep_then_phase_diagram(tmp_path, capsys, drawn):
     store, png = tmp_path / "map.nc", tmp_path / "map.png"
     args = ["--axis", "theta_r_ratio=0:1:5", "--axis", "k_ev=log:1e-4:1e-2:4", "--alpha", "inf"]
     assert main(["sweep", *args, "--store", str(store), "--workers", "2", "--no-progress"]) == 0
-    assert "20 points" in capsys.readouterr().out
+    assert "20 reduced scenes" in capsys.readouterr().out
     with xr.open_dataset(store) as ds:
         assert ds.sizes == {"theta_r_ratio": 5, "k_ev": 4, "ring": ds.sizes["ring"]}
         assert ds.attrs["scene_alpha"] == np.inf

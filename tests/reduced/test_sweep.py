@@ -19,7 +19,7 @@ import reduced
 import reduced.sweeps.driver as sweep_driver
 from reduced import Outcome, sweep
 from reduced.contract import MIN_SOLUTE, RESOLUTION, innermost_ring, visible_rings
-from reduced.sweeps import StoreMismatchError, WorkerDiedError, journal_path
+from reduced.sweeps import StoreMismatchError, SweepModel, WorkerDiedError, journal_path
 
 # the grids span the creeping region of the paper's alpha = 100 on purpose: its CreepWarning
 # is part of these scenes, not of what the tests check
@@ -670,3 +670,101 @@ def test_an_interrupted_compiled_sweep_resumes_to_the_same_bits(tmp_path, monkey
     ds = sweep(reduced.Scene(), store=store, workers=1, batch_size=4, **axes)
     assert store.exists() and not journal_path(store).exists()
     assert_bitwise_equal(ds, sweep(reduced.Scene(), workers=1, **axes))
+
+
+# -- any model through the engine --------------------------------------------------------------
+class ToyModel(SweepModel):
+    """The reduced model as a `SweepModel` of its own, with extras, a cost and failures (module level: pickled).
+
+    Its cost is k_ev (so the largest k_ev runs first); it raises on the scenes whose k_ev is
+    in `fail_k_ev`, and acts like Ctrl-C after `interrupt_after` runs in this process.
+    """
+
+    name = "toy"
+    extras = {"rings_squared": ("1", "ring_count squared"), "log_drying_time": ("1", "ln of the drying time")}
+
+    def __init__(self, fail_k_ev=(), interrupt_after=None):
+        self.fail_k_ev = tuple(fail_k_ev)
+        self.interrupt_after = interrupt_after
+        self.runs = 0
+
+    def __call__(self, scene):
+        self.runs += 1
+        if self.interrupt_after is not None and self.runs > self.interrupt_after:
+            raise KeyboardInterrupt
+        _log(scene)
+        if scene.k_ev in self.fail_k_ev:
+            raise ArithmeticError(f"no film at k_ev={scene.k_ev!r}")
+        summary = reduced.run_summary(scene, reduced.Numerics())
+        return {
+            **summary,
+            "rings_squared": float(summary["ring_count"] ** 2),
+            "log_drying_time": float(np.log(summary["drying_time"])),
+        }
+
+    def attrs(self):
+        return {"toy_fail_k_ev": " ".join(map(repr, self.fail_k_ev))}
+
+    def cost(self, scene):
+        return scene.k_ev
+
+
+def test_a_model_writes_the_reduced_layout_with_its_extras(reference, tmp_path):
+    """The same variables as the reduced sweep (same values: the toy is the reduced model) plus the model's extras."""
+    ds = sweep(reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, model=ToyModel(), store=tmp_path / "toy.nc")
+    assert ds.attrs["model"] == ds.attrs["sweep_model"] == "toy"
+    assert set(ds.data_vars) == set(reference.data_vars) | {"rings_squared", "log_drying_time"}
+    for name in reference.data_vars:
+        assert ds[name].values.tobytes() == reference[name].values.tobytes() or name == "outcome_message", name
+    np.testing.assert_array_equal(ds["outcome_message"].values, reference["outcome_message"].values)
+    np.testing.assert_array_equal(ds["rings_squared"], reference["ring_count"].values ** 2.0)
+    np.testing.assert_array_equal(ds["log_drying_time"], np.log(reference["drying_time"].values))
+    assert ds["rings_squared"].attrs == {"units": "1", "long_name": "ring_count squared"}
+    with pytest.raises(ValueError, match="numerics= and runner= are the reduced model's"):
+        sweep(reduced.Scene(), k_ev=K_EV, model=ToyModel(), runner=counting_runner)
+    with pytest.raises(TypeError, match="^model=3 must be"):
+        sweep(reduced.Scene(), k_ev=K_EV, model=3)
+
+
+def test_a_models_scenes_run_costliest_first_and_a_failing_scene_is_kept(run_log):
+    ds = sweep(reduced.Scene(), k_ev=K_EV, model=ToyModel(fail_k_ev=[K_EV[1]]), workers=1, progress=False)
+    assert [k for _, k in logged_points(run_log)] == sorted(K_EV.tolist(), reverse=True)  # cost = k_ev
+    failed = ds.sel(k_ev=K_EV[1])
+    assert failed["outcome"] == Outcome.RAISED
+    assert str(failed["outcome_message"].values) == f"ArithmeticError: no film at k_ev={float(K_EV[1])!r}"
+    assert np.isnan(failed["rings_squared"]) and failed["ring_count"] == -1
+    assert (ds["outcome"].drop_sel(k_ev=K_EV[1]) == Outcome.COMPLETED).all()
+
+
+def test_a_models_sweep_interrupted_resumes_to_the_same_bits(tmp_path, monkeypatch, run_log):
+    monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)
+    store, axes = tmp_path / "toy.nc", dict(theta_r_ratio=RATIOS, k_ev=K_EV)
+    with pytest.raises(KeyboardInterrupt):
+        sweep(reduced.Scene(), store=store, workers=1, model=ToyModel(interrupt_after=7), progress=False, **axes)
+    first = logged_points(run_log)
+    run_log.unlink()
+    resumed = sweep(reduced.Scene(), store=store, workers=2, model=ToyModel(), progress=False, **axes)
+    assert len(first) == 7 and len(logged_points(run_log)) == RATIOS.size * K_EV.size - 7  # none run twice
+    assert_bitwise_equal(resumed.load(), sweep(reduced.Scene(), workers=1, model=ToyModel(), progress=False, **axes))
+
+
+def summary_function(scene):
+    """A plain function of the result contract: a model without extras."""
+    return reduced.run_summary(scene, reduced.Numerics())
+
+
+def test_a_list_of_scenes_and_a_plain_function_model():
+    scenes = [reduced.Scene(k_ev=1e-3), reduced.Scene(theta_r=0.1, k_ev=1e-2), reduced.Scene(alpha=np.inf)]
+    compiled = sweep(scenes=scenes, workers=1, progress=False)
+    by_function = sweep(scenes=scenes, model=summary_function, workers=2, progress=False)
+    assert compiled.sizes["scene"] == 3 and by_function.attrs["model"] == "test_sweep.summary_function"
+    np.testing.assert_array_equal(compiled["alpha"], [100.0, 100.0, np.inf])  # each field a coordinate
+    for i, scene in enumerate(scenes):
+        expected = reduced.run_summary(scene, reduced.Numerics())
+        for ds in (compiled, by_function):
+            assert ds["ring_count"][i] == expected["ring_count"]
+            assert ds["drying_time"][i].item() == expected["drying_time"]
+    with pytest.raises(ValueError, match="not both"):
+        sweep(scenes=scenes, k_ev=K_EV)
+    with pytest.raises(ValueError, match=r"scenes\[1\]=0.5 must be a reduced.Scene"):
+        sweep(scenes=[reduced.Scene(), 0.5])
