@@ -12,6 +12,7 @@ import xarray as xr
 import reduced
 from comparisons.cli import main
 from comparisons.cli.sweep import parse_axis
+from reduced.sweeps.checksum import CHECKSUM_ATTR
 
 
 def test_axis_specs():
@@ -105,3 +106,106 @@ def test_a_locked_store_is_one_line_with_its_exit_status(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("multiring sweep: another process is running a sweep into")
     assert "Traceback" not in "".join(err)
+
+
+# -- the thin film through the engine ------------------------------------------------------------
+#: a small, cheap film (0.1 to 0.5 s a scene): 16 cells to V = 0.5
+FILM = dict(n_cells=16, volume_end=0.5)
+FILM_ARGS = ["--model", "thinfilm", "--n-cells", "16", "--volume-end", "0.5"]
+FILM_AXES = ["--axis", "k_ev=1e-3,1e-2", "--axis", "theta_r=0.1,0.3"]
+#: the film's run times, which differ from run to run: every other variable is compared bit for bit
+TIMINGS = ("wall_time", "cpu_time")
+
+
+def assert_same_film_bits(a: xr.Dataset, b: xr.Dataset):
+    """Every variable but the run times bit for bit, and every attribute but the checksum (which covers the times)."""
+    a, b = a.drop_vars(TIMINGS), b.drop_vars(TIMINGS)
+    a.attrs.pop(CHECKSUM_ATTR), b.attrs.pop(CHECKSUM_ATTR)
+    assert a.identical(b)
+    for name in a.variables:
+        if a[name].dtype.kind in "fiu":
+            assert a[name].values.tobytes() == b[name].values.tobytes(), name
+
+
+def test_sweep_of_the_thin_film_on_the_command_line(tmp_path, capsys):
+    """``multiring sweep --model thinfilm``: each scene's values are those of the film run on its own."""
+    from comparisons.agreement import ThinFilmSweepModel
+
+    store = tmp_path / "film.nc"
+    assert main(["sweep", *FILM_ARGS, *FILM_AXES, "--store", str(store), "--workers", "2", "--no-progress"]) == 0
+    captured = capsys.readouterr()
+    assert "sweeping 4 thinfilm scenes" in captured.err and "4 thinfilm scenes in" in captured.out
+    model = ThinFilmSweepModel(angle="fit", **FILM)
+    with xr.open_dataset(store) as ds:
+        assert ds.attrs["model"] == "thinfilm" and ds.attrs["numerics_n_cells"] == 16
+        assert {"max_profile_deviation", "steps", "volume_error", "solute_error", *TIMINGS} <= set(ds.data_vars)
+        for k_ev in (1e-3, 1e-2):
+            for theta_r in (0.1, 0.3):
+                alone = model(reduced.Scene(k_ev=k_ev, theta_r=theta_r))
+                at = ds.sel(k_ev=k_ev, theta_r=theta_r)
+                assert at["outcome"] == alone["outcome"] and str(at["outcome_message"].values) == alone["outcome_message"]
+                assert at["steps"] == alone["steps"] and at["max_profile_deviation"] == alone["max_profile_deviation"]
+                radii = at["radius_pin"].values[: alone["radius_pin"].size]
+                assert radii.tobytes() == alone["radius_pin"].tobytes()
+
+
+def test_a_film_sweep_shows_the_model_and_counts_scenes(tmp_path, capsys):
+    from comparisons.agreement import ThinFilmSweepModel
+
+    reduced.sweep(k_ev=[1e-2], theta_r=[0.1, 0.3], model=ThinFilmSweepModel(**FILM), workers=1, progress=True)
+    err = capsys.readouterr().err
+    assert "thinfilm sweep" in err and "2/2" in err and "scene/s" in err
+
+
+@pytest.mark.slow
+def test_a_film_sweep_killed_resumes_to_the_same_bits_and_dask_gives_them_too(tmp_path):
+    """SIGKILL in the middle (two scenes saved), resumed; then the same sweep on a LocalCluster."""
+    import os
+    import signal
+    import time
+    from pathlib import Path
+
+    from comparisons.agreement import ThinFilmSweepModel
+    from reduced.sweeps import journal_path
+
+    distributed = pytest.importorskip("distributed")
+    store = tmp_path / "film.nc"
+    axes = dict(k_ev=np.geomspace(1e-3, 1e-2, 3), theta_r=np.linspace(0.1, 0.3, 3))
+    script = (
+        "import numpy as np, reduced, reduced.sweeps.driver as d\n"
+        "from comparisons.agreement import ThinFilmSweepModel\n"
+        "d.SAVE_INTERVAL = 0.0\n"
+        f"reduced.sweep(model=ThinFilmSweepModel(n_cells=16, volume_end=0.5), store={str(store)!r}, workers=2,"
+        " progress=False, k_ev=np.geomspace(1e-3, 1e-2, 3), theta_r=np.linspace(0.1, 0.3, 3))\n"
+    )
+    root = Path(__file__).parents[2]
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    proc = subprocess.Popen([sys.executable, "-c", script], cwd=root, env=env, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while len(list(journal_path(store).glob("part-*.nc"))) < 2:
+        assert proc.poll() is None, "the sweep ended before it could be killed"
+        assert time.monotonic() < deadline
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)  # the parent and its workers at once
+    proc.wait()
+    assert not store.exists()
+    model = ThinFilmSweepModel(**FILM)
+    resumed = reduced.sweep(model=model, store=store, workers=2, progress=False, **axes).load()
+    uninterrupted = reduced.sweep(model=model, workers=1, progress=False, **axes)
+    assert_same_film_bits(resumed, uninterrupted)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        on_dask = reduced.sweep(model=model, scheduler=cluster.scheduler_address, progress=False, **axes)
+    assert_same_film_bits(on_dask, uninterrupted)
+
+
+def test_a_failing_film_scene_is_kept_with_its_outcome_and_the_rest_go_on():
+    """A film that runs out of steps (max_steps=50) keeps that outcome and message; the others complete."""
+    from comparisons.agreement import ThinFilmSweepModel
+
+    ds = reduced.sweep(scenes=[reduced.Scene(k_ev=1e-2, theta_r=0.1)], model=ThinFilmSweepModel(**FILM), workers=1,
+                       progress=False)  # fmt: skip
+    short = reduced.sweep(scenes=[reduced.Scene(k_ev=1e-2, theta_r=0.1), reduced.Scene(k_ev=1e-2, theta_r=0.3)],
+                          model=ThinFilmSweepModel(max_steps=50, **FILM), workers=1, progress=False)  # fmt: skip
+    assert ds["outcome"].item() == reduced.Outcome.COMPLETED
+    assert (short["outcome"] == reduced.Outcome.MAX_STEPS).all()
+    assert all("steps" in str(m) for m in short["outcome_message"].values)
