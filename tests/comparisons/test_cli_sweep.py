@@ -143,7 +143,8 @@ def test_sweep_of_the_thin_film_on_the_command_line(tmp_path, capsys):
             for theta_r in (0.1, 0.3):
                 alone = model(reduced.Scene(k_ev=k_ev, theta_r=theta_r))
                 at = ds.sel(k_ev=k_ev, theta_r=theta_r)
-                assert at["outcome"] == alone["outcome"] and str(at["outcome_message"].values) == alone["outcome_message"]
+                assert at["outcome"] == alone["outcome"]
+                assert str(at["outcome_message"].values) == alone["outcome_message"]
                 assert at["steps"] == alone["steps"] and at["max_profile_deviation"] == alone["max_profile_deviation"]
                 radii = at["radius_pin"].values[: alone["radius_pin"].size]
                 assert radii.tobytes() == alone["radius_pin"].tobytes()
