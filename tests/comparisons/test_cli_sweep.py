@@ -210,3 +210,25 @@ def test_a_failing_film_scene_is_kept_with_its_outcome_and_the_rest_go_on():
     assert ds["outcome"].item() == reduced.Outcome.COMPLETED
     assert (short["outcome"] == reduced.Outcome.MAX_STEPS).all()
     assert all("steps" in str(m) for m in short["outcome_message"].values)
+
+
+@pytest.mark.slow
+def test_a_film_store_from_the_command_line_is_the_validity_maps_and_is_not_run_again(tmp_path, monkeypatch, capsys):
+    """`multiring sweep --model thinfilm` over (k_ev, theta_r) makes the store `validity_map` (and the report) reads."""
+    from comparisons import agreement
+    from comparisons.report.settings import ReportSettings
+
+    store = tmp_path / "film.nc"
+    assert main(["sweep", *FILM_ARGS, "--angle", "fit", *FILM_AXES, "--store", str(store), "--no-progress"]) == 0
+    expected = agreement.validity_map([1e-3, 1e-2], [0.1, 0.3], workers=1, **FILM)
+
+    def no_run(self, scene):
+        raise AssertionError("a film was run again")
+
+    monkeypatch.setattr(agreement.ThinFilmSweepModel, "__call__", no_run)
+    from_store = agreement.validity_map([1e-3, 1e-2], [0.1, 0.3], store=store, **FILM)
+    xr.testing.assert_identical(from_store, expected)
+    with pytest.raises(ValueError, match="holds a different sweep"):  # other settings: refused, not mixed
+        agreement.validity_map([1e-3, 1e-2], [0.1, 0.3], store=store, n_cells=24, volume_end=0.5)
+    full = ReportSettings.full()
+    assert len(full.map_k_ev) >= 24 and len(full.map_theta_r) >= 24
