@@ -225,6 +225,20 @@ def same_film_bits(a: xr.Dataset, b: xr.Dataset) -> bool:
     return True
 
 
+def lpt_makespan(ds: xr.Dataset, model, scenes: list, workers: int) -> float:
+    """The makespan of the engine's hand-out (costliest first by `model.cost`, to the next free worker).
+
+    Replayed with each scene's measured CPU time (``cpu_time``), as if the workers had the
+    machine to themselves: what the schedule costs, without the other load of the machine.
+    """
+    costs = ds["cpu_time"].values.reshape(-1)
+    order = np.argsort(-np.array([model.cost(s) for s in scenes]), kind="stable")
+    free = np.zeros(workers)
+    for i in order:
+        free[np.argmin(free)] += costs[i]
+    return float(free.max())
+
+
 def film_main(args) -> None:
     """The thin film over the validity map: serial loop, local workers, LocalCluster (see the module docstring)."""
     warnings.simplefilter("ignore")
@@ -252,6 +266,8 @@ def film_main(args) -> None:
         busy = float(local.wall_time.sum()) / args.workers
         print(f"  the workers' own wall time per scene summed / {args.workers} = {busy:.1f} s: the schedule's"
               f" makespan is {wall / busy:.3f} x the workers' mean load (other load included)")  # fmt: skip
+        print(f"  the engine's order replayed with each scene's measured CPU time on {args.workers} idle workers:"
+              f" {lpt_makespan(local, model, scenes, args.workers) / ideal:.3f} x ideal")  # fmt: skip
         print(f"engine, {args.workers} local workers (one scene a task, costliest first, to the next free worker):"
               f" {wall:.1f} s wall; ideal CPU/{args.workers} = {ideal:.1f} s: {wall / ideal:.3f} x ideal;"
               f" {serial / wall:.2f} x faster than the serial loop")  # fmt: skip

@@ -1,9 +1,12 @@
-"""`sweep`: the reduced model over a grid of scenes, in parallel, streamed to a resumable store.
+"""`sweep`: a model (the reduced one by default) over a grid of scenes, in parallel, streamed to a resumable store.
 
 A phase diagram of the multi-ring deposit is tens of thousands of runs of the reduced
 model (~0.5 ms each). `sweep` runs them in batches on local processes or on a
 dask.distributed cluster, saves finished batches to a netCDF store as they arrive (see
 `reduced.sweeps.store` for why it is made of atomic parts) and returns one Dataset over the axes.
+Any other model of the result contract (`reduced.sweeps.model`: the thin film, whose scenes
+take seconds and differ in cost) runs through the same engine, one scene a task, the
+costliest first, with the same store, resume and progress.
 
 Every `Scene` field is an axis, and so are ``theta_r_ratio`` and ``theta_0_ratio``
 (relative to theta_e, as the paper's Fig. 5): see `reduced.sweeps.grid`.
