@@ -267,7 +267,8 @@ def film_main(args) -> None:
         print(f"  the workers' own wall time per scene summed / {args.workers} = {busy:.1f} s: the schedule's"
               f" makespan is {wall / busy:.3f} x the workers' mean load (other load included)")  # fmt: skip
         print(f"  the engine's order replayed with each scene's measured CPU time on {args.workers} idle workers:"
-              f" {lpt_makespan(local, model, scenes, args.workers) / ideal:.3f} x ideal")  # fmt: skip
+              f" {lpt_makespan(local, model, scenes, args.workers) / (float(local.cpu_time.sum()) / args.workers):.3f}"
+              " x their summed CPU time / workers")  # fmt: skip
         print(f"engine, {args.workers} local workers (one scene a task, costliest first, to the next free worker):"
               f" {wall:.1f} s wall; ideal CPU/{args.workers} = {ideal:.1f} s: {wall / ideal:.3f} x ideal;"
               f" {serial / wall:.2f} x faster than the serial loop")  # fmt: skip
