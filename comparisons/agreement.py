@@ -148,7 +148,7 @@ def comparison_table(
     given: a finished store is read, not run again, and an interrupted one resumes. The
     reduced model runs over the same scenes in memory (0.2 ms a scene). `progress`: a bar
     of the film's scenes (True, False, None: on a terminal), or an object with
-    ``update(n)`` told the scenes done at the end.
+    ``update(n)`` told the scenes as they finish.
     """
     film, red = _film_and_reduced(dict(scenes=scenes), n_cells, progress, store, workers, scheduler, film_numerics)
     return _comparison(film, red, scenes, rings, n_cells, film_numerics)
@@ -161,14 +161,9 @@ def _film_and_reduced(grid: dict, n_cells, progress, store, workers, scheduler, 
     ring limit, so that a store of ``multiring sweep --model thinfilm`` over the same axes
     and settings is the same sweep.
     """
-    engine_progress = progress if progress is None or isinstance(progress, bool) else False
     model = ThinFilmSweepModel(n_cells=n_cells, angle=COMPARISON_ANGLE, **film_numerics)
-    film = reduced.sweep(
-        model=model, store=store, workers=workers, scheduler=scheduler, progress=engine_progress, **grid
-    )
+    film = reduced.sweep(model=model, store=store, workers=workers, scheduler=scheduler, progress=progress, **grid)
     red = reduced.sweep(workers=1, progress=False, **grid)
-    if hasattr(progress, "update"):
-        progress.update(film.outcome.size)
     return film, red
 
 

@@ -104,9 +104,10 @@ def sweep(
     scheduler : str or distributed.Client, optional
         Run on a dask.distributed cluster instead: a scheduler address or a Client (dask is
         an optional extra; the workers need this package installed).
-    progress : bool, optional
+    progress : bool or bar, optional
         Show a progress bar (rate and time remaining) on stderr. Default: only when stderr
-        is a terminal.
+        is a terminal. An object with ``update(n)`` (a tqdm of the caller's) is told the
+        scenes run as they finish instead.
     max_rings : int or None
         Size limit of the ``ring`` dimension (outermost rings kept). ``ring_count`` is
         always the full count. Near theta_R = theta_e and small k_ev a run has hundreds of
@@ -247,11 +248,15 @@ def _checked_settings(numerics, runner, max_rings, workers, batch_size, timeout,
     return _Settings(numerics, runner, max_rings, workers, batch_size, timeout, model)
 
 
-def check_progress(progress) -> bool | None:
-    """`progress` if it is True, False or None (a terminal decides), else a TypeError naming it."""
+def check_progress(progress):
+    """`progress` if it is True, False, None (a terminal decides) or a bar of the caller's, else a TypeError."""
     if progress is None or isinstance(progress, (bool, np.bool_)):
         return None if progress is None else bool(progress)
-    raise TypeError(f"progress={progress!r} must be True, False or None (a bar only on a terminal)")
+    if callable(getattr(progress, "update", None)) and not isinstance(progress, (str, bytes)):
+        return progress
+    raise TypeError(
+        f"progress={progress!r} must be True, False, None (a bar only on a terminal) or a bar with update(n)"
+    )
 
 
 def _check_memory(axes: dict, max_rings: int | None, memory_limit: float, streamed: bool) -> None:
@@ -390,8 +395,26 @@ class _PartSaver:
         self.last_save = time.monotonic()
 
 
-def _progress_bar(total: int, done: int, progress: bool | None, model: str):
-    """A bar of the scenes done (rate and time left) on stderr, named by the model; by default only on a terminal."""
+class _CallersBar:
+    """A bar the caller owns (a tqdm, say): told the scenes done, closed by its owner."""
+
+    def __init__(self, bar):
+        self.bar = bar
+
+    def update(self, n: int) -> None:
+        self.bar.update(n)
+
+    def close(self) -> None:
+        pass
+
+
+def _progress_bar(total: int, done: int, progress, model: str):
+    """A bar of the scenes done (rate and time left) on stderr, named by the model; by default only on a terminal.
+
+    A bar of the caller's (`progress` with ``update``) is told the scenes run instead.
+    """
+    if progress is not None and not isinstance(progress, bool):
+        return _CallersBar(progress)
     return tqdm(
         total=total,
         initial=done,

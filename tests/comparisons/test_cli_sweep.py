@@ -157,6 +157,15 @@ def test_a_film_sweep_shows_the_model_and_counts_scenes(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "thinfilm sweep" in err and "2/2" in err and "scene/s" in err
 
+    class Bar:  # a bar of the caller's (the report's stage bar) is told the scenes as they finish
+        counts = []
+
+        def update(self, n):
+            self.counts.append(n)
+
+    reduced.sweep(k_ev=[1e-2], theta_r=[0.1, 0.3], model=ThinFilmSweepModel(**FILM), workers=1, progress=Bar())
+    assert Bar.counts == [1, 1] and capsys.readouterr().err == ""
+
 
 @pytest.mark.slow
 def test_a_film_sweep_killed_resumes_to_the_same_bits_and_dask_gives_them_too(tmp_path):

@@ -205,7 +205,7 @@ def empty_runner(scene, numerics):
 
 
 def test_a_progress_that_is_not_a_switch_and_a_runner_breaking_the_contract_name_the_argument(run_log):
-    with pytest.raises(TypeError, match=r"^progress='x' must be True, False or None"):
+    with pytest.raises(TypeError, match=r"^progress='x' must be True, False, None"):
         sweep(reduced.Scene(), k_ev=K_EV, runner=counting_runner, progress="x")
     assert logged_points(run_log) == []  # refused before any run
     with pytest.raises(ValueError, match=r"^runner=empty_runner returned a dict without 'outcome', 'outcome_message'"):
