@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import time
 
 import numpy as np
 import xarray as xr
@@ -11,6 +13,7 @@ import reduced
 import thinfilm
 from reduced import Scene
 from reduced.contract import Outcome
+from reduced.sweeps import SweepModel
 
 #: the angle measure the comparisons use: a fitted parabola is measured from the film, so
 #: the comparison can fail (the volume angle repeats the reduced model's Eq. 2 exactly)
@@ -44,31 +47,134 @@ def film_deposit_profile(film: xr.Dataset, edges: np.ndarray) -> np.ndarray:
     return thinfilm.deposit_profile(film, edges).values
 
 
+class ThinFilmSweepModel(SweepModel):
+    """The thin film with its numerics as a model of the sweep engine (`reduced.sweep`'s ``model=``).
+
+    Each scene runs `thinfilm.simulate` with ``throw=False``: a film that fails keeps its
+    outcome and message, and the sweep goes on. Besides the ring table and outcome the store
+    holds the extras below. `cost` is the reduced model's count of stick phases (each a
+    slip and a re-pinning the film resolves in many steps; 0.2 ms to find), by which the
+    costliest scenes are handed out first.
+
+    Parameters
+    ----------
+    n_cells : int
+        The film's cells (`thinfilm.ThinFilmNumerics.n_cells`).
+    angle : str
+        The angle measure of the contact line (`thinfilm.ThinFilmModel.angle`).
+    **fields
+        Other fields of `thinfilm.ThinFilmNumerics` or `thinfilm.ThinFilmModel` by name,
+        e.g. ``volume_end=0.05``; checked here, before any run.
+    """
+
+    name = "thinfilm"
+    title = "Sweep of the axisymmetric thin-film (lubrication) model of a drying drop"
+    packages = ("numpy", "numba", "xarray", "py-pde")
+    extras = {
+        "max_profile_deviation": ("1", "largest |h - parabola| / H while V >= 0.1"),
+        "steps": ("1", "time steps of the film's integrator"),
+        "volume_error": ("1", "largest |volume - (1 - evaporated)| of the run, relative to V0"),
+        "solute_error": ("1", "largest relative error of the solute balance of the run"),
+        "wall_time": ("s", "wall-clock seconds of the film's run (differs run to run)"),
+        "cpu_time": ("s", "CPU seconds of the film's run in its process (differs run to run)"),
+    }
+
+    def __init__(self, n_cells: int = 100, angle: str = COMPARISON_ANGLE, **fields):
+        numerics_names = {f.name for f in dataclasses.fields(thinfilm.ThinFilmNumerics)}
+        model_names = {f.name for f in dataclasses.fields(thinfilm.ThinFilmModel)}
+        unknown = sorted(set(fields) - numerics_names - model_names)
+        if unknown:
+            raise ValueError(
+                f"{unknown[0]}={fields[unknown[0]]!r} is not a field of thinfilm.ThinFilmNumerics or ThinFilmModel"
+            )
+        self.numerics = thinfilm.ThinFilmNumerics(
+            n_cells=n_cells, **{k: v for k, v in fields.items() if k in numerics_names}
+        )
+        self.film_model = thinfilm.ThinFilmModel(angle=angle, **{k: v for k, v in fields.items() if k in model_names})
+        self.settings = {"n_cells": n_cells, "angle": angle, **fields}
+
+    def __call__(self, scene: Scene) -> dict:
+        cpu = time.process_time()
+        film = thinfilm.simulate(scene, model=self.film_model, numerics=self.numerics, progress=False, throw=False)
+        cpu = time.process_time() - cpu
+        table = reduced.ring_table(film)
+        keep = film.volume.values >= 0.1
+        return {
+            "outcome": int(film.attrs["outcome"]),
+            "outcome_message": str(film.attrs.get("outcome_message", "")),
+            "ring_count": int(table["ring_count"]),
+            "stick_phase_count": int(table["stick_phase_count"]),
+            "innermost_ring_radius": float(table["innermost_ring_radius"]),
+            "drying_time": float(film.time.values[-1]),
+            "radius_pin": table.radius_pin.values,
+            "solute_fraction": table.solute_fraction.values,
+            "visible": table.visible.values,
+            "max_profile_deviation": worst_deviation(film) if keep.any() else math.nan,
+            "steps": float(film.attrs.get("steps", math.nan)),
+            "volume_error": float(np.abs(film.volume_error.values).max()),
+            "solute_error": float(np.abs(film.solute_error.values).max()),
+            "wall_time": float(film.attrs.get("wall_time", math.nan)),
+            "cpu_time": cpu,
+        }
+
+    def attrs(self) -> dict:
+        return {**self.numerics.as_attrs(), **{f"film_{k}": v for k, v in self.settings.items() if k != "n_cells"}}
+
+    def cost(self, scene: Scene) -> float:
+        return 1.0 + reduced.run_summary(scene)["stick_phase_count"]
+
+    def warm_up(self) -> None:
+        # the film's compiled functions, once in the parent: forked workers start with them
+        thinfilm.simulate(Scene(), model=self.film_model, n_cells=16, volume_end=0.9, progress=False, throw=False)
+
+
 def comparison_table(
-    scenes: list[Scene], n_cells: int = 100, rings: int = 4, progress=None, **film_numerics
+    scenes: list[Scene],
+    n_cells: int = 100,
+    rings: int = 4,
+    progress=None,
+    *,
+    store=None,
+    workers: int | None = None,
+    scheduler=None,
+    **film_numerics,
 ) -> xr.Dataset:
     """Ring radii of both models over a list of scenes, and their differences.
 
     `film_numerics` are fields of `thinfilm.ThinFilmNumerics` (``volume_end=0.05`` compares
-    the rings laid down while V >= 0.05, at a third of the cost of a run to the end).
+    the rings laid down while V >= 0.05, at a third of the cost of a run to the end). The
+    thin films run through the sweep engine (`reduced.sweep` with `ThinFilmSweepModel`) on
+    `workers` local processes (default all cores) or a dask `scheduler`, into `store` if
+    given: a finished store is read, not run again, and an interrupted one resumes. The
+    reduced model runs over the same scenes in memory (0.2 ms a scene). `progress`: a bar
+    of the film's scenes (True, False, None: on a terminal), or an object with
+    ``update(n)`` told the scenes as they finish.
     """
-    diffs = np.full((len(scenes), rings), np.nan)
-    red_r = np.full((len(scenes), rings), np.nan)
-    film_r = np.full((len(scenes), rings), np.nan)
-    deviation = np.full(len(scenes), np.nan)
-    messages = []
-    for i, scene in enumerate(scenes):
-        red, film, message = run_both(scene, n_cells=n_cells, **film_numerics)
-        a = reduced.ring_table(red).radius_pin.values[:rings]
-        red_r[i, : a.size] = a
-        if film is not None:
-            b = reduced.ring_table(film).radius_pin.values[:rings]
-            film_r[i, : b.size] = b
-            diffs[i] = ring_difference(red, film, rings)
-            deviation[i] = worst_deviation(film)
-        messages.append(message)
-        if progress is not None:
-            progress.update()
+    film, red = _film_and_reduced(dict(scenes=scenes), n_cells, progress, store, workers, scheduler, film_numerics)
+    return _comparison(film, red, scenes, rings, n_cells, film_numerics)
+
+
+def _film_and_reduced(grid: dict, n_cells, progress, store, workers, scheduler, film_numerics):
+    """The thin film's sweep (through the engine, into `store`) and the reduced model's (in memory) of `grid`.
+
+    `grid` is ``scenes=[...]`` or the axes. The film's store keeps the engine's default
+    ring limit, so that a store of ``multiring sweep --model thinfilm`` over the same axes
+    and settings is the same sweep.
+    """
+    model = ThinFilmSweepModel(n_cells=n_cells, angle=COMPARISON_ANGLE, **film_numerics)
+    film = reduced.sweep(model=model, store=store, workers=workers, scheduler=scheduler, progress=progress, **grid)
+    red = reduced.sweep(workers=1, progress=False, **grid)
+    return film, red
+
+
+def _comparison(film: xr.Dataset, red: xr.Dataset, scenes: list[Scene], rings: int, n_cells, film_numerics):
+    """`comparison_table`'s Dataset from the two models' sweeps over `scenes` (in C order of their grid)."""
+    red_r = _first_rings(red.radius_pin.values, rings)
+    film_r = _first_rings(film.radius_pin.values, rings)
+    diffs = film_r / red_r - 1.0
+    deviation = film.max_profile_deviation.values.reshape(-1)
+    messages = film.outcome_message.values.astype(str).reshape(-1)
+    film.close()
     dims = ("scene", "ring")
     return xr.Dataset(
         {
@@ -89,17 +195,42 @@ def comparison_table(
     )
 
 
-def validity_map(k_evs, theta_rs, n_cells: int = 100, rings: int = 4, progress=None, **film_numerics) -> xr.Dataset:
+def _first_rings(radius_pin: np.ndarray, rings: int) -> np.ndarray:
+    """The first `rings` rings of a sweep's ring table (its points flat in C order), NaN-padded to `rings`."""
+    table = radius_pin.reshape(-1, radius_pin.shape[-1])
+    out = np.full((table.shape[0], rings), np.nan)
+    width = min(rings, table.shape[1])
+    out[:, :width] = table[:, :width]
+    return out
+
+
+def validity_map(
+    k_evs,
+    theta_rs,
+    n_cells: int = 100,
+    rings: int = 4,
+    progress=None,
+    *,
+    store=None,
+    workers: int | None = None,
+    scheduler=None,
+    **film_numerics,
+) -> xr.Dataset:
     """Largest profile deviation and ring-radius difference over (k_ev, theta_R).
 
     The ring difference is the largest |film/reduced - 1| of rings 2 to `rings` that both
     models laid down (the first ring is at R0 in both); NaN where they share no second
     ring (a single ring, or a thin film stopped by ``volume_end`` before the second), with
-    the radius of the worst ring beside it. `film_numerics` go to every thin-film run (see
-    `comparison_table`).
+    the radius of the worst ring beside it. `film_numerics` go to every thin-film run, and
+    `store`, `workers` and `scheduler` to the sweep engine (see `comparison_table`): its
+    films are a sweep over the axes ``k_ev`` and ``theta_r`` (in this order), so a store of
+    ``multiring sweep --model thinfilm --axis k_ev=... --axis theta_r=... --angle fit``
+    with the same values and settings is read as it is.
     """
     scenes = [Scene(k_ev=k, theta_r=t) for k in k_evs for t in theta_rs]
-    table = comparison_table(scenes, n_cells=n_cells, rings=rings, progress=progress, **film_numerics)
+    axes = {"k_ev": np.asarray(k_evs, dtype=float), "theta_r": np.asarray(theta_rs, dtype=float)}
+    film, red = _film_and_reduced(axes, n_cells, progress, store, workers, scheduler, film_numerics)
+    table = _comparison(film, red, scenes, rings, n_cells, film_numerics)
     shape = (len(k_evs), len(theta_rs))
     inner = np.abs(table.relative_difference.values[:, 1:])
     compared = np.isfinite(inner).any(axis=1)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+from pathlib import Path
 
 from reduced import Scene
 
@@ -26,7 +27,7 @@ def command(args: argparse.Namespace) -> int:
                 f"{option_flag(given[0])}: the report of one drop takes it in SI units (--drop drop.toml, or --radius"
                 " with --liquid and --humidity ...); without one, the report validates the paper's scenes"
             )
-        result = build_report(out, quick=args.quick, progress=not args.no_progress)
+        result = build_report(out, quick=args.quick, progress=not args.no_progress, map_store=args.map_store)
         print(f"wrote {result.path}")
         return 0
     print(f"wrote {build_drop_report(drop, out, quick=args.quick)}")
@@ -50,6 +51,15 @@ def register(subparsers) -> None:
         action="store_true",
         help="coarse settings: 8 x 8 maps, about 1.5 minutes on two cores (the full report several times as long);"
         " for one drop, the film on 50 cells instead of 100",
+    )
+    parser.add_argument(
+        "--map-store",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="a sweep store (netCDF) of the validity map's thin films: a finished one is read, not run again;"
+        " an interrupted one resumes; else the map is written to it (e.g. from `multiring sweep --model thinfilm`"
+        " or an earlier report with the same settings)",
     )
     parser.add_argument(
         "--no-progress",
