@@ -19,7 +19,7 @@ and `_stepper` (the DOP853 and Rodas4 steps), `_events` (locating a switch),
 """
 
 from ._events import FALLING, RISING, UNWATCHED, watched_direction
-from ._inputs import fill_parameters, friction_inputs, numerics_vector, parameters
+from ._inputs import fill_parameters, free_line_rate, friction_inputs, numerics_vector, parameters
 from ._inversion import annulus_means, fraction_inside, fractions, hermite5, log_radii
 from ._layout import (
     ANGLE,
@@ -31,11 +31,13 @@ from ._layout import (
     COL_TIME,
     CONSTANT,
     I_EVENTS,
+    I_METHOD,
     I_OUTCOME,
     I_R_ACC,
     I_REJECTED,
     I_RHS_EVALS,
     I_STEPS,
+    I_STIFF_STEPS,
     I_T_ACC,
     N_COLS,
     N_INFO,
@@ -43,6 +45,7 @@ from ._layout import (
     N_PARAMS,
     N_SWITCHING,
     P_B,
+    P_FREE_RATE,
     P_LOG_THETA0,
     P_LOG_THETAR,
     P_SWITCHES,
@@ -59,16 +62,28 @@ from ._layout import (
     Q_MAX_STEPS,
     Q_RTOL,
     Q_SIGMA_END,
+    RODAS4_IN_EVERY_STATE,
+    RODAS4_IN_STICK,
     SLIP,
     SLIP_RATE,
     STICK,
     STICK_RATE,
+    STIFF_SCENE_RATE,
     kernel_jit,
     kernel_jit_inline,
 )
-from ._machine import accumulation, initial_state, integrate, pinned_stick_phase
+from ._machine import accumulation, initial_state, integrate, method_of, pinned_stick_phase
 from ._model import angle_margin, friction_weight, rhs, second_derivative, switching
-from ._result import KernelRun, check_invariants, invariant_error, message_of, outcome_message, outcome_of, ring_values
+from ._result import (
+    METHOD_NAMES,
+    KernelRun,
+    check_invariants,
+    invariant_error,
+    message_of,
+    outcome_message,
+    outcome_of,
+    ring_values,
+)
 
 #: the kernel's source files: a compiled function that calls the kernel contains its code,
 #: and numba's cache of it is keyed on its own file only (see `_layout`)
@@ -94,11 +109,13 @@ __all__ = [
     "CONSTANT",
     "FALLING",
     "I_EVENTS",
+    "I_METHOD",
     "I_OUTCOME",
     "I_REJECTED",
     "I_RHS_EVALS",
     "I_R_ACC",
     "I_STEPS",
+    "I_STIFF_STEPS",
     "I_T_ACC",
     "N_COLS",
     "N_INFO",
@@ -106,6 +123,7 @@ __all__ = [
     "N_PARAMS",
     "N_SWITCHING",
     "P_B",
+    "P_FREE_RATE",
     "P_LOG_THETA0",
     "P_LOG_THETAR",
     "P_SWITCHES",
@@ -122,12 +140,16 @@ __all__ = [
     "Q_MAX_STEPS",
     "Q_RTOL",
     "Q_SIGMA_END",
+    "METHOD_NAMES",
     "RISING",
+    "RODAS4_IN_EVERY_STATE",
+    "RODAS4_IN_STICK",
     "SLIP",
     "SLIP_RATE",
     "SOURCES",
     "STICK",
     "STICK_RATE",
+    "STIFF_SCENE_RATE",
     "UNWATCHED",
     "watched_direction",
     "KernelRun",
@@ -137,6 +159,7 @@ __all__ = [
     "check_invariants",
     "fill_parameters",
     "fraction_inside",
+    "free_line_rate",
     "fractions",
     "friction_inputs",
     "friction_weight",
@@ -148,6 +171,7 @@ __all__ = [
     "kernel_jit_inline",
     "log_radii",
     "message_of",
+    "method_of",
     "numerics_vector",
     "outcome_message",
     "outcome_of",

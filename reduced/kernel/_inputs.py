@@ -11,6 +11,7 @@ from ._layout import (
     N_NUMERICS,
     N_PARAMS,
     P_B,
+    P_FREE_RATE,
     P_LOG_THETA0,
     P_LOG_THETAR,
     P_SWITCHES,
@@ -31,6 +32,19 @@ from ._layout import (
 
 
 @kernel_jit
+def free_line_rate(b, theta_e, w_free):
+    """How fast ln R of a freely moving line relaxes to its quasi-static value, per unit of ln V, at R = R0.
+
+    The relaxation rate |d f_rho / d rho| = B w R theta^2 |11 theta^2 - 5 theta_e^2|
+    (`_model.rho_jacobian`) of a line with friction weight w (slip, or constant friction)
+    is largest over 0 <= theta <= theta_e at theta_e, the angle a fast line keeps: 6 B w
+    theta_e^4 R. An explicit step is stable only below about 6 / rate: where the rate is
+    large, the line slips at a nearly constant angle (a quasi-static, stiff problem).
+    """
+    return 6.0 * b * w_free * theta_e**4
+
+
+@kernel_jit
 def fill_parameters(p, theta_0, theta_e, theta_r, k_ev, C, w_slip, w_stick, w_constant, switches):
     """Fill the parameter vector ``p`` of one scene (the one definition; the compiled sweep calls it too).
 
@@ -47,6 +61,7 @@ def fill_parameters(p, theta_0, theta_e, theta_r, k_ev, C, w_slip, w_stick, w_co
     p[P_W_STICK] = w_stick
     p[P_W_CONSTANT] = w_constant
     p[P_SWITCHES] = switches
+    p[P_FREE_RATE] = free_line_rate(p[P_B], theta_e, w_slip if switches != 0.0 else w_constant)
     return p
 
 

@@ -51,17 +51,25 @@ NON_FINITE = int(Outcome.NON_FINITE)
 INVARIANT_BROKEN = int(Outcome.INVARIANT_BROKEN)
 
 # layout of the parameter vector: the scene's terms, then the friction law's weight
-# w = 1 / (1 + k_cl) of each state (`P_WEIGHTS + state`) and whether the line switches
+# w = 1 / (1 + k_cl) of each state (`P_WEIGHTS + state`), whether the line switches, and
+# the relaxation rate of a line that moves freely (`_inputs.free_line_rate`)
 P_THETA0, P_THETAE2, P_LOG_THETA0, P_LOG_THETAR, P_B, P_WEIGHTS = range(6)
 P_W_SLIP, P_W_STICK, P_W_CONSTANT = P_WEIGHTS + SLIP, P_WEIGHTS + STICK, P_WEIGHTS + CONSTANT
 P_SWITCHES = P_WEIGHTS + 3
-N_PARAMS = P_SWITCHES + 1
+P_FREE_RATE = P_WEIGHTS + 4
+N_PARAMS = P_FREE_RATE + 1
 # layout of the numerics vector
 (Q_RTOL, Q_ATOL, Q_MAX_STEP, Q_SIGMA_END, Q_ACC_RTOL, Q_MAX_STEPS, Q_MAX_EVENTS) = range(7)
 N_NUMERICS = 7
 # layout of the info vector returned with the samples
-I_OUTCOME, I_STEPS, I_EVENTS, I_REJECTED, I_R_ACC, I_T_ACC, I_RHS_EVALS = range(7)
-N_INFO = 7
+I_OUTCOME, I_STEPS, I_EVENTS, I_REJECTED, I_R_ACC, I_T_ACC, I_RHS_EVALS, I_METHOD, I_STIFF_STEPS = range(9)
+N_INFO = 9
+
+# the integration methods of a run, as ``info[I_METHOD]`` records them (`_machine`): Rodas4
+# where a stick phase is stiff, else DOP853; or, for a scene whose freely moving line is
+# stiff (`_inputs.free_line_rate` above `STIFF_SCENE_RATE`), Rodas4 where a phase of any state is
+RODAS4_IN_STICK, RODAS4_IN_EVERY_STATE = 0, 1
+STIFF_SCENE_RATE = 1e4
 
 # columns of the sample table
 COL_SIGMA, COL_RHO, COL_TIME, COL_STATE, COL_DRHO, COL_D2RHO = range(6)

@@ -48,19 +48,23 @@ from ._layout import (
     COMPLETED,
     CONSTANT,
     I_EVENTS,
+    I_METHOD,
     I_OUTCOME,
     I_R_ACC,
     I_REJECTED,
     I_RHS_EVALS,
     I_STEPS,
+    I_STIFF_STEPS,
     I_T_ACC,
     MAX_EVENTS,
     MAX_STEPS,
     N_COLS,
     N_INFO,
+    P_FREE_RATE,
     P_LOG_THETA0,
     P_LOG_THETAR,
     P_SWITCHES,
+    P_THETAE2,
     P_W_STICK,
     Q_ACC_RTOL,
     Q_ATOL,
@@ -69,8 +73,11 @@ from ._layout import (
     Q_MAX_STEPS,
     Q_RTOL,
     Q_SIGMA_END,
+    RODAS4_IN_EVERY_STATE,
+    RODAS4_IN_STICK,
     SLIP,
     STICK,
+    STIFF_SCENE_RATE,
     kernel_jit,
     kernel_jit_inline,
 )
@@ -83,6 +90,8 @@ INITIAL_STEP = 1e-3
 # near 6; a Rodas4 step costs half the evaluations of a DOP853 step)
 STIFF_ON = 4.0
 STIFF_OFF = 2.0
+# stiff DOP853 steps after which a slipping (or constant-friction) line takes Rodas4 too
+STIFF_PHASE_STEPS = 200
 
 
 @kernel_jit
@@ -167,13 +176,49 @@ def accumulation(last_radii, count, radius, acc_rtol):
     return count, last_radii[2]
 
 
+@kernel_jit
+def pinning_possible(p):
+    """Whether a slipping line can pin: not where theta_R is theta_e (to 1e-12).
+
+    A pinning needs theta > theta_R while the angle never exceeds theta_e. At theta_R =
+    theta_e a stiff slipping line keeps d theta/dt ~ 0 at theta ~ theta_e, and every
+    crossing of the slip rate's zero would be located only to be refused.
+    """
+    return p[P_LOG_THETAR] < 0.5 * math.log(p[P_THETAE2]) - 1e-12
+
+
+@kernel_jit
+def method_of(p):
+    """How a scene is integrated (``info[I_METHOD]``): Rodas4 where stick phases are stiff, or where any phase is.
+
+    A scene whose freely moving line relaxes faster than `STIFF_SCENE_RATE` per unit of
+    ln V at R0 (`_inputs.free_line_rate`) takes the stiff method in every state: its
+    slipping line dries at a nearly constant angle, and an explicit step would be bounded
+    by stability over the whole run (for about rate / 2 steps).
+    """
+    return RODAS4_IN_EVERY_STATE if p[P_FREE_RATE] > STIFF_SCENE_RATE else RODAS4_IN_STICK
+
+
 @kernel_jit_inline
-def _method(state, method, sigma, rho, h, w, p):
-    """The step a phase takes next: Rodas4 where a stick phase is stiff (with hysteresis), else DOP853."""
-    if state != STICK:
-        return DOP853
+def _method(family, state, method, stiff_count, sigma, rho, h, w, p):
+    """The step a phase takes next and the phase's count of stiff steps: Rodas4 where it is stiff, else DOP853.
+
+    A phase is stiff from when |d f_rho/d rho| h exceeds `STIFF_ON` until it falls below
+    `STIFF_OFF`. A stick phase takes Rodas4 there at once; a phase of another state, in a
+    scene of the family (`method_of`) that allows it, only after `STIFF_PHASE_STEPS` stiff
+    DOP853 steps, so that the short slips between stick phases keep the more accurate
+    DOP853 (and its order-7 dense output, on which the next pinning is located).
+    """
+    if state != STICK and family == RODAS4_IN_STICK:
+        return DOP853, stiff_count
     stiffness = -rho_jacobian(sigma, rho, w, p)[0] * h
-    return RODAS4 if stiffness > (STIFF_OFF if method == RODAS4 else STIFF_ON) else DOP853
+    if method == RODAS4:
+        return (RODAS4 if stiffness > STIFF_OFF else DOP853), stiff_count
+    if stiffness <= STIFF_ON:
+        return DOP853, stiff_count
+    if state == STICK or stiff_count >= STIFF_PHASE_STEPS:
+        return RODAS4, stiff_count
+    return DOP853, stiff_count + 1
 
 
 @kernel_jit_inline
@@ -294,10 +339,13 @@ def integrate(p, q):
     rejected = 0
     h = min(INITIAL_STEP, max_step)
     h_of_state = np.full(3, h)  # last accepted step of each state, to restart a phase with
-    pin_allowed = np.bool_(True)
+    pin_allowed = np.bool_(pinning_possible(p))
     depinning_radii = np.zeros(3)
     depinnings = np.int64(0)
     method = DOP853
+    family = method_of(p)
+    stiff_steps = 0
+    stiff_count = 0
     outcome = COMPLETED
 
     while sigma < sigma_end:
@@ -315,7 +363,7 @@ def integrate(p, q):
                 break
         else:
             h = min(h, max_step, sigma_end - sigma)
-            method = _method(state, method, sigma, rho, h, w, p)
+            method, stiff_count = _method(family, state, method, stiff_count, sigma, rho, h, w, p)
             status, step_rejected, switched, sigma, rho, tt, f_rho, f_t, h = _advance(
                 method, state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, h_of_state, w, p, rtol, atol,
                 k_rho, k_t, dense_rho, dense_t, evals,
@@ -325,6 +373,7 @@ def integrate(p, q):
                 outcome = status
                 break
             steps += 1
+            stiff_steps += method == RODAS4
             table, n = _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals)
         if switched:
             events += 1
@@ -335,6 +384,7 @@ def integrate(p, q):
             w = friction_weight(state, p)
             h = h_of_state[state]
             method = DOP853
+            stiff_count = 0
             f_rho, f_t = rhs(sigma, rho, w, p)
             evals[0] += 1
             table, n = _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals)
@@ -344,4 +394,6 @@ def integrate(p, q):
     info[I_EVENTS] = events
     info[I_REJECTED] = rejected
     info[I_RHS_EVALS] = evals[0]
+    info[I_METHOD] = family
+    info[I_STIFF_STEPS] = stiff_steps
     return table[:n], info

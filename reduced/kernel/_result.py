@@ -19,15 +19,25 @@ from ._layout import (
     COL_TIME,
     COMPLETED,
     I_EVENTS,
+    I_METHOD,
     I_OUTCOME,
     I_R_ACC,
     I_REJECTED,
     I_RHS_EVALS,
     I_STEPS,
+    I_STIFF_STEPS,
     I_T_ACC,
     INVARIANT_BROKEN,
+    RODAS4_IN_EVERY_STATE,
+    RODAS4_IN_STICK,
     kernel_jit,
 )
+
+#: the name of each integration method (``info[I_METHOD]``, `_machine.method_of`), as results record it
+METHOD_NAMES = {
+    RODAS4_IN_STICK: "DOP853, Rodas4 in stiff stick phases",
+    RODAS4_IN_EVERY_STATE: "DOP853, Rodas4 in stiff phases of every state (stiff free line)",
+}
 
 #: the members of `Outcome` by code: an enum call costs 1 us
 _OUTCOMES = {int(member): member for member in Outcome}
@@ -119,6 +129,16 @@ class KernelRun(NamedTuple):
     @property
     def rhs_evaluations(self) -> int:
         return int(self.info[I_RHS_EVALS])
+
+    @property
+    def method(self) -> str:
+        """How the run was integrated: a name of `METHOD_NAMES`."""
+        return METHOD_NAMES[int(self.info[I_METHOD])]
+
+    @property
+    def stiff_steps(self) -> int:
+        """Steps taken with Rodas4 (the others with DOP853, or in closed form for a pinned line)."""
+        return int(self.info[I_STIFF_STEPS])
 
     @property
     def accumulation_radius(self) -> float:
