@@ -374,3 +374,71 @@ def test_compiled_kernel_is_its_source(python_runs, label):
     assert table.shape == np.shape(run["table"]), "stale numba cache? delete reduced/kernel/__pycache__/*.nb[ic]"
     np.testing.assert_allclose(table, run["table"], rtol=1e-12, atol=1e-300)
     np.testing.assert_allclose(info, run["info"], rtol=1e-12)
+
+
+# the constant-angle limits: a line that never pins (constant friction, or theta_R =
+# theta_e), on a drop that dries slowly; DOP853 alone, at its stability boundary, ended
+# each of them as MAX_STEPS after 200,000 steps at k_ev = 1e-8
+CONSTANT_ANGLE_SCENES = (
+    Scene(theta_r=0.0, alpha=0.0, k_ev=1e-8),
+    Scene(theta_r=0.2, alpha=0.0, k_ev=1e-8),
+    Scene(theta_r=0.4, alpha=float("inf"), k_ev=1e-8),
+    Scene(theta_0=0.1, theta_r=0.0, alpha=0.0, k_ev=1e-8),
+)
+
+
+@pytest.mark.parametrize("scene", CONSTANT_ANGLE_SCENES, ids=lambda s: f"theta0={s.theta_0},alpha={s.alpha}")
+def test_a_stiff_free_line_dries_at_the_equilibrium_angle(scene):
+    # Quasi-static limit (k_ev -> 0): the line keeps theta = theta_e, so R^3 = theta_0 V /
+    # theta_e, and with dt = -dV / R the drying time is 1.5 (theta_e / theta_0)^(1/3)
+    # (1.5 for theta_0 = theta_e; a pinned line dries in 1). The finite-k_ev correction is
+    # of order k_ev (measured at theta_0 = theta_e: 3.7e-6 at k_ev = 1e-6, 4e-8 at 1e-8;
+    # 5.5e-7 at theta_0 = theta_e / 4, k_ev = 1e-8).
+    p, q = kernel_inputs(scene, Numerics())
+    table, info = _kernel.integrate(p, q)
+    assert info[_layout.I_OUTCOME] == _layout.COMPLETED
+    assert info[_layout.I_METHOD] == _layout.RODAS4_IN_EVERY_STATE
+    assert 0 < info[_layout.I_STIFF_STEPS] <= info[_layout.I_STEPS] < 2000
+    exact = 1.5 * (scene.theta_e / scene.theta_0) ** (1.0 / 3.0)
+    assert table[-1, _layout.COL_TIME] == pytest.approx(exact, abs=100 * scene.k_ev)
+    # while R is large the angle is theta_e to O(k_ev / R)
+    sigma, rho = table[:, _layout.COL_SIGMA], table[:, _layout.COL_RHO]
+    late = (sigma > 1.0) & (rho > -3.0)
+    log_angle = np.log(scene.theta_0) - sigma[late] - 3.0 * rho[late]
+    np.testing.assert_allclose(log_angle, np.log(scene.theta_e), rtol=0.0, atol=1e-6)
+
+
+def test_a_stiff_free_line_agrees_with_the_explicit_method_where_both_finish():
+    # k_ev = 1e-6, constant friction: DOP853 alone finishes (in ~32,000 steps at its
+    # stability boundary); the scene's own method (Rodas4 in the long stiff phase) in ~900
+    scene = Scene(theta_r=0.0, alpha=0.0, k_ev=1e-6)
+    p, q = kernel_inputs(scene, Numerics())
+    explicit = p.copy()
+    explicit[_layout.P_FREE_RATE] = 0.0  # below STIFF_SCENE_RATE: DOP853 outside stick phases
+    table, info = _kernel.integrate(p, q)
+    ref, ref_info = _kernel.integrate(explicit, q)
+    assert ref_info[_layout.I_METHOD] == _layout.RODAS4_IN_STICK and ref_info[_layout.I_STIFF_STEPS] == 0
+    assert ref_info[_layout.I_STEPS] > 20 * info[_layout.I_STEPS]
+    assert table[-1, _layout.COL_TIME] == pytest.approx(ref[-1, _layout.COL_TIME], rel=1e-9)
+    # ln R against ln V, interpolated linearly on the explicit run's samples where they are
+    # dense (its steps bound by stability, R > 0.05 R0)
+    inner = table[:, _layout.COL_RHO] > -3.0
+    rho = np.interp(table[inner, _layout.COL_SIGMA], ref[:, _layout.COL_SIGMA], ref[:, _layout.COL_RHO])
+    np.testing.assert_allclose(table[inner, _layout.COL_RHO], rho, rtol=0.0, atol=1e-7)
+
+
+def test_the_method_is_chosen_by_the_scene():
+    # the default scene's free line relaxes at 6 B theta_e^4 = 68 per unit ln V: below
+    # STIFF_SCENE_RATE, so DOP853 outside stick phases (the method of every earlier run)
+    p, _q = kernel_inputs(Scene(), Numerics())
+    b = p[_layout.P_B]
+    assert p[_layout.P_FREE_RATE] == pytest.approx(6.0 * b * 0.4**4, rel=1e-15)
+    assert p[_layout.P_FREE_RATE] == pytest.approx(68.3, rel=1e-3)
+    assert _kernel.method_of(p) == _layout.RODAS4_IN_STICK
+    # k_ev scales the rate as 1 / k_ev; a pinned line (alpha = inf) still slips freely
+    for k_ev, family in ((1e-5, _layout.RODAS4_IN_STICK), (1e-7, _layout.RODAS4_IN_EVERY_STATE)):
+        p, _q = kernel_inputs(Scene(k_ev=k_ev, alpha=float("inf")), Numerics())
+        assert _kernel.method_of(p) == family
+    # theta_R = theta_e: the line can never pin
+    assert not _kernel.pinning_possible(kernel_inputs(Scene(theta_r=0.4), Numerics())[0])
+    assert _kernel.pinning_possible(kernel_inputs(Scene(theta_r=0.4 * (1 - 1e-9)), Numerics())[0])

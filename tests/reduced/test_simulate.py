@@ -10,6 +10,7 @@ import xarray as xr
 
 import reduced
 from reduced import Numerics, Scene, ring_table, run_summary, simulate, theory
+from reduced.contract import STATE_SLIP
 from reduced.simulate import invariant_error
 
 # the module (``reduced.simulate`` is the function of that name)
@@ -335,3 +336,15 @@ def test_simulate_is_to_dataset_of_the_kernels_run():
     failed = simulate(scene, max_steps=20, throw=False)
     assert failed.attrs["outcome"] == int(reduced.Outcome.MAX_STEPS)
     assert failed.attrs["outcome_name"] == "max_steps" and failed.attrs["outcome_message"].startswith("failed")
+
+
+def test_the_result_names_its_integration_method():
+    default = simulate(Scene())
+    assert default.attrs["integrator"] == "DOP853, Rodas4 in stiff stick phases"
+    assert default.attrs["stiff_steps"] == 0
+    # a line that slips all the time on a slowly drying drop (theta_R = theta_e): stiff
+    stiff = simulate(Scene(theta_r=0.4, alpha=float("inf"), k_ev=1e-8))
+    assert stiff.attrs["integrator"] == "DOP853, Rodas4 in stiff phases of every state (stiff free line)"
+    assert 0 < stiff.attrs["stiff_steps"] < stiff.attrs["steps"]
+    assert stiff.attrs["outcome_name"] == "completed"
+    assert np.all(stiff["state"].values == STATE_SLIP)
