@@ -33,6 +33,10 @@ from .contract import STATE_STICK, Scene, succeeded
 from .simulate import run_summary, simulate
 from .sweeps.grid import resolve_derived
 
+#: halvings of `simulated_critical_k_ev`'s bracket at most: from its width (ln 1e5) to the
+#: spacing of float64 numbers near ln k_ev takes about 55
+MAX_BISECTIONS = 200
+
 
 def _point_scene(ds: xr.Dataset, point: xr.Dataset) -> Scene:
     base = Scene.from_attrs(ds.attrs)
@@ -132,8 +136,13 @@ def simulated_critical_k_ev(scene: Scene, rtol: float = 1e-6, span: float = 1e-4
     The simulated counterpart of `theory.critical_k_ev` (Eq. 17) for the scene's other
     fields, searched in [span * Eq. 17 value, 10 * Eq. 17 value], assuming one crossing
     from multi-ring to single ring in that interval. NaN if no point of the interval forms
-    two rings (Eq. 17's value is 0, or creep removes the second ring there).
+    two rings (Eq. 17's value is 0, or creep removes the second ring there). `rtol`, the
+    width of the final bracket in log k_ev, must lie in (0, 1); below the spacing of
+    floating-point numbers the bisection stops at that spacing (at most `MAX_BISECTIONS`
+    halvings).
     """
+    rtol = theory.check_tolerance(rtol, "rtol")
+    span = theory.check_tolerance(span, "span")
     predicted = theory.critical_k_ev(scene)
     if predicted <= 0.0:
         return float("nan")
@@ -146,7 +155,9 @@ def simulated_critical_k_ev(scene: Scene, rtol: float = 1e-6, span: float = 1e-4
         return float("nan")
     if multiring(high):
         return float(np.exp(high))
-    while high - low > rtol:
+    for _ in range(MAX_BISECTIONS):
         mid = 0.5 * (low + high)
+        if high - low <= rtol or not low < mid < high:
+            break
         low, high = (mid, high) if multiring(mid) else (low, mid)
     return float(np.exp(low))

@@ -20,7 +20,7 @@ import warnings
 
 import numpy as np
 
-from .contract import Scene, check_radii
+from .contract import Scene, check_radii, check_range
 from .kernel import kernel_jit
 
 _SQRT_2PI = math.sqrt(2.0 * math.pi)
@@ -32,6 +32,15 @@ _SQRT_2 = math.sqrt(2.0)
 #: (`simulated_alpha_threshold`) is 1.53, 1.45 and 1.53 times Eq. 16's alpha* at
 #: (k_ev, theta_R) = (1e-5, 0.2), (1e-6, 0.3) and (3.7e-7, 0.2), theta_e = theta_0 = 0.4
 CREEP_FACTOR = 1.5
+
+
+def check_tolerance(tolerance, name: str = "tolerance") -> float:
+    """`tolerance` as a float, or a ValueError naming `name`, its value and the range (0, 1).
+
+    A relative tolerance of 0 or below would make a search run for ever; 1 or more asks
+    for no digit at all.
+    """
+    return check_range(name, tolerance, 0.0, 1.0, low_open=True, high_open=True)
 
 
 def _scene(scene) -> Scene:

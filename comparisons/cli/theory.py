@@ -14,6 +14,7 @@ from .options import add_scene_arguments, drop_from_args, scene_from_args
 
 def rows(scene, tolerance: float) -> list[dict]:
     """Each analytic result of the paper with its simulated counterpart (NaN where none)."""
+    theory.check_tolerance(tolerance)
     pred = theory.predictions(scene)
     rings = ring_table(simulate(scene))
     visible = rings.radius_pin.values[rings.visible.values == 1]

@@ -105,7 +105,7 @@ def adaptive_step(sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, e
             break
         rejected += 1
         h *= max(MIN_FACTOR, SAFETY * err**ERROR_EXPONENT) if math.isfinite(err) else MIN_FACTOR
-        if h < 1e-14 * max(1.0, sigma):
+        if not h >= 1e-14 * max(1.0, sigma):  # NaN too: every trial loop ends
             # err is NaN when the trial state was not finite
             outcome = STEP_TOO_SMALL if err >= 1.0 else NON_FINITE
             return outcome, h, h, rejected, new_rho, new_t, math.nan, math.nan
@@ -272,7 +272,7 @@ def adaptive_rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_
             break
         rejected += 1
         h *= max(ROS_MIN_FACTOR, SAFETY * err**ROS_ERROR_EXPONENT) if math.isfinite(err) else ROS_MIN_FACTOR
-        if h < 1e-14 * max(1.0, sigma):
+        if not h >= 1e-14 * max(1.0, sigma):  # NaN too: every trial loop ends
             outcome = STEP_TOO_SMALL if err >= 1.0 else NON_FINITE
             return outcome, h, h, rejected, new_rho, new_t, math.nan, math.nan
     if not (math.isfinite(new_rho) and math.isfinite(new_t)):

@@ -94,3 +94,22 @@ def test_predictions_of_the_default_scene():
     assert pred["theta_c"] == pytest.approx(0.28284271247461906, rel=1e-14)
     assert pred["multiring_possible"] is True
     assert pred["innermost_ring_radius"] == pytest.approx(theory.g(Scene(), pred["theta_c"]))
+
+
+@pytest.mark.parametrize("tolerance", [-1.0, 0.0, 1.0, math.nan, math.inf, True, "1e-3"])
+def test_a_tolerance_outside_0_1_is_refused_by_name(tolerance):
+    with pytest.raises(ValueError, match=r"tolerance=.*\(0, 1\)"):
+        theory.check_tolerance(tolerance)
+
+
+def test_the_simulated_critical_k_ev_search_is_bounded():
+    from reduced import phase
+
+    scene = Scene(alpha=float("inf"))
+    with pytest.raises(ValueError, match=r"rtol=-1.0 .*\(0, 1\)"):
+        phase.simulated_critical_k_ev(scene, rtol=-1.0)
+    # a bracket narrower than the float spacing: the bisection stops at the spacing (it
+    # looped for ever before); with a pinned line the boundary is Eq. 17's (module phase)
+    found = phase.simulated_critical_k_ev(scene, rtol=1e-300)
+    assert found == pytest.approx(theory.critical_k_ev(scene), rel=1e-6)  # measured: 1.8e-8
+    assert found == pytest.approx(phase.simulated_critical_k_ev(scene, rtol=1e-12), rel=1e-11)
