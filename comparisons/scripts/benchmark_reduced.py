@@ -9,9 +9,37 @@ contender the loosest rtol that reaches the ring accuracy (1e-6 and 1e-9), then 
 """
 
 import argparse
+import math
+import time
 
 from comparisons import compiled_peer
 from comparisons.benchmarks import benchmark_reduced, compare_kernels, format_benchmark, format_kernel_comparison
+from reduced import Numerics, Scene, run_kernel
+
+#: the constant-angle limits (a free line on a slowly drying drop) and a stiff stick-slip scene
+STIFF_SCENES = (
+    Scene(theta_r=0.0, alpha=0.0, k_ev=1e-8),
+    Scene(theta_r=0.2, alpha=0.0, k_ev=1e-8),
+    Scene(theta_r=0.4, alpha=math.inf, k_ev=1e-8),
+    Scene(theta_r=0.4, alpha=math.inf, k_ev=1e-10),
+    Scene(theta_0=0.1, theta_r=0.0, alpha=0.0, k_ev=1e-10),
+    Scene(k_ev=1e-8),
+)
+
+
+def stiff_scene_ratios(repeats: int, rtol: float) -> list[tuple[Scene, float, float, str]]:
+    """Each stiff scene's run time over the default scene's (the minima of interleaved runs), its time and method."""
+    numerics = Numerics(rtol=rtol, throw=False)
+    out = []
+    for scene in STIFF_SCENES:
+        best = {"default": math.inf, "stiff": math.inf}
+        for _ in range(repeats):
+            for name, s in (("default", Scene()), ("stiff", scene)):
+                start = time.perf_counter()
+                run = run_kernel(s, numerics)
+                best[name] = min(best[name], time.perf_counter() - start)
+        out.append((scene, best["stiff"] / best["default"], best["stiff"], f"{run.outcome.label}, {run.method}"))
+    return out
 
 
 def main(argv=None):
@@ -25,7 +53,13 @@ def main(argv=None):
         help="git revision whose kernel to time side by side with the working tree's ('none': skip)",
     )
     parser.add_argument("--no-peer", action="store_true", help="skip the compiled peer (numbalsoda)")
+    parser.add_argument("--no-stiff", action="store_true", help="skip the stiff scenes' times against the default's")
     args = parser.parse_args(argv)
+    if not args.no_stiff:
+        for rtol in (1e-10, 1e-6):
+            print(f"stiff scenes at rtol={rtol:g}, time per run over the default scene's (minimum of interleaved runs):")
+            for scene, ratio, seconds, how in stiff_scene_ratios(max(20, args.repeats // 10), rtol):
+                print(f"  {ratio:6.2f}  {1e6 * seconds:8.1f} us  {how}  {scene}")
     if args.against.lower() != "none":
         print(format_kernel_comparison(compare_kernels(args.against, repeats=args.repeats)))
     print(format_benchmark(benchmark_reduced(repeats=args.repeats, method=args.method)))
