@@ -57,7 +57,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     if not args.no_stiff:
         for rtol in (1e-10, 1e-6):
-            print(f"stiff scenes at rtol={rtol:g}, time per run over the default scene's (minimum of interleaved runs):")
+            print(f"stiff scenes at rtol={rtol:g}, time per run over the default scene's (minima, interleaved):")
             for scene, ratio, seconds, how in stiff_scene_ratios(max(20, args.repeats // 10), rtol):
                 print(f"  {ratio:6.2f}  {1e6 * seconds:8.1f} us  {how}  {scene}")
     if args.against.lower() != "none":
