@@ -433,7 +433,8 @@ def test_the_method_is_chosen_by_the_scene():
     p, _q = kernel_inputs(Scene(), Numerics())
     b = p[_layout.P_B]
     assert p[_layout.P_FREE_RATE] == pytest.approx(6.0 * b * 0.4**4, rel=1e-15)
-    assert p[_layout.P_FREE_RATE] == pytest.approx(68.3, rel=1e-3)
+    # B = (pi theta_0 / 4)^(1/3) / (6 C theta_e^3 k_ev theta_0) = 442.5 (Scene.capillary_speed / theta_0)
+    assert p[_layout.P_FREE_RATE] == pytest.approx(67.98, rel=1e-3)
     assert _kernel.method_of(p) == _layout.RODAS4_IN_STICK
     # k_ev scales the rate as 1 / k_ev; a pinned line (alpha = inf) still slips freely
     for k_ev, family in ((1e-5, _layout.RODAS4_IN_STICK), (1e-7, _layout.RODAS4_IN_EVERY_STATE)):
