@@ -28,7 +28,12 @@ class Numerics:
         stuck line grazes d theta/dt = 0; the explicit pair alone, at its stability
         boundary there, broke it into spurious stick phases at loose tolerances (4359 and
         729 at rtol 1e-4 and 1e-6), while Rodas4 finds the 14 stick phases of a tight run
-        at every rtol from 1e-4 to 1e-12.
+        at every rtol from 1e-4 to 1e-12. A scene whose freely moving line is stiff
+        (`reduced.kernel.free_line_rate` above `reduced.kernel.STIFF_SCENE_RATE`: k_ev
+        below ~7e-6 at the paper's angles) takes Rodas4 in long stiff slip and
+        constant-friction phases too, where the line dries at a nearly constant angle;
+        the result's ``integrator`` attribute names the method and ``stiff_steps``
+        counts the Rodas4 steps.
     max_step : float
         Largest step in ln V; it also bounds the spacing of the stored samples from which
         the deposit profile is interpolated. The default, 100, is longer than any run (ln V

@@ -7,7 +7,16 @@ creeps (small k_ev) is stiff: rho relaxes to its slow solution at a rate |d f_rh
 far above that of the evaporation, and DOP853's step would be bounded by its stability
 (|d f_rho/d rho| h below about 6), not by its error. There the kernel takes Rodas4 steps
 (`_stepper.rosenbrock_step`): from when the rate times the step exceeds `STIFF_ON` until
-it falls below `STIFF_OFF` (the hysteresis keeps the choice from flickering). After every
+it falls below `STIFF_OFF` (the hysteresis keeps the choice from flickering). A line that
+moves freely (slip, or a law that never switches) on a drop that dries slowly is stiff
+too: it dries at a nearly constant angle (the quasi-static, constant-angle mode), and
+DOP853 alone ended such runs after 200,000 steps at its stability boundary. A scene
+whose free line relaxes faster than `STIFF_SCENE_RATE` per unit of ln V at R0
+(`_inputs.free_line_rate`, `method_of`) takes Rodas4 in the other states as well, once
+a phase has taken `STIFF_PHASE_STEPS` stiff DOP853 steps: the short slips between stick
+phases keep DOP853, whose order-7 dense output locates the next pinning more accurately.
+``info[I_METHOD]`` records the scene's choice and ``info[I_STIFF_STEPS]`` the Rodas4
+steps. A line whose theta_R is theta_e never pins (`pinning_possible`). After every
 accepted step `_events.first_switch` locates the earliest switch of Eq. 10 inside it (on
 the step's dense output), and the run goes on in the other state from there (`_next_state`),
 with the friction weight the law gives that state (`_model.friction_weight`): the state

@@ -23,11 +23,13 @@ from reduced.simulate import kernel_inputs
 ROOT = Path(__file__).resolve().parents[2]
 
 # scenes run as plain Python: two-state friction with finite alpha, a pinned line
-# (closed-form stick phases) and a run whose switches accumulate (Aitken extrapolation)
+# (closed-form stick phases), a run whose switches accumulate (Aitken extrapolation) and
+# a stiff free line (Rodas4 outside stick phases)
 PYTHON_SCENES = {
     "default": Scene(),
     "pinned": Scene(alpha=float("inf")),
     "accumulating": Scene(theta_r=0.3, k_ev=0.01),
+    "stiff-free-line": Scene(theta_r=0.0, alpha=0.0, k_ev=5e-6),  # free-line rate 1.4e4
 }
 
 
