@@ -72,23 +72,26 @@ def test_the_valid_domain_keeps_its_invariants_many_cases(scene):
 
 
 @st.composite
-def slow_drying_scenes(draw):
-    """Valid scenes down to k_ev = 1e-10, with the ends of alpha (0, inf) and of theta_R (0, theta_e).
+def slow_drying_runs(draw):
+    """A valid scene down to k_ev = 1e-10, with the ends of alpha (0, inf) and of theta_R (0, theta_e), and an rtol.
 
     theta_R is theta_e itself or at most 0.99 theta_e: closer below theta_e, the ring
     spacing of Eq. 15, r (1 - (theta_R/theta_e)^(1/3)), falls below 0.3 % of r and a
     pinning line goes through more than `Numerics.max_events` stick-slip cycles (measured
     at k_ev = 1e-9, alpha = inf: 5.1e4 at theta_R = 0.999 theta_e, 3.6e5 at 0.9999).
-    A finite alpha is at least 1e-2: at alpha = 1e-3, theta_R = 0, k_ev = 1e-10 the line
-    switches hundreds of times between two nearly equal frictions on the stiff slow
-    solution, and at rtol 1e-4 that broke the invariants (INVARIANT_BROKEN).
+    The rtol is the default or looser: 1e-6, and 1e-4 where alpha is 0 or at least 1e-2
+    (at alpha = 1e-3, theta_R = 0, k_ev = 1e-10, where the stuck line creeps as fast as a
+    slipping one, the line switched hundreds of times on the stiff slow solution and at
+    rtol 1e-4 broke the invariants: INVARIANT_BROKEN, 1 of 300 random such scenes).
     """
     theta_e = draw(st.floats(0.02, 0.95))
     theta_0 = theta_e * draw(st.one_of(st.just(1.0), st.floats(0.2, 1.0)))
     theta_r = theta_e * draw(st.one_of(st.sampled_from([0.0, 1.0]), st.floats(0.0, 0.99)))
     k_ev = 10 ** draw(st.floats(-10.0, -0.5))
-    alpha = draw(st.one_of(st.sampled_from([0.0, math.inf]), st.floats(1e-2, 1e5)))
-    return Scene(theta_0=theta_0, theta_e=theta_e, theta_r=min(theta_r, theta_e), k_ev=k_ev, alpha=alpha)
+    alpha = draw(st.one_of(st.sampled_from([0.0, math.inf]), st.floats(1e-4, 1e5)))
+    rtols = [1e-10, 1e-6] + ([1e-4] if alpha == 0.0 or alpha >= 1e-2 else [])
+    scene = Scene(theta_0=theta_0, theta_e=theta_e, theta_r=min(theta_r, theta_e), k_ev=k_ev, alpha=alpha)
+    return scene, draw(st.sampled_from(rtols))
 
 
 def check_completes(scene: Scene, rtol: float):
@@ -98,22 +101,17 @@ def check_completes(scene: Scene, rtol: float):
     assert run.steps < 100_000, (scene, rtol, run.steps)
 
 
-# the default tolerance and looser ones (at rtol ~ 1e-2 the invariant check, documented in
-# `Numerics`, ends some runs as INVARIANT_BROKEN)
-RTOLS = st.sampled_from([1e-10, 1e-6, 1e-4])
-
-
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(slow_drying_scenes(), RTOLS)
-def test_every_slowly_drying_scene_completes(scene, rtol):
-    check_completes(scene, rtol)
+@given(slow_drying_runs())
+def test_every_slowly_drying_scene_completes(run):
+    check_completes(*run)
 
 
 @pytest.mark.slow
 @settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(slow_drying_scenes(), RTOLS)
-def test_every_slowly_drying_scene_completes_many_cases(scene, rtol):
-    check_completes(scene, rtol)
+@given(slow_drying_runs())
+def test_every_slowly_drying_scene_completes_many_cases(run):
+    check_completes(*run)
 
 
 FIELDS = ("theta_0", "theta_e", "theta_r", "k_ev", "C", "alpha")
