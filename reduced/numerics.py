@@ -30,7 +30,7 @@ class Numerics:
         729 at rtol 1e-4 and 1e-6), while Rodas4 finds the 14 stick phases of a tight run
         at every rtol from 1e-4 to 1e-12. A scene whose freely moving line is stiff
         (`reduced.kernel.free_line_rate` above `reduced.kernel.STIFF_SCENE_RATE`: k_ev
-        below ~7e-6 at the paper's angles) takes Rodas4 in long stiff slip and
+        below ~7e-5 at the paper's angles) takes Rodas4 in long stiff slip and
         constant-friction phases too, where the line dries at a nearly constant angle;
         the result's ``integrator`` attribute names the method and ``stiff_steps``
         counts the Rodas4 steps.

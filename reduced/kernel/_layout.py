@@ -69,7 +69,10 @@ N_INFO = 9
 # where a stick phase is stiff, else DOP853; or, for a scene whose freely moving line is
 # stiff (`_inputs.free_line_rate` above `STIFF_SCENE_RATE`), Rodas4 where a phase of any state is
 RODAS4_IN_STICK, RODAS4_IN_EVERY_STATE = 0, 1
-STIFF_SCENE_RATE = 1e4
+# measured on a constant-friction line at theta_0 = theta_e = 0.4, rtol 1e-10, against the
+# default scene's time: rate 680 (k_ev = 1e-4) 1.96x with DOP853 outside stick, 2.03x with
+# Rodas4 allowed; rate 2270 (k_ev = 3e-5) 6.7x and 2.9x; rate 6800 (1e-5) 13.6x and 2.8x
+STIFF_SCENE_RATE = 1e3
 
 # columns of the sample table
 COL_SIGMA, COL_RHO, COL_TIME, COL_STATE, COL_DRHO, COL_D2RHO = range(6)

@@ -439,7 +439,7 @@ def test_the_method_is_chosen_by_the_scene():
     assert p[_layout.P_FREE_RATE] == pytest.approx(67.98, rel=1e-3)
     assert _kernel.method_of(p) == _layout.RODAS4_IN_STICK
     # k_ev scales the rate as 1 / k_ev; a pinned line (alpha = inf) still slips freely
-    for k_ev, family in ((1e-5, _layout.RODAS4_IN_STICK), (1e-7, _layout.RODAS4_IN_EVERY_STATE)):
+    for k_ev, family in ((1e-4, _layout.RODAS4_IN_STICK), (1e-5, _layout.RODAS4_IN_EVERY_STATE)):
         p, _q = kernel_inputs(Scene(k_ev=k_ev, alpha=float("inf")), Numerics())
         assert _kernel.method_of(p) == family
     # theta_R = theta_e: the line can never pin
