@@ -63,7 +63,9 @@ N_PARAMS = P_FREE_RATE + 1
 N_NUMERICS = 7
 # layout of the info vector returned with the samples
 I_OUTCOME, I_STEPS, I_EVENTS, I_REJECTED, I_R_ACC, I_T_ACC, I_RHS_EVALS, I_METHOD, I_STIFF_STEPS = range(9)
-N_INFO = 9
+# where the stick-slip cycles began to be averaged (`CYCLE_RESOLUTION`): R and t, NaN if not
+I_R_AVG, I_T_AVG = 9, 10
+N_INFO = 11
 
 # the integration methods of a run, as ``info[I_METHOD]`` records them (`_machine`): Rodas4
 # where a stick phase is stiff, else DOP853; or, for a scene whose freely moving line is
@@ -73,6 +75,12 @@ RODAS4_IN_STICK, RODAS4_IN_EVERY_STATE = 0, 1
 # default scene's time: rate 680 (k_ev = 1e-4) 1.96x with DOP853 outside stick, 2.03x with
 # Rodas4 allowed; rate 2270 (k_ev = 3e-5) 6.7x and 2.9x; rate 6800 (1e-5) 13.6x and 2.8x
 STIFF_SCENE_RATE = 1e3
+
+# the resolution of the stick-slip cycles: a scene whose cycles move the line by less than
+# this fraction of R (Eq. 15: 1 - (theta_R / theta_e)^(1/3), theta_R above 0.997 theta_e)
+# goes on, once a cycle it ran is that fine too, with the cycle-averaged line held at
+# theta_R (`_machine.held_phase`); ``info[I_R_AVG]`` and ``info[I_T_AVG]`` say where
+CYCLE_RESOLUTION = 1e-3
 
 # columns of the sample table
 COL_SIGMA, COL_RHO, COL_TIME, COL_STATE, COL_DRHO, COL_D2RHO = range(6)

@@ -56,24 +56,29 @@ from ._layout import (
     COL_TIME,
     COMPLETED,
     CONSTANT,
+    CYCLE_RESOLUTION,
     I_EVENTS,
     I_METHOD,
     I_OUTCOME,
     I_R_ACC,
+    I_R_AVG,
     I_REJECTED,
     I_RHS_EVALS,
     I_STEPS,
     I_STIFF_STEPS,
     I_T_ACC,
+    I_T_AVG,
     MAX_EVENTS,
     MAX_STEPS,
     N_COLS,
     N_INFO,
+    P_B,
     P_FREE_RATE,
     P_LOG_THETA0,
     P_LOG_THETAR,
     P_SWITCHES,
     P_THETAE2,
+    P_W_SLIP,
     P_W_STICK,
     Q_ACC_RTOL,
     Q_ATOL,
@@ -119,17 +124,24 @@ def initial_state(p):
 
 
 @kernel_jit
-def _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals):
-    """Append a sample with its slope f_rho (growing the table when full); return the table and new count.
-
-    The second derivative costs one evaluation; a pinned line (w = 0) records zero slopes.
-    """
+def _room(table, n):
+    """The table, doubled if it is full at `n` rows."""
     if n == table.shape[0]:
         bigger = np.empty((2 * table.shape[0], N_COLS))
         for i in range(n):  # element loops: a slice assignment here costs seconds of compiling
             for j in range(N_COLS):
                 bigger[i, j] = table[i, j]
         table = bigger
+    return table
+
+
+@kernel_jit
+def _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals):
+    """Append a sample with its slope f_rho (growing the table when full); return the table and new count.
+
+    The second derivative costs one evaluation; a pinned line (w = 0) records zero slopes.
+    """
+    table = _room(table, n)
     table[n, COL_SIGMA] = sigma
     table[n, COL_RHO] = rho
     table[n, COL_TIME] = tt
@@ -194,6 +206,65 @@ def pinning_possible(p):
     crossing of the slip rate's zero would be located only to be refused.
     """
     return p[P_LOG_THETAR] < 0.5 * math.log(p[P_THETAE2]) - 1e-12
+
+
+@kernel_jit
+def cycles_fine(p):
+    """Whether the scene's stick-slip cycles are finer than `CYCLE_RESOLUTION` (Eq. 15).
+
+    A cycle moves a line that slips back to theta_e by Delta L = R (1 - (theta_R /
+    theta_e)^(1/3)) (`reduced.theory.ring_spacing`).
+    """
+    if not pinning_possible(p) or p[P_LOG_THETAR] < -1e300:
+        return False
+    return -math.expm1((p[P_LOG_THETAR] - 0.5 * math.log(p[P_THETAE2])) / 3.0) < CYCLE_RESOLUTION
+
+
+@kernel_jit
+def held_end(rho, p):
+    """ln R where a line held at theta_R stops being held: there a free slip no longer raises theta.
+
+    Held, the line recedes at d rho / d sigma = -1/3; it is held while a free slip at
+    theta_R would recede faster (3 (1/4 + B X) w_slip > 1, X = theta_R^2 (theta_e^2 -
+    theta_R^2) R), which holds down to R_h = (1 / (3 w_slip) - 1/4) / (B theta_R^2
+    (theta_e^2 - theta_R^2)). Returns max(ln R_h, -inf) and never more than `rho`.
+    """
+    theta_r2 = math.exp(2.0 * p[P_LOG_THETAR])
+    numerator = 1.0 / (3.0 * p[P_W_SLIP]) - 0.25
+    denominator = p[P_B] * theta_r2 * (p[P_THETAE2] - theta_r2)
+    if not numerator > 0.0 or not denominator > 0.0:
+        return rho
+    return min(rho, math.log(numerator / denominator))
+
+
+@kernel_jit
+def held_phase(table, n, sigma, rho, tt, sigma_end, p):
+    """The cycle-averaged line held at theta_R from a depinning (sigma, rho, t), in closed form.
+
+    Where the stick-slip cycles are finer than `CYCLE_RESOLUTION` of R, the line is
+    averaged over them: it stays at the depinning angle theta_R, rho = rho_d - (sigma -
+    sigma_d) / 3, with dt/dsigma = V / R, until `held_end` (or the end of drying). At every
+    sigma the full staircase of cycles lies between this line (the depinnings, theta =
+    theta_R) and the pinnings (theta at most theta_e), within one cycle's Delta L of it.
+    Samples are stored as slip every 0.05 in sigma; returns the table, the count and the
+    end (sigma, rho, t).
+    """
+    rho_h = held_end(rho, p)
+    sigma_h = min(sigma + 3.0 * (rho - rho_h), sigma_end)
+    pieces = max(1, int(math.ceil((sigma_h - sigma) / 0.05)))
+    scale = 1.5 * math.exp(-rho - sigma)
+    for i in range(pieces + 1):
+        delta = (sigma_h - sigma) * i / pieces
+        table = _room(table, n)
+        table[n, COL_SIGMA] = sigma + delta
+        table[n, COL_RHO] = rho - delta / 3.0
+        table[n, COL_TIME] = tt - scale * math.expm1(-2.0 * delta / 3.0)
+        table[n, COL_STATE] = SLIP
+        table[n, COL_DRHO] = -1.0 / 3.0
+        table[n, COL_D2RHO] = 0.0
+        n += 1
+    delta = sigma_h - sigma
+    return table, n, sigma_h, rho - delta / 3.0, tt - scale * math.expm1(-2.0 * delta / 3.0)
 
 
 @kernel_jit
@@ -328,6 +399,8 @@ def integrate(p, q):
     info = np.zeros(N_INFO)
     info[I_R_ACC] = np.nan
     info[I_T_ACC] = np.nan
+    info[I_R_AVG] = np.nan
+    info[I_T_AVG] = np.nan
     table = np.empty((256, N_COLS))
     # Counters and flags passed to compiled functions start as np.int64 / np.bool_: numba
     # types a literal 0 or True by its value and compiles a specialisation for it.
@@ -349,6 +422,7 @@ def integrate(p, q):
     h = min(INITIAL_STEP, max_step)
     h_of_state = np.full(3, h)  # last accepted step of each state, to restart a phase with
     pin_allowed = np.bool_(pinning_possible(p))
+    fine = np.bool_(cycles_fine(p))
     depinning_radii = np.zeros(3)
     depinnings = np.int64(0)
     method = DOP853
@@ -390,6 +464,11 @@ def integrate(p, q):
             if accumulated:
                 pin_allowed = False
                 outcome = ACCUMULATED
+            elif state == SLIP and fine and depinnings >= 2:  # after one full cycle
+                info[I_R_AVG] = math.exp(rho)
+                info[I_T_AVG] = tt
+                table, n, sigma, rho, tt = held_phase(table, n, sigma, rho, tt, sigma_end, p)
+                pin_allowed = False
             w = friction_weight(state, p)
             h = h_of_state[state]
             method = DOP853

@@ -18,15 +18,18 @@ from ._layout import (
     COL_STATE,
     COL_TIME,
     COMPLETED,
+    CYCLE_RESOLUTION,
     I_EVENTS,
     I_METHOD,
     I_OUTCOME,
     I_R_ACC,
+    I_R_AVG,
     I_REJECTED,
     I_RHS_EVALS,
     I_STEPS,
     I_STIFF_STEPS,
     I_T_ACC,
+    I_T_AVG,
     INVARIANT_BROKEN,
     RODAS4_IN_EVERY_STATE,
     RODAS4_IN_STICK,
@@ -62,12 +65,22 @@ def outcome_message(code, time, sigma, rho, accumulation_radius, accumulation_ti
     return f"{outcome_of(code).message} after {int(steps)} steps and {int(events)} switching events, {where}"
 
 
+def averaging_message(radius, time) -> str:
+    """The sentence saying that the stick-slip cycles inside R were averaged, or "" if they were not."""
+    if math.isnan(radius):
+        return ""
+    return (
+        f"; the stick-slip cycles, finer than {CYCLE_RESOLUTION:g} R (Eq. 15), were averaged from"
+        f" R={radius:.8g} (t={time:.6g}): the line held at theta_R, no rings resolved inside"
+    )
+
+
 def message_of(last: list, numbers: list) -> str:
     """`outcome_message` from a run's last sample row and info vector, both as Python lists."""
     return outcome_message(
         int(numbers[I_OUTCOME]), last[COL_TIME], last[COL_SIGMA], last[COL_RHO],
         numbers[I_R_ACC], numbers[I_T_ACC], numbers[I_STEPS], numbers[I_EVENTS],
-    )  # fmt: skip
+    ) + averaging_message(numbers[I_R_AVG], numbers[I_T_AVG])  # fmt: skip
 
 
 class KernelRun(NamedTuple):
@@ -148,6 +161,15 @@ class KernelRun(NamedTuple):
     @property
     def accumulation_time(self) -> float:
         return float(self.info[I_T_ACC])
+
+    @property
+    def averaged_radius(self) -> float:
+        """R from which the stick-slip cycles, finer than `CYCLE_RESOLUTION`, were averaged; NaN if not."""
+        return float(self.info[I_R_AVG])
+
+    @property
+    def averaged_time(self) -> float:
+        return float(self.info[I_T_AVG])
 
     @property
     def drying_time(self) -> float:
