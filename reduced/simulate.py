@@ -211,7 +211,6 @@ def _to_dataset(theta_0: float, run_attrs: dict, table: np.ndarray, info: np.nda
     attrs["accumulation_time"] = numbers[kernel.I_T_ACC]
     attrs["averaged_radius"] = numbers[kernel.I_R_AVG]
     attrs["averaged_time"] = numbers[kernel.I_T_AVG]
-    attrs["cycle_resolution"] = kernel.CYCLE_RESOLUTION
     attrs["drying_time"] = last[COL_TIME]
     return make_dataset(data_vars, coords, attrs)
 

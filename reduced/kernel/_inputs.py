@@ -22,6 +22,7 @@ from ._layout import (
     P_W_STICK,
     Q_ACC_RTOL,
     Q_ATOL,
+    Q_CYCLE_RESOLUTION,
     Q_MAX_EVENTS,
     Q_MAX_STEP,
     Q_MAX_STEPS,
@@ -95,4 +96,5 @@ def numerics_vector(numerics) -> np.ndarray:
     q[Q_ACC_RTOL] = numerics.accumulation_rtol
     q[Q_MAX_STEPS] = numerics.max_steps
     q[Q_MAX_EVENTS] = numerics.max_events
+    q[Q_CYCLE_RESOLUTION] = numerics.cycle_resolution
     return q

@@ -59,11 +59,12 @@ P_SWITCHES = P_WEIGHTS + 3
 P_FREE_RATE = P_WEIGHTS + 4
 N_PARAMS = P_FREE_RATE + 1
 # layout of the numerics vector
-(Q_RTOL, Q_ATOL, Q_MAX_STEP, Q_SIGMA_END, Q_ACC_RTOL, Q_MAX_STEPS, Q_MAX_EVENTS) = range(7)
-N_NUMERICS = 7
+(Q_RTOL, Q_ATOL, Q_MAX_STEP, Q_SIGMA_END, Q_ACC_RTOL, Q_MAX_STEPS, Q_MAX_EVENTS, Q_CYCLE_RESOLUTION) = range(8)
+N_NUMERICS = 8
 # layout of the info vector returned with the samples
 I_OUTCOME, I_STEPS, I_EVENTS, I_REJECTED, I_R_ACC, I_T_ACC, I_RHS_EVALS, I_METHOD, I_STIFF_STEPS = range(9)
-# where the stick-slip cycles began to be averaged (`CYCLE_RESOLUTION`): R and t, NaN if not
+# where the stick-slip cycles, finer than ``q[Q_CYCLE_RESOLUTION]`` R (Eq. 15), began to be
+# averaged (`_machine.held_phase`): R and t, NaN if they were not
 I_R_AVG, I_T_AVG = 9, 10
 N_INFO = 11
 
@@ -76,11 +77,6 @@ RODAS4_IN_STICK, RODAS4_IN_EVERY_STATE = 0, 1
 # Rodas4 allowed; rate 2270 (k_ev = 3e-5) 6.7x and 2.9x; rate 6800 (1e-5) 13.6x and 2.8x
 STIFF_SCENE_RATE = 1e3
 
-# the resolution of the stick-slip cycles: a scene whose cycles move the line by less than
-# this fraction of R (Eq. 15: 1 - (theta_R / theta_e)^(1/3), theta_R above 0.997 theta_e)
-# goes on, once a cycle it ran is that fine too, with the cycle-averaged line held at
-# theta_R (`_machine.held_phase`); ``info[I_R_AVG]`` and ``info[I_T_AVG]`` say where
-CYCLE_RESOLUTION = 1e-3
 
 # columns of the sample table
 COL_SIGMA, COL_RHO, COL_TIME, COL_STATE, COL_DRHO, COL_D2RHO = range(6)

@@ -56,7 +56,6 @@ from ._layout import (
     COL_TIME,
     COMPLETED,
     CONSTANT,
-    CYCLE_RESOLUTION,
     I_EVENTS,
     I_METHOD,
     I_OUTCOME,
@@ -82,6 +81,7 @@ from ._layout import (
     P_W_STICK,
     Q_ACC_RTOL,
     Q_ATOL,
+    Q_CYCLE_RESOLUTION,
     Q_MAX_EVENTS,
     Q_MAX_STEP,
     Q_MAX_STEPS,
@@ -209,15 +209,15 @@ def pinning_possible(p):
 
 
 @kernel_jit
-def cycles_fine(p):
-    """Whether the scene's stick-slip cycles are finer than `CYCLE_RESOLUTION` (Eq. 15).
+def cycles_fine(p, resolution):
+    """Whether the scene's stick-slip cycles move the line by less than `resolution` R (Eq. 15).
 
     A cycle moves a line that slips back to theta_e by Delta L = R (1 - (theta_R /
     theta_e)^(1/3)) (`reduced.theory.ring_spacing`).
     """
     if not pinning_possible(p) or p[P_LOG_THETAR] < -1e300:
         return False
-    return -math.expm1((p[P_LOG_THETAR] - 0.5 * math.log(p[P_THETAE2])) / 3.0) < CYCLE_RESOLUTION
+    return -math.expm1((p[P_LOG_THETAR] - 0.5 * math.log(p[P_THETAE2])) / 3.0) < resolution
 
 
 @kernel_jit
@@ -241,7 +241,7 @@ def held_end(rho, p):
 def held_phase(table, n, sigma, rho, tt, sigma_end, p):
     """The cycle-averaged line held at theta_R from a depinning (sigma, rho, t), in closed form.
 
-    Where the stick-slip cycles are finer than `CYCLE_RESOLUTION` of R, the line is
+    Where the stick-slip cycles are finer than the resolution (`cycles_fine`), the line is
     averaged over them: it stays at the depinning angle theta_R, rho = rho_d - (sigma -
     sigma_d) / 3, with dt/dsigma = V / R, until `held_end` (or the end of drying). At every
     sigma the full staircase of cycles lies between this line (the depinnings, theta =
@@ -422,7 +422,7 @@ def integrate(p, q):
     h = min(INITIAL_STEP, max_step)
     h_of_state = np.full(3, h)  # last accepted step of each state, to restart a phase with
     pin_allowed = np.bool_(pinning_possible(p))
-    fine = np.bool_(cycles_fine(p))
+    fine = np.bool_(cycles_fine(p, q[Q_CYCLE_RESOLUTION]))
     depinning_radii = np.zeros(3)
     depinnings = np.int64(0)
     method = DOP853

@@ -18,7 +18,6 @@ from ._layout import (
     COL_STATE,
     COL_TIME,
     COMPLETED,
-    CYCLE_RESOLUTION,
     I_EVENTS,
     I_METHOD,
     I_OUTCOME,
@@ -70,7 +69,7 @@ def averaging_message(radius, time) -> str:
     if math.isnan(radius):
         return ""
     return (
-        f"; the stick-slip cycles, finer than {CYCLE_RESOLUTION:g} R (Eq. 15), were averaged from"
+        f"; the stick-slip cycles, finer than the cycle resolution (Eq. 15), were averaged from"
         f" R={radius:.8g} (t={time:.6g}): the line held at theta_R, no rings resolved inside"
     )
 
@@ -164,7 +163,7 @@ class KernelRun(NamedTuple):
 
     @property
     def averaged_radius(self) -> float:
-        """R from which the stick-slip cycles, finer than `CYCLE_RESOLUTION`, were averaged; NaN if not."""
+        """R from which the stick-slip cycles, finer than the cycle resolution, were averaged; NaN if not."""
         return float(self.info[I_R_AVG])
 
     @property

@@ -348,3 +348,65 @@ def test_the_result_names_its_integration_method():
     assert 0 < stiff.attrs["stiff_steps"] < stiff.attrs["steps"]
     assert stiff.attrs["outcome_name"] == "completed"
     assert np.all(stiff["state"].values == STATE_SLIP)
+
+
+# theta_R = 0.999 theta_e: Eq. 15 spacing 3.3e-4 R, finer than the default cycle resolution
+_FINE = {"theta_r": 0.3996, "k_ev": 1e-6}
+
+
+@pytest.mark.parametrize("alpha", [1e3, math.inf])
+def test_fine_cycles_are_averaged_close_to_the_full_run(alpha):
+    # the full run (cycle_resolution = 0) resolves 5000-5500 cycles; the averaged one runs
+    # one, then holds the line at theta_R. Outside the switch the rings are the same to the
+    # bit; at every volume (so at every deposited fraction, (1 - sqrt V)^2) the radii agree
+    # within the first cycle's Delta L (measured 3.1e-3 R over theta_e 0.4, 0.8, theta_R
+    # 0.9975-0.9995 theta_e, k_ev 1e-4-1e-10: at most 4.0e-3), and so does the drying time
+    # (measured 2e-4 here, 5.4e-4 at most over that grid)
+    scene = Scene(alpha=alpha, **_FINE)
+    averaged = reduced.run_kernel(scene)
+    full = reduced.run_kernel(scene, Numerics(cycle_resolution=0.0, max_events=10**5))
+    assert math.isnan(full.averaged_radius) and full.events > 9000, full.events
+    assert averaged.events == 3 and averaged.averaged_radius > 0.99
+    pins_a, _ = averaged.stick_phases()
+    pins_f, _ = full.stick_phases()
+    np.testing.assert_array_equal(averaged.table[pins_a], full.table[pins_f[: pins_a.size]])
+    assert averaged.drying_time == pytest.approx(full.drying_time, rel=5e-4)
+    sigma = np.linspace(0.0, min(averaged.table[-1, 0], full.table[-1, 0]), 20001)
+    rho_a = np.interp(sigma, averaged.table[:, 0], averaged.log_radius)
+    rho_f = np.interp(sigma, full.table[:, 0], full.log_radius)
+    gap = np.max(np.abs(np.expm1(rho_a - rho_f)))
+    assert 1e-5 < gap < 4e-3, gap  # the held line is not the staircase, but within one cycle of it
+
+
+def test_averaged_line_is_held_at_theta_r_down_to_eq_20():
+    scene = Scene(alpha=1e3, **_FINE)
+    ds = simulate(scene)
+    assert ds.attrs["outcome"] == reduced.Outcome.COMPLETED
+    assert "averaged from R=" in ds.attrs["outcome_message"]
+    r_avg = ds.attrs["averaged_radius"]
+    radius, time = ds.contact_radius.values, ds.time.values
+    held = (time > ds.attrs["averaged_time"]) & (radius > theory.innermost_ring_radius(scene) * (1 + 1e-12))
+    assert radius[held].max() < r_avg
+    assert held.sum() > 10
+    np.testing.assert_allclose(ds.contact_angle.values[held], scene.theta_r, rtol=1e-12)
+    assert np.all(ds.state.values[held] == STATE_SLIP)
+    # the held line ends where a free slip at theta_R no longer raises theta: Eq. 20's R_S
+    p = reduced.kernel.parameters(scene)
+    r_h = math.exp(reduced.kernel.held_end(0.0, p))
+    assert r_h == pytest.approx(theory.innermost_ring_radius(scene), rel=1e-12)
+    assert ring_table(ds).sizes["ring"] == 2  # the stick phases of the one resolved cycle
+
+
+@pytest.mark.parametrize("scene", [Scene(), Scene(theta_r=0.395, k_ev=1e-6), Scene(theta_r=0.3, alpha=math.inf)])
+def test_scenes_coarser_than_the_cycle_resolution_are_unchanged(scene):
+    # theta_R up to 0.9875 theta_e (Eq. 15: 4.2e-3 R per cycle): no averaging, the same bits
+    default = reduced.run_kernel(scene)
+    resolved = reduced.run_kernel(scene, Numerics(cycle_resolution=0.0))
+    assert math.isnan(default.averaged_radius)
+    np.testing.assert_array_equal(default.table, resolved.table)
+    np.testing.assert_array_equal(default.info, resolved.info, strict=True)
+
+
+def test_cycle_resolution_is_checked():
+    with pytest.raises(ValueError, match=r"cycle_resolution=-0.001 is outside the allowed range \[0, 0.01\]"):
+        Numerics(cycle_resolution=-1e-3)
