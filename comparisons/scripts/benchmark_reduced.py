@@ -25,20 +25,36 @@ STIFF_SCENES = (
     Scene(theta_0=0.1, theta_r=0.0, alpha=0.0, k_ev=1e-10),
     Scene(k_ev=1e-8),
 )
+#: theta_R just below theta_e (Eq. 15 spacing 3.3e-3 R down to 3.3e-5 R): resolved below
+#: 0.997 theta_e, averaged after one cycle above (`Numerics.cycle_resolution`)
+FINE_CYCLE_SCENES = tuple(
+    Scene(theta_r=0.4 * ratio, alpha=alpha, k_ev=1e-9)
+    for ratio in (0.99, 0.995, 0.998, 0.999, 0.9999)
+    for alpha in (1e6, math.inf)
+)
 
 
-def stiff_scene_ratios(repeats: int, rtol: float) -> list[tuple[Scene, float, float, str]]:
-    """Each stiff scene's run time over the default scene's (the minima of interleaved runs), its time and method."""
-    numerics = Numerics(rtol=rtol, throw=False)
+def stiff_scene_ratios(
+    repeats: int, rtol: float, scenes=STIFF_SCENES, **changes
+) -> list[tuple[Scene, float, float, str]]:
+    """Each scene's run time over the default scene's (the minima of interleaved runs), its time and method.
+
+    ``changes`` are `Numerics` settings of the scenes' runs (the default scene keeps its own).
+    """
+    default = Numerics(rtol=rtol, throw=False)
+    numerics = default.replace(**changes)
     out = []
-    for scene in STIFF_SCENES:
+    for scene in scenes:
         best = {"default": math.inf, "stiff": math.inf}
         for _ in range(repeats):
-            for name, s in (("default", Scene()), ("stiff", scene)):
+            for name, s, n in (("default", Scene(), default), ("stiff", scene, numerics)):
                 start = time.perf_counter()
-                run = run_kernel(s, numerics)
+                run = run_kernel(s, n)
                 best[name] = min(best[name], time.perf_counter() - start)
-        out.append((scene, best["stiff"] / best["default"], best["stiff"], f"{run.outcome.label}, {run.method}"))
+        how = f"{run.outcome.label}, {run.method}, {run.events} events"
+        if not math.isnan(run.averaged_radius):
+            how += f", averaged from R={run.averaged_radius:.3g}"
+        out.append((scene, best["stiff"] / best["default"], best["stiff"], how))
     return out
 
 
@@ -60,6 +76,12 @@ def main(argv=None):
             print(f"stiff scenes at rtol={rtol:g}, time per run over the default scene's (minima, interleaved):")
             for scene, ratio, seconds, how in stiff_scene_ratios(max(20, args.repeats // 10), rtol):
                 print(f"  {ratio:6.2f}  {1e6 * seconds:8.1f} us  {how}  {scene}")
+        print("theta_R near theta_e at rtol=1e-10, time per run over the default scene's: averaged, then resolved")
+        repeats = max(5, args.repeats // 100)
+        averaged = stiff_scene_ratios(repeats, 1e-10, FINE_CYCLE_SCENES)
+        resolved = stiff_scene_ratios(repeats, 1e-10, FINE_CYCLE_SCENES, cycle_resolution=0.0, max_events=10**6)
+        for (scene, ratio, seconds, how), (_, full, _, full_how) in zip(averaged, resolved, strict=True):
+            print(f"  {ratio:6.2f}  {full:8.2f}  {1e6 * seconds:8.1f} us  {how}  (resolved: {full_how})  {scene}")
     if args.against.lower() != "none":
         print(format_kernel_comparison(compare_kernels(args.against, repeats=args.repeats)))
     print(format_benchmark(benchmark_reduced(repeats=args.repeats, method=args.method)))

@@ -75,18 +75,19 @@ def test_the_valid_domain_keeps_its_invariants_many_cases(scene):
 def slow_drying_runs(draw):
     """A valid scene down to k_ev = 1e-10, with the ends of alpha (0, inf) and of theta_R (0, theta_e), and an rtol.
 
-    theta_R is theta_e itself or at most 0.99 theta_e: closer below theta_e, the ring
-    spacing of Eq. 15, r (1 - (theta_R/theta_e)^(1/3)), falls below 0.3 % of r and a
-    pinning line goes through more than `Numerics.max_events` stick-slip cycles (measured
-    at k_ev = 1e-9, alpha = inf: 5.1e4 at theta_R = 0.999 theta_e, 3.6e5 at 0.9999).
-    The rtol is the default or looser: 1e-6, and 1e-4 where alpha is 0 or at least 1e-2
+    theta_R covers [0, theta_e], with the band above 0.99 theta_e drawn on its own: there
+    the ring spacing of Eq. 15, r (1 - (theta_R/theta_e)^(1/3)), falls below 0.3 % of r;
+    below `Numerics.cycle_resolution` (0.1 %, theta_R above 0.997 theta_e) the cycles
+    are averaged after the first (without, a pinning line went through more than
+    `Numerics.max_events` stick-slip cycles: 6.5e4 at theta_R = 0.999 theta_e, k_ev =
+    1e-10, alpha = inf, and 2e5 steps at 0.9999). The rtol is the default or looser: 1e-6, and 1e-4 where alpha is 0 or at least 1e-2
     (at alpha = 1e-3, theta_R = 0, k_ev = 1e-10, where the stuck line creeps as fast as a
     slipping one, the line switched hundreds of times on the stiff slow solution and at
     rtol 1e-4 broke the invariants: INVARIANT_BROKEN, 1 of 300 random such scenes).
     """
     theta_e = draw(st.floats(0.02, 0.95))
     theta_0 = theta_e * draw(st.one_of(st.just(1.0), st.floats(0.2, 1.0)))
-    theta_r = theta_e * draw(st.one_of(st.sampled_from([0.0, 1.0]), st.floats(0.0, 0.99)))
+    theta_r = theta_e * draw(st.one_of(st.sampled_from([0.0, 1.0]), st.floats(0.0, 0.99), st.floats(0.99, 1.0)))
     k_ev = 10 ** draw(st.floats(-10.0, -0.5))
     alpha = draw(st.one_of(st.sampled_from([0.0, math.inf]), st.floats(1e-4, 1e5)))
     rtols = [1e-10, 1e-6] + ([1e-4] if alpha == 0.0 or alpha >= 1e-2 else [])
@@ -98,6 +99,7 @@ def check_completes(scene: Scene, rtol: float):
     numerics = reduced.Numerics(rtol=rtol, atol=min(1e-12, rtol * 1e-2), throw=False)
     run = reduced.run_kernel(scene, numerics)
     assert run.outcome.succeeded, (scene, rtol, run.message())
+    assert ("averaged from" in run.message()) == (not math.isnan(run.averaged_radius))
     assert run.steps < 100_000, (scene, rtol, run.steps)
 
 
