@@ -464,15 +464,17 @@ def integrate(p, q):
             if accumulated:
                 pin_allowed = False
                 outcome = ACCUMULATED
-            elif state == SLIP and fine and depinnings >= 2:  # after one full cycle
+            stiff_count = 0
+            if not accumulated and state == SLIP and fine and depinnings >= 2:  # after one full cycle
                 info[I_R_AVG] = math.exp(rho)
                 info[I_T_AVG] = tt
                 table, n, sigma, rho, tt = held_phase(table, n, sigma, rho, tt, sigma_end, p)
                 pin_allowed = False
+                # the line leaves the quasi-static held line: where its slip is stiff, Rodas4 at once
+                stiff_count = STIFF_PHASE_STEPS
             w = friction_weight(state, p)
             h = h_of_state[state]
             method = DOP853
-            stiff_count = 0
             f_rho, f_t = rhs(sigma, rho, w, p)
             evals[0] += 1
             table, n = _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals)

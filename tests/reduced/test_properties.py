@@ -80,7 +80,8 @@ def slow_drying_runs(draw):
     below `Numerics.cycle_resolution` (0.1 %, theta_R above 0.997 theta_e) the cycles
     are averaged after the first (without, a pinning line went through more than
     `Numerics.max_events` stick-slip cycles: 6.5e4 at theta_R = 0.999 theta_e, k_ev =
-    1e-10, alpha = inf, and 2e5 steps at 0.9999). The rtol is the default or looser: 1e-6, and 1e-4 where alpha is 0 or at least 1e-2
+    1e-10, alpha = inf, and 2e5 steps at 0.9999). The rtol is the default or looser:
+    1e-6, and 1e-4 where alpha is 0 or at least 1e-2
     (at alpha = 1e-3, theta_R = 0, k_ev = 1e-10, where the stuck line creeps as fast as a
     slipping one, the line switched hundreds of times on the stiff slow solution and at
     rtol 1e-4 broke the invariants: INVARIANT_BROKEN, 1 of 300 random such scenes).
