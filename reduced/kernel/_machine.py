@@ -23,7 +23,10 @@ with the friction weight the law gives that state (`_model.friction_weight`): th
 machine knows no law by name. A truly pinned line (stick weight 0, alpha = inf) keeps its
 radius, and its stick phase is solved in closed form (`pinned_stick_phase`). When the
 stick-slip cycles accumulate towards the innermost ring, their limit is extrapolated
-(`accumulation`) and the line slips from there to the end.
+(`accumulation`) and the line slips from there to the end. Where the scene's cycles
+are finer than ``q[Q_CYCLE_RESOLUTION]`` R (Eq. 15, `cycles_fine`), the first full cycle
+is resolved and the rest averaged: the line is held at theta_R in closed form
+(`held_phase`) down to `held_end`, and slips from there without pinning again.
 
 Every sample is a table row (columns ``COL_*`` of `_layout`); at a switch two rows share
 sigma, the old state's and the new one's.

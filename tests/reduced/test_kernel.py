@@ -24,12 +24,14 @@ ROOT = Path(__file__).resolve().parents[2]
 
 # scenes run as plain Python: two-state friction with finite alpha, a pinned line
 # (closed-form stick phases), a run whose switches accumulate (Aitken extrapolation) and
-# a stiff free line (Rodas4 outside stick phases)
+# a stiff free line (Rodas4 outside stick phases), and cycles finer than the resolution
+# (averaged: the held line)
 PYTHON_SCENES = {
     "default": Scene(),
     "pinned": Scene(alpha=float("inf")),
     "accumulating": Scene(theta_r=0.3, k_ev=0.01),
     "stiff-free-line": Scene(theta_r=0.0, alpha=0.0, k_ev=5e-6),  # free-line rate 1.4e4
+    "averaged-cycles": Scene(theta_r=0.3996, alpha=float("inf"), k_ev=1e-5),  # Eq. 15: 3.3e-4 R
 }
 
 
