@@ -64,7 +64,7 @@ class Numerics:
         64 full runs (theta_e 0.4 and 0.8, theta_R 0.9975-0.9995 theta_e, k_ev 1e-4 to
         1e-10, alpha 100 and inf) the rings outside it were the same to the bit, the
         drying time agreed within 5.4e-4 and the radius at every deposited fraction within
-        4.0e-3 R (the first cycle's Delta L), at 1/30 to 1/3000 of the time. 0 resolves
+        4.0e-3 R (the first cycle's Delta L), 3x to 3000x faster. 0 resolves
         every cycle.
     max_steps, max_events : int
         Limits on accepted steps and switching events; reaching one ends the run as a
