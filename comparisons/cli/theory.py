@@ -18,6 +18,7 @@ TOLERANCE_RANGE = (1e-12, 0.5)
 
 def rows(scene, tolerance: float) -> list[dict]:
     """Each analytic result of the paper with its simulated counterpart (NaN where none)."""
+    theory.check_tolerance(tolerance)
     pred = theory.predictions(scene)
     rings = ring_table(simulate(scene))
     visible = rings.radius_pin.values[rings.visible.values == 1]

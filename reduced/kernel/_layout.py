@@ -51,17 +51,32 @@ NON_FINITE = int(Outcome.NON_FINITE)
 INVARIANT_BROKEN = int(Outcome.INVARIANT_BROKEN)
 
 # layout of the parameter vector: the scene's terms, then the friction law's weight
-# w = 1 / (1 + k_cl) of each state (`P_WEIGHTS + state`) and whether the line switches
+# w = 1 / (1 + k_cl) of each state (`P_WEIGHTS + state`), whether the line switches, and
+# the relaxation rate of a line that moves freely (`_inputs.free_line_rate`)
 P_THETA0, P_THETAE2, P_LOG_THETA0, P_LOG_THETAR, P_B, P_WEIGHTS = range(6)
 P_W_SLIP, P_W_STICK, P_W_CONSTANT = P_WEIGHTS + SLIP, P_WEIGHTS + STICK, P_WEIGHTS + CONSTANT
 P_SWITCHES = P_WEIGHTS + 3
-N_PARAMS = P_SWITCHES + 1
+P_FREE_RATE = P_WEIGHTS + 4
+N_PARAMS = P_FREE_RATE + 1
 # layout of the numerics vector
-(Q_RTOL, Q_ATOL, Q_MAX_STEP, Q_SIGMA_END, Q_ACC_RTOL, Q_MAX_STEPS, Q_MAX_EVENTS) = range(7)
-N_NUMERICS = 7
+(Q_RTOL, Q_ATOL, Q_MAX_STEP, Q_SIGMA_END, Q_ACC_RTOL, Q_MAX_STEPS, Q_MAX_EVENTS, Q_CYCLE_RESOLUTION) = range(8)
+N_NUMERICS = 8
 # layout of the info vector returned with the samples
-I_OUTCOME, I_STEPS, I_EVENTS, I_REJECTED, I_R_ACC, I_T_ACC, I_RHS_EVALS = range(7)
-N_INFO = 7
+I_OUTCOME, I_STEPS, I_EVENTS, I_REJECTED, I_R_ACC, I_T_ACC, I_RHS_EVALS, I_METHOD, I_STIFF_STEPS = range(9)
+# where the stick-slip cycles, finer than ``q[Q_CYCLE_RESOLUTION]`` R (Eq. 15), began to be
+# averaged (`_machine.held_phase`): R and t, NaN if they were not
+I_R_AVG, I_T_AVG = 9, 10
+N_INFO = 11
+
+# the integration methods of a run, as ``info[I_METHOD]`` records them (`_machine`): Rodas4
+# where a stick phase is stiff, else DOP853; or, for a scene whose freely moving line is
+# stiff (`_inputs.free_line_rate` above `STIFF_SCENE_RATE`), Rodas4 where a phase of any state is
+RODAS4_IN_STICK, RODAS4_IN_EVERY_STATE = 0, 1
+# measured on a constant-friction line at theta_0 = theta_e = 0.4, rtol 1e-10, against the
+# default scene's time: rate 680 (k_ev = 1e-4) 1.96x with DOP853 outside stick, 2.03x with
+# Rodas4 allowed; rate 2270 (k_ev = 3e-5) 6.7x and 2.9x; rate 6800 (1e-5) 13.6x and 2.8x
+STIFF_SCENE_RATE = 1e3
+
 
 # columns of the sample table
 COL_SIGMA, COL_RHO, COL_TIME, COL_STATE, COL_DRHO, COL_D2RHO = range(6)

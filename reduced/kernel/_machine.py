@@ -7,14 +7,26 @@ creeps (small k_ev) is stiff: rho relaxes to its slow solution at a rate |d f_rh
 far above that of the evaporation, and DOP853's step would be bounded by its stability
 (|d f_rho/d rho| h below about 6), not by its error. There the kernel takes Rodas4 steps
 (`_stepper.rosenbrock_step`): from when the rate times the step exceeds `STIFF_ON` until
-it falls below `STIFF_OFF` (the hysteresis keeps the choice from flickering). After every
+it falls below `STIFF_OFF` (the hysteresis keeps the choice from flickering). A line that
+moves freely (slip, or a law that never switches) on a drop that dries slowly is stiff
+too: it dries at a nearly constant angle (the quasi-static, constant-angle mode), and
+DOP853 alone ended such runs after 200,000 steps at its stability boundary. A scene
+whose free line relaxes faster than `STIFF_SCENE_RATE` per unit of ln V at R0
+(`_inputs.free_line_rate`, `method_of`) takes Rodas4 in the other states as well, once
+a phase has taken `STIFF_PHASE_STEPS` stiff DOP853 steps: the short slips between stick
+phases keep DOP853, whose order-7 dense output locates the next pinning more accurately.
+``info[I_METHOD]`` records the scene's choice and ``info[I_STIFF_STEPS]`` the Rodas4
+steps. A line whose theta_R is theta_e never pins (`pinning_possible`). After every
 accepted step `_events.first_switch` locates the earliest switch of Eq. 10 inside it (on
 the step's dense output), and the run goes on in the other state from there (`_next_state`),
 with the friction weight the law gives that state (`_model.friction_weight`): the state
 machine knows no law by name. A truly pinned line (stick weight 0, alpha = inf) keeps its
 radius, and its stick phase is solved in closed form (`pinned_stick_phase`). When the
 stick-slip cycles accumulate towards the innermost ring, their limit is extrapolated
-(`accumulation`) and the line slips from there to the end.
+(`accumulation`) and the line slips from there to the end. Where the scene's cycles
+are finer than ``q[Q_CYCLE_RESOLUTION]`` R (Eq. 15, `cycles_fine`), the first full cycle
+is resolved and the rest averaged: the line is held at theta_R in closed form
+(`held_phase`) down to `held_end`, and slips from there without pinning again.
 
 Every sample is a table row (columns ``COL_*`` of `_layout`); at a switch two rows share
 sigma, the old state's and the new one's.
@@ -48,29 +60,41 @@ from ._layout import (
     COMPLETED,
     CONSTANT,
     I_EVENTS,
+    I_METHOD,
     I_OUTCOME,
     I_R_ACC,
+    I_R_AVG,
     I_REJECTED,
     I_RHS_EVALS,
     I_STEPS,
+    I_STIFF_STEPS,
     I_T_ACC,
+    I_T_AVG,
     MAX_EVENTS,
     MAX_STEPS,
     N_COLS,
     N_INFO,
+    P_B,
+    P_FREE_RATE,
     P_LOG_THETA0,
     P_LOG_THETAR,
     P_SWITCHES,
+    P_THETAE2,
+    P_W_SLIP,
     P_W_STICK,
     Q_ACC_RTOL,
     Q_ATOL,
+    Q_CYCLE_RESOLUTION,
     Q_MAX_EVENTS,
     Q_MAX_STEP,
     Q_MAX_STEPS,
     Q_RTOL,
     Q_SIGMA_END,
+    RODAS4_IN_EVERY_STATE,
+    RODAS4_IN_STICK,
     SLIP,
     STICK,
+    STIFF_SCENE_RATE,
     kernel_jit,
     kernel_jit_inline,
 )
@@ -83,6 +107,8 @@ INITIAL_STEP = 1e-3
 # near 6; a Rodas4 step costs half the evaluations of a DOP853 step)
 STIFF_ON = 4.0
 STIFF_OFF = 2.0
+# stiff DOP853 steps after which a slipping (or constant-friction) line takes Rodas4 too
+STIFF_PHASE_STEPS = 200
 
 
 @kernel_jit
@@ -101,17 +127,24 @@ def initial_state(p):
 
 
 @kernel_jit
-def _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals):
-    """Append a sample with its slope f_rho (growing the table when full); return the table and new count.
-
-    The second derivative costs one evaluation; a pinned line (w = 0) records zero slopes.
-    """
+def _room(table, n):
+    """The table, doubled if it is full at `n` rows."""
     if n == table.shape[0]:
         bigger = np.empty((2 * table.shape[0], N_COLS))
         for i in range(n):  # element loops: a slice assignment here costs seconds of compiling
             for j in range(N_COLS):
                 bigger[i, j] = table[i, j]
         table = bigger
+    return table
+
+
+@kernel_jit
+def _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals):
+    """Append a sample with its slope f_rho (growing the table when full); return the table and new count.
+
+    The second derivative costs one evaluation; a pinned line (w = 0) records zero slopes.
+    """
+    table = _room(table, n)
     table[n, COL_SIGMA] = sigma
     table[n, COL_RHO] = rho
     table[n, COL_TIME] = tt
@@ -167,13 +200,108 @@ def accumulation(last_radii, count, radius, acc_rtol):
     return count, last_radii[2]
 
 
+@kernel_jit
+def pinning_possible(p):
+    """Whether a slipping line can pin: not where theta_R is theta_e (to 1e-12).
+
+    A pinning needs theta > theta_R while the angle never exceeds theta_e. At theta_R =
+    theta_e a stiff slipping line keeps d theta/dt ~ 0 at theta ~ theta_e, and every
+    crossing of the slip rate's zero would be located only to be refused.
+    """
+    return p[P_LOG_THETAR] < 0.5 * math.log(p[P_THETAE2]) - 1e-12
+
+
+@kernel_jit
+def cycles_fine(p, resolution):
+    """Whether the scene's stick-slip cycles move the line by less than `resolution` R (Eq. 15).
+
+    A cycle moves a line that slips back to theta_e by Delta L = R (1 - (theta_R /
+    theta_e)^(1/3)) (`reduced.theory.ring_spacing`).
+    """
+    if not pinning_possible(p) or p[P_LOG_THETAR] < -1e300:
+        return False
+    return -math.expm1((p[P_LOG_THETAR] - 0.5 * math.log(p[P_THETAE2])) / 3.0) < resolution
+
+
+@kernel_jit
+def held_end(rho, p):
+    """ln R where a line held at theta_R stops being held: there a free slip no longer raises theta.
+
+    Held, the line recedes at d rho / d sigma = -1/3; it is held while a free slip at
+    theta_R would recede faster (3 (1/4 + B X) w_slip > 1, X = theta_R^2 (theta_e^2 -
+    theta_R^2) R), which holds down to R_h = (1 / (3 w_slip) - 1/4) / (B theta_R^2
+    (theta_e^2 - theta_R^2)). Returns max(ln R_h, -inf) and never more than `rho`.
+    """
+    theta_r2 = math.exp(2.0 * p[P_LOG_THETAR])
+    numerator = 1.0 / (3.0 * p[P_W_SLIP]) - 0.25
+    denominator = p[P_B] * theta_r2 * (p[P_THETAE2] - theta_r2)
+    if not numerator > 0.0 or not denominator > 0.0:
+        return rho
+    return min(rho, math.log(numerator / denominator))
+
+
+@kernel_jit
+def held_phase(table, n, sigma, rho, tt, sigma_end, p):
+    """The cycle-averaged line held at theta_R from a depinning (sigma, rho, t), in closed form.
+
+    Where the stick-slip cycles are finer than the resolution (`cycles_fine`), the line is
+    averaged over them: it stays at the depinning angle theta_R, rho = rho_d - (sigma -
+    sigma_d) / 3, with dt/dsigma = V / R, until `held_end` (or the end of drying). At every
+    sigma the full staircase of cycles lies between this line (the depinnings, theta =
+    theta_R) and the pinnings (theta at most theta_e), within one cycle's Delta L of it.
+    Samples are stored as slip every 0.05 in sigma; returns the table, the count and the
+    end (sigma, rho, t).
+    """
+    rho_h = held_end(rho, p)
+    sigma_h = min(sigma + 3.0 * (rho - rho_h), sigma_end)
+    pieces = max(1, int(math.ceil((sigma_h - sigma) / 0.05)))
+    scale = 1.5 * math.exp(-rho - sigma)
+    for i in range(pieces + 1):
+        delta = (sigma_h - sigma) * i / pieces
+        table = _room(table, n)
+        table[n, COL_SIGMA] = sigma + delta
+        table[n, COL_RHO] = rho - delta / 3.0
+        table[n, COL_TIME] = tt - scale * math.expm1(-2.0 * delta / 3.0)
+        table[n, COL_STATE] = SLIP
+        table[n, COL_DRHO] = -1.0 / 3.0
+        table[n, COL_D2RHO] = 0.0
+        n += 1
+    delta = sigma_h - sigma
+    return table, n, sigma_h, rho - delta / 3.0, tt - scale * math.expm1(-2.0 * delta / 3.0)
+
+
+@kernel_jit
+def method_of(p):
+    """How a scene is integrated (``info[I_METHOD]``): Rodas4 where stick phases are stiff, or where any phase is.
+
+    A scene whose freely moving line relaxes faster than `STIFF_SCENE_RATE` per unit of
+    ln V at R0 (`_inputs.free_line_rate`) takes the stiff method in every state: its
+    slipping line dries at a nearly constant angle, and an explicit step would be bounded
+    by stability over the whole run (for about rate / 2 steps).
+    """
+    return RODAS4_IN_EVERY_STATE if p[P_FREE_RATE] > STIFF_SCENE_RATE else RODAS4_IN_STICK
+
+
 @kernel_jit_inline
-def _method(state, method, sigma, rho, h, w, p):
-    """The step a phase takes next: Rodas4 where a stick phase is stiff (with hysteresis), else DOP853."""
-    if state != STICK:
-        return DOP853
+def _method(family, state, method, stiff_count, sigma, rho, h, w, p):
+    """The step a phase takes next and the phase's count of stiff steps: Rodas4 where it is stiff, else DOP853.
+
+    A phase is stiff from when |d f_rho/d rho| h exceeds `STIFF_ON` until it falls below
+    `STIFF_OFF`. A stick phase takes Rodas4 there at once; a phase of another state, in a
+    scene of the family (`method_of`) that allows it, only after `STIFF_PHASE_STEPS` stiff
+    DOP853 steps, so that the short slips between stick phases keep the more accurate
+    DOP853 (and its order-7 dense output, on which the next pinning is located).
+    """
+    if state != STICK and family == RODAS4_IN_STICK:
+        return DOP853, stiff_count
     stiffness = -rho_jacobian(sigma, rho, w, p)[0] * h
-    return RODAS4 if stiffness > (STIFF_OFF if method == RODAS4 else STIFF_ON) else DOP853
+    if method == RODAS4:
+        return (RODAS4 if stiffness > STIFF_OFF else DOP853), stiff_count
+    if stiffness <= STIFF_ON:
+        return DOP853, stiff_count
+    if state == STICK or stiff_count >= STIFF_PHASE_STEPS:
+        return RODAS4, stiff_count
+    return DOP853, stiff_count + 1
 
 
 @kernel_jit_inline
@@ -274,6 +402,8 @@ def integrate(p, q):
     info = np.zeros(N_INFO)
     info[I_R_ACC] = np.nan
     info[I_T_ACC] = np.nan
+    info[I_R_AVG] = np.nan
+    info[I_T_AVG] = np.nan
     table = np.empty((256, N_COLS))
     # Counters and flags passed to compiled functions start as np.int64 / np.bool_: numba
     # types a literal 0 or True by its value and compiles a specialisation for it.
@@ -294,10 +424,14 @@ def integrate(p, q):
     rejected = 0
     h = min(INITIAL_STEP, max_step)
     h_of_state = np.full(3, h)  # last accepted step of each state, to restart a phase with
-    pin_allowed = np.bool_(True)
+    pin_allowed = np.bool_(pinning_possible(p))
+    fine = np.bool_(cycles_fine(p, q[Q_CYCLE_RESOLUTION]))
     depinning_radii = np.zeros(3)
     depinnings = np.int64(0)
     method = DOP853
+    family = method_of(p)
+    stiff_steps = 0
+    stiff_count = 0
     outcome = COMPLETED
 
     while sigma < sigma_end:
@@ -315,7 +449,7 @@ def integrate(p, q):
                 break
         else:
             h = min(h, max_step, sigma_end - sigma)
-            method = _method(state, method, sigma, rho, h, w, p)
+            method, stiff_count = _method(family, state, method, stiff_count, sigma, rho, h, w, p)
             status, step_rejected, switched, sigma, rho, tt, f_rho, f_t, h = _advance(
                 method, state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, h_of_state, w, p, rtol, atol,
                 k_rho, k_t, dense_rho, dense_t, evals,
@@ -325,6 +459,7 @@ def integrate(p, q):
                 outcome = status
                 break
             steps += 1
+            stiff_steps += method == RODAS4
             table, n = _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals)
         if switched:
             events += 1
@@ -332,6 +467,14 @@ def integrate(p, q):
             if accumulated:
                 pin_allowed = False
                 outcome = ACCUMULATED
+            stiff_count = 0
+            if not accumulated and state == SLIP and fine and depinnings >= 2:  # after one full cycle
+                info[I_R_AVG] = math.exp(rho)
+                info[I_T_AVG] = tt
+                table, n, sigma, rho, tt = held_phase(table, n, sigma, rho, tt, sigma_end, p)
+                pin_allowed = False
+                # the line leaves the quasi-static held line: where its slip is stiff, Rodas4 at once
+                stiff_count = STIFF_PHASE_STEPS
             w = friction_weight(state, p)
             h = h_of_state[state]
             method = DOP853
@@ -344,4 +487,6 @@ def integrate(p, q):
     info[I_EVENTS] = events
     info[I_REJECTED] = rejected
     info[I_RHS_EVALS] = evals[0]
+    info[I_METHOD] = family
+    info[I_STIFF_STEPS] = stiff_steps
     return table[:n], info

@@ -19,15 +19,27 @@ from ._layout import (
     COL_TIME,
     COMPLETED,
     I_EVENTS,
+    I_METHOD,
     I_OUTCOME,
     I_R_ACC,
+    I_R_AVG,
     I_REJECTED,
     I_RHS_EVALS,
     I_STEPS,
+    I_STIFF_STEPS,
     I_T_ACC,
+    I_T_AVG,
     INVARIANT_BROKEN,
+    RODAS4_IN_EVERY_STATE,
+    RODAS4_IN_STICK,
     kernel_jit,
 )
+
+#: the name of each integration method (``info[I_METHOD]``, `_machine.method_of`), as results record it
+METHOD_NAMES = {
+    RODAS4_IN_STICK: "DOP853, Rodas4 in stiff stick phases",
+    RODAS4_IN_EVERY_STATE: "DOP853, Rodas4 in stiff phases of every state (stiff free line)",
+}
 
 #: the members of `Outcome` by code: an enum call costs 1 us
 _OUTCOMES = {int(member): member for member in Outcome}
@@ -52,12 +64,22 @@ def outcome_message(code, time, sigma, rho, accumulation_radius, accumulation_ti
     return f"{outcome_of(code).message} after {int(steps)} steps and {int(events)} switching events, {where}"
 
 
+def averaging_message(radius, time) -> str:
+    """The sentence saying that the stick-slip cycles inside R were averaged, or "" if they were not."""
+    if math.isnan(radius):
+        return ""
+    return (
+        f"; the stick-slip cycles, finer than the cycle resolution (Eq. 15), were averaged from"
+        f" R={radius:.8g} (t={time:.6g}): the line held at theta_R, no rings resolved inside"
+    )
+
+
 def message_of(last: list, numbers: list) -> str:
     """`outcome_message` from a run's last sample row and info vector, both as Python lists."""
     return outcome_message(
         int(numbers[I_OUTCOME]), last[COL_TIME], last[COL_SIGMA], last[COL_RHO],
         numbers[I_R_ACC], numbers[I_T_ACC], numbers[I_STEPS], numbers[I_EVENTS],
-    )  # fmt: skip
+    ) + averaging_message(numbers[I_R_AVG], numbers[I_T_AVG])  # fmt: skip
 
 
 class KernelRun(NamedTuple):
@@ -121,6 +143,16 @@ class KernelRun(NamedTuple):
         return int(self.info[I_RHS_EVALS])
 
     @property
+    def method(self) -> str:
+        """How the run was integrated: a name of `METHOD_NAMES`."""
+        return METHOD_NAMES[int(self.info[I_METHOD])]
+
+    @property
+    def stiff_steps(self) -> int:
+        """Steps taken with Rodas4 (the others with DOP853, or in closed form for a pinned line)."""
+        return int(self.info[I_STIFF_STEPS])
+
+    @property
     def accumulation_radius(self) -> float:
         """R_S where the stick-slip switches accumulated, NaN if they did not."""
         return float(self.info[I_R_ACC])
@@ -128,6 +160,15 @@ class KernelRun(NamedTuple):
     @property
     def accumulation_time(self) -> float:
         return float(self.info[I_T_ACC])
+
+    @property
+    def averaged_radius(self) -> float:
+        """R from which the stick-slip cycles, finer than the cycle resolution, were averaged; NaN if not."""
+        return float(self.info[I_R_AVG])
+
+    @property
+    def averaged_time(self) -> float:
+        return float(self.info[I_T_AVG])
 
     @property
     def drying_time(self) -> float:
