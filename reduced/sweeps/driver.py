@@ -305,6 +305,7 @@ def _run(grid, settings: _Settings, results: _Results, sink, scheduler, progress
     client = owned = None
     if scheduler is not None:
         client, owned = connect(scheduler, settings.timeout)  # fail before any run
+    finished = False
     try:
         todo = np.flatnonzero(~results.done)
         if todo.size:
@@ -312,10 +313,13 @@ def _run(grid, settings: _Settings, results: _Results, sink, scheduler, progress
             tasks = _tasks(grid, settings, todo, n_workers)
             bar = _progress_bar(grid.size, int(results.done.sum()), progress, settings.model_name)
             _collect(_batches(tasks, client, settings), results, sink, bar, results.extras)
+        finished = True
     finally:
         if owned:
             client.close()
-        if sink is not None and not results.done.all():
+        # the lock is released unless the final file follows: also when every point ran but
+        # their last part could not be saved (a full disk), so that a rerun can resume
+        if sink is not None and not (finished and results.done.all()):
             sink.close()
 
 

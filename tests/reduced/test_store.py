@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import reduced
@@ -351,6 +351,8 @@ FULL_SWEEP_BYTES = 124_445
 
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(budget=st.integers(0, FULL_SWEEP_BYTES + 1000))
+# every point computed, the disk full in the last part: the lock must still be released (it was not)
+@example(budget=57_423)
 def test_a_disk_full_at_any_byte_is_an_error_and_the_sweep_resumes(monkeypatch, budget_reference, budget):
     """Whichever write the disk fills at (the grid, a part, the final file's data or metadata):
     a StoreWriteError, no crash of HDF5 (its objects are all closed, none is left to a
