@@ -42,7 +42,7 @@ from ..theory import CreepWarning
 from . import _batch
 from .executors import _dask, _local_pool, _serial, connect
 from .grid import make_grid, scene_list
-from .model import SweepModel, as_model
+from .model import SweepModel, as_model, extra_vars
 from .results import _assemble, _encoding, _grid_dataset, _part_dataset, _Results, _Task, _template
 from .store import CHECKSUM_ATTR, StoreError, StoreWriteError, SweepStore, data_checksum, journal_path, usable_cores
 
@@ -191,7 +191,7 @@ def sweep(
     if attrs:
         grid_ds.attrs.update(netcdf_safe(dict(attrs)))
     sink = None
-    extras = settings.model.extras if settings.model is not None else None
+    extras = extra_vars(settings.model)
     if store is None:
         results = _Results(grid.size, extras=extras)
     else:

@@ -16,7 +16,7 @@ from ..simulate import MODEL_NAME, RECORDED_PACKAGES, run_summary
 from . import _batch
 from .grid import AXIS_ATTRS, DERIVED_AXES, SCENE_DIM, SCENE_FIELDS, SweepGrid
 from .journal import ENTRY_COUNT, PART_ENTRY, PART_POINT, padded
-from .model import SweepModel, model_attrs
+from .model import SweepModel, extra_vars, model_attrs
 
 SWEEP_TITLE = "Sweep of the Wu-Man-Doi Onsager model of a drying drop"
 
@@ -126,7 +126,7 @@ def _run_compiled(task: _Task) -> dict:
 def _run_per_point(task: _Task) -> dict:
     """Run the points of one batch one scene at a time, through `task.model` or else `task.runner`."""
     if task.model is not None:
-        run, extras, label = task.model, task.model.extras, f"model={task.model.name}"
+        run, extras, label = task.model, extra_vars(task.model), f"model={task.model.name}"
     else:
         runner, extras = task.runner, {}
         label = f"runner={getattr(runner, '__qualname__', repr(runner))}"
@@ -148,7 +148,7 @@ def _run_per_point(task: _Task) -> dict:
         "critical_k_ev": np.empty(n),
         "alpha_pinning_threshold": np.empty(n),
         "outcome_message": np.empty(n, dtype=object),
-        **{name: np.full(n, np.nan) for name in extras},
+        **{name: np.full((n, *extras[name][3]), np.nan) for name in extras},
     }
     rings = []
     for i, flat in enumerate(task.points):
@@ -166,8 +166,8 @@ def _run_per_point(task: _Task) -> dict:
             rings.append((np.empty(0), np.empty(0), np.empty(0)))
             continue
         _check_summary(label, summary)
-        for name in extras:
-            out[name][i] = summary.get(name, np.nan)
+        for name, (_, _, dims, shape) in extras.items():
+            out[name][i] = _extra_value(label, name, summary.get(name, np.nan), dims, shape)
         out["outcome"][i] = summary["outcome"]
         out["outcome_message"][i] = summary["outcome_message"]
         out["ring_count"][i] = summary["ring_count"]
@@ -184,6 +184,20 @@ def _run_per_point(task: _Task) -> dict:
         kept = [np.asarray(ring[column][:k], dtype=float) for ring, k in zip(rings, entries)]
         out[name] = np.concatenate(kept) if kept else np.empty(0)
     return out
+
+
+def _extra_value(label: str, name: str, value, dims: tuple, shape: tuple):
+    """A model's extra `name` of one scene: a number, or a curve of `shape` (a ValueError naming the model if not)."""
+    if not dims:
+        return value
+    curve = np.asarray(value, dtype=float)
+    if curve.ndim == 0 and np.isnan(curve):  # not given: NaN over the curve
+        return np.full(shape, np.nan)
+    if curve.shape != shape:
+        raise ValueError(
+            f"{label} returned {name} of shape {curve.shape}; its curves over {dims[0]!r} must have shape {shape}"
+        )
+    return curve
 
 
 #: the keys every runner's summary must have (those of `reduced.run_summary` that a sweep stores)
@@ -238,7 +252,8 @@ RING_VARS = {
 
 
 def _var_attrs(name: str, extras: dict | None = None) -> dict:
-    units, long_name = {**POINT_VARS, **RING_VARS, **(extras or {})}[name]
+    extra = {key: value[:2] for key, value in (extras or {}).items()}
+    units, long_name = {**POINT_VARS, **RING_VARS, **extra}[name]
     attrs = {"long_name": long_name}
     if units:
         attrs["units"] = units
@@ -269,6 +284,9 @@ def _grid_dataset(
         }
     else:
         identity = {**provenance_attrs(model.name, model.title, grid.base, model.packages), **model_attrs(model)}
+        if model.curves:  # the sample grids of the model's curves: coordinates of their own
+            for dim, (values, attrs) in model.samples().items():
+                coords[dim] = ((dim,), np.asarray(values, dtype=float), dict(attrs))
     note = "scene_* attrs are the base scene; each axis overrides its field"
     if grid.scenes is not None:
         note = "scene_* attrs are the first scene; the scenes' fields are coordinates over dim scene"
@@ -290,7 +308,7 @@ class _Results:
     def __init__(self, size: int, keep: bool = True, extras: dict | None = None):
         self.size = size
         self.keep = keep
-        #: the model's extra variables: name -> (units, long name)
+        #: the model's extra variables: name -> (units, long name, extra dims, extra shape)
         self.extras = dict(extras or {})
         self.done = np.zeros(size, bool)
         self.data = {
@@ -305,7 +323,7 @@ class _Results:
             "alpha_pinning_threshold": np.full(size, np.nan),
             "drying_time": np.full(size, np.nan),
             "outcome_message": np.full(size, "", dtype=object),
-            **{name: np.full(size, np.nan) for name in self.extras},
+            **{name: np.full((size, *shape), np.nan) for name, (*_, shape) in self.extras.items()},
         }
         if not keep:
             self.data = {name: values[:0] for name, values in self.data.items()}
@@ -343,8 +361,10 @@ class _Results:
 def _part_dataset(batches: list[dict], extras: dict | None = None) -> xr.Dataset:
     """Several batches as one part of the store: over dim ``point``, the ring table over ``entry``."""
     data = {}
-    for name in ("point", *POINT_VARS, *(extras or {}), ENTRY_COUNT):
-        data[name] = ((PART_POINT,), np.concatenate([b[name] for b in batches]))
+    extras = extras or {}
+    for name in ("point", *POINT_VARS, *extras, ENTRY_COUNT):
+        dims = (PART_POINT, *extras[name][2]) if name in extras else (PART_POINT,)
+        data[name] = (dims, np.concatenate([b[name] for b in batches]))
     for name in RING_VARS:
         data[name] = ((PART_ENTRY,), np.concatenate([b[name] for b in batches]))
     return xr.Dataset(data)
@@ -367,7 +387,8 @@ def _assemble(grid_ds: xr.Dataset, grid: SweepGrid, results: _Results) -> xr.Dat
     dims = grid.names
     data_vars = {}
     for name, values in results.data.items():
-        data_vars[name] = (dims, values.reshape(grid.shape), _var_attrs(name, results.extras))
+        _, _, more, shape = results.extras.get(name, (None, None, (), ()))
+        data_vars[name] = ((*dims, *more), values.reshape(*grid.shape, *shape), _var_attrs(name, results.extras))
     width = results.rings["radius_pin"].shape[1]
     for name in RING_VARS:
         data_vars[name] = ((*dims, "ring"), results.rings[name].reshape(*grid.shape, width), _var_attrs(name))
@@ -388,11 +409,15 @@ def _template(grid_ds: xr.Dataset, grid: SweepGrid, width: int, extras: dict | N
 
     What `SweepStore.finish_streamed` needs to create the final file: dims, dtypes and attrs.
     """
+    extras = extras or {}
     example = {name: np.zeros((), dtype=values.dtype) for name, values in _Results(0, extras=extras).data.items()}
     example["outcome_message"] = np.array("", dtype=str)
     data_vars = {}
     for name, value in example.items():
-        data_vars[name] = xr.Variable(grid.names, np.broadcast_to(value, grid.shape), _var_attrs(name, extras))
+        _, _, more, shape = extras.get(name, (None, None, (), ()))
+        data_vars[name] = xr.Variable(
+            (*grid.names, *more), np.broadcast_to(value, (*grid.shape, *shape)), _var_attrs(name, extras)
+        )
     for name in RING_VARS:
         data_vars[name] = xr.Variable(
             (*grid.names, "ring"), np.broadcast_to(np.nan, (*grid.shape, width)), _var_attrs(name)

@@ -144,7 +144,12 @@ class _PartIndex:
         self.shape = shape
         size = math.prod(shape)
         #: the variables over the points only, flat in C order
-        self.light = {name: np.empty(size, template[name].dtype) for name in targets if not _is_heavy(template[name])}
+        #: (a model's curves too: their values over the points and the curve's own dim)
+        self.light = {
+            name: np.empty((size, *template[name].shape[len(shape) :]), template[name].dtype)
+            for name in targets
+            if not _is_heavy(template[name])
+        }
         #: ring-table entries of each point
         self.counts = np.zeros(size, np.int64)
         #: per part: its path and its points
@@ -204,7 +209,7 @@ def _fill(targets, template, coords, parts: _PartIndex, threads: int, disk: Guar
             values = coords[name]
             hash_variable(digest, name, values.shape, values.dtype, [values])
         elif name in parts.light:
-            values = parts.light.pop(name).reshape(parts.shape)
+            values = parts.light.pop(name).reshape(template[name].shape)
             targets[name][...] = values
             disk.raise_error()
             hash_variable(digest, name, values.shape, values.dtype, [values])

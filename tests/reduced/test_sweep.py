@@ -768,3 +768,64 @@ def test_a_list_of_scenes_and_a_plain_function_model():
         sweep(scenes=scenes, k_ev=K_EV)
     with pytest.raises(ValueError, match=r"scenes\[1\]=0.5 must be a reduced.Scene"):
         sweep(scenes=[reduced.Scene(), 0.5])
+
+
+#: the sample grid of `CurveModel`'s curves
+CURVE_RADII = np.linspace(0.0, 1.0, 5)
+
+
+class CurveModel(ToyModel):
+    """`ToyModel` with two curves over a radius grid of its own: the rings' solute inside each radius, and r^k_ev.
+
+    ``bad_length``: it returns a curve one sample short (a bug of the model, which stops the sweep).
+    """
+
+    name = "toy-curves"
+    curves = {
+        "solute_inside": ("1", "solute of the rings laid outside r", "radius"),
+        "power": ("1", "r ** k_ev", "radius"),
+    }
+
+    def __init__(self, bad_length=False, **kwargs):
+        super().__init__(**kwargs)
+        self.bad_length = bad_length
+
+    def __call__(self, scene):
+        summary = super().__call__(scene)
+        radius = np.asarray(summary["radius_pin"])
+        solute = np.asarray(summary["solute_fraction"])
+        inside = np.array([solute[radius >= r].sum() for r in CURVE_RADII])
+        return {**summary, "solute_inside": inside[: -1 if self.bad_length else None], "power": CURVE_RADII**scene.k_ev}
+
+    def samples(self):
+        return {"radius": (CURVE_RADII, {"units": "R0", "long_name": "radius of the curves"})}
+
+
+def test_a_models_curves_are_stored_over_their_own_dim_and_resume_to_the_same_bits(tmp_path, monkeypatch, run_log):
+    """Curves over (axes, radius) with the radius coordinate; a store interrupted and resumed holds the same bits."""
+    axes = dict(theta_r_ratio=RATIOS[:3], k_ev=K_EV)
+    in_memory = sweep(reduced.Scene(), workers=1, model=CurveModel(fail_k_ev=[K_EV[0]]), progress=False, **axes)
+    assert in_memory["power"].dims == ("theta_r_ratio", "k_ev", "radius")
+    assert in_memory["power"].attrs == {"units": "1", "long_name": "r ** k_ev"}
+    np.testing.assert_array_equal(in_memory["radius"], CURVE_RADII)
+    for i, ratio in enumerate(axes["theta_r_ratio"]):
+        for j, k_ev in enumerate(K_EV):
+            scene = reduced.Scene(theta_r=ratio * reduced.Scene().theta_e, k_ev=k_ev)
+            if j == 0:  # the failing scene: NaN curves, the rest go on
+                assert np.isnan(in_memory["power"].values[i, j]).all()
+                continue
+            expected = CurveModel()(scene)
+            np.testing.assert_array_equal(in_memory["power"].values[i, j], expected["power"])
+            np.testing.assert_array_equal(in_memory["solute_inside"].values[i, j], expected["solute_inside"])
+    monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 0.0)
+    store = tmp_path / "curves.nc"
+    model = CurveModel(fail_k_ev=[K_EV[0]], interrupt_after=4)
+    with pytest.raises(KeyboardInterrupt):
+        sweep(reduced.Scene(), store=store, workers=1, model=model, progress=False, **axes)
+    assert len(list(journal_path(store).glob("part-*.nc"))) == 4
+    resumed = sweep(reduced.Scene(), store=store, workers=2, model=CurveModel(fail_k_ev=[K_EV[0]]), progress=False,
+                    **axes)  # fmt: skip
+    assert_bitwise_equal(resumed.load(), in_memory)
+    assert resumed.attrs["multiring_sha256"] == in_memory.attrs["multiring_sha256"]
+    with pytest.raises(ValueError, match=r"toy-curves returned solute_inside of shape \(4,\).*must have shape \(5,\)"):
+        sweep(reduced.Scene(), workers=1, model=CurveModel(bad_length=True), progress=False, k_ev=K_EV[:1])
