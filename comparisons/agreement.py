@@ -12,7 +12,7 @@ import xarray as xr
 import reduced
 import thinfilm
 from reduced import Scene
-from reduced.contract import Outcome
+from reduced.contract import Outcome, check_integer
 from reduced.sweeps import SweepModel
 
 #: the angle measure the comparisons use: a fitted parabola is measured from the film, so
@@ -96,7 +96,10 @@ class ThinFilmSweepModel(SweepModel):
     def __call__(self, scene: Scene) -> dict:
         cpu = time.process_time()
         film = thinfilm.simulate(scene, model=self.film_model, numerics=self.numerics, progress=False, throw=False)
-        cpu = time.process_time() - cpu
+        return self.summary(film, time.process_time() - cpu)
+
+    def summary(self, film: xr.Dataset, cpu: float) -> dict:
+        """What the store holds of the run `film` (its CPU seconds `cpu`): the summary keys and the extras."""
         table = reduced.ring_table(film)
         keep = film.volume.values >= 0.1
         return {
@@ -126,6 +129,72 @@ class ThinFilmSweepModel(SweepModel):
     def warm_up(self) -> None:
         # the film's compiled functions, once in the parent: forked workers start with them
         thinfilm.simulate(Scene(), model=self.film_model, n_cells=16, volume_end=0.9, progress=False, throw=False)
+
+
+class DepositSweepModel(ThinFilmSweepModel):
+    """`ThinFilmSweepModel` that also stores the film's whole deposit: its cumulative deposit F(r) on
+    `DEPOSIT_RADII` (a curve over ``radius``) and the solute it held at its end (``dried_in_place``),
+    both NaN unless the run succeeded, as `deposit_comparison` reads them."""
+
+    name = "thinfilm-deposit"
+    extras = {**ThinFilmSweepModel.extras, "dried_in_place": ("1", "solute the film held at its end")}
+    curves = {"cumulative_thinfilm": ("1", "F(r), thin film", "radius")}
+
+    def summary(self, film: xr.Dataset, cpu: float) -> dict:
+        out = super().summary(film, cpu)
+        if Outcome(film.attrs["outcome"]).succeeded:
+            out["dried_in_place"] = 1.0 - float(film["deposited_fraction"][-1])
+            out["cumulative_thinfilm"] = thinfilm.cumulative_deposit(film, DEPOSIT_RADII)
+        return out
+
+    def samples(self) -> dict:
+        return {"radius": (DEPOSIT_RADII, {"units": "R0", "long_name": "radius of F(r)"})}
+
+
+class PinnedSeriesModel(ThinFilmSweepModel):
+    """`ThinFilmSweepModel` that also stores the film's deviation from the parabola against time.
+
+    The curves ``series_time`` and ``series_deviation`` are the run's own output samples
+    (`thinfilm.ThinFilmNumerics.output_interval` apart, plus those of its events), NaN past
+    its end, on ``sample`` of `samples` entries: a run with more outputs is recorded as
+    failed (its message says so) and the rest go on. With them ``deviation_at_half_volume``
+    (`deviation_at`) and ``deviation_floor`` (the smallest deviation at t >= `FLOOR_TIME`).
+    """
+
+    name = "thinfilm-series"
+    #: tau_ev after which the deviation's floor is taken (the initial cap is exact)
+    FLOOR_TIME = 0.02
+    extras = {
+        **ThinFilmSweepModel.extras,
+        "deviation_at_half_volume": ("1", "largest |h - parabola| / H at V = V0/2"),
+        "deviation_floor": ("1", "smallest largest |h - parabola| / H at t >= 0.02 tau_ev"),
+    }
+    curves = {
+        "series_time": ("tau_ev", "time of the output (NaN: past the run's end)", "sample"),
+        "series_deviation": ("1", "largest |h - parabola| / H", "sample"),
+    }
+
+    def __init__(self, n_cells: int = 100, angle: str | None = None, samples: int = 2048, **fields):
+        super().__init__(n_cells, thinfilm.ThinFilmModel().angle if angle is None else angle, **fields)
+        self.length = check_integer("samples", samples, 1, 10**6)
+        self.settings["samples"] = self.length
+
+    def summary(self, film: xr.Dataset, cpu: float) -> dict:
+        out = super().summary(film, cpu)
+        times, deviation = film.time.values, film.profile_deviation_max.values
+        if times.size > self.length:
+            raise ValueError(f"the run has {times.size} outputs, more than samples={self.length}")
+        out["series_time"] = np.concatenate([times, np.full(self.length - times.size, np.nan)])
+        out["series_deviation"] = np.concatenate([deviation, np.full(self.length - times.size, np.nan)])
+        if (film.volume.values <= 0.5).any():
+            out["deviation_at_half_volume"] = deviation_at(film, 0.5)
+        late = times >= self.FLOOR_TIME
+        if late.any():
+            out["deviation_floor"] = float(deviation[late].min())
+        return out
+
+    def samples(self) -> dict:
+        return {"sample": (np.arange(self.length, dtype=float), {"long_name": "output sample of the run"})}
 
 
 def comparison_table(
@@ -333,7 +402,17 @@ def deposit_distance(red: xr.Dataset, film: xr.Dataset, radii=DEPOSIT_RADII) -> 
     return float(np.trapezoid(np.abs(difference), radii))
 
 
-def deposit_comparison(k_evs, theta_rs, n_cells: int = 100, angle: str = COMPARISON_ANGLE, progress=None):
+def deposit_comparison(
+    k_evs,
+    theta_rs,
+    n_cells: int = 100,
+    angle: str = COMPARISON_ANGLE,
+    progress=None,
+    *,
+    store=None,
+    workers: int | None = None,
+    scheduler=None,
+):
     """The whole deposits of both models over (k_ev, theta_R): distance, R_S, dried in place.
 
     Each thin-film run goes to its end of drying. Returns a Dataset over (k_ev, theta_r)
@@ -341,33 +420,39 @@ def deposit_comparison(k_evs, theta_rs, n_cells: int = 100, angle: str = COMPARI
     ``innermost_ring_thinfilm`` (R_S, NaN without a visible ring), ``rings_reduced`` and
     ``rings_thinfilm`` (visible rings), ``dried_in_place`` (the solute the film still held
     at its end), ``film_outcome``; and the cumulative deposits ``cumulative_reduced`` and
-    ``cumulative_thinfilm`` on ``radius``.
+    ``cumulative_thinfilm`` on ``radius``. The films run through the sweep engine
+    (`DepositSweepModel` over the axes ``k_ev``, ``theta_r``) on `workers` local processes
+    or a dask `scheduler`, into `store` if given (see `comparison_table`); the reduced
+    model runs here (a few ms a scene). The values are those of both models run scene
+    after scene (`run_both`, `deposit_distance`).
     """
     shape = (len(k_evs), len(theta_rs))
-    names = ("deposit_distance", "innermost_ring_reduced", "innermost_ring_thinfilm", "dried_in_place")
-    values = {name: np.full(shape, np.nan) for name in names}
-    rings = {name: np.zeros(shape, dtype=int) for name in ("rings_reduced", "rings_thinfilm")}
-    outcome = np.full(shape, int(Outcome.RAISED), dtype=np.int8)
-    cumulative = {name: np.full((*shape, DEPOSIT_RADII.size), np.nan) for name in ("reduced", "thinfilm")}
+    axes = {"k_ev": np.asarray(k_evs, dtype=float), "theta_r": np.asarray(theta_rs, dtype=float)}
+    model = DepositSweepModel(n_cells=n_cells, angle=angle)
+    film = reduced.sweep(model=model, store=store, workers=workers, scheduler=scheduler, progress=progress, **axes)
+    values = {
+        "innermost_ring_thinfilm": film.innermost_ring_radius.values.astype(float),
+        "dried_in_place": film.dried_in_place.values.astype(float),
+        "innermost_ring_reduced": np.full(shape, np.nan),
+        "deposit_distance": np.full(shape, np.nan),
+    }
+    outcome = film.outcome.values.astype(np.int8)
+    rings = {
+        "rings_reduced": np.zeros(shape, dtype=int),
+        "rings_thinfilm": np.maximum(film.ring_count.values, 0).astype(int),  # -1 where the film raised: no ring
+    }
+    cumulative = {"reduced": np.full((*shape, DEPOSIT_RADII.size), np.nan), "thinfilm": film.cumulative_thinfilm.values}
+    film.close()
     for i, k_ev in enumerate(k_evs):
         for j, theta_r in enumerate(theta_rs):
-            scene = Scene(k_ev=k_ev, theta_r=theta_r)
-            red, film, _ = run_both(scene, n_cells=n_cells, angle=angle)
+            red = reduced.simulate(Scene(k_ev=k_ev, theta_r=theta_r))
             table = reduced.ring_table(red)
             values["innermost_ring_reduced"][i, j] = float(table["innermost_ring_radius"])
             rings["rings_reduced"][i, j] = int(table["ring_count"])
             cumulative["reduced"][i, j] = reduced.cumulative_deposit(red, DEPOSIT_RADII)
-            if film is not None:
-                outcome[i, j] = film.attrs["outcome"]
-                film_table = reduced.ring_table(film)
-                values["innermost_ring_thinfilm"][i, j] = float(film_table["innermost_ring_radius"])
-                rings["rings_thinfilm"][i, j] = int(film_table["ring_count"])
-                if Outcome(film.attrs["outcome"]).succeeded:
-                    values["deposit_distance"][i, j] = deposit_distance(red, film)
-                    values["dried_in_place"][i, j] = 1.0 - float(film["deposited_fraction"][-1])
-                    cumulative["thinfilm"][i, j] = thinfilm.cumulative_deposit(film, DEPOSIT_RADII)
-            if progress is not None:
-                progress.update()
+            if Outcome(int(outcome[i, j])).succeeded:  # as `deposit_distance` computes it
+                difference = cumulative["thinfilm"][i, j] - cumulative["reduced"][i, j]
+                values["deposit_distance"][i, j] = float(np.trapezoid(np.abs(difference), DEPOSIT_RADII))
     dims = ("k_ev", "theta_r")
 
     def var(name, data, units, long_name, extra_dims=()):

@@ -28,10 +28,11 @@ def deposit_steps(settings: ReportSettings) -> int:
 
 def compute_deposits(settings: ReportSettings, progress=None) -> xr.Dataset:
     """`agreement.deposit_comparison` over the settings' (k_ev, theta_R), the thin film to its
-    end of drying, with the numbers the text reads (`read_deposits`)."""
+    end of drying (through the sweep engine, on all cores), with the numbers the text reads
+    (`read_deposits`)."""
     bar = stage(progress, "whole deposits", deposit_steps(settings))
     table = agreement.deposit_comparison(
-        settings.deposit_k_ev, settings.deposit_theta_r, n_cells=settings.n_cells, progress=bar
+        settings.deposit_k_ev, settings.deposit_theta_r, n_cells=settings.n_cells, progress=bar or False
     )
     return read_deposits(table)
 

@@ -9,13 +9,14 @@ import xarray as xr
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-import thinfilm
+import reduced
 from reduced import Scene, theory
+from reduced.contract import Outcome
 from reduced.plotting import pyplot
 
 from .. import agreement
 from . import html
-from .progress import stage, update
+from .progress import stage
 from .settings import RING_TOLERANCE, ReportSettings
 from .text import pct, sci, span
 
@@ -37,21 +38,25 @@ def cell_edges(centres, log: bool = False) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- compute
-def _deviation_series(settings: ReportSettings, progress) -> dict:
-    """The pinned film's deviation from the parabola against time, one curve per k_ev."""
+def _deviation_series(settings: ReportSettings, progress, workers: int | None = None) -> dict:
+    """The pinned film's deviation from the parabola against time, one curve per k_ev.
+
+    The films run through the sweep engine (`agreement.PinnedSeriesModel`, one scene a k_ev)
+    on `workers` local processes (default all cores); the curves are their output samples.
+    """
     bar = stage(progress, "parabolic profile", len(settings.k_ev_series))
-    curves, maxima = [], []
-    floor = math.inf  # the smallest deviation after the start (the initial cap is exact)
-    for k in settings.k_ev_series:
-        ds = thinfilm.simulate(Scene(k_ev=k, alpha=math.inf, theta_r=0.0), n_cells=settings.n_cells, progress=False)
-        curves.append((ds.time.values, ds.profile_deviation_max.values))
-        maxima.append(agreement.deviation_at(ds, 0.5))
-        floor = min(floor, float(ds.profile_deviation_max.values[ds.time.values >= 0.02].min()))
-        update(bar)
-    samples = max(t.size for t, _ in curves)
-    time, deviation = (np.full((len(curves), samples), np.nan) for _ in range(2))
-    for i, (t, d) in enumerate(curves):
-        time[i, : t.size], deviation[i, : t.size] = t, d
+    scenes = [Scene(k_ev=k, alpha=math.inf, theta_r=0.0) for k in settings.k_ev_series]
+    model = agreement.PinnedSeriesModel(n_cells=settings.n_cells)
+    films = reduced.sweep(scenes=scenes, model=model, workers=workers, progress=bar or False).load()
+    failed = [str(m) for m, o in zip(films.outcome_message.values, films.outcome.values) if not Outcome(o).succeeded]
+    if failed:
+        raise RuntimeError(f"a pinned film of the parabolic-profile check failed: {failed[0]}")
+    samples = max(int(np.isfinite(films.series_time.values).sum(axis=1).max()), 1)
+    time = films.series_time.values[:, :samples]
+    deviation = films.series_deviation.values[:, :samples]
+    maxima = films.deviation_at_half_volume.values.astype(float)
+    floors = films.deviation_floor.values
+    floor = float(np.min(floors[np.isfinite(floors)])) if np.isfinite(floors).any() else math.inf
     dims = ("series_k_ev", "sample")
     return {
         "series_time": (dims, time, {"units": "tau_ev", "long_name": "time of the output (NaN: past the run's end)"}),

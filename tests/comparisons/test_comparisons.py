@@ -180,3 +180,41 @@ def test_reduced_deviation_constant_of_predict():
     for k_ev in (1e-4, 1e-2):
         film = thinfilm.simulate(Scene(k_ev=k_ev, theta_r=0.0, alpha=math.inf), n_cells=100, progress=False)
         assert deviation_at(film, 0.5) / k_ev == pytest.approx(predict.REDUCED_DEVIATION_PER_K_EV, rel=0.15)
+
+
+@pytest.mark.slow  # 4 thin films to the end of drying at 16 cells, twice: ~10 s
+def test_the_film_sections_through_the_engine_equal_the_serial_loop():
+    """`deposit_comparison` and the deviation-vs-time curves on 2 workers: the numbers of the films run one by one."""
+    import thinfilm
+    from comparisons import agreement
+
+    k_evs, theta_rs = [1e-2], [0.1, 0.3]
+    table = agreement.deposit_comparison(k_evs, theta_rs, n_cells=16, workers=2)
+    for j, theta_r in enumerate(theta_rs):
+        red, film, _ = agreement.run_both(Scene(k_ev=k_evs[0], theta_r=theta_r), n_cells=16)
+        row = table.isel(k_ev=0, theta_r=j)
+        assert (
+            int(row.film_outcome) == film.attrs["outcome"] and reduced.contract.Outcome(film.attrs["outcome"]).succeeded
+        )
+        assert float(row.deposit_distance) == agreement.deposit_distance(red, film)
+        assert float(row.dried_in_place) == 1.0 - float(film["deposited_fraction"][-1])
+        assert int(row.rings_thinfilm) == int(reduced.ring_table(film)["ring_count"])
+        assert int(row.rings_reduced) == int(reduced.ring_table(red)["ring_count"])
+        np.testing.assert_array_equal(
+            row.cumulative_thinfilm, thinfilm.cumulative_deposit(film, agreement.DEPOSIT_RADII)
+        )
+    series_k_ev = [1e-2, 3e-3]
+    scenes = [Scene(k_ev=k, alpha=math.inf, theta_r=0.0) for k in series_k_ev]
+    films = reduced.sweep(scenes=scenes, model=agreement.PinnedSeriesModel(n_cells=16), workers=2, progress=False)
+    for i, scene in enumerate(scenes):
+        alone = thinfilm.simulate(scene, n_cells=16, progress=False)
+        ran = alone.time.size
+        assert alone.time.size > 50 and np.isnan(films.series_time.values[i, ran:]).all()
+        np.testing.assert_array_equal(films.series_time.values[i, :ran], alone.time.values)
+        np.testing.assert_array_equal(films.series_deviation.values[i, :ran], alone.profile_deviation_max.values)
+        assert float(films.deviation_at_half_volume[i]) == agreement.deviation_at(alone, 0.5)
+        floor = alone.profile_deviation_max.values[alone.time.values >= 0.02].min()
+        assert float(films.deviation_floor[i]) == floor
+    too_short = reduced.sweep(scenes=scenes[:1], model=agreement.PinnedSeriesModel(n_cells=16, samples=10), workers=1,
+                              progress=False)  # fmt: skip
+    assert "more than samples=10" in str(too_short.outcome_message.values[0])
