@@ -12,7 +12,7 @@ import xarray as xr
 import reduced
 import thinfilm
 from reduced import Scene
-from reduced.contract import Outcome, check_integer
+from reduced.contract import Outcome, check_choice, check_integer, check_range
 from reduced.sweeps import SweepModel
 
 #: the angle measure the comparisons use: a fitted parabola is measured from the film, so
@@ -129,6 +129,81 @@ class ThinFilmSweepModel(SweepModel):
     def warm_up(self) -> None:
         # the film's compiled functions, once in the parent: forked workers start with them
         thinfilm.simulate(Scene(), model=self.film_model, n_cells=16, volume_end=0.9, progress=False, throw=False)
+
+
+#: `ConvergedThinFilmSweepModel`'s codes of why a refinement stopped (``convergence_stop``)
+STOP_CODES = {"target": 0, "budget": 1, "levels": 2}
+
+
+class ConvergedThinFilmSweepModel(ThinFilmSweepModel):
+    """The thin film refined to a convergence target (`thinfilm.converge`) at every scene of a sweep.
+
+    Each scene is refined from the given numerics (the coarsest level) until the relative
+    error estimates of its first `rings` ring radii reach `target`, or `budget` CPU seconds or
+    `max_levels` run out. The store holds the finest level's run (as `ThinFilmSweepModel`),
+    with the error estimates as extras: ``largest_relative_error``, the levels, the finest
+    cells, why it stopped (`STOP_CODES`), and a curve over ``convergence_ring`` of each ring
+    radius' estimated error (NaN where the finest run laid no such ring). ``cpu_time`` is
+    that of all levels.
+    """
+
+    name = "thinfilm-converged"
+    extras = {
+        **ThinFilmSweepModel.extras,
+        "largest_relative_error": ("1", "largest relative error estimate of the ring radii (refinement)"),
+        "convergence_levels": ("1", "levels of the refinement"),
+        "finest_n_cells": ("1", "cells of the finest level"),
+        "convergence_stop": ("1", "why the refinement stopped: 0 target reached, 1 budget, 2 levels"),
+    }
+    curves = {
+        "ring_radius_error": ("R0", "estimated error of the ring radius at the finest level", "convergence_ring"),
+        "ring_radius_extrapolated": ("R0", "Richardson's extrapolation of the ring radius", "convergence_ring"),
+    }
+
+    def __init__(
+        self,
+        target: float = 1e-4,
+        n_cells: int = 32,
+        angle: str = COMPARISON_ANGLE,
+        *,
+        budget: float = 60.0,
+        refine: str = "both",
+        rings: int = 4,
+        max_levels: int = 6,
+        **fields,
+    ):
+        super().__init__(n_cells, angle, **fields)
+        self.target = check_range("target", target, 0.0, 1.0, low_open=True, high_open=True)
+        self.budget = check_range("budget", budget, 0.0, low_open=True, allow_inf=True)
+        self.refine = check_choice("refine", refine, ("both", "n_cells", "rtol"))
+        self.rings = check_integer("rings", rings, 1, 100)
+        self.max_levels = check_integer("max_levels", max_levels, 2, 12)
+        self.settings.update(target=self.target, budget=self.budget, refine=self.refine, rings=self.rings,
+                             max_levels=self.max_levels)  # fmt: skip
+
+    def __call__(self, scene: Scene) -> dict:
+        cpu = time.process_time()
+        result = thinfilm.converge(
+            scene, ("ring_radius",), target=self.target, budget=self.budget, refine=self.refine, rings=self.rings,
+            max_levels=self.max_levels, model=self.film_model, numerics=self.numerics,
+        )  # fmt: skip
+        out = self.summary(result.dataset, time.process_time() - cpu)
+        radius = result.quantities["ring_radius"]
+        curves = {name: np.full(self.rings, np.nan) for name in self.curves}
+        count = min(self.rings, radius.finest.size)
+        curves["ring_radius_error"][:count] = np.where(radius.measured, radius.error, np.nan)[:count]
+        curves["ring_radius_extrapolated"][:count] = np.where(radius.measured, radius.extrapolated, np.nan)[:count]
+        return {
+            **out,
+            **curves,
+            "largest_relative_error": result.largest_relative_error,
+            "convergence_levels": float(len(result.n_cells)),
+            "finest_n_cells": float(result.n_cells[-1]),
+            "convergence_stop": float(STOP_CODES[result.stop_reason]),
+        }
+
+    def samples(self) -> dict:
+        return {"convergence_ring": (np.arange(self.rings, dtype=float), {"long_name": "ring index, outermost first"})}
 
 
 class DepositSweepModel(ThinFilmSweepModel):

@@ -27,7 +27,7 @@ from reduced.sweeps import make_grid
 from reduced.sweeps.executors import check_address
 from thinfilm import ThinFilmNumerics
 
-from ..agreement import COMPARISON_ANGLE, ThinFilmSweepModel
+from ..agreement import COMPARISON_ANGLE, ConvergedThinFilmSweepModel, ThinFilmSweepModel
 from .options import (
     DEFAULT_OUT,
     add_numerics_arguments,
@@ -114,12 +114,24 @@ def add_model_options(parser: argparse.ArgumentParser) -> None:
         "--angle", default=film["angle"], help="thin film: the angle driving the line, volume, fit or local"
         " (default: %(default)s)"
     )  # fmt: skip
+    group.add_argument(
+        "--target", type=float, default=None, metavar="E", help="thin film: refine each scene (thinfilm.converge,"
+        " from --n-cells) until its ring radii's relative error estimates reach E, stored with the estimates"
+    )  # fmt: skip
+    group.add_argument(
+        "--budget", type=float, default=60.0, metavar="S", help="with --target: CPU seconds a scene's levels may"
+        " take (default: %(default)g)"
+    )  # fmt: skip
 
 
 def model_from_args(args):
     """The model `--model` names: None for the reduced one, else the thin film's `SweepModel`."""
     if getattr(args, "model", "reduced") == "reduced":
         return None
+    if getattr(args, "target", None) is not None:
+        return ConvergedThinFilmSweepModel(
+            args.target, n_cells=args.n_cells, angle=args.angle, budget=args.budget, volume_end=args.volume_end
+        )
     return ThinFilmSweepModel(n_cells=args.n_cells, angle=args.angle, volume_end=args.volume_end)
 
 

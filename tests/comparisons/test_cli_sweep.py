@@ -241,3 +241,31 @@ def test_a_film_store_from_the_command_line_is_the_validity_maps_and_is_not_run_
         agreement.validity_map([1e-3, 1e-2], [0.1, 0.3], store=store, n_cells=24, volume_end=0.5)
     full = ReportSettings.full()
     assert len(full.map_k_ev) >= 24 and len(full.map_theta_r) >= 24
+
+
+def test_a_film_sweep_to_a_convergence_target_stores_the_error_estimates(tmp_path, capsys):
+    """``--target``: each scene refined by `thinfilm.converge`, its estimates stored; the same as converge alone."""
+    import thinfilm
+
+    store = tmp_path / "converged.nc"
+    args = ["sweep", *FILM_ARGS, "--target", "1e-3", "--budget", "20", "--axis", "k_ev=1e-3", "--axis", "theta_r=0.3"]
+    assert main([*args, "--store", str(store), "--workers", "1", "--no-progress"]) == 0
+    assert "1 thinfilm-converged scenes in" in capsys.readouterr().out
+    with xr.open_dataset(store) as ds:
+        assert ds.attrs["model"] == "thinfilm-converged" and ds.attrs["film_target"] == 1e-3
+        assert ds["ring_radius_error"].dims == ("k_ev", "theta_r", "convergence_ring")
+        alone = thinfilm.converge(reduced.Scene(k_ev=1e-3, theta_r=0.3), ("ring_radius",), target=1e-3, budget=20.0,
+                                  angle="fit", **FILM)  # fmt: skip
+        radius = alone.quantities["ring_radius"]
+        assert radius.measured.sum() >= 2  # a second ring to estimate
+        count = min(4, radius.finest.size)
+        expected = np.where(radius.measured, radius.error, np.nan)[:count]
+        np.testing.assert_array_equal(ds["ring_radius_error"].values[0, 0, :count], expected)
+        assert ds["largest_relative_error"].item() == alone.largest_relative_error
+        assert ds["finest_n_cells"].item() == alone.n_cells[-1] and ds["convergence_levels"].item() == len(
+            alone.n_cells
+        )
+        np.testing.assert_array_equal(ds["radius_pin"].values[0, 0, :count], reduced.ring_table(alone.dataset)
+                                      .radius_pin.values[:count])  # fmt: skip
+    assert main(["sweep", *FILM_ARGS, "--target", "2", "--axis", "k_ev=1e-3", "--out", str(tmp_path)]) == 2
+    assert "target=2" in capsys.readouterr().err
