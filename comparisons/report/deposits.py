@@ -32,7 +32,10 @@ def compute_deposits(settings: ReportSettings, progress=None) -> xr.Dataset:
     (`read_deposits`)."""
     bar = stage(progress, "whole deposits", deposit_steps(settings))
     table = agreement.deposit_comparison(
-        settings.deposit_k_ev, settings.deposit_theta_r, n_cells=settings.n_cells, progress=bar or False
+        settings.deposit_k_ev,
+        settings.deposit_theta_r,
+        n_cells=settings.n_cells,
+        progress=False if bar is None else bar,
     )
     return read_deposits(table)
 

@@ -47,7 +47,7 @@ def _deviation_series(settings: ReportSettings, progress, workers: int | None = 
     bar = stage(progress, "parabolic profile", len(settings.k_ev_series))
     scenes = [Scene(k_ev=k, alpha=math.inf, theta_r=0.0) for k in settings.k_ev_series]
     model = agreement.PinnedSeriesModel(n_cells=settings.n_cells)
-    films = reduced.sweep(scenes=scenes, model=model, workers=workers, progress=bar or False).load()
+    films = reduced.sweep(scenes=scenes, model=model, workers=workers, progress=False if bar is None else bar).load()
     failed = [str(m) for m, o in zip(films.outcome_message.values, films.outcome.values) if not Outcome(o).succeeded]
     if failed:
         raise RuntimeError(f"a pinned film of the parabolic-profile check failed: {failed[0]}")

@@ -2,6 +2,7 @@
 
 python -m comparisons.scripts.benchmark_sweep [--size 200] [--workers 2] [--dask] [--per-point]
 python -m comparisons.scripts.benchmark_sweep --model thinfilm [--size 16] [--workers 2] [--dask]
+    [--n-cells 32] [--repeat 1]
 
 The grid is SIZE x SIZE over theta_R / theta_e in [0, 1] and k_ev in [1e-5, 1e-1] (the
 paper's Fig. 5 map). Printed: points, wall time, workers, the mean kernel time per point
@@ -25,6 +26,9 @@ and (``--dask``) on a LocalCluster. Printed: each wall time, the total CPU time 
 scenes (from the serial loop), the ideal time (CPU / workers) and the ratio to it, the
 speed-up over the serial loop, whether the stores hold the same bits (every variable but
 the film's run time), and the extrapolation to N cores from the measured per-scene cost.
+``--repeat N`` runs it all N times in a row, each run printing the load average of the
+machine before and after (on a shared machine the ratios measure the other jobs too);
+``--n-cells`` sets the film's cells.
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import multiprocessing as mp
+import os
 import resource
 import tempfile
 import threading
@@ -239,10 +244,23 @@ def lpt_makespan(ds: xr.Dataset, model, scenes: list, workers: int) -> float:
     return float(free.max())
 
 
+def load_average() -> str:
+    """The machine's 1, 5 and 15 minute load averages, as text."""
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
 def film_main(args) -> None:
+    """The thin film over the validity map, `args.repeat` times (see the module docstring)."""
+    for run in range(args.repeat):
+        print(f"--- run {run + 1} of {args.repeat}: load average {load_average()} (1, 5, 15 min)")
+        film_run(args)
+        print(f"--- end of run {run + 1}: load average {load_average()}")
+
+
+def film_run(args) -> None:
     """The thin film over the validity map: serial loop, local workers, LocalCluster (see the module docstring)."""
     warnings.simplefilter("ignore")
-    model = agreement.ThinFilmSweepModel(n_cells=32, volume_end=0.05)
+    model = agreement.ThinFilmSweepModel(n_cells=args.n_cells, volume_end=0.05)
     k_evs, theta_rs = np.geomspace(1e-4, 1e-2, args.size), np.linspace(0.04, 0.36, args.size)
     scenes = [reduced.Scene(k_ev=k, theta_r=t) for k in k_evs for t in theta_rs]
     model.warm_up()  # compiled before any timing
@@ -254,7 +272,7 @@ def film_main(args) -> None:
     serial = time.perf_counter() - start
     costs = np.array(costs)
     total = costs.sum()
-    print(f"thin film, {len(scenes)} scenes ({args.size} x {args.size}), 32 cells to V = 0.05")
+    print(f"thin film, {len(scenes)} scenes ({args.size} x {args.size}), {args.n_cells} cells to V = 0.05")
     print(f"serial loop: {serial:.1f} s wall, {total:.1f} s CPU; per scene {costs.min():.2f} to {costs.max():.2f} s"
           f" (x{costs.max() / costs.min():.0f}), mean {costs.mean():.3f} s")  # fmt: skip
     with tempfile.TemporaryDirectory(dir=args.folder) as folder:
@@ -308,6 +326,8 @@ def main(argv=None):
     )
     parser.add_argument("--dask", action="store_true", help="also run it on a dask LocalCluster")
     parser.add_argument("--per-point", action="store_true", help="also run the per-point Python path (in memory)")
+    parser.add_argument("--n-cells", type=int, default=32, help="thin film: cells (default: %(default)s)")
+    parser.add_argument("--repeat", type=int, default=1, help="thin film: runs of it all, one after another")
     parser.add_argument("--folder", type=Path, default=None, help="where the stores go (default: a temporary folder)")
     args = parser.parse_args(argv)
     if args.model == "thinfilm":
