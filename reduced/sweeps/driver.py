@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import math
 import sys
 import time
 import warnings
@@ -177,15 +178,17 @@ def sweep(
     """
     if max_rings is not None:
         max_rings = check_integer("max_rings", max_rings, 0, 10**6)
+    settings = _checked_settings(numerics, runner, max_rings, workers, batch_size, timeout, model)
+    # a model's curves: 8 bytes a sample a point, in memory unless streamed
+    curve_bytes = 8.0 * sum(math.prod(shape) for *_, shape in extra_vars(settings.model).values())
     if scenes is not None:
         if axes:
             raise ValueError(f"give scenes= or axes ({', '.join(axes)}), not both")
         grid = scene_list(scenes)
-        _check_memory({"scene": grid.scenes}, max_rings, memory_limit, streamed=store is not None)
+        _check_memory({"scene": grid.scenes}, max_rings, memory_limit, store is not None, curve_bytes)
     else:
-        _check_memory(axes, max_rings, memory_limit, streamed=store is not None)
+        _check_memory(axes, max_rings, memory_limit, store is not None, curve_bytes)
         grid = make_grid(base_scene, axes)
-    settings = _checked_settings(numerics, runner, max_rings, workers, batch_size, timeout, model)
     progress = check_progress(progress)
     grid_ds = _grid_dataset(grid, settings.numerics, settings.runner, settings.max_rings, settings.model)
     if attrs:
@@ -259,10 +262,10 @@ def check_progress(progress):
     )
 
 
-def _check_memory(axes: dict, max_rings: int | None, memory_limit: float, streamed: bool) -> None:
+def _check_memory(axes: dict, max_rings: int | None, memory_limit: float, streamed: bool, curve_bytes=0.0) -> None:
     """Refuse a sweep whose results would take more than `memory_limit` bytes, before anything is allocated."""
     memory_limit = check_range("memory_limit", memory_limit, 0.0, low_open=True)
-    estimate = memory_estimate(axes, max_rings, streamed=streamed)
+    estimate = memory_estimate(axes, max_rings, streamed=streamed, curve_bytes=curve_bytes)
     if estimate > memory_limit:
         raise ValueError(
             f"this sweep would hold about {estimate / 2**30:.3g} GiB of results; the limit is"
@@ -270,10 +273,11 @@ def _check_memory(axes: dict, max_rings: int | None, memory_limit: float, stream
         )
 
 
-def memory_estimate(axes: dict, max_rings: int | None, streamed: bool = False) -> float:
+def memory_estimate(axes: dict, max_rings: int | None, streamed: bool = False, curve_bytes: float = 0.0) -> float:
     """Bytes a sweep's results take in memory.
 
-    In memory: points x (scalars, message, ring table), twice (results and Dataset).
+    In memory: points x (scalars, message, ring table, a model's curves: `curve_bytes` a
+    point), twice (results and Dataset).
     Streamed to a store: a byte or two a point (which points are done); the results are
     held a part at a time.
     """
@@ -286,7 +290,7 @@ def memory_estimate(axes: dict, max_rings: int | None, streamed: bool = False) -
     if streamed:
         return 2.0 * points
     width = 1024 if max_rings is None else max(int(max_rings), 0)
-    per_point = 12 * 8 + 120 + 3 * 8 * width
+    per_point = 12 * 8 + 120 + 3 * 8 * width + curve_bytes
     return 2.0 * points * per_point
 
 

@@ -829,3 +829,13 @@ def test_a_models_curves_are_stored_over_their_own_dim_and_resume_to_the_same_bi
     assert resumed.attrs["multiring_sha256"] == in_memory.attrs["multiring_sha256"]
     with pytest.raises(ValueError, match=r"toy-curves returned solute_inside of shape \(4,\).*must have shape \(5,\)"):
         sweep(reduced.Scene(), workers=1, model=CurveModel(bad_length=True), progress=False, k_ev=K_EV[:1])
+
+
+def test_a_models_curves_count_in_the_memory_estimate():
+    """A limit the scalars and ring tables fit in refuses the sweep once the curves (8 bytes a sample) are counted."""
+    from reduced.sweeps import memory_estimate
+
+    enough_without_curves = memory_estimate({"k_ev": K_EV}, 128) + 1.0
+    with pytest.raises(ValueError, match="would hold about"):
+        sweep(reduced.Scene(), k_ev=K_EV, model=CurveModel(), memory_limit=enough_without_curves, workers=1)
+    assert memory_estimate({"k_ev": K_EV}, 128, curve_bytes=80.0) == enough_without_curves - 1.0 + 2 * K_EV.size * 80
