@@ -127,6 +127,8 @@ def add_model_options(parser: argparse.ArgumentParser) -> None:
 def model_from_args(args):
     """The model `--model` names: None for the reduced one, else the thin film's `SweepModel`."""
     if getattr(args, "model", "reduced") == "reduced":
+        if getattr(args, "target", None) is not None:
+            raise ValueError(f"--target {args.target:g} refines the thin film: give it with --model thinfilm")
         return None
     if getattr(args, "target", None) is not None:
         return ConvergedThinFilmSweepModel(

@@ -269,3 +269,5 @@ def test_a_film_sweep_to_a_convergence_target_stores_the_error_estimates(tmp_pat
                                       .radius_pin.values[:count])  # fmt: skip
     assert main(["sweep", *FILM_ARGS, "--target", "2", "--axis", "k_ev=1e-3", "--out", str(tmp_path)]) == 2
     assert "target=2" in capsys.readouterr().err
+    assert main(["sweep", "--target", "1e-3", "--axis", "k_ev=1e-3", "--out", str(tmp_path)]) == 2
+    assert "--target 0.001 refines the thin film: give it with --model thinfilm" in capsys.readouterr().err
