@@ -207,6 +207,7 @@ def _to_dataset(theta_0: float, run_attrs: dict, table: np.ndarray, info: np.nda
     attrs["rhs_evaluations"] = int(numbers[kernel.I_RHS_EVALS])
     attrs["integrator"] = kernel.METHOD_NAMES[int(numbers[kernel.I_METHOD])]
     attrs["stiff_steps"] = int(numbers[kernel.I_STIFF_STEPS])
+    attrs["refused_depinnings"] = int(numbers[kernel.I_REFUSED])
     attrs["accumulation_radius"] = numbers[kernel.I_R_ACC]
     attrs["accumulation_time"] = numbers[kernel.I_T_ACC]
     attrs["averaged_radius"] = numbers[kernel.I_R_AVG]

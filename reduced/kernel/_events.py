@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ._layout import ANGLE, N_SWITCHING, P_LOG_THETAR, SLIP, SLIP_RATE, STICK, STICK_RATE, kernel_jit, kernel_jit_inline
-from ._model import angle_margin, switching
+from ._model import angle_margin, slow_angle_drift, switching
 from ._stepper import dense_output, dense_value, dop853_step, rosenbrock_dense_output, rosenbrock_step
 
 DOP853, RODAS4 = 0, 1  # the step a phase is integrated with (`_machine`)
@@ -188,13 +188,22 @@ def first_switch(
     dense_rho,
     dense_t,
     evals,
+    refused,
 ):
     """The earliest switch of `state` inside the accepted step from sigma to sigma + h.
 
     Returns ``(kind, tau, rho, t)``: the switching function that fires first, the step
     length at which it does and the state there; kind is -1 (tau inf) if none fires. A
     pinning (SLIP_RATE) counts only while theta > theta_R, else the line would depin at
-    once. The step's dense output is built (three evaluations for DOP853, none for Rodas4)
+    once. A depinning by the stick rate (STICK_RATE) in a Rodas4 (stiff) step counts only
+    where the quasi-static line's angle rises (`_model.slow_angle_drift`): a stiff line
+    lies on its quasi-static line, where the stick rate is within 1 / |d f_rho/d rho| of
+    zero, far inside the error of rho times |d (stick rate) / d rho| ~ |d f_rho/d rho|;
+    its crossings there are that error, not the physics (at alpha below ~0.04 they
+    switched the line nearly every step). ``refused[0]`` counts the crossings refused. A
+    stick rate still positive at both ends of a later step depins the line at the step's
+    end where the step is DOP853 (no longer stiff) or the quasi-static angle rises.
+    The step's dense output is built (three evaluations for DOP853, none for Rodas4)
     only if a switch fires.
     """
     has_theta_r = p[P_LOG_THETAR] > -1e300
@@ -209,6 +218,15 @@ def first_switch(
             continue
         g0 = switching(kind, sigma, rho, p)
         g1 = switching(kind, sigma + h, new_rho, p)
+        if kind == STICK_RATE and g0 > 0.0 and g1 > 0.0:
+            # past a refused crossing: the line depins at the step's end once that is no
+            # longer the error of a stiff line on its quasi-static line
+            if (method == DOP853 or slow_angle_drift(sigma + h, new_rho, p) > 0.0) and h < first_tau:
+                first_kind = kind
+                first_tau = h
+                first_rho = new_rho
+                first_t = new_t
+            continue
         crossed = (g0 <= 0.0 and g1 > 0.0) if direction == RISING else (g0 > 0.0 and g1 <= 0.0)
         if not crossed:
             continue
@@ -242,6 +260,9 @@ def first_switch(
             evals,
         )
         if kind == SLIP_RATE and has_theta_r and not angle_margin(sigma + tau, r, p) > 0.0:
+            continue
+        if kind == STICK_RATE and method == RODAS4 and not slow_angle_drift(sigma + tau, r, p) > 0.0:
+            refused[0] += 1
             continue
         if tau < first_tau:
             first_kind = kind

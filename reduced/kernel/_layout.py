@@ -66,7 +66,10 @@ I_OUTCOME, I_STEPS, I_EVENTS, I_REJECTED, I_R_ACC, I_T_ACC, I_RHS_EVALS, I_METHO
 # where the stick-slip cycles, finer than ``q[Q_CYCLE_RESOLUTION]`` R (Eq. 15), began to be
 # averaged (`_machine.held_phase`): R and t, NaN if they were not
 I_R_AVG, I_T_AVG = 9, 10
-N_INFO = 11
+# depinnings by the stick rate refused in stiff stick steps, where the quasi-static line's
+# angle still fell (`_events.first_switch`)
+I_REFUSED = 11
+N_INFO = 12
 
 # the integration methods of a run, as ``info[I_METHOD]`` records them (`_machine`): Rodas4
 # where a stick phase is stiff, else DOP853; or, for a scene whose freely moving line is

@@ -64,6 +64,7 @@ from ._layout import (
     I_OUTCOME,
     I_R_ACC,
     I_R_AVG,
+    I_REFUSED,
     I_REJECTED,
     I_RHS_EVALS,
     I_STEPS,
@@ -109,6 +110,8 @@ STIFF_ON = 4.0
 STIFF_OFF = 2.0
 # stiff DOP853 steps after which a slipping (or constant-friction) line takes Rodas4 too
 STIFF_PHASE_STEPS = 200
+# ln(theta_e / theta_R), in units of rtol, below which a slip under theta_R takes Rodas4 at once
+NARROW_SLIP = 1000.0
 
 
 @kernel_jit
@@ -224,6 +227,21 @@ def cycles_fine(p, resolution):
 
 
 @kernel_jit
+def slip_is_narrow(p, rtol):
+    """Whether ln(theta_e / theta_R) is below `NARROW_SLIP` rtol, for a line that can pin.
+
+    A stiff slip below theta_R that DOP853 takes at its stability boundary oscillates by
+    about 50 rtol in ln theta (5e-3 at rtol 1e-4); where theta_R was within that of
+    theta_e, theta rose above theta_e (INVARIANT_BROKEN: 4 of 400 random scenes at alpha
+    below 0.04, rtol 1e-4, ln(theta_e / theta_R) 5 to 21 rtol). Such a slip takes Rodas4
+    at once (`_method`); at the default rtol, 1e-10, no scene that can pin is this narrow.
+    """
+    if not pinning_possible(p) or p[P_LOG_THETAR] < -1e300:
+        return False
+    return 0.5 * math.log(p[P_THETAE2]) - p[P_LOG_THETAR] < NARROW_SLIP * rtol
+
+
+@kernel_jit
 def held_end(rho, p):
     """ln R where a line held at theta_R stops being held: there a free slip no longer raises theta.
 
@@ -283,14 +301,17 @@ def method_of(p):
 
 
 @kernel_jit_inline
-def _method(family, state, method, stiff_count, sigma, rho, h, w, p):
+def _method(family, state, narrow_slip, method, stiff_count, sigma, rho, f_rho, h, w, p):
     """The step a phase takes next and the phase's count of stiff steps: Rodas4 where it is stiff, else DOP853.
 
     A phase is stiff from when |d f_rho/d rho| h exceeds `STIFF_ON` until it falls below
     `STIFF_OFF`. A stick phase takes Rodas4 there at once; a phase of another state, in a
     scene of the family (`method_of`) that allows it, only after `STIFF_PHASE_STEPS` stiff
     DOP853 steps, so that the short slips between stick phases keep the more accurate
-    DOP853 (and its order-7 dense output, on which the next pinning is located).
+    DOP853 (and its order-7 dense output, on which the next pinning is located). In a
+    scene with `narrow_slip` (`slip_is_narrow`), a slip that cannot pin now, its angle at
+    or below theta_R and falling (d ln theta / d sigma = -1 - 3 f_rho < 0: past
+    `held_end`, where the rings end), takes Rodas4 at once too.
     """
     if state != STICK and family == RODAS4_IN_STICK:
         return DOP853, stiff_count
@@ -300,6 +321,8 @@ def _method(family, state, method, stiff_count, sigma, rho, h, w, p):
     if stiffness <= STIFF_ON:
         return DOP853, stiff_count
     if state == STICK or stiff_count >= STIFF_PHASE_STEPS:
+        return RODAS4, stiff_count
+    if state == SLIP and narrow_slip and -1.0 - 3.0 * f_rho < 0.0 and not angle_margin(sigma, rho, p) > 0.0:
         return RODAS4, stiff_count
     return DOP853, stiff_count + 1
 
@@ -333,6 +356,7 @@ def _advance(
     dense_rho,
     dense_t,
     evals,
+    refused,
 ):
     """One accepted step of `state`, cut short at the first switch inside it.
 
@@ -348,7 +372,7 @@ def _advance(
     h_of_state[state] = h
     kind, tau, rho_tau, t_tau = first_switch(
         method, state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, new_rho, new_t, new_f_rho, new_f_t,
-        w, p, k_rho, k_t, dense_rho, dense_t, evals,
+        w, p, k_rho, k_t, dense_rho, dense_t, evals, refused,
     )  # fmt: skip
     if kind < 0:
         return status, step_rejected, False, sigma + h, new_rho, new_t, new_f_rho, new_f_t, h_next
@@ -409,6 +433,7 @@ def integrate(p, q):
     # types a literal 0 or True by its value and compiles a specialisation for it.
     n = np.int64(0)
     k_rho, k_t, dense_rho, dense_t, evals = _work_space()
+    refused = np.zeros(1, dtype=np.int64)  # depinnings refused on the quasi-static line (`first_switch`)
 
     sigma = 0.0
     rho = 0.0
@@ -426,6 +451,7 @@ def integrate(p, q):
     h_of_state = np.full(3, h)  # last accepted step of each state, to restart a phase with
     pin_allowed = np.bool_(pinning_possible(p))
     fine = np.bool_(cycles_fine(p, q[Q_CYCLE_RESOLUTION]))
+    narrow_slip = np.bool_(slip_is_narrow(p, rtol))
     depinning_radii = np.zeros(3)
     depinnings = np.int64(0)
     method = DOP853
@@ -449,10 +475,10 @@ def integrate(p, q):
                 break
         else:
             h = min(h, max_step, sigma_end - sigma)
-            method, stiff_count = _method(family, state, method, stiff_count, sigma, rho, h, w, p)
+            method, stiff_count = _method(family, state, narrow_slip, method, stiff_count, sigma, rho, f_rho, h, w, p)
             status, step_rejected, switched, sigma, rho, tt, f_rho, f_t, h = _advance(
                 method, state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, h_of_state, w, p, rtol, atol,
-                k_rho, k_t, dense_rho, dense_t, evals,
+                k_rho, k_t, dense_rho, dense_t, evals, refused,
             )  # fmt: skip
             rejected += step_rejected
             if status != COMPLETED:
@@ -489,4 +515,5 @@ def integrate(p, q):
     info[I_RHS_EVALS] = evals[0]
     info[I_METHOD] = family
     info[I_STIFF_STEPS] = stiff_steps
+    info[I_REFUSED] = refused[0]
     return table[:n], info

@@ -110,6 +110,19 @@ def slip_rate_margin(sigma, rho, p):
 
 
 @kernel_jit
+def slow_angle_drift(sigma, rho, p):
+    """d ln theta / d sigma along the quasi-static line through (sigma, rho): its sign is that of d theta/dt.
+
+    Where the line relaxes fast (stiff), it follows the curve on which its own slope keeps
+    the angle constant, 3 (1/4 + B X) w = 1, whatever its weight w: along it d rho / d sigma
+    = -X_sigma / X_rho, so d ln theta / d sigma = -1 + 3 X_sigma / X_rho (the reduced
+    problem of the singular perturbation). NaN where X_rho = 0.
+    """
+    _theta, _x, x_sigma, x_rho = _terms(sigma, rho, p)
+    return -1.0 + 3.0 * x_sigma / x_rho if x_rho != 0.0 else math.nan
+
+
+@kernel_jit
 def switching(kind, sigma, rho, p):
     """The switching function `kind` (ANGLE, STICK_RATE or SLIP_RATE) at (sigma, rho)."""
     if kind == ANGLE:

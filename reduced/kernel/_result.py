@@ -23,6 +23,7 @@ from ._layout import (
     I_OUTCOME,
     I_R_ACC,
     I_R_AVG,
+    I_REFUSED,
     I_REJECTED,
     I_RHS_EVALS,
     I_STEPS,
@@ -151,6 +152,15 @@ class KernelRun(NamedTuple):
     def stiff_steps(self) -> int:
         """Steps taken with Rodas4 (the others with DOP853, or in closed form for a pinned line)."""
         return int(self.info[I_STIFF_STEPS])
+
+    @property
+    def refused_depinnings(self) -> int:
+        """Depinnings by the stick rate refused in stiff stick phases, where the quasi-static line's angle fell.
+
+        Nonzero where the stiff line lay on its quasi-static line, within its error of the
+        stick rate's zero (a small alpha): the line stayed in stick there.
+        """
+        return int(self.info[I_REFUSED])
 
     @property
     def accumulation_radius(self) -> float:
