@@ -16,7 +16,7 @@ from comparisons import compiled_peer
 from comparisons.benchmarks import benchmark_reduced, compare_kernels, format_benchmark, format_kernel_comparison
 from reduced import Numerics, Scene, run_kernel
 
-#: the constant-angle limits (a free line on a slowly drying drop) and a stiff stick-slip scene
+#: the constant-angle limits (a free line on a slowly drying drop), a stiff stick-slip scene and a small alpha
 STIFF_SCENES = (
     Scene(theta_r=0.0, alpha=0.0, k_ev=1e-8),
     Scene(theta_r=0.2, alpha=0.0, k_ev=1e-8),
@@ -24,6 +24,8 @@ STIFF_SCENES = (
     Scene(theta_r=0.4, alpha=math.inf, k_ev=1e-10),
     Scene(theta_0=0.1, theta_r=0.0, alpha=0.0, k_ev=1e-10),
     Scene(k_ev=1e-8),
+    # stick and slip friction nearly equal: the stiff line on its quasi-static line sticks
+    Scene(theta_0=0.3, theta_e=0.66, theta_r=0.0, k_ev=1.2e-10, alpha=1.4e-3),
 )
 #: theta_R just below theta_e (Eq. 15 spacing 3.3e-3 R down to 3.3e-5 R): resolved below
 #: 0.997 theta_e, averaged after one cycle above (`Numerics.cycle_resolution`)

@@ -15,17 +15,20 @@ import numpy as np
 import pytest
 from scipy.integrate import DOP853, solve_ivp
 
-from reduced import Numerics, Scene, run_summary
+from reduced import Numerics, Scene, run_kernel, run_summary
 from reduced.kernel import _dop853, _events, _inversion, _layout, _model, _stepper
 from reduced.kernel import _machine as _kernel
-from reduced.simulate import kernel_inputs
+from reduced.simulate import invariant_error, kernel_inputs
 
 ROOT = Path(__file__).resolve().parents[2]
 
 # scenes run as plain Python: two-state friction with finite alpha, a pinned line
 # (closed-form stick phases), a run whose switches accumulate (Aitken extrapolation) and
 # a stiff free line (Rodas4 outside stick phases), and cycles finer than the resolution
-# (averaged: the held line)
+# (averaged: the held line). Not a line on its quasi-static line at k_ev ~ 1e-10 (refused
+# depinnings): there |d f_rho / d rho| ~ 1e9 amplifies the compiled code's last-bit
+# differences from Python's (e.g. 1e-11 in rho, 35 in the second derivative), and plain
+# Python's math.exp overflows on trial steps that numba's gives inf and rejects
 PYTHON_SCENES = {
     "default": Scene(),
     "pinned": Scene(alpha=float("inf")),
@@ -447,3 +450,60 @@ def test_the_method_is_chosen_by_the_scene():
     # theta_R = theta_e: the line can never pin
     assert not _kernel.pinning_possible(kernel_inputs(Scene(theta_r=0.4), Numerics())[0])
     assert _kernel.pinning_possible(kernel_inputs(Scene(theta_r=0.4 * (1 - 1e-9)), Numerics())[0])
+
+
+# alpha = 1.4e-3 on a slowly drying drop: the line relaxes ~1e9 times faster than the drop
+# dries and lies on its quasi-static line, 3 (1/4 + B X) w = 1 within ~1e-10, so within
+# its own error of the stick rate's zero. Before the quasi-static test of a depinning
+# (`_events.first_switch`) it switched between stick and slip nearly every step: 599
+# switches at rtol 1e-8, 671 at 1e-6, 1615 at 1e-12 (and at alpha 1.4e-3, theta_e 0.66,
+# k_ev 1.23e-10, rtol 1e-4: INVARIANT_BROKEN after 757).
+_QUASI_STATIC = {"theta_0": 0.3, "theta_e": 0.66, "theta_r": 0.0, "k_ev": 1.2e-10}
+
+
+def test_a_stiff_line_on_its_quasi_static_line_sticks_without_chattering():
+    run = run_kernel(Scene(alpha=1.4e-3, **_QUASI_STATIC), Numerics(rtol=1e-8, atol=1e-12))
+    assert run.events == 1 and run.refused_depinnings > 0  # the first pinning, then stick to the end
+    # reference: the same line with the stick friction throughout (the constant law, which
+    # never switches), at rtol 1e-12; the chattering run of before at rtol 1e-12 agreed
+    # with it within 2.9e-6 in ln R beyond ln V = -20. The slip friction throughout, the
+    # wrong state, is 1.0e-4 away there (where the line is no longer stiff); measured 2.6e-6
+    tight = Numerics(rtol=1e-12, atol=1e-14)
+    stick = run_kernel(Scene(alpha=1.4e-3, friction="constant", **_QUASI_STATIC), tight)
+    slip = run_kernel(Scene(alpha=0.0, friction="constant", **_QUASI_STATIC), tight)
+
+    def late_gap(other):
+        late = other.table[:, 0] > 20.0
+        reference = np.interp(other.table[late, 0], stick.table[:, 0], stick.log_radius)
+        return np.max(np.abs(other.log_radius[late] - reference))
+
+    assert late_gap(run) < 2e-5 < late_gap(slip)
+    assert run.drying_time == pytest.approx(stick.drying_time, rel=1e-9)
+
+
+def test_a_stick_rate_depinning_off_the_quasi_static_line_is_kept():
+    # the 14 stick phases of k_ev = 1e-7, alpha = 100 end by the stick rate in Rodas4 steps
+    # off any quasi-static line: none is refused
+    run = run_kernel(Scene(alpha=100.0, k_ev=1e-7))
+    assert run.refused_depinnings == 0 and run.stiff_steps > 0 and len(run.stick_phases()[0]) == 14
+
+
+# theta_R within 12 to 19 rtol of theta_e (rtol 1e-4): after the last depinning the stiff
+# slip falls below theta_R and cannot pin again; DOP853 at its stability boundary there
+# oscillated by 5e-3 in ln theta and rose above theta_e by 1.4e-3 to 3.0e-3
+# (INVARIANT_BROKEN); Rodas4 at once (`_machine.slip_is_narrow`) keeps it below
+NARROW_SLIPS = (
+    Scene(theta_0=0.18, theta_e=0.41, theta_r=0.4095, k_ev=6.4e-8, alpha=0.017),
+    Scene(theta_0=0.82, theta_e=0.82, theta_r=0.8187, k_ev=1.5e-6, alpha=1.5e-4),
+    Scene(theta_0=0.3, theta_e=0.78, theta_r=0.7785, k_ev=2.8e-10, alpha=6e-3),
+)
+
+
+@pytest.mark.parametrize("scene", NARROW_SLIPS, ids=lambda s: f"theta_r={s.theta_r}")
+def test_a_stiff_slip_just_below_theta_e_keeps_the_angle_below_it(scene):
+    run = run_kernel(scene, Numerics(rtol=1e-4, atol=1e-12, throw=False))
+    assert run.outcome.succeeded and invariant_error(scene, run.table) < 1e-4, run.message()
+    # measured 4.5e-7 to 6.1e-7 against rtol 1e-12
+    assert run.drying_time == pytest.approx(run_kernel(scene, Numerics(rtol=1e-12, atol=1e-14)).drying_time, rel=2e-6)
+    assert _kernel.slip_is_narrow(kernel_inputs(scene, Numerics(rtol=1e-4))[0], 1e-4)
+    assert not _kernel.slip_is_narrow(kernel_inputs(scene, Numerics())[0], 1e-10)

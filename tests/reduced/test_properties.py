@@ -81,10 +81,8 @@ def slow_drying_runs(draw):
     are averaged after the first (without, a pinning line went through more than
     `Numerics.max_events` stick-slip cycles: 6.5e4 at theta_R = 0.999 theta_e, k_ev =
     1e-10, alpha = inf, and 2e5 steps at 0.9999). The rtol is the default or looser:
-    1e-6, and 1e-4 where alpha is 0 or at least 1e-2
-    (at alpha = 1e-3, theta_R = 0, k_ev = 1e-10, where the stuck line creeps as fast as a
-    slipping one, the line switched hundreds of times on the stiff slow solution and at
-    rtol 1e-4 broke the invariants: INVARIANT_BROKEN, 1 of 300 random such scenes).
+    1e-6, and 1e-4 where alpha is 0 or at least 1e-2 (alpha below 0.04 at rtol 1e-4 is
+    drawn by `small_alpha_runs`).
     """
     theta_e = draw(st.floats(0.02, 0.95))
     theta_0 = theta_e * draw(st.one_of(st.just(1.0), st.floats(0.2, 1.0)))
@@ -94,6 +92,21 @@ def slow_drying_runs(draw):
     rtols = [1e-10, 1e-6] + ([1e-4] if alpha == 0.0 or alpha >= 1e-2 else [])
     scene = Scene(theta_0=theta_0, theta_e=theta_e, theta_r=min(theta_r, theta_e), k_ev=k_ev, alpha=alpha)
     return scene, draw(st.sampled_from(rtols))
+
+
+@st.composite
+def small_alpha_runs(draw):
+    """A scene of `slow_drying_runs` with alpha in [1e-4, 0.04], and an rtol down to 1e-4.
+
+    Stick and slip friction nearly equal: a stiff line lies on its quasi-static line, within
+    its own error of the stick rate's zero. Before the quasi-static test of a depinning
+    (`reduced.kernel`), 8 of 400 such random scenes (rtol 1e-4) switched 580 to 880 times,
+    nearly every step, one chattering into INVARIANT_BROKEN; 3 more broke the invariants in
+    a stiff slip just below theta_e. With it, at most 28 switches.
+    """
+    scene, _rtol = draw(slow_drying_runs())
+    alpha = 10 ** draw(st.floats(-4.0, math.log10(0.04)))
+    return scene.replace(alpha=alpha), draw(st.sampled_from([1e-10, 1e-6, 1e-4]))
 
 
 def check_completes(scene: Scene, rtol: float):
@@ -108,6 +121,25 @@ def check_completes(scene: Scene, rtol: float):
 @given(slow_drying_runs())
 def test_every_slowly_drying_scene_completes(run):
     check_completes(*run)
+
+
+def check_completes_without_chattering(scene: Scene, rtol: float):
+    check_completes(scene, rtol)
+    run = reduced.run_kernel(scene, reduced.Numerics(rtol=rtol, atol=min(1e-12, rtol * 1e-2)))
+    assert run.events < 300, (scene, rtol, run.events)
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(small_alpha_runs())
+def test_small_alpha_completes_without_chattering(run):
+    check_completes_without_chattering(*run)
+
+
+@pytest.mark.slow
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(small_alpha_runs())
+def test_small_alpha_completes_without_chattering_many_cases(run):
+    check_completes_without_chattering(*run)
 
 
 @pytest.mark.slow

@@ -348,6 +348,11 @@ def test_the_result_names_its_integration_method():
     assert 0 < stiff.attrs["stiff_steps"] < stiff.attrs["steps"]
     assert stiff.attrs["outcome_name"] == "completed"
     assert np.all(stiff["state"].values == STATE_SLIP)
+    assert default.attrs["refused_depinnings"] == stiff.attrs["refused_depinnings"] == 0
+    # a stiff line on its quasi-static line at a small alpha: its stick rate's crossings of
+    # zero are its error, refused (the line sticks); 113 at this rtol, 0 switches after the first
+    creeping = simulate(Scene(theta_0=0.3, theta_e=0.66, theta_r=0.0, k_ev=1.2e-10, alpha=1.4e-3))
+    assert creeping.attrs["refused_depinnings"] > 0 and creeping.attrs["switching_events"] == 1
 
 
 # theta_R = 0.999 theta_e: Eq. 15 spacing 3.3e-4 R, finer than the default cycle resolution
