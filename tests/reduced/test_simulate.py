@@ -351,7 +351,8 @@ def test_the_result_names_its_integration_method():
     assert default.attrs["refused_depinnings"] == stiff.attrs["refused_depinnings"] == 0
     # a stiff line on its quasi-static line at a small alpha: its stick rate's crossings of
     # zero are its error, refused (the line sticks); 113 at this rtol, 0 switches after the first
-    creeping = simulate(Scene(theta_0=0.3, theta_e=0.66, theta_r=0.0, k_ev=1.2e-10, alpha=1.4e-3))
+    with pytest.warns(theory.CreepWarning):  # alpha far below Eq. 16's pinning threshold
+        creeping = simulate(Scene(theta_0=0.3, theta_e=0.66, theta_r=0.0, k_ev=1.2e-10, alpha=1.4e-3))
     assert creeping.attrs["refused_depinnings"] > 0 and creeping.attrs["switching_events"] == 1
 
 
