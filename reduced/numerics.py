@@ -33,7 +33,11 @@ class Numerics:
         below ~7e-5 at the paper's angles) takes Rodas4 in long stiff slip and
         constant-friction phases too, where the line dries at a nearly constant angle;
         the result's ``integrator`` attribute names the method and ``stiff_steps``
-        counts the Rodas4 steps.
+        counts the Rodas4 steps. There a stiff line lies on its quasi-static line, within
+        its own error of the stick rate's zero: a depinning by the stick rate in a Rodas4
+        step counts only where the quasi-static angle rises (at small alpha the line
+        otherwise switched nearly every step), and ``refused_depinnings`` counts the
+        crossings refused.
     max_step : float
         Largest step in ln V; it also bounds the spacing of the stored samples from which
         the deposit profile is interpolated. The default, 100, is longer than any run (ln V
