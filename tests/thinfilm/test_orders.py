@@ -91,6 +91,40 @@ def test_pinned_drop_converges_in_the_grid_at_second_order():
         assert np.all((orders > 1.6) & (orders < 3.0)), orders
 
 
+def test_pinned_solute_inside_r_converges_in_the_grid_at_second_order():
+    """The solute inside r = 0.5 and 0.9 of the pinned drop (deposit and liquid) at V = 0.2,
+    n_cells = 100, 200, 400, 800, rtol 1e-6: monotone from n_cells = 100, observed orders
+    1.7..2.6 (measured F(0.5): 0.248064, 0.248461, 0.248557, 0.248579, orders 2.05, 2.10;
+    F(0.9): 0.658414 .. 0.658923, orders 2.26, 2.25). With the evaporation taper of the
+    cell-mean height instead of its mean over the cell the sequence had no order (F(0.9):
+    0.655885, 0.658292, 0.658941, 0.658922: it turns back at 800). About 2 s."""
+    values = []
+    for n in (100, 200, 400, 800):
+        ds = thinfilm.simulate(PINNED, n_cells=n, rtol=1e-6, volume_end=0.2, output_interval=0.05, progress=False)
+        values.append(thinfilm.cumulative_deposit(ds, np.array([0.5, 0.9])))
+    differences, orders = observed(values, 2.0)
+    assert np.all(np.sign(differences) == np.sign(differences[0])), differences
+    assert np.all((orders > 1.7) & (orders < 2.6)), orders
+
+
+@pytest.mark.slow
+def test_pinned_deposited_fraction_converges_in_the_grid():
+    """The deposited fraction of the pinned drop at V = 0.5, n_cells = 200 .. 1600, rtol
+    1e-7: monotone with observed orders 1.8..3.5 (measured 0.080036, 0.082502, 0.082987,
+    0.083043: orders 2.3, 3.1; with the taper of the cell mean: 0.08194, 0.08237, 0.08298,
+    0.08300, no order). n_cells = 100 is left out: the tapered band (cut-off 1e-3) is
+    thinner than its line cell. At n_cells = 3200 it is 0.083008 (rtol 1e-7 and 1e-8
+    alike), 4e-4 relative below 1600: the limit of this estimate. About 6 s."""
+    values = []
+    for n in (200, 400, 800, 1600):
+        ds = thinfilm.simulate(PINNED, n_cells=n, rtol=1e-7, volume_end=0.45, output_interval=0.01, progress=False)
+        order = np.argsort(ds["volume"].values)
+        values.append(np.interp(0.5, ds["volume"].values[order], ds["deposited_fraction"].values[order]))
+    differences, orders = observed(values, 2.0)
+    assert np.all(np.sign(differences) == np.sign(differences[0])), differences
+    assert np.all((orders > 1.8) & (orders < 3.5)), orders
+
+
 def test_richardson_estimate_of_a_known_sequence():
     """`estimate` on f(h) = 1 + h^2 (h = 1/8 .. 1/32) extrapolates to 1 within 1e-12 and
     observes order 2; on a sequence with a sign change it falls back on the last difference."""

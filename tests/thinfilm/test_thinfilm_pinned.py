@@ -138,7 +138,8 @@ def test_diagnostics_at_every_output_time_shrink_with_k_ev():
     """Profile deviation from the same-volume parabola (max and L2), apparent against local
     and fitted angle, and the film's velocity against Eq. 11, at every output time, for a
     pinned drop while 0.5 <= V <= 0.9 (n_cells = 64). Measured at k_ev = 1e-3 / 1e-4:
-    velocity 1.5e-2 / 1.4e-3, deviation max 5.8e-3 / 4.7e-4, L2 4.5e-3 / 3.5e-4, local
+    velocity 2.0e-2 / 1.4e-3 (1.5e-2 at 1e-3 with the taper of the cell mean: the line cell,
+    a sixth of it below the cut-off, now evaporates only where it is above), deviation max 5.8e-3 / 4.7e-4, L2 4.5e-3 / 3.5e-4, local
     angle 5.6e-2 / 5.5e-3, fitted angle 1.0e-2 / 8.2e-4 (relative): all O(k_ev), the
     lubrication correction to the parabola. The velocity comes from the cell balances of
     the interpolant (`ThinFilmPDE.film_velocity`); evaluated directly at interpolated
@@ -156,7 +157,7 @@ def test_diagnostics_at_every_output_time_shrink_with_k_ev():
         row += [float(np.max(np.abs(ds[f"contact_angle_{m}"].values[inner] / apparent - 1.0))) for m in names[3:]]
         measured.append(row)
     coarse, fine = np.array(measured)
-    np.testing.assert_array_less(coarse, [0.02, 8e-3, 6e-3, 7e-2, 1.3e-2])
+    np.testing.assert_array_less(coarse, [0.025, 8e-3, 6e-3, 7e-2, 1.3e-2])
     np.testing.assert_array_less(fine, coarse / 6)
 
 

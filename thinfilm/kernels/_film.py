@@ -35,6 +35,47 @@ def _taper(x):
 
 
 @njit(cache=True, inline="always")
+def _taper_integral(x):
+    """The antiderivative G of `_taper` with G(0) = 0 (x - 1/2 beyond 1)."""
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return x - 0.5
+    return x * x * x * x * (2.5 + x * (x - 3.0))
+
+
+@njit(cache=True, inline="always")
+def _taper_curvature(x):
+    """The second derivative of `_taper` (0 outside [0, 1])."""
+    if x <= 0.0 or x >= 1.0:
+        return 0.0
+    return 60.0 * x * (1.0 - x) * (1.0 - 2.0 * x)
+
+
+@njit(cache=True, inline="always")
+def _mean_taper(a, b):
+    """Mean of `_taper` over a cell whose scaled height runs linearly from a to b, and its
+    derivatives in a and b: (G(b) - G(a)) / (b - a), by its midpoint expansion
+    T(m) + T''(m) d^2 / 24 where the span d = b - a is too small for the difference."""
+    if a >= 1.0 and b >= 1.0:
+        return 1.0, 0.0, 0.0
+    if a <= 0.0 and b <= 0.0:
+        return 0.0, 0.0, 0.0
+    span = b - a
+    if abs(span) < 1e-4:
+        mid = 0.5 * (a + b)
+        value, slope = _taper(mid)
+        value += _taper_curvature(mid) * span * span / 24.0
+        curv = _taper_curvature(mid)
+        # derivatives of T(m) + T''(m) d^2/24 to first order in d
+        return value, 0.5 * slope - curv * span / 12.0, 0.5 * slope + curv * span / 12.0
+    mean = (_taper_integral(b) - _taper_integral(a)) / span
+    value_a, _ = _taper(a)
+    value_b, _ = _taper(b)
+    return mean, (mean - value_a) / span, (value_b - mean) / span
+
+
+@njit(cache=True, inline="always")
 def _dry_fraction(inner, outer, level):
     """Fraction of a cell, its height linear from `inner` to `outer` across it, where the
     height is below `level`; and its derivatives in inner and outer."""
@@ -461,17 +502,42 @@ def _dry_cell_deposit(
 
 @njit(cache=True, inline="always")
 def _evaporation(h, radius, cell_factor, r2, flux_weight, cutoff, want_jac, f, band, col_radius, rank_u, rank_v):
-    """Subtract the evaporation e_i = R T_i / S from the cells, T_i = weight_i taper(h_i /
-    cutoff), S = sum T_i, so that sum e_i = R exactly; with want_jac its banded part, the
-    rank-one part -u v^T of the rescaling and its R column. False if S = 0 (the whole film
-    thinner than the cut-off)."""
+    """Subtract the evaporation e_i = R T_i / S from the cells, T_i = weight_i <taper(h /
+    cutoff)>_i, S = sum T_i, so that sum e_i = R exactly; with want_jac its banded part,
+    the rank-one part -u v^T of the rescaling and its R column. False if S = 0 (the whole
+    film thinner than the cut-off).
+
+    <taper>_i is the taper's mean over the cell with its height linear about the cell mean
+    h_i, its slope the difference of the face heights (those of `_dry_fractions`: the
+    centre cell's own at the axis, 0 at the line), limited so that the profile stays >= 0:
+    not the taper of the cell mean. A band thinner than a cell then evaporates in
+    proportion to the part of the cell it covers, so that the evaporation, and with it the
+    deposit, converges smoothly in the grid instead of jumping as the band crosses a cell;
+    a cell that empties stops evaporating (its profile keeps its mean).
+    """
     n = h.shape[0]
     total = 0.0
     taper = np.ones(n)
-    taper_slope = np.zeros(n)
+    # dT_i/dh_{i-1}, dT_i/dh_i, dT_i/dh_{i+1} (without the weight)
+    taper_dh = np.zeros((n, 3))
     if cutoff > 0.0:
         for i in range(n):
-            taper[i], taper_slope[i] = _taper(h[i] / cutoff)
+            # the slope between the face heights, s = outer - inner, and ds/dh_{i-1,i,i+1}
+            inner = h[0] if i == 0 else 0.5 * (h[i - 1] + h[i])
+            outer = 0.0 if i == n - 1 else 0.5 * (h[i] + h[i + 1])
+            span = outer - inner
+            ds0 = 0.0 if i == 0 else -0.5
+            ds1 = (-1.0 if i == 0 else -0.5) + (0.0 if i == n - 1 else 0.5)
+            ds2 = 0.0 if i == n - 1 else 0.5
+            if abs(span) > 2.0 * h[i]:  # limited: the profile stays >= 0
+                sign = 1.0 if span > 0.0 else -1.0
+                span = 2.0 * sign * h[i]
+                ds0, ds1, ds2 = 0.0, 2.0 * sign, 0.0
+            taper[i], d_a, d_b = _mean_taper((h[i] - 0.5 * span) / cutoff, (h[i] + 0.5 * span) / cutoff)
+            # a = h_i - s/2, b = h_i + s/2
+            taper_dh[i, 0] = (-0.5 * d_a + 0.5 * d_b) * ds0 / cutoff
+            taper_dh[i, 1] = (d_a + d_b + (-0.5 * d_a + 0.5 * d_b) * ds1) / cutoff
+            taper_dh[i, 2] = (-0.5 * d_a + 0.5 * d_b) * ds2 / cutoff
     for i in range(n):
         total += flux_weight[i] * taper[i]
     if not total > 0.0:
@@ -479,23 +545,34 @@ def _evaporation(h, radius, cell_factor, r2, flux_weight, cutoff, want_jac, f, b
     for i in range(n):
         e = radius * flux_weight[i] * taper[i] / total
         f[2 * i] -= e
-        if want_jac and cutoff > 0.0:
-            dT = flux_weight[i] * taper_slope[i] / cutoff  # dT_i/dh_i
-            # de_i/dh_k = R dT_i/S delta_ik - (e_i/S) dT_k
-            band[KU, 2 * i] -= radius * dT / total * cell_factor[i] / r2
-            rank_u[2 * i] = e / total
-            rank_v[2 * i] = dT * cell_factor[i] / r2
         if want_jac:
             col_radius[2 * i] -= e / radius  # explicit R factor
+            rank_u[2 * i] = e / total
     if want_jac and cutoff > 0.0:
+        # de_i/dh_k = R w_i dT_i/dh_k / S - (e_i/S) dS/dh_k, dS/dh_k = sum_i w_i dT_i/dh_k
+        ds_dh = np.zeros(n)
+        for i in range(n):
+            for a in range(3):
+                k = i - 1 + a
+                if 0 <= k < n and taper_dh[i, a] != 0.0:
+                    ds_dh[k] += flux_weight[i] * taper_dh[i, a]
+                    band[KU + 2 * i - 2 * k, 2 * k] -= (
+                        radius * flux_weight[i] * taper_dh[i, a] / total * cell_factor[k] / r2
+                    )
+        for k in range(n):
+            rank_v[2 * k] = ds_dh[k] * cell_factor[k] / r2
         # through h ~ R^-2: de_i/dR = sum_k de_i/dh_k (-2 h_k / R)
         s_dot = 0.0
         for k in range(n):
-            s_dot += flux_weight[k] * taper_slope[k] / cutoff * (-2.0 * h[k] / radius)
+            s_dot += ds_dh[k] * (-2.0 * h[k] / radius)
         for i in range(n):
-            dT = flux_weight[i] * taper_slope[i] / cutoff
             e = radius * flux_weight[i] * taper[i] / total
-            col_radius[2 * i] -= radius * dT / total * (-2.0 * h[i] / radius) - e / total * s_dot
+            own = 0.0
+            for a in range(3):
+                k = i - 1 + a
+                if 0 <= k < n:
+                    own += taper_dh[i, a] * (-2.0 * h[k] / radius)
+            col_radius[2 * i] -= radius * flux_weight[i] * own / total - e / total * s_dot
     return True
 
 
