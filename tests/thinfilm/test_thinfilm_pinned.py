@@ -68,7 +68,7 @@ def test_pinned_profile_deviation_shrinks_with_k_ev():
     uniform evaporation at capillary number ~ k_ev)."""
     deviation = []
     for k_ev in (1e-2, 1e-3):
-        ds = thinfilm.simulate(PINNED.replace(k_ev=k_ev), volume_end=0.45, **FAST)
+        ds = thinfilm.simulate(PINNED.replace(k_ev=k_ev), volume_end=0.45, cutoff_height=1e-4, **FAST)
         k = int(np.argmin(np.abs(ds["time"].values - 0.5)))
         deviation.append(float(ds["profile_deviation_l2"].values[k]))
     assert deviation[1] < deviation[0] / 5
@@ -138,16 +138,18 @@ def test_diagnostics_at_every_output_time_shrink_with_k_ev():
     """Profile deviation from the same-volume parabola (max and L2), apparent against local
     and fitted angle, and the film's velocity against Eq. 11, at every output time, for a
     pinned drop while 0.5 <= V <= 0.9 (n_cells = 64). Measured at k_ev = 1e-3 / 1e-4:
-    velocity 2.0e-2 / 1.4e-3 (1.5e-2 at 1e-3 with the taper of the cell mean: the line cell,
-    a sixth of it below the cut-off, now evaporates only where it is above), deviation max 5.8e-3 / 4.7e-4, L2 4.5e-3 / 3.5e-4, local
+    velocity 1.5e-2 / 1.4e-3, deviation max 5.8e-3 / 4.7e-4, L2 4.5e-3 / 3.5e-4, local
     angle 5.6e-2 / 5.5e-3, fitted angle 1.0e-2 / 8.2e-4 (relative): all O(k_ev), the
     lubrication correction to the parabola. The velocity comes from the cell balances of
     the interpolant (`ThinFilmPDE.film_velocity`); evaluated directly at interpolated
-    states it is off by 50 times Eq. 11 at k_ev = 1e-5."""
+    states it is off by 50 times Eq. 11 at k_ev = 1e-5. With cut-off 1e-4 (measured now
+    velocity 1.6e-2 / 2.0e-3): at the default 1e-3 the dry band's share of the rescaled
+    evaporation, ~cutoff / theta, holds the velocity at 8e-3 of Eq. 11 at k_ev = 1e-4 (the
+    line cell, a sixth of it below the cut-off, evaporates only where it is above)."""
     names = ("velocity_deviation", "profile_deviation_max", "profile_deviation_l2", "local", "fit")
     measured = []
     for k_ev in (1e-3, 1e-4):
-        ds = thinfilm.simulate(PINNED.replace(k_ev=k_ev), volume_end=0.45, **FAST)
+        ds = thinfilm.simulate(PINNED.replace(k_ev=k_ev), volume_end=0.45, cutoff_height=1e-4, **FAST)
         for name in ("film_velocity", "eq11_velocity", "contact_angle_local", "profile_deviation_l2"):
             assert ds[name].dims[0] == "t" and np.all(np.isfinite(ds[name].values))
         volume = ds["volume"].values
@@ -157,7 +159,7 @@ def test_diagnostics_at_every_output_time_shrink_with_k_ev():
         row += [float(np.max(np.abs(ds[f"contact_angle_{m}"].values[inner] / apparent - 1.0))) for m in names[3:]]
         measured.append(row)
     coarse, fine = np.array(measured)
-    np.testing.assert_array_less(coarse, [0.025, 8e-3, 6e-3, 7e-2, 1.3e-2])
+    np.testing.assert_array_less(coarse, [0.02, 8e-3, 6e-3, 7e-2, 1.3e-2])
     np.testing.assert_array_less(fine, coarse / 6)
 
 
