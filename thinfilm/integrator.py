@@ -14,7 +14,9 @@ This integrator uses the two-stage, L-stable, second-order Rosenbrock method ROS
     y_{n+1} = y_n + \tfrac32 h k_1 + \tfrac12 h k_2, \quad \gamma = 1 + 1/\sqrt{2},
 
 no Newton iteration, a first-order embedded solution y_n + h k_1 for the error estimate,
-and cubic Hermite interpolation between steps for output and event location. ROS2 keeps
+and cubic Hermite interpolation between steps for output and event location. With
+``method="ros34pw2"`` it takes the four-stage, third-order, L-stable W-method ROS34PW2
+(Rang & Angermann, BIT 45, 761, 2005) with its second-order embedded solution instead. ROS2 keeps
 its second order for any matrix J (it is a W-method), so J need only be a good
 approximation of the Jacobian for stability: when the step-size controller would grow
 the step by less than 25 %, the step size is kept instead, and with it J and the
@@ -35,6 +37,38 @@ import math
 import numpy as np
 
 GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
+
+
+def _transformed(gamma, alpha, gammas, b, b_hat):
+    """A Rosenbrock(-W) method (I - h gamma J) k_i = f(y + h sum alpha_ij k_j) + h J sum
+    gamma_ij k_j in the form without products with J (Hairer & Wanner IV.7): with
+    kappa_i = sum_j Gamma_ij k_j, kappa_i = gamma (I - gamma h J)^-1 (f(y + h sum a_ij
+    kappa_j) + sum c_ij kappa_j), y_new = y + h sum m_i kappa_i; returns a, c, m, m_hat."""
+    big = np.array(gammas, dtype=float) + gamma * np.eye(len(b))
+    inverse = np.linalg.inv(big)
+    a = np.array(alpha, dtype=float) @ inverse
+    c = np.diag(1.0 / np.diag(big)) - inverse
+    return a, c, np.array(b) @ inverse, np.array(b_hat) @ inverse
+
+
+#: ROS34PW2 (Rang & Angermann, BIT 45, 761, 2005): a W-method of order 3, L-stable and
+#: stiffly accurate, with an embedded solution of order 2; four stages
+ROS34PW2_GAMMA = 0.435866521508459
+ROS34PW2 = _transformed(
+    ROS34PW2_GAMMA,
+    [[0, 0, 0, 0], [0.871733043016918, 0, 0, 0], [0.84457060015369423, -0.11299064236484185, 0, 0], [0, 0, 1, 0]],
+    [
+        [0, 0, 0, 0],
+        [-0.871733043016918, 0, 0, 0],
+        [-0.90338057013044082, 0.054180672388095326, 0, 0],
+        [0.24212380706095346, -1.2232505839045147, 0.54526025533510214, 0],
+    ],
+    [0.24212380706095346, -1.2232505839045147, 1.54526025533510214, 0.435866521508459],
+    [0.37810903145819369, -0.096042292212423178, 0.5, 0.2179332607542295],
+)
+ROS34PW2 = (np.tril(ROS34PW2[0], -1), np.tril(ROS34PW2[1], -1), ROS34PW2[2], ROS34PW2[3])
+#: the methods by name
+METHODS = ("ros2", "ros34pw2")
 #: the largest step-size growth the controller gives up to keep the Jacobian and its
 #: factorisation (the step size stays), and for how many steps at most
 FREEZE_GROWTH = 1.25
@@ -62,7 +96,13 @@ class RosenbrockIntegrator:
         Initial step; estimated from f if not given.
     """
 
-    def __init__(self, system, y0, t0, rtol, atol, first_step=None):
+    def __init__(self, system, y0, t0, rtol, atol, first_step=None, method="ros2"):
+        if method not in METHODS:
+            raise ValueError(f"method={method!r} must be one of {METHODS}")
+        self.method = method
+        self.gamma = GAMMA if method == "ros2" else ROS34PW2_GAMMA
+        #: exponent of the step-size controller: 1 / (order of the embedded solution + 1)
+        self.exponent = 0.5 if method == "ros2" else 1.0 / 3.0
         self.system = system
         self.rtol = rtol
         self.atol = atol
@@ -93,30 +133,24 @@ class RosenbrockIntegrator:
             if h < self.h_min:
                 raise StepFailure(f"step size {h:.3g} fell below {self.h_min:.3g}")
             if self._factored_h != h:
-                if not system.factor(GAMMA * h):
+                if not system.factor(self.gamma * h):
                     self._reject(0.5)
                     continue
                 self._factored_h = h
-            k1 = system.solve(self.f)
-            y1 = self.y + h * k1
-            if not system.admissible(y1):
-                self._reject(0.25)
+            if self.method == "ros2":
+                stages = self._ros2_stages(h)
+            else:
+                stages = self._ros34pw2_stages(h)
+            if stages is None:
                 continue
-            try:
-                f1 = system.evaluate(self.t + h, y1, False)
-            except FloatingPointError:
-                self._reject(0.25)
-                continue
-            k2 = system.solve(f1 - 2.0 * k1)
-            y_new = self.y + h * (1.5 * k1 + 0.5 * k2)
-            err_norm = system.error_norm(self.y, y_new, k1, k2, h, self.rtol, self.atol)
+            y_new, k1, err_norm = stages
             if not np.isfinite(err_norm):
                 self._reject(0.25)
                 continue
             if err_norm > 1.0 or not system.admissible(y_new):
-                self._reject(max(0.2, 0.9 / math.sqrt(err_norm)))  # err_norm is finite here
+                self._reject(max(0.2, 0.9 * err_norm**-self.exponent))  # err_norm is finite here
                 continue
-            factor = min(4.0, max(0.2, 0.9 / math.sqrt(max(err_norm, 1e-10))))
+            factor = min(4.0, max(0.2, 0.9 * max(err_norm, 1e-10) ** -self.exponent))
             # a step size that would grow by less than FREEZE_GROWTH is kept, and with it the
             # Jacobian and its factorisation (ROS2 keeps its order with any matrix), for up
             # to JACOBIAN_AGE steps: most steps then need neither
@@ -136,6 +170,51 @@ class RosenbrockIntegrator:
             self.y, self.f = y_new, f_new
             self.h = h if freeze else h * factor
             return self.t
+
+    def _ros2_stages(self, h):
+        """ROS2's stages: (y_new, k1, scaled error) or None after a rejection."""
+        system = self.system
+        k1 = system.solve(self.f)
+        y1 = self.y + h * k1
+        if not system.admissible(y1):
+            self._reject(0.25)
+            return None
+        try:
+            f1 = system.evaluate(self.t + h, y1, False)
+        except FloatingPointError:
+            self._reject(0.25)
+            return None
+        k2 = system.solve(f1 - 2.0 * k1)
+        y_new = self.y + h * (1.5 * k1 + 0.5 * k2)
+        return y_new, k1, system.error_norm(self.y, y_new, k1, k2, h, self.rtol, self.atol)
+
+    def _ros34pw2_stages(self, h):
+        """ROS34PW2's four stages in the transformed form; k1 = (I - gamma h J)^-1 f, the
+        slope the dense output takes at the step's start."""
+        system = self.system
+        a, c, m, m_hat = ROS34PW2
+        gamma = self.gamma
+        kappa = []
+        for i in range(4):
+            if i == 0:
+                rate = self.f
+            else:
+                stage = self.y + h * sum(a[i, j] * kappa[j] for j in range(i))
+                if not system.admissible(stage):
+                    self._reject(0.25)
+                    return None
+                try:
+                    rate = system.evaluate(self.t + h * float(np.sum(a[i, :i])), stage, False)
+                except FloatingPointError:
+                    self._reject(0.25)
+                    return None
+                rate = rate + sum(c[i, j] * kappa[j] for j in range(i))
+            kappa.append(gamma * system.solve(rate))
+        y_new = self.y + h * sum(m[i] * kappa[i] for i in range(4))
+        error = h * sum((m[i] - m_hat[i]) * kappa[i] for i in range(4))
+        # the systems' norms take the error as 0.5 h (k1 + k2)
+        err_norm = system.error_norm(self.y, y_new, 2.0 * error / h, np.zeros_like(error), h, self.rtol, self.atol)
+        return y_new, kappa[0] / gamma, err_norm
 
     def _reject(self, factor):
         self.n_rejected += 1

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import dataclasses
 
-from reduced.contract import check_integer, check_range, dataclass_attrs
+from reduced.contract import check_choice, check_integer, check_range, dataclass_attrs
+
+from .integrator import METHODS
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -19,8 +21,12 @@ class ThinFilmNumerics:
     n_cells : int
         Finite-volume cells on the mapped coordinate xi = r/R(t) in [0, 1], at least 16.
     rtol, atol : float
-        Relative and absolute tolerances of the Rosenbrock (ROS2) integrator (atol in
-        units of V0 per cell volume and of the initial solute mass per cell).
+        Relative and absolute tolerances of the Rosenbrock integrator (atol in units of
+        V0 per cell volume and of the initial solute mass per cell).
+    method : str
+        The Rosenbrock method: ``"ros2"`` (two stages, second order, the default) or
+        ``"ros34pw2"`` (four stages, third order, L-stable W-method; far fewer steps at a
+        tight tolerance, see the package README for what it does to the rings).
     volume_end : float
         The run stops when V/V0 reaches this value, in (0, 1), if it has not ended before.
         A run normally ends at the end of drying, when the film is thinner than the
@@ -39,6 +45,7 @@ class ThinFilmNumerics:
     volume_end: float = 1e-9
     output_interval: float = 0.005
     max_steps: int = 200_000
+    method: str = "ros2"
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -58,6 +65,7 @@ class ThinFilmNumerics:
             check_range("output_interval", self.output_interval, 1e-6, 1.0),
         )
         set_(self, "max_steps", check_integer("max_steps", self.max_steps, 1, 10**9))
+        set_(self, "method", check_choice("method", self.method, METHODS))
 
     def replace(self, **changes) -> ThinFilmNumerics:
         """A copy with some fields changed (validated again)."""

@@ -32,9 +32,9 @@ import numpy as np
 from pde.solvers.base import SolverBase
 from pde.trackers.base import FinishedSimulation
 
-from reduced.contract import Outcome
+from reduced.contract import Outcome, check_choice
 
-from .integrator import RosenbrockIntegrator, StepFailure
+from .integrator import METHODS, RosenbrockIntegrator, StepFailure
 from .stiff import FiniteDifferenceSystem
 
 
@@ -107,6 +107,8 @@ class RosenbrockSolver(SolverBase):
         initial state if not given).
     first_step : float, optional
         Initial step (tau_ev); estimated from the right-hand side if not given.
+    method : str
+        ``"ros2"`` (default) or ``"ros34pw2"`` (`thinfilm.integrator`).
 
     After a run, ``solver.info`` holds ``steps``, ``rejected_steps``, ``events`` (name and
     time of each) and ``line`` (the system's own unknowns at the last time, e.g. the
@@ -126,6 +128,7 @@ class RosenbrockSolver(SolverBase):
         max_steps: int = 1_000_000,
         jac_sparsity=None,
         first_step: float | None = None,
+        method: str = "ros2",
     ):
         super().__init__(pde, backend=backend)
         self.rtol = float(rtol)
@@ -133,6 +136,7 @@ class RosenbrockSolver(SolverBase):
         self.max_steps = int(max_steps)
         self.jac_sparsity = jac_sparsity
         self.first_step = first_step
+        self.method = check_choice("method", method, METHODS)
         self.system = None
         self.integrator: RosenbrockIntegrator | None = None
         self.snapshot: Snapshot | None = None
@@ -218,7 +222,7 @@ class RosenbrockSolver(SolverBase):
 
     def _restart(self, t: float, y: np.ndarray, first_step) -> None:
         system = self.system
-        self.integrator = RosenbrockIntegrator(system, y, t, self.rtol, self.atol, first_step)
+        self.integrator = RosenbrockIntegrator(system, y, t, self.rtol, self.atol, first_step, self.method)
         integrator = self.integrator
         system.integrator_started(integrator)
         self._events = system.events()

@@ -61,7 +61,9 @@ def run(film: ThinFilmPDE, record: RunRecord, progress: bool = True) -> Rosenbro
     Returns the solver (its ``system`` holds the substrate deposit).
     """
     numerics = record.numerics
-    solver = RosenbrockSolver(film, rtol=numerics.rtol, atol=numerics.atol, max_steps=numerics.max_steps)
+    solver = RosenbrockSolver(
+        film, rtol=numerics.rtol, atol=numerics.atol, max_steps=numerics.max_steps, method=numerics.method
+    )
     recorder = RunRecordTracker(solver, record, numerics.output_interval)
     trackers = [recorder]
     if progress:

@@ -8,10 +8,12 @@ import numpy as np
 import pytest
 
 import reduced
+import thinfilm
 from reduced.contract import STATE_SLIP, STATE_STICK
 from thinfilm import ThinFilmModel, ThinFilmNumerics
 from thinfilm.film import ThinFilmPDE, friction_of
 from thinfilm.film_system import SWITCH, FilmSystem
+from thinfilm.integrator import RosenbrockIntegrator
 
 PINNED = reduced.Scene(k_ev=1e-3, alpha=math.inf, theta_r=0.0)
 
@@ -172,3 +174,60 @@ def test_bordered_solve_is_the_dense_solve(angle):
             abs(x[film.sl_m].sum() + x[film.i_deposit] - r[film.sl_m].sum() - r[film.i_deposit])
             < 1e-13 * np.abs(r).sum()
         )
+
+
+class _VanDerPol:
+    """y'' = mu (1 - y^2) y' - y, mu = 5, as a `thinfilm.stiff.StiffSystem` with its exact Jacobian."""
+
+    def evaluate(self, t, y, want_jacobian):
+        if want_jacobian:
+            self.jacobian = np.array([[0.0, 1.0], [-10.0 * y[0] * y[1] - 1.0, 5.0 * (1.0 - y[0] ** 2)]])
+        return np.array([y[1], 5.0 * (1.0 - y[0] ** 2) * y[1] - y[0]])
+
+    def factor(self, gamma_h):
+        self.matrix = np.eye(2) - gamma_h * self.jacobian
+        return True
+
+    def solve(self, rhs):
+        return np.linalg.solve(self.matrix, rhs)
+
+    def admissible(self, y):
+        return True
+
+    def error_norm(self, y, y_new, k1, k2, h, rtol, atol):
+        return 0.0
+
+
+@pytest.mark.parametrize(("method", "low", "high"), [("ros2", 1.4, 2.2), ("ros34pw2", 2.6, 3.3)])
+def test_rosenbrock_methods_reach_their_order(method, low, high):
+    """Fixed steps 1/50 .. 1/400 to t = 1 on van der Pol (mu = 5): observed order of y(1)
+    from successive differences, measured 1.57, 1.71 (ROS2, approaching 2) and 2.83, 2.91
+    (ROS34PW2, third order); a wrong coefficient of ROS34PW2 drops it to 2 or below."""
+    ends = []
+    for steps in (50, 100, 200, 400):
+        integrator = RosenbrockIntegrator(_VanDerPol(), np.array([2.0, 0.0]), 0.0, 1.0, 1.0, 1.0 / steps, method)
+        for _ in range(steps):
+            integrator.h = 1.0 / steps  # a zero error norm grows the step by 4: a fresh Jacobian each step
+            integrator.step()
+        ends.append(integrator.y[0])
+    differences = np.diff(ends)
+    orders = np.log2(np.abs(differences[:-1] / differences[1:]))
+    assert np.all((orders > low) & (orders < high)), orders
+
+
+def test_third_order_method_keeps_the_film_clean_and_agrees_with_ros2():
+    """The pinned drop (k_ev = 1e-3, n_cells = 100) to V = 0.2 with ROS34PW2 at rtol 1e-8:
+    liquid and solute conserved to 1e-12, at most 20 % of the steps rejected, the solute
+    inside r = 0.5 and 0.9 within 1e-6 of ROS2's at rtol 1e-7 (measured: 1.0e-7, 3.2e-7 in
+    295 steps against 3677; ROS2 at 1e-6 is 1.1e-7, 2.4e-7 from it; twice the cells move
+    them by 4e-4)."""
+    scene = reduced.Scene(k_ev=1e-3, theta_r=0.0)
+    radii = np.array([0.5, 0.9])
+    runs = {}
+    for method, rtol in (("ros2", 1e-7), ("ros34pw2", 1e-8)):
+        ds = thinfilm.simulate(scene, n_cells=100, rtol=rtol, volume_end=0.2, progress=False, method=method)
+        runs[method] = thinfilm.cumulative_deposit(ds, radii)
+        assert ds.attrs["max_volume_error"] < 1e-12 and ds.attrs["max_solute_error"] < 1e-12
+        assert ds.attrs["rejected_steps"] <= 0.2 * ds.attrs["steps"]
+        assert ds.attrs["numerics_method"] == method
+    assert np.max(np.abs(runs["ros34pw2"] - runs["ros2"])) < 1e-6
