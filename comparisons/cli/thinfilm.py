@@ -33,6 +33,7 @@ THINFILM_HELP = {
     "volume_end": "stop at the latest when V/V0 reaches this (1); a run ends by itself when the film has dried",
     "output_interval": "time between output samples (tau_ev)",
     "max_steps": "integrator steps before the run counts as diverging (1)",
+    "method": "Rosenbrock method: ros2 (second order) or ros34pw2 (third order)",
 }
 
 

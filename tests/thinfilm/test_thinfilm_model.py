@@ -29,6 +29,7 @@ FAST = {"n_cells": 64, "rtol": 1e-5, "atol": 1e-9, "progress": False, "angle": "
         (ThinFilmNumerics, "n_cells", 100.5),
         (ThinFilmNumerics, "volume_end", 1.0),
         (ThinFilmNumerics, "max_steps", 0),
+        (ThinFilmNumerics, "method", "ros4"),
         (ThinFilmModel, "cutoff_height", -1e-3),
         (ThinFilmModel, "angle", "tangent"),
         (ThinFilmModel, "evaporation", "flat"),
@@ -112,7 +113,7 @@ def test_attributes_record_model_numerics_provenance_and_outcome(pinned_run):
     assert "numerics_angle" not in attrs
     assert ThinFilmModel.from_attrs(attrs) == ThinFilmModel(angle="volume")
     numerics_keys = {key[len("numerics_") :] for key in attrs if key.startswith("numerics_")}
-    assert numerics_keys == {"n_cells", "rtol", "atol", "volume_end", "output_interval", "max_steps"}
+    assert numerics_keys == {"n_cells", "rtol", "atol", "volume_end", "output_interval", "max_steps", "method"}
     assert {key for key in attrs if key.startswith("scene_")} == {k for k in reduced_attrs if k.startswith("scene_")}
 
 
