@@ -292,6 +292,60 @@ def benchmark_against_revision(against: str = PREVIOUS_RELEASE, repeats: int = 5
     return out
 
 
+#: the integrators compared by `benchmark_methods`: (label, method, rtol) on the Fig. 2 scene
+METHOD_CASES = (
+    ("ROS2, rtol 1e-5", "ros2", 1e-5),
+    ("ROS2, rtol 1e-6", "ros2", 1e-6),
+    ("ROS34PW2, rtol 1e-7", "ros34pw2", 1e-7),
+    ("ROS34PW2, rtol 1e-8", "ros34pw2", 1e-8),
+)
+
+
+def benchmark_methods(repeats: int = 3, n_cells: int = 200) -> dict:
+    """CPU seconds of the working tree's film on the Fig. 2 scene (to V = 1e-3) with each
+    Rosenbrock method of `METHOD_CASES`, interleaved in one process (the shortest of
+    `repeats` rounds), with the steps and the largest relative error of rings 2-4 against
+    `REFERENCE_NUMERICS` (ROS2). Returns {label: {"cpu_s", "steps", "rejected", "ring_error"}}."""
+    scene = Scene()
+    thinfilm.simulate(scene, n_cells=32, volume_end=0.5, progress=False)  # loads the kernels
+    reference = reduced.ring_table(
+        thinfilm.simulate(scene, volume_end=1e-3, progress=False, **REFERENCE_NUMERICS)
+    ).radius_pin.values
+    times = {label: [] for label, *_ in METHOD_CASES}
+    results = {}
+    for i in range(repeats):
+        cases = METHOD_CASES if i % 2 == 0 else METHOD_CASES[::-1]
+        for label, method, rtol in cases:
+            start = time.process_time()
+            ds = thinfilm.simulate(scene, n_cells=n_cells, rtol=rtol, method=method, volume_end=1e-3, progress=False)
+            times[label].append(time.process_time() - start)
+            results[label] = ds
+    return {
+        label: {
+            "cpu_s": min(times[label]),
+            "steps": int(results[label].attrs["steps"]),
+            "rejected": int(results[label].attrs["rejected_steps"]),
+            "ring_error": _ring_error_against(reduced.ring_table(results[label]).radius_pin.values, reference),
+        }
+        for label, *_ in METHOD_CASES
+    }
+
+
+def format_method_benchmark(result: dict) -> str:
+    """`benchmark_methods` as a few lines, each with its CPU time relative to the first case."""
+    first = next(iter(result.values()))["cpu_s"]
+    lines = [
+        "Fig. 2 scene to V = 1e-3 by Rosenbrock method (CPU s, shortest of the rounds; ring error"
+        f" against ROS2 at N = {REFERENCE_NUMERICS['n_cells']}, rtol = {REFERENCE_NUMERICS['rtol']:g})"
+    ]
+    for label, r in result.items():
+        lines.append(
+            f"  {label}: {r['cpu_s']:.2f} s ({r['cpu_s'] / first:.2f} of the first), {r['steps']} steps"
+            f" ({r['rejected']} rejected), ring error {r['ring_error']:.1e}"
+        )
+    return "\n".join(lines)
+
+
 def _ring_error_against(radii: np.ndarray, reference: np.ndarray, rings: int = 4) -> float:
     """Largest relative error of rings 2..`rings` against the reference run's."""
     m = min(radii.size, reference.size, rings)

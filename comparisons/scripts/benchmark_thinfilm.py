@@ -6,11 +6,21 @@ interleaved in one process, with each version's ring error against a fine run of
 working tree, and the working tree's run to its own end of drying.
 
     python -m comparisons.scripts.benchmark_thinfilm [--repeats 5] [--against REV] [--n-cells 200]
+    python -m comparisons.scripts.benchmark_thinfilm --methods [--repeats 3]
+
+With --methods it compares the working tree's Rosenbrock methods (ROS2, ROS34PW2) on the
+Fig. 2 scene instead, in CPU seconds.
 """
 
 import argparse
 
-from comparisons.thinfilm_methods import PREVIOUS_RELEASE, benchmark_against_revision, format_revision_benchmark
+from comparisons.thinfilm_methods import (
+    PREVIOUS_RELEASE,
+    benchmark_against_revision,
+    benchmark_methods,
+    format_method_benchmark,
+    format_revision_benchmark,
+)
 
 
 def main(argv=None):
@@ -18,7 +28,11 @@ def main(argv=None):
     parser.add_argument("--repeats", type=int, default=5, help="interleaved rounds")
     parser.add_argument("--against", default=PREVIOUS_RELEASE, metavar="REV", help="git revision of the baseline")
     parser.add_argument("--n-cells", type=int, default=200, help="cells of both runs")
+    parser.add_argument("--methods", action="store_true", help="compare the Rosenbrock methods instead")
     args = parser.parse_args(argv)
+    if args.methods:
+        print(format_method_benchmark(benchmark_methods(args.repeats, args.n_cells)))
+        return
     print(format_revision_benchmark(benchmark_against_revision(args.against, args.repeats, args.n_cells)))
 
 
