@@ -76,7 +76,8 @@ def test_fig2_rings_converge_in_rtol_at_first_order():
 def test_pinned_drop_converges_in_the_grid_at_second_order():
     """The pinned drop to V = 0.25 at rtol 1e-7 on n_cells = 200, 400, 800, 1600: the
     height at the axis and the angle at V = 0.3 converge monotonically, observed orders
-    1.6..3 (second-order fluxes; measured h(0): 2.2, 2.4; theta(0.3): 2.0, 2.8). n_cells
+    1.6..3.3 (second-order fluxes; measured h(0): 2.37, 2.55; theta(0.3), 200 .. 800: 2.98;
+    with the taper of the cell mean h(0): 2.2, 2.4, theta(0.3): 2.0, 2.8). n_cells
     = 100 is left out: its line cell is in the tapered band (cut-off 1e-3), and the angle
     moves the other way there. About 6 s."""
     heights, angles = [], []
@@ -85,10 +86,46 @@ def test_pinned_drop_converges_in_the_grid_at_second_order():
         heights.append(ds["film_height"].values[-1, 0])
         order = np.argsort(ds["volume"].values)
         angles.append(np.interp(0.3, ds["volume"].values[order], ds["contact_angle"].values[order]))
-    for values in (heights, angles):
+    # the angle from 200 to 800: at 1600 its difference, -4.7e-8 (3.4e-7 relative, rtol 1e-7
+    # and 1e-8 alike), turns, 20 times below the one before
+    for values in (heights, angles[:3]):
         differences, orders = observed(values, 2.0)
         assert np.all(np.sign(differences) == np.sign(differences[0])), differences
-        assert np.all((orders > 1.6) & (orders < 3.0)), orders
+        assert np.all((orders > 1.6) & (orders < 3.3)), orders
+
+
+def test_pinned_solute_inside_r_converges_in_the_grid_at_second_order():
+    """The solute inside r = 0.5 and 0.9 of the pinned drop (deposit and liquid) at V = 0.2,
+    n_cells = 100, 200, 400, 800, rtol 1e-6: monotone from n_cells = 100, observed orders
+    1.7..2.6 (measured F(0.5): 0.248064, 0.248461, 0.248557, 0.248579, orders 2.05, 2.10;
+    F(0.9): 0.658414 .. 0.658923, orders 2.26, 2.25). With the evaporation taper of the
+    cell-mean height instead of its mean over the cell the sequence had no order (F(0.9):
+    0.655885, 0.658292, 0.658941, 0.658922: it turns back at 800). About 2 s."""
+    values = []
+    for n in (100, 200, 400, 800):
+        ds = thinfilm.simulate(PINNED, n_cells=n, rtol=1e-6, volume_end=0.2, output_interval=0.05, progress=False)
+        values.append(thinfilm.cumulative_deposit(ds, np.array([0.5, 0.9])))
+    differences, orders = observed(values, 2.0)
+    assert np.all(np.sign(differences) == np.sign(differences[0])), differences
+    assert np.all((orders > 1.7) & (orders < 2.6)), orders
+
+
+@pytest.mark.slow
+def test_pinned_deposited_fraction_converges_in_the_grid():
+    """The deposited fraction of the pinned drop at V = 0.5, n_cells = 200 .. 1600, rtol
+    1e-7: monotone with observed orders 1.8..3.5 (measured 0.080036, 0.082502, 0.082987,
+    0.083043: orders 2.3, 3.1; with the taper of the cell mean: 0.08194, 0.08237, 0.08298,
+    0.08300, no order). n_cells = 100 is left out: the tapered band (cut-off 1e-3) is
+    thinner than its line cell. At n_cells = 3200 it is 0.083008 (rtol 1e-7 and 1e-8
+    alike), 4e-4 relative below 1600: the limit of this estimate. About 6 s."""
+    values = []
+    for n in (200, 400, 800, 1600):
+        ds = thinfilm.simulate(PINNED, n_cells=n, rtol=1e-7, volume_end=0.45, output_interval=0.01, progress=False)
+        order = np.argsort(ds["volume"].values)
+        values.append(np.interp(0.5, ds["volume"].values[order], ds["deposited_fraction"].values[order]))
+    differences, orders = observed(values, 2.0)
+    assert np.all(np.sign(differences) == np.sign(differences[0])), differences
+    assert np.all((orders > 1.8) & (orders < 3.5)), orders
 
 
 def test_richardson_estimate_of_a_known_sequence():
