@@ -93,7 +93,7 @@ def test_theory_refuses_a_tolerance_it_cannot_reach(value, capsys):
 @pytest.mark.parametrize(
     "argv, delay",
     [
-        (["paper"], 0.6),  # while numpy, numba and xarray load
+        (["paper"], 1.0),  # while numpy, numba and xarray load (they take ~1.5 s)
         (["paper"], 4.0),  # while the first figure's runs compute
         (["sweep", "--axis", "k_ev=log:1e-7:1e-2:4000", "--no-progress"], 5.0),  # while workers run
     ],
