@@ -258,9 +258,9 @@ def converge_references(converge, case_name: str, levels=FILM_LEVELS) -> dict:
         if ours is None or ours.shape != estimate.finest.shape or not np.allclose(ours, estimate.finest, rtol=1e-12):
             continue
         orders = [None if not np.isfinite(p) else float(p) for p in estimate.order]
-        how = "richardson" if np.all(estimate.trusted) else "richardson where trusted, else the last difference"
+        how = richardson(estimate.values)[2]  # the same estimate, said in the same words
         entry = _entry(estimate.extrapolated, float(np.max(estimate.error)), f"converged thin-film run ({cells} cells)",
-                       f"thinfilm.converge: {how} (observed orders {orders})")  # fmt: skip
+                       f"thinfilm.converge: {how}")  # fmt: skip
         entry["levels"] = [[float(x) for x in row] for row in estimate.values]
         entry["observed_order"] = orders
         out[quantity] = entry

@@ -250,7 +250,7 @@ def test_the_film_references_follow_from_their_stored_levels():
                 continue
             value, uncertainty, method, _ = references.richardson(entry["levels"])
             assert np.allclose(value, entry["value"], rtol=1e-14) and uncertainty == pytest.approx(entry["uncertainty"])
-            assert method == entry["method"]
+            assert entry["method"] in (method, f"thinfilm.converge: {method}")
             check = verify.CASES[name].check("film", quantity)
             assert np.max(np.abs(np.subtract(entry["levels"][0], entry["value"]))) <= check.tolerance(entry["value"])
     orders = [p for p in REFS["cases"]["fig2"]["film"]["height_profile"]["observed_order"] if p is not None and p > 1]
