@@ -71,15 +71,42 @@ def significant_digits(tolerance: float) -> int:
 
 
 def format_value(value: float, units: str, tolerance: float, scales: dict | None = None) -> str:
-    """A number rounded to the tolerance, with its paper units and, given a drop's scales, SI."""
+    """A number rounded to the tolerance with its units: the paper's units, or, given a drop's
+    `scales`, SI alone (a length in mm, um or nm, an angle in degrees, a density per mm^2).
+
+    A length below the drop's particle size (``scales["particle_size_m"]``, where particles are
+    given) is "below the particle size (100 nm)": no deposit is resolved below one particle.
+    """
     if not np.isfinite(value):
         return "none"
-    text = f"{value:.{significant_digits(tolerance)}g}" + (f" {units}" if units and units != "1" else "")
+    digits = significant_digits(tolerance)
     if scales and units == "R0":
-        text += f" ({format_length(value * scales['R0_m'])})"
-    elif scales and units == "1/R0^2":
-        text += f" ({value / scales['R0_m'] ** 2:.{significant_digits(tolerance)}g} 1/m^2)"
-    return text
+        metres = value * scales["R0_m"]
+        particle = scales.get("particle_size_m")
+        if particle is not None and metres < particle:
+            return f"below the particle size ({format_length(particle)})"
+        return _length(metres, digits)
+    if scales and units == "rad":
+        return f"{math.degrees(value):.{digits}g} deg"
+    if scales and units == "1/R0^2":
+        return f"{value / (1e3 * scales['R0_m']) ** 2:.{digits}g} 1/mm^2"
+    return f"{value:.{digits}g}" + (f" {units}" if units and units != "1" else "")
+
+
+def _length(metres: float, digits: int) -> str:
+    """A length to `digits` significant digits in the unit a person would read it in."""
+    for unit, scale in (("m", 1.0), ("mm", 1e-3), ("um", 1e-6), ("nm", 1e-9)):
+        if abs(metres) >= scale or unit == "nm":
+            return f"{metres / scale:.{digits}g} {unit}"
+    return f"{metres:.{digits}g} m"  # pragma: no cover
+
+
+def drop_scales(drop) -> dict:
+    """A drop's scales (`reduced.PhysicalDrop.scales`) with its particle size where particles are given."""
+    scales = drop.scales()
+    if drop.particles is not None:
+        scales["particle_size_m"] = drop.particles.size
+    return scales
 
 
 @dataclasses.dataclass(frozen=True)
@@ -153,23 +180,28 @@ def reduced_error_estimate(scene: Scene) -> float:
     return REDUCED_DEVIATION_PER_K_EV * scene.k_ev
 
 
-def predict(scene: Scene, question: str, tolerance: float = 1e-2, thin_film_cells: int = 100) -> Prediction:
-    """Answer `question` (one of QUESTIONS) for `scene` to `tolerance` (relative), cheaply."""
+def predict(scene: Scene, question: str, tolerance: float = 1e-2, thin_film_cells: int = 100, drop=None) -> Prediction:
+    """Answer `question` (one of QUESTIONS) for `scene` to `tolerance` (relative), cheaply.
+
+    `drop` (a `reduced.PhysicalDrop` whose scene is `scene`) decides the visible rings of a
+    simulated answer by its particles (`reduced.PhysicalDrop.ring_table`), where it has them.
+    """
+    rings_of = reduced.ring_table if drop is None else drop.ring_table
     if question not in QUESTIONS:
         raise ValueError(f"question={question!r} must be one of {sorted(QUESTIONS)}")
     reduced.check_range("tolerance", tolerance, 0.0, 1.0, low_open=True)
     theory.warn_if_creeping(scene)
     start = time.perf_counter()
-    answer, model, reason = _answer(scene, question, tolerance, thin_film_cells)
+    answer, model, reason = _answer(scene, question, tolerance, thin_film_cells, rings_of)
     seconds = time.perf_counter() - start
     simulated = None
     if model.startswith("Eq."):  # beside a formula, what the reduced model gives (~1 ms more)
-        summary = reduced.run_summary(scene)
-        simulated = summary["ring_count"] >= 2 if question == "multiring" else summary["innermost_ring_radius"]
+        rings = rings_of(reduced.simulate(scene))
+        simulated = int(rings.ring_count) >= 2 if question == "multiring" else float(rings.innermost_ring_radius)
     return Prediction(question, answer, model, reason, seconds, tolerance, simulated)
 
 
-def _answer(scene, question, tolerance, thin_film_cells):
+def _answer(scene, question, tolerance, thin_film_cells, rings_of):
     pins = scene.alpha >= 10.0 * theory.alpha_pinning_threshold(scene)
     estimate = reduced_error_estimate(scene)
     reduced_ok = estimate <= tolerance
@@ -192,13 +224,13 @@ def _answer(scene, question, tolerance, thin_film_cells):
             )
         if k_c == 0:
             return False, "Eq. 17", "theta_R = 0 or theta_e: no second ring at any k_ev"
-        summary = reduced.run_summary(scene)
-        count = summary["ring_count"]
+        rings = rings_of(reduced.simulate(scene))
+        count = int(rings.ring_count)
         return (
             count >= 2,
             "reduced",
             f"near the Eq. 17 boundary or a creeping line: the simulation decides ({count} visible rings"
-            f" of {summary['stick_phase_count']} stick phases)",
+            f" of {int(rings.stick_phase_count)} stick phases)",
         )
     if question == "innermost_ring_radius":
         if pins and theory.multiring_possible(scene):
@@ -218,10 +250,10 @@ def _answer(scene, question, tolerance, thin_film_cells):
         ds = reduced.simulate(scene)
         if question == "deposit_profile":
             return reduced.deposit_profile(ds, np.linspace(0, 1, 51)).values, "reduced", why_reduced
-        return _ring_answer(reduced.ring_table(ds), question), "reduced", why_reduced
+        return _ring_answer(rings_of(ds), question), "reduced", why_reduced
     if question == "profile_shape" and reduced_ok:
         return True, "reduced", why_reduced
-    return _thin_film_answer(scene, question, thin_film_cells, why_reduced)
+    return _thin_film_answer(scene, question, thin_film_cells, why_reduced, rings_of)
 
 
 def _ring_answer(rings, question):
@@ -231,9 +263,9 @@ def _ring_answer(rings, question):
     return rings.radius_pin.values[rings.visible.values == 1]
 
 
-def _thin_film_answer(scene, question, n_cells, why_reduced):
+def _thin_film_answer(scene, question, n_cells, why_reduced, rings_of):
     ds = thinfilm.simulate(scene, n_cells=n_cells, angle=COMPARISON_ANGLE, progress=False)
-    rings = reduced.ring_table(ds)
+    rings = rings_of(ds)
     if question == "deposit_profile":
         value = film_deposit_profile(ds, np.linspace(0, 1, 51))
     elif question in ("innermost_ring_radius", "ring_radii"):

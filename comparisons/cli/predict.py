@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..predict import QUESTIONS, json_safe, predict
+from ..predict import QUESTIONS, drop_scales, json_safe, predict
 from .options import add_out_argument, add_scene_arguments, drop_from_args, output_folder, scene_from_args
+from .run import add_units_argument
 
 
 def command(args: argparse.Namespace) -> int:
@@ -15,9 +16,9 @@ def command(args: argparse.Namespace) -> int:
     scene = scene_from_args(args)
     drop = drop_from_args(args)
     out = output_folder(args.out)
-    scales = None if drop is None else drop.scales()
+    scales = None if drop is None else drop_scales(drop)
     questions = list(QUESTIONS) if args.question == "all" else [args.question]
-    answers = [predict(scene, q, args.tolerance, thin_film_cells=args.n_cells) for q in questions]
+    answers = [predict(scene, q, args.tolerance, thin_film_cells=args.n_cells, drop=drop) for q in questions]
     document = {"scene": scene.as_attrs(), "scales": scales, "answers": [a.as_dict() for a in answers]}
     text = json.dumps(json_safe(document), allow_nan=False)
     path = out / "predict.json"
@@ -26,7 +27,7 @@ def command(args: argparse.Namespace) -> int:
         print(text)
         return 0
     for answer in answers:
-        print(answer.summary(scales))
+        print(answer.summary(scales if args.units == "si" else None))
     print(f"wrote {path} (every value, unrounded)")
     return 0
 
@@ -50,4 +51,5 @@ def register(subparsers) -> None:
     )
     parser.add_argument("--json", action="store_true", help="print the answers as one JSON object")
     add_out_argument(parser)
+    add_units_argument(parser)
     parser.set_defaults(func=command)

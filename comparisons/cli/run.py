@@ -177,6 +177,17 @@ def command(args: argparse.Namespace) -> int:
     return 0
 
 
+def add_units_argument(parser: argparse.ArgumentParser) -> None:
+    """``--units si|paper``: how a drop in SI units is printed (and drawn)."""
+    parser.add_argument(
+        "--units",
+        choices=("si", "paper"),
+        default="si",
+        help="a drop in SI units: its output in SI (mm or um, s or min, degrees; the default) or in the"
+        " paper's units (R0, tau_ev, rad); a dimensionless scene is always in the paper's units",
+    )
+
+
 def register(subparsers) -> None:
     """Add ``run``."""
     parser = subparsers.add_parser(
@@ -193,11 +204,5 @@ def register(subparsers) -> None:
         "--bins", type=int, default=400, help="annuli of the deposit profile on [0, R0] (default: %(default)s)"
     )
     parser.add_argument("--no-figure", action="store_true", help="skip the figure")
-    parser.add_argument(
-        "--units",
-        choices=("si", "paper"),
-        default="si",
-        help="a drop in SI units: its table and figure in SI (mm or um, s or min, degrees; the default) or in the"
-        " paper's units (R0, tau_ev, rad); a dimensionless scene is always in the paper's units",
-    )
+    add_units_argument(parser)
     parser.set_defaults(func=command)
