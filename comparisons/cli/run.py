@@ -71,8 +71,10 @@ def format_rings_summary(rings, scales: dict | None = None) -> str:
     if np.isnan(r_s):
         return text + "; innermost ring radius R_S: none (no visible ring)"
     if rings.attrs.get("innermost_ring_below_particle_size"):
+        model = format_length(r_s * scales["R0_m"]) if scales else f"{r_s:.3g} R0"
         where = (
-            f"below the particle size ({format_length(rings.attrs['particle_size_m'])}; the model gives {r_s:.3g} R0)"
+            f"below the particle size ({format_length(rings.attrs['particle_size_m'])}; without the particle rule"
+            f" the model gives {model})"
         )
     else:
         where = format_length(r_s * scales["R0_m"]) if scales else f"{r_s:.7f} R0"

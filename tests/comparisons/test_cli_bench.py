@@ -1,6 +1,7 @@
 """The experimenter's drop on the command line: a liquid by name, the room, particles, degrees, SI out."""
 
 import math
+import re
 
 import matplotlib
 import pytest
@@ -47,6 +48,23 @@ def test_the_table_is_in_si_and_paper_units_on_request(tmp_path, capsys):
     assert main(["run", *BENCH, "--out", str(tmp_path), "--no-figure", "--units", "paper"]) == 0
     paper = capsys.readouterr().out
     assert "R_pin/R0  R_depin/R0" in paper and " mm " not in paper.split("ring ")[1].splitlines()[1]
+
+
+def test_theory_and_predict_of_the_bench_drop_put_r_s_below_a_particle(capsys, tmp_path):
+    from reduced import PhysicalDrop, theory
+
+    assert main(["theory", *BENCH]) == 0
+    out = capsys.readouterr().out
+    r_s = next(line for line in out.splitlines() if "innermost ring radius R_S" in line)
+    assert r_s.count("below the particle size (100 nm)") == 2  # the formula's and the particle rule's
+    assert re.search(r"\d (R0|rad)\b", out) is None and "24.75 deg" in out  # theta_c = 35 deg / sqrt(2)
+    drop = PhysicalDrop(**dict(zip([a[2:].replace("-", "_") for a in BENCH[::2]], BENCH[1::2])))
+    formula = theory.innermost_ring_radius(drop.scene()) * 1.5e-3 / 1e-9  # Eq. 21, in nm
+    assert f"R_S without the particle rule: {formula:.4g} nm by the formula" in out
+    assert main(["predict", *BENCH, "--question", "innermost_ring_radius", "--out", str(tmp_path)]) == 0
+    assert "innermost_ring_radius: below the particle size (100 nm)\n" in capsys.readouterr().out
+    assert main(["theory", *BENCH, "--units", "paper"]) == 0
+    assert f"{theory.innermost_ring_radius(drop.scene()):.4g} R0" in capsys.readouterr().out
 
 
 def test_the_figure_of_a_drop_is_drawn_in_si(tmp_path):

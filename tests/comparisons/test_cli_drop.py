@@ -112,7 +112,9 @@ def test_theory_and_predict_speak_si_and_json(capsys, tmp_path):
     assert spacing["simulated"] == pytest.approx(spacing["analytic"], rel=1e-3)
     assert main(["predict", *WATER, "--question", "ring_radii", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "0.794 R0 (793.6 um)" in out
+    assert "ring_radii: 1 mm, 794 um," in out and "R0" not in out  # SI alone for a drop in SI units
+    assert main(["predict", *WATER, "--question", "ring_radii", "--out", str(tmp_path), "--units", "paper"]) == 0
+    assert "ring_radii: 1 R0, 0.794 R0," in capsys.readouterr().out
     assert main(["predict", *WATER, "--question", "innermost_ring_radius", "--json", "--out", str(tmp_path)]) == 0
     answer = json.loads(capsys.readouterr().out)["answers"][0]
     assert answer["units"] == "R0" and 0 < answer["answer"] < 0.01
