@@ -51,7 +51,7 @@ def top_view(profile: xr.DataArray, pixels: int = 401) -> np.ndarray:
     return values[np.minimum(index, values.size - 1)]
 
 
-def _si_scales(attrs) -> dict:
+def si_scales(attrs) -> dict:
     """Units a person reads a drop's figure in: lengths in mm or um, times in s or min, angles in degrees."""
     r0, tau = float(attrs["scale_R0_m"]), float(attrs["scale_tau_ev_s"])
     length, per_metre = ("mm", 1e3) if r0 >= 1e-3 else ("um", 1e6)
@@ -64,6 +64,19 @@ def _si_scales(attrs) -> dict:
         "angle": "deg",
         "theta": 180 / math.pi,
     }
+
+
+def si_scene_title(attrs) -> str:
+    """A drop's scene for a figure's title: R0 in mm or um, the angles in degrees, k_ev, C, alpha."""
+    angles = ", ".join(
+        f"{symbol} = {math.degrees(attrs[f'scene_{name}']):.3g} deg"
+        for name, symbol in (("theta_0", r"$\theta_0$"), ("theta_e", r"$\theta_e$"), ("theta_r", r"$\theta_R$"))
+    )
+    return (
+        f"$R_0$ = {format_length(float(attrs['scale_R0_m']))}, {angles},"
+        f" $k_\\mathrm{{ev}}$ = {attrs['scene_k_ev']:.3g}, $C$ = {attrs['scene_C']:.3g},"
+        f" $\\alpha$ = {attrs['scene_alpha']:g}"
+    )
 
 
 def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None, units: str = "paper"):
@@ -79,7 +92,7 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     si = units == "si"
     if si and "scale_R0_m" not in ds.attrs:
         raise ValueError("units='si' needs a drop's run (its scales scale_R0_m, scale_tau_ev_s in the attributes)")
-    k = _si_scales(ds.attrs) if si else {"R": 1.0, "t": 1.0, "theta": 1.0}
+    k = si_scales(ds.attrs) if si else {"R": 1.0, "t": 1.0, "theta": 1.0}
     if si:
         r_label, t_label = f"({k['length']})", f"({k['time']})"
         labels = {
@@ -151,18 +164,7 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     ax.set_title("Dried spot, top view", y=1.0)
     ax.set(xlabel=labels["x"], ylabel=labels["y"], facecolor="0.93")
     fig.colorbar(shown, ax=ax, label=r"$\mu$ (log scale)")
-    if si:
-        a = ds.attrs
-        angles = ", ".join(
-            f"{symbol} = {math.degrees(a[f'scene_{name}']):.3g} deg"
-            for name, symbol in (("theta_0", r"$\theta_0$"), ("theta_e", r"$\theta_e$"), ("theta_r", r"$\theta_R$"))
-        )
-        title = (
-            f"$R_0$ = {format_length(float(a['scale_R0_m']))}, {angles}, $k_\\mathrm{{ev}}$ = {a['scene_k_ev']:.3g},"
-            f" $C$ = {a['scene_C']:.3g}, $\\alpha$ = {a['scene_alpha']:g}"
-        )
-    else:
-        title = scene_title(ds.attrs)
+    title = si_scene_title(ds.attrs) if si else scene_title(ds.attrs)
     fig.suptitle(f"multiring reduced model: {title}, {ds.attrs['scene_friction']} friction", fontsize=10)
     if path is not None:
         fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})

@@ -18,6 +18,7 @@ from thinfilm.numerics import ThinFilmNumerics
 
 from ..progress import on_terminal
 from .options import add_out_argument, add_scene_arguments, drop_from_args, option_flag, output_folder, scene_from_args
+from .run import add_units_argument, format_rings_summary
 
 #: help text of the thin film's model choices and numerics
 THINFILM_HELP = {
@@ -96,7 +97,8 @@ def command(args: argparse.Namespace) -> int:
         ds = ds.assign_attrs(drop.as_attrs())
     path = out / "thinfilm.nc"
     write_netcdf(ds, path)
-    rings = ring_table(ds)
+    rings = ring_table(ds) if drop is None else drop.ring_table(ds)
+    si = drop is not None and args.units == "si"
     print(f"thinfilm: {ds.attrs['outcome_message']}; wrote {path}")
     print(
         f"  {int(ds.attrs['steps'])} steps, {int(ds.attrs['switching_events'])} switches,"
@@ -104,11 +106,12 @@ def command(args: argparse.Namespace) -> int:
         f" solute error {ds.attrs['max_solute_error']:.1e}"
     )
     visible = rings["radius_pin"].values[rings["visible"].values == 1]
-    if drop is None:
-        radii = ", ".join(f"{r:.4f}" for r in visible)
+    if si:
+        radii = ", ".join(format_length(r * drop.radius) for r in visible)
+        print(f"  visible rings (radius at pinning): {radii or 'none'}")
     else:
-        radii = ", ".join(f"{r:.4f} ({format_length(r * drop.radius)})" for r in visible)
-    print(f"  visible rings (radius at pinning, R0): {radii or 'none'}")
+        print(f"  visible rings (radius at pinning, R0): {', '.join(f'{r:.4f}' for r in visible) or 'none'}")
+    print(f"  {format_rings_summary(rings, drop.scales() if si else None)}")
     if convergence is not None:
         print(convergence.summary())
     if not args.no_figure:
@@ -117,7 +120,8 @@ def command(args: argparse.Namespace) -> int:
 
         figure_path = out / "thinfilm.png"
         ours = reduced.simulate(scene)
-        plot_run(ds, figure_path, reduced=ours, reduced_deposit=reduced.deposit_profile(ours, np.linspace(0, 1, 401)))
+        deposit = reduced.deposit_profile(ours, np.linspace(0, 1, 401))
+        plot_run(ds, figure_path, reduced=ours, reduced_deposit=deposit, rings=rings, units="si" if si else "paper")
         print(f"  figure: {figure_path}")
     return 0
 
@@ -132,6 +136,7 @@ def register(subparsers) -> None:
     add_scene_arguments(parser)
     add_thinfilm_arguments(parser)
     add_out_argument(parser)
+    add_units_argument(parser)
     parser.add_argument("--no-figure", action="store_true", help="write the dataset only")
     group = parser.add_argument_group("error estimate (thinfilm.converge)")
     group.add_argument(
