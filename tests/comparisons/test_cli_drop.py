@@ -149,3 +149,35 @@ def test_predict_puts_the_simulated_value_beside_a_formula(capsys, tmp_path):
     assert main([*argv, "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "model: Eq. 20" in out and "0.299 R0 (simulated: 0.299 R0)" in out
+
+
+#: a small, viscous drop drying in seconds: k_ev ~ 9e-3, so the film runs in a second
+SYRUP = [
+    "--radius", "0.2mm", "--viscosity", "1Pa.s", "--surface-tension", "20mN/m", "--drying-time", "5s",
+    "--theta-e", "35deg", "--theta-r", "15deg", "--concentration", "2wt%", "--particle-size", "100nm",
+]  # fmt: skip
+
+
+def test_thinfilm_of_a_drop_prints_and_draws_in_si(capsys, tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from thinfilm.plotting import plot_run
+
+    film = ["thinfilm", *SYRUP, "--n-cells", "16", "--volume-end", "0.5", "--out", str(tmp_path), "--no-figure"]
+    assert main(film) == 0
+    out = capsys.readouterr().out
+    assert "visible rings (radius at pinning): 200 um" in out and "innermost ring radius R_S = 200 um" in out
+    with xr.open_dataset(tmp_path / "thinfilm.nc") as ds:
+        ds.load()
+    from reduced.contract import ring_table
+
+    fig = plot_run(ds, rings=ring_table(ds), units="si")
+    axes = fig.axes
+    assert [a.get_xlabel() for a in axes[:4]] == ["radius $r$ (um)", "time $t$ (s)", "time $t$ (s)", "radius $r$ (um)"]
+    assert axes[2].get_ylabel() == r"contact angle $\theta$ (deg)" and axes[2].get_ylim()[1] > 30  # 35 degrees
+    assert axes[1].get_ylim()[1] == pytest.approx(200, rel=0.1)  # R0 = 200 um
+    assert "thin film's $R_S$ = 200 um" in [t.get_text() for t in axes[3].get_legend().get_texts()]
+    assert "$R_0$ = 200 um" in fig._suptitle.get_text() and "35 deg" in fig._suptitle.get_text()
+    assert main([*film, "--units", "paper"]) == 0
+    assert "visible rings (radius at pinning, R0): 1.0000\n" in capsys.readouterr().out
