@@ -10,7 +10,7 @@ import numpy as np
 from reduced import fit_rings, rings_from_image
 from reduced.contract import write_netcdf
 from reduced.fit import RING_POSITIONS
-from reduced.units import to_si
+from reduced.units import format_length, to_si
 
 from .options import DROP_HELP, add_scene_arguments, output_folder
 
@@ -152,22 +152,39 @@ def format_image_rings(name: str, rings) -> str:
         if a["axis_ratio"] < 0.9995
         else "; the rings are circles (axis ratio > 0.9995)"
     )
+    units = rings["radius"].attrs["units"]
+    si = units == "m"
+    where = ""
+    if si and "pixel_size" in a:
+        size = float(a["pixel_size"])
+        where = (
+            f" = ({format_length(a['center_x'] * size)}, {format_length(a['center_y'] * size)}) from the image's"
+            f" top-left corner ({format_length(size)} pixels)"
+        )
     lines = [
         f"{name}: {a['message']}",
-        f"centre ({a['center_x']:.2f}, {a['center_y']:.2f}) px, {a['center_source']}{tilt}",
+        f"centre ({a['center_x']:.2f}, {a['center_y']:.2f}) px{where}, {a['center_source']}{tilt}",
         f"{a['polarity']}, background {a['background']:.3g}, noise {a['noise']:.3g}"
         f" ({100 * a['clipped_fraction']:.1f} % clipped, {100 * a['masked_fraction']:.1f} % masked as dust or marks)",
-        f"{'ring':>5} {'radius (px)':>12} {'+-':>6} {'radius':>11} {'units':<5} {'CNR':>6}",
+        f"{'ring':>5} {'radius (px)':>12} {'+-':>6} {'radius':>11} {'+-':>10} {'' if si else 'units':<5} {'CNR':>6}",
     ]
-    units = rings["radius"].attrs["units"]
     for k in range(rings.sizes["ring"]):
         px = float(rings["radius_pixels"][k])
         value, error = float(rings["radius"][k]), float(rings["radius_uncertainty"][k])
+        shown = (
+            f"{format_length(value):>11} {format_length(error):>10} {'':<5}"
+            if si
+            else f"{value:>11.5g} {error:>10.3g} {units:<5}"
+        )
         lines.append(
-            f"{k + 1:>5} {px:>12.2f} {error / value * px:>6.2f} {value:>11.5g} {units:<5}"
-            f" {float(rings['contrast_to_noise'][k]):>6.1f}"
+            f"{k + 1:>5} {px:>12.2f} {error / value * px:>6.2f} {shown} {float(rings['contrast_to_noise'][k]):>6.1f}"
         )
     return "\n".join(lines)
+
+
+def r0_text(value: float, units: str) -> str:
+    """R0 in mm or um when in metres, else with its units."""
+    return format_length(value) if units == "m" else f"{value:.6g} {units}"
 
 
 def format_fit(fit) -> str:
@@ -176,11 +193,15 @@ def format_fit(fit) -> str:
     lines = [f"{'parameter':>10} {'estimate':>11} {f'{100 * level:g} % interval':>26}  {'role':<8} units"]
     for name in fit["parameter"].values:
         row = fit.sel(parameter=name)
-        low = "..." if int(row["lower_open"]) else f"{float(row['lower']):.5g}"
-        high = "..." if int(row["upper_open"]) else f"{float(row['upper']):.5g}"
+        units = str(row["parameter_units"].values)
+        scale = 1.0
+        if units == "rad":  # an angle in the degrees it was most likely given in
+            scale, units = 180.0 / math.pi, "deg"
+        low = "..." if int(row["lower_open"]) else f"{scale * float(row['lower']):.5g}"
+        high = "..." if int(row["upper_open"]) else f"{scale * float(row['upper']):.5g}"
         lines.append(
-            f"{name:>10} {float(row['estimate']):>11.5g} {f'[{low}, {high}]':>26}  {str(row['role'].values):<8}"
-            f" {row['parameter_units'].values}"
+            f"{name:>10} {scale * float(row['estimate']):>11.5g} {f'[{low}, {high}]':>26}  {str(row['role'].values):<8}"
+            f" {units}"
         )
     lines.append("('...': only a bound, the profile stays below the threshold to the search limit)")
     lines.append("")
@@ -219,7 +240,7 @@ def command(args: argparse.Namespace) -> int:
         **options,
     )
     print(
-        f"{fit.sizes['ring']} rings, R0 = {float(fit['R0']):.6g} {fit['R0'].attrs['units']}"
+        f"{fit.sizes['ring']} rings, R0 = {r0_text(float(fit['R0']), fit['R0'].attrs['units'])}"
         f" ({fit.attrs['R0_source']}), sigma {fit.attrs['sigma_source']}"
     )
     print(format_fit(fit))

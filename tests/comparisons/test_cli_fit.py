@@ -61,7 +61,15 @@ def test_fit_from_an_image_with_pixel_size_and_radius(tmp_path, capsys):
     args = ["fit", "--image", str(path), "--pixel-size", "2um", "--radius", "0.5mm", "--theta-e", "0.4"]
     assert main([*args, "--alpha", "inf", "--no-figure", "--out", str(tmp_path)]) == 0  # alpha given: no warning
     out = capsys.readouterr().out
-    assert "rings found" in out and "R0 = 0.0005 m (given)" in out
+    assert "rings found" in out and "R0 = 500 um (given)" in out
+    # the centre and radii in SI beside the pixels: (310.2, 288.9) px of 2 um is (620.4, 577.8) um
+    centre = next(line for line in out.splitlines() if line.startswith("centre"))
+    x, y = (float(v) for v in centre.split("= (")[1].split(")")[0].replace(" um", "").split(", "))
+    assert abs(x - 620.4) < 2 and abs(y - 577.8) < 2 and "from the image's top-left corner (2 um pixels)" in centre
+    first = next(line for line in out.splitlines() if line.split()[:1] == ["1"])
+    assert first.split()[4] == "um" and abs(float(first.split()[3]) - 500) < 2  # R0 = 250 px = 500 um
+    theta = next(line for line in out.splitlines() if line.split()[:1] == ["theta_r"])
+    assert theta.split()[-1] == "deg" and abs(float(theta.split()[1]) - math.degrees(0.2)) < 0.5
     with xr.open_dataset(tmp_path / "fit.nc", engine="h5netcdf") as fit:
         for name, value in (("theta_r", 0.2), ("c_k_ev", 0.01)):
             assert float(fit["lower"].sel(parameter=name)) <= value <= float(fit["upper"].sel(parameter=name))
