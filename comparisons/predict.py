@@ -85,20 +85,12 @@ def format_value(value: float, units: str, tolerance: float, scales: dict | None
         particle = scales.get("particle_size_m")
         if particle is not None and metres < particle:
             return f"below the particle size ({format_length(particle)})"
-        return _length(metres, digits)
+        return format_length(metres, digits)
     if scales and units == "rad":
         return f"{math.degrees(value):.{digits}g} deg"
     if scales and units == "1/R0^2":
         return f"{value / (1e3 * scales['R0_m']) ** 2:.{digits}g} 1/mm^2"
     return f"{value:.{digits}g}" + (f" {units}" if units and units != "1" else "")
-
-
-def _length(metres: float, digits: int) -> str:
-    """A length to `digits` significant digits in the unit a person would read it in."""
-    for unit, scale in (("m", 1.0), ("mm", 1e-3), ("um", 1e-6), ("nm", 1e-9)):
-        if abs(metres) >= scale or unit == "nm":
-            return f"{metres / scale:.{digits}g} {unit}"
-    return f"{metres:.{digits}g} m"  # pragma: no cover
 
 
 def drop_scales(drop) -> dict:

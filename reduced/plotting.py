@@ -7,7 +7,6 @@ loads it.
 
 from __future__ import annotations
 
-import math
 import sys
 import warnings
 
@@ -16,7 +15,7 @@ import xarray as xr
 
 from . import theory
 from .contract import Outcome, Scene, succeeded
-from .contract.labels import scene_title
+from .contract.labels import scene_title, si_scales, si_scene_title
 from .deposit import deposit_profile
 from .image import load_image
 from .phase import boundary_disagreement
@@ -49,34 +48,6 @@ def top_view(profile: xr.DataArray, pixels: int = 401) -> np.ndarray:
     index = np.searchsorted(high, radius, side="left")
     values = np.append(profile.values, np.nan)  # outside the last edge: blank
     return values[np.minimum(index, values.size - 1)]
-
-
-def si_scales(attrs) -> dict:
-    """Units a person reads a drop's figure in: lengths in mm or um, times in s or min, angles in degrees."""
-    r0, tau = float(attrs["scale_R0_m"]), float(attrs["scale_tau_ev_s"])
-    length, per_metre = ("mm", 1e3) if r0 >= 1e-3 else ("um", 1e6)
-    time, per_second = ("min", 1 / 60) if tau >= 120 else ("s", 1.0)
-    return {
-        "length": length,
-        "R": r0 * per_metre,
-        "time": time,
-        "t": tau * per_second,
-        "angle": "deg",
-        "theta": 180 / math.pi,
-    }
-
-
-def si_scene_title(attrs) -> str:
-    """A drop's scene for a figure's title: R0 in mm or um, the angles in degrees, k_ev, C, alpha."""
-    angles = ", ".join(
-        f"{symbol} = {math.degrees(attrs[f'scene_{name}']):.3g} deg"
-        for name, symbol in (("theta_0", r"$\theta_0$"), ("theta_e", r"$\theta_e$"), ("theta_r", r"$\theta_R$"))
-    )
-    return (
-        f"$R_0$ = {format_length(float(attrs['scale_R0_m']))}, {angles},"
-        f" $k_\\mathrm{{ev}}$ = {attrs['scene_k_ev']:.3g}, $C$ = {attrs['scene_C']:.3g},"
-        f" $\\alpha$ = {attrs['scene_alpha']:g}"
-    )
 
 
 def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None, units: str = "paper"):

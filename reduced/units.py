@@ -14,6 +14,8 @@ import math
 import numbers
 import re
 
+from .contract.labels import format_length  # noqa: F401 (re-exported: the contract formats lengths for every model)
+
 #: what each kind of quantity is, in pint's dimensions, its SI unit and an example
 KINDS = {
     "length": ("[length]", "m", "1mm"),
@@ -170,16 +172,6 @@ def to_kelvin(name: str, value, *, need_units: bool = False) -> float:
     if not 0.0 < kelvin < 1e4:  # NaN fails too
         raise ValueError(f"{name}={value!r} is outside the allowed range (0, 1e4) K")
     return kelvin
-
-
-def format_length(metres: float) -> str:
-    """A length in the unit a person would read it in: mm, um or nm."""
-    if not math.isfinite(metres):
-        return "none"
-    for unit, scale in (("m", 1.0), ("mm", 1e-3), ("um", 1e-6), ("nm", 1e-9)):
-        if abs(metres) >= scale or unit == "nm":
-            return f"{metres / scale:.4g} {unit}"
-    return f"{metres:.3g} m"  # pragma: no cover
 
 
 def format_time(seconds: float) -> str:

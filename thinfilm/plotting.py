@@ -11,9 +11,7 @@ import textwrap
 import numpy as np
 
 from reduced.contract import at_time
-from reduced.contract.labels import scene_title
-from reduced.plotting import si_scales, si_scene_title
-from reduced.units import format_length
+from reduced.contract.labels import format_length, scene_title, si_scales, si_scene_title
 
 from .model import ThinFilmModel
 

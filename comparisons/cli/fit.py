@@ -188,14 +188,16 @@ def r0_text(value: float, units: str) -> str:
 
 
 def format_fit(fit) -> str:
-    """The estimates with their intervals, one line each, and what is and is not determined."""
+    """The estimates with their intervals, one line each (angles in degrees for rings measured in
+    metres, else in rad), and what is and is not determined."""
     level = fit.attrs["confidence_level"]
+    si = fit["R0"].attrs.get("units") == "m"
     lines = [f"{'parameter':>10} {'estimate':>11} {f'{100 * level:g} % interval':>26}  {'role':<8} units"]
     for name in fit["parameter"].values:
         row = fit.sel(parameter=name)
         units = str(row["parameter_units"].values)
         scale = 1.0
-        if units == "rad":  # an angle in the degrees it was most likely given in
+        if units == "rad" and si:  # a drop measured in SI: its angle in degrees, as at the bench
             scale, units = 180.0 / math.pi, "deg"
         low = "..." if int(row["lower_open"]) else f"{scale * float(row['lower']):.5g}"
         high = "..." if int(row["upper_open"]) else f"{scale * float(row['upper']):.5g}"
