@@ -127,14 +127,15 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     ax.set_title("Deposit profile (annulus means)", y=1.0)
     ax.set(xlabel=labels["r"], ylabel=labels["mu"])
     ax = axes[1, 1]
-    image = top_view(profile)
+    image = top_view(profile) / k["R"] ** 2  # per area in the axes' unit, as the profile panel
     positive = image[np.isfinite(image) & (image > 0)]
     norm = LogNorm(vmin=max(positive.min(), positive.max() * 1e-4), vmax=positive.max()) if positive.size else None
     extent = [-profile["r_edge_high"].values[-1] * k["R"], profile["r_edge_high"].values[-1] * k["R"]] * 2
     shown = ax.imshow(np.where(image > 0, image, np.nan), cmap="copper", norm=norm, extent=extent, origin="lower")
     ax.set_title("Dried spot, top view", y=1.0)
     ax.set(xlabel=labels["x"], ylabel=labels["y"], facecolor="0.93")
-    fig.colorbar(shown, ax=ax, label=r"$\mu$ (log scale)")
+    per_area = f"solute fraction / {k['length']}$^2$" if si else "solute mass / $R_0^2$"
+    fig.colorbar(shown, ax=ax, label=f"$\\mu$ ({per_area}, log scale)")
     title = si_scene_title(ds.attrs) if si else scene_title(ds.attrs)
     fig.suptitle(f"multiring reduced model: {title}, {ds.attrs['scene_friction']} friction", fontsize=10)
     if path is not None:

@@ -82,6 +82,10 @@ def test_the_figure_of_a_drop_is_drawn_in_si(tmp_path):
     assert labels[2][0] == "radius $r$ (mm)" and labels[3] == ("$x$ (mm)", "$y$ (mm)")
     legend = [t.get_text() for t in fig.axes[2].get_legend().get_texts()]
     assert legend == ["$R_S$ below the particle size (100 nm)"]
+    # the top view's colour bar in the profile's units: the same largest density, per mm^2
+    bar = fig.axes[4]
+    assert bar.get_ylabel() == r"$\mu$ (solute fraction / mm$^2$, log scale)"
+    assert fig.axes[3].images[0].norm.vmax == pytest.approx(fig.axes[2].get_lines()[0].get_ydata().max(), rel=0.05)
     without = drop.replace(concentration=None, particle_size=None)  # no particles: R_S in its unit
     rings = without.ring_table(ds)
     fig = plot_run(ds, rings, deposit_profile(ds, [i / 400 for i in range(401)]), units="si")
