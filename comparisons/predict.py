@@ -188,8 +188,12 @@ def predict(scene: Scene, question: str, tolerance: float = 1e-2, thin_film_cell
     seconds = time.perf_counter() - start
     simulated = None
     if model.startswith("Eq."):  # beside a formula, what the reduced model gives (~1 ms more)
-        rings = rings_of(reduced.simulate(scene))
-        simulated = int(rings.ring_count) >= 2 if question == "multiring" else float(rings.innermost_ring_radius)
+        if drop is None:
+            summary = reduced.run_summary(scene)
+            simulated = summary["ring_count"] >= 2 if question == "multiring" else summary["innermost_ring_radius"]
+        else:  # the visible rings by the drop's particles
+            rings = drop.ring_table(reduced.simulate(scene))
+            simulated = int(rings.ring_count) >= 2 if question == "multiring" else float(rings.innermost_ring_radius)
     return Prediction(question, answer, model, reason, seconds, tolerance, simulated)
 
 
