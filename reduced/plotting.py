@@ -7,7 +7,6 @@ loads it.
 
 from __future__ import annotations
 
-import math
 import sys
 import warnings
 
@@ -16,7 +15,7 @@ import xarray as xr
 
 from . import theory
 from .contract import Outcome, Scene, succeeded
-from .contract.labels import scene_title
+from .contract.labels import scene_title, si_scales, si_scene_title
 from .deposit import deposit_profile
 from .image import load_image
 from .phase import boundary_disagreement
@@ -51,21 +50,6 @@ def top_view(profile: xr.DataArray, pixels: int = 401) -> np.ndarray:
     return values[np.minimum(index, values.size - 1)]
 
 
-def _si_scales(attrs) -> dict:
-    """Units a person reads a drop's figure in: lengths in mm or um, times in s or min, angles in degrees."""
-    r0, tau = float(attrs["scale_R0_m"]), float(attrs["scale_tau_ev_s"])
-    length, per_metre = ("mm", 1e3) if r0 >= 1e-3 else ("um", 1e6)
-    time, per_second = ("min", 1 / 60) if tau >= 120 else ("s", 1.0)
-    return {
-        "length": length,
-        "R": r0 * per_metre,
-        "time": time,
-        "t": tau * per_second,
-        "angle": "deg",
-        "theta": 180 / math.pi,
-    }
-
-
 def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None, units: str = "paper"):
     """Four panels of a run: R(t), theta(t), mu(r) and the top view; saved if `path` given.
 
@@ -79,7 +63,7 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     si = units == "si"
     if si and "scale_R0_m" not in ds.attrs:
         raise ValueError("units='si' needs a drop's run (its scales scale_R0_m, scale_tau_ev_s in the attributes)")
-    k = _si_scales(ds.attrs) if si else {"R": 1.0, "t": 1.0, "theta": 1.0}
+    k = si_scales(ds.attrs) if si else {"R": 1.0, "t": 1.0, "theta": 1.0}
     if si:
         r_label, t_label = f"({k['length']})", f"({k['time']})"
         labels = {
@@ -143,26 +127,16 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     ax.set_title("Deposit profile (annulus means)", y=1.0)
     ax.set(xlabel=labels["r"], ylabel=labels["mu"])
     ax = axes[1, 1]
-    image = top_view(profile)
+    image = top_view(profile) / k["R"] ** 2  # per area in the axes' unit, as the profile panel
     positive = image[np.isfinite(image) & (image > 0)]
     norm = LogNorm(vmin=max(positive.min(), positive.max() * 1e-4), vmax=positive.max()) if positive.size else None
     extent = [-profile["r_edge_high"].values[-1] * k["R"], profile["r_edge_high"].values[-1] * k["R"]] * 2
     shown = ax.imshow(np.where(image > 0, image, np.nan), cmap="copper", norm=norm, extent=extent, origin="lower")
     ax.set_title("Dried spot, top view", y=1.0)
     ax.set(xlabel=labels["x"], ylabel=labels["y"], facecolor="0.93")
-    fig.colorbar(shown, ax=ax, label=r"$\mu$ (log scale)")
-    if si:
-        a = ds.attrs
-        angles = ", ".join(
-            f"{symbol} = {math.degrees(a[f'scene_{name}']):.3g} deg"
-            for name, symbol in (("theta_0", r"$\theta_0$"), ("theta_e", r"$\theta_e$"), ("theta_r", r"$\theta_R$"))
-        )
-        title = (
-            f"$R_0$ = {format_length(float(a['scale_R0_m']))}, {angles}, $k_\\mathrm{{ev}}$ = {a['scene_k_ev']:.3g},"
-            f" $C$ = {a['scene_C']:.3g}, $\\alpha$ = {a['scene_alpha']:g}"
-        )
-    else:
-        title = scene_title(ds.attrs)
+    per_area = f"solute fraction / {k['length']}$^2$" if si else "solute mass / $R_0^2$"
+    fig.colorbar(shown, ax=ax, label=f"$\\mu$ ({per_area}, log scale)")
+    title = si_scene_title(ds.attrs) if si else scene_title(ds.attrs)
     fig.suptitle(f"multiring reduced model: {title}, {ds.attrs['scene_friction']} friction", fontsize=10)
     if path is not None:
         fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})

@@ -1,6 +1,7 @@
 """The experimenter's drop on the command line: a liquid by name, the room, particles, degrees, SI out."""
 
 import math
+import re
 
 import matplotlib
 import pytest
@@ -49,6 +50,23 @@ def test_the_table_is_in_si_and_paper_units_on_request(tmp_path, capsys):
     assert "R_pin/R0  R_depin/R0" in paper and " mm " not in paper.split("ring ")[1].splitlines()[1]
 
 
+def test_theory_and_predict_of_the_bench_drop_put_r_s_below_a_particle(capsys, tmp_path):
+    from reduced import PhysicalDrop, theory
+
+    assert main(["theory", *BENCH]) == 0
+    out = capsys.readouterr().out
+    r_s = next(line for line in out.splitlines() if "innermost ring radius R_S" in line)
+    assert r_s.count("below the particle size (100 nm)") == 2  # the formula's and the particle rule's
+    assert re.search(r"\d (R0|rad)\b", out) is None and "24.75 deg" in out  # theta_c = 35 deg / sqrt(2)
+    drop = PhysicalDrop(**dict(zip([a[2:].replace("-", "_") for a in BENCH[::2]], BENCH[1::2])))
+    formula = theory.innermost_ring_radius(drop.scene()) * 1.5e-3 / 1e-9  # Eq. 21, in nm
+    assert f"R_S without the particle rule: {formula:.4g} nm by the formula" in out
+    assert main(["predict", *BENCH, "--question", "innermost_ring_radius", "--out", str(tmp_path)]) == 0
+    assert "innermost_ring_radius: below the particle size (100 nm)\n" in capsys.readouterr().out
+    assert main(["theory", *BENCH, "--units", "paper"]) == 0
+    assert f"{theory.innermost_ring_radius(drop.scene()):.4g} R0" in capsys.readouterr().out
+
+
 def test_the_figure_of_a_drop_is_drawn_in_si(tmp_path):
     matplotlib.use("Agg")
     from reduced import PhysicalDrop, deposit_profile
@@ -64,6 +82,10 @@ def test_the_figure_of_a_drop_is_drawn_in_si(tmp_path):
     assert labels[2][0] == "radius $r$ (mm)" and labels[3] == ("$x$ (mm)", "$y$ (mm)")
     legend = [t.get_text() for t in fig.axes[2].get_legend().get_texts()]
     assert legend == ["$R_S$ below the particle size (100 nm)"]
+    # the top view's colour bar in the profile's units: the same largest density, per mm^2
+    bar = fig.axes[4]
+    assert bar.get_ylabel() == r"$\mu$ (solute fraction / mm$^2$, log scale)"
+    assert fig.axes[3].images[0].norm.vmax == pytest.approx(fig.axes[2].get_lines()[0].get_ydata().max(), rel=0.05)
     without = drop.replace(concentration=None, particle_size=None)  # no particles: R_S in its unit
     rings = without.ring_table(ds)
     fig = plot_run(ds, rings, deposit_profile(ds, [i / 400 for i in range(401)]), units="si")
