@@ -72,7 +72,10 @@ class Numerics:
         every cycle.
     max_steps, max_events : int
         Limits on accepted steps and switching events; reaching one ends the run as a
-        failure that keeps what it computed.
+        failure that keeps what it computed. A stick-slip run two events short of
+        max_events averages the cycles beyond it instead (held at theta_R, as for
+        cycle_resolution) and completes; its ``averaged_radius`` and outcome message say
+        from where.
     throw : bool
         Raise `SimulationError` on failure (True) or return the partial result with its
         outcome recorded in the attributes (False).

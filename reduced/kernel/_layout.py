@@ -69,7 +69,11 @@ I_R_AVG, I_T_AVG = 9, 10
 # depinnings by the stick rate refused in stiff stick steps, where the quasi-static line's
 # angle still fell (`_events.first_switch`)
 I_REFUSED = 11
-N_INFO = 12
+# why the cycles were averaged (`_machine.integrate`): AVERAGED_FINE, finer than the cycle
+# resolution; AVERAGED_AT_EVENT_LIMIT, the run was about to reach ``q[Q_MAX_EVENTS]``
+I_AVG_CAUSE = 12
+N_INFO = 13
+AVERAGED_FINE, AVERAGED_AT_EVENT_LIMIT = 0, 1
 
 # the integration methods of a run, as ``info[I_METHOD]`` records them (`_machine`): Rodas4
 # where a stick phase is stiff, else DOP853; or, for a scene whose freely moving line is

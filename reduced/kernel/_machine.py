@@ -26,7 +26,9 @@ stick-slip cycles accumulate towards the innermost ring, their limit is extrapol
 (`accumulation`) and the line slips from there to the end. Where the scene's cycles
 are finer than ``q[Q_CYCLE_RESOLUTION]`` R (Eq. 15, `cycles_fine`), the first full cycle
 is resolved and the rest averaged: the line is held at theta_R in closed form
-(`held_phase`) down to `held_end`, and slips from there without pinning again.
+(`held_phase`) down to `held_end`, and slips from there without pinning again. A run
+whose resolved cycles are about to reach ``q[Q_MAX_EVENTS]`` (`EVENT_RESERVE` events
+left, at a depinning) averages the cycles beyond in the same way, instead of ending there.
 
 Every sample is a table row (columns ``COL_*`` of `_layout`); at a switch two rows share
 sigma, the old state's and the new one's.
@@ -51,6 +53,8 @@ import numpy as np
 from ._events import DOP853, RODAS4, first_switch
 from ._layout import (
     ACCUMULATED,
+    AVERAGED_AT_EVENT_LIMIT,
+    AVERAGED_FINE,
     COL_D2RHO,
     COL_DRHO,
     COL_RHO,
@@ -59,6 +63,7 @@ from ._layout import (
     COL_TIME,
     COMPLETED,
     CONSTANT,
+    I_AVG_CAUSE,
     I_EVENTS,
     I_METHOD,
     I_OUTCOME,
@@ -112,6 +117,9 @@ STIFF_OFF = 2.0
 STIFF_PHASE_STEPS = 200
 # ln(theta_e / theta_R), in units of rtol, below which a slip under theta_R takes Rodas4 at once
 NARROW_SLIP = 1000.0
+# switching events left of ``q[Q_MAX_EVENTS]`` at which a depinning begins the averaged cycles:
+# pinnings and depinnings alternate, so one of the last two events before the limit depins
+EVENT_RESERVE = 2
 
 
 @kernel_jit
@@ -494,9 +502,12 @@ def integrate(p, q):
                 pin_allowed = False
                 outcome = ACCUMULATED
             stiff_count = 0
-            if not accumulated and state == SLIP and fine and depinnings >= 2:  # after one full cycle
+            # after one full cycle, if the cycles are fine or the run would reach its event limit
+            at_limit = events >= max_events - EVENT_RESERVE
+            if not accumulated and state == SLIP and (fine or at_limit) and depinnings >= 2:
                 info[I_R_AVG] = math.exp(rho)
                 info[I_T_AVG] = tt
+                info[I_AVG_CAUSE] = AVERAGED_FINE if fine else AVERAGED_AT_EVENT_LIMIT
                 table, n, sigma, rho, tt = held_phase(table, n, sigma, rho, tt, sigma_end, p)
                 pin_allowed = False
                 # the line leaves the quasi-static held line: where its slip is stiff, Rodas4 at once

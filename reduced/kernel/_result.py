@@ -11,6 +11,7 @@ from ..contract.outcome import Outcome
 from ..contract.rings import stick_phase_bounds
 from ._layout import (
     ACCUMULATED,
+    AVERAGED_FINE,
     COL_D2RHO,
     COL_DRHO,
     COL_RHO,
@@ -18,6 +19,7 @@ from ._layout import (
     COL_STATE,
     COL_TIME,
     COMPLETED,
+    I_AVG_CAUSE,
     I_EVENTS,
     I_METHOD,
     I_OUTCOME,
@@ -65,12 +67,17 @@ def outcome_message(code, time, sigma, rho, accumulation_radius, accumulation_ti
     return f"{outcome_of(code).message} after {int(steps)} steps and {int(events)} switching events, {where}"
 
 
-def averaging_message(radius, time) -> str:
-    """The sentence saying that the stick-slip cycles inside R were averaged, or "" if they were not."""
+def averaging_message(radius, time, cause=AVERAGED_FINE) -> str:
+    """The sentence saying that the stick-slip cycles inside R were averaged, and why, or "" if they were not."""
     if math.isnan(radius):
         return ""
+    why = (
+        "finer than the cycle resolution (Eq. 15)"
+        if int(cause) == AVERAGED_FINE
+        else "beyond the limit of switching events (Numerics.max_events)"
+    )
     return (
-        f"; the stick-slip cycles, finer than the cycle resolution (Eq. 15), were averaged from"
+        f"; the stick-slip cycles, {why}, were averaged from"
         f" R={radius:.8g} (t={time:.6g}): the line held at theta_R, no rings resolved inside"
     )
 
@@ -80,7 +87,7 @@ def message_of(last: list, numbers: list) -> str:
     return outcome_message(
         int(numbers[I_OUTCOME]), last[COL_TIME], last[COL_SIGMA], last[COL_RHO],
         numbers[I_R_ACC], numbers[I_T_ACC], numbers[I_STEPS], numbers[I_EVENTS],
-    ) + averaging_message(numbers[I_R_AVG], numbers[I_T_AVG])  # fmt: skip
+    ) + averaging_message(numbers[I_R_AVG], numbers[I_T_AVG], numbers[I_AVG_CAUSE])  # fmt: skip
 
 
 class KernelRun(NamedTuple):

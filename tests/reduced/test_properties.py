@@ -80,7 +80,10 @@ def slow_drying_runs(draw):
     below `Numerics.cycle_resolution` (0.1 %, theta_R above 0.997 theta_e) the cycles
     are averaged after the first (without, a pinning line went through more than
     `Numerics.max_events` stick-slip cycles: 6.5e4 at theta_R = 0.999 theta_e, k_ev =
-    1e-10, alpha = inf, and 2e5 steps at 0.9999). The rtol is the default or looser:
+    1e-10, alpha = inf, and 2e5 steps at 0.9999). Just below that band a run whose
+    cycles would exceed `Numerics.max_events` averages the ones beyond the limit the same
+    way (theta_R = 0.99648 theta_e, k_ev = 1e-10: 20,819 events resolved, MAX_EVENTS
+    before). The rtol is the default or looser:
     1e-6, and 1e-4 where alpha is 0 or at least 1e-2 (alpha below 0.04 at rtol 1e-4 is
     drawn by `small_alpha_runs`).
     """

@@ -403,6 +403,41 @@ def test_averaged_line_is_held_at_theta_r_down_to_eq_20():
     assert ring_table(ds).sizes["ring"] == 2  # the stick phases of the one resolved cycle
 
 
+# theta_R = 0.99648 theta_e: Eq. 15 spacing 1.17e-3 R, just coarser than the cycle
+# resolution; at k_ev = 1e-10 the full run resolves 20,819 switching events, above the default limit
+_MANY_CYCLES = Scene(theta_0=0.5, theta_e=0.5, theta_r=0.49824, k_ev=1e-10, alpha=math.inf)
+
+
+def test_cycles_beyond_the_event_limit_are_averaged():
+    # at the default max_events (20,000) the run depins for the 10,000th time two events
+    # before the limit and holds the line at theta_R from there (R = 2.2e-6), instead of
+    # ending as MAX_EVENTS; the full run, with room for its events, is the reference
+    averaged = reduced.run_kernel(_MANY_CYCLES)
+    full = reduced.run_kernel(_MANY_CYCLES, Numerics(max_events=200_000))
+    assert averaged.outcome == reduced.Outcome.COMPLETED, averaged.message()
+    assert "beyond the limit of switching events (Numerics.max_events), were averaged from R=" in averaged.message()
+    assert averaged.events == Numerics().max_events - 1
+    assert math.isnan(full.averaged_radius) and full.events == 20_819, full.events
+    pins_a, _ = averaged.stick_phases()
+    pins_f, _ = full.stick_phases()
+    assert pins_a.size == 10_000 and pins_f.size > pins_a.size
+    # the rings outside the averaging point: the same bits
+    np.testing.assert_array_equal(averaged.table[pins_a], full.table[pins_f[: pins_a.size]])
+    assert averaged.table[pins_a[-1], 2] <= averaged.averaged_time
+    # inside, the held line lies within one cycle's Delta L (1.17e-3 R) of the staircase
+    # (measured 1.12e-3), and the drying times agree (measured 3e-15)
+    sigma = np.linspace(0.0, min(averaged.table[-1, 0], full.table[-1, 0]), 200_001)
+    rho_a = np.interp(sigma, averaged.table[:, 0], averaged.log_radius)
+    rho_f = np.interp(sigma, full.table[:, 0], full.log_radius)
+    gap = np.max(np.abs(np.expm1(rho_a - rho_f)))
+    assert 1e-5 < gap < theory.ring_spacing(_MANY_CYCLES, 1.0), gap
+    assert averaged.drying_time == pytest.approx(full.drying_time, rel=1e-9)
+    # a run that never reaches its limit is unchanged: the same bits at a lower limit
+    within = reduced.run_kernel(_MANY_CYCLES, Numerics(max_events=full.events + 3))
+    np.testing.assert_array_equal(within.table, full.table)
+    np.testing.assert_array_equal(within.info, full.info)
+
+
 @pytest.mark.parametrize("scene", [Scene(), Scene(theta_r=0.395, k_ev=1e-6), Scene(theta_r=0.3, alpha=math.inf)])
 def test_scenes_coarser_than_the_cycle_resolution_are_unchanged(scene):
     # theta_R up to 0.9875 theta_e (Eq. 15: 4.2e-3 R per cycle): no averaging, the same bits
