@@ -91,6 +91,7 @@ from ._model import angle_margin, friction_weight, rhs, second_derivative, switc
 from ._result import (
     METHOD_NAMES,
     KernelRun,
+    averaging_message,
     check_invariants,
     invariant_error,
     message_of,
@@ -193,6 +194,7 @@ __all__ = [
     "kernel_jit_inline",
     "log_radii",
     "message_of",
+    "averaging_message",
     "method_of",
     "numerics_vector",
     "outcome_message",

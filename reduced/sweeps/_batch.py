@@ -30,7 +30,21 @@ from .. import kernel
 from ..contract import MIN_SOLUTE, RESOLUTION
 from ..contract.friction import friction_law
 from ..contract.rings import innermost_radius, stick_phase_bounds, visible_flags
-from ..kernel import COL_RHO, COL_SIGMA, COL_STATE, COL_TIME, I_EVENTS, I_OUTCOME, I_R_ACC, I_STEPS, I_T_ACC, kernel_jit
+from ..kernel import (
+    COL_RHO,
+    COL_SIGMA,
+    COL_STATE,
+    COL_TIME,
+    I_AVG_CAUSE,
+    I_EVENTS,
+    I_OUTCOME,
+    I_R_ACC,
+    I_R_AVG,
+    I_STEPS,
+    I_T_ACC,
+    I_T_AVG,
+    kernel_jit,
+)
 from ..numerics import Numerics
 from ..theory import (
     alpha_pinning_threshold_of,
@@ -52,8 +66,11 @@ from ..theory import (
     F_RS_THEORY,
     F_CRITICAL_K_EV,
     F_ALPHA_THRESHOLD,
-) = range(10)
-N_FLOATS = 10
+    F_R_AVG,
+    F_T_AVG,
+    F_AVG_CAUSE,
+) = range(13)
+N_FLOATS = 13
 #: columns of the per-point integer output of `run_points`
 K_OUTCOME, K_STICK_PHASES, K_MULTIRING, K_CREEPS = range(4)
 N_INTS = 4
@@ -109,6 +126,9 @@ def _run_summary(floats, ints, i, table, info):
     floats[i, F_T_ACC] = info[I_T_ACC]
     floats[i, F_STEPS] = info[I_STEPS]
     floats[i, F_EVENTS] = info[I_EVENTS]
+    floats[i, F_R_AVG] = info[I_R_AVG]
+    floats[i, F_T_AVG] = info[I_T_AVG]
+    floats[i, F_AVG_CAUSE] = info[I_AVG_CAUSE]
     ints[i, K_OUTCOME] = int(info[I_OUTCOME])
 
 
@@ -206,9 +226,14 @@ def warm_up() -> None:
 
 
 def outcome_messages(outcome, floats) -> list[str]:
-    """`reduced.kernel.outcome_message` of every point of a batch."""
+    """`reduced.kernel.outcome_message` of every point of a batch, with its `reduced.kernel.averaging_message`."""
     columns = (F_DRYING_TIME, F_END_SIGMA, F_END_RHO, F_R_ACC, F_T_ACC, F_STEPS, F_EVENTS)
+    averaged = (F_R_AVG, F_T_AVG, F_AVG_CAUSE)
     return [
-        kernel.outcome_message(code, *values)
-        for code, *values in zip(outcome.tolist(), *(floats[:, c].tolist() for c in columns))
+        kernel.outcome_message(code, *values) + kernel.averaging_message(*where)
+        for code, values, where in zip(
+            outcome.tolist(),
+            zip(*(floats[:, c].tolist() for c in columns)),
+            zip(*(floats[:, c].tolist() for c in averaged)),
+        )
     ]

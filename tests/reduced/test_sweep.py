@@ -503,7 +503,9 @@ EDGE_GRIDS = [
         reduced.Numerics(),
     ),
     (reduced.Scene(), dict(theta_r_ratio=[0.0, 0.3, 0.9, 1.0], k_ev=[1e-5, 1e-3]), reduced.Numerics(max_steps=200)),
+    # five events: the cycles beyond the limit averaged; two: the limit reached before one full cycle
     (reduced.Scene(), dict(theta_r_ratio=[0.3, 0.9], k_ev=[1e-5, 1e-3]), reduced.Numerics(max_events=5)),
+    (reduced.Scene(), dict(theta_r_ratio=[0.3, 0.9], k_ev=[1e-5, 1e-3]), reduced.Numerics(max_events=2)),
     (reduced.Scene(), dict(theta_r_ratio=[0.0, 0.3, 0.9], k_ev=[1e-5, 1e-1]), reduced.Numerics(rtol=1e-2, atol=1e-2)),
 ]
 
@@ -538,16 +540,17 @@ def test_the_edge_grids_reach_every_outcome_and_creep():
     """The grids above do hold what they are for (so the equality covers it)."""
     from reduced.sweeps.results import _run_compiled
 
-    outcomes, creeping, no_rings, accumulated = set(), 0, 0, 0
+    outcomes, creeping, no_rings, accumulated, at_limit = set(), 0, 0, 0, 0
     for base, axes, numerics in EDGE_GRIDS:
         batch = _run_compiled(_batch_of(reduced.sweeps.make_grid(base, axes), numerics, None))
         outcomes |= set(batch["outcome"].tolist())
+        at_limit += sum("beyond the limit of switching events" in m for m in batch["outcome_message"])
         creeping += int(batch["line_creeps"].sum())
         no_rings += int((batch["ring_count"] == 0).sum())
         accumulated += int(np.isfinite(batch["innermost_ring_radius"]).sum())
     expected = {Outcome.COMPLETED, Outcome.ACCUMULATED, Outcome.MAX_STEPS, Outcome.MAX_EVENTS}
     assert expected | {Outcome.INVARIANT_BROKEN} <= outcomes
-    assert creeping > 0 and no_rings > 0 and accumulated > 0
+    assert creeping > 0 and no_rings > 0 and accumulated > 0 and at_limit > 0
 
 
 def test_compiled_visible_rings_per_point_are_those_of_each_points_stick_phases():
