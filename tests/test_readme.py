@@ -19,6 +19,10 @@ def _run(code: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", code], cwd=cwd, env=env, capture_output=True, text=True)
 
 
+def _slow(block: str) -> bool:
+    return "sweep(" in block or "fit_rings(" in block
+
+
 def test_the_readme_has_python_examples():
     assert len(BLOCKS) >= 2
     assert any("reduced.simulate" in block for block in BLOCKS)
@@ -26,7 +30,8 @@ def test_the_readme_has_python_examples():
 
 @pytest.mark.parametrize(
     "index",
-    [pytest.param(i, marks=pytest.mark.slow) if "sweep(" in block else i for i, block in enumerate(BLOCKS)],
+    # a sweep and the photograph's fit (about 15 s) in the slow tier
+    [pytest.param(i, marks=pytest.mark.slow) if _slow(block) else i for i, block in enumerate(BLOCKS)],
 )
 def test_readme_example_runs(index, tmp_path):
     result = _run(BLOCKS[index], tmp_path)

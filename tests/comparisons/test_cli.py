@@ -80,8 +80,23 @@ def test_run_every_scene_option(tmp_path):
         (["nonsense"], "invalid choice"),
     ],
 )
-def test_bad_input_is_one_line_and_status_2(args, words, tmp_path):
-    result = run_cli(*args, "--out", str(tmp_path)) if args[0] == "run" else run_cli(*args)
+def test_bad_input_is_one_line_and_status_2(args, words, tmp_path, capsys):
+    # in this process: the one-line errors are `main`'s (the process around it is the next test's)
+    assert main([*args, "--out", str(tmp_path)] if args[0] == "run" else args) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert words in lines[0]
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["run", "--theta-r", "0.5"], "theta_r=0.5"),
+        (["run", "--theta-rr", "0.1"], "multiring run: error: unknown option --theta-rr; did you mean --theta-r?"),
+    ],
+)
+def test_bad_input_from_the_command_line_is_one_line_and_status_2(args, words, tmp_path):
+    result = run_cli(*args, "--out", str(tmp_path))
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr

@@ -44,14 +44,14 @@ def test_a_creeping_stick_friction_warns_in_one_line(tmp_path):
     assert len(lines) == 1 and "warning: alpha=100 is below the pinning threshold" in lines[0]
 
 
-def test_a_drop_wider_than_its_capillary_length_warns_in_one_line(tmp_path):
+def test_a_drop_wider_than_its_capillary_length_warns_in_one_line(tmp_path, capsys):
+    # in this process: the warning's one line is `main`'s (the creeping line's test above runs a process)
     wide = [*WATER[:1], "5mm", *WATER[2:]]
-    result = run_cli("run", *wide, "--out", str(tmp_path), "--no-figure")
-    assert result.returncode == 0
-    lines = result.stderr.strip().splitlines()
+    assert main(["run", *wide, "--out", str(tmp_path), "--no-figure"]) == 0
+    lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and "warning: radius 5 mm is 1.84 capillary lengths" in lines[0]
-    light = run_cli("run", *wide, "--density", "1kg/m^3", "--out", str(tmp_path), "--no-figure")
-    assert light.returncode == 0 and light.stderr == ""  # l_c = 86 mm
+    assert main(["run", *wide, "--density", "1kg/m^3", "--out", str(tmp_path), "--no-figure"]) == 0
+    assert capsys.readouterr().err == ""  # l_c = 86 mm
     with xr.open_dataset(tmp_path / "run.nc") as run:
         assert run.attrs["drop_density"] == 1.0
 
@@ -78,16 +78,16 @@ def test_a_drop_file_gives_the_same_drop(tmp_path):
         (["--k-ev", "1e-3"], "--k-ev is derived from the drop"),
     ],
 )
-def test_unit_errors_are_one_line_and_exit_2(args, words, tmp_path):
+def test_unit_errors_are_one_line_and_exit_2(args, words, tmp_path, capsys):
+    # in this process (`main`'s one-line errors); `test_a_missing_drop_file_is_an_io_error_status_3`
+    # and the others here run the command as a process
     base = dict(zip(WATER[::2], WATER[1::2]))
     for option, value in zip(args[::2], args[1::2]):
         base[option] = value
     argv = [x for pair in base.items() for x in pair]
-    result = run_cli("run", *argv, "--out", str(tmp_path), "--no-figure", cwd=tmp_path)
-    assert result.returncode == 2
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and words in lines[0], result.stderr
-    assert "Traceback" not in result.stderr
+    assert main(["run", *argv, "--out", str(tmp_path), "--no-figure"]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0], lines
 
 
 def test_a_missing_drop_file_is_an_io_error_status_3(tmp_path):

@@ -95,7 +95,7 @@ def test_theory_refuses_a_tolerance_it_cannot_reach(value, capsys):
     [
         (["paper"], 1.0),  # while numpy, numba and xarray load (they take ~1.5 s)
         (["paper"], 4.0),  # while the first figure's runs compute
-        (["sweep", "--axis", "k_ev=log:1e-7:1e-2:4000", "--no-progress"], 5.0),  # while workers run
+        (["sweep", "--axis", "k_ev=log:1e-7:1e-2:200000", "--no-progress"], 5.0),  # while workers run (~40 s of work)
     ],
 )
 def test_ctrl_c_ends_any_command_with_130_and_one_line(argv, delay, tmp_path):

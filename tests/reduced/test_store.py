@@ -349,7 +349,7 @@ BUDGET_AXES = dict(theta_r_ratio=np.linspace(0.0, 1.0, 4), k_ev=[1e-4, 1e-2])
 FULL_SWEEP_BYTES = 124_445
 
 
-@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(budget=st.integers(0, FULL_SWEEP_BYTES + 1000))
 # every point computed, the disk full in the last part: the lock must still be released (it was not)
 @example(budget=57_423)

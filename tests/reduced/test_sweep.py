@@ -638,6 +638,7 @@ def test_the_compiled_sweep_equals_the_per_point_sweep(reference):
         xr.testing.assert_identical(per_point[name], reference[name])
 
 
+@pytest.mark.slow  # dask's bits against the local run: test_dask_cluster_gives_bitwise_the_local_result
 def test_dask_into_a_store_gives_bitwise_the_local_store(tmp_path):
     distributed = pytest.importorskip("distributed")
     axes = dict(theta_r_ratio=RATIOS, k_ev=K_EV)
