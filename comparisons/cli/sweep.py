@@ -25,10 +25,12 @@ import numpy as np
 import reduced
 from reduced.sweeps import make_grid
 from reduced.sweeps.executors import check_address
+from reduced.units import to_si
 from thinfilm import ThinFilmNumerics
 
 from ..agreement import COMPARISON_ANGLE, ConvergedThinFilmSweepModel, ThinFilmSweepModel
 from .options import (
+    ANGLE_FIELDS,
     DEFAULT_OUT,
     add_numerics_arguments,
     add_scene_arguments,
@@ -43,7 +45,8 @@ An axis: NAME=SPEC, repeated for each axis (the grid is their outer product, in 
 order given). NAME is a scene field (theta_0, theta_e, theta_r, k_ev, C, alpha,
 friction) or theta_r_ratio (theta_r = ratio * theta_e) or theta_0_ratio. SPEC is
 START:STOP:NUM (NUM values, evenly spaced, both ends included), log:START:STOP:NUM
-(geometrically spaced) or a comma-separated list of values.
+(geometrically spaced) or a comma-separated list of values; angles (theta_0, theta_e,
+theta_r) take units (10deg,15deg or 0:20deg:5), a bare number in rad.
 Example: --axis theta_r_ratio=0:1:200 --axis k_ev=log:1e-5:1e-1:200"""
 
 
@@ -61,20 +64,29 @@ def parse_axis(text: str) -> tuple[str, np.ndarray | list]:
     if name == "friction":
         return name, [v.strip() for v in spec.split(",")]
     try:
+        value = _axis_value(name)
         if parts[0] == "log" and len(parts) == 4:
-            start, stop, num = float(parts[1]), float(parts[2]), _count(parts[3], text)
+            start, stop, num = value(parts[1]), value(parts[2]), _count(parts[3], text)
             if not (start > 0 and stop > 0):
                 raise ValueError(f"--axis {text!r}: a log axis needs START and STOP > 0")
             return name, np.geomspace(start, stop, num)
         if len(parts) == 3:
-            return name, np.linspace(float(parts[0]), float(parts[1]), _count(parts[2], text))
+            return name, np.linspace(value(parts[0]), value(parts[1]), _count(parts[2], text))
         if len(parts) == 1:
-            return name, np.array([float(v) for v in spec.split(",")])
+            return name, np.array([value(v) for v in spec.split(",")])
     except ValueError as exc:
         if str(exc).startswith("--axis"):
             raise
         raise ValueError(f"--axis {text!r}: {exc}") from None
     raise ValueError(f"--axis {text!r}: SPEC must be START:STOP:NUM, log:START:STOP:NUM or v1,v2,...")
+
+
+def _axis_value(name: str):
+    """The reader of one value of axis `name`: an angle with units (10deg, 0.2rad) or a bare
+    number in rad for theta_0, theta_e and theta_r, as their options take it; else a number."""
+    if name in ANGLE_FIELDS:
+        return lambda text: to_si(f"--axis {name}", text.strip(), "angle")
+    return float
 
 
 def _count(text: str, whole: str) -> int:

@@ -22,7 +22,12 @@ def test_axis_specs():
     np.testing.assert_array_equal(parse_axis("theta_r_ratio=0:1:3")[1], [0.0, 0.5, 1.0])
     np.testing.assert_array_equal(parse_axis("alpha=1,10,inf")[1], [1.0, 10.0, np.inf])
     assert parse_axis("friction=two-state,constant")[1] == ["two-state", "constant"]
-    for bad in ("k_ev", "k_ev=", "k_ev=log:0:1:3", "k_ev=1:2:x", "k_ev=1:2", "k_ev=a,b", "k_ev=0:1:0"):
+    # angles as their options take them: with units, or a bare number in rad
+    np.testing.assert_allclose(parse_axis("theta_r=10deg,0.2")[1], [np.pi / 18, 0.2], rtol=1e-15)
+    np.testing.assert_allclose(parse_axis("theta_e=0:20deg:3")[1], [0.0, np.pi / 18, np.pi / 9], rtol=1e-15)
+    with pytest.raises(ValueError, match=r"--axis theta_r='10kg' has \[mass\]"):
+        parse_axis("theta_r=10kg")
+    for bad in ("k_ev", "k_ev=", "k_ev=log:0:1:3", "k_ev=1:2:x", "k_ev=1:2", "k_ev=a,b", "k_ev=0:1:0", "k_ev=1deg"):
         with pytest.raises(ValueError, match="--axis"):
             parse_axis(bad)
 
