@@ -133,16 +133,23 @@ def main(argv=None) -> int:
     _interrupted = False
     signal.signal(signal.SIGINT, _on_interrupt)
     try:
-        return _command(sys.argv[1:])
+        code = _command(sys.argv[1:])
     except KeyboardInterrupt:  # between the command's own handlers (while importing, say)
         print("multiring: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        code = EXIT_INTERRUPTED
     finally:
         signal.signal(signal.SIGINT, _on_late_interrupt)
         # The process ends now: the cycle collector's passes at exit over the ~250k objects of
         # numba, xarray and matplotlib (~0.4 s of ``multiring run``) would free only what the
         # end of the process frees anyway. Frozen, they are left out; every file is closed.
         gc.freeze()
+    if code == EXIT_INTERRUPTED:
+        # ended here: an interrupt that landed inside an import can leave the interpreter to
+        # end the process by SIGINT itself (status -2, seen 1 in 6 times) instead of 130
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    return code
 
 
 def _command(argv: list[str]) -> int:

@@ -11,6 +11,7 @@ import sys
 import threading
 import time
 
+from .journal import HELD_LOCKS
 from .results import _run_task
 
 
@@ -34,6 +35,9 @@ def _start_worker(parent: int) -> None:
     is still `parent` (an orphan is adopted by another process) and ends the worker if not.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for fd in HELD_LOCKS:  # the parent's journal lock, inherited by the fork: the parent's alone
+        with contextlib.suppress(OSError):
+            os.close(fd)
     if sys.platform.startswith("linux"):
         with contextlib.suppress(OSError, AttributeError):
             libc = ctypes.CDLL(None, use_errno=True)

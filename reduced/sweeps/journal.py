@@ -28,6 +28,11 @@ from .checksum import CHECKSUM_ATTR
 from .errors import StoreCorruptError, StoreLockedError, StoreMismatchError, StoreWriteError
 from .files import read_verified, write_atomic
 
+#: file descriptors of the journal locks this process holds: a forked worker closes its
+#: copies (`executors`), so that the lock ends with the process that took it, not with the
+#: last of its workers (a resumed sweep found the store locked by workers still dying)
+HELD_LOCKS: set[int] = set()
+
 GRID_FILE = "grid.nc"
 PART_PREFIX = "part-"
 DAMAGED = "damaged"
@@ -142,6 +147,7 @@ class Journal:
     def close(self) -> None:
         """Release the journal's lock."""
         if self._lock_file is not None:
+            HELD_LOCKS.discard(self._lock_file.fileno())
             self._lock_file.close()
             self._lock_file = None
 
@@ -200,3 +206,4 @@ class Journal:
             handle.close()
             raise StoreLockedError(f"another process is running a sweep into {str(self.store)!r}") from None
         self._lock_file = handle
+        HELD_LOCKS.add(handle.fileno())
