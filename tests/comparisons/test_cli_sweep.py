@@ -208,7 +208,7 @@ def test_a_film_sweep_killed_resumes_to_the_same_bits_and_dask_gives_them_too(tm
     resumed = reduced.sweep(model=model, store=store, workers=2, progress=False, **axes).load()
     uninterrupted = reduced.sweep(model=model, workers=1, progress=False, **axes)
     assert_same_film_bits(resumed, uninterrupted)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
         on_dask = reduced.sweep(model=model, scheduler=cluster.scheduler_address, progress=False, **axes)
     assert_same_film_bits(on_dask, uninterrupted)
 

@@ -68,6 +68,7 @@ def test_alpha_threshold_of_eq_16():
     assert study.first_ring_creep.values[0] > 1.0
 
 
+@pytest.mark.slow  # ~5 s: the quick tier keeps to its 2-minute budget
 def test_failure_map_reduced_integrator_survives_where_scipy_fails():
     fmap = reduced_methods.failure_map(k_evs=[1e-8, 1e-3], theta_rs=[0.2], timeout=2.0)
     outcome = fmap.outcome.values  # (method, k_ev, theta_r); ours is the first method

@@ -315,6 +315,7 @@ def test_files_that_are_no_image_are_refused(tmp_path, make, match):
         rings_from_image(path)
 
 
+@pytest.mark.slow  # ~5 s: the quick tier keeps to its 2-minute budget
 def test_constant_and_noise_only_images_have_no_rings():
     assert rings_from_image(np.full((100, 100), 0.3)).attrs["ring_count"] == 0
     assert rings_from_image(np.zeros((100, 100), dtype=np.uint8)).attrs["message"].startswith("no rings")

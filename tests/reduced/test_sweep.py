@@ -368,7 +368,7 @@ def test_a_store_of_another_sweep_is_refused(tmp_path):
 # -- dask ---------------------------------------------------------------------------------------
 def test_dask_cluster_gives_bitwise_the_local_result(reference):
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
         with distributed.Client(cluster) as client:
             by_client = sweep(reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, scheduler=client, batch_size=4)
         by_address = sweep(reduced.Scene(), theta_r_ratio=RATIOS, k_ev=K_EV, scheduler=cluster.scheduler_address)
@@ -448,7 +448,7 @@ def test_the_200_by_200_map_in_30_s_and_bitwise_on_dask():
     if others < 0.2:
         assert elapsed < 30.0
     assert reduced.contract.succeeded(local["outcome"]).all()  # every run completed
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
         with distributed.Client(cluster) as client:
             on_dask = sweep(reduced.Scene(), scheduler=client, **axes)
     assert_bitwise_equal(on_dask, local)
@@ -643,7 +643,7 @@ def test_dask_into_a_store_gives_bitwise_the_local_store(tmp_path):
     distributed = pytest.importorskip("distributed")
     axes = dict(theta_r_ratio=RATIOS, k_ev=K_EV)
     local = sweep(reduced.Scene(), store=tmp_path / "local.nc", workers=2, batch_size=4, **axes)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
         with distributed.Client(cluster) as client:
             on_dask = sweep(reduced.Scene(), store=tmp_path / "dask.nc", scheduler=client, batch_size=3, **axes)
     assert_bitwise_equal(on_dask, local)
