@@ -48,7 +48,10 @@ def check_invariants(scene: Scene):
     assert np.all((radius > 0) & (radius <= 1.0))
     assert np.all(np.diff(np.log(radius)) <= 0.0)
     assert np.all(ds.contact_angle.values <= scene.theta_e * (1 + 1e-12))
-    assert np.all(np.diff(ds.volume.values) <= 0.0)
+    # V never grows, to its round-off (1e-14 relative): the rows of one switch, at one time, differ
+    # in the last bits (1.3e-18, 6 ulp, at V = 1.7e-3, theta_R = 0.906 theta_e)
+    volume = ds.volume.values
+    assert np.all(np.diff(volume) <= 1e-14 * volume[:-1])
     rings = ring_table(ds)
     assert np.all(np.diff(rings.radius_pin.values) < 0)  # rings shrink inwards
     assert int(rings.ring_count) <= int(rings.stick_phase_count)
