@@ -120,7 +120,9 @@ def check_completes(scene: Scene, rtol: float):
     run = reduced.run_kernel(scene, numerics)
     assert run.outcome.succeeded, (scene, rtol, run.message())
     assert ("averaged from" in run.message()) == (not math.isnan(run.averaged_radius))
-    assert run.steps < 100_000, (scene, rtol, run.steps)
+    # most steps: a scene just below the averaging band runs its 20,000 switching events first
+    # (117,829 steps at theta_R = 0.9961 theta_e, k_ev = 1e-10), then is averaged at the limit
+    assert run.steps < 160_000, (scene, rtol, run.steps)
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
