@@ -22,7 +22,9 @@ class Numerics:
         stiff stick phases, of Rodas4) on (ln R, t); since ln R is integrated, atol bounds
         the relative error of R. Every run checks the model's invariants (the line never
         advances, theta never exceeds theta_e) and ends as `Outcome.INVARIANT_BROKEN` where
-        the solution breaks them by more than 10 rtol (seen only at rtol ~ 1e-2). Where a stick phase is stiff (a
+        the solution breaks them by more than 10 rtol even after it was integrated again
+        with rtol and atol tightened tenfold, twice (`reduced.kernel.integrate_checked`:
+        needed only at rtol ~ 1e-2; the result records ``rtol_used``). Where a stick phase is stiff (a
         creeping stick at small k_ev), the kernel takes the L-stable Rosenbrock pair
         Rodas4 of order 4(3) with the same tolerances. At k_ev = 1e-7, alpha = 100 the
         stuck line grazes d theta/dt = 0; the explicit pair alone, at its stability

@@ -100,8 +100,7 @@ def run_kernel(scene: Scene, numerics: Numerics | None = None) -> KernelRun:
 
 def _run(scene: Scene, numerics: Numerics, p: np.ndarray, q: np.ndarray) -> KernelRun:
     """`run_kernel` on checked arguments and their kernel inputs."""
-    table, info = kernel.integrate(p.copy(), q.copy())
-    kernel.check_invariants(table, info, math.log(scene.theta_0), math.log(scene.theta_e), numerics.rtol)
+    table, info = kernel.integrate_checked(p.copy(), q.copy(), math.log(scene.theta_0), math.log(scene.theta_e))
     return KernelRun(table, info)
 
 
@@ -208,6 +207,8 @@ def _to_dataset(theta_0: float, run_attrs: dict, table: np.ndarray, info: np.nda
     attrs["integrator"] = kernel.METHOD_NAMES[int(numbers[kernel.I_METHOD])]
     attrs["stiff_steps"] = int(numbers[kernel.I_STIFF_STEPS])
     attrs["refused_depinnings"] = int(numbers[kernel.I_REFUSED])
+    attrs["rtol_used"] = numbers[kernel.I_RTOL_USED]
+    attrs["tolerance_retries"] = int(numbers[kernel.I_RETRIES])
     attrs["accumulation_radius"] = numbers[kernel.I_R_ACC]
     attrs["accumulation_time"] = numbers[kernel.I_T_ACC]
     attrs["averaged_radius"] = numbers[kernel.I_R_AVG]

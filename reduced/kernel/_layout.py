@@ -72,7 +72,10 @@ I_REFUSED = 11
 # why the cycles were averaged (`_machine.integrate`): AVERAGED_FINE, finer than the cycle
 # resolution; AVERAGED_AT_EVENT_LIMIT, the run was about to reach ``q[Q_MAX_EVENTS]``
 I_AVG_CAUSE = 12
-N_INFO = 13
+# the rtol the run's result was integrated with, and how many times it was tightened
+# (`_result.integrate_checked`): ``q[Q_RTOL]`` and 0, unless the invariants broke at that
+I_RTOL_USED, I_RETRIES = 13, 14
+N_INFO = 15
 AVERAGED_FINE, AVERAGED_AT_EVENT_LIMIT = 0, 1
 
 # the integration methods of a run, as ``info[I_METHOD]`` records them (`_machine`): Rodas4

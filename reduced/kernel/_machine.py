@@ -71,7 +71,9 @@ from ._layout import (
     I_R_AVG,
     I_REFUSED,
     I_REJECTED,
+    I_RETRIES,
     I_RHS_EVALS,
+    I_RTOL_USED,
     I_STEPS,
     I_STIFF_STEPS,
     I_T_ACC,
@@ -310,7 +312,7 @@ def method_of(p):
 
 @kernel_jit_inline
 def _method(family, state, narrow_slip, method, stiff_count, sigma, rho, f_rho, h, w, p):
-    """The step a phase takes next and the phase's count of stiff steps: Rodas4 where it is stiff, else DOP853.
+    """The method a phase takes next, its count of stiff steps and the step: Rodas4 where it is stiff, else DOP853.
 
     A phase is stiff from when |d f_rho/d rho| h exceeds `STIFF_ON` until it falls below
     `STIFF_OFF`. A stick phase takes Rodas4 there at once; a phase of another state, in a
@@ -320,19 +322,26 @@ def _method(family, state, narrow_slip, method, stiff_count, sigma, rho, f_rho, 
     scene with `narrow_slip` (`slip_is_narrow`), a slip that cannot pin now, its angle at
     or below theta_R and falling (d ln theta / d sigma = -1 - 3 f_rho < 0: past
     `held_end`, where the rings end), takes Rodas4 at once too.
+
+    Returns the method, the count and the step length: a stiff DOP853 step is cut to
+    `STIFF_ON` / |d f_rho/d rho|, inside DOP853's stability region. Near its boundary (6)
+    the embedded error estimate misses a fast transient: from theta_0 = 0.988 theta_e on a
+    free line (alpha = 0, k_ev = 1.4e-9, rate 1.7e7), a first step at |J| h = 5.3 was
+    accepted at rtol 1e-4 overshooting ln R by 6.5e-4 (the angle 2e-3 above theta_e).
     """
+    rate = -rho_jacobian(sigma, rho, w, p)[0]
+    stiffness = rate * h
     if state != STICK and family == RODAS4_IN_STICK:
-        return DOP853, stiff_count
-    stiffness = -rho_jacobian(sigma, rho, w, p)[0] * h
+        return DOP853, stiff_count, (STIFF_ON / rate if stiffness > STIFF_ON else h)
     if method == RODAS4:
-        return (RODAS4 if stiffness > STIFF_OFF else DOP853), stiff_count
+        return (RODAS4 if stiffness > STIFF_OFF else DOP853), stiff_count, h
     if stiffness <= STIFF_ON:
-        return DOP853, stiff_count
+        return DOP853, stiff_count, h
     if state == STICK or stiff_count >= STIFF_PHASE_STEPS:
-        return RODAS4, stiff_count
+        return RODAS4, stiff_count, h
     if state == SLIP and narrow_slip and -1.0 - 3.0 * f_rho < 0.0 and not angle_margin(sigma, rho, p) > 0.0:
-        return RODAS4, stiff_count
-    return DOP853, stiff_count + 1
+        return RODAS4, stiff_count, h
+    return DOP853, stiff_count + 1, STIFF_ON / rate
 
 
 @kernel_jit_inline
@@ -483,7 +492,9 @@ def integrate(p, q):
                 break
         else:
             h = min(h, max_step, sigma_end - sigma)
-            method, stiff_count = _method(family, state, narrow_slip, method, stiff_count, sigma, rho, f_rho, h, w, p)
+            method, stiff_count, h = _method(
+                family, state, narrow_slip, method, stiff_count, sigma, rho, f_rho, h, w, p
+            )
             status, step_rejected, switched, sigma, rho, tt, f_rho, f_t, h = _advance(
                 method, state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, h_of_state, w, p, rtol, atol,
                 k_rho, k_t, dense_rho, dense_t, evals, refused,
@@ -527,4 +538,6 @@ def integrate(p, q):
     info[I_METHOD] = family
     info[I_STIFF_STEPS] = stiff_steps
     info[I_REFUSED] = refused[0]
+    info[I_RTOL_USED] = rtol
+    info[I_RETRIES] = 0.0
     return table[:n], info

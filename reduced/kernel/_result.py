@@ -27,16 +27,26 @@ from ._layout import (
     I_R_AVG,
     I_REFUSED,
     I_REJECTED,
+    I_RETRIES,
     I_RHS_EVALS,
+    I_RTOL_USED,
     I_STEPS,
     I_STIFF_STEPS,
     I_T_ACC,
     I_T_AVG,
     INVARIANT_BROKEN,
+    Q_ATOL,
+    Q_RTOL,
     RODAS4_IN_EVERY_STATE,
     RODAS4_IN_STICK,
     kernel_jit,
 )
+from ._machine import integrate
+
+#: how many times, and by what factor, `integrate_checked` tightens rtol and atol where a
+#: run breaks the invariants: from the loosest rtol `reduced.Numerics` allows, 1e-2, to 1e-4
+RETRIES = 2
+RETRY_FACTOR = 0.1
 
 #: the name of each integration method (``info[I_METHOD]``, `_machine.method_of`), as results record it
 METHOD_NAMES = {
@@ -82,12 +92,26 @@ def averaging_message(radius, time, cause=AVERAGED_FINE) -> str:
     )
 
 
+def retry_message(rtol_used, retries) -> str:
+    """The sentence saying that a run was integrated again with tighter tolerances (`integrate_checked`), or ""."""
+    if not retries > 0:
+        return ""
+    return (
+        f"; its invariants broke at the given tolerances, so it was integrated again with"
+        f" rtol and atol tightened {RETRY_FACTOR ** -int(retries):.0f} times (rtol={rtol_used:.3g})"
+    )
+
+
 def message_of(last: list, numbers: list) -> str:
     """`outcome_message` from a run's last sample row and info vector, both as Python lists."""
-    return outcome_message(
-        int(numbers[I_OUTCOME]), last[COL_TIME], last[COL_SIGMA], last[COL_RHO],
-        numbers[I_R_ACC], numbers[I_T_ACC], numbers[I_STEPS], numbers[I_EVENTS],
-    ) + averaging_message(numbers[I_R_AVG], numbers[I_T_AVG], numbers[I_AVG_CAUSE])  # fmt: skip
+    return (
+        outcome_message(
+            int(numbers[I_OUTCOME]), last[COL_TIME], last[COL_SIGMA], last[COL_RHO],
+            numbers[I_R_ACC], numbers[I_T_ACC], numbers[I_STEPS], numbers[I_EVENTS],
+        )
+        + averaging_message(numbers[I_R_AVG], numbers[I_T_AVG], numbers[I_AVG_CAUSE])
+        + retry_message(numbers[I_RTOL_USED], numbers[I_RETRIES])
+    )  # fmt: skip
 
 
 class KernelRun(NamedTuple):
@@ -219,7 +243,7 @@ def invariant_error(table, log_theta_0, log_theta_e):
     theta < theta_e) and the angle never rises above theta_e (at theta = theta_e it falls).
     Returns the larger of the largest rise of ln R and of theta / theta_e - 1 beyond
     round-off (measured: 0 at every rtol <= 1e-6 over 150 random scenes; at rtol = 1e-2,
-    rises of 0.2 in ln R and 7 % in theta broke 12 of 135 runs); NaN if a sample is NaN.
+    rises of 0.2 in ln R broke 11 of 600, see `integrate_checked`); NaN if a sample is NaN.
     """
     rise = 0.0
     for j in range(1, table.shape[0]):
@@ -245,6 +269,31 @@ def check_invariants(table, info, log_theta_0, log_theta_e, rtol):
     if outcome == COMPLETED or outcome == ACCUMULATED:
         if invariant_error(table, log_theta_0, log_theta_e) > 10.0 * rtol:
             info[I_OUTCOME] = INVARIANT_BROKEN
+
+
+@kernel_jit
+def integrate_checked(p, q, log_theta_0, log_theta_e):
+    """`integrate` with `check_invariants`; where the invariants break, again with tighter tolerances.
+
+    A run that breaks them (the line advances, the angle rises above theta_e, by more
+    than 10 rtol) is run again with rtol and atol tightened by `RETRY_FACTOR`, at most
+    `RETRIES` times; ``info[I_RTOL_USED]`` records the rtol of the result. Only loose
+    tolerances need it: at rtol 1e-2, 11 of 600 random scenes (k_ev down to 1e-10) broke
+    them, in slips late in drying where a step of that error moves ln R by 0.2; every one
+    held at 1e-3. A run that still breaks them ends as INVARIANT_BROKEN.
+    """
+    table, info = integrate(p, q)
+    check_invariants(table, info, log_theta_0, log_theta_e, q[Q_RTOL])
+    tighter = q.copy()
+    for retry in range(1, RETRIES + 1):
+        if info[I_OUTCOME] != INVARIANT_BROKEN:
+            break
+        tighter[Q_RTOL] *= RETRY_FACTOR
+        tighter[Q_ATOL] *= RETRY_FACTOR
+        table, info = integrate(p, tighter)
+        check_invariants(table, info, log_theta_0, log_theta_e, tighter[Q_RTOL])
+        info[I_RETRIES] = retry
+    return table, info
 
 
 def ring_values(log_radius_pin, log_radius_depin, sigma_pin, sigma_depin):

@@ -40,6 +40,8 @@ from ..kernel import (
     I_OUTCOME,
     I_R_ACC,
     I_R_AVG,
+    I_RETRIES,
+    I_RTOL_USED,
     I_STEPS,
     I_T_ACC,
     I_T_AVG,
@@ -69,8 +71,10 @@ from ..theory import (
     F_R_AVG,
     F_T_AVG,
     F_AVG_CAUSE,
-) = range(13)
-N_FLOATS = 13
+    F_RTOL_USED,
+    F_RETRIES,
+) = range(15)
+N_FLOATS = 15
 #: columns of the per-point integer output of `run_points`
 K_OUTCOME, K_STICK_PHASES, K_MULTIRING, K_CREEPS = range(4)
 N_INTS = 4
@@ -129,11 +133,13 @@ def _run_summary(floats, ints, i, table, info):
     floats[i, F_R_AVG] = info[I_R_AVG]
     floats[i, F_T_AVG] = info[I_T_AVG]
     floats[i, F_AVG_CAUSE] = info[I_AVG_CAUSE]
+    floats[i, F_RTOL_USED] = info[I_RTOL_USED]
+    floats[i, F_RETRIES] = info[I_RETRIES]
     ints[i, K_OUTCOME] = int(info[I_OUTCOME])
 
 
 @kernel_jit
-def run_points(theta_0, theta_e, theta_r, k_ev, C, friction, stick_friction, q, rtol):
+def run_points(theta_0, theta_e, theta_r, k_ev, C, friction, stick_friction, q):
     """Run and summarise a batch of scenes (one entry of each field array per point).
 
     ``friction`` holds per point the friction law's kernel inputs (`N_FRICTION` columns:
@@ -153,8 +159,7 @@ def run_points(theta_0, theta_e, theta_r, k_ev, C, friction, stick_friction, q, 
     for i in range(n):
         w = friction[i]
         kernel.fill_parameters(p, theta_0[i], theta_e[i], theta_r[i], k_ev[i], C[i], w[0], w[1], w[2], w[3])
-        table, info = kernel.integrate(p, q)
-        kernel.check_invariants(table, info, math.log(theta_0[i]), math.log(theta_e[i]), rtol)
+        table, info = kernel.integrate_checked(p, q, math.log(theta_0[i]), math.log(theta_e[i]))
         first, last = stick_phase_bounds(table[:, COL_STATE])
         if count + first.size > ends.shape[1]:
             bigger = np.empty((4, max(count + first.size, 2 * ends.shape[1])))
@@ -219,7 +224,7 @@ def warm_up() -> None:
     friction, stick = friction_columns(np.array(["two-state"]), np.array([100.0]))
     q = kernel.numerics_vector(Numerics())
     floats, ints, offsets, *ends = run_points(
-        one, one, one * 0.5, np.array([0.1]), np.array([10.0]), friction, stick, q, 1e-10
+        one, one, one * 0.5, np.array([0.1]), np.array([10.0]), friction, stick, q
     )
     radius_pin, radius_depin, solute = kernel.ring_values(*ends)
     summarise_rings(radius_pin, radius_depin, solute, offsets, floats[:, F_R_ACC], MIN_SOLUTE, RESOLUTION)
@@ -229,11 +234,13 @@ def outcome_messages(outcome, floats) -> list[str]:
     """`reduced.kernel.outcome_message` of every point of a batch, with its `reduced.kernel.averaging_message`."""
     columns = (F_DRYING_TIME, F_END_SIGMA, F_END_RHO, F_R_ACC, F_T_ACC, F_STEPS, F_EVENTS)
     averaged = (F_R_AVG, F_T_AVG, F_AVG_CAUSE)
+    retried = (F_RTOL_USED, F_RETRIES)
     return [
-        kernel.outcome_message(code, *values) + kernel.averaging_message(*where)
-        for code, values, where in zip(
+        kernel.outcome_message(code, *values) + kernel.averaging_message(*where) + kernel.retry_message(*retry)
+        for code, values, where, retry in zip(
             outcome.tolist(),
             zip(*(floats[:, c].tolist() for c in columns)),
             zip(*(floats[:, c].tolist() for c in averaged)),
+            zip(*(floats[:, c].tolist() for c in retried)),
         )
     ]

@@ -90,7 +90,7 @@ def _run_compiled(task: _Task) -> dict:
     start = time.process_time()
     floats, ints, offsets, *ends = _batch.run_points(
         as_float["theta_0"], as_float["theta_e"], as_float["theta_r"], as_float["k_ev"], as_float["C"],
-        friction, stick_friction, q, task.numerics.rtol,
+        friction, stick_friction, q,
     )  # fmt: skip
     cpu = time.process_time() - start
     radius_pin, radius_depin, solute = kernel.ring_values(*ends)

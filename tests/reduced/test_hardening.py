@@ -8,7 +8,7 @@ import pytest
 
 import reduced
 from reduced import Numerics, Outcome, Scene, run_summary, simulate, theory
-from reduced.simulate import invariant_error
+from reduced.simulate import invariant_error, kernel_inputs
 
 
 def _random_scenes(n, seed):
@@ -24,23 +24,54 @@ def _random_scenes(n, seed):
         )
 
 
-def test_a_loose_tolerance_that_breaks_an_invariant_is_not_completed():
-    # at rtol = 1e-2 some runs let the line advance or the angle exceed theta_e (measured:
-    # 12 of 135 random scenes); they end as INVARIANT_BROKEN, never as COMPLETED
-    outcomes = []
+def test_a_loose_tolerance_keeps_the_invariants():
+    # at rtol = 1e-2, before stiff DOP853 steps were held inside their stability region, 25
+    # of 400 such scenes let the line advance or the angle exceed theta_e; a run that does
+    # is integrated again with tighter tolerances, so none ends as INVARIANT_BROKEN
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", theory.CreepWarning)
         for scene in _random_scenes(60, seed=1):
-            table, info = reduced.run_kernel(scene, Numerics(rtol=1e-2, atol=1e-4))
-            outcome = Outcome(int(info[reduced.kernel.I_OUTCOME]))
-            outcomes.append(outcome)
-            if outcome.succeeded:
-                assert invariant_error(scene, table) <= 0.1
-            if outcome is Outcome.INVARIANT_BROKEN:
-                assert invariant_error(scene, table) > 0.1
-    assert Outcome.INVARIANT_BROKEN in outcomes
+            run = reduced.run_kernel(scene, Numerics(rtol=1e-2, atol=1e-4))
+            assert run.outcome.succeeded, (scene, run.message())
+            assert invariant_error(scene, run.table) <= 10 * run.info[reduced.kernel.I_RTOL_USED]
     ds = simulate(Scene(), rtol=1e-2, throw=False)
     assert ds.attrs["outcome_name"] in {m.label for m in Outcome}
+
+
+# late slips of a pinning line at k_ev = 4.6e-8: at rtol 1e-2 a step moved ln R up by 0.21
+_BROKEN_AT_LOOSE = Scene(
+    theta_0=0.4247201027513601, theta_e=0.7741336752176455, theta_r=0.43534247795626246, k_ev=4.58445186671272e-08,
+    alpha=math.inf,
+)  # fmt: skip
+
+
+def test_a_run_that_breaks_the_invariants_is_integrated_again_tighter():
+    loose = Numerics(rtol=1e-2, atol=1e-4)
+    p, q = kernel_inputs(_BROKEN_AT_LOOSE, loose)
+    table, info = reduced.kernel.integrate(p, q)
+    assert invariant_error(_BROKEN_AT_LOOSE, table) > 0.1  # the run as integrated at rtol 1e-2
+    run = reduced.run_kernel(_BROKEN_AT_LOOSE, loose)
+    assert run.outcome is Outcome.COMPLETED
+    assert run.info[reduced.kernel.I_RETRIES] == 1 and run.info[reduced.kernel.I_RTOL_USED] == pytest.approx(1e-3)
+    tight = reduced.run_kernel(_BROKEN_AT_LOOSE, Numerics(rtol=1e-2 * 0.1, atol=1e-4 * 0.1))
+    np.testing.assert_array_equal(run.table, tight.table)  # the same run as asked for at rtol 1e-3
+    assert "integrated again with rtol and atol tightened 10 times (rtol=0.001)" in run.message()
+    ds = simulate(_BROKEN_AT_LOOSE, loose)
+    assert ds.attrs["rtol_used"] == pytest.approx(1e-3) and ds.attrs["tolerance_retries"] == 1
+    assert ds.attrs["outcome_message"] == run.message()
+
+
+def test_the_invariant_check_marks_a_broken_run():
+    table, info = reduced.run_kernel(Scene())
+    log_theta = math.log(Scene().theta_0), math.log(Scene().theta_e)
+    for column, shift in ((reduced.kernel.COL_RHO, 0.2), (reduced.kernel.COL_SIGMA, -0.2)):
+        broken, marked = table.copy(), info.copy()
+        broken[len(broken) // 2 :, column] += shift  # the line advances, or the angle rises above theta_e
+        reduced.kernel.check_invariants(broken, marked, *log_theta, 1e-3)
+        assert Outcome(int(marked[reduced.kernel.I_OUTCOME])) is Outcome.INVARIANT_BROKEN
+    kept = info.copy()
+    reduced.kernel.check_invariants(table, kept, *log_theta, 1e-10)
+    assert Outcome(int(kept[reduced.kernel.I_OUTCOME])) is Outcome.COMPLETED
 
 
 def test_default_tolerances_keep_every_invariant():

@@ -507,6 +507,13 @@ EDGE_GRIDS = [
     (reduced.Scene(), dict(theta_r_ratio=[0.3, 0.9], k_ev=[1e-5, 1e-3]), reduced.Numerics(max_events=5)),
     (reduced.Scene(), dict(theta_r_ratio=[0.3, 0.9], k_ev=[1e-5, 1e-3]), reduced.Numerics(max_events=2)),
     (reduced.Scene(), dict(theta_r_ratio=[0.0, 0.3, 0.9], k_ev=[1e-5, 1e-1]), reduced.Numerics(rtol=1e-2, atol=1e-2)),
+    # at rtol 1e-2 the pinning line's late slips (k_ev = 4.6e-8) broke the invariants:
+    # integrated again at rtol 1e-3 (`reduced.kernel.integrate_checked`)
+    (
+        reduced.Scene(theta_0=0.4247201027513601, theta_e=0.7741336752176455, theta_r=0.43534247795626246),
+        dict(k_ev=[4.58445186671272e-08, 1e-3], alpha=[np.inf]),
+        reduced.Numerics(rtol=1e-2, atol=1e-4),
+    ),
 ]
 
 
@@ -540,17 +547,18 @@ def test_the_edge_grids_reach_every_outcome_and_creep():
     """The grids above do hold what they are for (so the equality covers it)."""
     from reduced.sweeps.results import _run_compiled
 
-    outcomes, creeping, no_rings, accumulated, at_limit = set(), 0, 0, 0, 0
+    outcomes, creeping, no_rings, accumulated, at_limit, retried = set(), 0, 0, 0, 0, 0
     for base, axes, numerics in EDGE_GRIDS:
         batch = _run_compiled(_batch_of(reduced.sweeps.make_grid(base, axes), numerics, None))
         outcomes |= set(batch["outcome"].tolist())
         at_limit += sum("beyond the limit of switching events" in m for m in batch["outcome_message"])
+        retried += sum("integrated again with rtol and atol tightened" in m for m in batch["outcome_message"])
         creeping += int(batch["line_creeps"].sum())
         no_rings += int((batch["ring_count"] == 0).sum())
         accumulated += int(np.isfinite(batch["innermost_ring_radius"]).sum())
     expected = {Outcome.COMPLETED, Outcome.ACCUMULATED, Outcome.MAX_STEPS, Outcome.MAX_EVENTS}
-    assert expected | {Outcome.INVARIANT_BROKEN} <= outcomes
-    assert creeping > 0 and no_rings > 0 and accumulated > 0 and at_limit > 0
+    assert expected <= outcomes
+    assert creeping > 0 and no_rings > 0 and accumulated > 0 and at_limit > 0 and retried > 0
 
 
 def test_compiled_visible_rings_per_point_are_those_of_each_points_stick_phases():
@@ -599,7 +607,7 @@ def test_compiled_theory_equals_the_papers_formulas_at_random_scenes():
     alpha = rng.choice([0.0, 1.0, 30.0, np.inf], n)
     q = reduced.kernel.numerics_vector(reduced.Numerics(max_steps=50))
     friction, stick = _batch.friction_columns(np.full(n, "two-state"), alpha)
-    floats, ints, *_ = _batch.run_points(theta_0, theta_e, theta_r, k_ev, C, friction, stick, q, 1e-10)
+    floats, ints, *_ = _batch.run_points(theta_0, theta_e, theta_r, k_ev, C, friction, stick, q)
     # Eq. 17; Eq. 19's g with V0/R0^3 = pi theta_0 / 4; Eqs. 20, 21; Eq. 16 at the worst angle
     critical = theta_r**2 * (theta_e**2 - theta_r**2) / (C * (theta_0 / np.sqrt(2 * np.pi)) ** (2 / 3) * theta_e**3)
     v_factor = (np.pi * theta_0 / 4) ** (2 / 3)
