@@ -8,8 +8,16 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 import pytest
+from hypothesis import settings
 
 matplotlib.use("Agg")
+
+# The suite is a gate, so it draws the same hypothesis cases on every run and machine
+# (derandomize): a red run is reproduced by running it again. `--hypothesis-profile=explore`
+# draws new cases on each run, to search the domains for failures.
+settings.register_profile("gate", derandomize=True, print_blob=True)
+settings.register_profile("explore", derandomize=False, print_blob=True)
+settings.load_profile("gate")
 
 
 @pytest.fixture(autouse=True)

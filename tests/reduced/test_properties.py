@@ -87,22 +87,23 @@ def slow_drying_runs(draw):
     cycles would exceed `Numerics.max_events` averages the ones beyond the limit the same
     way (theta_R = 0.99648 theta_e, k_ev = 1e-10: 20,819 events resolved, MAX_EVENTS
     before). The rtol is the default or looser:
-    1e-6, and 1e-4 where alpha is 0 or at least 1e-2 (alpha below 0.04 at rtol 1e-4 is
-    drawn by `small_alpha_runs`).
+    1e-6, and 1e-4 or 1e-2 (the loosest `reduced.Numerics` allows; a run that breaks the
+    invariants there is integrated again tighter) where alpha is 0 or at least 1e-2 (alpha
+    below 0.04 at rtol 1e-4 is drawn by `small_alpha_runs`).
     """
     theta_e = draw(st.floats(0.02, 0.95))
     theta_0 = theta_e * draw(st.one_of(st.just(1.0), st.floats(0.2, 1.0)))
     theta_r = theta_e * draw(st.one_of(st.sampled_from([0.0, 1.0]), st.floats(0.0, 0.99), st.floats(0.99, 1.0)))
     k_ev = 10 ** draw(st.floats(-10.0, -0.5))
     alpha = draw(st.one_of(st.sampled_from([0.0, math.inf]), st.floats(1e-4, 1e5)))
-    rtols = [1e-10, 1e-6] + ([1e-4] if alpha == 0.0 or alpha >= 1e-2 else [])
+    rtols = [1e-10, 1e-6] + ([1e-4, 1e-2] if alpha == 0.0 or alpha >= 1e-2 else [])
     scene = Scene(theta_0=theta_0, theta_e=theta_e, theta_r=min(theta_r, theta_e), k_ev=k_ev, alpha=alpha)
     return scene, draw(st.sampled_from(rtols))
 
 
 @st.composite
 def small_alpha_runs(draw):
-    """A scene of `slow_drying_runs` with alpha in [1e-4, 0.04], and an rtol down to 1e-4.
+    """A scene of `slow_drying_runs` with alpha in [1e-4, 0.04], and an rtol up to 1e-2.
 
     Stick and slip friction nearly equal: a stiff line lies on its quasi-static line, within
     its own error of the stick rate's zero. Before the quasi-static test of a depinning
@@ -112,7 +113,7 @@ def small_alpha_runs(draw):
     """
     scene, _rtol = draw(slow_drying_runs())
     alpha = 10 ** draw(st.floats(-4.0, math.log10(0.04)))
-    return scene.replace(alpha=alpha), draw(st.sampled_from([1e-10, 1e-6, 1e-4]))
+    return scene.replace(alpha=alpha), draw(st.sampled_from([1e-10, 1e-6, 1e-4, 1e-2]))
 
 
 def check_completes(scene: Scene, rtol: float):
