@@ -107,7 +107,7 @@ from ._layout import (
     kernel_jit_inline,
 )
 from ._model import angle_margin, friction_weight, rho_jacobian, rhs, second_derivative, stick_rate_margin
-from ._stepper import N_DENSE, N_STAGES_EXTENDED, adaptive_rosenbrock_step, adaptive_step
+from ._stepper import N_DENSE, N_STAGES_EXTENDED, adaptive_step
 
 INITIAL_STEP = 1e-3
 # |d f_rho / d rho| h at a step's start above which a stick phase takes Rodas4 steps, and
@@ -347,9 +347,7 @@ def _method(family, state, narrow_slip, method, stiff_count, sigma, rho, f_rho, 
 @kernel_jit_inline
 def _step(method, sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals):
     """One accepted adaptive step of `method`: (status, h, h_next, rejected, rho, t, f_rho, f_t) at its end."""
-    if method == DOP853:
-        return adaptive_step(sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals)
-    return adaptive_rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals)
+    return adaptive_step(method == RODAS4, sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals)
 
 
 @kernel_jit_inline

@@ -88,37 +88,6 @@ def error_norm(h, rho, new_rho, tt, new_t, rtol, atol, k_rho, k_t):
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * 2.0)
 
 
-@kernel_jit_inline
-def adaptive_step(sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals):
-    """One accepted step from sigma: try h, shrink it until the error norm is below 1.
-
-    Returns ``(outcome, h, h_next, rejected, rho, t, f_rho, f_t)``: COMPLETED with the
-    accepted step length, the proposed next one, the number of rejected trials, and the new
-    state and its derivative (first same as last: the next step starts from it); or
-    STEP_TOO_SMALL / NON_FINITE if no step could be accepted (the state is then unusable).
-    """
-    rejected = 0
-    while True:
-        new_rho, new_t = dop853_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals)
-        err = error_norm(h, rho, new_rho, tt, new_t, rtol, atol, k_rho, k_t)
-        if err < 1.0:
-            break
-        rejected += 1
-        h *= max(MIN_FACTOR, SAFETY * err**ERROR_EXPONENT) if math.isfinite(err) else MIN_FACTOR
-        if not h >= 1e-14 * max(1.0, sigma):  # NaN too: every trial loop ends
-            # err is NaN when the trial state was not finite
-            outcome = STEP_TOO_SMALL if err >= 1.0 else NON_FINITE
-            return outcome, h, h, rejected, new_rho, new_t, math.nan, math.nan
-    if not (math.isfinite(new_rho) and math.isfinite(new_t)):
-        return NON_FINITE, h, h, rejected, new_rho, new_t, math.nan, math.nan
-    factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err**ERROR_EXPONENT)
-    if rejected > 0:
-        factor = min(1.0, factor)
-    new_f_rho, new_f_t = rhs(sigma + h, new_rho, w, p)
-    evals[0] += 1
-    return COMPLETED, h, h * factor, rejected, new_rho, new_t, new_f_rho, new_f_t
-
-
 @kernel_jit
 def dense_output(sigma, rho, tt, h, new_rho, new_t, new_f_rho, new_f_t, w, p, k_rho, k_t, dense_rho, dense_t, evals):
     """The 7th-order dense output of the step just accepted, from sigma to sigma + h.
@@ -256,28 +225,49 @@ def rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals):
 
 
 @kernel_jit_inline
-def adaptive_rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals):
-    """One accepted Rodas4 step from sigma, as `adaptive_step` (same returns), with rodas.f's control.
+def _trial(rosenbrock, sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals):
+    """A trial step of length h and its error norm (accept when below 1): (rho, t, err) at its end.
 
-    The error norm is the root mean square of the error estimates scaled by
-    atol + rtol max(|y|, |y_new|).
+    DOP853's norm is scipy's (`error_norm`); Rodas4's the root mean square of its error
+    estimates scaled by atol + rtol max(|y|, |y_new|), as rodas.f.
     """
+    if not rosenbrock:
+        new_rho, new_t = dop853_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals)
+        return new_rho, new_t, error_norm(h, rho, new_rho, tt, new_t, rtol, atol, k_rho, k_t)
+    new_rho, new_t, err_rho, err_t = rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals)
+    sc_rho = atol + rtol * max(abs(rho), abs(new_rho))
+    sc_t = atol + rtol * max(abs(tt), abs(new_t))
+    return new_rho, new_t, math.sqrt(0.5 * ((err_rho / sc_rho) ** 2 + (err_t / sc_t) ** 2))
+
+
+@kernel_jit_inline
+def adaptive_step(rosenbrock, sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals):
+    """One accepted step from sigma, of DOP853 or (``rosenbrock``) Rodas4: try h, shrink it until accepted.
+
+    Returns ``(outcome, h, h_next, rejected, rho, t, f_rho, f_t)``: COMPLETED with the
+    accepted step length, the proposed next one, the number of rejected trials, and the new
+    state and its derivative (first same as last: the next step starts from it); or
+    STEP_TOO_SMALL / NON_FINITE if no step could be accepted (the state is then unusable).
+    Each method has its own step-size factors (scipy's for DOP853, rodas.f's for Rodas4).
+    """
+    if rosenbrock:
+        min_factor, max_factor, exponent = ROS_MIN_FACTOR, ROS_MAX_FACTOR, ROS_ERROR_EXPONENT
+    else:
+        min_factor, max_factor, exponent = MIN_FACTOR, MAX_FACTOR, ERROR_EXPONENT
     rejected = 0
     while True:
-        new_rho, new_t, err_rho, err_t = rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals)
-        sc_rho = atol + rtol * max(abs(rho), abs(new_rho))
-        sc_t = atol + rtol * max(abs(tt), abs(new_t))
-        err = math.sqrt(0.5 * ((err_rho / sc_rho) ** 2 + (err_t / sc_t) ** 2))
+        new_rho, new_t, err = _trial(rosenbrock, sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k_t, evals)
         if err < 1.0:
             break
         rejected += 1
-        h *= max(ROS_MIN_FACTOR, SAFETY * err**ROS_ERROR_EXPONENT) if math.isfinite(err) else ROS_MIN_FACTOR
+        h *= max(min_factor, SAFETY * err**exponent) if math.isfinite(err) else min_factor
         if not h >= 1e-14 * max(1.0, sigma):  # NaN too: every trial loop ends
+            # err is NaN when the trial state was not finite
             outcome = STEP_TOO_SMALL if err >= 1.0 else NON_FINITE
             return outcome, h, h, rejected, new_rho, new_t, math.nan, math.nan
     if not (math.isfinite(new_rho) and math.isfinite(new_t)):
         return NON_FINITE, h, h, rejected, new_rho, new_t, math.nan, math.nan
-    factor = ROS_MAX_FACTOR if err == 0.0 else min(ROS_MAX_FACTOR, SAFETY * err**ROS_ERROR_EXPONENT)
+    factor = max_factor if err == 0.0 else min(max_factor, SAFETY * err**exponent)
     if rejected > 0:
         factor = min(1.0, factor)
     new_f_rho, new_f_t = rhs(sigma + h, new_rho, w, p)
