@@ -15,13 +15,12 @@ import xarray as xr
 
 from . import theory
 from .contract import Outcome, Scene, succeeded
-from .contract.labels import scene_title, si_scales, si_scene_title
+from .contract.labels import figure_units, r_s_label, scene_title, si_scene_title
 from .deposit import deposit_profile
 from .image import load_image
 from .phase import boundary_disagreement
 from .simulate import simulate
 from .sweeps.grid import resolve_derived
-from .units import format_length
 
 
 def pyplot():
@@ -58,33 +57,7 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     """
     from matplotlib.colors import LogNorm
 
-    if units not in ("paper", "si"):
-        raise ValueError(f"units={units!r} must be 'paper' or 'si'")
-    si = units == "si"
-    if si and "scale_R0_m" not in ds.attrs:
-        raise ValueError("units='si' needs a drop's run (its scales scale_R0_m, scale_tau_ev_s in the attributes)")
-    k = si_scales(ds.attrs) if si else {"R": 1.0, "t": 1.0, "theta": 1.0}
-    if si:
-        r_label, t_label = f"({k['length']})", f"({k['time']})"
-        labels = {
-            "t": f"time $t$ {t_label}",
-            "R": f"contact radius $R$ {r_label}",
-            "theta": r"contact angle $\theta$ (deg)",
-            "r": f"radius $r$ {r_label}",
-            "mu": f"deposit density $\\mu$ (solute fraction / {k['length']}$^2$)",
-            "x": f"$x$ {r_label}",
-            "y": f"$y$ {r_label}",
-        }
-    else:
-        labels = {
-            "t": r"time $t/\tau_\mathrm{ev}$",
-            "R": r"contact radius $R/R_0$",
-            "theta": r"contact angle $\theta$ (rad)",
-            "r": r"radius $r/R_0$",
-            "mu": r"deposit density $\mu$ (solute mass / $R_0^2$)",
-            "x": r"$x/R_0$",
-            "y": r"$y/R_0$",
-        }
+    si, k, labels = figure_units(ds.attrs, units)
     plt = pyplot()
     # fixed margins: constrained layout would cost more than the whole run
     fig, axes = plt.subplots(2, 2, figsize=(10, 8))
@@ -114,15 +87,7 @@ def plot_run(ds: xr.Dataset, rings: xr.Dataset, profile: xr.DataArray, path=None
     ax.set_yscale("log")
     r_s = float(rings["innermost_ring_radius"]) if rings.sizes["ring"] else np.nan
     if np.isfinite(r_s):
-        if si:
-            below = rings.attrs.get("innermost_ring_below_particle_size")
-            if below:
-                label = f"$R_S$ below the particle size ({format_length(float(rings.attrs['particle_size_m']))})"
-            else:
-                label = f"$R_S$ = {format_length(r_s * float(ds.attrs['scale_R0_m']))}"
-        else:
-            label = f"$R_S$ = {r_s:.4g} $R_0$"
-        ax.axvline(r_s * k["R"], color="C3", ls="--", lw=1, label=label)
+        ax.axvline(r_s * k["R"], color="C3", ls="--", lw=1, label=r_s_label(rings, ds.attrs, si))
         ax.legend()
     ax.set_title("Deposit profile (annulus means)", y=1.0)
     ax.set(xlabel=labels["r"], ylabel=labels["mu"])

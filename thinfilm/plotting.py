@@ -11,7 +11,7 @@ import textwrap
 import numpy as np
 
 from reduced.contract import at_time
-from reduced.contract.labels import format_length, scene_title, si_scales, si_scene_title
+from reduced.contract.labels import figure_units, format_length, r_s_label, scene_title, si_scene_title
 
 from .model import ThinFilmModel
 
@@ -28,31 +28,7 @@ def plot_run(ds, path=None, n_profiles: int = 8, reduced=None, reduced_deposit=N
     records its scales ``scale_*``) mm or um, s or min and degrees. Returns the matplotlib
     Figure; writes it to `path` if given.
     """
-    if units not in ("paper", "si"):
-        raise ValueError(f"units={units!r} must be 'paper' or 'si'")
-    si = units == "si"
-    if si and "scale_R0_m" not in ds.attrs:
-        raise ValueError("units='si' needs a drop's run (its scales scale_R0_m, scale_tau_ev_s in the attributes)")
-    k = si_scales(ds.attrs) if si else {"R": 1.0, "t": 1.0, "theta": 1.0}
-    if si:
-        length, t_unit = k["length"], k["time"]
-        labels = {
-            "r": f"radius $r$ ({length})",
-            "h": f"film height $h$ ({length})",
-            "t": f"time $t$ ({t_unit})",
-            "R": f"contact radius $R$ ({length})",
-            "theta": r"contact angle $\theta$ (deg)",
-            "mu": f"deposit density $\\mu$ (solute fraction / {length}$^2$)",
-        }
-    else:
-        labels = {
-            "r": r"radius $r/R_0$",
-            "h": r"film height $h/R_0$",
-            "t": r"time $t/\tau_\mathrm{ev}$",
-            "R": r"contact radius $R/R_0$",
-            "theta": r"contact angle $\theta$ (rad)",
-            "mu": r"deposit density $\mu$ (solute mass / $R_0^2$)",
-        }
+    si, k, labels = figure_units(ds.attrs, units)
     # imported here: matplotlib costs ~0.5 s, and only a figure needs it
     import matplotlib
 
@@ -116,7 +92,11 @@ def plot_run(ds, path=None, n_profiles: int = 8, reduced=None, reduced_deposit=N
         )
     if rings is not None and np.isfinite(float(rings["innermost_ring_radius"])):
         ax.axvline(
-            float(rings["innermost_ring_radius"]) * k["R"], color="C3", ls=":", lw=1, label=r_s_label(rings, ds, si)
+            float(rings["innermost_ring_radius"]) * k["R"],
+            color="C3",
+            ls=":",
+            lw=1,
+            label=r_s_label(rings, ds.attrs, si, "thin film's "),
         )
     ax.set(xlabel=labels["r"], ylabel=labels["mu"], title="Deposit (annulus means)", yscale="log")
     positive = ds["deposit"].values[ds["deposit"].values > 0] / per_area
@@ -127,16 +107,6 @@ def plot_run(ds, path=None, n_profiles: int = 8, reduced=None, reduced_deposit=N
         fig.savefig(path, dpi=110)
         plt.close(fig)
     return fig
-
-
-def r_s_label(rings, ds, si: bool) -> str:
-    """The legend's R_S of the film's ring table: in R0, or in SI (below the particle size said as such)."""
-    r_s = float(rings["innermost_ring_radius"])
-    if not si:
-        return f"thin film's $R_S$ = {r_s:.4g} $R_0$"
-    if rings.attrs.get("innermost_ring_below_particle_size"):
-        return f"thin film's $R_S$: below the particle size ({format_length(float(rings.attrs['particle_size_m']))})"
-    return f"thin film's $R_S$ = {format_length(r_s * float(ds.attrs['scale_R0_m']))}"
 
 
 def figure_title(ds, si: bool = False) -> str:

@@ -53,3 +53,54 @@ def si_scene_title(attrs) -> str:
         f" $k_\\mathrm{{ev}}$ = {attrs['scene_k_ev']:.3g}, $C$ = {attrs['scene_C']:.3g},"
         f" $\\alpha$ = {attrs['scene_alpha']:g}"
     )
+
+
+def figure_units(attrs, units: str) -> tuple[bool, dict, dict]:
+    """The units of a result's figure: whether SI, the factors from the paper's units, and the axis labels.
+
+    `units` "paper" draws R/R0, t/tau_ev and radians; "si" (for a drop's run, which records
+    its scales ``scale_*``) lengths in mm or um, times in s or min and angles in degrees
+    (`si_scales`). The labels, by quantity: t, R, theta, r, h (film height), mu (deposit
+    density), x and y (a top view).
+    """
+    if units not in ("paper", "si"):
+        raise ValueError(f"units={units!r} must be 'paper' or 'si'")
+    si = units == "si"
+    if si and "scale_R0_m" not in attrs:
+        raise ValueError("units='si' needs a drop's run (its scales scale_R0_m, scale_tau_ev_s in the attributes)")
+    if not si:
+        return si, {"R": 1.0, "t": 1.0, "theta": 1.0}, {
+            "t": r"time $t/\tau_\mathrm{ev}$",
+            "R": r"contact radius $R/R_0$",
+            "theta": r"contact angle $\theta$ (rad)",
+            "r": r"radius $r/R_0$",
+            "h": r"film height $h/R_0$",
+            "mu": r"deposit density $\mu$ (solute mass / $R_0^2$)",
+            "x": r"$x/R_0$",
+            "y": r"$y/R_0$",
+        }  # fmt: skip
+    k = si_scales(attrs)
+    length = f"({k['length']})"
+    return si, k, {
+        "t": f"time $t$ ({k['time']})",
+        "R": f"contact radius $R$ {length}",
+        "theta": r"contact angle $\theta$ (deg)",
+        "r": f"radius $r$ {length}",
+        "h": f"film height $h$ {length}",
+        "mu": f"deposit density $\\mu$ (solute fraction / {k['length']}$^2$)",
+        "x": f"$x$ {length}",
+        "y": f"$y$ {length}",
+    }  # fmt: skip
+
+
+def r_s_label(rings, attrs, si: bool, model: str = "") -> str:
+    """The legend's R_S of a ring table: in R0, or in SI (below the particle size said as such).
+
+    `model` names whose R_S it is ("thin film's "), or "" for the figure's own model.
+    """
+    r_s = float(rings["innermost_ring_radius"])
+    if not si:
+        return f"{model}$R_S$ = {r_s:.4g} $R_0$"
+    if rings.attrs.get("innermost_ring_below_particle_size"):
+        return f"{model}$R_S$ below the particle size ({format_length(float(rings.attrs['particle_size_m']))})"
+    return f"{model}$R_S$ = {format_length(r_s * float(attrs['scale_R0_m']))}"
