@@ -189,7 +189,8 @@ class ConvergedThinFilmSweepModel(ThinFilmSweepModel):
         )  # fmt: skip
         out = self.summary(result.dataset, time.process_time() - cpu)
         radius = result.quantities["ring_radius"]
-        curves = {name: np.full(self.rings, np.nan) for name in self.curves}
+        # its own curves only: a subclass's curves come from its `summary`
+        curves = {name: np.full(self.rings, np.nan) for name in ConvergedThinFilmSweepModel.curves}
         count = min(self.rings, radius.finest.size)
         curves["ring_radius_error"][:count] = np.where(radius.measured, radius.error, np.nan)[:count]
         curves["ring_radius_extrapolated"][:count] = np.where(radius.measured, radius.extrapolated, np.nan)[:count]

@@ -10,11 +10,12 @@ import xarray as xr
 import reduced
 import thinfilm
 from reduced import Scene
+from reduced.contract import Outcome
 from reduced.plotting import pyplot
 
 from .. import agreement
 from . import html
-from .progress import stage, update
+from .progress import stage
 from .settings import RING_TOLERANCE, ReportSettings
 from .text import fmt, pct, sci
 
@@ -61,6 +62,61 @@ def theta_r_zero_facts(red, film) -> dict:
 
 
 # ----------------------------------------------------------------------------- compute
+def _edge_or_nan(film, volume: float) -> float:
+    """`agreement.receding_film_edge` at `volume`, NaN where the film never got down to it."""
+    return agreement.receding_film_edge(film, volume) if (film.volume.values <= volume).any() else math.nan
+
+
+class RingSectionModel(agreement.ConvergedThinFilmSweepModel):
+    """The thin film of section 1 as a model of the sweep engine: two levels and what the section reads.
+
+    Each scene runs on n_cells and on the next level (2 n_cells, rtol / 4), as
+    `thinfilm.converge` with two levels refines it; the store holds the finer run, with
+    the estimated error of its first `rings` pinning radii (``ring_radius_error``, the
+    difference of the two levels, which bounds the finer level's error when the sequence
+    converges with ratio^order >= 2) and the facts the section draws: the deposit profile
+    on `PROFILE_EDGES` (``deposit_thinfilm``), the solute left to dry in place, where the
+    liquid ends at V = `WITHDRAWN_VOLUME` (`withdrawn_liquid`), and the film's side of
+    `theta_r_zero_facts`.
+    """
+
+    name = "thinfilm-rings"
+    extras = {
+        **agreement.ConvergedThinFilmSweepModel.extras,
+        "dried_in_place": ("1", "solute the thin film held at its end"),
+        "liquid_edge": ("R0", f"end of the film's liquid at V = {WITHDRAWN_VOLUME:g} V0"),
+        "line_radius": ("R0", f"thin film's contact radius at V = {WITHDRAWN_VOLUME:g} V0"),
+        "film_inside_half": ("1", "thin film's solute inside r = 0.5 R0"),
+        "edge_at_0p1": ("R0", "end of the film's liquid at V = 0.1 V0"),
+        "edge_at_0p01": ("R0", "end of the film's liquid at V = 0.01 V0"),
+        "final_line_radius": ("R0", "thin film's contact radius at its end"),
+        "film_cutoff_height": ("R0", "thin film's evaporation cut-off height"),
+    }
+    curves = {
+        **agreement.ConvergedThinFilmSweepModel.curves,
+        "deposit_thinfilm": ("1/R0^2", "deposit density mu, thin film (annulus means)", "profile_radius"),
+    }
+
+    def __init__(self, n_cells: int, rings: int = 4):
+        super().__init__(1e-12, n_cells, budget=math.inf, refine="both", rings=rings, max_levels=2)
+
+    def summary(self, film: xr.Dataset, cpu: float) -> dict:
+        out = super().summary(film, cpu)
+        out["deposit_thinfilm"] = agreement.film_deposit_profile(film, PROFILE_EDGES)
+        out["dried_in_place"] = 1.0 - float(film.deposited_fraction.values[-1])
+        out["liquid_edge"], out["line_radius"] = withdrawn_liquid(film)
+        out["film_inside_half"] = float(thinfilm.cumulative_deposit(film, np.array([0.5]))[0])
+        out["edge_at_0p1"] = _edge_or_nan(film, 0.1)
+        out["edge_at_0p01"] = _edge_or_nan(film, 0.01)
+        out["final_line_radius"] = float(film.contact_radius.values[-1])
+        out["film_cutoff_height"] = float(film.attrs["film_cutoff_height"])
+        return out
+
+    def samples(self) -> dict:
+        centres = 0.5 * (PROFILE_EDGES[1:] + PROFILE_EDGES[:-1])
+        return {**super().samples(), "profile_radius": (centres, {"units": "R0", "long_name": "bin centre"})}
+
+
 def film_with_error(scene: Scene, n_cells: int, rings: int = 4):
     """The thin film of `scene` on n_cells and on the next level (2 n_cells, rtol / 4), and
     the estimated error of the finer one's first `rings` pinning radii (R0).
@@ -68,7 +124,8 @@ def film_with_error(scene: Scene, n_cells: int, rings: int = 4):
     The estimate is the difference of the two levels (`thinfilm.converge` with two levels:
     the last difference, which bounds the finer level's error when the sequence converges
     with ratio^order >= 2). Returns (reduced run, finer film or None, outcome message,
-    error per ring, NaN where the film failed or laid no such ring).
+    error per ring, NaN where the film failed or laid no such ring). One scene in this
+    process, as `RingSectionModel` runs each scene of the section on the sweep engine.
     """
     red = reduced.simulate(scene)
     try:
@@ -82,6 +139,39 @@ def film_with_error(scene: Scene, n_cells: int, rings: int = 4):
     return red, film, film.attrs.get("outcome_message", ""), result.quantities["ring_radius"].error
 
 
+def section_films(scenes: list[Scene], n_cells: int, progress=None, workers: int | None = None) -> xr.Dataset:
+    """`RingSectionModel` over `scenes` through the sweep engine (`workers` local processes,
+    default every core), in memory; `progress` as `reduced.sweep`'s."""
+    model = RingSectionModel(n_cells)
+    return reduced.sweep(scenes=scenes, model=model, workers=workers, progress=progress).load()
+
+
+def _first(values: np.ndarray, count: int = 4) -> np.ndarray:
+    """The first `count` entries of `values`, NaN-padded to `count`."""
+    out = np.full(count, np.nan)
+    out[: min(count, values.size)] = values[:count]
+    return out
+
+
+def _film_row(films: xr.Dataset, i: int) -> dict:
+    """Scene `i` of `section_films`: its variables' values by name."""
+    return {name: films[name].values[i] for name in films.data_vars if "scene" in films[name].dims}
+
+
+def _ring_columns(red: xr.Dataset, film: dict) -> dict:
+    """The first four pinning radii of both models, their relative difference and the film's error
+    relative to the reduced radius (as `agreement.ring_difference` and `film_with_error` give them)."""
+    radius_reduced = _first(reduced.ring_table(red).radius_pin.values)
+    radius_film = _first(np.asarray(film["radius_pin"], dtype=float))
+    difference = np.full(4, np.nan)
+    if int(film["outcome"]) != int(Outcome.RAISED):
+        n = min(4, int(np.isfinite(radius_reduced).sum()), int(np.isfinite(radius_film).sum()))
+        difference[:n] = radius_film[:n] / radius_reduced[:n] - 1.0
+    error = _first(np.asarray(film["ring_radius_error"], dtype=float))
+    return {"radius_reduced": radius_reduced, "radius_film": radius_film, "difference": difference,
+            "error": error / radius_reduced}  # fmt: skip
+
+
 def significant(difference: np.ndarray, error: np.ndarray) -> np.ndarray:
     """Where a film-vs-reduced ring difference is a model difference: larger than the film's
     own estimated error (both relative to the reduced radius); False where either is NaN."""
@@ -89,31 +179,45 @@ def significant(difference: np.ndarray, error: np.ndarray) -> np.ndarray:
         return np.abs(difference) > error
 
 
-def _fig3_scene(scene: Scene, n_cells: int) -> dict:
+def _outcome_text(film: dict) -> str:
+    """How the film's run ended, without its time and state (a run that raised: its error)."""
+    message = str(film["outcome_message"])
+    if int(film["outcome"]) == int(Outcome.RAISED):
+        message = message.partition(": ")[2] or message  # the engine's message leads with the error's type
+    return message.split(" at t=")[0]
+
+
+def _fig3_scene(scene: Scene, film: dict) -> dict:
     """Both models on one Fig. 3 scene: deposit profiles, ring differences with the film's
-    error, what the film left."""
-    red, film, message, error = film_with_error(scene, n_cells)
-    radius_reduced = np.full(4, np.nan)
-    found = reduced.ring_table(red).radius_pin.values[:4]
-    radius_reduced[: found.size] = found
+    error, what the film left; `film` is the scene's row of `section_films`."""
+    red = reduced.simulate(scene)
+    columns = _ring_columns(red, film)
     row = {
         "deposit_reduced": reduced.deposit_profile(red, PROFILE_EDGES),
         "deposit_thinfilm": np.full(PROFILE_EDGES.size - 1, np.nan),
-        "ring_difference": agreement.ring_difference(red, film),
-        "ring_film_error": error / radius_reduced,
+        "ring_difference": columns["difference"],
+        "ring_film_error": columns["error"],
         "dried_in_place": math.nan,
         "liquid_edge": math.nan,
         "line_radius": math.nan,
-        "film_outcome": message.split(" at t=")[0],  # how the run ended, without its time and state
+        "film_outcome": _outcome_text(film),
         "zero": None,
     }
-    if film is not None:
-        row["deposit_thinfilm"] = agreement.film_deposit_profile(film, PROFILE_EDGES)
-        row["dried_in_place"] = 1.0 - float(film.deposited_fraction.values[-1])
+    if int(film["outcome"]) != int(Outcome.RAISED):
+        row["deposit_thinfilm"] = np.asarray(film["deposit_thinfilm"], dtype=float)
+        row["dried_in_place"] = float(film["dried_in_place"])
         if scene.theta_r == 0.0:
-            row["zero"] = theta_r_zero_facts(red, film)
+            row["zero"] = {
+                "film_inside_half": float(film["film_inside_half"]),
+                "reduced_inside_half": float(reduced.cumulative_deposit(red, np.array([0.5]))[0]),
+                "edge_at_0.1": float(film["edge_at_0p1"]),
+                "edge_at_0.01": float(film["edge_at_0p01"]),
+                "line_radius": float(film["final_line_radius"]),
+                "film_left": float(film["dried_in_place"]),
+                "cutoff": float(film["film_cutoff_height"]),
+            }
         else:
-            row["liquid_edge"], row["line_radius"] = withdrawn_liquid(film)
+            row["liquid_edge"], row["line_radius"] = float(film["liquid_edge"]), float(film["line_radius"])
     return row
 
 
@@ -147,40 +251,53 @@ def _fig3_variables(rows: list[dict]) -> dict:
     return out
 
 
-def _series_variables(series: xr.Dataset) -> dict:
+def _series_variables(scenes: list[Scene], films: xr.Dataset, offset: int) -> dict:
+    """The k_ev series from rows `offset`... of `section_films`: both models' rings, their
+    differences and the film's estimated error of each ring (relative to the reduced radius)."""
     dims = ("k_ev", "ring")
-    diff = series.relative_difference.values
+    rows = [_film_row(films, offset + i) for i in range(len(scenes))]
+    columns = [_ring_columns(reduced.simulate(scene), row) for scene, row in zip(scenes, rows)]
+
+    def column(name):
+        return np.array([c[name] for c in columns])
+
+    diff = column("difference")
     return {
-        "series_relative_difference": (dims, diff, series.relative_difference.attrs),
-        "series_radius_reduced": (dims, series.radius_reduced.values, series.radius_reduced.attrs),
-        "series_radius_thinfilm": (dims, series.radius_thinfilm.values, series.radius_thinfilm.attrs),
-        "series_max_profile_deviation": (("k_ev",), series.max_profile_deviation.values,
-                                         series.max_profile_deviation.attrs),
+        "series_relative_difference": (dims, diff, {"units": "1", "long_name": "thin film / reduced - 1"}),
+        "series_film_error": (dims, column("error"), {"units": "1", "long_name": (
+            "thin film's estimated error of its pinning radius / reduced radius (difference of its two levels)")}),
+        "series_radius_reduced": (dims, column("radius_reduced"),
+                                  {"units": "R0", "long_name": "pinning radius, reduced model"}),
+        "series_radius_thinfilm": (dims, column("radius_film"),
+                                   {"units": "R0", "long_name": "pinning radius, thin film"}),
+        "series_max_profile_deviation": (("k_ev",), np.array([float(r["max_profile_deviation"]) for r in rows]),
+                                         {"units": "1", "long_name": "largest |h - parabola| / H while V >= 0.1"}),
         "series_worst": (("k_ev",), np.nanmax(np.abs(diff[:, 1:]), axis=1),
                          {"units": "1", "long_name": "largest |relative difference| of rings 2-4"}),
-        "series_film_outcome": (("k_ev",), series.film_outcome.values.astype(str),
+        "series_film_outcome": (("k_ev",), np.array([_outcome_text(r) for r in rows]).astype(str),
                                 {"long_name": "how the thin film ended"}),
     }  # fmt: skip
 
 
-def compute_rings(settings: ReportSettings, progress=None) -> xr.Dataset:
+def compute_rings(settings: ReportSettings, progress=None, workers: int | None = None) -> xr.Dataset:
     """Both models on the Fig. 3 scenes (theta_r) and on the paper's scene over k_ev.
 
     Each Fig. 3 scene gives the deposit profiles of both models on 100 bins, the relative
-    difference of the first four pinning radii, the solute the film left to dry in place
-    and, at theta_R = 0, the facts of `theta_r_zero_facts` (``zero_*``); the ``series_*``
-    variables are `agreement.comparison_table` over ``k_ev`` at theta_R = 0.2.
+    difference of the first four pinning radii with the film's estimated error of each,
+    the solute the film left to dry in place and, at theta_R = 0, the facts of
+    `theta_r_zero_facts` (``zero_*``); the ``series_*`` variables are the same over
+    ``k_ev`` at theta_R = 0.2. Every thin film runs on two levels (`RingSectionModel`)
+    through the sweep engine, on `workers` local processes (default every core); the
+    reduced model runs here (ms a scene).
     """
     bar = stage(progress, "ring positions", len(settings.fig3_theta_r) + len(settings.k_ev_series))
-    rows = []
-    for theta_r in settings.fig3_theta_r:
-        rows.append(_fig3_scene(Scene(theta_r=theta_r), settings.n_cells))
-        update(bar)
-    scenes = [Scene(k_ev=k) for k in settings.k_ev_series]
-    series = agreement.comparison_table(scenes, n_cells=settings.n_cells, progress=bar)
+    fig3 = [Scene(theta_r=theta_r) for theta_r in settings.fig3_theta_r]
+    series = [Scene(k_ev=k) for k in settings.k_ev_series]
+    films = section_films(fig3 + series, settings.n_cells, progress=False if bar is None else bar, workers=workers)
+    rows = [_fig3_scene(scene, _film_row(films, i)) for i, scene in enumerate(fig3)]
     centres = rows[0]["deposit_reduced"].radius.values
     return xr.Dataset(
-        {**_fig3_variables(rows), **_series_variables(series)},
+        {**_fig3_variables(rows), **_series_variables(series, films, len(fig3))},
         coords={
             "theta_r": ("theta_r", np.asarray(settings.fig3_theta_r, dtype=float), {"units": "rad"}),
             "radius": ("radius", centres, {"units": "R0", "long_name": "bin centre"}),
@@ -235,19 +352,24 @@ def draw_rings_overlay(ds: xr.Dataset):
 
 
 def draw_rings_vs_kev(ds: xr.Dataset):
-    """The ring-radius difference of rings 2-4 against k_ev, with the tolerance."""
+    """The ring-radius difference of rings 2-4 against k_ev (filled), with the film's own estimated
+    error of each ring (its error bar, open, dashed) and the tolerance."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
     for ring in range(1, 4):
-        ax.loglog(ds.k_ev, np.abs(ds.series_relative_difference[:, ring]), "o-", label=f"ring {ring + 1}")
+        ax.loglog(ds.k_ev, np.abs(ds.series_relative_difference[:, ring]), "o-", color=f"C{ring - 1}",
+                  label=f"ring {ring + 1}: |difference|")  # fmt: skip
     tolerance = ds.attrs["ring_tolerance"]
     ax.axhline(tolerance, color="C3", ls="--", lw=1, label=f"{100 * tolerance:g} % tolerance")
+    for ring in range(1, 4):
+        ax.loglog(ds.k_ev, np.clip(ds.series_film_error[:, ring], 1e-12, None), "v--", mfc="none", lw=0.8,
+                  color=f"C{ring - 1}", label=f"ring {ring + 1}: film's error")  # fmt: skip
     ax.set(
         xlabel=r"evaporation rate $k_\mathrm{ev}$ (1)",
         ylabel=r"$|R_\mathrm{pin}^\mathrm{film}/R_\mathrm{pin}^\mathrm{red} - 1|$ (1)",
-        title=r"$\theta_R$ = 0.2, $\theta_0=\theta_e$ = 0.4",
+        title=rf"$\theta_R$ = 0.2, $\theta_0=\theta_e$ = 0.4; film N = {ds.attrs['n_cells']}",
     )
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, ncols=2)
     return fig
 
 
@@ -352,10 +474,13 @@ def _fig3_table(ds: xr.Dataset) -> str:
     return html.table(header, rows)
 
 
-def model_differences(ds: xr.Dataset) -> tuple[int, int]:
-    """How many of the Fig. 3 ring differences (rings 2-4: the first is R0 in both) exceed
-    the film's error, of how many measured."""
-    diff, err = ds.ring_difference.values[:, 1:], ds.ring_film_error.values[:, 1:]
+def model_differences(ds: xr.Dataset, prefix: str = "") -> tuple[int, int]:
+    """How many ring differences (rings 2-4: the first is R0 in both) exceed the film's error,
+    of how many measured: of the Fig. 3 scenes, or with ``prefix="series"`` of the k_ev series."""
+    if prefix:
+        diff, err = ds[f"{prefix}_relative_difference"].values[:, 1:], ds[f"{prefix}_film_error"].values[:, 1:]
+    else:
+        diff, err = ds.ring_difference.values[:, 1:], ds.ring_film_error.values[:, 1:]
     measured = np.isfinite(diff) & np.isfinite(err)
     return int(np.count_nonzero(significant(diff, err) & measured)), int(np.count_nonzero(measured))
 
@@ -363,11 +488,13 @@ def model_differences(ds: xr.Dataset) -> tuple[int, int]:
 def _series_table(ds: xr.Dataset) -> str:
     rows = [
         [fmt(float(k))]
-        + [fmt(d, ".2e") for d in ds.series_relative_difference.values[i, 1:]]
-        + [fmt(float(ds.series_max_profile_deviation[i]))]
+        + [_ring_cell(d, e) for d, e in zip(ds.series_relative_difference.values[i, 1:],
+                                            ds.series_film_error.values[i, 1:])]
+        + [fmt(float(ds.series_max_profile_deviation[i])), str(ds.series_film_outcome.values[i])]
         for i, k in enumerate(ds.k_ev.values)
-    ]
-    return html.table(["k_ev", "ring 2", "ring 3", "ring 4", "max deviation from parabola"], rows)
+    ]  # fmt: skip
+    header = ["k_ev", "ring 2", "ring 3", "ring 4", "max deviation from parabola", "thin-film outcome"]
+    return html.table(header, rows)
 
 
 def _error_bar_caption(ds: xr.Dataset) -> str:
@@ -436,7 +563,9 @@ def html_rings(ds: xr.Dataset, figure_paths: dict) -> str:
             figure_paths["rings_vs_kev"],
             "Ring-radius difference between the models against the evaporation rate: the largest of rings 2-4 "
             f"{'grows' if worst[-1] > worst[0] else 'falls'} from {pct(float(worst[0]))} at k_ev = "
-            f"{sci(float(k_ev[0]))} to {pct(float(worst[-1]))} at k_ev = {sci(float(k_ev[-1]))}.",
+            f"{sci(float(k_ev[0]))} to {pct(float(worst[-1]))} at k_ev = {sci(float(k_ev[-1]))}; the dashed lines "
+            "are the thin film's estimated error of each ring (the difference of its two levels): "
+            + "{} of the {} measured differences exceed it.".format(*model_differences(ds, "series")),
         ),
         _series_table(ds),
         html.conclusion(_conclusion(ds)),

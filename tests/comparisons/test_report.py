@@ -14,9 +14,11 @@ import pytest
 import xarray as xr
 from matplotlib.colors import to_rgb
 
+import reduced
 from comparisons import agreement, reduced_methods
 from comparisons.report import SECTIONS, ReportProgress, ReportSettings, cost, deposits, failures, fit, rings, text
 from comparisons.report.profile import cell_edges
+from reduced import Scene
 from reduced.contract import Outcome
 from reduced.plotting import pyplot
 
@@ -76,6 +78,12 @@ def _rings_ds(zero=True):
             "line_radius": ("theta_r", [np.nan, 0.8]),
             "film_outcome": ("theta_r", ["dried", "dried"]),
             "series_relative_difference": (("k_ev", "ring"), diff),
+            # the film's error: above the difference of k_ev = 1e-4's ring 2 alone, so 8 of 9 exceed it
+            "series_film_error": (
+                ("k_ev", "ring"),
+                np.array([[0, 0.02, 1e-3, 1e-4], [0, 1e-3, 1e-3, 1e-3], [0, 1e-2, 1e-2, 1e-2]]),
+            ),  # fmt: skip
+            "series_film_outcome": ("k_ev", ["dried", "dried", "dried"]),
             "series_max_profile_deviation": ("k_ev", [0.004, 0.03, 0.2]),
             "series_worst": ("k_ev", np.max(np.abs(diff[:, 1:]), axis=1)),
         },
@@ -156,6 +164,9 @@ def test_rings_html_reads_agreement_and_the_theta_r_zero_note_from_the_dataset()
     assert rings.model_differences(ds) == (3, 5) and "3 of the 5 measured differences" in page
     assert "2.00e-03 \u00b1 3.0e-03 (within the film&#x27;s error)" in page
     assert "grows from 0.9 % at k_ev = 1e-4 to 22 % at k_ev = 0.01" in page
+    assert rings.model_differences(ds, "series") == (8, 9) and "8 of the 9 measured differences exceed it" in page
+    assert "9.00e-03 \u00b1 2.0e-02 (within the film&#x27;s error)" in page  # the series table, k_ev = 1e-4
+    assert "2.20e-01 \u00b1 1.0e-02<" in page  # k_ev = 0.01's ring 2: a model difference
     assert "within 2 %, for k_ev &lt;= 1e-3 (theta_R = 0.2); at k_ev = 0.01 its rings are 22 % off" in page
     assert "Why theta_R = 0 differs." in page and "0.37 R0 at V = 0.01 V0" in page
     # the other scene's liquid ended inside 0.9 of its line at V = 0.1 V0
@@ -246,6 +257,9 @@ def test_ring_differences_are_drawn_as_computed():
     for ring in (1, 2, 3):
         np.testing.assert_allclose(lines[ring - 1].get_ydata(), np.abs(ds.series_relative_difference[:, ring]))
     assert lines[3].get_ydata()[0] == 0.02  # the tolerance
+    for ring in (1, 2, 3):  # the film's error of each ring, dashed
+        np.testing.assert_allclose(lines[3 + ring].get_ydata(), ds.series_film_error[:, ring])
+        assert lines[3 + ring].get_linestyle() == "--" and lines[3 + ring].get_color() == lines[ring - 1].get_color()
     _close(fig)
     fig = rings.draw_rings_overlay(ds)
     shown = [ax for ax in fig.axes if ax.get_visible()]
@@ -440,3 +454,34 @@ def test_each_figure_has_its_data_beside_it(quick_report):
         # the section's text is its data written out: the saved file gives the same HTML
         assert section.html(saved, _Paths()) == section.html(computed, _Paths()), section.name
         assert section.html(computed, _Paths()) in quick_report.path.read_text()
+
+
+@pytest.mark.slow
+def test_the_ring_section_on_the_engine_gives_the_serial_loops_numbers():
+    """Section 1's films on two workers of the sweep engine hold the bits of its scenes run one by one
+    in this process (`rings.film_with_error`, the loop the section ran before the engine)."""
+    settings = dataclasses.replace(ReportSettings.quick(), n_cells=16, fig3_theta_r=(0.0, 0.16), k_ev_series=(1e-2,))
+    ds = rings.compute_rings(settings, workers=2)
+    scenes = [Scene(theta_r=t) for t in settings.fig3_theta_r] + [Scene(k_ev=k) for k in settings.k_ev_series]
+    for i, scene in enumerate(scenes):
+        red, film, message, error = rings.film_with_error(scene, settings.n_cells)
+        radius = np.full(4, np.nan)
+        radius[: min(4, reduced.ring_table(red).radius_pin.size)] = reduced.ring_table(red).radius_pin.values[:4]
+        if i < len(settings.fig3_theta_r):
+            got = ds.isel(theta_r=i)
+            np.testing.assert_array_equal(got.ring_difference, agreement.ring_difference(red, film))
+            np.testing.assert_array_equal(got.ring_film_error, error / radius)
+            np.testing.assert_array_equal(
+                got.deposit_thinfilm, agreement.film_deposit_profile(film, rings.PROFILE_EDGES)
+            )
+            assert str(got.film_outcome.values) == message.split(" at t=")[0]
+            if scene.theta_r == 0.0:
+                assert rings.zero_facts(ds) == rings.theta_r_zero_facts(red, film)
+            else:
+                assert (float(got.liquid_edge), float(got.line_radius)) == rings.withdrawn_liquid(film)
+        else:
+            got = ds.isel(k_ev=i - len(settings.fig3_theta_r))
+            np.testing.assert_array_equal(got.series_relative_difference, agreement.ring_difference(red, film))
+            np.testing.assert_array_equal(got.series_film_error, error / radius)
+            assert float(got.series_max_profile_deviation) == agreement.worst_deviation(film)
+    assert np.isfinite(ds.ring_film_error.values[1, 1:]).all()  # the slipping scene's rings 2-4 have their error
