@@ -127,8 +127,11 @@ class ThinFilmSweepModel(SweepModel):
         return 1.0 + reduced.run_summary(scene)["stick_phase_count"]
 
     def warm_up(self) -> None:
-        # the film's compiled functions, once in the parent: forked workers start with them
-        thinfilm.simulate(Scene(), model=self.film_model, n_cells=16, volume_end=0.9, progress=False, throw=False)
+        # the film's compiled functions and those of its summary (the ring table's), once in
+        # the parent: forked workers start with them instead of each loading them again
+        film = thinfilm.simulate(Scene(), model=self.film_model, n_cells=16, volume_end=0.9, progress=False,
+                                 throw=False)  # fmt: skip
+        ThinFilmSweepModel.summary(self, film, 0.0)
 
 
 #: `ConvergedThinFilmSweepModel`'s codes of why a refinement stopped (``convergence_stop``)

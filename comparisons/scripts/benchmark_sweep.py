@@ -1,7 +1,7 @@
 """Benchmark: a sweep of the reduced model (or the thin film) into a store, locally and on a dask LocalCluster.
 
 python -m comparisons.scripts.benchmark_sweep [--size 200] [--workers 2] [--dask] [--per-point]
-python -m comparisons.scripts.benchmark_sweep --model thinfilm [--size 16] [--workers 2] [--dask]
+python -m comparisons.scripts.benchmark_sweep --model thinfilm [--size 16] [--workers 2] [--no-dask]
     [--n-cells 32] [--repeat 1]
 
 The grid is SIZE x SIZE over theta_R / theta_e in [0, 1] and k_ev in [1e-5, 1e-1] (the
@@ -22,10 +22,14 @@ scene), in memory, and compares it with the local store.
 SIZE scenes, k_ev in [1e-4, 1e-2], theta_R in [0.04, 0.36] rad, 32 cells to V = 0.05 as
 its quick mode): the serial loop (`thinfilm.simulate` scene after scene, in this process,
 as the comparisons ran before the engine), then the engine on `--workers` local processes
-and (``--dask``) on a LocalCluster. Printed: each wall time, the total CPU time of the
-scenes (from the serial loop), the ideal time (CPU / workers) and the ratio to it, the
-speed-up over the serial loop, whether the stores hold the same bits (every variable but
-the film's run time), and the extrapolation to N cores from the measured per-scene cost.
+and on a LocalCluster (unless ``--no-dask``, or dask.distributed is not installed). Printed:
+each wall time, the total CPU time of the scenes (from the serial loop), the ideal time
+(CPU / workers) and the ratio to it, the speed-up over the serial loop, whether the stores
+hold the same bits (every variable but the film's run time), and the extrapolation to N
+cores from the measured per-scene cost; and what other jobs on the machine do not inflate:
+the CPU time of the scenes in the workers against the serial loop's (what two busy cores
+cost a scene), the worker processes' CPU beyond their scenes and this process's during the
+sweep (the pool's start, the hand-out, the store's parts and final file).
 ``--repeat N`` runs it all N times in a row, each run printing the load average of the
 machine before and after (on a shared machine the ratios measure the other jobs too);
 ``--n-cells`` sets the film's cells.
@@ -35,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures as cf
+import importlib.util
 import multiprocessing as mp
 import os
 import resource
@@ -257,6 +262,27 @@ def film_main(args) -> None:
         print(f"--- end of run {run + 1}: load average {load_average()}")
 
 
+def rusage_cpu(who) -> float:
+    """CPU seconds (user and system) of `who` (resource.RUSAGE_SELF or RUSAGE_CHILDREN) so far."""
+    usage = resource.getrusage(who)
+    return usage.ru_utime + usage.ru_stime
+
+
+def film_engine(scenes, model, store: Path, **where) -> dict:
+    """The engine over `scenes` into `store`: its Dataset, wall time and the CPU seconds of this
+    process (``main``) and of its worker processes (``workers``, counted once they have ended)."""
+    own, children = rusage_cpu(resource.RUSAGE_SELF), rusage_cpu(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    ds = reduced.sweep(scenes=scenes, model=model, store=store, progress=False, **where)
+    wall = time.perf_counter() - start
+    return {
+        "ds": ds,
+        "wall": wall,
+        "main": rusage_cpu(resource.RUSAGE_SELF) - own,
+        "workers": rusage_cpu(resource.RUSAGE_CHILDREN) - children,
+    }
+
+
 def film_run(args) -> None:
     """The thin film over the validity map: serial loop, local workers, LocalCluster (see the module docstring)."""
     warnings.simplefilter("ignore")
@@ -272,24 +298,28 @@ def film_run(args) -> None:
     serial = time.perf_counter() - start
     costs = np.array(costs)
     total = costs.sum()
+    ideal = total / args.workers
     print(f"thin film, {len(scenes)} scenes ({args.size} x {args.size}), {args.n_cells} cells to V = 0.05")
     print(f"serial loop: {serial:.1f} s wall, {total:.1f} s CPU; per scene {costs.min():.2f} to {costs.max():.2f} s"
           f" (x{costs.max() / costs.min():.0f}), mean {costs.mean():.3f} s")  # fmt: skip
+    dask_wall = same = None
     with tempfile.TemporaryDirectory(dir=args.folder) as folder:
-        start = time.perf_counter()
-        local = reduced.sweep(scenes=scenes, model=model, store=Path(folder) / "local.nc", workers=args.workers,
-                              progress=False)  # fmt: skip
-        wall = time.perf_counter() - start
-        ideal = total / args.workers
+        run = film_engine(scenes, model, Path(folder) / "local.nc", workers=args.workers)
+        local, wall = run["ds"], run["wall"]
+        scene_cpu = local.cpu_time.values.reshape(-1)
         busy = float(local.wall_time.sum()) / args.workers
         print(f"  the workers' own wall time per scene summed / {args.workers} = {busy:.1f} s: the schedule's"
               f" makespan is {wall / busy:.3f} x the workers' mean load (other load included)")  # fmt: skip
         print(f"  the engine's order replayed with each scene's measured CPU time on {args.workers} idle workers:"
-              f" {lpt_makespan(local, model, scenes, args.workers) / (float(local.cpu_time.sum()) / args.workers):.3f}"
+              f" {lpt_makespan(local, model, scenes, args.workers) / (scene_cpu.sum() / args.workers):.3f}"
               " x their summed CPU time / workers")  # fmt: skip
-        print(f"engine, {args.workers} local workers (one scene a task, costliest first, to the next free worker):"
-              f" {wall:.1f} s wall; ideal CPU/{args.workers} = {ideal:.1f} s: {wall / ideal:.3f} x ideal;"
-              f" {serial / wall:.2f} x faster than the serial loop")  # fmt: skip
+        ratio = scene_cpu / costs
+        print(f"  CPU time (not inflated by other jobs' waiting): the scenes in the workers {scene_cpu.sum():.1f} s,"
+              f" {scene_cpu.sum() / total:.3f} x the serial loop's (per scene median {np.median(ratio):.3f},"
+              f" quartiles {np.quantile(ratio, 0.25):.3f} to {np.quantile(ratio, 0.75):.3f}); the worker"
+              f" processes beyond their scenes {run['workers'] - scene_cpu.sum():.2f} s; this process during the"
+              f" sweep {run['main']:.2f} s (hand-out, store, final file); engine CPU / serial CPU"
+              f" {(run['workers'] + run['main']) / total:.3f}")  # fmt: skip
         if args.dask:
             import distributed
 
@@ -300,16 +330,18 @@ def film_run(args) -> None:
                 distributed.Client(cluster) as client,
             ):
                 client.wait_for_workers(args.workers)
-                start = time.perf_counter()
-                on_dask = reduced.sweep(scenes=scenes, model=model, store=Path(folder) / "dask.nc", scheduler=client,
-                                        progress=False)  # fmt: skip
-                dask_wall = time.perf_counter() - start
-            print(f"engine on a LocalCluster of {args.workers}: {dask_wall:.1f} s wall"
-                  f" ({dask_wall / ideal:.3f} x ideal, {serial / dask_wall:.2f} x faster than the serial loop);"
-                  f" same bits as local:"
-                  f" {same_film_bits(local, on_dask)}")  # fmt: skip
-            on_dask.close()
+                on_dask = film_engine(scenes, model, Path(folder) / "dask.nc", scheduler=client)
+            dask_wall, same = on_dask["wall"], same_film_bits(local, on_dask["ds"])
+            on_dask["ds"].close()
         local.close()
+    print(f"--- the issue's numbers ({len(scenes)} scenes, {args.workers} workers; load average {load_average()}):")
+    print(f"serial loop {serial:.1f} s wall | {args.workers} local workers {wall:.1f} s wall:"
+          f" {serial / wall:.2f} x faster (need >= 1.8) | total CPU / {args.workers} = {ideal:.1f} s:"
+          f" the workers' wall is {wall / ideal:.3f} x it (need <= 1.15)")  # fmt: skip
+    if dask_wall is not None:
+        print(f"LocalCluster of {args.workers} single-threaded workers {dask_wall:.1f} s wall:"
+              f" {serial / dask_wall:.2f} x faster, {dask_wall / ideal:.3f} x total CPU / {args.workers};"
+              f" same bits as local: {same}")  # fmt: skip
     for cores in (8, 64, 512):
         # the LPT bound: no worse than the mean load plus the costliest scene
         print(f"extrapolated to {cores} cores: {total / cores:.1f} s of work each, at most"
@@ -324,7 +356,12 @@ def main(argv=None):
     parser.add_argument(
         "--sample", type=int, default=None, help="points of the grid the kernel is timed on (default: all)"
     )
-    parser.add_argument("--dask", action="store_true", help="also run it on a dask LocalCluster")
+    parser.add_argument(
+        "--dask",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="also run it on a dask LocalCluster (default: the thin film does, the reduced model does not)",
+    )
     parser.add_argument("--per-point", action="store_true", help="also run the per-point Python path (in memory)")
     parser.add_argument("--n-cells", type=int, default=32, help="thin film: cells (default: %(default)s)")
     parser.add_argument("--repeat", type=int, default=1, help="thin film: runs of it all, one after another")
@@ -332,6 +369,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     if args.model == "thinfilm":
         args.size = args.size or 16
+        args.dask = args.dask is not False and importlib.util.find_spec("distributed") is not None
         return film_main(args)
     args.size = args.size or 200
     warnings.simplefilter("ignore", reduced.theory.CreepWarning)

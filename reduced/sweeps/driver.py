@@ -48,10 +48,15 @@ from .results import _assemble, _encoding, _grid_dataset, _part_dataset, _Result
 from .store import CHECKSUM_ATTR, StoreError, StoreWriteError, SweepStore, data_checksum, journal_path, usable_cores
 
 # s between saves: a crash loses at most this much finished work. Each save writes a
-# netCDF part (~0.1 s of the main process, nearly all per-file overhead, whatever the
-# number of points), so saving more often would take CPU from the workers: every 10 s it
-# is 1 % of one core.
+# netCDF part (~0.1 s of the main process for the reduced model, nearly all per-file
+# overhead, whatever the number of points), so saving more often would take CPU from the
+# workers: every 10 s it is 1 % of one core.
 SAVE_INTERVAL = 10.0
+#: CPU seconds of a save that `SAVE_INTERVAL` is set for: a save that costs more (a model
+#: with many extras writes ~30 variables a part, ~0.4 s) stretches the interval in proportion,
+#: so the saves keep to 1 % of one core (on 2 cores with 2 workers the main process's CPU
+#: is taken from the workers)
+SAVE_COST = 0.1
 
 #: bytes a sweep's results may take in memory unless the caller allows more
 MEMORY_LIMIT = 4 * 2**30
@@ -371,18 +376,22 @@ def _batches(tasks: list[_Task], client, settings: _Settings):
 
 
 class _PartSaver:
-    """Saves finished batches to the store's journal as one part every `SAVE_INTERVAL` seconds."""
+    """Saves finished batches to the store's journal as one part every `SAVE_INTERVAL` seconds,
+    or less often where a save costs more than `SAVE_COST` CPU seconds (in proportion)."""
 
     def __init__(self, sink: SweepStore, extras: dict | None = None):
         self.sink = sink
         self.extras = extras
         self.pending: list[dict] = []
         self.last_save = time.monotonic()
+        self.interval = SAVE_INTERVAL
 
     def add(self, batch: dict) -> None:
         self.pending.append(batch)
-        if time.monotonic() - self.last_save >= SAVE_INTERVAL:
+        if time.monotonic() - self.last_save >= self.interval:
+            cpu = time.thread_time()
             self.save()
+            self.interval = SAVE_INTERVAL * max(1.0, (time.thread_time() - cpu) / SAVE_COST)
 
     def save(self) -> None:
         """Save the pending batches as one part; if it does not fit, as many as fit one batch a part.

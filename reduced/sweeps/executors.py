@@ -25,8 +25,28 @@ PARENT_CHECK_INTERVAL = 0.5
 _PR_SET_PDEATHSIG = 1
 
 
+#: the thread pools of numerical libraries a worker limits to one thread, and the variables
+#: that do it for the processes it starts: the workers are the parallelism, one a core
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+
+
+def _one_thread() -> None:
+    """Limit this process's BLAS and OpenMP pools to one thread (as dask's nanny does for its workers).
+
+    Two workers on two cores, each with a BLAS pool of two threads, would run four busy
+    threads on two cores; OpenBLAS's threads spin while they wait. The film and the
+    reduced kernel start no such threads (a worker runs its main thread and the parent
+    watchdog), but a model of the caller's may.
+    """
+    import threadpoolctl  # here, not at the top: `import reduced` stays light
+
+    os.environ.update(dict.fromkeys(THREAD_VARIABLES, "1"))
+    threadpoolctl.threadpool_limits(1)
+
+
 def _start_worker(parent: int) -> None:
-    """Set up a local worker process: Ctrl-C is for its parent; it ends when its parent ends.
+    """Set up a local worker process: Ctrl-C is for its parent; it ends when its parent ends;
+    its numerical libraries run on one thread (`_one_thread`).
 
     Ctrl-C reaches the whole process group; the parent saves and stops the workers. A parent
     that dies without stopping them (SIGKILL, a crash) would leave them running their queue
@@ -45,6 +65,7 @@ def _start_worker(parent: int) -> None:
     if os.getppid() != parent:  # the parent died before the line above
         os._exit(1)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="parent-watchdog").start()
+    _one_thread()
 
 
 def _watch_parent(parent: int) -> None:

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import threadpoolctl
 import xarray as xr
 
 import reduced
@@ -843,3 +844,71 @@ def test_a_models_curves_count_in_the_memory_estimate():
     with pytest.raises(ValueError, match="would hold about"):
         sweep(reduced.Scene(), k_ev=K_EV, model=CurveModel(), memory_limit=enough_without_curves, workers=1)
     assert memory_estimate({"k_ev": K_EV}, 128, curve_bytes=80.0) == enough_without_curves - 1.0 + 2 * K_EV.size * 80
+
+
+class ThreadsModel(ToyModel):
+    """The toy model reporting the thread pools of the process that runs it (module level: pickled)."""
+
+    name = "threads"
+    extras = {"blas_threads": ("1", "largest thread count of a BLAS/OpenMP pool"), "omp_variable": ("1", "")}
+
+    def __call__(self, scene):
+        pools = threadpoolctl.threadpool_info()
+        return {
+            **reduced.run_summary(scene, reduced.Numerics()),
+            "blas_threads": float(max(pool["num_threads"] for pool in pools)),
+            "omp_variable": float(os.environ.get("OMP_NUM_THREADS", "nan")),
+        }
+
+
+def test_local_workers_run_their_numerical_libraries_on_one_thread():
+    """Two workers on two cores with a BLAS pool of a thread a core each would run four busy threads."""
+    before = threadpoolctl.threadpool_info()
+    ds = sweep(reduced.Scene(), k_ev=K_EV, model=ThreadsModel(), workers=2, progress=False)
+    np.testing.assert_array_equal(ds.blas_threads.values, 1.0)
+    np.testing.assert_array_equal(ds.omp_variable.values, 1.0)
+    assert threadpoolctl.threadpool_info() == before  # the caller's own pools are left as they were
+
+
+class FakeClock:
+    """`time` for `_PartSaver`: a wall clock the test moves, and a CPU clock each save moves by `save_cpu`."""
+
+    def __init__(self):
+        self.now, self.cpu = 0.0, 0.0
+
+    def monotonic(self):
+        return self.now
+
+    def thread_time(self):
+        return self.cpu
+
+
+def test_costly_saves_are_spaced_out_to_keep_the_main_process_free(monkeypatch):
+    """A save of 4 x SAVE_COST CPU seconds stretches the next interval to 4 x SAVE_INTERVAL; a cheap one does not."""
+    clock, parts = FakeClock(), []
+
+    class Sink:
+        save_cpu = 0.4
+
+        def append(self, part):
+            parts.append((clock.now, part))
+            clock.cpu += self.save_cpu
+
+    monkeypatch.setattr(sweep_driver, "time", clock)
+    monkeypatch.setattr(sweep_driver, "_part_dataset", lambda pending, extras: len(pending))
+    monkeypatch.setattr(sweep_driver, "SAVE_INTERVAL", 10.0)
+    monkeypatch.setattr(sweep_driver, "SAVE_COST", 0.1)
+    sink = Sink()
+    saver = sweep_driver._PartSaver(sink)
+    for clock.now in np.arange(1.0, 100.0, 1.0):  # a batch a second
+        saver.add({})
+    # saved at 10 s (0.4 s of CPU: the next 40 s later), at 50 s, at 90 s: 10, 40, 40 batches a part
+    assert parts == [(10.0, 10), (50.0, 40), (90.0, 40)]
+    parts.clear()
+    sink.save_cpu = 0.05
+    saver = sweep_driver._PartSaver(sink)
+    clock.now = 0.0
+    saver.last_save = 0.0
+    for clock.now in np.arange(1.0, 35.0, 1.0):
+        saver.add({})
+    assert parts == [(10.0, 10), (20.0, 10), (30.0, 10)]
