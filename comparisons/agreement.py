@@ -362,6 +362,8 @@ def validity_map(
     store=None,
     workers: int | None = None,
     scheduler=None,
+    film_error: bool = False,
+    error_store=None,
     **film_numerics,
 ) -> xr.Dataset:
     """Largest profile deviation and ring-radius difference over (k_ev, theta_R).
@@ -374,7 +376,15 @@ def validity_map(
     films are a sweep over the axes ``k_ev`` and ``theta_r`` (in this order), so a store of
     ``multiring sweep --model thinfilm --axis k_ev=... --axis theta_r=... --angle fit``
     with the same values and settings is read as it is.
+
+    With `film_error` the map also holds the thin film's estimated error of that ring,
+    relative to the reduced radius (``ring_film_error``): the difference from the film one
+    level coarser (`coarser_level`: half the cells, four times rtol; `thinfilm.converge`'s
+    "both" refinement, of which the map's film is the finer level), a second sweep of the
+    same axes, into `error_store` if given. NaN where the coarser film laid no such ring.
     """
+    if film_error:
+        coarse = coarser_level(n_cells, film_numerics)  # checked before any run
     scenes = [Scene(k_ev=k, theta_r=t) for k in k_evs for t in theta_rs]
     axes = {"k_ev": np.asarray(k_evs, dtype=float), "theta_r": np.asarray(theta_rs, dtype=float)}
     film, red = _film_and_reduced(axes, n_cells, progress, store, workers, scheduler, film_numerics)
@@ -389,8 +399,22 @@ def validity_map(
         worst[compared] = inner[compared][np.arange(k.size), k]
         worst_radius[compared] = table.radius_reduced.values[compared, 1:][np.arange(k.size), k]
     dims = ("k_ev", "theta_r")
+    extra = {}
+    if film_error:
+        coarse_film, _ = _film_and_reduced(axes, coarse.pop("n_cells"), progress, error_store, workers, scheduler,
+                                           coarse)  # fmt: skip
+        coarse_r = _first_rings(coarse_film.radius_pin.values, rings)
+        coarse_film.close()
+        error = np.abs(table.radius_thinfilm.values - coarse_r) / table.radius_reduced.values
+        worst_error = np.full(len(scenes), np.nan)
+        if compared.any():
+            worst_error[compared] = error[compared, 1:][np.arange(k.size), k]
+        extra["ring_film_error"] = (dims, worst_error.reshape(shape), {"units": "1", "long_name": (
+            "thin film's estimated error of the ring that differs most / reduced radius (difference from the "
+            "film at half the cells and four times rtol)")})  # fmt: skip
     return xr.Dataset(
         {
+            **extra,
             "max_profile_deviation": (
                 dims,
                 table.max_profile_deviation.values.reshape(shape),
@@ -408,8 +432,25 @@ def validity_map(
             ),
         },
         coords={"k_ev": np.asarray(k_evs), "theta_r": np.asarray(theta_rs)},
-        attrs={"n_cells": n_cells, "angle": COMPARISON_ANGLE, **film_numerics},
+        attrs={
+            "n_cells": n_cells,
+            "angle": COMPARISON_ANGLE,
+            **film_numerics,
+            **({"film_error_n_cells": n_cells // 2} if film_error else {}),
+        },  # fmt: skip
     )
+
+
+def coarser_level(n_cells: int, film_numerics: dict) -> dict:
+    """The film's numerics one level coarser than (`n_cells`, `film_numerics`): half the cells
+    and four times rtol, the level `thinfilm.converge` (refine="both") refines to these.
+
+    A ValueError names `n_cells` if it is odd or its half below the film's 16 cells.
+    """
+    if n_cells % 2 or n_cells // 2 < 16:
+        raise ValueError(f"n_cells={n_cells!r} must be even and at least 32 for the film's error estimate")
+    rtol = film_numerics.get("rtol", thinfilm.ThinFilmNumerics().rtol)
+    return {**film_numerics, "n_cells": n_cells // 2, "rtol": 4.0 * rtol}
 
 
 def agreement_limit(vmap: xr.Dataset, tolerance: float = 0.02, min_theta_r: float = 0.0) -> float:

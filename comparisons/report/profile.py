@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pathlib
 
 import numpy as np
 import xarray as xr
@@ -16,6 +17,7 @@ from reduced.plotting import pyplot
 
 from .. import agreement
 from . import html
+from . import rings as rings_section
 from .progress import stage
 from .settings import RING_TOLERANCE, ReportSettings
 from .text import pct, sci, span
@@ -38,6 +40,15 @@ def cell_edges(centres, log: bool = False) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- compute
+def error_store(map_store) -> pathlib.Path | None:
+    """Where the validity map's coarser films go beside its store `map_store` (None: no store):
+    ``map.nc`` -> ``map.coarser.nc``."""
+    if map_store is None:
+        return None
+    path = pathlib.Path(map_store)
+    return path.with_name(f"{path.stem}.coarser{path.suffix}")
+
+
 def _deviation_series(settings: ReportSettings, progress, workers: int | None = None) -> dict:
     """The pinned film's deviation from the parabola against time, one curve per k_ev.
 
@@ -97,6 +108,28 @@ def _map_summary(vmap: xr.Dataset, theta_e: float) -> dict:
         "agree_deviation": scalar(median(deviation, agree), "1", "median deviation where the rings agree"),
         "agree_count": scalar(int(agree.sum()), "1", f"scenes whose rings agree within {tolerance}"),
         "miss_count": scalar(int(miss.sum()), "1", f"scenes whose rings differ by {tolerance} or more"),
+        **_error_summary(vmap, miss),
+    }  # fmt: skip
+
+
+def _error_summary(vmap: xr.Dataset, miss: np.ndarray) -> dict:
+    """How the map's ring differences stand against the film's estimated error (``ring_film_error``)."""
+    if "ring_film_error" not in vmap:
+        return {}
+    error, diff = vmap.ring_film_error.values, vmap.ring_difference.values
+    measured = np.isfinite(diff) & np.isfinite(error)
+    beyond = rings_section.significant(diff, error) & measured
+
+    def scalar(value, long_name):
+        return (), value, {"units": "1", "long_name": long_name}
+
+    return {
+        "error_measured_count": scalar(int(measured.sum()), "scenes with a ring difference and the film's error of it"),
+        "beyond_error_count": scalar(int(beyond.sum()), "scenes whose ring difference exceeds the film's error"),
+        "model_miss_count": scalar(int((beyond & miss).sum()),
+                                   "scenes whose rings differ beyond the tolerance and beyond the film's error"),
+        "median_film_error": scalar(float(np.median(error[measured])) if measured.any() else math.nan,
+                                    "median of the film's estimated error of the ring that differs most"),
     }  # fmt: skip
 
 
@@ -108,7 +141,8 @@ def compute_profile(settings: ReportSettings, progress=None) -> xr.Dataset:
     (`_map_summary`) and Eq. 17's single-ring boundary across it.
     """
     series = _deviation_series(settings, progress)
-    bar = stage(progress, "validity map", len(settings.map_k_ev) * len(settings.map_theta_r))
+    # the map's films and those one level coarser, for the film's error
+    bar = stage(progress, "validity map", 2 * len(settings.map_k_ev) * len(settings.map_theta_r))
     vmap = agreement.validity_map(
         settings.map_k_ev,
         settings.map_theta_r,
@@ -116,6 +150,8 @@ def compute_profile(settings: ReportSettings, progress=None) -> xr.Dataset:
         progress=bar,
         store=settings.map_store,
         volume_end=settings.map_volume_end,
+        film_error=True,
+        error_store=error_store(settings.map_store),
     )
     theta_e = Scene().theta_e
     x_edges = cell_edges(vmap.theta_r.values / theta_e)
@@ -178,6 +214,12 @@ def _map_panel(fig, ax, ds: xr.Dataset, name: str, label: str) -> list:
     handles.append(Line2D([], [], color="k", ls="--", lw=1.5, label="Eq. 17: a single ring above"))  # black on the page
     if name == "ring_difference" and np.isnan(ring_diff).any():
         handles.append(Patch(color="0.85", label="no second ring to compare"))
+    if name == "ring_difference" and "ring_film_error" in ds:
+        # where the difference is no larger than the film's own error it is not a model difference
+        within = np.isfinite(ring_diff) & ~rings_section.significant(ring_diff, ds.ring_film_error.values)
+        k, t = np.nonzero(within)
+        ax.scatter(ratio[t], ds.k_ev.values[k], marker="x", s=18, color="w", lw=1)
+        handles.append(Line2D([], [], color="k", marker="x", ls="none", label="within the film's error"))
     ax.set(
         yscale="log",
         ylim=(y_edges[0], y_edges[-1]),
@@ -230,6 +272,20 @@ def _misses(ds: xr.Dataset) -> str:
     )
 
 
+def _error_sentence(ds: xr.Dataset) -> str:
+    """The map's differences against the film's estimated error, as a sentence ("" without it)."""
+    if "error_measured_count" not in ds:
+        return ""
+    return (
+        f" The film's estimated error of the ring that differs most (its difference from the film at "
+        f"N = {ds.attrs['film_error_n_cells']} and four times rtol; median {float(ds.median_film_error):.1e} of the "
+        f"radius) is below the difference in {int(ds.beyond_error_count)} of {int(ds.error_measured_count)} scenes; "
+        f"white crosses mark those where it is not, differences the film cannot resolve. "
+        f"{int(ds.model_miss_count)} of the {int(ds.miss_count)} scenes beyond {100 * ds.attrs['ring_tolerance']:g} % "
+        "exceed the film's error too: differences of the models."
+    )
+
+
 def html_profile(ds: xr.Dataset, figure_paths: dict) -> str:
     """Section 2 as HTML: the deviation against time, the validity map and what follows."""
     slope, maxima = float(ds.deviation_slope), ds.deviation_at_half_volume.values
@@ -253,7 +309,7 @@ def html_profile(ds: xr.Dataset, figure_paths: dict) -> str:
                 f"Validity map of the reduced model ({ds.sizes['k_ev']} x {ds.sizes['theta_r']} scenes, thin film "
                 f"at N = {ds.attrs['n_cells']}, rings 2-4 laid down while V >= {ds.attrs['map_volume_end']:g}): "
                 f"inside the red contour the rings differ by more than {100 * tolerance:g} %. They agree in "
-                f"{pct(float(ds.agreement_fraction))} of the compared scenes, for {_region(ds)}.",
+                f"{pct(float(ds.agreement_fraction))} of the compared scenes, for {_region(ds)}." + _error_sentence(ds),
             ),
             html.conclusion(f"The reduced model is valid for {_region(ds)}; {_misses(ds)}."),
         ]
@@ -281,4 +337,5 @@ def numbers_profile(ds: xr.Dataset) -> dict:
 
 def validity_map(ds: xr.Dataset) -> xr.Dataset:
     """The validity map alone (`agreement.validity_map`'s variables) from section 2's Dataset."""
-    return ds[["max_profile_deviation", "ring_difference", "worst_ring_radius"]]
+    names = ["max_profile_deviation", "ring_difference", "worst_ring_radius", "ring_film_error"]
+    return ds[[name for name in names if name in ds]]

@@ -219,3 +219,38 @@ def test_the_film_sections_through_the_engine_equal_the_serial_loop():
     too_short = reduced.sweep(scenes=scenes[:1], model=agreement.PinnedSeriesModel(n_cells=16, samples=10), workers=1,
                               progress=False)  # fmt: skip
     assert "more than samples=10" in str(too_short.outcome_message.values[0])
+
+
+@pytest.mark.slow  # 2 scenes at 32 and 16 cells to V = 0.05: ~5 s
+def test_the_validity_maps_film_error_is_the_difference_from_the_coarser_film():
+    """``ring_film_error``: |film at N - film at N/2 and 4 rtol| / reduced radius of the ring that differs most."""
+    import thinfilm
+    from comparisons import agreement
+
+    k_evs, theta_rs = [1e-3], [0.1, 0.3]
+    vmap = agreement.validity_map(k_evs, theta_rs, n_cells=32, volume_end=0.05, film_error=True, workers=2)
+    assert vmap.attrs["film_error_n_cells"] == 16
+    for j, theta_r in enumerate(theta_rs):
+        scene = Scene(k_ev=k_evs[0], theta_r=theta_r)
+        red = reduced.ring_table(reduced.simulate(scene)).radius_pin.values
+        fine, coarse = (
+            reduced.ring_table(thinfilm.simulate(scene, n_cells=n, rtol=rtol, volume_end=0.05, angle="fit",
+                                                 progress=False)).radius_pin.values
+            for n, rtol in ((32, 1e-5), (16, 4e-5))
+        )  # fmt: skip
+        n = min(4, fine.size, red.size)
+        assert n >= 2  # a second ring to compare
+        ring = 1 + int(np.argmax(np.abs(fine[1:n] / red[1:n] - 1.0)))  # the ring that differs most
+        assert float(vmap.ring_difference[0, j]) == abs(fine[ring] / red[ring] - 1.0)
+        assert float(vmap.ring_film_error[0, j]) == abs(fine[ring] - coarse[ring]) / red[ring]
+        assert 0.0 < float(vmap.ring_film_error[0, j]) < 0.05  # a film error, not a copy of the difference
+
+
+def test_the_film_error_needs_an_even_number_of_cells_to_halve():
+    from comparisons import agreement
+
+    assert agreement.coarser_level(32, {"volume_end": 0.05}) == {"volume_end": 0.05, "n_cells": 16, "rtol": 4e-5}
+    assert agreement.coarser_level(50, {"rtol": 1e-6})["rtol"] == 4e-6
+    for n_cells in (33, 30):
+        with pytest.raises(ValueError, match=f"n_cells={n_cells} must be even and at least 32"):
+            agreement.validity_map([1e-3], [0.1], n_cells=n_cells, film_error=True)
