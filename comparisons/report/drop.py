@@ -25,6 +25,7 @@ from reduced.plotting import plot_run, pyplot
 from reduced.theory import CreepWarning
 from reduced.units import format_length, format_time
 
+from .. import agreement
 from . import html, page
 from .settings import RING_TOLERANCE
 
@@ -111,6 +112,29 @@ def _open_parameters(drop: PhysicalDrop) -> list[tuple]:
     return rows
 
 
+def film_error(drop: PhysicalDrop, radii: np.ndarray, cells: int) -> np.ndarray:
+    """The estimated error (R0) of the thin film's visible ring radii `radii` on `cells`: their
+    difference from the film one level coarser (`agreement.coarser_level`); NaN where that
+    film laid no such ring or failed."""
+    coarse = agreement.coarser_level(cells, {})
+    out = np.full(radii.size, np.nan)
+    try:
+        coarser = _visible(ring_table(thinfilm.simulate(drop.scene(), progress=False, **coarse)))
+    except thinfilm.ThinFilmError:
+        return out
+    n = min(radii.size, coarser.size)
+    out[:n] = np.abs(radii[:n] - coarser[:n])
+    return out
+
+
+def _difference_cell(difference: float, error: float) -> str:
+    """A relative ring difference with the film's relative error; marked where it is within that error."""
+    if difference == 0.0 and error == 0.0:  # the first ring: both models pin at R0
+        return "0 (both at R0)"
+    text = f"{difference:.2g} \u00b1 {error:.1g}" if math.isfinite(error) else f"{difference:.2g}"
+    return text if not difference <= error else text + " (within the film's error)"
+
+
 def build_drop_report(drop: PhysicalDrop, out, quick: bool = False) -> pathlib.Path:
     """Write the report of `drop` (see the module docstring) into `out`; returns the page's path."""
     out = pathlib.Path(out)
@@ -131,12 +155,15 @@ def build_drop_report(drop: PhysicalDrop, out, quick: bool = False) -> pathlib.P
     film_rings = ring_table(film)
     ours, theirs = _visible(ring_table(ds)), _visible(film_rings)
     n = min(COMPARED_RINGS, ours.size, theirs.size)
+    error = film_error(drop, theirs[:n], cells) / ours[:n]
     difference = float(np.max(np.abs(theirs[:n] - ours[:n]) / ours[:n])) if n else math.nan
     compare = [(i + 1, format_length(ours[i] * drop.radius), format_length(theirs[i] * drop.radius),
-                f"{abs(theirs[i] - ours[i]) / ours[i]:.2g}") for i in range(n)]  # fmt: skip
+                _difference_cell(abs(theirs[i] - ours[i]) / ours[i], error[i])) for i in range(n)]  # fmt: skip
     trusted = n > 0 and difference <= RING_TOLERANCE
+    largest_error = f"{np.nanmax(error):.1g}" if np.isfinite(error).any() else "not estimated"
     verdict = (
-        f"on this drop the thin film ({cells} cells) and the reduced model place the {n} outermost rings within"
+        f"on this drop the thin film ({cells} cells; its estimated error of these rings up to {largest_error},"
+        f" relative) and the reduced model place the {n} outermost rings within"
         f" {difference:.2g} of each other (relative), below the report's {RING_TOLERANCE:g}: the reduced model is"
         " trusted for it"
         if trusted
@@ -158,6 +185,9 @@ def build_drop_report(drop: PhysicalDrop, out, quick: bool = False) -> pathlib.P
         html.table(("ring", "R_pin", "R_depin", "t_pin", "t_depin", "solute"), _ring_rows(rings, drop)),
         html.figure("drop.png", "the drop's contact line, contact angle, deposit profile and top view, in SI units"),
         html.heading("3. Is the reduced model trusted for it: the thin film on the same drop", "film"),
+        f"<p>The film's estimated error of each ring (after the '\u00b1') is its difference from the film at"
+        f" {cells // 2} cells and four times the tolerance; a difference within it is one the film cannot"
+        " resolve, not a difference of the models.</p>",
         html.table(("ring", "reduced model R_pin", "thin film R_pin", "relative difference"), compare),
         html.conclusion(verdict),
         html.heading("4. What the paper leaves open, and how much the rings depend on it", "open"),
