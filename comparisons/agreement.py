@@ -12,7 +12,7 @@ import xarray as xr
 import reduced
 import thinfilm
 from reduced import Scene
-from reduced.contract import Outcome, check_choice, check_integer, check_range
+from reduced.contract import Outcome, check_choice, check_integer, check_range, succeeded
 from reduced.sweeps import SweepModel
 
 #: the angle measure the comparisons use: a fitted parabola is measured from the film, so
@@ -532,6 +532,8 @@ def deposit_comparison(
     store=None,
     workers: int | None = None,
     scheduler=None,
+    film_error: bool = False,
+    error_store=None,
 ):
     """The whole deposits of both models over (k_ev, theta_R): distance, R_S, dried in place.
 
@@ -545,7 +547,14 @@ def deposit_comparison(
     or a dask `scheduler`, into `store` if given (see `comparison_table`); the reduced
     model runs here (a few ms a scene). The values are those of both models run scene
     after scene (`run_both`, `deposit_distance`).
+
+    With `film_error` the films also run one level coarser (`coarser_level`), into
+    `error_store` if given, and the table holds the film's estimated errors: of its R_S
+    (``innermost_ring_film_error``, R0) and of the distance (``deposit_distance_film_error``),
+    each the difference from the coarser film's; NaN where either film lacks it.
     """
+    if film_error:
+        coarse = coarser_level(n_cells, {})  # checked before any run
     shape = (len(k_evs), len(theta_rs))
     axes = {"k_ev": np.asarray(k_evs, dtype=float), "theta_r": np.asarray(theta_rs, dtype=float)}
     model = DepositSweepModel(n_cells=n_cells, angle=angle)
@@ -574,6 +583,18 @@ def deposit_comparison(
                 difference = cumulative["thinfilm"][i, j] - cumulative["reduced"][i, j]
                 values["deposit_distance"][i, j] = float(np.trapezoid(np.abs(difference), DEPOSIT_RADII))
     dims = ("k_ev", "theta_r")
+    errors = {}
+    if film_error:
+        model = DepositSweepModel(n_cells=coarse["n_cells"], angle=angle, rtol=coarse["rtol"])
+        coarser = reduced.sweep(model=model, store=error_store, workers=workers, scheduler=scheduler,
+                                progress=progress, **axes)  # fmt: skip
+        coarse_r_s = coarser.innermost_ring_radius.values.astype(float)
+        difference = np.abs(coarser.cumulative_thinfilm.values - cumulative["reduced"])
+        coarse_distance = np.where(succeeded(coarser.outcome.values), np.trapezoid(difference, DEPOSIT_RADII, axis=-1),
+                                   np.nan)  # fmt: skip
+        coarser.close()
+        errors["innermost_ring_film_error"] = np.abs(values["innermost_ring_thinfilm"] - coarse_r_s)
+        errors["deposit_distance_film_error"] = np.abs(values["deposit_distance"] - coarse_distance)
 
     def var(name, data, units, long_name, extra_dims=()):
         return name, ((*dims, *extra_dims), data, {"units": units, "long_name": long_name})
@@ -591,6 +612,14 @@ def deposit_comparison(
         ]
     )
     data_vars["film_outcome"] = (dims, outcome, {"long_name": "thin-film outcome (reduced.contract.Outcome)"})
+    coarser_text = "difference from the film at half the cells and four times rtol"
+    if errors:
+        data_vars.update([
+            var("innermost_ring_film_error", errors["innermost_ring_film_error"], "R0",
+                f"thin film's estimated error of R_S ({coarser_text})"),
+            var("deposit_distance_film_error", errors["deposit_distance_film_error"], "R0",
+                f"thin film's estimated error of the distance ({coarser_text})"),
+        ])  # fmt: skip
     coords = {"k_ev": np.asarray(k_evs, dtype=float), "theta_r": np.asarray(theta_rs, dtype=float)}
     coords["radius"] = DEPOSIT_RADII
     return xr.Dataset(data_vars, coords=coords, attrs={"n_cells": n_cells, "angle": angle})

@@ -23,7 +23,7 @@ DRAWN_K_EV = 1e-3
 
 def deposit_steps(settings: ReportSettings) -> int:
     """The scenes `compute_deposits` runs (its share of the report's progress bar)."""
-    return len(settings.deposit_k_ev) * len(settings.deposit_theta_r)
+    return 2 * len(settings.deposit_k_ev) * len(settings.deposit_theta_r)  # the films and those one level coarser
 
 
 def compute_deposits(settings: ReportSettings, progress=None) -> xr.Dataset:
@@ -36,6 +36,7 @@ def compute_deposits(settings: ReportSettings, progress=None) -> xr.Dataset:
         settings.deposit_theta_r,
         n_cells=settings.n_cells,
         progress=False if bar is None else bar,
+        film_error=True,
     )
     return read_deposits(table)
 
@@ -120,7 +121,14 @@ def _introduction(ds: xr.Dataset) -> str:
         f"<code>'{html.escape(ds.attrs['angle'])}'</code>). Distance of the deposits: the L1 distance of the "
         "cumulative deposits, &int;<sub>0</sub><sup>1</sup> |F<sub>film</sub>(r) - F<sub>reduced</sub>(r)| dr in "
         f"R0 (moving all the solute by d moves it by d). Largest over the scenes: "
-        f"{float(ds.deposit_distance_max):.3g} R0.</p>"
+        f"{float(ds.deposit_distance_max):.3g} R0."
+        + (
+            " After each '\u00b1' in the table the thin film's estimated error of that number: its difference from "
+            f"the film at N = {ds.attrs['n_cells'] // 2} and four times the tolerance."
+            if "innermost_ring_film_error" in ds
+            else ""
+        )
+        + "</p>"
         "<p class='note'><strong>Liquid left at the end of a thin-film run.</strong> The thin film is a continuum "
         "film down to its evaporation cut-off height: it ends when the film is nowhere thicker than two cut-off "
         "heights (or, with the line receding, is that thin on average), and the solute it still holds then dries "
@@ -149,14 +157,21 @@ def _r_s(value: float) -> str:
     return f"{value:.4g}" if math.isfinite(value) else "none (no ring)"
 
 
+def _with_error(text: str, ds: xr.Dataset, name: str, i: int, j: int) -> str:
+    """`text` with the film's estimated error `name` of scene (i, j) after a '\u00b1', where there is one."""
+    if name not in ds or not math.isfinite(ds[name].values[i, j]):
+        return text
+    return f"{text} \u00b1 {ds[name].values[i, j]:.1g}"
+
+
 def _table(ds: xr.Dataset) -> str:
     rows = [
         [
             f"{k_ev:g}",
             f"{theta_r:.2g}",
-            f"{ds['deposit_distance'].values[i, j]:.3g}",
+            _with_error(f"{ds['deposit_distance'].values[i, j]:.3g}", ds, "deposit_distance_film_error", i, j),
             _r_s(ds["innermost_ring_reduced"].values[i, j]),
-            _r_s(ds["innermost_ring_thinfilm"].values[i, j]),
+            _with_error(_r_s(ds["innermost_ring_thinfilm"].values[i, j]), ds, "innermost_ring_film_error", i, j),
             f"{ds['rings_reduced'].values[i, j]} / {ds['rings_thinfilm'].values[i, j]}",
             f"{ds['dried_in_place'].values[i, j]:.2g}",
             Outcome(int(ds["film_outcome"].values[i, j])).label,

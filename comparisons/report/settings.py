@@ -30,7 +30,9 @@ class ReportSettings:
     `wp_repeats` timings each; the identifiability map fits `fit_rings` x `fit_sigmas` and
     `fit_coverage` lists (rings, sigma, level) of the coverage checks; the whole deposits
     are compared over `deposit_k_ev` x `deposit_theta_r` (rad). The validity map's films
-    run through the sweep engine on every core, into `map_store` if given.
+    run through the sweep engine on every core, into `map_store` if given, and so do the
+    films one level coarser that give their error (half the cells, four times rtol), into
+    the store beside it (``map.nc`` -> ``map.coarser.nc``, `profile.error_store`).
     """
 
     n_cells: int

@@ -193,6 +193,14 @@ def test_deposits_read_the_farthest_scene_and_the_dried_range():
     assert deposits.numbers_deposits(ds) == {"deposit_distance_max": 0.34, "dried_in_place_range": (0.0055, 0.027)}
     page = deposits.html_deposits(ds, {"deposit_distance": "d.png"})
     assert "Largest over the scenes: 0.34 R0." in page and "here 0.55-2.7 % of the solute" in page
+    assert "\u00b1" not in page  # no film error without its variables
+    errors = ds.assign(
+        innermost_ring_film_error=(("k_ev", "theta_r"), [[2e-3, 1e-3, 1e-3], [1e-3, np.nan, 1e-3]]),
+        deposit_distance_film_error=(("k_ev", "theta_r"), [[0.01, 1e-3, 1e-3], [1e-3, np.nan, 1e-3]]),
+    )
+    page = deposits.html_deposits(errors, {"deposit_distance": "d.png"})
+    assert "<td>0.34 \u00b1 0.01</td><td>0.5</td><td>0.51 \u00b1 0.002</td>" in page  # the first scene's row
+    assert "film at N = 25 and four times the tolerance" in page and page.count("\u00b1") == 1 + 2 * 5
     assert "furthest apart (0.34 R0) at k_ev = 0.001, theta_R = 0" in page
     assert "comes from the scene: the thin film&#x27;s liquid withdraws inside the stuck line" in page
     assert page.count("<tr>") == 1 + 6 and "7 / 6" in page
