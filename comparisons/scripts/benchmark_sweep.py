@@ -314,7 +314,8 @@ def film_run(args) -> None:
               f" {lpt_makespan(local, model, scenes, args.workers) / (scene_cpu.sum() / args.workers):.3f}"
               " x their summed CPU time / workers")  # fmt: skip
         ratio = scene_cpu / costs
-        print(f"  CPU time (not inflated by other jobs' waiting): the scenes in the workers {scene_cpu.sum():.1f} s,"
+        print(f"  CPU time (waiting for a core does not count, sharing caches with other jobs does): the scenes in"
+              f" the workers {scene_cpu.sum():.1f} s,"
               f" {scene_cpu.sum() / total:.3f} x the serial loop's (per scene median {np.median(ratio):.3f},"
               f" quartiles {np.quantile(ratio, 0.25):.3f} to {np.quantile(ratio, 0.75):.3f}); the worker"
               f" processes beyond their scenes {run['workers'] - scene_cpu.sum():.2f} s; this process during the"
