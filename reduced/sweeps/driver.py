@@ -53,9 +53,9 @@ from .store import CHECKSUM_ATTR, StoreError, StoreWriteError, SweepStore, data_
 # workers: every 10 s it is 1 % of one core.
 SAVE_INTERVAL = 10.0
 #: CPU seconds of a save that `SAVE_INTERVAL` is set for: a save that costs more (a model
-#: with many extras writes ~30 variables a part, ~0.4 s) stretches the interval in proportion,
-#: so the saves keep to 1 % of one core (on 2 cores with 2 workers the main process's CPU
-#: is taken from the workers)
+#: with many extras and curves writes more variables a part; the thin film's 20-odd take
+#: 0.10 to 0.12 s) stretches the interval in proportion, so the saves keep to 1 % of one
+#: core (on 2 cores with 2 workers the main process's CPU is taken from the workers)
 SAVE_COST = 0.1
 
 #: bytes a sweep's results may take in memory unless the caller allows more
