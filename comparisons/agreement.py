@@ -12,7 +12,7 @@ import xarray as xr
 import reduced
 import thinfilm
 from reduced import Scene
-from reduced.contract import Outcome, check_choice, check_integer, check_range
+from reduced.contract import Outcome, check_choice, check_integer, check_range, succeeded
 from reduced.sweeps import SweepModel
 
 #: the angle measure the comparisons use: a fitted parabola is measured from the film, so
@@ -127,8 +127,11 @@ class ThinFilmSweepModel(SweepModel):
         return 1.0 + reduced.run_summary(scene)["stick_phase_count"]
 
     def warm_up(self) -> None:
-        # the film's compiled functions, once in the parent: forked workers start with them
-        thinfilm.simulate(Scene(), model=self.film_model, n_cells=16, volume_end=0.9, progress=False, throw=False)
+        # the film's compiled functions and those of its summary (the ring table's), once in
+        # the parent: forked workers start with them instead of each loading them again
+        film = thinfilm.simulate(Scene(), model=self.film_model, n_cells=16, volume_end=0.9, progress=False,
+                                 throw=False)  # fmt: skip
+        ThinFilmSweepModel.summary(self, film, 0.0)
 
 
 #: `ConvergedThinFilmSweepModel`'s codes of why a refinement stopped (``convergence_stop``)
@@ -189,7 +192,8 @@ class ConvergedThinFilmSweepModel(ThinFilmSweepModel):
         )  # fmt: skip
         out = self.summary(result.dataset, time.process_time() - cpu)
         radius = result.quantities["ring_radius"]
-        curves = {name: np.full(self.rings, np.nan) for name in self.curves}
+        # its own curves only: a subclass's curves come from its `summary`
+        curves = {name: np.full(self.rings, np.nan) for name in ConvergedThinFilmSweepModel.curves}
         count = min(self.rings, radius.finest.size)
         curves["ring_radius_error"][:count] = np.where(radius.measured, radius.error, np.nan)[:count]
         curves["ring_radius_extrapolated"][:count] = np.where(radius.measured, radius.extrapolated, np.nan)[:count]
@@ -358,6 +362,8 @@ def validity_map(
     store=None,
     workers: int | None = None,
     scheduler=None,
+    film_error: bool = False,
+    error_store=None,
     **film_numerics,
 ) -> xr.Dataset:
     """Largest profile deviation and ring-radius difference over (k_ev, theta_R).
@@ -370,7 +376,15 @@ def validity_map(
     films are a sweep over the axes ``k_ev`` and ``theta_r`` (in this order), so a store of
     ``multiring sweep --model thinfilm --axis k_ev=... --axis theta_r=... --angle fit``
     with the same values and settings is read as it is.
+
+    With `film_error` the map also holds the thin film's estimated error of that ring,
+    relative to the reduced radius (``ring_film_error``): the difference from the film one
+    level coarser (`coarser_level`: half the cells, four times rtol; `thinfilm.converge`'s
+    "both" refinement, of which the map's film is the finer level), a second sweep of the
+    same axes, into `error_store` if given. NaN where the coarser film laid no such ring.
     """
+    if film_error:
+        coarse = coarser_level(n_cells, film_numerics)  # checked before any run
     scenes = [Scene(k_ev=k, theta_r=t) for k in k_evs for t in theta_rs]
     axes = {"k_ev": np.asarray(k_evs, dtype=float), "theta_r": np.asarray(theta_rs, dtype=float)}
     film, red = _film_and_reduced(axes, n_cells, progress, store, workers, scheduler, film_numerics)
@@ -385,8 +399,22 @@ def validity_map(
         worst[compared] = inner[compared][np.arange(k.size), k]
         worst_radius[compared] = table.radius_reduced.values[compared, 1:][np.arange(k.size), k]
     dims = ("k_ev", "theta_r")
+    extra = {}
+    if film_error:
+        coarse_film, _ = _film_and_reduced(axes, coarse.pop("n_cells"), progress, error_store, workers, scheduler,
+                                           coarse)  # fmt: skip
+        coarse_r = _first_rings(coarse_film.radius_pin.values, rings)
+        coarse_film.close()
+        error = np.abs(table.radius_thinfilm.values - coarse_r) / table.radius_reduced.values
+        worst_error = np.full(len(scenes), np.nan)
+        if compared.any():
+            worst_error[compared] = error[compared, 1:][np.arange(k.size), k]
+        extra["ring_film_error"] = (dims, worst_error.reshape(shape), {"units": "1", "long_name": (
+            "thin film's estimated error of the ring that differs most / reduced radius (difference from the "
+            "film at half the cells and four times rtol)")})  # fmt: skip
     return xr.Dataset(
         {
+            **extra,
             "max_profile_deviation": (
                 dims,
                 table.max_profile_deviation.values.reshape(shape),
@@ -404,8 +432,25 @@ def validity_map(
             ),
         },
         coords={"k_ev": np.asarray(k_evs), "theta_r": np.asarray(theta_rs)},
-        attrs={"n_cells": n_cells, "angle": COMPARISON_ANGLE, **film_numerics},
+        attrs={
+            "n_cells": n_cells,
+            "angle": COMPARISON_ANGLE,
+            **film_numerics,
+            **({"film_error_n_cells": n_cells // 2} if film_error else {}),
+        },  # fmt: skip
     )
+
+
+def coarser_level(n_cells: int, film_numerics: dict) -> dict:
+    """The film's numerics one level coarser than (`n_cells`, `film_numerics`): half the cells
+    and four times rtol, the level `thinfilm.converge` (refine="both") refines to these.
+
+    A ValueError names `n_cells` if it is odd or its half below the film's 16 cells.
+    """
+    if n_cells % 2 or n_cells // 2 < 16:
+        raise ValueError(f"n_cells={n_cells!r} must be even and at least 32 for the film's error estimate")
+    rtol = film_numerics.get("rtol", thinfilm.ThinFilmNumerics().rtol)
+    return {**film_numerics, "n_cells": n_cells // 2, "rtol": 4.0 * rtol}
 
 
 def agreement_limit(vmap: xr.Dataset, tolerance: float = 0.02, min_theta_r: float = 0.0) -> float:
@@ -487,6 +532,8 @@ def deposit_comparison(
     store=None,
     workers: int | None = None,
     scheduler=None,
+    film_error: bool = False,
+    error_store=None,
 ):
     """The whole deposits of both models over (k_ev, theta_R): distance, R_S, dried in place.
 
@@ -500,7 +547,14 @@ def deposit_comparison(
     or a dask `scheduler`, into `store` if given (see `comparison_table`); the reduced
     model runs here (a few ms a scene). The values are those of both models run scene
     after scene (`run_both`, `deposit_distance`).
+
+    With `film_error` the films also run one level coarser (`coarser_level`), into
+    `error_store` if given, and the table holds the film's estimated errors: of its R_S
+    (``innermost_ring_film_error``, R0) and of the distance (``deposit_distance_film_error``),
+    each the difference from the coarser film's; NaN where either film lacks it.
     """
+    if film_error:
+        coarse = coarser_level(n_cells, {})  # checked before any run
     shape = (len(k_evs), len(theta_rs))
     axes = {"k_ev": np.asarray(k_evs, dtype=float), "theta_r": np.asarray(theta_rs, dtype=float)}
     model = DepositSweepModel(n_cells=n_cells, angle=angle)
@@ -529,6 +583,18 @@ def deposit_comparison(
                 difference = cumulative["thinfilm"][i, j] - cumulative["reduced"][i, j]
                 values["deposit_distance"][i, j] = float(np.trapezoid(np.abs(difference), DEPOSIT_RADII))
     dims = ("k_ev", "theta_r")
+    errors = {}
+    if film_error:
+        model = DepositSweepModel(n_cells=coarse["n_cells"], angle=angle, rtol=coarse["rtol"])
+        coarser = reduced.sweep(model=model, store=error_store, workers=workers, scheduler=scheduler,
+                                progress=progress, **axes)  # fmt: skip
+        coarse_r_s = coarser.innermost_ring_radius.values.astype(float)
+        difference = np.abs(coarser.cumulative_thinfilm.values - cumulative["reduced"])
+        coarse_distance = np.where(succeeded(coarser.outcome.values), np.trapezoid(difference, DEPOSIT_RADII, axis=-1),
+                                   np.nan)  # fmt: skip
+        coarser.close()
+        errors["innermost_ring_film_error"] = np.abs(values["innermost_ring_thinfilm"] - coarse_r_s)
+        errors["deposit_distance_film_error"] = np.abs(values["deposit_distance"] - coarse_distance)
 
     def var(name, data, units, long_name, extra_dims=()):
         return name, ((*dims, *extra_dims), data, {"units": units, "long_name": long_name})
@@ -546,6 +612,14 @@ def deposit_comparison(
         ]
     )
     data_vars["film_outcome"] = (dims, outcome, {"long_name": "thin-film outcome (reduced.contract.Outcome)"})
+    coarser_text = "difference from the film at half the cells and four times rtol"
+    if errors:
+        data_vars.update([
+            var("innermost_ring_film_error", errors["innermost_ring_film_error"], "R0",
+                f"thin film's estimated error of R_S ({coarser_text})"),
+            var("deposit_distance_film_error", errors["deposit_distance_film_error"], "R0",
+                f"thin film's estimated error of the distance ({coarser_text})"),
+        ])  # fmt: skip
     coords = {"k_ev": np.asarray(k_evs, dtype=float), "theta_r": np.asarray(theta_rs, dtype=float)}
     coords["radius"] = DEPOSIT_RADII
     return xr.Dataset(data_vars, coords=coords, attrs={"n_cells": n_cells, "angle": angle})
