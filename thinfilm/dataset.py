@@ -176,7 +176,7 @@ def shared_variables(model, ys, states, film: ThinFilmPDE, radius, volume, h, an
         "volume": series("volume", volume),
         # h = a + b xi^2 through the two inner cells, at xi = 0
         "height": series("height", (9.0 * h[:, 0] - h[:, 1]) / 8.0),
-        "deposited_fraction": series("deposited_fraction", ys[:, film.i_deposit]),
+        "deposited_fraction": series("deposited_fraction", np.array([film.deposited(y) for y in ys])),
         "state": (("t",), states, dict(STATE_ATTRS)),
         "contact_angle_volume": angle(angles["volume"], "apparent angle theta_0 V / R^3 (Eq. 2)"),
         "contact_angle_fit": angle(angles["fit"], "angle of the parabola fitted to the interior"),

@@ -166,8 +166,10 @@ class ThinFilmPDE(pde.PDEBase):
         # solute in film thinner than the cut-off is laid down DRY_DEPOSIT_RATE times faster
         # than such a film evaporates: at the rate DRY_DEPOSIT_RATE J / cutoff, J = v0/(pi R)
         self.dry_rate_factor = DRY_DEPOSIT_RATE * self.v0 / (math.pi * self.cutoff) if self.cutoff > 0 else 0.0
-        #: where each deposition rate of the kernel (`workspace`) lays its solute (xi): faces, then cells
-        self.deposit_positions = np.concatenate([self.xi_face, self.xi])
+        #: where each deposition rate of the kernel (`workspace`) lays its solute, from and to
+        #: (xi): faces at the face, then cells over the cell (its content is spread evenly)
+        self.deposit_from = np.concatenate([self.xi_face, self.xi_face[:-1]])
+        self.deposit_to = np.concatenate([self.xi_face, self.xi_face[1:]])
         self.diffusion = 0.0 if math.isinf(model.peclet) else 1.0 / model.peclet
         # the parabola h = H (1 - xi^2) averaged over each cell with weight xi
         self.parabola_shape = 1.0 - 0.5 * (self.xi_face[:-1] ** 2 + self.xi_face[1:] ** 2)
@@ -293,6 +295,12 @@ class ThinFilmPDE(pde.PDEBase):
         """Cell-mean film height h_i (R0)."""
         radius = y[self.i_radius]
         return y[self.sl_w] * self.cell_factor / (radius * radius)
+
+    def deposited(self, y) -> float:
+        """The solute on the substrate (initial mass): D and the share of each cell's
+        content in its dry fraction (`kernels.dry_deposit`)."""
+        in_dry_cells = kernels.dry_deposit(y[: self.nz], self.cell_factor, y[self.i_radius], self.cutoff)
+        return float(y[self.i_deposit] + in_dry_cells)
 
     def mean_height(self, y) -> float:
         """The film's mean height over the wetted disc (R0), V V0 / (pi R^2)."""

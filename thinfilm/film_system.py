@@ -278,7 +278,8 @@ class FilmSystem(StiffSystem):
 
         The increment of D is shared among the faces and cells in proportion to the
         trapezoidal mean of their deposition rates at the two ends of the step, and laid
-        over the radii each swept (xi R, xi of the face or of the cell's centre) during it.
+        over the radii each swept during it: xi R of the face, or the cell's annulus, its
+        content spread evenly over it (`thinfilm.kernels.dry_deposit`).
         """
         film = self.film
         if self._laid is None or t < self._laid[0]:  # a (re)start: nothing to lay yet
@@ -291,7 +292,9 @@ class FilmSystem(StiffSystem):
         deposit, radius = y[film.i_deposit - film.i_radius], y[0]
         t_laid, deposit_laid, radius_laid = self._laid
         weights = 0.5 * (self._rates_old + self._rates_new)
-        kernels.lay_faces(self.substrate, film.deposit_positions, weights, deposit - deposit_laid, radius_laid, radius)
+        kernels.lay_faces(
+            self.substrate, film.deposit_from, film.deposit_to, weights, deposit - deposit_laid, radius_laid, radius
+        )
         self._laid = (t, deposit, radius)
 
     # ------------------------------------------------------------------------ words and numbers
@@ -309,7 +312,7 @@ class FilmSystem(StiffSystem):
             "contact_radius": float(y[film.i_radius]),
             "volume": float(y[film.i_volume]),
             "evaporated": float(y[film.i_evaporated]),
-            "deposited": float(y[film.i_deposit]),
+            "deposited": film.deposited(y),
             "contact_angle": float(film.angle(y)),
             "line_state": STATE_NAMES[self.line_state],
         }

@@ -4,7 +4,7 @@ Callers use the names below and the layout constants; the underscore modules are
 package's own (`thinfilm.kernels._film` holds `evaluate` and its inlined steps).
 """
 
-from ._film import evaluate
+from ._film import dry_deposit, evaluate
 from ._layout import BAND_ROWS, KL, KU
 from ._linalg import bordered_solve, factor, factor_bordered, solve
 from ._steps import admissible, error_norm, lay_faces, thickest_face
@@ -15,6 +15,7 @@ __all__ = [
     "KU",
     "admissible",
     "bordered_solve",
+    "dry_deposit",
     "error_norm",
     "evaluate",
     "factor",

@@ -233,13 +233,15 @@ def _receiver(j, phi):
 
 
 @njit(cache=True, inline="always")
-def _left_fraction(j, n, phi, cutoff, dry_receiver):
-    """The fraction of face j's advected solute left on the substrate at the face: the dry
-    fraction of the cell it flows into, all of it into the line cell."""
+def _left_fraction(j, n, phi, dry_receiver):
+    """The fraction of face j's advected solute left on the substrate at the face: all of
+    it if it flows into the line cell or into a cell dry throughout, none into a wet or a
+    partly dry cell (whose content counts as deposited in the share of its dry fraction,
+    `dry_deposit`)."""
     if j == n - 1 and phi > 0.0:
         return 1.0
-    if cutoff > 0.0:
-        return dry_receiver
+    if dry_receiver == 1.0:
+        return 1.0
     return 0.0
 
 
@@ -267,7 +269,7 @@ def _face_fluxes(
         up, side = _upwind(j, phi)
         psi_adv = phi * (conc[up] + side * slope[up])
         receiver, direction = _receiver(j, phi)
-        deposit = direction * _left_fraction(j, n, phi, cutoff, dry[receiver]) * psi_adv
+        deposit = direction * _left_fraction(j, n, phi, dry[receiver]) * psi_adv
         deposit_out[j] = deposit
         psi = psi_adv
         if diffusion > 0.0 and j < n - 1:
@@ -391,22 +393,13 @@ def _solute_flux_jacobian(
         # the deposit, direction (left d Psi_adv + Psi_adv d left): none where left = 0
         # (the dry fraction's derivatives vanish with it)
         receiver, direction = _receiver(j, phi)
-        left = _left_fraction(j, n, phi, cutoff, dry[receiver])
+        left = _left_fraction(j, n, phi, dry[receiver])
         leaves[j] = left
         if left != 0.0:
             for b in range(8):
                 dadv_dz[j, b] = direction * left * dpsi_dz[j, b]
-            dep_radius = direction * left * d_radius
+            ddep_dradius[j] = direction * left * d_radius
             ddep_dvolume[j] = direction * left * d_volume
-            psi_adv = phi * c_up
-            if left != 1.0 and cutoff > 0.0 and psi_adv != 0.0:
-                for a in range(3):
-                    k = receiver - 1 + a
-                    if 0 <= k < n and dry_dh[receiver, a] != 0.0:
-                        dleft = direction * psi_adv * dry_dh[receiver, a]
-                        dadv_dz[j, 2 * (k - (j - 2))] += dleft * cell_factor[k] / r2
-                        dep_radius += dleft * (-2.0 * h[k] / radius)
-            ddep_dradius[j] = dep_radius
         # diffusive (none through the line cell's faces)
         if diffusion > 0.0 and j < n - 1:
             diff_coef = _diffusion_coefficient(diffusion, xi_face[j], v0, dxi)
@@ -468,36 +461,55 @@ def _scatter_solute_jacobian(
 # ---------------------------------------------------------------------------- cell sources
 @njit(cache=True, inline="always")
 def _dry_cell_deposit(
-    z, h, radius, cell_factor, r2, nz, dry, dry_dh, dry_rate, want_jac,
-    f, deposit_out, band, col_radius, row_deposit, dep_dradius,
+    z, radius, nz, dry, dry_rate, want_jac, f, deposit_out, band, col_radius, row_deposit, dep_dradius,
 ):  # fmt: skip
-    """Lay down the solute each cell holds in its dry fraction at the rate dry_rate f_i;
-    return dD'/dR with its R derivatives added to `dep_dradius`."""
-    n = h.shape[0]
+    """Lay down the solute a cell dry throughout still holds, at the rate dry_rate; return
+    dD'/dR with its R derivative added to `dep_dradius`.
+
+    That solute already counts as deposited (`dry_deposit`: the share f_i = 1 of its
+    content), so this moves it from the cell to D without changing the deposited total."""
+    n = dry.shape[0]
     for i in range(n - 1):
-        if dry[i] == 0.0:
+        if dry[i] != 1.0:
             continue
         row = 2 * i + 1
-        rate = dry_rate * dry[i]
-        sink = rate * z[row]
+        sink = dry_rate * z[row]
         f[row] -= sink
         f[nz + 3] += sink
         deposit_out[n + 1 + i] = sink
         if not want_jac:
             continue
-        band[KU, row] -= rate
-        row_deposit[row] += rate
-        dsink_dradius = -sink / radius  # dry_rate ~ 1/R
-        for a in range(3):
-            k = i - 1 + a
-            if 0 <= k < n and dry_dh[i, a] != 0.0:
-                dsink_dh = dry_rate * dry_dh[i, a] * z[row]
-                band[KU + row - 2 * k, 2 * k] -= dsink_dh * cell_factor[k] / r2
-                row_deposit[2 * k] += dsink_dh * cell_factor[k] / r2
-                dsink_dradius += dsink_dh * (-2.0 * h[k] / radius)
-        col_radius[row] -= dsink_dradius
-        dep_dradius += dsink_dradius
+        band[KU, row] -= dry_rate
+        row_deposit[row] += dry_rate
+        col_radius[row] += sink / radius  # dry_rate ~ 1/R
+        dep_dradius -= sink / radius
     return dep_dradius
+
+
+@njit(cache=True)
+def dry_deposit(z, cell_factor, radius, cutoff):
+    """The solute the cells hold in their dry fractions, sum f_i m_i (initial mass): on the
+    substrate already.
+
+    A cell's solute is its content spread evenly over the cell; the share f_i of it in the
+    dry part (the film, linear between the face heights, thinner than the cut-off) is
+    where the dry edge has overtaken it. So the deposit follows the edge smoothly as it
+    crosses a cell, instead of coming in a lump as the edge enters one (a drain of the
+    whole cell at a rate ~ f_i had the deposited fraction turn with the grid). The
+    deposited fraction of a state is D + this."""
+    n = cell_factor.shape[0]
+    if not cutoff > 0.0:
+        return 0.0
+    r2 = radius * radius
+    h = np.empty(n)
+    for i in range(n):
+        h[i] = z[2 * i] * cell_factor[i] / r2
+    dry = np.zeros(n)
+    _dry_fractions(h, cutoff, dry)
+    total = 0.0
+    for i in range(n - 1):
+        total += dry[i] * z[2 * i + 1]
+    return total
 
 
 @njit(cache=True, inline="always")
@@ -670,9 +682,8 @@ def evaluate(
 
     if cutoff > 0.0:
         dep_dradius = _dry_cell_deposit(
-            z, h, radius, cell_factor, r2, nz, dry, dry_dh, dry_rate, want_jac,
-            f, deposit_out, band, col_radius, row_deposit, dep_dradius,
-        )  # fmt: skip
+            z, radius, nz, dry, dry_rate, want_jac, f, deposit_out, band, col_radius, row_deposit, dep_dradius
+        )
     if not _evaporation(h, radius, cell_factor, r2, flux_weight, cutoff, want_jac, f, band, col_radius, rank_u, rank_v):
         return False, 0.0, 0.0
     f[nz] = speed

@@ -35,10 +35,10 @@ def admissible(y, nz):
 
 
 @njit(cache=True)
-def lay_faces(substrate, positions, weights, amount, radius_old, radius_new):
-    """Share `amount` among the sources at mapped positions `positions` (faces and cells)
-    by `weights` and spread each share evenly over the radii xi R it swept in the step,
-    on the equal bins of `substrate` over [0, 1]."""
+def lay_faces(substrate, positions_old, positions_new, weights, amount, radius_old, radius_new):
+    """Share `amount` among the sources (faces and cells) by `weights` and spread each share
+    evenly over the radii it swept, from xi_old R_old to xi_new R_new (its mapped positions
+    at the two ends), on the equal bins of `substrate` over [0, 1]."""
     n_bins = substrate.shape[0]
     total = 0.0
     for j in range(weights.shape[0]):
@@ -49,8 +49,8 @@ def lay_faces(substrate, positions, weights, amount, radius_old, radius_new):
             if not weights[j] > 0.0:
                 continue
             share = amount * weights[j] / total
-            a = positions[j] * radius_old
-            b = positions[j] * radius_new
+            a = positions_old[j] * radius_old
+            b = positions_new[j] * radius_new
         else:  # nothing flows anywhere: the step's deposit (if any) goes to the line
             if j > 0:
                 break
