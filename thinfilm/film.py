@@ -92,6 +92,7 @@ class FilmWorkspace(NamedTuple):
     row_d: np.ndarray  #: d D' / d z
     phi: np.ndarray  #: the volume flux Phi at the faces
     deposit: np.ndarray  #: the deposition rates at each face and in each cell
+    deposit_at: np.ndarray  #: where each face's deposit is left (xi; the cells' entries unused)
     dry: np.ndarray  #: the cells' dry fractions
 
 
@@ -429,12 +430,12 @@ class ThinFilmPDE(pde.PDEBase):
         speed, ds_dr, ds_dv = self.line_speed(y, k_cl)
         if work is None:
             work = self.workspace()
-        f, band, col_r, col_v, u, v, row_d, phi, deposit, dry = work
+        f, band, col_r, col_v, u, v, row_d, phi, deposit, deposit_at, dry = work
         ok, dep_dr, dep_dv = kernels.evaluate(
             y[: self.nz], y[self.i_radius], speed, ds_dr, ds_dv,
             self.xi, self.xi_face, self.dxi, self.cell_factor, self.mobility, self.v0,
             self.flux_weight, self.cutoff, self.diffusion, self.dry_rate_factor / y[self.i_radius],
-            want_jac, f, band, col_r, col_v, u, v, row_d, phi, deposit, dry,
+            want_jac, f, band, col_r, col_v, u, v, row_d, phi, deposit, deposit_at, dry,
         )  # fmt: skip
         if not ok:
             raise FloatingPointError("the whole film is thinner than the evaporation cut-off")
@@ -446,7 +447,7 @@ class ThinFilmPDE(pde.PDEBase):
         return FilmWorkspace(
             np.zeros(self.size), np.zeros((kernels.BAND_ROWS, nz)), np.zeros(nz), np.zeros(nz),
             np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(self.n + 1), np.zeros(2 * self.n + 1),
-            np.zeros(self.n),
+            self.deposit_from.copy(), np.zeros(self.n),
         )  # fmt: skip
 
     def rhs(self, y, k_cl: float) -> np.ndarray:
@@ -457,7 +458,7 @@ class ThinFilmPDE(pde.PDEBase):
         """The Jacobian the integrator uses, as a dense matrix (for tests and checks)."""
         work = self.workspace()
         _, (_, ds_dr, ds_dv, dep_dr, dep_dv) = self.evaluate(y, k_cl, True, work)
-        _, band, col_r, col_v, u, v, row_d, _, _, _ = work
+        _, band, col_r, col_v, u, v, row_d, _, _, _, _ = work
         nz, size = self.nz, self.size
         jac = np.zeros((size, size))
         ku = kernels.KU

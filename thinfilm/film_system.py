@@ -79,6 +79,9 @@ class FilmSystem(StiffSystem):
         # last step
         self._rates_latest = np.zeros(2 * n + 1)
         self._rates_old = self._rates_new = self._rates_latest
+        # where the faces' deposits are left (xi), likewise: the dry edge inside a cell moves
+        self._at_latest = film.deposit_from[: n + 1].copy()
+        self._at_old = self._at_new = self._at_latest
         self._laid = None  # (t, deposit, radius) up to which the substrate is laid
         #: (t, theta) of the measured angle at the last accepted step ends of this phase,
         #: for the slip phase's rate (`angle_trend_rate`)
@@ -112,10 +115,11 @@ class FilmSystem(StiffSystem):
             self._extras = extras
             self._speed_row = film.speed_row(y, self.k_cl)
         self._rates_latest = self.work.deposit.copy()
+        self._at_latest = self.work.deposit_at[: film.n + 1].copy()
         return f.copy()
 
     def factor(self, gh):
-        _, band, col_r, col_v, u, v, _, _, _, _ = self.work
+        _, band, col_r, col_v, u, v, _, _, _, _, _ = self.work
         # a pinned line (k_cl = inf) has dR/dt = 0 identically: the stages' R and V parts
         # do not feed back into the cells through R, and V enters only through the speed
         ok, self._sm_denominator = kernels.factor_bordered(
@@ -143,7 +147,7 @@ class FilmSystem(StiffSystem):
         return True
 
     def solve(self, r):
-        _, band, _, _, _, v, row_d, _, _, _ = self.work
+        _, band, _, _, _, v, row_d, _, _, _, _ = self.work
         _, _, _, dep_dr, dep_dv = self._extras
         a, b, c = self._rv
         out = np.empty(self.size)
@@ -265,11 +269,13 @@ class FilmSystem(StiffSystem):
     def integrator_started(self, integrator):
         # the last evaluation was at the start
         self._rates_new = self._rates_latest
+        self._at_new = self._at_latest
         self._angle_history = [(integrator.t, self.film.angle(integrator.y))]
 
     def step_accepted(self, integrator):
         # the last evaluation was at the end of the step
         self._rates_old, self._rates_new = self._rates_new, self._rates_latest
+        self._at_old, self._at_new = self._at_new, self._at_latest
         self._angle_history.append((integrator.t, self.film.angle(integrator.y)))
         del self._angle_history[:-3]
 
@@ -278,8 +284,10 @@ class FilmSystem(StiffSystem):
 
         The increment of D is shared among the faces and cells in proportion to the
         trapezoidal mean of their deposition rates at the two ends of the step, and laid
-        over the radii each swept during it: xi R of the face, or the cell's annulus, its
-        content spread evenly over it (`thinfilm.kernels.dry_deposit`).
+        over the radii each swept during it: xi R of where a face's deposit is left (the
+        face, or where the film of the partly dry cell it leaves crosses the cut-off, linear
+        in time between the step's ends), or a cell's annulus, its content spread evenly
+        over it (`thinfilm.kernels.dry_deposit`).
         """
         film = self.film
         if self._laid is None or t < self._laid[0]:  # a (re)start: nothing to lay yet
@@ -292,9 +300,18 @@ class FilmSystem(StiffSystem):
         deposit, radius = y[film.i_deposit - film.i_radius], y[0]
         t_laid, deposit_laid, radius_laid = self._laid
         weights = 0.5 * (self._rates_old + self._rates_new)
-        kernels.lay_faces(
-            self.substrate, film.deposit_from, film.deposit_to, weights, deposit - deposit_laid, radius_laid, radius
-        )
+        # a face's deposit is left where it is at the step's ends (the one end's where it is
+        # off at the other), linear in time between; a cell's over the cell
+        n = film.n + 1
+        at_old = np.where(self._rates_old[:n] > 0.0, self._at_old, self._at_new)
+        at_new = np.where(self._rates_new[:n] > 0.0, self._at_new, self._at_old)
+        span = integrator.t - integrator.t_old
+        s_laid = min(max((t_laid - integrator.t_old) / span, 0.0), 1.0) if span > 0.0 else 0.0
+        s_now = min(max((t - integrator.t_old) / span, 0.0), 1.0) if span > 0.0 else 1.0
+        start, end = film.deposit_from.copy(), film.deposit_to.copy()
+        start[:n] = at_old + s_laid * (at_new - at_old)
+        end[:n] = at_old + s_now * (at_new - at_old)
+        kernels.lay_faces(self.substrate, start, end, weights, deposit - deposit_laid, radius_laid, radius)
         self._laid = (t, deposit, radius)
 
     # ------------------------------------------------------------------------ words and numbers

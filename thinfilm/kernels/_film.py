@@ -92,6 +92,16 @@ def _dry_fraction(inner, outer, level):
 
 
 @njit(cache=True, inline="always")
+def _dry_edge(h, xi_face, dxi, cutoff, dry, i):
+    """Where the film of the partly dry cell i, linear between its face heights, crosses
+    the cut-off (xi)."""
+    inner = h[0] if i == 0 else 0.5 * (h[i - 1] + h[i])
+    if inner >= cutoff:  # the outer part is dry
+        return xi_face[i] + (1.0 - dry[i]) * dxi
+    return xi_face[i + 1] - (1.0 - dry[i]) * dxi
+
+
+@njit(cache=True, inline="always")
 def _van_leer(a, b):
     """van Leer's limited slope 2ab/(a+b) of two one-sided differences (0 unless they have
     the same sign), and its derivatives in a and b."""
@@ -255,7 +265,7 @@ def _diffusion_coefficient(diffusion, xf, v0, dxi):
 @njit(cache=True, inline="always")
 def _face_fluxes(
     h, conc, slope, kap, dry, xi_face, speed, prefactor, flux_scale, cutoff, diffusion, v0, dxi,
-    f, phi_out, deposit_out,
+    f, phi_out, deposit_out, deposit_at,
 ):  # fmt: skip
     """Add the volume and solute fluxes of every interior face to the cells it separates,
     and the solute it leaves on the substrate to D'; Phi_j into phi_out, the deposits into
@@ -271,6 +281,11 @@ def _face_fluxes(
         receiver, direction = _receiver(j, phi)
         deposit = direction * _left_fraction(j, n, phi, dry[receiver]) * psi_adv
         deposit_out[j] = deposit
+        deposit_at[j] = xf
+        if deposit != 0.0 and up < n - 1 and 0.0 < dry[up] < 1.0:
+            # out of a partly dry cell: the solute leaves its wet part where the film
+            # crosses the cut-off, inside that cell
+            deposit_at[j] = _dry_edge(h, xi_face, dxi, cutoff, dry, up)
         psi = psi_adv
         if diffusion > 0.0 and j < n - 1:
             psi -= _diffusion_coefficient(diffusion, xf, v0, dxi) * hf * (conc[j] - conc[j - 1])
@@ -593,7 +608,7 @@ def _evaporation(h, radius, cell_factor, r2, flux_weight, cutoff, want_jac, f, b
 def evaluate(
     z, radius, speed, dspeed_dradius, dspeed_dvolume,
     xi, xi_face, dxi, cell_factor, mobility, v0, flux_weight, cutoff, diffusion, dry_rate,
-    want_jac, f, band, col_radius, col_volume, rank_u, rank_v, row_deposit, phi_out, deposit_out, dry,
+    want_jac, f, band, col_radius, col_volume, rank_u, rank_v, row_deposit, phi_out, deposit_out, deposit_at, dry,
 ):  # fmt: skip
     """Fill f (length 2n+2: z part, then dR, dV, dE, dD) and, if want_jac, the Jacobian.
 
@@ -637,7 +652,7 @@ def evaluate(
     flux_scale = mobility / (r2 * radius * dxi)
     _face_fluxes(
         h, conc, slope, kap, dry, xi_face, speed, prefactor, flux_scale, cutoff, diffusion, v0, dxi,
-        f, phi_out, deposit_out,
+        f, phi_out, deposit_out, deposit_at,
     )  # fmt: skip
 
     dep_dradius = 0.0
