@@ -110,22 +110,51 @@ def test_pinned_solute_inside_r_converges_in_the_grid_at_second_order():
     assert np.all((orders > 1.7) & (orders < 2.6)), orders
 
 
-@pytest.mark.slow
-def test_pinned_deposited_fraction_converges_in_the_grid():
-    """The deposited fraction of the pinned drop at V = 0.5, n_cells = 200 .. 1600, rtol
-    1e-7: monotone with observed orders 1.8..3.5 (measured 0.080036, 0.082502, 0.082987,
-    0.083043: orders 2.3, 3.1; with the taper of the cell mean: 0.08194, 0.08237, 0.08298,
-    0.08300, no order). n_cells = 100 is left out: the tapered band (cut-off 1e-3) is
-    thinner than its line cell. At n_cells = 3200 it is 0.083008 (rtol 1e-7 and 1e-8
-    alike), 4e-4 relative below 1600: the limit of this estimate. About 6 s."""
-    values = []
-    for n in (200, 400, 800, 1600):
-        ds = thinfilm.simulate(PINNED, n_cells=n, rtol=1e-7, volume_end=0.45, output_interval=0.01, progress=False)
+@pytest.fixture(scope="module")
+def pinned_to_the_end():
+    """The pinned drop (k_ev = 1e-3, default cut-off 1e-3) to the end of drying on
+    n_cells = 100, 200, 400, 800 at rtol 1e-7: the deposited fraction at V = 0.5, 0.25, 0.1
+    and F(0.5), F(0.9) at the end, one row per grid. About 12 s."""
+    rows = []
+    for n in (100, 200, 400, 800):
+        ds = thinfilm.simulate(PINNED, n_cells=n, rtol=1e-7, output_interval=0.01, progress=False)
         order = np.argsort(ds["volume"].values)
-        values.append(np.interp(0.5, ds["volume"].values[order], ds["deposited_fraction"].values[order]))
-    differences, orders = observed(values, 2.0)
+        volume, deposited = ds["volume"].values[order], ds["deposited_fraction"].values[order]
+        fractions = [np.interp(v, volume, deposited) for v in (0.5, 0.25, 0.1)]
+        rows.append([*fractions, *thinfilm.cumulative_deposit(ds, np.array([0.5, 0.9]))])
+    return np.array(rows)
+
+
+@pytest.mark.slow
+def test_pinned_deposited_fraction_converges_in_the_grid(pinned_to_the_end):
+    """The deposited fraction at V = 0.25 and 0.1 converges monotonically from
+    n_cells = 100, observed orders 1.2..3 (measured V = 0.25: 0.254351, 0.257489, 0.258740,
+    0.258937, orders 1.33, 2.67, and 0.258986 at 1600, order 1.99; V = 0.1: 0.501696 ..
+    0.503152, orders 1.97, 2.41). Before a cell's dry share counted as deposited (its whole
+    solute drained at a rate ~ its dry fraction, a lump as the dry edge entered it) V = 0.25
+    turned at 400: 0.26346, 0.26090, 0.25883, 0.25902. At V = 0.5 the sequence is monotone
+    from n_cells = 200, where the band thinner than the cut-off leaves the line cell
+    (0.077752, 0.082337, 0.082761: order 3.4; 0.082902 at 1600, order 1.6)."""
+    differences, orders = observed(pinned_to_the_end[:, 1:3], 2.0)
     assert np.all(np.sign(differences) == np.sign(differences[0])), differences
-    assert np.all((orders > 1.8) & (orders < 3.5)), orders
+    assert np.all((orders > 1.2) & (orders < 3.0)), orders
+    differences, orders = observed(pinned_to_the_end[1:, 0], 2.0)
+    assert np.all(np.sign(differences) == np.sign(differences[0])), differences
+    assert np.all(orders > 1.5), orders
+
+
+@pytest.mark.slow
+def test_pinned_deposit_at_the_end_of_drying_converges_in_the_grid(pinned_to_the_end):
+    """F(0.5) and F(0.9), the solute deposited inside r at the end of drying, converge
+    monotonically from n_cells = 100 at second order (measured F(0.5): 0.231227, 0.232429,
+    0.232746, 0.232814, orders 1.92, 2.22; F(0.9): 0.648576, 0.649432, 0.649617, 0.649635,
+    orders 2.2, 3.4). Before, F(0.5) was 0.231756, 0.232001, 0.232971, 0.233020 from
+    n_cells = 200: no order. Inside the coffee ring (r > 0.93) F(r) has no order up to
+    n_cells = 800: the ring is laid while the band thinner than the cut-off is a cell or
+    less wide."""
+    differences, orders = observed(pinned_to_the_end[:, 3:], 2.0)
+    assert np.all(np.sign(differences) == np.sign(differences[0])), differences
+    assert np.all((orders > 1.6) & (orders < 3.6)), orders
 
 
 def test_richardson_estimate_of_a_known_sequence():
