@@ -41,11 +41,13 @@ van Leer's limited slope: second order where the concentration is smooth.
 
 Deposit. Film thinner than the evaporation cut-off is the drop's dry edge: solute carried
 into it is left on the substrate where it enters, and solute it overtakes as the drop
-thins is laid down where it is, at DRY_DEPOSIT_RATE times the rate at which such a film
-evaporates (`thinfilm.kernels.evaluate`: the cells' dry fractions, between the face
-heights, make the rule converge with the grid). The outermost cell is always at the line:
-solute that enters it is deposited at R(t), and the solute it held initially, a fraction
-O(1/n_cells^2), is laid down at R0 at t = 0. A run ends when the film is nowhere thicker
+thins is on the substrate where it is: a cell's share of its content in its dry fraction,
+between the face heights, counts as deposited (`thinfilm.kernels.evaluate`,
+`thinfilm.kernels.dry_deposit`), so that the deposit follows the edge across a cell and
+converges at second order with the grid; a cell dry throughout lays down what it still
+holds at DRY_DEPOSIT_RATE times the rate at which such a film evaporates. The outermost
+cell is always at the line: solute that enters it is deposited at R(t), and the solute it
+held initially, a fraction O(1/n_cells^2), is laid down at R0 at t = 0. A run ends when the film is nowhere thicker
 than twice the cut-off (`thinfilm.film_system.DRY_HEIGHT`), or, with the line receding,
 thinner than that on average (`THIN_HEIGHT`); what it still holds then dries in place
 (`thinfilm.dataset.deposit_density`).
@@ -69,9 +71,10 @@ from .settings import check_scene, resolve
 
 #: the fields of the film's state on the mapped grid, in this order
 FIELD_NAMES = ("height", "solute")
-#: how many times faster than a film of the cut-off height evaporates the solute it holds
-#: is laid down (`thinfilm.kernels.evaluate`): fast, so that the deposit follows the dry
-#: edge closely; the sharp rule (at once) is the limit
+#: how many times faster than a film of the cut-off height evaporates a cell dry throughout
+#: lays down the solute it still holds (`thinfilm.kernels.evaluate`): solute that counts as
+#: deposited already, so this only moves it from the cell to D, and does not change the
+#: deposited fraction
 DRY_DEPOSIT_RATE = 100.0
 
 

@@ -284,10 +284,10 @@ class FilmSystem(StiffSystem):
 
         The increment of D is shared among the faces and cells in proportion to the
         trapezoidal mean of their deposition rates at the two ends of the step, and laid
-        over the radii each swept during it: xi R of where a face's deposit is left (the
-        face, or where the film of the partly dry cell it leaves crosses the cut-off, linear
-        in time between the step's ends), or a cell's annulus, its content spread evenly
-        over it (`thinfilm.kernels.dry_deposit`).
+        over the radii each swept in the step: xi R of where a face's deposit is left (the
+        face, or where the film of the partly dry cell it leaves crosses the cut-off, from
+        its place at one end of the step to that at the other), or a cell's annulus, its
+        content spread evenly over it (`thinfilm.kernels.dry_deposit`).
         """
         film = self.film
         if self._laid is None or t < self._laid[0]:  # a (re)start: nothing to lay yet
@@ -300,17 +300,14 @@ class FilmSystem(StiffSystem):
         deposit, radius = y[film.i_deposit - film.i_radius], y[0]
         t_laid, deposit_laid, radius_laid = self._laid
         weights = 0.5 * (self._rates_old + self._rates_new)
-        # a face's deposit is left where it is at the step's ends (the one end's where it is
-        # off at the other), linear in time between; a cell's over the cell
+        # a face's deposit is left over where it is at the step's two ends (the one end's
+        # where it is off at the other), a cell's over the cell: each part of a step is laid
+        # alike, so that the parts add up to the step's (D interpolated inside a step need
+        # not grow monotonically: what one part lays too much, the next takes back)
         n = film.n + 1
-        at_old = np.where(self._rates_old[:n] > 0.0, self._at_old, self._at_new)
-        at_new = np.where(self._rates_new[:n] > 0.0, self._at_new, self._at_old)
-        span = integrator.t - integrator.t_old
-        s_laid = min(max((t_laid - integrator.t_old) / span, 0.0), 1.0) if span > 0.0 else 0.0
-        s_now = min(max((t - integrator.t_old) / span, 0.0), 1.0) if span > 0.0 else 1.0
         start, end = film.deposit_from.copy(), film.deposit_to.copy()
-        start[:n] = at_old + s_laid * (at_new - at_old)
-        end[:n] = at_old + s_now * (at_new - at_old)
+        start[:n] = np.where(self._rates_old[:n] > 0.0, self._at_old, self._at_new)
+        end[:n] = np.where(self._rates_new[:n] > 0.0, self._at_new, self._at_old)
         kernels.lay_faces(self.substrate, start, end, weights, deposit - deposit_laid, radius_laid, radius)
         self._laid = (t, deposit, radius)
 

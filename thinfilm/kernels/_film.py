@@ -625,16 +625,23 @@ def evaluate(
     Deposition: solute is left on the substrate where the film is thinner than the
     cut-off, the drying edge of the drop (there it no longer evaporates and hardly flows,
     mobility h^3). Each cell's dry fraction f_i (returned in `dry`) is the part of it
-    where the film, linear between the face heights, is thinner than the cut-off. The
-    solute a face carries into a cell is left at that face in the cell's dry fraction (all
-    of it into the line cell), and the solute a cell holds is laid down at the rate
-    dry_rate * f_i (the dry edge overtaking it as the drop thins; dry_rate = 100 J/cutoff,
-    `thinfilm.film.DRY_DEPOSIT_RATE`); rates at the faces, then the cells, go to
-    deposit_out. As the grid is refined this converges to one sharp rule, whatever the
-    number of cells across the tapered band: solute is deposited where it enters, or is
-    overtaken by, film thinner than the cut-off. A smooth fraction 1 - T(h/cutoff) of the
-    flux at every face would not converge: the finer the grid, the more faces take a
-    share. f_i is continuous in the heights, so the right-hand side is too.
+    where the film, linear between the face heights, is thinner than the cut-off. A cell's
+    solute is its content spread evenly over the cell, and the share f_i of it is on the
+    substrate already (`dry_deposit`; the deposited fraction of a state is D + sum f_i
+    m_i): as the dry edge sweeps across a cell the deposit grows with the part it has
+    overtaken. Solute a face carries into the line cell or into a cell dry throughout is
+    left at the face, or, if it leaves a partly dry cell, where that cell's film crosses
+    the cut-off (`deposit_at`); a cell dry throughout lays down what it still holds at
+    dry_rate (100 J/cutoff, `thinfilm.film.DRY_DEPOSIT_RATE`), over its annulus: both move
+    solute that counts as deposited already from the cells to D. Rates at the faces, then
+    the cells, go to deposit_out. As the grid is refined this converges, at second order,
+    to one sharp rule whatever the number of cells across the tapered band: solute is
+    deposited where it enters, or is overtaken by, film thinner than the cut-off. The
+    rule before, each cell's whole solute drained at dry_rate * f_i and a share f_i of a
+    face's inflow left at the face, laid a cell's solute in a lump as the edge entered
+    it, so that the deposited fraction had no order in the grid; a smooth fraction
+    1 - T(h/cutoff) of the flux at every face would not converge either: the finer the
+    grid, the more faces take a share.
     """
     n = xi.shape[0]
     nz = 2 * n - 1
