@@ -86,6 +86,8 @@ class FilmSystem(StiffSystem):
         #: (t, theta) of the measured angle at the last accepted step ends of this phase,
         #: for the slip phase's rate (`angle_trend_rate`)
         self._angle_history: list[tuple[float, float]] = []
+        #: how many step ends the trend reads: a polynomial of the method's order
+        self._trend_points = 3
 
     # ------------------------------------------------------------------------ state
     def pack(self, data):
@@ -235,22 +237,31 @@ class FilmSystem(StiffSystem):
         return min(theta - self.scene.theta_r - margin, -rate)
 
     def angle_trend_rate(self, t: float) -> float:
-        """d theta / dt at t of the parabola through the measured angle at the last three
-        step ends of this phase (the line through two after its first step).
+        """d theta / dt at t of the polynomial through the measured angle at the last step
+        ends of this phase: three (a parabola) with ROS2, four (a cubic) with the
+        third-order ROS34PW2, fewer after its first steps (a line through two).
 
         The accepted states carry the step's local error, not the stiff rates times it,
-        so the angle's values there are smooth in time; the parabola's slope is second
-        order in the step."""
-        points = self._angle_history[-3:]
-        if len(points) == 2:
-            (t0, a0), (t1, a1) = points
-            return (a1 - a0) / (t1 - t0)
-        (t0, a0), (t1, a1), (t2, a2) = points
-        return (
-            a0 * ((t - t1) + (t - t2)) / ((t0 - t1) * (t0 - t2))
-            + a1 * ((t - t0) + (t - t2)) / ((t1 - t0) * (t1 - t2))
-            + a2 * ((t - t0) + (t - t1)) / ((t2 - t0) * (t2 - t1))
-        )
+        so the angle's values there are smooth in time; the polynomial's slope is of the
+        method's order in the step (a parabola's, second order, moved ROS34PW2's rings by
+        its long steps' h^2: ring 2 of the Fig. 2 scene was not monotone in rtol)."""
+        points = self._angle_history[-self._trend_points :]
+        rate = 0.0
+        for k, (t_k, a_k) in enumerate(points):
+            # derivative at t of the Lagrange basis polynomial of node k
+            others = [t_m for m, (t_m, _) in enumerate(points) if m != k]
+            denominator = 1.0
+            for t_m in others:
+                denominator *= t_k - t_m
+            numerator = 0.0
+            for skip in range(len(others)):
+                term = 1.0
+                for m, t_m in enumerate(others):
+                    if m != skip:
+                        term *= t - t_m
+                numerator += term
+            rate += a_k * numerator / denominator
+        return rate
 
     def trajectory_rate(self, integrator, t):
         """dy/dt of the computed trajectory in the last step, for the switching rule.
@@ -271,13 +282,14 @@ class FilmSystem(StiffSystem):
         self._rates_new = self._rates_latest
         self._at_new = self._at_latest
         self._angle_history = [(integrator.t, self.film.angle(integrator.y))]
+        self._trend_points = 3 if integrator.method == "ros2" else 4
 
     def step_accepted(self, integrator):
         # the last evaluation was at the end of the step
         self._rates_old, self._rates_new = self._rates_new, self._rates_latest
         self._at_old, self._at_new = self._at_new, self._at_latest
         self._angle_history.append((integrator.t, self.film.angle(integrator.y)))
-        del self._angle_history[:-3]
+        del self._angle_history[: -self._trend_points]
 
     def record_until(self, integrator, t):
         """Lay the solute deposited since the last call, up to t inside the current step.
