@@ -58,6 +58,8 @@ class FilmSystem(StiffSystem):
         self.scene = film.scene
         self.model = film.model
         self.size = film.size
+        # R and V follow Eq. 9 and dV/dt = -R: smooth, read at every switch (the rings)
+        self.smooth_components = slice(film.i_radius, film.i_volume + 1)
         self.volume_end = film.volume_end
         self.work = film.workspace()
         n, nz = film.n, film.nz
@@ -291,8 +293,9 @@ class FilmSystem(StiffSystem):
         self._angle_history.append((integrator.t, self.film.angle(integrator.y)))
         del self._angle_history[: -self._trend_points]
 
-    def record_until(self, integrator, t):
-        """Lay the solute deposited since the last call, up to t inside the current step.
+    def record_until(self, integrator, t, y=None):
+        """Lay the solute deposited since the last call, up to t inside the current step
+        (where the state is `y`, if given: a run goes on from it after an event).
 
         The increment of D is shared among the faces and cells in proportion to the
         trapezoidal mean of their deposition rates at the two ends of the step, and laid
@@ -303,12 +306,18 @@ class FilmSystem(StiffSystem):
         """
         film = self.film
         if self._laid is None or t < self._laid[0]:  # a (re)start: nothing to lay yet
-            y = integrator.dense(t) if t < integrator.t else integrator.y
+            if y is None:
+                y = integrator.dense(t) if t < integrator.t else integrator.y
             self._laid = (t, y[film.i_deposit], y[film.i_radius])
             return
         if t == self._laid[0]:
             return
-        y = integrator.dense(t, slice(film.i_radius, film.size)) if t < integrator.t else integrator.y[film.i_radius :]
+        if y is not None:
+            y = y[film.i_radius :]
+        elif t < integrator.t:
+            y = integrator.dense(t, slice(film.i_radius, film.size))
+        else:
+            y = integrator.y[film.i_radius :]
         deposit, radius = y[film.i_deposit - film.i_radius], y[0]
         t_laid, deposit_laid, radius_laid = self._laid
         weights = 0.5 * (self._rates_old + self._rates_new)

@@ -234,15 +234,45 @@ class RosenbrockIntegrator:
         state's residual there (measured: a sign-alternating oscillation of the height,
         fourth difference 1.7e-7 in the inner fifth of the pinned drop at n_cells = 1600,
         6.5e-15 at the step's ends). Output samples and the states a run restarts from
-        after a switch are taken from here.
+        after a switch are taken from here. The system's `smooth_components` (the film's
+        contact radius and volume), which have no stiff modes, take the cubic Hermite
+        interpolant, third order: the quadratic's h^3 error in R at a switch put the
+        ROS34PW2 steps' length into the ring radii.
         """
         h = self.t - self.t_old
         if h <= 0.0:
             return self.y[components].copy()
         s = (t - self.t_old) / h
-        y_old = self.y_old[components]
-        start = h * self.k1_old[components]
-        return y_old + s * start + s * s * (self.y[components] - y_old - start)
+        start = h * self.k1_old
+        y = self.y_old + s * start + s * s * (self.y - self.y_old - start)
+        smooth = self.system.smooth_components
+        if smooth.stop > smooth.start:
+            h00, h10 = (1.0 + 2.0 * s) * (1.0 - s) ** 2, s * (1.0 - s) ** 2
+            h01, h11 = s * s * (3.0 - 2.0 * s), s * s * (s - 1.0)
+            y[smooth] = h00 * self.y_old[smooth] + h10 * h * self.f_old[smooth]
+            y[smooth] += h01 * self.y[smooth] + h11 * h * self.f[smooth]
+        return y[components].copy()
+
+    def stepped_state(self, t):
+        """The state at time t in the last step (t_old < t <= t) by a step of the method
+        from the step's start to t, with the Jacobian in hand (a W-method keeps its order
+        with it): an error of the method's order, where `dense` has the quadratic's
+        (measured: with ROS34PW2's long steps the states a run restarted from after a
+        switch carried h^3, and the rings were not monotone in rtol). `dense` if the step
+        fails."""
+        h = t - self.t_old
+        if not h > 0.0 or t >= self.t:
+            return self.dense(t)
+        saved = (self.t, self.y, self.f, self.n_rejected, self.h)
+        self.t, self.y, self.f = self.t_old, self.y_old, self.f_old
+        y_new = None
+        if self.system.factor(self.gamma * h):
+            stages = self._ros2_stages(h) if self.method == "ros2" else self._ros34pw2_stages(h)
+            if stages is not None and np.all(np.isfinite(stages[0])) and self.system.admissible(stages[0]):
+                y_new = stages[0]
+        self.t, self.y, self.f, self.n_rejected, self.h = saved
+        self._factored_h = None  # the factorisation is now that of this step
+        return y_new if y_new is not None else self.dense(t)
 
     def dense_derivative(self, t, components=slice(None)):
         """Time derivative at t of the cubic Hermite interpolant of the step (f at its ends).

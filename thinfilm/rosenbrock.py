@@ -280,11 +280,16 @@ class RosenbrockSolver(SolverBase):
     def _fire(self, name: str, t: float) -> bool:
         """Act on the event `name` at t; True if it ends the run."""
         integrator, system = self.integrator, self.system
-        y = integrator.dense(t) if t < integrator.t else integrator.y.copy()
+        inside = t < integrator.t
+        # a run that goes on starts from a step of the method to t (`stepped_state`); one
+        # that ends does so where the event's function, on the interpolant, is zero
+        y = integrator.stepped_state(t) if inside else integrator.y.copy()
         ydot = integrator.dense_derivative(t)
-        system.record_until(integrator, t)
         mode_before = system.mode
         y_after, terminal = system.handle_event(name, t, y, ydot)
+        if terminal and inside:
+            y = integrator.dense(t)
+        system.record_until(integrator, t, None if terminal else y)
         self.event_log.append(EventRecord(t, name, y, ydot, mode_before, system.mode, terminal))
         self.info["events"].append((name, float(t)))
         if terminal:

@@ -42,6 +42,9 @@ class StiffSystem:
 
     #: length of the state vector y
     size: int = 0
+    #: components with no stiff modes, interpolated inside a step by the cubic Hermite
+    #: interpolant (third order) instead of the quadratic (`RosenbrockIntegrator.dense`)
+    smooth_components: slice = slice(0, 0)
 
     # ------------------------------------------------------------------ state
     def pack(self, data: np.ndarray) -> np.ndarray:
@@ -101,8 +104,9 @@ class StiffSystem:
     def step_accepted(self, integrator) -> None:
         """Called after every accepted step (its last evaluation was at the step's end)."""
 
-    def record_until(self, integrator, t: float) -> None:
-        """Called with times that only increase: account for the trajectory up to `t`."""
+    def record_until(self, integrator, t: float, y=None) -> None:
+        """Called with times that only increase: account for the trajectory up to `t`
+        (`y`: the state there where the caller has it, else the integrator's interpolant)."""
 
     @property
     def mode(self) -> int:
