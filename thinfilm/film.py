@@ -73,9 +73,11 @@ from .settings import check_scene, resolve
 FIELD_NAMES = ("height", "solute")
 #: how many times faster than a film of the cut-off height evaporates a cell dry throughout
 #: lays down the solute it still holds (`thinfilm.kernels.evaluate`): solute that counts as
-#: deposited already, so this only moves it from the cell to D, and does not change the
-#: deposited fraction
-DRY_DEPOSIT_RATE = 100.0
+#: deposited already and no longer flows, so this only moves it from the cell to D where
+#: it is, and does not change the deposited fraction. At 100 times this rate the decay was
+#: stiffer than ROS34PW2's long steps with a kept Jacobian could follow (the deposit of the
+#: pinned drop's late sweep came out with bins of -2e3 R0^-2 at n_cells = 400)
+DRY_DEPOSIT_RATE = 1.0
 
 
 def friction_of(scene: Scene, state: int) -> float:

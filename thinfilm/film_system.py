@@ -81,6 +81,9 @@ class FilmSystem(StiffSystem):
         # last step
         self._rates_latest = np.zeros(2 * n + 1)
         self._rates_old = self._rates_new = self._rates_latest
+        # the cells' dry fractions, likewise: a cell dry at both ends lays exactly what it lost
+        self._dry_latest = np.zeros(n)
+        self._dry_old = self._dry_new = self._dry_latest
         # where the faces' deposits are left (xi), likewise: the dry edge inside a cell moves
         self._at_latest = film.deposit_from[: n + 1].copy()
         self._at_old = self._at_new = self._at_latest
@@ -119,6 +122,7 @@ class FilmSystem(StiffSystem):
             self._extras = extras
             self._speed_row = film.speed_row(y, self.k_cl)
         self._rates_latest = self.work.deposit.copy()
+        self._dry_latest = self.work.dry.copy()
         self._at_latest = self.work.deposit_at[: film.n + 1].copy()
         return f.copy()
 
@@ -282,6 +286,7 @@ class FilmSystem(StiffSystem):
     def integrator_started(self, integrator):
         # the last evaluation was at the start
         self._rates_new = self._rates_latest
+        self._dry_new = self._dry_latest
         self._at_new = self._at_latest
         self._angle_history = [(integrator.t, self.film.angle(integrator.y))]
         self._trend_points = 3 if integrator.method == "ros2" else 4
@@ -289,6 +294,7 @@ class FilmSystem(StiffSystem):
     def step_accepted(self, integrator):
         # the last evaluation was at the end of the step
         self._rates_old, self._rates_new = self._rates_new, self._rates_latest
+        self._dry_old, self._dry_new = self._dry_new, self._dry_latest
         self._at_old, self._at_new = self._at_new, self._at_latest
         self._angle_history.append((integrator.t, self.film.angle(integrator.y)))
         del self._angle_history[: -self._trend_points]
@@ -297,7 +303,8 @@ class FilmSystem(StiffSystem):
         """Lay the solute deposited since the last call, up to t inside the current step
         (where the state is `y`, if given: a run goes on from it after an event).
 
-        The increment of D is shared among the faces and cells in proportion to the
+        A cell dry throughout at both ends of the step lays what its solute fell by; the
+        rest of the increment of D is shared among the faces and cells in proportion to the
         trapezoidal mean of their deposition rates at the two ends of the step, and laid
         over the radii each swept in the step: xi R of where a face's deposit is left (the
         face, or where the film of the partly dry cell it leaves crosses the cut-off, from
@@ -305,32 +312,39 @@ class FilmSystem(StiffSystem):
         content spread evenly over it (`thinfilm.kernels.dry_deposit`).
         """
         film = self.film
+        if y is None:
+            y = integrator.dense(t) if t < integrator.t else integrator.y
         if self._laid is None or t < self._laid[0]:  # a (re)start: nothing to lay yet
-            if y is None:
-                y = integrator.dense(t) if t < integrator.t else integrator.y
-            self._laid = (t, y[film.i_deposit], y[film.i_radius])
+            self._laid = (t, y[film.i_deposit], y[film.i_radius], y[film.sl_m].copy())
             return
         if t == self._laid[0]:
             return
-        if y is not None:
-            y = y[film.i_radius :]
-        elif t < integrator.t:
-            y = integrator.dense(t, slice(film.i_radius, film.size))
-        else:
-            y = integrator.y[film.i_radius :]
-        deposit, radius = y[film.i_deposit - film.i_radius], y[0]
-        t_laid, deposit_laid, radius_laid = self._laid
+        deposit, radius, solute = y[film.i_deposit], y[film.i_radius], y[film.sl_m]
+        t_laid, deposit_laid, radius_laid, solute_laid = self._laid
+        n = film.n + 1
         weights = 0.5 * (self._rates_old + self._rates_new)
+        # a cell dry throughout at both ends of the step holds solute that does not flow:
+        # what it lost, it laid over its annulus (exactly, where the rates' trapezoid would
+        # misplace a fast decay)
+        dry = (self._dry_old[:-1] == 1.0) & (self._dry_new[:-1] == 1.0)
+        drained = np.zeros_like(weights)
+        drained[n : n + film.n - 1] = np.where(dry, np.maximum(solute_laid - solute, 0.0), 0.0)
+        weights[n : n + film.n - 1][dry] = 0.0
+        laid_by_cells = float(np.sum(drained))
+        if laid_by_cells > 0.0:
+            kernels.lay_faces(
+                self.substrate, film.deposit_from, film.deposit_to, drained, laid_by_cells, radius_laid, radius
+            )
         # a face's deposit is left over where it is at the step's two ends (the one end's
         # where it is off at the other), a cell's over the cell: each part of a step is laid
         # alike, so that the parts add up to the step's (D interpolated inside a step need
         # not grow monotonically: what one part lays too much, the next takes back)
-        n = film.n + 1
         start, end = film.deposit_from.copy(), film.deposit_to.copy()
         start[:n] = np.where(self._rates_old[:n] > 0.0, self._at_old, self._at_new)
         end[:n] = np.where(self._rates_new[:n] > 0.0, self._at_new, self._at_old)
-        kernels.lay_faces(self.substrate, start, end, weights, deposit - deposit_laid, radius_laid, radius)
-        self._laid = (t, deposit, radius)
+        rest = deposit - deposit_laid - laid_by_cells
+        kernels.lay_faces(self.substrate, start, end, weights, rest, radius_laid, radius)
+        self._laid = (t, deposit, radius, solute.copy())
 
     # ------------------------------------------------------------------------ words and numbers
     def describe(self, t, y) -> str:

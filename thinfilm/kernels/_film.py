@@ -277,7 +277,8 @@ def _face_fluxes(
         phi, hf, _, _, _, _, _ = _volume_flux(j, h[j - 1], h[j], kap[j - 1], kap[j], xf, speed, prefactor, flux_scale)
         phi_out[j] = phi
         up, side = _upwind(j, phi)
-        psi_adv = phi * (conc[up] + side * slope[up])
+        # a cell dry throughout holds solute on the substrate: it does not flow
+        psi_adv = phi * (conc[up] + side * slope[up]) if dry[up] != 1.0 else 0.0
         receiver, direction = _receiver(j, phi)
         deposit = direction * _left_fraction(j, n, phi, dry[receiver]) * psi_adv
         deposit_out[j] = deposit
@@ -385,7 +386,7 @@ def _solute_flux_jacobian(
     for j in range(1, n):
         phi = phi_face[j]
         up, side = _upwind(j, phi)
-        c_up = conc[up] + side * slope[up]
+        c_up = conc[up] + side * slope[up] if dry[up] != 1.0 else 0.0
         # advected: Psi_adv = Phi_j c_face
         for a in range(4):
             k = j - 2 + a
@@ -393,14 +394,14 @@ def _solute_flux_jacobian(
                 dpsi_dz[j, 2 * a] = c_up * dphi_dh[j, a] * cell_factor[k] / r2
         d_radius = c_up * dphi_dradius[j]
         d_volume = c_up * dphi_dvolume[j]
-        if up < n - 1:
+        if up < n - 1 and dry[up] != 1.0:
             # d c_face / d c_k for k = up - 1, up, up + 1 (the slope's stencil)
             for k, dface in (
                 (up - 1, -side * slope_a[up]),
                 (up, 1.0 + side * (slope_a[up] - slope_b[up])),
                 (up + 1, side * slope_b[up]),
             ):
-                if dface == 0.0 or k < 0 or k >= n - 1:
+                if dface == 0.0 or k < 0 or k >= n - 1 or dry[k] == 1.0:
                     continue
                 b_w = 2 * (k - (j - 2))
                 dpsi_dz[j, b_w] += -phi * dface * conc[k] / z[2 * k]
@@ -425,9 +426,10 @@ def _solute_flux_jacobian(
                 dh = -diff_coef * 0.5 * dc
                 dpsi_dz[j, b_w] += dh * cell_factor[k] / r2
                 d_radius += dh * (-2.0 * h[k] / radius)
-                dcoef = -diff_coef * hf * sign
-                dpsi_dz[j, b_w] += dcoef * (-conc[k] / z[2 * k])
-                dpsi_dz[j, b_w + 1] += dcoef / z[2 * k]
+                if dry[k] != 1.0:
+                    dcoef = -diff_coef * hf * sign
+                    dpsi_dz[j, b_w] += dcoef * (-conc[k] / z[2 * k])
+                    dpsi_dz[j, b_w + 1] += dcoef / z[2 * k]
         dpsi_dradius[j] = d_radius
         dpsi_dvolume[j] = d_volume
     return dpsi_dz, dpsi_dradius, dpsi_dvolume, dadv_dz, ddep_dradius, ddep_dvolume, leaves
@@ -647,8 +649,11 @@ def evaluate(
     nz = 2 * n - 1
     r2 = radius * radius
     h, conc = _heights_and_concentrations(z, cell_factor, radius)
-    slope, slope_a, slope_b = _limited_slopes(conc)
     dry_dh = _dry_fractions(h, cutoff, dry)
+    for i in range(n):
+        if dry[i] == 1.0:
+            conc[i] = 0.0  # the solute of a cell dry throughout is on the substrate: it does not flow
+    slope, slope_a, slope_b = _limited_slopes(conc)
     kap, lower, diag, upper = _curvature(h, xi, xi_face, dxi)
 
     f[:] = 0.0
