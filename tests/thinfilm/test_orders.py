@@ -73,6 +73,48 @@ def test_fig2_rings_converge_in_rtol_at_first_order():
 
 
 @pytest.mark.slow
+def test_fig2_rings_converge_in_the_grid_at_first_order():
+    """Rings 2-4 of the Fig. 2 scene with ROS34PW2 at rtol 1e-9 (its time error below
+    2e-7, `test_fig2_rings_with_the_third_order_method_converge_in_rtol`) on n_cells = 100,
+    200, 400, 800: monotone from 100, observed order 0.7..1.4 from 200 (measured ring 2:
+    0.71426391, 0.71427064, 0.71427816, 0.71428169, and 0.71428346 at 1600: orders 1.09,
+    1.00; rings 3, 4: 1.00, 1.04 and 1.00, 0.95). At N = 100 the band thinner than the
+    cut-off, ~ cutoff / theta_R wide, is inside the line cell: ring 2's first difference
+    is smaller than its second. About 12 s."""
+    rings = []
+    for n in (100, 200, 400, 800):
+        ds = thinfilm.simulate(
+            FIG2, n_cells=n, rtol=1e-9, method="ros34pw2", volume_end=0.01, output_interval=0.05, progress=False
+        )
+        rings.append(thinfilm.ring_table(ds)["radius_pin"].values[1:4])
+    differences, orders = observed(rings, 2.0)
+    assert np.all(np.sign(differences) == np.sign(differences[0])), differences
+    assert np.all((orders[1:] > 0.7) & (orders[1:] < 1.4)), orders
+    assert np.all(np.abs(differences[-1]) < 1e-5)  # measured 3.5e-6 .. 6.8e-6
+
+
+@pytest.mark.slow
+def test_fig2_rings_with_the_third_order_method_converge_in_rtol():
+    """ROS34PW2 on the Fig. 2 scene at n_cells = 200, rtol 1e-6 .. 1e-9: ring 2 monotone,
+    observed order 0.7..1.6 per decade (measured 0.71430694, 0.71427313, 0.71427080,
+    0.71427064: 1.16, 1.16), and every ring within 1e-6 between rtol 1e-8 and 1e-9
+    (measured 1.6e-7 .. 6.8e-7). With the parabola through three step ends as the slip
+    phase's trend and restarts from the quadratic interpolant, ring 2 was 0.7142855,
+    0.7143125, 0.714261 at 1e-6, 1e-7, 1e-8. Rings 3 and 4 still turn once between 1e-7
+    and 1e-8 (by 6.8e-6 and 6.3e-6). About 5 s."""
+    rings = []
+    for rtol in (1e-6, 1e-7, 1e-8, 1e-9):
+        ds = thinfilm.simulate(
+            FIG2, n_cells=200, rtol=rtol, method="ros34pw2", volume_end=0.01, output_interval=0.05, progress=False
+        )
+        rings.append(thinfilm.ring_table(ds)["radius_pin"].values[1:4])
+    differences, orders = observed(rings, 10.0)
+    assert np.all(np.sign(differences[:, 0]) == np.sign(differences[0, 0])), differences
+    assert np.all((orders[:, 0] > 0.7) & (orders[:, 0] < 1.6)), orders
+    assert np.all(np.abs(differences[-1]) < 1e-6), differences
+
+
+@pytest.mark.slow
 def test_pinned_drop_converges_in_the_grid_at_second_order():
     """The pinned drop to V = 0.25 at rtol 1e-7 on n_cells = 200, 400, 800, 1600: the
     height at the axis and the angle at V = 0.3 converge monotonically, observed orders
@@ -128,13 +170,14 @@ def pinned_to_the_end():
 @pytest.mark.slow
 def test_pinned_deposited_fraction_converges_in_the_grid(pinned_to_the_end):
     """The deposited fraction at V = 0.25 and 0.1 converges monotonically from
-    n_cells = 100, observed orders 1.2..3 (measured V = 0.25: 0.254351, 0.257489, 0.258740,
-    0.258937, orders 1.33, 2.67, and 0.258986 at 1600, order 1.99; V = 0.1: 0.501696 ..
-    0.503152, orders 1.97, 2.41). Before a cell's dry share counted as deposited (its whole
-    solute drained at a rate ~ its dry fraction, a lump as the dry edge entered it) V = 0.25
-    turned at 400: 0.26346, 0.26090, 0.25883, 0.25902. At V = 0.5 the sequence is monotone
-    from n_cells = 200, where the band thinner than the cut-off leaves the line cell
-    (0.077752, 0.082337, 0.082761: order 3.4; 0.082902 at 1600, order 1.6)."""
+    n_cells = 100, observed orders 1.2..3 (measured V = 0.25: 0.254340, 0.257489, 0.258740,
+    0.258938, orders 1.33, 2.66, and 0.258986 at 1600 (rtol 1e-8), order 2.0; V = 0.1:
+    0.501694 .. 0.503153, orders 1.96, 2.39). Before a cell's dry share counted as
+    deposited (its whole solute drained at a rate ~ its dry fraction, a lump as the dry
+    edge entered it) V = 0.25 turned at 400: 0.26346, 0.26090, 0.25883, 0.25902. At V = 0.5
+    the sequence is monotone from n_cells = 200, where the band thinner than the cut-off
+    leaves the line cell (0.077752, 0.082334, 0.082761: order 3.4; 0.082902 at 1600, order
+    1.6)."""
     differences, orders = observed(pinned_to_the_end[:, 1:3], 2.0)
     assert np.all(np.sign(differences) == np.sign(differences[0])), differences
     assert np.all((orders > 1.2) & (orders < 3.0)), orders
@@ -146,9 +189,9 @@ def test_pinned_deposited_fraction_converges_in_the_grid(pinned_to_the_end):
 @pytest.mark.slow
 def test_pinned_deposit_at_the_end_of_drying_converges_in_the_grid(pinned_to_the_end):
     """F(0.5) and F(0.9), the solute deposited inside r at the end of drying, converge
-    monotonically from n_cells = 100 at second order (measured F(0.5): 0.231227, 0.232429,
-    0.232746, 0.232814, orders 1.92, 2.22; F(0.9): 0.648576, 0.649432, 0.649617, 0.649635,
-    orders 2.2, 3.4). Before, F(0.5) was 0.231756, 0.232001, 0.232971, 0.233020 from
+    monotonically from n_cells = 100 at second order (measured F(0.5): 0.232075, 0.233255,
+    0.233559, 0.233627, orders 1.96, 2.16; F(0.9): 0.648960, 0.649836, 0.650014, 0.650032,
+    orders 2.30, 3.32). Before, F(0.5) was 0.231756, 0.232001, 0.232971, 0.233020 from
     n_cells = 200: no order. Inside the coffee ring (r > 0.93) F(r) has no order up to
     n_cells = 800: the ring is laid while the band thinner than the cut-off is a cell or
     less wide."""
