@@ -71,12 +71,16 @@ def deposit_sequence():
 def test_deposited_fraction_converges_with_the_grid(deposit_sequence):
     """The deposition rule (solute is left where it enters, or is overtaken by, film
     thinner than the cut-off) does not depend on the grid: the deposited fraction at
-    V = 0.25 and 0.1 converges. Measured: 0.2651, 0.2647, 0.2636, 0.2637 at V = 0.25 and
-    0.5061, 0.5049, 0.5044, 0.5043 at V = 0.1 for N = 200, 400, 800, 1600, differences of
-    successive grids 3.5e-4, 1.1e-3, 6.1e-5 and 1.3e-3, 4.8e-4, 7.7e-5 (a rule that
-    takes a share of the flux at every face of the tapered band gives 0.144, 0.132, 0.170,
-    0.228 at V = 0.25: the finer the grid, the more faces). The bound: the differences
-    shrink at least 3 times from N = 200 to 1600. About 12 s."""
+    V = 0.25 and 0.1 converges. Measured at rtol 1e-6: 0.262583, 0.263433, 0.263678,
+    0.263713 at V = 0.25 and 0.504056, 0.504335, 0.504410, 0.504422 at V = 0.1 for
+    N = 200, 400, 800, 1600, differences of successive grids 8.5e-4, 2.5e-4, 3.5e-5 and
+    2.8e-4, 7.4e-5, 1.3e-5 (before a cell's dry share counted as deposited: 3.5e-4,
+    1.1e-3, 6.1e-5 and 1.3e-3, 4.8e-4, 7.7e-5; a rule that takes a share of the flux at
+    every face of the tapered band gives 0.144, 0.132, 0.170, 0.228 at V = 0.25: the finer
+    the grid, the more faces). At rtol 1e-7 and 1e-8 the values are ~5e-3 lower (0.258938
+    and 0.258938 at N = 800, V = 0.25): rtol 1e-6 leaves the solute at the dry edge out of
+    its error norm and lets it lag. The bound: the differences shrink at least 3 times
+    from N = 200 to 1600. About 12 s."""
     differences = pairwise_differences(deposit_sequence)
     assert np.all(differences[-1] * 3.0 <= differences[0])
     assert np.all(differences[-1] < 2e-4)
