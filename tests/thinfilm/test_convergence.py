@@ -77,10 +77,9 @@ def test_deposited_fraction_converges_with_the_grid(deposit_sequence):
     2.8e-4, 7.4e-5, 1.3e-5 (before a cell's dry share counted as deposited: 3.5e-4,
     1.1e-3, 6.1e-5 and 1.3e-3, 4.8e-4, 7.7e-5; a rule that takes a share of the flux at
     every face of the tapered band gives 0.144, 0.132, 0.170, 0.228 at V = 0.25: the finer
-    the grid, the more faces). At rtol 1e-7 and 1e-8 the values are ~5e-3 lower (0.258938
-    and 0.258938 at N = 800, V = 0.25): rtol 1e-6 leaves the solute at the dry edge out of
-    its error norm and lets it lag. The bound: the differences shrink at least 3 times
-    from N = 200 to 1600. About 12 s."""
+    the grid, the more faces). This drop is held (alpha = inf); with the default alpha = 100
+    at theta_R = 0 (`test_orders`) the line creeps and V = 0.25 has 0.258740 at N = 400.
+    The bound: the differences shrink at least 3 times from N = 200 to 1600. About 12 s."""
     differences = pairwise_differences(deposit_sequence)
     assert np.all(differences[-1] * 3.0 <= differences[0])
     assert np.all(differences[-1] < 2e-4)
