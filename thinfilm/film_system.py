@@ -321,29 +321,11 @@ class FilmSystem(StiffSystem):
             return
         deposit, radius, solute = y[film.i_deposit], y[film.i_radius], y[film.sl_m]
         t_laid, deposit_laid, radius_laid, solute_laid = self._laid
-        n = film.n + 1
-        weights = 0.5 * (self._rates_old + self._rates_new)
-        # a cell dry throughout at both ends of the step holds solute that does not flow:
-        # what it lost, it laid over its annulus (exactly, where the rates' trapezoid would
-        # misplace a fast decay)
-        dry = (self._dry_old[:-1] == 1.0) & (self._dry_new[:-1] == 1.0)
-        drained = np.zeros_like(weights)
-        drained[n : n + film.n - 1] = np.where(dry, np.maximum(solute_laid - solute, 0.0), 0.0)
-        weights[n : n + film.n - 1][dry] = 0.0
-        laid_by_cells = float(np.sum(drained))
-        if laid_by_cells > 0.0:
-            kernels.lay_faces(
-                self.substrate, film.deposit_from, film.deposit_to, drained, laid_by_cells, radius_laid, radius
-            )
-        # a face's deposit is left over where it is at the step's two ends (the one end's
-        # where it is off at the other), a cell's over the cell: each part of a step is laid
-        # alike, so that the parts add up to the step's (D interpolated inside a step need
-        # not grow monotonically: what one part lays too much, the next takes back)
-        start, end = film.deposit_from.copy(), film.deposit_to.copy()
-        start[:n] = np.where(self._rates_old[:n] > 0.0, self._at_old, self._at_new)
-        end[:n] = np.where(self._rates_new[:n] > 0.0, self._at_new, self._at_old)
-        rest = deposit - deposit_laid - laid_by_cells
-        kernels.lay_faces(self.substrate, start, end, weights, rest, radius_laid, radius)
+        kernels.lay_step(
+            self.substrate, self._rates_old, self._rates_new, self._at_old, self._at_new,
+            film.deposit_from, film.deposit_to, self._dry_old, self._dry_new, solute_laid, solute,
+            deposit - deposit_laid, radius_laid, radius,
+        )  # fmt: skip
         self._laid = (t, deposit, radius, solute.copy())
 
     # ------------------------------------------------------------------------ words and numbers

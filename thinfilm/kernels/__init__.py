@@ -7,7 +7,7 @@ package's own (`thinfilm.kernels._film` holds `evaluate` and its inlined steps).
 from ._film import dry_deposit, evaluate
 from ._layout import BAND_ROWS, KL, KU
 from ._linalg import bordered_solve, factor, factor_bordered, solve
-from ._steps import admissible, error_norm, lay_faces, thickest_face
+from ._steps import admissible, error_norm, lay_faces, lay_step, thickest_face
 
 __all__ = [
     "BAND_ROWS",
@@ -21,6 +21,7 @@ __all__ = [
     "factor",
     "factor_bordered",
     "lay_faces",
+    "lay_step",
     "solve",
     "thickest_face",
 ]

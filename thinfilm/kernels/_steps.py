@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 
@@ -68,6 +69,44 @@ def lay_faces(substrate, positions_old, positions_new, weights, amount, radius_o
             overlap = min((k + 1.0) / n_bins, hi) - max(k / n_bins, lo)
             if overlap > 0.0:
                 substrate[k] += share * overlap / (hi - lo)
+
+
+@njit(cache=True)
+def lay_step(
+    substrate, rates_old, rates_new, at_old, at_new, deposit_from, deposit_to, dry_old, dry_new,
+    solute_laid, solute, amount, radius_old, radius_new,
+):  # fmt: skip
+    """Lay `amount`, the growth of D over a part of a step, on `substrate`.
+
+    Sources: the n + 1 faces, then the n cells (rates at the step's ends, rates_old and
+    rates_new; a face's deposit is left at at_old and at_new there, the one end's place
+    where it is off at the other; a cell's over the cell, deposit_from to deposit_to). A
+    cell dry throughout at both ends (dry fraction 1) holds solute that does not flow: it
+    lays what it lost, solute_laid - solute, over its annulus (exactly, where the rates'
+    trapezoid would misplace a fast decay). The rest is shared by the trapezoid of the
+    other rates (`lay_faces`). Each part of a step is laid alike, so that the parts add up
+    to the step's: D interpolated inside a step need not grow monotonically, and what one
+    part lays too much the next takes back."""
+    n_faces = at_old.shape[0]
+    n_cells = dry_old.shape[0]
+    weights = 0.5 * (rates_old + rates_new)
+    drained = np.zeros_like(weights)
+    laid_by_cells = 0.0
+    for i in range(n_cells - 1):
+        if dry_old[i] == 1.0 and dry_new[i] == 1.0:
+            weights[n_faces + i] = 0.0
+            lost = solute_laid[i] - solute[i]
+            if lost > 0.0:
+                drained[n_faces + i] = lost
+                laid_by_cells += lost
+    if laid_by_cells > 0.0:
+        lay_faces(substrate, deposit_from, deposit_to, drained, laid_by_cells, radius_old, radius_new)
+    start = deposit_from.copy()
+    end = deposit_to.copy()
+    for j in range(n_faces):
+        start[j] = at_old[j] if rates_old[j] > 0.0 else at_new[j]
+        end[j] = at_new[j] if rates_new[j] > 0.0 else at_old[j]
+    lay_faces(substrate, start, end, weights, amount - laid_by_cells, radius_old, radius_new)
 
 
 @njit(cache=True)
