@@ -406,8 +406,8 @@ def _solute_flux_jacobian(
                 b_w = 2 * (k - (j - 2))
                 dpsi_dz[j, b_w] += -phi * dface * conc[k] / z[2 * k]
                 dpsi_dz[j, b_w + 1] += phi * dface / z[2 * k]
-        # the deposit, direction (left d Psi_adv + Psi_adv d left): none where left = 0
-        # (the dry fraction's derivatives vanish with it)
+        # the deposit, direction left d Psi_adv: left is 0 or 1 (`_left_fraction`), with
+        # no derivative of its own
         receiver, direction = _receiver(j, phi)
         left = _left_fraction(j, n, phi, dry[receiver])
         leaves[j] = left
