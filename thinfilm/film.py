@@ -41,11 +41,13 @@ van Leer's limited slope: second order where the concentration is smooth.
 
 Deposit. Film thinner than the evaporation cut-off is the drop's dry edge: solute carried
 into it is left on the substrate where it enters, and solute it overtakes as the drop
-thins is laid down where it is, at DRY_DEPOSIT_RATE times the rate at which such a film
-evaporates (`thinfilm.kernels.evaluate`: the cells' dry fractions, between the face
-heights, make the rule converge with the grid). The outermost cell is always at the line:
-solute that enters it is deposited at R(t), and the solute it held initially, a fraction
-O(1/n_cells^2), is laid down at R0 at t = 0. A run ends when the film is nowhere thicker
+thins is on the substrate where it is: a cell's share of its content in its dry fraction,
+between the face heights, counts as deposited (`thinfilm.kernels.evaluate`,
+`thinfilm.kernels.dry_deposit`), so that the deposit follows the edge across a cell and
+converges at second order with the grid; a cell dry throughout lays down what it still
+holds at DRY_DEPOSIT_RATE times the rate at which such a film evaporates. The outermost
+cell is always at the line: solute that enters it is deposited at R(t), and the solute it
+held initially, a fraction O(1/n_cells^2), is laid down at R0 at t = 0. A run ends when the film is nowhere thicker
 than twice the cut-off (`thinfilm.film_system.DRY_HEIGHT`), or, with the line receding,
 thinner than that on average (`THIN_HEIGHT`); what it still holds then dries in place
 (`thinfilm.dataset.deposit_density`).
@@ -69,10 +71,13 @@ from .settings import check_scene, resolve
 
 #: the fields of the film's state on the mapped grid, in this order
 FIELD_NAMES = ("height", "solute")
-#: how many times faster than a film of the cut-off height evaporates the solute it holds
-#: is laid down (`thinfilm.kernels.evaluate`): fast, so that the deposit follows the dry
-#: edge closely; the sharp rule (at once) is the limit
-DRY_DEPOSIT_RATE = 100.0
+#: how many times faster than a film of the cut-off height evaporates a cell dry throughout
+#: lays down the solute it still holds (`thinfilm.kernels.evaluate`): solute that counts as
+#: deposited already and no longer flows, so this only moves it from the cell to D where
+#: it is, and does not change the deposited fraction. At 100 times this rate the decay was
+#: stiffer than ROS34PW2's long steps with a kept Jacobian could follow (the deposit of the
+#: pinned drop's late sweep came out with bins of -2e3 R0^-2 at n_cells = 400)
+DRY_DEPOSIT_RATE = 1.0
 
 
 def friction_of(scene: Scene, state: int) -> float:
@@ -92,6 +97,7 @@ class FilmWorkspace(NamedTuple):
     row_d: np.ndarray  #: d D' / d z
     phi: np.ndarray  #: the volume flux Phi at the faces
     deposit: np.ndarray  #: the deposition rates at each face and in each cell
+    deposit_at: np.ndarray  #: where each face's deposit is left (xi; the cells' entries unused)
     dry: np.ndarray  #: the cells' dry fractions
 
 
@@ -166,8 +172,10 @@ class ThinFilmPDE(pde.PDEBase):
         # solute in film thinner than the cut-off is laid down DRY_DEPOSIT_RATE times faster
         # than such a film evaporates: at the rate DRY_DEPOSIT_RATE J / cutoff, J = v0/(pi R)
         self.dry_rate_factor = DRY_DEPOSIT_RATE * self.v0 / (math.pi * self.cutoff) if self.cutoff > 0 else 0.0
-        #: where each deposition rate of the kernel (`workspace`) lays its solute (xi): faces, then cells
-        self.deposit_positions = np.concatenate([self.xi_face, self.xi])
+        #: where each deposition rate of the kernel (`workspace`) lays its solute, from and to
+        #: (xi): faces at the face, then cells over the cell (its content is spread evenly)
+        self.deposit_from = np.concatenate([self.xi_face, self.xi_face[:-1]])
+        self.deposit_to = np.concatenate([self.xi_face, self.xi_face[1:]])
         self.diffusion = 0.0 if math.isinf(model.peclet) else 1.0 / model.peclet
         # the parabola h = H (1 - xi^2) averaged over each cell with weight xi
         self.parabola_shape = 1.0 - 0.5 * (self.xi_face[:-1] ** 2 + self.xi_face[1:] ** 2)
@@ -293,6 +301,12 @@ class ThinFilmPDE(pde.PDEBase):
         """Cell-mean film height h_i (R0)."""
         radius = y[self.i_radius]
         return y[self.sl_w] * self.cell_factor / (radius * radius)
+
+    def deposited(self, y) -> float:
+        """The solute on the substrate (initial mass): D and the share of each cell's
+        content in its dry fraction (`kernels.dry_deposit`)."""
+        in_dry_cells = kernels.dry_deposit(y[: self.nz], self.cell_factor, y[self.i_radius], self.cutoff)
+        return float(y[self.i_deposit] + in_dry_cells)
 
     def mean_height(self, y) -> float:
         """The film's mean height over the wetted disc (R0), V V0 / (pi R^2)."""
@@ -421,12 +435,12 @@ class ThinFilmPDE(pde.PDEBase):
         speed, ds_dr, ds_dv = self.line_speed(y, k_cl)
         if work is None:
             work = self.workspace()
-        f, band, col_r, col_v, u, v, row_d, phi, deposit, dry = work
+        f, band, col_r, col_v, u, v, row_d, phi, deposit, deposit_at, dry = work
         ok, dep_dr, dep_dv = kernels.evaluate(
             y[: self.nz], y[self.i_radius], speed, ds_dr, ds_dv,
             self.xi, self.xi_face, self.dxi, self.cell_factor, self.mobility, self.v0,
             self.flux_weight, self.cutoff, self.diffusion, self.dry_rate_factor / y[self.i_radius],
-            want_jac, f, band, col_r, col_v, u, v, row_d, phi, deposit, dry,
+            want_jac, f, band, col_r, col_v, u, v, row_d, phi, deposit, deposit_at, dry,
         )  # fmt: skip
         if not ok:
             raise FloatingPointError("the whole film is thinner than the evaporation cut-off")
@@ -438,7 +452,7 @@ class ThinFilmPDE(pde.PDEBase):
         return FilmWorkspace(
             np.zeros(self.size), np.zeros((kernels.BAND_ROWS, nz)), np.zeros(nz), np.zeros(nz),
             np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(self.n + 1), np.zeros(2 * self.n + 1),
-            np.zeros(self.n),
+            self.deposit_from.copy(), np.zeros(self.n),
         )  # fmt: skip
 
     def rhs(self, y, k_cl: float) -> np.ndarray:
@@ -449,7 +463,7 @@ class ThinFilmPDE(pde.PDEBase):
         """The Jacobian the integrator uses, as a dense matrix (for tests and checks)."""
         work = self.workspace()
         _, (_, ds_dr, ds_dv, dep_dr, dep_dv) = self.evaluate(y, k_cl, True, work)
-        _, band, col_r, col_v, u, v, row_d, _, _, _ = work
+        _, band, col_r, col_v, u, v, row_d, _, _, _, _ = work
         nz, size = self.nz, self.size
         jac = np.zeros((size, size))
         ku = kernels.KU

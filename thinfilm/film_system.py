@@ -58,6 +58,8 @@ class FilmSystem(StiffSystem):
         self.scene = film.scene
         self.model = film.model
         self.size = film.size
+        # R and V follow Eq. 9 and dV/dt = -R: smooth, read at every switch (the rings)
+        self.smooth_components = slice(film.i_radius, film.i_volume + 1)
         self.volume_end = film.volume_end
         self.work = film.workspace()
         n, nz = film.n, film.nz
@@ -79,10 +81,18 @@ class FilmSystem(StiffSystem):
         # last step
         self._rates_latest = np.zeros(2 * n + 1)
         self._rates_old = self._rates_new = self._rates_latest
+        # the cells' dry fractions, likewise: a cell dry at both ends lays exactly what it lost
+        self._dry_latest = np.zeros(n)
+        self._dry_old = self._dry_new = self._dry_latest
+        # where the faces' deposits are left (xi), likewise: the dry edge inside a cell moves
+        self._at_latest = film.deposit_from[: n + 1].copy()
+        self._at_old = self._at_new = self._at_latest
         self._laid = None  # (t, deposit, radius) up to which the substrate is laid
         #: (t, theta) of the measured angle at the last accepted step ends of this phase,
         #: for the slip phase's rate (`angle_trend_rate`)
         self._angle_history: list[tuple[float, float]] = []
+        #: how many step ends the trend reads: a polynomial of the method's order
+        self._trend_points = 3
 
     # ------------------------------------------------------------------------ state
     def pack(self, data):
@@ -112,10 +122,12 @@ class FilmSystem(StiffSystem):
             self._extras = extras
             self._speed_row = film.speed_row(y, self.k_cl)
         self._rates_latest = self.work.deposit.copy()
+        self._dry_latest = self.work.dry.copy()
+        self._at_latest = self.work.deposit_at[: film.n + 1].copy()
         return f.copy()
 
     def factor(self, gh):
-        _, band, col_r, col_v, u, v, _, _, _, _ = self.work
+        _, band, col_r, col_v, u, v, _, _, _, _, _ = self.work
         # a pinned line (k_cl = inf) has dR/dt = 0 identically: the stages' R and V parts
         # do not feed back into the cells through R, and V enters only through the speed
         ok, self._sm_denominator = kernels.factor_bordered(
@@ -143,7 +155,7 @@ class FilmSystem(StiffSystem):
         return True
 
     def solve(self, r):
-        _, band, _, _, _, v, row_d, _, _, _ = self.work
+        _, band, _, _, _, v, row_d, _, _, _, _ = self.work
         _, _, _, dep_dr, dep_dv = self._extras
         a, b, c = self._rv
         out = np.empty(self.size)
@@ -231,22 +243,31 @@ class FilmSystem(StiffSystem):
         return min(theta - self.scene.theta_r - margin, -rate)
 
     def angle_trend_rate(self, t: float) -> float:
-        """d theta / dt at t of the parabola through the measured angle at the last three
-        step ends of this phase (the line through two after its first step).
+        """d theta / dt at t of the polynomial through the measured angle at the last step
+        ends of this phase: three (a parabola) with ROS2, four (a cubic) with the
+        third-order ROS34PW2, fewer after its first steps (a line through two).
 
         The accepted states carry the step's local error, not the stiff rates times it,
-        so the angle's values there are smooth in time; the parabola's slope is second
-        order in the step."""
-        points = self._angle_history[-3:]
-        if len(points) == 2:
-            (t0, a0), (t1, a1) = points
-            return (a1 - a0) / (t1 - t0)
-        (t0, a0), (t1, a1), (t2, a2) = points
-        return (
-            a0 * ((t - t1) + (t - t2)) / ((t0 - t1) * (t0 - t2))
-            + a1 * ((t - t0) + (t - t2)) / ((t1 - t0) * (t1 - t2))
-            + a2 * ((t - t0) + (t - t1)) / ((t2 - t0) * (t2 - t1))
-        )
+        so the angle's values there are smooth in time; the polynomial's slope is of the
+        method's order in the step (a parabola's, second order, moved ROS34PW2's rings by
+        its long steps' h^2: ring 2 of the Fig. 2 scene was not monotone in rtol)."""
+        points = self._angle_history[-self._trend_points :]
+        rate = 0.0
+        for k, (t_k, a_k) in enumerate(points):
+            # derivative at t of the Lagrange basis polynomial of node k
+            others = [t_m for m, (t_m, _) in enumerate(points) if m != k]
+            denominator = 1.0
+            for t_m in others:
+                denominator *= t_k - t_m
+            numerator = 0.0
+            for skip in range(len(others)):
+                term = 1.0
+                for m, t_m in enumerate(others):
+                    if m != skip:
+                        term *= t - t_m
+                numerator += term
+            rate += a_k * numerator / denominator
+        return rate
 
     def trajectory_rate(self, integrator, t):
         """dy/dt of the computed trajectory in the last step, for the switching rule.
@@ -265,34 +286,47 @@ class FilmSystem(StiffSystem):
     def integrator_started(self, integrator):
         # the last evaluation was at the start
         self._rates_new = self._rates_latest
+        self._dry_new = self._dry_latest
+        self._at_new = self._at_latest
         self._angle_history = [(integrator.t, self.film.angle(integrator.y))]
+        self._trend_points = 3 if integrator.method == "ros2" else 4
 
     def step_accepted(self, integrator):
         # the last evaluation was at the end of the step
         self._rates_old, self._rates_new = self._rates_new, self._rates_latest
+        self._dry_old, self._dry_new = self._dry_new, self._dry_latest
+        self._at_old, self._at_new = self._at_new, self._at_latest
         self._angle_history.append((integrator.t, self.film.angle(integrator.y)))
-        del self._angle_history[:-3]
+        del self._angle_history[: -self._trend_points]
 
-    def record_until(self, integrator, t):
-        """Lay the solute deposited since the last call, up to t inside the current step.
+    def record_until(self, integrator, t, y=None):
+        """Lay the solute deposited since the last call, up to t inside the current step
+        (where the state is `y`, if given: a run goes on from it after an event).
 
-        The increment of D is shared among the faces and cells in proportion to the
+        A cell dry throughout at both ends of the step lays what its solute fell by; the
+        rest of the increment of D is shared among the faces and cells in proportion to the
         trapezoidal mean of their deposition rates at the two ends of the step, and laid
-        over the radii each swept (xi R, xi of the face or of the cell's centre) during it.
+        over the radii each swept in the step: xi R of where a face's deposit is left (the
+        face, or where the film of the partly dry cell it leaves crosses the cut-off, from
+        its place at one end of the step to that at the other), or a cell's annulus, its
+        content spread evenly over it (`thinfilm.kernels.dry_deposit`).
         """
         film = self.film
-        if self._laid is None or t < self._laid[0]:  # a (re)start: nothing to lay yet
+        if y is None:
             y = integrator.dense(t) if t < integrator.t else integrator.y
-            self._laid = (t, y[film.i_deposit], y[film.i_radius])
+        if self._laid is None or t < self._laid[0]:  # a (re)start: nothing to lay yet
+            self._laid = (t, y[film.i_deposit], y[film.i_radius], y[film.sl_m].copy())
             return
         if t == self._laid[0]:
             return
-        y = integrator.dense(t, slice(film.i_radius, film.size)) if t < integrator.t else integrator.y[film.i_radius :]
-        deposit, radius = y[film.i_deposit - film.i_radius], y[0]
-        t_laid, deposit_laid, radius_laid = self._laid
-        weights = 0.5 * (self._rates_old + self._rates_new)
-        kernels.lay_faces(self.substrate, film.deposit_positions, weights, deposit - deposit_laid, radius_laid, radius)
-        self._laid = (t, deposit, radius)
+        deposit, radius, solute = y[film.i_deposit], y[film.i_radius], y[film.sl_m]
+        t_laid, deposit_laid, radius_laid, solute_laid = self._laid
+        kernels.lay_step(
+            self.substrate, self._rates_old, self._rates_new, self._at_old, self._at_new,
+            film.deposit_from, film.deposit_to, self._dry_old, self._dry_new, solute_laid, solute,
+            deposit - deposit_laid, radius_laid, radius,
+        )  # fmt: skip
+        self._laid = (t, deposit, radius, solute.copy())
 
     # ------------------------------------------------------------------------ words and numbers
     def describe(self, t, y) -> str:
@@ -309,7 +343,7 @@ class FilmSystem(StiffSystem):
             "contact_radius": float(y[film.i_radius]),
             "volume": float(y[film.i_volume]),
             "evaporated": float(y[film.i_evaporated]),
-            "deposited": float(y[film.i_deposit]),
+            "deposited": film.deposited(y),
             "contact_angle": float(film.angle(y)),
             "line_state": STATE_NAMES[self.line_state],
         }

@@ -92,6 +92,16 @@ def _dry_fraction(inner, outer, level):
 
 
 @njit(cache=True, inline="always")
+def _dry_edge(h, xi_face, dxi, cutoff, dry, i):
+    """Where the film of the partly dry cell i, linear between its face heights, crosses
+    the cut-off (xi)."""
+    inner = h[0] if i == 0 else 0.5 * (h[i - 1] + h[i])
+    if inner >= cutoff:  # the outer part is dry
+        return xi_face[i] + (1.0 - dry[i]) * dxi
+    return xi_face[i + 1] - (1.0 - dry[i]) * dxi
+
+
+@njit(cache=True, inline="always")
 def _van_leer(a, b):
     """van Leer's limited slope 2ab/(a+b) of two one-sided differences (0 unless they have
     the same sign), and its derivatives in a and b."""
@@ -233,13 +243,15 @@ def _receiver(j, phi):
 
 
 @njit(cache=True, inline="always")
-def _left_fraction(j, n, phi, cutoff, dry_receiver):
-    """The fraction of face j's advected solute left on the substrate at the face: the dry
-    fraction of the cell it flows into, all of it into the line cell."""
+def _left_fraction(j, n, phi, dry_receiver):
+    """The fraction of face j's advected solute left on the substrate at the face: all of
+    it if it flows into the line cell or into a cell dry throughout, none into a wet or a
+    partly dry cell (whose content counts as deposited in the share of its dry fraction,
+    `dry_deposit`)."""
     if j == n - 1 and phi > 0.0:
         return 1.0
-    if cutoff > 0.0:
-        return dry_receiver
+    if dry_receiver == 1.0:
+        return 1.0
     return 0.0
 
 
@@ -253,7 +265,7 @@ def _diffusion_coefficient(diffusion, xf, v0, dxi):
 @njit(cache=True, inline="always")
 def _face_fluxes(
     h, conc, slope, kap, dry, xi_face, speed, prefactor, flux_scale, cutoff, diffusion, v0, dxi,
-    f, phi_out, deposit_out,
+    f, phi_out, deposit_out, deposit_at,
 ):  # fmt: skip
     """Add the volume and solute fluxes of every interior face to the cells it separates,
     and the solute it leaves on the substrate to D'; Phi_j into phi_out, the deposits into
@@ -265,10 +277,16 @@ def _face_fluxes(
         phi, hf, _, _, _, _, _ = _volume_flux(j, h[j - 1], h[j], kap[j - 1], kap[j], xf, speed, prefactor, flux_scale)
         phi_out[j] = phi
         up, side = _upwind(j, phi)
-        psi_adv = phi * (conc[up] + side * slope[up])
+        # a cell dry throughout holds solute on the substrate: it does not flow
+        psi_adv = phi * (conc[up] + side * slope[up]) if dry[up] != 1.0 else 0.0
         receiver, direction = _receiver(j, phi)
-        deposit = direction * _left_fraction(j, n, phi, cutoff, dry[receiver]) * psi_adv
+        deposit = direction * _left_fraction(j, n, phi, dry[receiver]) * psi_adv
         deposit_out[j] = deposit
+        deposit_at[j] = xf
+        if deposit != 0.0 and up < n - 1 and 0.0 < dry[up] < 1.0:
+            # out of a partly dry cell: the solute leaves its wet part where the film
+            # crosses the cut-off, inside that cell
+            deposit_at[j] = _dry_edge(h, xi_face, dxi, cutoff, dry, up)
         psi = psi_adv
         if diffusion > 0.0 and j < n - 1:
             psi -= _diffusion_coefficient(diffusion, xf, v0, dxi) * hf * (conc[j] - conc[j - 1])
@@ -368,7 +386,7 @@ def _solute_flux_jacobian(
     for j in range(1, n):
         phi = phi_face[j]
         up, side = _upwind(j, phi)
-        c_up = conc[up] + side * slope[up]
+        c_up = conc[up] + side * slope[up] if dry[up] != 1.0 else 0.0
         # advected: Psi_adv = Phi_j c_face
         for a in range(4):
             k = j - 2 + a
@@ -376,37 +394,28 @@ def _solute_flux_jacobian(
                 dpsi_dz[j, 2 * a] = c_up * dphi_dh[j, a] * cell_factor[k] / r2
         d_radius = c_up * dphi_dradius[j]
         d_volume = c_up * dphi_dvolume[j]
-        if up < n - 1:
+        if up < n - 1 and dry[up] != 1.0:
             # d c_face / d c_k for k = up - 1, up, up + 1 (the slope's stencil)
             for k, dface in (
                 (up - 1, -side * slope_a[up]),
                 (up, 1.0 + side * (slope_a[up] - slope_b[up])),
                 (up + 1, side * slope_b[up]),
             ):
-                if dface == 0.0 or k < 0 or k >= n - 1:
+                if dface == 0.0 or k < 0 or k >= n - 1 or dry[k] == 1.0:
                     continue
                 b_w = 2 * (k - (j - 2))
                 dpsi_dz[j, b_w] += -phi * dface * conc[k] / z[2 * k]
                 dpsi_dz[j, b_w + 1] += phi * dface / z[2 * k]
-        # the deposit, direction (left d Psi_adv + Psi_adv d left): none where left = 0
-        # (the dry fraction's derivatives vanish with it)
+        # the deposit, direction left d Psi_adv: left is 0 or 1 (`_left_fraction`), with
+        # no derivative of its own
         receiver, direction = _receiver(j, phi)
-        left = _left_fraction(j, n, phi, cutoff, dry[receiver])
+        left = _left_fraction(j, n, phi, dry[receiver])
         leaves[j] = left
         if left != 0.0:
             for b in range(8):
                 dadv_dz[j, b] = direction * left * dpsi_dz[j, b]
-            dep_radius = direction * left * d_radius
+            ddep_dradius[j] = direction * left * d_radius
             ddep_dvolume[j] = direction * left * d_volume
-            psi_adv = phi * c_up
-            if left != 1.0 and cutoff > 0.0 and psi_adv != 0.0:
-                for a in range(3):
-                    k = receiver - 1 + a
-                    if 0 <= k < n and dry_dh[receiver, a] != 0.0:
-                        dleft = direction * psi_adv * dry_dh[receiver, a]
-                        dadv_dz[j, 2 * (k - (j - 2))] += dleft * cell_factor[k] / r2
-                        dep_radius += dleft * (-2.0 * h[k] / radius)
-            ddep_dradius[j] = dep_radius
         # diffusive (none through the line cell's faces)
         if diffusion > 0.0 and j < n - 1:
             diff_coef = _diffusion_coefficient(diffusion, xi_face[j], v0, dxi)
@@ -417,9 +426,10 @@ def _solute_flux_jacobian(
                 dh = -diff_coef * 0.5 * dc
                 dpsi_dz[j, b_w] += dh * cell_factor[k] / r2
                 d_radius += dh * (-2.0 * h[k] / radius)
-                dcoef = -diff_coef * hf * sign
-                dpsi_dz[j, b_w] += dcoef * (-conc[k] / z[2 * k])
-                dpsi_dz[j, b_w + 1] += dcoef / z[2 * k]
+                if dry[k] != 1.0:
+                    dcoef = -diff_coef * hf * sign
+                    dpsi_dz[j, b_w] += dcoef * (-conc[k] / z[2 * k])
+                    dpsi_dz[j, b_w + 1] += dcoef / z[2 * k]
         dpsi_dradius[j] = d_radius
         dpsi_dvolume[j] = d_volume
     return dpsi_dz, dpsi_dradius, dpsi_dvolume, dadv_dz, ddep_dradius, ddep_dvolume, leaves
@@ -468,36 +478,55 @@ def _scatter_solute_jacobian(
 # ---------------------------------------------------------------------------- cell sources
 @njit(cache=True, inline="always")
 def _dry_cell_deposit(
-    z, h, radius, cell_factor, r2, nz, dry, dry_dh, dry_rate, want_jac,
-    f, deposit_out, band, col_radius, row_deposit, dep_dradius,
+    z, radius, nz, dry, dry_rate, want_jac, f, deposit_out, band, col_radius, row_deposit, dep_dradius,
 ):  # fmt: skip
-    """Lay down the solute each cell holds in its dry fraction at the rate dry_rate f_i;
-    return dD'/dR with its R derivatives added to `dep_dradius`."""
-    n = h.shape[0]
+    """Lay down the solute a cell dry throughout still holds, at the rate dry_rate; return
+    dD'/dR with its R derivative added to `dep_dradius`.
+
+    That solute already counts as deposited (`dry_deposit`: the share f_i = 1 of its
+    content), so this moves it from the cell to D without changing the deposited total."""
+    n = dry.shape[0]
     for i in range(n - 1):
-        if dry[i] == 0.0:
+        if dry[i] != 1.0:
             continue
         row = 2 * i + 1
-        rate = dry_rate * dry[i]
-        sink = rate * z[row]
+        sink = dry_rate * z[row]
         f[row] -= sink
         f[nz + 3] += sink
         deposit_out[n + 1 + i] = sink
         if not want_jac:
             continue
-        band[KU, row] -= rate
-        row_deposit[row] += rate
-        dsink_dradius = -sink / radius  # dry_rate ~ 1/R
-        for a in range(3):
-            k = i - 1 + a
-            if 0 <= k < n and dry_dh[i, a] != 0.0:
-                dsink_dh = dry_rate * dry_dh[i, a] * z[row]
-                band[KU + row - 2 * k, 2 * k] -= dsink_dh * cell_factor[k] / r2
-                row_deposit[2 * k] += dsink_dh * cell_factor[k] / r2
-                dsink_dradius += dsink_dh * (-2.0 * h[k] / radius)
-        col_radius[row] -= dsink_dradius
-        dep_dradius += dsink_dradius
+        band[KU, row] -= dry_rate
+        row_deposit[row] += dry_rate
+        col_radius[row] += sink / radius  # dry_rate ~ 1/R
+        dep_dradius -= sink / radius
     return dep_dradius
+
+
+@njit(cache=True)
+def dry_deposit(z, cell_factor, radius, cutoff):
+    """The solute the cells hold in their dry fractions, sum f_i m_i (initial mass): on the
+    substrate already.
+
+    A cell's solute is its content spread evenly over the cell; the share f_i of it in the
+    dry part (the film, linear between the face heights, thinner than the cut-off) is
+    where the dry edge has overtaken it. So the deposit follows the edge smoothly as it
+    crosses a cell, instead of coming in a lump as the edge enters one (a drain of the
+    whole cell at a rate ~ f_i had the deposited fraction turn with the grid). The
+    deposited fraction of a state is D + this."""
+    n = cell_factor.shape[0]
+    if not cutoff > 0.0:
+        return 0.0
+    r2 = radius * radius
+    h = np.empty(n)
+    for i in range(n):
+        h[i] = z[2 * i] * cell_factor[i] / r2
+    dry = np.zeros(n)
+    _dry_fractions(h, cutoff, dry)
+    total = 0.0
+    for i in range(n - 1):
+        total += dry[i] * z[2 * i + 1]
+    return total
 
 
 @njit(cache=True, inline="always")
@@ -581,7 +610,7 @@ def _evaporation(h, radius, cell_factor, r2, flux_weight, cutoff, want_jac, f, b
 def evaluate(
     z, radius, speed, dspeed_dradius, dspeed_dvolume,
     xi, xi_face, dxi, cell_factor, mobility, v0, flux_weight, cutoff, diffusion, dry_rate,
-    want_jac, f, band, col_radius, col_volume, rank_u, rank_v, row_deposit, phi_out, deposit_out, dry,
+    want_jac, f, band, col_radius, col_volume, rank_u, rank_v, row_deposit, phi_out, deposit_out, deposit_at, dry,
 ):  # fmt: skip
     """Fill f (length 2n+2: z part, then dR, dV, dE, dD) and, if want_jac, the Jacobian.
 
@@ -598,23 +627,33 @@ def evaluate(
     Deposition: solute is left on the substrate where the film is thinner than the
     cut-off, the drying edge of the drop (there it no longer evaporates and hardly flows,
     mobility h^3). Each cell's dry fraction f_i (returned in `dry`) is the part of it
-    where the film, linear between the face heights, is thinner than the cut-off. The
-    solute a face carries into a cell is left at that face in the cell's dry fraction (all
-    of it into the line cell), and the solute a cell holds is laid down at the rate
-    dry_rate * f_i (the dry edge overtaking it as the drop thins; dry_rate = 100 J/cutoff,
-    `thinfilm.film.DRY_DEPOSIT_RATE`); rates at the faces, then the cells, go to
-    deposit_out. As the grid is refined this converges to one sharp rule, whatever the
-    number of cells across the tapered band: solute is deposited where it enters, or is
-    overtaken by, film thinner than the cut-off. A smooth fraction 1 - T(h/cutoff) of the
-    flux at every face would not converge: the finer the grid, the more faces take a
-    share. f_i is continuous in the heights, so the right-hand side is too.
+    where the film, linear between the face heights, is thinner than the cut-off. A cell's
+    solute is its content spread evenly over the cell, and the share f_i of it is on the
+    substrate already (`dry_deposit`; the deposited fraction of a state is D + sum f_i
+    m_i): as the dry edge sweeps across a cell the deposit grows with the part it has
+    overtaken. Solute a face carries into the line cell or into a cell dry throughout is
+    left at the face, or, if it leaves a partly dry cell, where that cell's film crosses
+    the cut-off (`deposit_at`); a cell dry throughout lays down what it still holds at
+    dry_rate (100 J/cutoff, `thinfilm.film.DRY_DEPOSIT_RATE`), over its annulus: both move
+    solute that counts as deposited already from the cells to D. Rates at the faces, then
+    the cells, go to deposit_out. As the grid is refined this converges, at second order,
+    to one sharp rule whatever the number of cells across the tapered band: solute is
+    deposited where it enters, or is overtaken by, film thinner than the cut-off. The
+    rule before, each cell's whole solute drained at dry_rate * f_i and a share f_i of a
+    face's inflow left at the face, laid a cell's solute in a lump as the edge entered
+    it, so that the deposited fraction had no order in the grid; a smooth fraction
+    1 - T(h/cutoff) of the flux at every face would not converge either: the finer the
+    grid, the more faces take a share.
     """
     n = xi.shape[0]
     nz = 2 * n - 1
     r2 = radius * radius
     h, conc = _heights_and_concentrations(z, cell_factor, radius)
-    slope, slope_a, slope_b = _limited_slopes(conc)
     dry_dh = _dry_fractions(h, cutoff, dry)
+    for i in range(n):
+        if dry[i] == 1.0:
+            conc[i] = 0.0  # the solute of a cell dry throughout is on the substrate: it does not flow
+    slope, slope_a, slope_b = _limited_slopes(conc)
     kap, lower, diag, upper = _curvature(h, xi, xi_face, dxi)
 
     f[:] = 0.0
@@ -625,7 +664,7 @@ def evaluate(
     flux_scale = mobility / (r2 * radius * dxi)
     _face_fluxes(
         h, conc, slope, kap, dry, xi_face, speed, prefactor, flux_scale, cutoff, diffusion, v0, dxi,
-        f, phi_out, deposit_out,
+        f, phi_out, deposit_out, deposit_at,
     )  # fmt: skip
 
     dep_dradius = 0.0
@@ -670,9 +709,8 @@ def evaluate(
 
     if cutoff > 0.0:
         dep_dradius = _dry_cell_deposit(
-            z, h, radius, cell_factor, r2, nz, dry, dry_dh, dry_rate, want_jac,
-            f, deposit_out, band, col_radius, row_deposit, dep_dradius,
-        )  # fmt: skip
+            z, radius, nz, dry, dry_rate, want_jac, f, deposit_out, band, col_radius, row_deposit, dep_dradius
+        )
     if not _evaporation(h, radius, cell_factor, r2, flux_weight, cutoff, want_jac, f, band, col_radius, rank_u, rank_v):
         return False, 0.0, 0.0
     f[nz] = speed
