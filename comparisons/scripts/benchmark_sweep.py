@@ -40,6 +40,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import importlib.util
+import math
 import multiprocessing as mp
 import os
 import resource
@@ -254,6 +255,32 @@ def load_average() -> str:
     return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
+class Stolen:
+    """The share of the CPUs' time the hypervisor gave to other machines while the block ran (steal).
+
+    On a virtual machine the steal time (``/proc/stat``) is time a busy CPU did not run:
+    wall times of the same work differ by it. NaN where ``/proc/stat`` has no steal column.
+    """
+
+    def __enter__(self):
+        self.start = self._ticks()
+        return self
+
+    def __exit__(self, *exc):
+        end = self._ticks()
+        total = end[0] - self.start[0]
+        self.share = (end[1] - self.start[1]) / total if total > 0 else math.nan
+
+    @staticmethod
+    def _ticks() -> tuple[int, int]:
+        """All CPU ticks and the steal ticks so far."""
+        try:
+            fields = [int(x) for x in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+        except (OSError, ValueError):
+            return 0, 0
+        return sum(fields[:8]), fields[7] if len(fields) > 7 else 0
+
+
 def film_main(args) -> None:
     """The thin film over the validity map, `args.repeat` times (see the module docstring)."""
     for run in range(args.repeat):
@@ -291,10 +318,11 @@ def film_run(args) -> None:
     scenes = [reduced.Scene(k_ev=k, theta_r=t) for k in k_evs for t in theta_rs]
     model.warm_up()  # compiled before any timing
     start, costs = time.perf_counter(), []
-    for scene in scenes:
-        cpu = time.process_time()
-        thinfilm.simulate(scene, model=model.film_model, numerics=model.numerics, progress=False, throw=False)
-        costs.append(time.process_time() - cpu)
+    with Stolen() as serial_stolen:
+        for scene in scenes:
+            cpu = time.process_time()
+            thinfilm.simulate(scene, model=model.film_model, numerics=model.numerics, progress=False, throw=False)
+            costs.append(time.process_time() - cpu)
     serial = time.perf_counter() - start
     costs = np.array(costs)
     total = costs.sum()
@@ -304,7 +332,8 @@ def film_run(args) -> None:
           f" (x{costs.max() / costs.min():.0f}), mean {costs.mean():.3f} s")  # fmt: skip
     dask_wall = same = None
     with tempfile.TemporaryDirectory(dir=args.folder) as folder:
-        run = film_engine(scenes, model, Path(folder) / "local.nc", workers=args.workers)
+        with Stolen() as local_stolen:
+            run = film_engine(scenes, model, Path(folder) / "local.nc", workers=args.workers)
         local, wall = run["ds"], run["wall"]
         scene_cpu = local.cpu_time.values.reshape(-1)
         busy = float(local.wall_time.sum()) / args.workers
@@ -339,6 +368,9 @@ def film_run(args) -> None:
     print(f"serial loop {serial:.1f} s wall | {args.workers} local workers {wall:.1f} s wall:"
           f" {serial / wall:.2f} x faster (need >= 1.8) | total CPU / {args.workers} = {ideal:.1f} s:"
           f" the workers' wall is {wall / ideal:.3f} x it (need <= 1.15)")  # fmt: skip
+    print(f"  steal (CPU time the hypervisor gave to other machines): {serial_stolen.share:.1%} of the CPUs'"
+          f" time in the serial loop (one of {os.cpu_count()} CPUs busy), {local_stolen.share:.1%} with the"
+          " workers")  # fmt: skip
     if dask_wall is not None:
         print(f"LocalCluster of {args.workers} single-threaded workers {dask_wall:.1f} s wall:"
               f" {serial / dask_wall:.2f} x faster, {dask_wall / ideal:.3f} x total CPU / {args.workers};"
