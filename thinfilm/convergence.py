@@ -285,6 +285,10 @@ def converge(
     model, numerics = resolve(model, numerics, fields, caller="thinfilm.converge")
     ratio, formal = REFINEMENTS[refine]
 
+    # the film's compiled functions are compiled (or loaded from numba's cache) by a short
+    # coarse run first, so that the levels' CPU times, and the budget, count the solves only:
+    # without a cache the first level took ~20 s CPU more and the budget stopped the refinement
+    simulate(scene, model=model, numerics=numerics.replace(n_cells=16, volume_end=0.9), progress=False, throw=False)
     levels, cpu, steps, values = [], [], [], {name: [] for name in names}
     ds = None
     stop = STOP_LEVELS

@@ -14,6 +14,7 @@ so an interruption while they load is one line too.
 
 from __future__ import annotations
 
+import _thread
 import argparse
 import difflib
 import gc
@@ -22,6 +23,7 @@ import os
 import re
 import signal
 import sys
+import time
 import warnings
 
 #: exit statuses, as ``multiring --help`` lists them
@@ -114,6 +116,26 @@ def _on_interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
+def _on_unraisable(unraisable) -> None:
+    """A Ctrl-C that landed in a finaliser or a weakref callback, where Python ignores exceptions
+    (it printed "Exception ignored in ..." with a traceback, and the command went on): raised
+    again, so that it reaches the command; any other unraisable error as Python reports it."""
+    global _interrupted
+    if issubclass(unraisable.exc_type, KeyboardInterrupt) and _interrupted:
+        # delivered again by another thread once this hook has returned (raised in the hook
+        # itself, or while it waits for a thread to start, Python would ignore it once more)
+        _interrupted = False
+        _thread.start_new_thread(_interrupt_main_soon, ())
+        return
+    sys.__unraisablehook__(unraisable)
+
+
+def _interrupt_main_soon() -> None:
+    """Ctrl-C for the main thread, a moment from now (`_on_unraisable`)."""
+    time.sleep(0.01)
+    _thread.interrupt_main(signal.SIGINT)
+
+
 def _on_late_interrupt(signum, frame):
     """A Ctrl-C after the command has returned, while the interpreter shuts down: no traceback."""
     os.write(2, b"multiring: interrupted\n")
@@ -132,6 +154,7 @@ def main(argv=None) -> int:
         return _command(list(argv))
     _interrupted = False
     signal.signal(signal.SIGINT, _on_interrupt)
+    sys.unraisablehook = _on_unraisable
     try:
         code = _command(sys.argv[1:])
     except KeyboardInterrupt:  # between the command's own handlers (while importing, say)

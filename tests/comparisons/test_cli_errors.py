@@ -117,6 +117,34 @@ def test_ctrl_c_ends_any_command_with_130_and_one_line(argv, delay, tmp_path):
     assert sum("interrupted" in line for line in err.splitlines()) == 1
 
 
+_CTRL_C_IN_A_CALLBACK = """
+import os, signal, sys, weakref
+from comparisons import cli
+signal.signal(signal.SIGINT, cli._on_interrupt)  # as cli.main sets them
+sys.unraisablehook = cli._on_unraisable
+class Held: pass
+def callback(ref):
+    os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C while a weakref callback runs
+    for _ in range(1000): pass
+held = Held()
+ref = weakref.ref(held, callback)
+try:
+    del held
+    for _ in range(10**6): pass
+    print("went on")
+except KeyboardInterrupt:
+    print("interrupted in the command")
+"""
+
+
+def test_a_ctrl_c_inside_a_weakref_callback_reaches_the_command():
+    # Python ignores an exception raised in a weakref callback or finaliser (it printed a
+    # traceback, and `multiring paper` went on to exit 0, 1 time in 6); the hook delivers it again
+    done = subprocess.run([sys.executable, "-c", _CTRL_C_IN_A_CALLBACK], capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == "interrupted in the command", done.stdout + done.stderr
+    assert "Traceback" not in done.stderr and "Exception ignored" not in done.stderr
+
+
 def test_a_warning_is_shown_once_per_cause_and_its_repeats_counted(monkeypatch, capsys):
     import warnings
 
