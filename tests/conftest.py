@@ -53,6 +53,31 @@ def drawn():
     return assert_drawn
 
 
+#: the compiled functions most tests run, compiled by two processes side by side (`pytest_sessionstart`)
+_WARM_UP = (
+    "import reduced; from reduced.sweeps import _batch; ds = reduced.simulate(); reduced.ring_table(ds);"
+    " reduced.deposit_profile(ds, [0.0, 0.5, 1.0]); reduced.run_summary(reduced.Scene()); _batch.warm_up()",
+    "import reduced, thinfilm; thinfilm.simulate(reduced.Scene(), n_cells=16, volume_end=0.9, progress=False)",
+)
+
+
+def pytest_sessionstart(session):
+    """Before pytest-xdist starts its workers, compile the models' numba functions once into numba's cache.
+
+    Otherwise every worker, and every command a test starts before the cache is written,
+    compiles the same kernels (about 40 s of CPU each: the reduced kernel, its sweep batch
+    and the film). Two processes compile the reduced model and the film side by side; a
+    failure here is left to the tests to report.
+    """
+    config = session.config
+    if hasattr(config, "workerinput") or not config.getoption("numprocesses", default=0):
+        return
+    compiling = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                 for code in _WARM_UP]  # fmt: skip
+    for process in compiling:
+        process.wait()
+
+
 def pytest_addoption(parser):
     parser.addoption("--runslow", action="store_true", default=False, help="also run tests marked slow")
 
