@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures as cf
+import contextlib
 import importlib.util
 import math
 import multiprocessing as mp
@@ -250,6 +251,19 @@ def lpt_makespan(ds: xr.Dataset, model, scenes: list, workers: int) -> float:
     return float(free.max())
 
 
+@contextlib.contextmanager
+def local_cluster(distributed, workers: int):
+    """A client of a dask `LocalCluster` of `workers` single-threaded worker processes, once they are up."""
+    with (
+        distributed.LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        client.wait_for_workers(workers)
+        yield client
+
+
 def load_average() -> str:
     """The machine's 1, 5 and 15 minute load averages, as text."""
     return " ".join(f"{x:.2f}" for x in os.getloadavg())
@@ -353,13 +367,7 @@ def film_run(args) -> None:
         if args.dask:
             import distributed
 
-            with (
-                distributed.LocalCluster(
-                    n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None
-                ) as cluster,
-                distributed.Client(cluster) as client,
-            ):
-                client.wait_for_workers(args.workers)
+            with local_cluster(distributed, args.workers) as client:
                 on_dask = film_engine(scenes, model, Path(folder) / "dask.nc", scheduler=client)
             dask_wall, same = on_dask["wall"], same_film_bits(local, on_dask["ds"])
             on_dask["ds"].close()
@@ -451,19 +459,13 @@ def main(argv=None):
             dask_store = Path(folder) / "dask.nc"
 
             def on_dask():
-                with (
-                    distributed.LocalCluster(
-                        n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None
-                    ) as cluster,
-                    distributed.Client(cluster) as client,
-                ):
-                    client.wait_for_workers(args.workers)
+                with local_cluster(distributed, args.workers) as client:
                     start = time.perf_counter()
                     reduced.sweep(reduced.Scene(), store=dask_store, scheduler=client, progress=False, **axes).close()
                     return time.perf_counter() - start
 
             sweep_wall, wall_all, cpu_d, peak_d = timed(on_dask)
-            report("dask", points, args.workers, sweep_wall, cpu_d, peak_d, kernel)
+            report("dask", points, args.workers, sweep_wall, cpu_d, peak_d, kernel_s)
             print(
                 f"dask: wall time {sweep_wall / wall:.2f} x the local one (cluster start and stop excluded;"
                 f" {wall_all / wall:.2f} x with them); same bits as local: {same_bits(local_store, dask_store)}"

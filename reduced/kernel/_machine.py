@@ -323,16 +323,17 @@ def _method(family, state, narrow_slip, method, stiff_count, sigma, rho, f_rho, 
     or below theta_R and falling (d ln theta / d sigma = -1 - 3 f_rho < 0: past
     `held_end`, where the rings end), takes Rodas4 at once too.
 
-    Returns the method, the count and the step length: a stiff DOP853 step is cut to
+    Returns the method, the count and the step length: a stiff DOP853 step (of a phase
+    that may take Rodas4, before it does) is cut to
     `STIFF_ON` / |d f_rho/d rho|, inside DOP853's stability region. Near its boundary (6)
     the embedded error estimate misses a fast transient: from theta_0 = 0.988 theta_e on a
     free line (alpha = 0, k_ev = 1.4e-9, rate 1.7e7), a first step at |J| h = 5.3 was
     accepted at rtol 1e-4 overshooting ln R by 6.5e-4 (the angle 2e-3 above theta_e).
     """
+    if state != STICK and family == RODAS4_IN_STICK:
+        return DOP853, stiff_count, h
     rate = -rho_jacobian(sigma, rho, w, p)[0]
     stiffness = rate * h
-    if state != STICK and family == RODAS4_IN_STICK:
-        return DOP853, stiff_count, (STIFF_ON / rate if stiffness > STIFF_ON else h)
     if method == RODAS4:
         return (RODAS4 if stiffness > STIFF_OFF else DOP853), stiff_count, h
     if stiffness <= STIFF_ON:

@@ -284,6 +284,8 @@ def integrate_checked(p, q, log_theta_0, log_theta_e):
     """
     table, info = integrate(p, q)
     check_invariants(table, info, log_theta_0, log_theta_e, q[Q_RTOL])
+    if info[I_OUTCOME] != INVARIANT_BROKEN:
+        return table, info
     tighter = q.copy()
     for retry in range(1, RETRIES + 1):
         if info[I_OUTCOME] != INVARIANT_BROKEN:
