@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import time
 
 import numpy as np
@@ -36,7 +35,7 @@ from scipy import ndimage
 from . import units as _units
 from .contract import check_range, package_version
 from .image_geometry import clipped_mask, ellipse_axes, elliptic_radius, find_geometry, pixel_noise
-from .image_read import read_file, to_grey
+from .image_read import load_image
 
 #: rings must stand out of the profile by this many standard errors
 DEFAULT_PROMINENCE = 5.0
@@ -56,16 +55,6 @@ OUTLIER_DEVIATIONS = 6.0
 SMOOTHING_RANGE = (0.05, 50.0)
 #: the largest prominence (standard errors) and ring width (pixels) asked for
 MAX_PROMINENCE = 1e6
-
-
-def load_image(image) -> tuple[np.ndarray, str]:
-    """A greyscale float image (0-1 scale of its type) from an array or an image file, and where it came from."""
-    source = "array"
-    if isinstance(image, (str, bytes)) or hasattr(image, "__fspath__"):
-        source = os.fsdecode(image)
-        image = read_file(source)
-    grey, _ = to_grey(image, source)
-    return grey, source
 
 
 def _azimuthal_profile(signal: np.ndarray, centre, ellipse=(0.0, 0.0), mask=None, noise: float = 0.0) -> tuple:

@@ -155,3 +155,13 @@ def to_grey(image, source: str) -> tuple[np.ndarray, float]:
     if scale != 1.0:
         grey /= scale
     return grey, scale
+
+
+def load_image(image) -> tuple[np.ndarray, str]:
+    """A greyscale float image (0-1 scale of its type) from an array or an image file, and where it came from."""
+    source = "array"
+    if isinstance(image, (str, bytes)) or hasattr(image, "__fspath__"):
+        source = os.fsdecode(image)
+        image = read_file(source)
+    grey, _ = to_grey(image, source)
+    return grey, source

@@ -17,7 +17,7 @@ from . import theory
 from .contract import Outcome, Scene, succeeded
 from .contract.labels import figure_units, r_s_label, scene_title, si_scene_title
 from .deposit import deposit_profile
-from .image import load_image
+from .image_read import load_image
 from .phase import boundary_disagreement
 from .simulate import simulate
 from .sweeps.grid import resolve_derived
