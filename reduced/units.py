@@ -68,7 +68,11 @@ def to_si(
     elif isinstance(value, str) or hasattr(value, "dimensionality"):
         if isinstance(value, str) and not _NUMBER_FIRST.match(value):
             raise ValueError(f"{name}={value!r} has no number; give {expected}")
-        number = _convert(name, value, kind, expected)
+        number = _plain_number(value)
+        if number is None:
+            number = _convert(name, value, kind, expected)
+        elif dimension:  # what pint would say of a number without units
+            raise ValueError(f"{name}={value!r} has no units; give {expected}")
     else:
         raise TypeError(f"{name}={value!r} must be a number (SI units) or a quantity such as {example}")
     if math.isnan(number):
@@ -80,6 +84,17 @@ def to_si(
             got = f" (= {shown})" if shown else ""
             raise ValueError(f"{name}={value!r}{got} is outside the allowed range {_allowed(low, high, unit)}")
     return number
+
+
+def _plain_number(value) -> float | None:
+    """The number a string without units holds ("0.4", "1e-3"), or None: read without pint,
+    whose import and registry cost ~0.5-1 s that an angle given in radians should not wait for."""
+    if not isinstance(value, str):
+        return None
+    try:
+        return float(value)
+    except ValueError:
+        return None
 
 
 def _convert(name: str, value, kind: str, expected: str) -> float:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import pathlib
+import resource
 import time
 
 from reduced.contract import write_netcdf
@@ -60,6 +61,12 @@ def write_section(section: Section, ds, out: pathlib.Path) -> str:
     return section.html(ds, paths)
 
 
+def _cpu_seconds() -> float:
+    """CPU seconds of this process and of its children that have ended (a sweep's worker processes)."""
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
+
 def build_report(out, quick: bool = False, progress: bool = True, map_store=None) -> ReportResult:
     """Compute the report and write ``index.html``, its figures, their data and ``numbers.json`` into `out`.
 
@@ -72,7 +79,7 @@ def build_report(out, quick: bool = False, progress: bool = True, map_store=None
     settings = ReportSettings.quick() if quick else ReportSettings.full()
     if map_store is not None:
         settings = dataclasses.replace(settings, map_store=str(map_store))
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), _cpu_seconds()
     stages = ReportProgress(enabled=progress)
     data, bodies = {}, []
     try:
@@ -81,12 +88,12 @@ def build_report(out, quick: bool = False, progress: bool = True, map_store=None
             bodies.append(write_section(section, data[section.name], out))
     finally:
         stages.close()
-    seconds = time.perf_counter() - start
+    seconds, cpu_seconds = time.perf_counter() - start, _cpu_seconds() - cpu_start
     found = {key: text for section in SECTIONS for key, text in section.findings(data[section.name]).items()}
     findings = [found[key] for key in FINDINGS_ORDER if key in found]
     numbers = {key: value for section in SECTIONS for key, value in section.numbers(data[section.name]).items()}
-    numbers.update(seconds=seconds, summary=" ".join(findings))
+    numbers.update(seconds=seconds, cpu_seconds=cpu_seconds, summary=" ".join(findings))
     toc = [(section.anchor, section.title) for section in SECTIONS]
-    (out / "index.html").write_text(page.page(findings, toc, bodies, seconds, quick))
+    (out / "index.html").write_text(page.page(findings, toc, bodies, seconds, quick, cpu_seconds))
     (out / "numbers.json").write_text(json.dumps(numbers, indent=1, allow_nan=True))
     return ReportResult(out / "index.html", numbers, data)

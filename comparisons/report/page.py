@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import platform
 from importlib import metadata
 
@@ -53,22 +54,25 @@ def contents(toc: list[tuple[str, str]]) -> str:
     )
 
 
-def provenance(seconds: float, quick: bool) -> str:
-    """How long the report took, on what, and the versions of every package."""
+def provenance(seconds: float, quick: bool, cpu_seconds: float) -> str:
+    """How long the report took (wall and CPU time), on what, and the versions of every package."""
     return (
         f'<h2 id="{PROVENANCE[0]}">{PROVENANCE[1]}</h2>'
-        f"<p>Built in {seconds:.0f} s{' in quick mode (coarse grids)' if quick else ''} on {platform.platform()}"
+        f"<p>Built in {seconds:.0f} s ({cpu_seconds:.0f} s of CPU){' in quick mode (coarse grids)' if quick else ''}"
+        f" on {platform.platform()} with {os.cpu_count()} cores"
         "; every number above is computed in this run and also written to "
         "<code>numbers.json</code>, and each figure's data beside it as <code>&lt;section&gt;.nc</code>.</p>"
         + html.table(["package", "version"], sorted(versions().items()))
     )
 
 
-def page(findings: list[str], toc: list[tuple[str, str]], bodies: list[str], seconds: float, quick: bool) -> str:
+def page(
+    findings: list[str], toc: list[tuple[str, str]], bodies: list[str], seconds: float, quick: bool, cpu_seconds: float
+) -> str:
     """The whole page: conclusions, contents, the sections' bodies, provenance."""
     return (
         f"<!doctype html><html lang='en'><head><meta charset='utf-8'>"
         f"<meta name='viewport' content='width=device-width, initial-scale=1'><title>multiring report</title>"
         f"<style>{STYLE}</style></head><body>{head(findings, quick)}{contents([*toc, PROVENANCE])}"
-        f"{''.join(bodies)}{provenance(seconds, quick)}</body></html>"
+        f"{''.join(bodies)}{provenance(seconds, quick, cpu_seconds)}</body></html>"
     )
