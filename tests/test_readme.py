@@ -20,7 +20,8 @@ def _run(code: str, cwd: Path) -> subprocess.CompletedProcess:
 
 
 def _slow(block: str) -> bool:
-    return "sweep(" in block or "fit_rings(" in block
+    # a sweep, a fit, a liquid by name (CoolProp's import alone takes 2-3 s)
+    return "sweep(" in block or "fit_rings(" in block or "liquid=" in block
 
 
 def test_the_readme_has_python_examples():
@@ -30,7 +31,7 @@ def test_the_readme_has_python_examples():
 
 @pytest.mark.parametrize(
     "index",
-    # a sweep and the photograph's fit (about 15 s) in the slow tier
+    # a sweep, the photograph's fit (about 15 s) and the water drop in the slow tier
     [pytest.param(i, marks=pytest.mark.slow) if _slow(block) else i for i, block in enumerate(BLOCKS)],
 )
 def test_readme_example_runs(index, tmp_path):

@@ -119,6 +119,7 @@ def _photo(tmp_path, **options):
     return path
 
 
+@pytest.mark.slow  # ~10 s: a 520 px photograph with alpha fitted; the quick tier reads one with alpha given
 def test_fit_of_a_photograph_with_angles_in_degrees_draws_the_rings_over_it(tmp_path, capsys, drawn):
     # the command an experimenter types: the image as the argument, the angle in degrees; a tilted
     # camera on a clipped background with dust; alpha unknown (fitted: the warning says it is bounded)
