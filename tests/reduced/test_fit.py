@@ -80,17 +80,12 @@ def _coverage(draws, level, seed):
     return hits / draws
 
 
-@pytest.mark.slow  # a coverage study: 12 s
-def test_intervals_cover_the_truth_at_their_nominal_rate():
-    # 50 noisy ring sets; the 68 % level so that both too narrow and too wide intervals fail:
-    # the binomial standard error is 6.6 %, and 3 of them bound the accepted range. Intervals from
-    # the 95 % threshold (3.84) would cover ~95 %, a Wald interval or a wrong sigma would miss too.
-    coverage = _coverage(50, 0.68, seed=11)
-    np.testing.assert_array_less(np.abs(coverage - 0.68), 3 * math.sqrt(0.68 * 0.32 / 50))
-
-
-@pytest.mark.slow
+@pytest.mark.slow  # a coverage study: 400 fits, ~2 minutes of CPU
 def test_intervals_cover_the_truth_at_their_nominal_rate_over_many_draws():
+    # 200 noisy ring sets at each level; at 68 % both too narrow and too wide intervals fail:
+    # the binomial standard error is 3.3 %, and 3 of them bound the accepted range. Intervals from
+    # the 95 % threshold (3.84) would cover ~95 % at the 68 % level; a Wald interval or a wrong
+    # sigma would miss too.
     for level, draws in ((0.68, 200), (0.95, 200)):
         coverage = _coverage(draws, level, seed=5)
         np.testing.assert_array_less(np.abs(coverage - level), 3 * math.sqrt(level * (1 - level) / draws))
