@@ -271,7 +271,7 @@ class PinnedFilmFE:
         left = self.element_ends[e]
         x = (r - left) / (self.element_ends[e + 1] - left)
         value, _ = _basis(x)
-        return np.sum(self.nodal_height(y)[self.connectivity[e]] * value.T, axis=-1)
+        return np.sum(self.nodal_height(y)[self.connectivity[e]] * np.moveaxis(value, 0, -1), axis=-1)
 
     def slope_at_line(self, y) -> float:
         """-dh/dr at r = 1: the local contact angle of the discrete solution."""

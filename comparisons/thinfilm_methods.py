@@ -1,5 +1,6 @@
 """Thin-film numerics: cost against accuracy over grid size and tolerance; explicit stepping;
-the solver against the thin film of an earlier git revision, side by side."""
+the solver against the thin film of an earlier git revision, side by side; the pinned drop
+against the finite-element reference (`comparisons.fem`)."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ from reduced import Scene
 from thinfilm.convergence import estimate
 from thinfilm.numerics import ThinFilmNumerics
 
+from . import fem
 from .agreement import COMPARISON_ANGLE
 from .benchmarks import git, import_package, ring_error
 
@@ -373,3 +375,71 @@ def format_revision_benchmark(result: dict) -> str:
             )
         )
     return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- the film against the FE reference
+#: the volumes (V0) at which the pinned drop's profiles are compared
+PINNED_VOLUMES = (0.75, 0.5, 0.25)
+
+
+def film_pinned_profiles(n_cells: int, rtol: float, volumes=PINNED_VOLUMES, cutoff_height: float = 1e-3, **fields):
+    """The film's pinned drop (`fem.PINNED_SCENE`): its cell heights at `volumes` (rows),
+    its cell faces and the CPU seconds of the run. The run samples every 0.05 in time, so
+    that V = 1 - t lands on the volumes asked (checked to 1e-9)."""
+    start = time.process_time()
+    ds = thinfilm.simulate(
+        fem.PINNED_SCENE, n_cells=n_cells, rtol=rtol, cutoff_height=cutoff_height,
+        volume_end=min(volumes), output_interval=0.05, progress=False, **fields,
+    )  # fmt: skip
+    cpu = time.process_time() - start
+    rows = []
+    for v in volumes:
+        k = int(np.argmin(np.abs(ds.volume.values - v)))
+        if abs(float(ds.volume.values[k]) - v) > 1e-9:
+            raise ValueError(f"volumes={v!r}: the film's samples miss it (nearest {float(ds.volume.values[k])!r})")
+        rows.append(ds.film_height.values[k])
+    faces = np.linspace(0.0, 1.0, n_cells + 1)
+    return np.array(rows), faces, cpu
+
+
+def film_against_fem(
+    n_cells=(100, 200, 400, 800, 1600),
+    film_rtol: float = 1e-7,
+    reference: fem.PinnedDropFE | None = None,
+    volumes=PINNED_VOLUMES,
+    cutoff_height: float = 1e-3,
+    fem_elements: int = 400,
+    fem_rtol: float = 1e-9,
+) -> xr.Dataset:
+    """The film's pinned drop against the finite-element solution: max |h_film - h_fem| over
+    the film's cells at each volume, the FE's cell means over the same cells (both are means
+    with the weight r, so the difference is the film's error plus the FE's), for each N of
+    `n_cells`; the observed order from each pair of grids; and the CPU times."""
+    volumes = tuple(float(v) for v in volumes)
+    if reference is None:
+        reference = fem.pinned_drop(fem_elements, fem_rtol, volumes=volumes, cutoff_height=cutoff_height)
+    if not np.allclose(reference.volumes, volumes):
+        raise ValueError(f"reference volumes {reference.volumes.tolist()} differ from volumes={list(volumes)}")
+    difference = np.zeros((len(n_cells), len(volumes)))
+    cpu = np.zeros(len(n_cells))
+    for i, n in enumerate(n_cells):
+        heights, faces, cpu[i] = film_pinned_profiles(n, film_rtol, volumes, cutoff_height)
+        for k in range(len(volumes)):
+            difference[i, k] = float(np.max(np.abs(heights[k] - reference.interval_means(faces, k))))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.array(n_cells[1:], dtype=float) / np.array(n_cells[:-1], dtype=float)
+        order = np.log(difference[:-1] / difference[1:]) / np.log(ratio)[:, None]
+    return xr.Dataset(
+        {
+            "max_difference": (("n_cells", "volume"), difference, {
+                "units": "R0", "long_name": "max over the film's cells of |h_film - h_fem| (cell means)"}),
+            "observed_order": (("n_pair", "volume"), order, {
+                "units": "1", "long_name": "log(difference ratio) / log(N ratio) of successive N"}),
+            "film_cpu_time": (("n_cells",), cpu, {"units": "s", "long_name": "CPU time of the film's run"}),
+        },
+        coords={"n_cells": list(n_cells), "volume": list(volumes), "n_pair": list(n_cells[1:])},
+        attrs={
+            **fem.PINNED_SCENE.as_attrs(), "film_rtol": film_rtol, "cutoff_height": cutoff_height,
+            "fem_elements": reference.n_elements, "fem_rtol": reference.rtol, "fem_cpu_time": reference.cpu_time,
+        },
+    )  # fmt: skip
