@@ -421,11 +421,20 @@ def film_against_fem(
     if not np.allclose(reference.volumes, volumes):
         raise ValueError(f"reference volumes {reference.volumes.tolist()} differ from volumes={list(volumes)}")
     difference = np.zeros((len(n_cells), len(volumes)))
+    own = np.full((len(n_cells), len(volumes)), math.nan)
     cpu = np.zeros(len(n_cells))
+    coarser = None
     for i, n in enumerate(n_cells):
         heights, faces, cpu[i] = film_pinned_profiles(n, film_rtol, volumes, cutoff_height)
         for k in range(len(volumes)):
             difference[i, k] = float(np.max(np.abs(heights[k] - reference.interval_means(faces, k))))
+        if coarser is not None and n == 2 * coarser.shape[1]:
+            # the film's own estimate: its cells merged in pairs (means with the weight r)
+            # against the coarser grid, |difference| / (2^2 - 1) at its formal order
+            area = 0.5 * (faces[1:] ** 2 - faces[:-1] ** 2)
+            merged = (heights[:, 0::2] * area[0::2] + heights[:, 1::2] * area[1::2]) / (area[0::2] + area[1::2])
+            own[i] = np.max(np.abs(merged - coarser), axis=1) / 3.0
+        coarser = heights
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.array(n_cells[1:], dtype=float) / np.array(n_cells[:-1], dtype=float)
         order = np.log(difference[:-1] / difference[1:]) / np.log(ratio)[:, None]
@@ -435,6 +444,8 @@ def film_against_fem(
                 "units": "R0", "long_name": "max over the film's cells of |h_film - h_fem| (cell means)"}),
             "observed_order": (("n_pair", "volume"), order, {
                 "units": "1", "long_name": "log(difference ratio) / log(N ratio) of successive N"}),
+            "film_estimate": (("n_cells", "volume"), own, {
+                "units": "R0", "long_name": "the film's own estimate: max |h_N - h_N/2| / 3 over the cells of N/2"}),
             "film_cpu_time": (("n_cells",), cpu, {"units": "s", "long_name": "CPU time of the film's run"}),
         },
         coords={"n_cells": list(n_cells), "volume": list(volumes), "n_pair": list(n_cells[1:])},
