@@ -454,3 +454,91 @@ def film_against_fem(
             "fem_elements": reference.n_elements, "fem_rtol": reference.rtol, "fem_cpu_time": reference.cpu_time,
         },
     )  # fmt: skip
+
+
+def _merged_means(heights: np.ndarray, faces: np.ndarray, coarse: int) -> np.ndarray:
+    """Cell means (weight r) of `heights` on `faces` merged onto `coarse` equal cells."""
+    n = heights.size
+    if n % coarse:
+        raise ValueError(f"n_cells={n} is not a multiple of the common grid's {coarse}")
+    area = 0.5 * (faces[1:] ** 2 - faces[:-1] ** 2)
+    return (heights * area).reshape(coarse, -1).sum(axis=1) / area.reshape(coarse, -1).sum(axis=1)
+
+
+def _series_errors(values: np.ndarray, ratio: float, formal: float):
+    """Each level's max distance from the series' own Richardson extrapolation (per cell), the
+    finest's the estimate itself; the median observed order; and the extrapolation."""
+    extrapolated, error, order, _ = estimate(values, ratio, formal)
+    errors = np.max(np.abs(values - extrapolated), axis=1)
+    errors[-1] = float(np.max(error))
+    finite = order[np.isfinite(order)]
+    return errors, float(np.median(finite)) if finite.size else math.nan, extrapolated
+
+
+def pinned_work_precision(
+    n_cells=(25, 50, 100, 200),
+    rtols=(1e-4, 1e-5, 1e-6, 1e-7),
+    fixed_rtol: float = 1e-7,
+    fixed_cells: int = 100,
+    fem_elements=(50, 100, 200),
+    fem_rtol: float = 1e-9,
+    volume: float = 0.25,
+    progress=None,
+) -> xr.Dataset:
+    """The pinned drop's work-precision: h at `volume`, estimated error against CPU time, for
+    the film refining N (at `fixed_rtol`), refining rtol (at `fixed_cells`), and the
+    finite-element reference refining its elements (at `fem_rtol`).
+
+    Every profile is compared as cell means (weight r) on the coarsest grid of `n_cells`;
+    each series' error is its max distance from its own Richardson extrapolation (formal
+    orders 2 in N, 1 in rtol, 3 for the P2 elements), the finest level's the estimate. The
+    film's runs are also measured against the FE's extrapolation (``error_against_fem``):
+    an external check of the film's estimates.
+    """
+    # the film's compiled kernels are loaded before any run is timed
+    thinfilm.simulate(fem.PINNED_SCENE, n_cells=32, volume_end=0.9, progress=False)
+    common = int(n_cells[0])
+    faces_common = np.linspace(0.0, 1.0, common + 1)
+    rows = []
+    fe_values, fe_cpu = [], []
+    for n in fem_elements:
+        run = fem.pinned_drop(n, fem_rtol, volumes=(volume,))
+        fe_values.append(run.interval_means(faces_common))
+        fe_cpu.append(run.cpu_time)
+        if progress is not None:
+            progress.update()
+    fe_errors, fe_order, fe_reference = _series_errors(np.array(fe_values), 2.0, 3.0)
+    for k, n in enumerate(fem_elements):
+        rows.append(("fem", float(n), fe_cpu[k], fe_errors[k], fe_order, math.nan))
+    for refine, levels in (("n_cells", tuple(n_cells)), ("rtol", tuple(rtols))):
+        values, cpu = [], []
+        for level in levels:
+            n, rtol = (int(level), fixed_rtol) if refine == "n_cells" else (fixed_cells, float(level))
+            heights, faces, seconds = film_pinned_profiles(n, rtol, (volume,))
+            values.append(_merged_means(heights[0], faces, common))
+            cpu.append(seconds)
+            if progress is not None:
+                progress.update()
+        values = np.array(values)
+        ratio = 2.0 if refine == "n_cells" else float(levels[0] / levels[1])
+        errors, order, _ = _series_errors(values, ratio, 2.0 if refine == "n_cells" else 1.0)
+        against = np.max(np.abs(values - fe_reference), axis=1)
+        for k, level in enumerate(levels):
+            rows.append((f"film {refine}", float(level), cpu[k], errors[k], order, against[k]))
+    series, level, cpu, errors, order, against = map(np.array, zip(*rows))
+    point = ("pinned_point",)
+    return xr.Dataset(
+        {
+            "estimated_error": (point, errors, {"units": "R0", "long_name": (
+                f"max |h - h_extrapolated| of the cell means at V = {volume:g}, by the series' own refinement")}),
+            "error_against_fem": (point, against, {"units": "R0", "long_name": (
+                "max |h_film - h_fem| of the cell means, against the FE's extrapolation")}),
+            "cpu_time": (point, cpu, {"units": "s", "long_name": "CPU time of one run"}),
+            "observed_order": (point, order, {"units": "1", "long_name": "median observed order of the series"}),
+        },
+        coords={"series": (point, series.astype(str)), "level": (point, level)},
+        attrs={
+            **fem.PINNED_SCENE.as_attrs(), "volume": volume, "common_cells": common, "fixed_rtol": fixed_rtol,
+            "fixed_cells": fixed_cells, "fem_rtol": fem_rtol,
+        },
+    )  # fmt: skip

@@ -22,6 +22,9 @@ ANCHOR = "speed"
 FILM_ACCURACY = RING_TOLERANCE / 10
 #: one marker per grid size of the thin film's work-precision points
 MARKERS = "osD^v<>p"
+#: the finite-element reference of the pinned drop's chart: (elements, rtol) by the report's
+#: reference grid (quick: 100 cells, ~3 s of FE runs; full: 400 cells, ~25 s)
+PINNED_FEM = {100: ((25, 50, 100), 1e-7), 400: ((100, 200, 400), 1e-9)}
 
 
 def speed_comparison(wp, accuracy: float = SPEED_ACCURACY) -> dict:
@@ -98,7 +101,9 @@ def compute_cost(settings: ReportSettings, progress=None) -> xr.Dataset:
     update(bar)
     grid_levels = (*settings.wp_cells, settings.wp_reference_cells)
     rtol_levels = (*settings.wp_rtols, min(settings.wp_rtols) / 10.0)
-    runs = len(settings.wp_cells) * len(settings.wp_rtols) + 1 + len(grid_levels) + len(rtol_levels)
+    fem_elements, fem_rtol = PINNED_FEM.get(settings.wp_reference_cells, PINNED_FEM[400])
+    runs = len(settings.wp_cells) * len(settings.wp_rtols) + 1 + 2 * (len(grid_levels) + len(rtol_levels))
+    runs += len(fem_elements)
     bar = stage(progress, "thin-film grid and tolerance", runs)
     twp = thinfilm_methods.work_precision(
         n_cells=settings.wp_cells, rtols=settings.wp_rtols, reference_cells=settings.wp_reference_cells, progress=bar
@@ -109,7 +114,14 @@ def compute_cost(settings: ReportSettings, progress=None) -> xr.Dataset:
         n_cells=grid_levels, rtols=rtol_levels, fixed_rtol=min(rtol_levels), fixed_cells=settings.wp_cells[-1],
         progress=bar,
     )  # fmt: skip
+    # the pinned drop's profile: the film in N and in rtol, and the finite-element reference
+    pwp = thinfilm_methods.pinned_work_precision(
+        n_cells=grid_levels, rtols=rtol_levels, fixed_rtol=min(rtol_levels), fixed_cells=settings.wp_cells[-1],
+        fem_elements=fem_elements, fem_rtol=fem_rtol, progress=bar,
+    )  # fmt: skip
     coords = {
+        "pinned_series": ("pinned_point", pwp.series.values),
+        "pinned_level": ("pinned_point", pwp.level.values),
         "reduced_method": ("reduced_point", wp.method.values.astype(str)),
         "reduced_rtol": ("reduced_point", wp.rtol.values, {"units": "1"}),
         "formula": ("formula", [p["formula"] for p in analytic]),
@@ -125,7 +137,13 @@ def compute_cost(settings: ReportSettings, progress=None) -> xr.Dataset:
     )
     attrs.update(wp_cells=np.asarray(settings.wp_cells), wp_rtols=np.asarray(settings.wp_rtols))
     attrs.update(estimate_fixed_rtol=ewp.attrs["fixed_rtol"], estimate_fixed_cells=ewp.attrs["fixed_cells"])
+    attrs.update({f"pinned_{key}": pwp.attrs[key] for key in ("volume", "common_cells", "fixed_rtol", "fixed_cells")})
+    attrs.update(pinned_fem_rtol=fem_rtol)
     estimates = {
+        **{
+            f"pinned_{name}": ("pinned_point", pwp[name].values, pwp[name].attrs)
+            for name in ("estimated_error", "error_against_fem", "cpu_time", "observed_order")
+        },
         "estimate_error": ("estimate_point", ewp.estimated_error.values, ewp.estimated_error.attrs),
         "estimate_cpu_time": ("estimate_point", ewp.cpu_time.values, ewp.cpu_time.attrs),
         "estimate_order": ("estimate_point", ewp.observed_order.values, ewp.observed_order.attrs),
@@ -211,12 +229,58 @@ def draw_work_precision_estimated(ds: xr.Dataset):
     return fig
 
 
+#: the pinned drop's series: label, colour, marker
+PINNED_SERIES = {
+    "film n_cells": ("film, grid N (rtol = {fixed_rtol:g})", "C0", "o"),
+    "film rtol": ("film, tolerance rtol (N = {fixed_cells})", "C1", "s"),
+    "fem": ("finite elements, P2 graded (rtol = {fem_rtol:g})", "C3", "D"),
+}
+
+
+def draw_work_precision_pinned(ds: xr.Dataset):
+    """The pinned drop's h at V = 0.25: estimated error against CPU time, the film refining N
+    and rtol, and the finite-element reference; hollow markers: the film against the FE."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7.6, 4.6), constrained_layout=True)
+    names = {"fixed_rtol": ds.attrs["pinned_fixed_rtol"], "fixed_cells": ds.attrs["pinned_fixed_cells"]}
+    names["fem_rtol"] = ds.attrs["pinned_fem_rtol"]
+    for series, (label, colour, marker) in PINNED_SERIES.items():
+        sel = ds.pinned_series.values == series
+        x = ds.pinned_cpu_time.values[sel]
+        y = np.clip(ds.pinned_estimated_error.values[sel], 1e-13, None)
+        ax.loglog(x, y, "-", color=colour, marker=marker, label=label.format(**names) + ", estimated")
+        for level, xi, yi in zip(ds.pinned_level.values[sel], x, y):
+            text = f"{level:.0e}" if series == "film rtol" else f"{int(level)}"
+            ax.annotate(text, (xi, yi), textcoords="offset points", xytext=(4, 4), fontsize=7, color=colour)
+        if series != "fem":
+            against = np.clip(ds.pinned_error_against_fem.values[sel], 1e-13, None)
+            ax.loglog(
+                x,
+                against,
+                ":",
+                color=colour,
+                marker=marker,
+                mfc="none",
+                label=label.split(" (")[0] + ", against the FE",
+            )
+    ax.margins(x=0.15, y=0.25)
+    ax.set(
+        xlabel="CPU time of one run (s)",
+        ylabel=f"error of h at V = {ds.attrs['pinned_volume']:g} (R0, max over cells)",
+        title=r"pinned drop ($\theta_R$ = 0, $k_\mathrm{ev}$ = 1e-3): the film and the finite-element reference",
+    )
+    ax.title.set_fontsize("medium")
+    ax.legend(fontsize=7)
+    return fig
+
+
 def draw_cost(ds: xr.Dataset) -> dict:
     """Figure name -> Figure of section 3."""
     return {
         "work_precision_reduced": draw_work_precision_reduced(ds),
         "work_precision_thinfilm": draw_work_precision_thinfilm(ds),
         "work_precision_estimated": draw_work_precision_estimated(ds),
+        "work_precision_pinned": draw_work_precision_pinned(ds),
     }
 
 
@@ -290,6 +354,30 @@ def _estimate_caption(ds: xr.Dataset) -> str:
     )
 
 
+def _pinned_caption(ds: xr.Dataset) -> str:
+    """The pinned drop's chart: each series' finest estimate and cost, the film against the FE."""
+    series = ds.pinned_series.values
+
+    def finest(name):
+        k = np.flatnonzero(series == name)[-1]
+        return k, float(ds.pinned_estimated_error.values[k]), float(ds.pinned_cpu_time.values[k])
+
+    k_fem, fem_error, fem_seconds = finest("fem")
+    k_film, film_error, film_seconds = finest("film n_cells")
+    against = float(ds.pinned_error_against_fem.values[k_film])
+    return (
+        f"The pinned drop's profile at V = {ds.attrs['pinned_volume']:g} (cell means on "
+        f"{ds.attrs['pinned_common_cells']} cells): estimated error, each series by its own refinement (Richardson on "
+        "its last three levels; the last difference where the order is not trusted), against CPU time. "
+        f"The finite-element reference (P2 mixed elements graded at the line, ESDIRK3(2), comparisons.fem) at "
+        f"{int(ds.pinned_level.values[k_fem])} elements is estimated within {sci(fem_error)} ({fem_seconds:.2g} s); "
+        f"the film at N = {int(ds.pinned_level.values[k_film])} within {sci(film_error)} ({film_seconds:.2g} s), and "
+        f"it is {sci(against)} from the FE's extrapolation (hollow markers: the film against the FE, an external "
+        "check of its own estimate; in rtol the film's estimate is its time error only, the FE sees its grid"
+        " error too)."
+    )
+
+
 def _conclusion(ds: xr.Dataset) -> str:
     by_method = speeds(ds)
     ours = by_method[ds.attrs["ours"]][0]
@@ -326,6 +414,7 @@ def html_cost(ds: xr.Dataset, figure_paths: dict) -> str:
             else html.note("The compiled peer was not run:", str(ds.attrs["peer"])),
             html.figure(figure_paths["work_precision_thinfilm"], _film_caption(ds)),
             html.figure(figure_paths["work_precision_estimated"], _estimate_caption(ds)),
+            html.figure(figure_paths["work_precision_pinned"], _pinned_caption(ds)),
             html.conclusion(_conclusion(ds)),
         ]
     )
