@@ -587,3 +587,75 @@ def manufactured_film(k_ev: float = 0.1, cutoff: float = 0.02, scene: Scene | No
         cutoff=cutoff,
         volume_factor=scene.volume_factor,
     )
+
+
+# ---------------------------------------------------------------------------- solution verification
+def refinement(
+    n_elements=(50, 100, 200, 400, 800),
+    rtols=(1e-6, 1e-7, 1e-8, 1e-9, 1e-10),
+    volumes=(0.75, 0.5, 0.25),
+    fixed_rtol: float = 1e-9,
+    fixed_elements: int = 200,
+    points: int = 4001,
+    **options,
+) -> dict:
+    """The FE pinned drop refined in elements (at `fixed_rtol`) and in rtol (at `fixed_elements`).
+
+    For each series: the largest pointwise |h_k - h_(k-1)| over `points` equally spaced r at
+    each volume (rows: levels 2.., columns: volumes), the observed orders of successive
+    differences (per doubling of the elements; per decade of rtol), the Richardson
+    estimate of the finest level's error (|last difference| / (ratio^p - 1) at the formal
+    order p, 3 in space and 1 per decade in rtol), the CPU seconds and steps of each level,
+    and the fitted and local angles. `options` go to `pinned_drop` (cut-off, grading).
+    """
+    r = np.linspace(0.0, 1.0, points)
+    out = {}
+    for name, levels, ratio, formal in (
+        ("n_elements", tuple(n_elements), 2.0, 3.0),
+        ("rtol", tuple(rtols), 10.0, 1.0),
+    ):
+        runs = [
+            pinned_drop(level, fixed_rtol, volumes, **options)
+            if name == "n_elements"
+            else pinned_drop(fixed_elements, level, volumes, **options)
+            for level in levels
+        ]
+        profiles = np.array([[run.height(r, k) for k in range(len(volumes))] for run in runs])
+        differences = np.max(np.abs(np.diff(profiles, axis=0)), axis=2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            orders = np.log(differences[:-1] / differences[1:]) / math.log(ratio)
+        out[name] = {
+            "levels": levels,
+            "differences": differences,
+            "orders": orders,
+            "richardson": differences[-1] / (ratio**formal - 1.0),
+            "cpu_time": np.array([run.cpu_time for run in runs]),
+            "steps": np.array([run.stats.steps for run in runs]),
+            "rejected": np.array([run.stats.rejected for run in runs]),
+            "angle_fit": np.array([run.angle_fit for run in runs]),
+            "angle_local": np.array([run.angle_local for run in runs]),
+            "volume_error": np.array([np.max(np.abs(run.liquid_volume - run.volumes)) for run in runs]),
+        }
+    out["volumes"] = tuple(volumes)
+    return out
+
+
+def format_refinement(result: dict) -> str:
+    """`refinement` as lines of text."""
+    volumes = ", ".join(f"{v:g}" for v in result["volumes"])
+    lines = [f"finite-element pinned drop, max |h_k - h_(k-1)| over r at V = {volumes}"]
+    for name, what in (("n_elements", "elements"), ("rtol", "rtol")):
+        series = result[name]
+        lines.append(f"  refining {what}: {', '.join(f'{x:g}' for x in series['levels'])}")
+        for k, level in enumerate(series["levels"][1:]):
+            diffs = ", ".join(f"{d:.3e}" for d in series["differences"][k])
+            order = "" if k == 0 else "  order " + ", ".join(f"{p:.2f}" for p in series["orders"][k - 1])
+            lines.append(f"    {level:g}: {diffs}{order}")
+        lines.append("    Richardson estimate of the finest: " + ", ".join(f"{e:.1e}" for e in series["richardson"]))
+        lines.append(
+            "    CPU s: " + ", ".join(f"{t:.2f}" for t in series["cpu_time"])
+            + "; steps (rejected): " + ", ".join(f"{s} ({j})" for s, j in zip(series["steps"], series["rejected"]))
+        )  # fmt: skip
+        lines.append("    largest volume error: " + ", ".join(f"{e:.1e}" for e in series["volume_error"]))
+        lines.append("    fitted angle at the finest: " + ", ".join(f"{a:.9f}" for a in series["angle_fit"][-1]))
+    return "\n".join(lines)

@@ -8,6 +8,7 @@ import math
 import tempfile
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import xarray as xr
@@ -382,24 +383,35 @@ def format_revision_benchmark(result: dict) -> str:
 PINNED_VOLUMES = (0.75, 0.5, 0.25)
 
 
-def film_pinned_profiles(n_cells: int, rtol: float, volumes=PINNED_VOLUMES, cutoff_height: float = 1e-3, **fields):
-    """The film's pinned drop (`fem.PINNED_SCENE`): its cell heights at `volumes` (rows),
-    its cell faces and the CPU seconds of the run. The run samples every 0.05 in time, so
-    that V = 1 - t lands on the volumes asked (checked to 1e-9)."""
+class FilmProfiles(NamedTuple):
+    """The film's pinned drop at some volumes (`film_pinned_profiles`)."""
+
+    heights: np.ndarray  #: cell means of h (R0), one row per volume
+    faces: np.ndarray  #: the cell faces (r = xi: the line is held at R0)
+    cpu_time: float  #: CPU seconds of the run
+    angle_fit: np.ndarray  #: the fitted angle (rad) at each volume
+
+
+def film_pinned_profiles(
+    n_cells: int, rtol: float, volumes=PINNED_VOLUMES, cutoff_height: float = 1e-3, **fields
+) -> FilmProfiles:
+    """The film's pinned drop (`fem.PINNED_SCENE`) at `volumes`. The run samples every 0.05
+    in time, so that V = 1 - t lands on the volumes asked (checked to 1e-9)."""
     start = time.process_time()
     ds = thinfilm.simulate(
         fem.PINNED_SCENE, n_cells=n_cells, rtol=rtol, cutoff_height=cutoff_height,
         volume_end=min(volumes), output_interval=0.05, progress=False, **fields,
     )  # fmt: skip
     cpu = time.process_time() - start
-    rows = []
+    index = []
     for v in volumes:
         k = int(np.argmin(np.abs(ds.volume.values - v)))
         if abs(float(ds.volume.values[k]) - v) > 1e-9:
             raise ValueError(f"volumes={v!r}: the film's samples miss it (nearest {float(ds.volume.values[k])!r})")
-        rows.append(ds.film_height.values[k])
-    faces = np.linspace(0.0, 1.0, n_cells + 1)
-    return np.array(rows), faces, cpu
+        index.append(k)
+    return FilmProfiles(
+        ds.film_height.values[index], np.linspace(0.0, 1.0, n_cells + 1), cpu, ds.contact_angle_fit.values[index]
+    )
 
 
 def film_against_fem(
@@ -416,16 +428,18 @@ def film_against_fem(
     with the weight r, so the difference is the film's error plus the FE's), for each N of
     `n_cells`; the observed order from each pair of grids; and the CPU times."""
     volumes = tuple(float(v) for v in volumes)
+    film_pinned_profiles(32, 1e-5, (0.5,))  # loads the film's kernels before any run is timed
     if reference is None:
         reference = fem.pinned_drop(fem_elements, fem_rtol, volumes=volumes, cutoff_height=cutoff_height)
     if not np.allclose(reference.volumes, volumes):
         raise ValueError(f"reference volumes {reference.volumes.tolist()} differ from volumes={list(volumes)}")
     difference = np.zeros((len(n_cells), len(volumes)))
     own = np.full((len(n_cells), len(volumes)), math.nan)
+    angles = np.zeros((len(n_cells), len(volumes)))
     cpu = np.zeros(len(n_cells))
     coarser = None
     for i, n in enumerate(n_cells):
-        heights, faces, cpu[i] = film_pinned_profiles(n, film_rtol, volumes, cutoff_height)
+        heights, faces, cpu[i], angles[i] = film_pinned_profiles(n, film_rtol, volumes, cutoff_height)
         for k in range(len(volumes)):
             difference[i, k] = float(np.max(np.abs(heights[k] - reference.interval_means(faces, k))))
         if coarser is not None and n == 2 * coarser.shape[1]:
@@ -446,6 +460,8 @@ def film_against_fem(
                 "units": "1", "long_name": "log(difference ratio) / log(N ratio) of successive N"}),
             "film_estimate": (("n_cells", "volume"), own, {
                 "units": "R0", "long_name": "the film's own estimate: max |h_N - h_N/2| / 3 over the cells of N/2"}),
+            "angle_difference": (("n_cells", "volume"), angles - reference.angle_fit[None, :], {
+                "units": "rad", "long_name": "film's fitted angle minus the FE's (the same fit, continuous)"}),
             "film_cpu_time": (("n_cells",), cpu, {"units": "s", "long_name": "CPU time of the film's run"}),
         },
         coords={"n_cells": list(n_cells), "volume": list(volumes), "n_pair": list(n_cells[1:])},
@@ -495,8 +511,7 @@ def pinned_work_precision(
     film's runs are also measured against the FE's extrapolation (``error_against_fem``):
     an external check of the film's estimates.
     """
-    # the film's compiled kernels are loaded before any run is timed
-    thinfilm.simulate(fem.PINNED_SCENE, n_cells=32, volume_end=0.9, progress=False)
+    film_pinned_profiles(32, 1e-5, (0.5,))  # loads the film's kernels before any run is timed
     common = int(n_cells[0])
     faces_common = np.linspace(0.0, 1.0, common + 1)
     rows = []
@@ -514,7 +529,7 @@ def pinned_work_precision(
         values, cpu = [], []
         for level in levels:
             n, rtol = (int(level), fixed_rtol) if refine == "n_cells" else (fixed_cells, float(level))
-            heights, faces, seconds = film_pinned_profiles(n, rtol, (volume,))
+            heights, faces, seconds, _ = film_pinned_profiles(n, rtol, (volume,))
             values.append(_merged_means(heights[0], faces, common))
             cpu.append(seconds)
             if progress is not None:
@@ -542,3 +557,35 @@ def pinned_work_precision(
             "fixed_cells": fixed_cells, "fem_rtol": fem_rtol,
         },
     )  # fmt: skip
+
+
+def format_film_against_fem(ds: xr.Dataset) -> str:
+    """`film_against_fem` as lines of text."""
+    volumes = ", ".join(f"{v:g}" for v in ds.volume.values)
+    lines = [
+        f"film (rtol {ds.attrs['film_rtol']:g}, cut-off {ds.attrs['cutoff_height']:g}) against the FE"
+        f" ({ds.attrs['fem_elements']} elements, rtol {ds.attrs['fem_rtol']:g}, {ds.attrs['fem_cpu_time']:.2f} s CPU),"
+        f" max |h_film - h_fem| over the cells at V = {volumes}; the film's own estimate; order"
+    ]
+    for i, n in enumerate(ds.n_cells.values):
+        diffs = ", ".join(f"{d:.3e}" for d in ds.max_difference.values[i])
+        own = ", ".join(f"{d:.2e}" for d in ds.film_estimate.values[i])
+        order = "" if i == 0 else "; order " + ", ".join(f"{p:.2f}" for p in ds.observed_order.values[i - 1])
+        angle = ", ".join(f"{d:+.1e}" for d in ds.angle_difference.values[i])
+        lines.append(
+            f"  N = {n}: {diffs}; own estimate {own}{order}; fitted angle - FE's {angle}; "
+            f"{ds.film_cpu_time.values[i]:.2f} s CPU"
+        )
+    return "\n".join(lines)
+
+
+def fem_against_film_cost(n_elements=(200, 400), n_cells: int = 200, rtol: float = 1e-7, repeats: int = 3) -> dict:
+    """CPU seconds of the FE pinned drop to V = 0.25 at `n_elements` and of the film at
+    `n_cells`, both at `rtol`, interleaved in one process (the least of `repeats`)."""
+    film_pinned_profiles(32, 1e-5, (0.5,))  # loads the film's kernels
+    times = {("fem", n): [] for n in n_elements} | {("film", n_cells): []}
+    for _ in range(repeats):
+        for n in n_elements:
+            times[("fem", n)].append(fem.pinned_drop(n, rtol, volumes=(0.25,)).cpu_time)
+        times[("film", n_cells)].append(film_pinned_profiles(n_cells, rtol, (0.25,)).cpu_time)
+    return {key: min(value) for key, value in times.items()}

@@ -119,7 +119,9 @@ def test_the_film_converges_to_the_finite_elements_at_second_order():
     at V = 0.75, 0.5, 0.25 for N = 100 .. 800: max |h_film - h_fem| at V = 0.25 1.10e-4,
     2.90e-5, 7.13e-6, 1.74e-6 (N = 1600: 4.0e-7), orders 1.93, 2.02, 2.03 (formal 2); the
     film's own estimate (its refinement) within a factor 2 of the difference at every
-    level. ~25 s."""
+    level (measured 0.68 .. 1.12; at N = 1600: 2.7e-8, 4.0e-8, 4.0e-7 against estimates
+    2.8e-8, 4.0e-8, 4.5e-7). The fitted angle agrees with the FE's within 1e-5 from N = 200.
+    ~25 s."""
     ds = thinfilm_methods.film_against_fem(n_cells=(100, 200, 400, 800))
     difference = ds.max_difference.values
     assert np.all(np.diff(difference, axis=0) < 0)
@@ -127,5 +129,6 @@ def test_the_film_converges_to_the_finite_elements_at_second_order():
     assert np.all((orders[1:] > 1.7) & (orders[1:] < 2.4)), orders
     assert difference[-1, -1] < 2.5e-6
     ratio = ds.film_estimate.values[1:] / difference[1:]
-    assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
+    assert np.all((ratio > 0.6) & (ratio < 1.6)), ratio
+    assert np.all(np.abs(ds.angle_difference.values[1:]) < 1e-5), ds.angle_difference.values
     assert math.isfinite(ds.attrs["fem_cpu_time"])
