@@ -98,16 +98,16 @@ def test_bad_input_names_the_parameter():
 def test_the_fe_pinned_drop_converges_monotonically_in_space_and_time():
     """Solution verification of the FE reference itself, h at V = 0.25 (max over 4001
     points): 50 .. 400 elements at rtol 1e-9, differences 5.6e-7, 6.7e-8, 7.7e-9, orders
-    3.07, 3.13 (P2: 3); rtol 1e-6 .. 1e-9 at 200 elements, differences 1.25e-8, 1.29e-9,
-    1.18e-10, order 0.99, 1.04 per decade (the error control keeps the global error
-    proportional to rtol). Richardson's estimate of the FE's error at (400, 1e-9): ~1e-9.
-    ~30 s."""
+    3.07, 3.13 (P2: 3); rtol 1e-6 .. 1e-9 at 50 elements, differences 1.13e-8, 1.30e-9,
+    1.18e-10, order 0.94, 1.04 per decade (the error control keeps the global error
+    proportional to rtol; at 200 elements 0.99, 1.04). Richardson's estimate of the FE's
+    error at (400, 1e-9): ~1e-9. ~30 s."""
     r = np.linspace(0.0, 1.0, 4001)
     space = [fem.pinned_drop(n, 1e-9, volumes=(0.25,)).height(r) for n in (50, 100, 200, 400)]
     d = np.max(np.abs(np.diff(space, axis=0)), axis=1)
     orders = np.log2(d[:-1] / d[1:])
     assert np.all(np.diff(d) < 0) and np.all((orders > 2.7) & (orders < 3.5)), (d, orders)
-    time_levels = [fem.pinned_drop(200, rtol, volumes=(0.25,)).height(r) for rtol in (1e-6, 1e-7, 1e-8, 1e-9)]
+    time_levels = [fem.pinned_drop(50, rtol, volumes=(0.25,)).height(r) for rtol in (1e-6, 1e-7, 1e-8, 1e-9)]
     d = np.max(np.abs(np.diff(time_levels, axis=0)), axis=1)
     orders = np.log10(d[:-1] / d[1:])
     assert np.all(np.diff(d) < 0) and np.all((orders > 0.7) & (orders < 1.4)), (d, orders)
@@ -120,8 +120,9 @@ def test_the_film_converges_to_the_finite_elements_at_second_order():
     2.90e-5, 7.13e-6, 1.74e-6 (N = 1600: 4.0e-7), orders 1.93, 2.02, 2.03 (formal 2); the
     film's own estimate (its refinement) within a factor 2 of the difference at every
     level (measured 0.68 .. 1.12; at N = 1600: 2.7e-8, 4.0e-8, 4.0e-7 against estimates
-    2.8e-8, 4.0e-8, 4.5e-7). The fitted angle agrees with the FE's within 1e-5 from N = 200.
-    ~25 s."""
+    2.8e-8, 4.0e-8, 4.5e-7). The film's fitted angle minus the FE's converges at second
+    order too: at V = 0.25 -6.4e-5, -1.5e-5, -3.6e-6 for N = 200, 400, 800 (ratios 3.5 ..
+    5.1 over the three volumes). ~25 s."""
     ds = thinfilm_methods.film_against_fem(n_cells=(100, 200, 400, 800))
     difference = ds.max_difference.values
     assert np.all(np.diff(difference, axis=0) < 0)
@@ -130,5 +131,7 @@ def test_the_film_converges_to_the_finite_elements_at_second_order():
     assert difference[-1, -1] < 2.5e-6
     ratio = ds.film_estimate.values[1:] / difference[1:]
     assert np.all((ratio > 0.6) & (ratio < 1.6)), ratio
-    assert np.all(np.abs(ds.angle_difference.values[1:]) < 1e-5), ds.angle_difference.values
+    angle = np.abs(ds.angle_difference.values[1:])
+    assert np.all((angle[:-1] / angle[1:] > 3.0) & (angle[:-1] / angle[1:] < 6.0)), angle
+    assert np.all(angle[-1] < 5e-6), angle
     assert math.isfinite(ds.attrs["fem_cpu_time"])
