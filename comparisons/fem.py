@@ -49,13 +49,41 @@ size controller. Steps end exactly at the output times.
 `pinned_drop(n_elements, rtol, volumes)` is the entry point; `PinnedFilmFE` is the
 discretisation (for manufactured solutions, `manufactured_source`).
 
-Measured (``comparisons/scripts/fem_reference.py``; CPU seconds on the 2-core machine,
+Which drop. `PINNED_SCENE` is the film's pinned drop with the line held (alpha = inf): the
+scene ``Scene(theta_r=0, k_ev=1e-3)`` with its default alpha = 100 is in the stick state but
+creeps (R = 0.971 at V = 0.25, film at N = 200), so it is not a pinned line. The cut-off is
+the film's default 1e-3 (its band unresolved below N ~ 400, but the comparison is clean and
+second order from N = 100 at V = 0.25 and 0.75, from N = 200 at V = 0.5); with the order
+tests' 2e-2 the film is closer (3.9e-6 at N = 100, V = 0.25) and just as monotone.
+
+Measured (``python -m comparisons.scripts.fem_reference``; CPU seconds, the 2-core machine
 shared with other work):
 
-- Manufactured solution h = A(t) (1 - r^2)(1 + r^2 / 2), k_ev = 0.1, cut-off 0.02:
-  L2 error of h at t = 0.5 order 3.0 in space (P2), 3 in time (fixed steps).
-- The pinned drop, see `comparisons.fem_reference` numbers in the script's output and the
-  module's tests (`tests/comparisons/test_fem.py`).
+- Code verification, the manufactured film (`manufactured_film`: k_ev = 0.1, cut-off 0.02):
+  L2 error of h at t = 0.5 (rtol 1e-11) 1.7e-4, 1.4e-5, 1.8e-6, 2.2e-7, 2.8e-8 for 4 .. 64
+  elements, orders 3.6, 2.99, 2.99, 3.00 (P2: 3); in time, fixed steps T/5 .. T/80 on 16
+  elements against rtol 1e-12: orders 2.97, 2.97, 2.98, 2.98 (ESDIRK3(2): 3).
+- The pinned drop (k_ev = 1e-3, cut-off 1e-3), max over r of |h_n - h_2n| at V = 0.75, 0.5,
+  0.25, rtol 1e-9: 50 -> 100 -> .. -> 800 elements: at V = 0.25 5.6e-7, 6.7e-8, 7.7e-9,
+  9.3e-10, orders 3.07, 3.13, 3.04 (monotone); at V = 0.5 3.29, 3.12, 3.04; at V = 0.75
+  3.27, 2.74, then 1.21 where the time error (~1e-10) is reached. Richardson's estimate of
+  the error at 800 elements: 1.3e-10 (V = 0.25); at 400 elements ~1e-9. In rtol (200
+  elements): 1.25e-8, 1.29e-9, 1.18e-10, 1.13e-11 from 1e-6 to 1e-10 at V = 0.25 (order
+  0.99, 1.04, 1.02 per decade); at V = 0.75 the differences stall at ~2e-10 and are not
+  monotone. Liquid volume |V_fe - (1 - t)| 3.1e-8 (50 elements) .. 9.7e-13 (800), fourth
+  order (the flux through the line vanishes with h^3, weakly).
+- The film (rtol 1e-7) against the FE (400 elements, rtol 1e-9), max over the film's cells
+  of |h_film - h_fem| (cell means), V = 0.75 / 0.5 / 0.25: N = 100 8.0e-6 / 5.3e-6 / 1.1e-4,
+  200 1.8e-6 / 2.2e-6 / 2.9e-5, 400 4.3e-7 / 6.2e-7 / 7.1e-6, 800 1.1e-7 / 1.6e-7 / 1.7e-6,
+  1600 2.7e-8 / 4.0e-8 / 4.0e-7; orders 2.11, 2.08, 1.97, 2.02 (V = 0.75), 1.30, 1.80, 1.96,
+  2.00 (0.5), 1.93, 2.02, 2.03, 2.12 (0.25). The FE's own error (~1e-9) is below the film's
+  by 400 or more, so this is the film's error; its own estimate by refinement
+  (|h_N - h_N/2| / 3) is within 0.68 .. 1.12 of it at every N >= 200: the two references
+  agree to within their errors. The fitted angle (r <= 0.6) converges to the FE's at second
+  order (-6.4e-5, -1.5e-5, -3.6e-6 at V = 0.25 for N = 200, 400, 800).
+- Cost to V = 0.25 at rtol 1e-7 (least of three, interleaved): FE 1.51 s (200 elements),
+  2.16 s (400), the film 0.39 s (N = 200); at rtol 1e-9 the FE takes 5.5 s (200), 8.5 s
+  (400), 13 s (800).
 """
 
 from __future__ import annotations
