@@ -44,7 +44,11 @@ integrated by the L-stable, stiffly accurate ESDIRK3(2) of Kvaerno (2004; four s
 order 3, stage order 2, the embedded order-2 solution is its third stage), with a Newton
 iteration on the exact sparse Jacobian (scipy's SuperLU), the embedded error filtered by
 (M - h gamma J)^-1 M (Hairer and Wanner's estimate for stiff problems) and a standard step
-size controller. Steps end exactly at the output times.
+size controller. The Jacobian is taken at the start of each step and again at the current
+iterate when Newton contracts slower than 0.3 (on long steps the h^3 mobility changes across
+the step: with the start's Jacobian only, 89 of 191 steps failed in Newton at rtol 1e-5, 100
+elements; now 2 of 43); the stages start from the last step's slope. Steps end exactly at
+the output times.
 
 `pinned_drop(n_elements, rtol, volumes)` is the entry point; `PinnedFilmFE` is the
 discretisation (for manufactured solutions, `manufactured_source`).
@@ -343,7 +347,8 @@ class IntegrationStats:
     """Counters of one `integrate` call."""
 
     steps: int = 0
-    rejected: int = 0
+    rejected: int = 0  #: steps rejected, by the error test or a failed Newton iteration
+    newton_failures: int = 0  #: of those, the steps whose Newton iteration failed
     newton_iterations: int = 0
     factorizations: int = 0
 
@@ -373,6 +378,8 @@ def integrate(
     t, y = 0.0, y0.copy()
     f_y = system.rhs(t, y)
     dt = fixed_step if fixed_step is not None else first_step
+    slope = None  # (y_n - y_n-1) / dt_n-1 of the last accepted step: the stages' first guess
+    grow = True  # no step larger than the last after a Newton failure, until one succeeds
     k = 0
     while k < times.size:
         if stats.steps + stats.rejected >= max_steps:
@@ -386,25 +393,34 @@ def integrate(
         scale[nf:] = atol + rtol * np.abs(y[nf:]) + rtol * np.max(np.abs(y[system.sl_k]))
         stages, values = [f_y], [y]
         ok = True
+        fresh = False  # whether the LU holds a Jacobian taken during this step's iterations
         for i in range(1, 4):
             known = mass @ y + step * sum(a[i, j] * stages[j] for j in range(i))
-            z = values[-1].copy()
+            z = values[-1].copy() if slope is None else y + c[i] * step * slope
             previous = math.inf
-            for _ in range(10):
+            for iteration in range(12):
                 fz = system.rhs(t + c[i] * step, z)
                 residual = mass @ z - known - step * gamma * fz
                 delta = lu.solve(-residual)
                 z += delta
                 stats.newton_iterations += 1
                 size = float(np.sqrt(np.mean((delta / scale) ** 2)))
-                # converged, or down to round-off (tight tolerances)
+                rate = size / previous  # 0 at the first iteration
+                # converged (the error left, size rate / (1 - rate) for a contraction, is
+                # 1e-3 of the tolerance), or down to round-off (tight tolerances)
                 at_round_off = np.all(np.abs(delta) <= 1e-13 * (1.0 + np.abs(z)))
-                contracting = previous < math.inf and size / previous < 0.9 and size**2 / previous < 3e-4
+                contracting = 0.0 < rate < 0.9 and size * rate / (1.0 - rate) < 1e-3
                 if size < 1e-3 or at_round_off or contracting:
                     break
-                if size > 2.0 * previous:
+                if rate > 2.0:
                     ok = False
                     break
+                if iteration >= 1 and rate > 0.3 and not fresh:
+                    # the Jacobian of the step's start is too far off on a long step:
+                    # take it at the current iterate (the stages after use it too)
+                    lu = splu((mass - step * gamma * system.jacobian(t + c[i] * step, z)).tocsc())
+                    stats.factorizations += 1
+                    fresh = True
                 previous = size
             else:
                 ok = False
@@ -415,9 +431,11 @@ def integrate(
             stages.append(system.rhs(t + c[i] * step, z))
         if not ok:
             stats.rejected += 1
+            stats.newton_failures += 1
             if fixed_step is not None:
                 raise FEMError(f"Newton failed at t={t:.6g} with the fixed step {fixed_step:g}")
             dt = 0.25 * step
+            grow = False
             if dt < 1e-14:
                 raise FEMError(f"step size collapsed at t={t:.6g}: Newton does not converge")
             continue
@@ -431,12 +449,14 @@ def integrate(
             continue
         stats.steps += 1
         t = times[k] if lands else t + step
+        slope = (y_new - y) / step
         y, f_y = y_new, stages[3]
         if lands:
             out[k] = y
             k += 1
         if fixed_step is None:
-            factor = min(4.0, max(0.2, 0.9 * err ** (-1.0 / 3.0))) if err > 0 else 4.0
+            factor = min(4.0 if grow else 1.0, max(0.2, 0.9 * err ** (-1.0 / 3.0)) if err > 0 else 4.0)
+            grow = True
             # a step shortened to land on an output time does not shrink the next one
             dt = max(dt, step * factor) if step < dt else step * factor
     return out, stats
