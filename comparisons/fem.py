@@ -125,6 +125,8 @@ ESDIRK_A = np.array(
     ]
 )
 ESDIRK_C = ESDIRK_A.sum(axis=1)
+#: Newton stops when its remaining error is this fraction of the tolerance
+NEWTON_TOLERANCE = 1e-5
 
 
 def _basis(x):
@@ -407,10 +409,12 @@ def integrate(
                 size = float(np.sqrt(np.mean((delta / scale) ** 2)))
                 rate = size / previous  # 0 at the first iteration
                 # converged (the error left, size rate / (1 - rate) for a contraction, is
-                # 1e-3 of the tolerance), or down to round-off (tight tolerances)
-                at_round_off = np.all(np.abs(delta) <= 1e-13 * (1.0 + np.abs(z)))
-                contracting = 0.0 < rate < 0.9 and size * rate / (1.0 - rate) < 1e-3
-                if size < 1e-3 or at_round_off or contracting:
+                # below NEWTON_TOLERANCE), or down to round-off: stagnating with a fresh
+                # Jacobian at 1 % of the tolerance (tight tolerances: the 4th-order operator's
+                # condition number on the graded mesh puts the solves' round-off there)
+                contracting = 0.0 < rate < 0.9 and size * rate / (1.0 - rate) < NEWTON_TOLERANCE
+                at_round_off = fresh and rate > 0.5 and size < 1e-2
+                if size < NEWTON_TOLERANCE or at_round_off or contracting:
                     break
                 if rate > 2.0:
                     ok = False

@@ -427,7 +427,18 @@ def findings_cost(ds: xr.Dataset) -> dict:
 
 def numbers_cost(ds: xr.Dataset) -> dict:
     """The report's numbers from section 3."""
+    series = ds.pinned_series.values
+    finest = {name: int(np.flatnonzero(series == name)[-1]) for name in PINNED_SERIES}
     return {
         "speed_at_accuracy": {m: t for m, (t, _) in speeds(ds).items()},
         "thinfilm_seconds": float(ds.thinfilm_seconds),
+        # the pinned drop's h at V = 0.25: each series' finest level, its estimated error and CPU seconds
+        "pinned_profile": {
+            name: {
+                "level": float(ds.pinned_level.values[k]),
+                "estimated_error": float(ds.pinned_estimated_error.values[k]),
+                "cpu_time": float(ds.pinned_cpu_time.values[k]),
+            }
+            for name, k in finest.items()
+        },
     }

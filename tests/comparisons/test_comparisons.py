@@ -135,6 +135,7 @@ def test_report_has_every_section_and_figure(quick_report, drawn):
         "alpha_threshold.png",
         "work_precision_thinfilm.png",
         "work_precision_estimated.png",
+        "work_precision_pinned.png",
         "rings_error_bars.png",
         "deposit_distance.png",
     ):
