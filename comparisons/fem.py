@@ -69,25 +69,28 @@ shared with other work):
   elements against rtol 1e-12: orders 2.97, 2.97, 2.98, 2.98 (ESDIRK3(2): 3).
 - The pinned drop (k_ev = 1e-3, cut-off 1e-3), max over r of |h_n - h_2n| at V = 0.75, 0.5,
   0.25, rtol 1e-9: 50 -> 100 -> .. -> 800 elements: at V = 0.25 5.6e-7, 6.7e-8, 7.7e-9,
-  9.3e-10, orders 3.07, 3.13, 3.04 (monotone); at V = 0.5 3.29, 3.12, 3.04; at V = 0.75
-  3.27, 2.74, then 1.21 where the time error (~1e-10) is reached. Richardson's estimate of
+  9.3e-10, orders 3.07, 3.13, 3.04 (monotone); at V = 0.5 3.29, 3.12, 3.06; at V = 0.75
+  3.30, 3.15, then 0.60 where the time error (~1e-10) is reached. Richardson's estimate of
   the error at 800 elements: 1.3e-10 (V = 0.25); at 400 elements ~1e-9. In rtol (200
-  elements): 1.25e-8, 1.29e-9, 1.18e-10, 1.13e-11 from 1e-6 to 1e-10 at V = 0.25 (order
-  0.99, 1.04, 1.02 per decade); at V = 0.75 the differences stall at ~2e-10 and are not
-  monotone. Liquid volume |V_fe - (1 - t)| 3.1e-8 (50 elements) .. 9.7e-13 (800), fourth
-  order (the flux through the line vanishes with h^3, weakly).
+  elements), 1e-6 .. 1e-10: at V = 0.25 1.32e-8, 1.29e-9, 1.18e-10, 1.13e-11 (orders 1.01,
+  1.04, 1.02 per decade), at V = 0.5 4.5e-9, 9.3e-10, 2.1e-10, 1.3e-11 (monotone, 0.65 ..
+  1.2); at V = 0.75 the differences (1.0e-8, 4.5e-12, 3.4e-10, 2.2e-13) are not monotone: a
+  time error of at most 1e-8 at rtol 1e-6, 3.4e-10 at 1e-8. Liquid volume |V_fe - (1 - t)|
+  3.1e-8 (50 elements) .. 9.7e-13 (800), fourth order (the flux through the line vanishes
+  with h^3, weakly).
 - The film (rtol 1e-7) against the FE (400 elements, rtol 1e-9), max over the film's cells
   of |h_film - h_fem| (cell means), V = 0.75 / 0.5 / 0.25: N = 100 8.0e-6 / 5.3e-6 / 1.1e-4,
   200 1.8e-6 / 2.2e-6 / 2.9e-5, 400 4.3e-7 / 6.2e-7 / 7.1e-6, 800 1.1e-7 / 1.6e-7 / 1.7e-6,
   1600 2.7e-8 / 4.0e-8 / 4.0e-7; orders 2.11, 2.08, 1.97, 2.02 (V = 0.75), 1.30, 1.80, 1.96,
   2.00 (0.5), 1.93, 2.02, 2.03, 2.12 (0.25). The FE's own error (~1e-9) is below the film's
-  by 400 or more, so this is the film's error; its own estimate by refinement
-  (|h_N - h_N/2| / 3) is within 0.68 .. 1.12 of it at every N >= 200: the two references
-  agree to within their errors. The fitted angle (r <= 0.6) converges to the FE's at second
-  order (-6.4e-5, -1.5e-5, -3.6e-6 at V = 0.25 for N = 200, 400, 800).
-- Cost to V = 0.25 at rtol 1e-7 (least of three, interleaved): FE 1.51 s (200 elements),
-  2.16 s (400), the film 0.39 s (N = 200); at rtol 1e-9 the FE takes 5.5 s (200), 8.5 s
-  (400), 13 s (800).
+  by 25 or more (400 at V = 0.25), so this is the film's error; its own estimate by
+  refinement (|h_N - h_N/2| / 3) is within 0.68 .. 1.12 of it at every N >= 200: the two
+  references agree to within their errors. The film's fitted angle (r <= 0.6) converges to
+  the FE's at second order (at V = 0.25: -2.5e-4, -6.4e-5, -1.5e-5, -3.6e-6, -7.3e-7 for
+  N = 100 .. 1600).
+- Cost to V = 0.25 at rtol 1e-7 (least of three, interleaved in one process): FE 1.63 s
+  (200 elements), 2.29 s (400), the film 0.39 s (N = 200); at rtol 1e-9 the FE takes 7.0 s
+  (200), 12.0 s (400), 20.3 s (800) to V = 0.25 with outputs at 0.75 and 0.5.
 """
 
 from __future__ import annotations

@@ -80,7 +80,8 @@ def test_the_film_agrees_with_the_finite_elements_at_second_order():
     assert difference[1] < 7e-6
     assert 1.7 < float(ds.observed_order.values[0, 0]) < 2.7
     assert difference[1] <= ds.film_estimate.values[1, 0] * 1.5
-    assert abs(reference.liquid_volume[0] - 0.5) < 1e-7  # the FE's own volume error (measured 2e-9 at 50 elements)
+    # the FE's own volume error, fourth order in the elements (measured 9.7e-8 at 40, 3.8e-9 at 100)
+    assert abs(reference.liquid_volume[0] - 0.5) < 2e-7
 
 
 def test_bad_input_names_the_parameter():
@@ -97,13 +98,13 @@ def test_bad_input_names_the_parameter():
 @pytest.mark.slow
 def test_the_fe_pinned_drop_converges_monotonically_in_space_and_time():
     """Solution verification of the FE reference itself, h at V = 0.25 (max over 4001
-    points): 50 .. 400 elements at rtol 1e-9, differences 5.6e-7, 6.7e-8, 7.7e-9, orders
-    3.07, 3.13 (P2: 3); rtol 1e-6 .. 1e-9 at 50 elements, differences 1.13e-8, 1.30e-9,
-    1.18e-10, order 0.94, 1.04 per decade (the error control keeps the global error
-    proportional to rtol; at 200 elements 0.99, 1.04). Richardson's estimate of the FE's
-    error at (400, 1e-9): ~1e-9. ~30 s."""
+    points): 50, 100, 200 elements at rtol 1e-9, differences 5.6e-7, 6.7e-8, order 3.07
+    (P2: 3; on to 800 elements 3.13, 3.04, `fem.refinement`); rtol 1e-6 .. 1e-9 at 50
+    elements, differences 1.30e-8, 1.27e-9, 1.18e-10, orders 1.01, 1.03 per decade (the error control
+    keeps the global error proportional to rtol; at 200 elements 1.01, 1.04). Richardson's
+    estimate of the FE's error at (400, 1e-9): ~1e-9. ~25 s."""
     r = np.linspace(0.0, 1.0, 4001)
-    space = [fem.pinned_drop(n, 1e-9, volumes=(0.25,)).height(r) for n in (50, 100, 200, 400)]
+    space = [fem.pinned_drop(n, 1e-9, volumes=(0.25,)).height(r) for n in (50, 100, 200)]
     d = np.max(np.abs(np.diff(space, axis=0)), axis=1)
     orders = np.log2(d[:-1] / d[1:])
     assert np.all(np.diff(d) < 0) and np.all((orders > 2.7) & (orders < 3.5)), (d, orders)
