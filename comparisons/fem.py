@@ -155,7 +155,14 @@ def graded_mesh(n_elements: int, grading: float = 2.0) -> np.ndarray:
 
 
 class FEMError(RuntimeError):
-    """The time integration could not go on: the step size collapsed or Newton failed."""
+    """The time integration could not go on: the step size collapsed or Newton failed.
+
+    Carries the time reached (``.time``) and the state there (``.state``)."""
+
+    def __init__(self, message: str, time: float, state: np.ndarray):
+        super().__init__(message)
+        self.time = time
+        self.state = state
 
 
 class PinnedFilmFE:
@@ -388,7 +395,7 @@ def integrate(
     k = 0
     while k < times.size:
         if stats.steps + stats.rejected >= max_steps:
-            raise FEMError(f"no end within max_steps={max_steps} at t={t:.6g}")
+            raise FEMError(f"no end within max_steps={max_steps} at t={t:.6g}", t, y)
         step = min(dt, times[k] - t)
         lands = step >= times[k] - t - 1e-14 * max(1.0, abs(t))
         jac = system.jacobian(t, y)
@@ -440,11 +447,11 @@ def integrate(
             stats.rejected += 1
             stats.newton_failures += 1
             if fixed_step is not None:
-                raise FEMError(f"Newton failed at t={t:.6g} with the fixed step {fixed_step:g}")
+                raise FEMError(f"Newton failed at t={t:.6g} with the fixed step {fixed_step:g}", t, y)
             dt = 0.25 * step
             grow = False
             if dt < 1e-14:
-                raise FEMError(f"step size collapsed at t={t:.6g}: Newton does not converge")
+                raise FEMError(f"step size collapsed at t={t:.6g}: Newton does not converge", t, y)
             continue
         y_new = values[3]
         # the embedded solution is stage 3; filter the difference for stiff components

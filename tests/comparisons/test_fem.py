@@ -95,6 +95,18 @@ def test_bad_input_names_the_parameter():
         fem.pinned_drop(10, scene="pinned")
 
 
+def test_a_failed_integration_says_when_and_where():
+    """A run that cannot end within max_steps raises FEMError with the time and the state
+    reached (the L-stable method with a fresh Jacobian takes even one step of 0.5 on this
+    film, so a step-size failure is not what is provoked here)."""
+    system = MANUFACTURED.system(8)
+    y0 = system.consistent_state(MANUFACTURED.height(system.nodes, 0.0))
+    with pytest.raises(fem.FEMError, match="max_steps=3") as failure:
+        fem.integrate(system, y0, [0.5], 1e-8, 1e-10, max_steps=3)
+    assert 0.0 < failure.value.time < 0.5
+    assert failure.value.state.shape == y0.shape
+
+
 @pytest.mark.slow
 def test_the_fe_pinned_drop_converges_monotonically_in_space_and_time():
     """Solution verification of the FE reference itself, h at V = 0.25 (max over 4001
