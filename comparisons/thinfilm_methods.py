@@ -1,5 +1,6 @@
 """Thin-film numerics: cost against accuracy over grid size and tolerance; explicit stepping;
-the solver against the thin film of an earlier git revision, side by side."""
+the solver against the thin film of an earlier git revision, side by side; the pinned drop
+against the finite-element reference (`comparisons.fem`)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import math
 import tempfile
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import xarray as xr
@@ -17,6 +19,7 @@ from reduced import Scene
 from thinfilm.convergence import estimate
 from thinfilm.numerics import ThinFilmNumerics
 
+from . import fem
 from .agreement import COMPARISON_ANGLE
 from .benchmarks import git, import_package, ring_error
 
@@ -373,3 +376,216 @@ def format_revision_benchmark(result: dict) -> str:
             )
         )
     return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- the film against the FE reference
+#: the volumes (V0) at which the pinned drop's profiles are compared
+PINNED_VOLUMES = (0.75, 0.5, 0.25)
+
+
+class FilmProfiles(NamedTuple):
+    """The film's pinned drop at some volumes (`film_pinned_profiles`)."""
+
+    heights: np.ndarray  #: cell means of h (R0), one row per volume
+    faces: np.ndarray  #: the cell faces (r = xi: the line is held at R0)
+    cpu_time: float  #: CPU seconds of the run
+    angle_fit: np.ndarray  #: the fitted angle (rad) at each volume
+
+
+def film_pinned_profiles(
+    n_cells: int, rtol: float, volumes=PINNED_VOLUMES, cutoff_height: float = 1e-3, **fields
+) -> FilmProfiles:
+    """The film's pinned drop (`fem.PINNED_SCENE`) at `volumes`. The run samples every 0.05
+    in time, so that V = 1 - t lands on the volumes asked (checked to 1e-9)."""
+    start = time.process_time()
+    ds = thinfilm.simulate(
+        fem.PINNED_SCENE, n_cells=n_cells, rtol=rtol, cutoff_height=cutoff_height,
+        volume_end=min(volumes), output_interval=0.05, progress=False, **fields,
+    )  # fmt: skip
+    cpu = time.process_time() - start
+    index = []
+    for v in volumes:
+        k = int(np.argmin(np.abs(ds.volume.values - v)))
+        if abs(float(ds.volume.values[k]) - v) > 1e-9:
+            raise ValueError(f"volumes={v!r}: the film's samples miss it (nearest {float(ds.volume.values[k])!r})")
+        index.append(k)
+    return FilmProfiles(
+        ds.film_height.values[index], np.linspace(0.0, 1.0, n_cells + 1), cpu, ds.contact_angle_fit.values[index]
+    )
+
+
+def film_against_fem(
+    n_cells=(100, 200, 400, 800, 1600),
+    film_rtol: float = 1e-7,
+    reference: fem.PinnedDropFE | None = None,
+    volumes=PINNED_VOLUMES,
+    cutoff_height: float = 1e-3,
+    fem_elements: int = 400,
+    fem_rtol: float = 1e-9,
+) -> xr.Dataset:
+    """The film's pinned drop against the finite-element solution: max |h_film - h_fem| over
+    the film's cells at each volume, the FE's cell means over the same cells (both are means
+    with the weight r, so the difference is the film's error plus the FE's), for each N of
+    `n_cells`; the observed order from each pair of grids; and the CPU times."""
+    volumes = tuple(float(v) for v in volumes)
+    film_pinned_profiles(32, 1e-5, (0.5,))  # loads the film's kernels before any run is timed
+    if reference is None:
+        reference = fem.pinned_drop(fem_elements, fem_rtol, volumes=volumes, cutoff_height=cutoff_height)
+    if not np.allclose(reference.volumes, volumes):
+        raise ValueError(f"reference volumes {reference.volumes.tolist()} differ from volumes={list(volumes)}")
+    difference = np.zeros((len(n_cells), len(volumes)))
+    own = np.full((len(n_cells), len(volumes)), math.nan)
+    angles = np.zeros((len(n_cells), len(volumes)))
+    cpu = np.zeros(len(n_cells))
+    coarser = None
+    for i, n in enumerate(n_cells):
+        heights, faces, cpu[i], angles[i] = film_pinned_profiles(n, film_rtol, volumes, cutoff_height)
+        for k in range(len(volumes)):
+            difference[i, k] = float(np.max(np.abs(heights[k] - reference.interval_means(faces, k))))
+        if coarser is not None and n == 2 * coarser.shape[1]:
+            # the film's own estimate: its cells merged in pairs (means with the weight r)
+            # against the coarser grid, |difference| / (2^2 - 1) at its formal order
+            area = 0.5 * (faces[1:] ** 2 - faces[:-1] ** 2)
+            merged = (heights[:, 0::2] * area[0::2] + heights[:, 1::2] * area[1::2]) / (area[0::2] + area[1::2])
+            own[i] = np.max(np.abs(merged - coarser), axis=1) / 3.0
+        coarser = heights
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.array(n_cells[1:], dtype=float) / np.array(n_cells[:-1], dtype=float)
+        order = np.log(difference[:-1] / difference[1:]) / np.log(ratio)[:, None]
+    return xr.Dataset(
+        {
+            "max_difference": (("n_cells", "volume"), difference, {
+                "units": "R0", "long_name": "max over the film's cells of |h_film - h_fem| (cell means)"}),
+            "observed_order": (("n_pair", "volume"), order, {
+                "units": "1", "long_name": "log(difference ratio) / log(N ratio) of successive N"}),
+            "film_estimate": (("n_cells", "volume"), own, {
+                "units": "R0", "long_name": "the film's own estimate: max |h_N - h_N/2| / 3 over the cells of N/2"}),
+            "angle_difference": (("n_cells", "volume"), angles - reference.angle_fit[None, :], {
+                "units": "rad", "long_name": "film's fitted angle minus the FE's (the same fit, continuous)"}),
+            "film_cpu_time": (("n_cells",), cpu, {"units": "s", "long_name": "CPU time of the film's run"}),
+        },
+        coords={"n_cells": list(n_cells), "volume": list(volumes), "n_pair": list(n_cells[1:])},
+        attrs={
+            **fem.PINNED_SCENE.as_attrs(), "film_rtol": film_rtol, "cutoff_height": cutoff_height,
+            "fem_elements": reference.n_elements, "fem_rtol": reference.rtol, "fem_cpu_time": reference.cpu_time,
+        },
+    )  # fmt: skip
+
+
+def _merged_means(heights: np.ndarray, faces: np.ndarray, coarse: int) -> np.ndarray:
+    """Cell means (weight r) of `heights` on `faces` merged onto `coarse` equal cells."""
+    n = heights.size
+    if n % coarse:
+        raise ValueError(f"n_cells={n} is not a multiple of the common grid's {coarse}")
+    area = 0.5 * (faces[1:] ** 2 - faces[:-1] ** 2)
+    return (heights * area).reshape(coarse, -1).sum(axis=1) / area.reshape(coarse, -1).sum(axis=1)
+
+
+def _series_errors(values: np.ndarray, ratio: float, formal: float):
+    """Each level's max distance from the series' own Richardson extrapolation (per cell), the
+    finest's the estimate itself; the median observed order; and the extrapolation."""
+    extrapolated, error, order, _ = estimate(values, ratio, formal)
+    errors = np.max(np.abs(values - extrapolated), axis=1)
+    errors[-1] = float(np.max(error))
+    finite = order[np.isfinite(order)]
+    return errors, float(np.median(finite)) if finite.size else math.nan, extrapolated
+
+
+def pinned_work_precision(
+    n_cells=(25, 50, 100, 200),
+    rtols=(1e-4, 1e-5, 1e-6, 1e-7),
+    fixed_rtol: float = 1e-7,
+    fixed_cells: int = 100,
+    fem_elements=(50, 100, 200),
+    fem_rtol: float = 1e-9,
+    volume: float = 0.25,
+    progress=None,
+) -> xr.Dataset:
+    """The pinned drop's work-precision: h at `volume`, estimated error against CPU time, for
+    the film refining N (at `fixed_rtol`), refining rtol (at `fixed_cells`), and the
+    finite-element reference refining its elements (at `fem_rtol`).
+
+    Every profile is compared as cell means (weight r) on the coarsest grid of `n_cells`;
+    each series' error is its max distance from its own Richardson extrapolation (formal
+    orders 2 in N, 1 in rtol, 3 for the P2 elements), the finest level's the estimate. The
+    film's runs are also measured against the FE's extrapolation (``error_against_fem``):
+    an external check of the film's estimates.
+    """
+    film_pinned_profiles(32, 1e-5, (0.5,))  # loads the film's kernels before any run is timed
+    common = int(n_cells[0])
+    faces_common = np.linspace(0.0, 1.0, common + 1)
+    rows = []
+    fe_values, fe_cpu = [], []
+    for n in fem_elements:
+        run = fem.pinned_drop(n, fem_rtol, volumes=(volume,))
+        fe_values.append(run.interval_means(faces_common))
+        fe_cpu.append(run.cpu_time)
+        if progress is not None:
+            progress.update()
+    fe_errors, fe_order, fe_reference = _series_errors(np.array(fe_values), 2.0, 3.0)
+    for k, n in enumerate(fem_elements):
+        rows.append(("fem", float(n), fe_cpu[k], fe_errors[k], fe_order, math.nan))
+    for refine, levels in (("n_cells", tuple(n_cells)), ("rtol", tuple(rtols))):
+        values, cpu = [], []
+        for level in levels:
+            n, rtol = (int(level), fixed_rtol) if refine == "n_cells" else (fixed_cells, float(level))
+            heights, faces, seconds, _ = film_pinned_profiles(n, rtol, (volume,))
+            values.append(_merged_means(heights[0], faces, common))
+            cpu.append(seconds)
+            if progress is not None:
+                progress.update()
+        values = np.array(values)
+        ratio = 2.0 if refine == "n_cells" else float(levels[0] / levels[1])
+        errors, order, _ = _series_errors(values, ratio, 2.0 if refine == "n_cells" else 1.0)
+        against = np.max(np.abs(values - fe_reference), axis=1)
+        for k, level in enumerate(levels):
+            rows.append((f"film {refine}", float(level), cpu[k], errors[k], order, against[k]))
+    series, level, cpu, errors, order, against = map(np.array, zip(*rows))
+    point = ("pinned_point",)
+    return xr.Dataset(
+        {
+            "estimated_error": (point, errors, {"units": "R0", "long_name": (
+                f"max |h - h_extrapolated| of the cell means at V = {volume:g}, by the series' own refinement")}),
+            "error_against_fem": (point, against, {"units": "R0", "long_name": (
+                "max |h_film - h_fem| of the cell means, against the FE's extrapolation")}),
+            "cpu_time": (point, cpu, {"units": "s", "long_name": "CPU time of one run"}),
+            "observed_order": (point, order, {"units": "1", "long_name": "median observed order of the series"}),
+        },
+        coords={"series": (point, series.astype(str)), "level": (point, level)},
+        attrs={
+            **fem.PINNED_SCENE.as_attrs(), "volume": volume, "common_cells": common, "fixed_rtol": fixed_rtol,
+            "fixed_cells": fixed_cells, "fem_rtol": fem_rtol,
+        },
+    )  # fmt: skip
+
+
+def format_film_against_fem(ds: xr.Dataset) -> str:
+    """`film_against_fem` as lines of text."""
+    volumes = ", ".join(f"{v:g}" for v in ds.volume.values)
+    lines = [
+        f"film (rtol {ds.attrs['film_rtol']:g}, cut-off {ds.attrs['cutoff_height']:g}) against the FE"
+        f" ({ds.attrs['fem_elements']} elements, rtol {ds.attrs['fem_rtol']:g}, {ds.attrs['fem_cpu_time']:.2f} s CPU),"
+        f" max |h_film - h_fem| over the cells at V = {volumes}; the film's own estimate; order"
+    ]
+    for i, n in enumerate(ds.n_cells.values):
+        diffs = ", ".join(f"{d:.3e}" for d in ds.max_difference.values[i])
+        own = ", ".join(f"{d:.2e}" for d in ds.film_estimate.values[i])
+        order = "" if i == 0 else "; order " + ", ".join(f"{p:.2f}" for p in ds.observed_order.values[i - 1])
+        angle = ", ".join(f"{d:+.1e}" for d in ds.angle_difference.values[i])
+        lines.append(
+            f"  N = {n}: {diffs}; own estimate {own}{order}; fitted angle - FE's {angle}; "
+            f"{ds.film_cpu_time.values[i]:.2f} s CPU"
+        )
+    return "\n".join(lines)
+
+
+def fem_against_film_cost(n_elements=(200, 400), n_cells: int = 200, rtol: float = 1e-7, repeats: int = 3) -> dict:
+    """CPU seconds of the FE pinned drop to V = 0.25 at `n_elements` and of the film at
+    `n_cells`, both at `rtol`, interleaved in one process (the least of `repeats`)."""
+    film_pinned_profiles(32, 1e-5, (0.5,))  # loads the film's kernels
+    times = {("fem", n): [] for n in n_elements} | {("film", n_cells): []}
+    for _ in range(repeats):
+        for n in n_elements:
+            times[("fem", n)].append(fem.pinned_drop(n, rtol, volumes=(0.25,)).cpu_time)
+        times[("film", n_cells)].append(film_pinned_profiles(n_cells, rtol, (0.25,)).cpu_time)
+    return {key: min(value) for key, value in times.items()}
