@@ -16,6 +16,7 @@ from reduced.contract import (
 )
 from reduced.contract import series_attrs as attrs_of
 
+from . import kernels
 from .film import ThinFilmPDE, friction_of
 from .record import RunRecord
 
@@ -39,12 +40,9 @@ def deposit_density(record: RunRecord, film: ThinFilmPDE, final_state) -> tuple[
     edges = record.substrate_edges
     mass = record.substrate.copy()
     if final_state is not None:
-        cell_edges = film.xi_face * final_state[film.i_radius]
-        solute = np.append(final_state[film.sl_m], 0.0)  # the line cell holds none
-        # the solute inside each bin edge, from the solute inside each cell edge (linear in r^2)
-        inside_cells = np.concatenate([[0.0], np.cumsum(solute)])
-        inside_bins = np.interp(edges**2, cell_edges**2, inside_cells)
-        mass += np.diff(inside_bins)
+        kernels.lay_in_place(
+            mass, final_state[: film.nz], film.cell_factor, film.xi_face, final_state[film.i_radius], film.cutoff, True
+        )
     ring_area = math.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
     return edges, mass / ring_area
 

@@ -81,13 +81,10 @@ class FilmSystem(StiffSystem):
         # last step
         self._rates_latest = np.zeros(2 * n + 1)
         self._rates_old = self._rates_new = self._rates_latest
-        # the cells' dry fractions, likewise: a cell dry at both ends lays exactly what it lost
-        self._dry_latest = np.zeros(n)
-        self._dry_old = self._dry_new = self._dry_latest
         # where the faces' deposits are left (xi), likewise: the dry edge inside a cell moves
         self._at_latest = film.deposit_from[: n + 1].copy()
         self._at_old = self._at_new = self._at_latest
-        self._laid = None  # (t, deposit, radius) up to which the substrate is laid
+        self._laid = None  # (t, state) up to which the substrate is laid
         #: (t, theta) of the measured angle at the last accepted step ends of this phase,
         #: for the slip phase's rate (`angle_trend_rate`)
         self._angle_history: list[tuple[float, float]] = []
@@ -122,7 +119,6 @@ class FilmSystem(StiffSystem):
             self._extras = extras
             self._speed_row = film.speed_row(y, self.k_cl)
         self._rates_latest = self.work.deposit.copy()
-        self._dry_latest = self.work.dry.copy()
         self._at_latest = self.work.deposit_at[: film.n + 1].copy()
         return f.copy()
 
@@ -286,7 +282,6 @@ class FilmSystem(StiffSystem):
     def integrator_started(self, integrator):
         # the last evaluation was at the start
         self._rates_new = self._rates_latest
-        self._dry_new = self._dry_latest
         self._at_new = self._at_latest
         self._angle_history = [(integrator.t, self.film.angle(integrator.y))]
         self._trend_points = 3 if integrator.method == "ros2" else 4
@@ -294,7 +289,6 @@ class FilmSystem(StiffSystem):
     def step_accepted(self, integrator):
         # the last evaluation was at the end of the step
         self._rates_old, self._rates_new = self._rates_new, self._rates_latest
-        self._dry_old, self._dry_new = self._dry_new, self._dry_latest
         self._at_old, self._at_new = self._at_new, self._at_latest
         self._angle_history.append((integrator.t, self.film.angle(integrator.y)))
         del self._angle_history[: -self._trend_points]
@@ -303,30 +297,34 @@ class FilmSystem(StiffSystem):
         """Lay the solute deposited since the last call, up to t inside the current step
         (where the state is `y`, if given: a run goes on from it after an event).
 
-        A cell dry throughout at both ends of the step lays what its solute fell by; the
-        rest of the increment of D is shared among the faces and cells in proportion to the
-        trapezoidal mean of their deposition rates at the two ends of the step, and laid
-        over the radii each swept in the step: xi R of where a face's deposit is left (the
-        face, or where the film of the partly dry cell it leaves crosses the cut-off, from
-        its place at one end of the step to that at the other), or a cell's annulus, its
-        content spread evenly over it (`thinfilm.kernels.dry_deposit`).
+        What is laid is the growth of the deposited solute, D and each cell's share in its
+        dry fraction (`ThinFilmPDE.deposited`), between the two states, along the paths of
+        the dry edges that laid it (`thinfilm.kernels.lay_step`): each cell's share
+        exactly, over the radii its edge swept; the solute the faces left, by the
+        trapezoid of their deposition rates at the step's ends, over the radii of where
+        they left it. The start lays the cells' shares in their dry parts where they are.
         """
         film = self.film
         if y is None:
             y = integrator.dense(t) if t < integrator.t else integrator.y
-        if self._laid is None or t < self._laid[0]:  # a (re)start: nothing to lay yet
-            self._laid = (t, y[film.i_deposit], y[film.i_radius], y[film.sl_m].copy())
+        if self._laid is None:  # the start: the solute in film thinner than the cut-off is laid
+            kernels.lay_in_place(
+                self.substrate, y[: film.nz], film.cell_factor, film.xi_face, y[film.i_radius], film.cutoff, False
+            )
+            self._laid = (t, y.copy())
+            return
+        if t < self._laid[0]:  # a restart before what is laid (not met in a run): from here
+            self._laid = (t, np.array(y, copy=True))
             return
         if t == self._laid[0]:
             return
-        deposit, radius, solute = y[film.i_deposit], y[film.i_radius], y[film.sl_m]
-        t_laid, deposit_laid, radius_laid, solute_laid = self._laid
+        t_laid, y_laid = self._laid
         kernels.lay_step(
             self.substrate, self._rates_old, self._rates_new, self._at_old, self._at_new,
-            film.deposit_from, film.deposit_to, self._dry_old, self._dry_new, solute_laid, solute,
-            deposit - deposit_laid, radius_laid, radius,
+            y_laid[: film.nz], y[: film.nz], y_laid[film.i_deposit], y[film.i_deposit],
+            film.cell_factor, film.xi_face, film.cutoff, y_laid[film.i_radius], y[film.i_radius],
         )  # fmt: skip
-        self._laid = (t, deposit, radius, solute.copy())
+        self._laid = (t, np.array(y, copy=True))
 
     # ------------------------------------------------------------------------ words and numbers
     def describe(self, t, y) -> str:

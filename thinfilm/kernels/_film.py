@@ -287,6 +287,10 @@ def _face_fluxes(
             # out of a partly dry cell: the solute leaves its wet part where the film
             # crosses the cut-off, inside that cell
             deposit_at[j] = _dry_edge(h, xi_face, dxi, cutoff, dry, up)
+        elif deposit != 0.0 and receiver == n - 1 and 0.0 < dry[n - 1] < 1.0:
+            # into the line cell from a wet one: it flows on to where the line cell's film
+            # crosses the cut-off
+            deposit_at[j] = _dry_edge(h, xi_face, dxi, cutoff, dry, n - 1)
         psi = psi_adv
         if diffusion > 0.0 and j < n - 1:
             psi -= _diffusion_coefficient(diffusion, xf, v0, dxi) * hf * (conc[j] - conc[j - 1])

@@ -36,77 +36,177 @@ def admissible(y, nz):
 
 
 @njit(cache=True)
-def lay_faces(substrate, positions_old, positions_new, weights, amount, radius_old, radius_new):
-    """Share `amount` among the sources (faces and cells) by `weights` and spread each share
-    evenly over the radii it swept, from xi_old R_old to xi_new R_new (its mapped positions
-    at the two ends), on the equal bins of `substrate` over [0, 1]."""
+def _spread(substrate, amount, a, b):
+    """Add `amount` spread evenly over the radii between a and b (R0) to the equal bins
+    of `substrate` over [0, 1] (a point if they coincide)."""
     n_bins = substrate.shape[0]
-    total = 0.0
-    for j in range(weights.shape[0]):
-        if weights[j] > 0.0:
-            total += weights[j]
-    for j in range(weights.shape[0]):
-        if total > 0.0:
-            if not weights[j] > 0.0:
-                continue
-            share = amount * weights[j] / total
-            a = positions_old[j] * radius_old
-            b = positions_new[j] * radius_new
-        else:  # nothing flows anywhere: the step's deposit (if any) goes to the line
-            if j > 0:
-                break
-            share = amount
-            a = radius_old
-            b = radius_new
-        lo = min(a, b)
-        hi = max(a, b)
-        if hi - lo < 1e-12:
-            substrate[min(n_bins - 1, int(lo * n_bins))] += share
+    lo = min(a, b)
+    hi = max(a, b)
+    if hi - lo < 1e-12:
+        substrate[max(0, min(n_bins - 1, int(lo * n_bins)))] += amount
+        return
+    first = max(0, int(lo * n_bins))
+    last = min(n_bins - 1, int(hi * n_bins))
+    for k in range(first, last + 1):
+        overlap = min((k + 1.0) / n_bins, hi) - max(k / n_bins, lo)
+        if overlap > 0.0:
+            substrate[k] += amount * overlap / (hi - lo)
+
+
+@njit(cache=True)
+def dry_edges(z, cell_factor, xi_face, radius, cutoff):
+    """Each cell's dry fraction f_i, where its film, linear between the face heights (the
+    centre cell's own at the axis, 0 at the line), crosses the cut-off (xi; the cell's
+    middle where it does not), and whether its outer part is the dry one.
+
+    The same dry fractions as the right-hand side's (`thinfilm.kernels.evaluate`)."""
+    n = cell_factor.shape[0]
+    r2 = radius * radius
+    dry = np.zeros(n)
+    edge = np.empty(n)
+    outer_dry = np.ones(n, dtype=np.bool_)
+    h_inner = z[0] * cell_factor[0] / r2
+    for i in range(n):
+        h = z[2 * i] * cell_factor[i] / r2
+        inner = h if i == 0 else 0.5 * (h_inner + h)
+        outer = 0.0 if i == n - 1 else 0.5 * (h + z[2 * i + 2] * cell_factor[i + 1] / r2)
+        h_inner = h
+        dxi = xi_face[i + 1] - xi_face[i]
+        edge[i] = xi_face[i] + 0.5 * dxi
+        if not cutoff > 0.0:
             continue
-        first = int(lo * n_bins)
-        last = min(n_bins - 1, int(hi * n_bins))
-        for k in range(first, last + 1):
-            overlap = min((k + 1.0) / n_bins, hi) - max(k / n_bins, lo)
-            if overlap > 0.0:
-                substrate[k] += share * overlap / (hi - lo)
+        if inner <= cutoff and outer <= cutoff:
+            dry[i] = 1.0
+        elif inner >= cutoff and outer >= cutoff:
+            dry[i] = 0.0
+        elif inner > cutoff:  # the outer part is dry
+            dry[i] = (cutoff - outer) / (inner - outer)
+            edge[i] = xi_face[i] + (1.0 - dry[i]) * dxi
+        else:  # the inner part is dry
+            dry[i] = (cutoff - inner) / (outer - inner)
+            edge[i] = xi_face[i + 1] - (1.0 - dry[i]) * dxi
+            outer_dry[i] = False
+    return dry, edge, outer_dry
+
+
+@njit(cache=True)
+def _edge_at(i, dry, edge, outer_dry, xi_face):
+    """Where the dry edge of cell i is (xi), for a cell partly dry, or wet or dry throughout
+    with the edge's side `outer_dry[i]`: a wet cell's edge is at the face towards its dry
+    side, a dry cell's at the face towards its wet side."""
+    if 0.0 < dry[i] < 1.0:
+        return edge[i]
+    at_inner = (dry[i] == 1.0) == outer_dry[i]
+    return xi_face[i] if at_inner else xi_face[i + 1]
+
+
+@njit(cache=True)
+def lay_in_place(substrate, z, cell_factor, xi_face, radius, cutoff, wet):
+    """Lay each cell's solute where it is: the share in its dry part (``wet`` False) or in
+    its wet part (True), spread evenly over that part (the film linear between the face
+    heights, `dry_edges`). The dry parts at the start of a run; the wet parts at its end,
+    what the film still holds drying in place."""
+    n = cell_factor.shape[0]
+    dry, edge, outer_dry = dry_edges(z, cell_factor, xi_face, radius, cutoff)
+    for i in range(n - 1):
+        share = (1.0 - dry[i]) if wet else dry[i]
+        if share == 0.0:
+            continue
+        inner, outer = xi_face[i], xi_face[i + 1]
+        if 0.0 < dry[i] < 1.0:
+            if outer_dry[i] == wet:  # the inner part
+                outer = edge[i]
+            else:
+                inner = edge[i]
+        _spread(substrate, share * z[2 * i + 1], inner * radius, outer * radius)
 
 
 @njit(cache=True)
 def lay_step(
-    substrate, rates_old, rates_new, at_old, at_new, deposit_from, deposit_to, dry_old, dry_new,
-    solute_laid, solute, amount, radius_old, radius_new,
+    substrate, rates_old, rates_new, at_old, at_new, z_old, z_new, deposit_old, deposit_new,
+    cell_factor, xi_face, cutoff, radius_old, radius_new,
 ):  # fmt: skip
-    """Lay `amount`, the growth of D over a part of a step, on `substrate`.
+    """Lay on `substrate` the growth of the deposited solute, D + sum f_i m_i, over a part
+    of a step from the state (z_old, D = deposit_old, R = radius_old) to (z_new,
+    deposit_new, radius_new), where the dry edge laid it.
 
-    Sources: the n + 1 faces, then the n cells (rates at the step's ends, rates_old and
-    rates_new; a face's deposit is left at at_old and at_new there, the one end's place
-    where it is off at the other; a cell's over the cell, deposit_from to deposit_to). A
-    cell dry throughout at both ends (dry fraction 1) holds solute that does not flow: it
-    lays what it lost, solute_laid - solute, over its annulus (exactly, where the rates'
-    trapezoid would misplace a fast decay). The rest is shared by the trapezoid of the
-    other rates (`lay_faces`). Each part of a step is laid alike, so that the parts add up
-    to the step's: D interpolated inside a step need not grow monotonically, and what one
-    part lays too much the next takes back."""
+    - A cell partly dry at either end (or whose dry fraction changed) lays the change of
+      its share in its dry part, f_i m_i, exactly, over the radii its dry edge swept
+      (`dry_edges`; from the face it entered by, or to the face it left by).
+    - A cell dry throughout at both ends holds solute that no longer flows, counted as
+      deposited already: what it lost went to D, and is neither laid again nor taken off.
+    - The rest of the growth of D, the solute the faces left on the substrate (and what a
+      cell lost in the part of a step after it dried), is shared among the faces by the
+      trapezoid of their deposition rates at the step's ends (rates_old, rates_new) and
+      laid over the radii each face's place swept (at_old to at_new: the dry edge of the
+      partly dry cell a face's flow leaves, the line cell's edge, or the face). A face that
+      deposits at one end only is joined to the nearest place of a face depositing at the
+      other: the edge moved from one cell to the next within the step.
+
+    So each part of a step lays exactly what D + sum f_i m_i grew by, all of it along the
+    dry edges' paths, and the parts add up to the step's. The cells' places are those of
+    the states at the two ends; the mapped coordinate's motion is in the radii."""
     n_faces = at_old.shape[0]
-    n_cells = dry_old.shape[0]
-    weights = 0.5 * (rates_old + rates_new)
-    drained = np.zeros_like(weights)
-    laid_by_cells = 0.0
-    for i in range(n_cells - 1):
-        if dry_old[i] == 1.0 and dry_new[i] == 1.0:
-            weights[n_faces + i] = 0.0
-            lost = solute_laid[i] - solute[i]
-            if lost > 0.0:
-                drained[n_faces + i] = lost
-                laid_by_cells += lost
-    if laid_by_cells > 0.0:
-        lay_faces(substrate, deposit_from, deposit_to, drained, laid_by_cells, radius_old, radius_new)
-    start = deposit_from.copy()
-    end = deposit_to.copy()
+    n = cell_factor.shape[0]
+    dry_a, edge_a, outer_a = dry_edges(z_old, cell_factor, xi_face, radius_old, cutoff)
+    dry_b, edge_b, outer_b = dry_edges(z_new, cell_factor, xi_face, radius_new, cutoff)
+    rest = deposit_new - deposit_old
+    for i in range(n - 1):
+        m_a, m_b = z_old[2 * i + 1], z_new[2 * i + 1]
+        if dry_a[i] == 1.0 and dry_b[i] == 1.0:
+            rest += m_b - m_a  # its loss is in D: it was laid when the edge overtook it
+            continue
+        if dry_a[i] == 0.0 and dry_b[i] == 0.0:
+            continue
+        amount = dry_b[i] * m_b - dry_a[i] * m_a
+        if amount == 0.0:
+            continue
+        if 0.0 < dry_b[i] < 1.0 or not 0.0 < dry_a[i] < 1.0:
+            side = outer_b[i]
+        else:
+            side = outer_a[i]
+        if not (0.0 < dry_a[i] < 1.0 or 0.0 < dry_b[i] < 1.0):
+            # wet to dry (or back) within the step: over the whole cell
+            _spread(substrate, amount, xi_face[i] * radius_old, xi_face[i + 1] * radius_new)
+            continue
+        outer_a[i] = side
+        outer_b[i] = side
+        a = _edge_at(i, dry_a, edge_a, outer_a, xi_face) * radius_old
+        b = _edge_at(i, dry_b, edge_b, outer_b, xi_face) * radius_new
+        _spread(substrate, amount, a, b)
+    # the faces' deposits: trapezoidal shares, each over the radii its place swept
+    total = 0.0
     for j in range(n_faces):
-        start[j] = at_old[j] if rates_old[j] > 0.0 else at_new[j]
-        end[j] = at_new[j] if rates_new[j] > 0.0 else at_old[j]
-    lay_faces(substrate, start, end, weights, amount - laid_by_cells, radius_old, radius_new)
+        weight = 0.5 * (rates_old[j] + rates_new[j])
+        if weight > 0.0:
+            total += weight
+    if not total > 0.0:
+        if rest != 0.0:  # nothing flows anywhere: the part's deposit (if any) goes to the line
+            _spread(substrate, rest, radius_old, radius_new)
+        return
+    for j in range(n_faces):
+        weight = 0.5 * (rates_old[j] + rates_new[j])
+        if not weight > 0.0:
+            continue
+        start = at_old[j]
+        end = at_new[j]
+        if not rates_old[j] > 0.0:
+            start = _nearest(at_old, rates_old, at_new[j])
+        elif not rates_new[j] > 0.0:
+            end = _nearest(at_new, rates_new, at_old[j])
+        _spread(substrate, rest * weight / total, start * radius_old, end * radius_new)
+
+
+@njit(cache=True)
+def _nearest(places, rates, xi):
+    """The place of the depositing face (rate > 0) nearest to xi, or xi if none deposits."""
+    best = xi
+    distance = math.inf
+    for j in range(places.shape[0]):
+        if rates[j] > 0.0 and abs(places[j] - xi) < distance:
+            distance = abs(places[j] - xi)
+            best = places[j]
+    return best
 
 
 @njit(cache=True)
