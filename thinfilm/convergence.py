@@ -19,7 +19,8 @@ the estimate is then the last difference itself, |f_k - f_{k-1}|, which bounds t
 of the finest level whenever the sequence converges with r^p >= 2 (e_{k-1} - e_k = e_k
 (r^p - 1) >= e_k); the two differences must also have the same sign (a monotone
 sequence) for the order to be trusted. The refinement stops when
-every quantity's relative estimate is at most ``target`` (components the finest run does
+every quantity's estimate, relative to its finest value or (``error="absolute"``) in its
+own units, is at most ``target`` (components the finest run does
 not have, a ring it did not lay or a volume it did not reach, are reported as not
 measured and left out), when the next level would
 overrun ``budget`` (CPU seconds; the cost of a level is predicted from the last one and
@@ -55,6 +56,8 @@ DEFAULT_RADII = (0.5, 0.9)
 DEFAULT_RINGS = 4
 #: why a refinement stopped
 STOP_TARGET, STOP_BUDGET, STOP_LEVELS = "target", "budget", "levels"
+#: what the target bounds: the estimate relative to the finest value, or the estimate itself
+ERROR_KINDS = ("relative", "absolute")
 
 
 def _interp_at_volume(ds: xr.Dataset, name: str, volumes) -> np.ndarray:
@@ -123,6 +126,10 @@ class QuantityEstimate:
             rel = self.error / np.abs(self.finest)
         return np.where(np.isfinite(rel), rel, math.inf)
 
+    def bounded_error(self, kind: str) -> np.ndarray:
+        """The estimate `converge`'s target bounds: `relative_error` or (``"absolute"``) `error`."""
+        return self.relative_error if kind == "relative" else np.where(np.isfinite(self.error), self.error, math.inf)
+
 
 @dataclasses.dataclass(frozen=True)
 class ConvergenceResult:
@@ -140,6 +147,7 @@ class ConvergenceResult:
     budget: float
     stop_reason: str  #: STOP_TARGET, STOP_BUDGET or STOP_LEVELS
     dataset: xr.Dataset  #: the finest level's run, carrying the estimates (`with_estimates`)
+    error_kind: str = "relative"  #: what the target bounds (`ERROR_KINDS`)
 
     @property
     def largest_relative_error(self) -> float:
@@ -153,7 +161,8 @@ class ConvergenceResult:
             f"refinement in {self.refine} (ratio {self.ratio:g}, formal order {self.formal_order:g}):"
             f" stopped at the {self.stop_reason}"
             + {
-                STOP_TARGET: f" (every relative estimate <= {self.target:g}; components not measured left out)",
+                STOP_TARGET: f" (every {self.error_kind} estimate <= {self.target:g}; components not measured"
+                " left out)",
                 STOP_BUDGET: f" (the next level would exceed {self.budget:g} CPU s)",
                 STOP_LEVELS: " (the largest number of levels)",
             }[self.stop_reason],
@@ -238,6 +247,7 @@ def converge(
     radii: Sequence[float] = DEFAULT_RADII,
     rings: int = DEFAULT_RINGS,
     max_levels: int = 6,
+    error: str = "relative",
     model: ThinFilmModel | None = None,
     numerics: ThinFilmNumerics | None = None,
     **fields,
@@ -252,7 +262,8 @@ def converge(
         ``innermost_ring_radius``, ``deposited_fraction`` and ``contact_angle`` (at each of
         `volumes`), ``cumulative_deposit`` (at each of `radii`).
     target : float
-        Relative error estimate at which to stop, in (0, 1).
+        Error estimate at which to stop, in (0, 1): relative to each finest value, or in
+        the quantity's own units with ``error="absolute"``.
     budget : float
         CPU seconds the levels may take together, > 0.
     refine : {"both", "n_cells", "rtol"}
@@ -261,11 +272,17 @@ def converge(
         errors, second order in the cells and first in rtol, shrink alike).
     max_levels : int
         At most this many levels (2 to 12).
+    error : {"relative", "absolute"}
+        What `target` bounds. "absolute" suits the quantities that are fractions of the
+        solute (``cumulative_deposit``, ``deposited_fraction``): an error of 1e-5 there is
+        1e-5 of the solute on the wrong side of r (or not yet laid) whatever the value,
+        where a relative bound would ask four times more of F(0.5) ~ 0.23 than of F(1) = 1.
     model, numerics, **fields
         As for `simulate`; the numerics are the coarsest level.
     """
     scene = check_scene(scene)
     check_choice("refine", refine, tuple(REFINEMENTS))
+    check_choice("error", error, ERROR_KINDS)
     target = check_range("target", target, 0.0, 1.0, low_open=True, high_open=True)
     budget = check_range("budget", budget, 0.0, low_open=True, allow_inf=True)
     max_levels = check_integer("max_levels", max_levels, 2, 12)
@@ -309,7 +326,7 @@ def converge(
         for name in names:
             values[name].append(np.atleast_1d(QUANTITIES[name][0](ds, volumes, radii, rings)).astype(float))
         current = {name: _quantity(name, values[name], ratio, formal) for name in names}
-        reached = [np.all(current[n].relative_error[current[n].measured] <= target) for n in names]
+        reached = [np.all(current[n].bounded_error(error)[current[n].measured] <= target) for n in names]
         if level >= 1 and all(reached) and any(np.any(current[n].measured) for n in names):
             stop = STOP_TARGET
             break
@@ -326,6 +343,7 @@ def converge(
         "convergence_target": target,
         "convergence_budget": budget,
         "convergence_stop_reason": stop,
+        "convergence_error": error,
     }
     return ConvergenceResult(
         refine=refine,
@@ -340,6 +358,7 @@ def converge(
         budget=budget,
         stop_reason=stop,
         dataset=with_estimates(ds, current, attrs),
+        error_kind=error,
     )
 
 

@@ -189,15 +189,40 @@ def test_pinned_deposited_fraction_converges_in_the_grid(pinned_to_the_end):
 @pytest.mark.slow
 def test_pinned_deposit_at_the_end_of_drying_converges_in_the_grid(pinned_to_the_end):
     """F(0.5) and F(0.9), the solute deposited inside r at the end of drying, converge
-    monotonically from n_cells = 100 at second order (measured F(0.5): 0.232075, 0.233255,
-    0.233559, 0.233627, orders 1.96, 2.16; F(0.9): 0.648960, 0.649836, 0.650014, 0.650032,
-    orders 2.30, 3.32). Before, F(0.5) was 0.231756, 0.232001, 0.232971, 0.233020 from
-    n_cells = 200: no order. Inside the coffee ring (r > 0.93) F(r) has no order up to
-    n_cells = 800: the ring is laid while the band thinner than the cut-off is a cell or
-    less wide."""
+    monotonically from n_cells = 100 at second order (measured F(0.5): 0.2312546,
+    0.2324426, 0.2327562, 0.2328342, orders 1.92, 2.01; F(0.9): 0.6483722, 0.6493867,
+    0.6496186, 0.6496587, orders 2.13, 2.53). With each step's deposit shared among the
+    faces and cells by the trapezoid of their rates, and a dry cell's solute laid over its
+    annulus as it decayed, F(0.9) was 0.648960, 0.649836, 0.650014, 0.650032, and turned
+    at 1600 .. 3200 (0.650030, 0.650001)."""
     differences, orders = observed(pinned_to_the_end[:, 3:], 2.0)
     assert np.all(np.sign(differences) == np.sign(differences[0])), differences
-    assert np.all((orders > 1.6) & (orders < 3.6)), orders
+    assert np.all((orders > 1.6) & (orders < 3.0)), orders
+
+
+@pytest.mark.slow
+def test_pinned_deposit_converges_to_n_cells_1600_inside_the_coffee_ring():
+    """F(0.5), F(0.9) and F(0.95) (inside the coffee ring, which peaks at r ~ 0.97) at the
+    end of drying, n_cells = 200 .. 1600 at rtol 1e-6 (its time error below 1e-6 at
+    1600: rtol 1e-7 moves F(0.5) by 5e-7): monotone, F(0.5) and F(0.9) at second order
+    (measured F(0.5): 0.2324438, 0.2327572, 0.2328347, 0.2328545, orders 2.02, 1.97;
+    F(0.9): 0.6493869, 0.6496183, 0.6496583, 0.6496664, orders 2.53, 2.30), F(0.95) at
+    least at first (0.7420923, 0.7415677, 0.7414673, 0.7414227, orders 2.39, 1.17: the
+    ring's foot is laid while the band thinner than the cut-off is a cell or two wide).
+    With the trapezoidal laying F(0.9) turned between 800 and 1600, and the deposit at the
+    ring's foot carried bin-scale noise: the largest second difference of the density over
+    r = 0.92 .. 0.95 at n_cells = 1600 was 3.5e-2 of its largest value, now 5.6e-3.
+    About 10 s."""
+    values = []
+    for n in (200, 400, 800, 1600):
+        ds = thinfilm.simulate(PINNED, n_cells=n, rtol=1e-6, output_interval=0.05, progress=False)
+        values.append(thinfilm.cumulative_deposit(ds, np.array([0.5, 0.9, 0.95])))
+    density = ds["deposit"].sel(r_deposit=slice(0.92, 0.95)).values
+    assert np.max(np.abs(np.diff(density, 2))) < 1.5e-2 * np.max(density)
+    differences, orders = observed(values, 2.0)
+    assert np.all(np.sign(differences) == np.sign(differences[0])), differences
+    assert np.all((orders[:, :2] > 1.7) & (orders[:, :2] < 2.7)), orders
+    assert np.all((orders[:, 2] > 0.9) & (orders[:, 2] < 2.7)), orders
 
 
 def test_richardson_estimate_of_a_known_sequence():
