@@ -29,13 +29,14 @@ RECORDED_PACKAGES = ("numpy", "numba", "scipy", "xarray", "py-pde")
 def deposit_density(record: RunRecord, film: ThinFilmPDE, final_state) -> tuple[np.ndarray, np.ndarray]:
     """Solute on the substrate per unit area, on a fixed radial grid of n_cells bins.
 
-    The solute left on the substrate during the run is where the solver's system laid
-    it (`thinfilm.film_system.FilmSystem.record_until`: at the faces where it was left,
-    spread over the radii they swept in each step). The closed-form end: what the film
-    still holds when the run ends (every cell thinner than the cut-off, or V =
-    volume_end) dries where it is, each cell's solute spread evenly over the area of its
-    annulus, xi_i R <= r <= xi_{i+1} R; `final_state` None (a failed run) leaves it out.
-    Returns the bin edges (R0) and the density (fraction of the initial mass per R0^2).
+    The solute laid during the run is where the solver's system laid it
+    (`thinfilm.film_system.FilmSystem.record_until`: the growth of the deposited solute,
+    D + sum f_i m_i, along the paths of the dry edges that laid it). The closed-form end:
+    what the film still holds in its wet parts when the run ends (every cell thinner than
+    twice the cut-off, or V = volume_end) dries where it is, each cell's share spread
+    evenly over the wet part of its annulus (`thinfilm.kernels.lay_in_place`; the dry
+    shares were laid already); `final_state` None (a failed run) leaves it out. Returns
+    the bin edges (R0) and the density (fraction of the initial mass per R0^2).
     """
     edges = record.substrate_edges
     mass = record.substrate.copy()

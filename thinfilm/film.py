@@ -46,10 +46,15 @@ between the face heights, counts as deposited (`thinfilm.kernels.evaluate`,
 `thinfilm.kernels.dry_deposit`), so that the deposit follows the edge across a cell and
 converges at second order with the grid; a cell dry throughout lays down what it still
 holds at DRY_DEPOSIT_RATE times the rate at which such a film evaporates. The outermost
-cell is always at the line: solute that enters it is deposited at R(t), and the solute it
-held initially, a fraction O(1/n_cells^2), is laid down at R0 at t = 0. A run ends when the film is nowhere thicker
-than twice the cut-off (`thinfilm.film_system.DRY_HEIGHT`), or, with the line receding,
-thinner than that on average (`THIN_HEIGHT`); what it still holds then dries in place
+cell is always at the line: solute that enters it is deposited where its film crosses
+the cut-off, and the solute it held initially, a fraction O(1/n_cells^2), is laid down at
+R0 at t = 0. Where on the substrate the deposit lies follows the same account: each
+step lays the growth of D + sum f_i m_i along the paths the dry edges swept in it
+(`thinfilm.film_system.FilmSystem.record_until`), a cell's dry share where the edge
+overtook it, not where the mapped cell has moved to by the time its solute reaches D.
+A run ends when the film is nowhere thicker than twice the cut-off
+(`thinfilm.film_system.DRY_HEIGHT`), or, with the line receding, thinner than that on
+average (`THIN_HEIGHT`); what it still holds then dries in place
 (`thinfilm.dataset.deposit_density`).
 """
 
