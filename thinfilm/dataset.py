@@ -41,9 +41,11 @@ def deposit_density(record: RunRecord, film: ThinFilmPDE, final_state) -> tuple[
     edges = record.substrate_edges
     mass = record.substrate.copy()
     if final_state is not None:
+        no_ledger = np.zeros((film.n, 1, 3)), np.zeros(film.n, dtype=np.int64)
         kernels.lay_in_place(
-            mass, final_state[: film.nz], film.cell_factor, film.xi_face, final_state[film.i_radius], film.cutoff, True
-        )
+            mass, final_state[: film.nz], film.cell_factor, film.xi_face, final_state[film.i_radius], film.cutoff, True,
+            *no_ledger,
+        )  # fmt: skip
     ring_area = math.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
     return edges, mass / ring_area
 

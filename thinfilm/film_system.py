@@ -25,6 +25,10 @@ from .stiff import Event, StiffSystem
 #: every step (measured: at rtol=1e-5 this weight takes their error from 5e-4 to 1.5e-4).
 LINE_WEIGHT = 10.0
 
+#: entries of each cell's ledger of what it laid where (`thinfilm.kernels.lay_step`): a
+#: share taken back is taken from the last ones first
+LEDGER_ENTRIES = 32
+
 #: the events of a run: the end of drying (the film nowhere thicker than DRY_HEIGHT cut-off
 #: heights), V = volume_end, a stick/slip switch; the names sort in this order, which
 #: decides a tie
@@ -85,6 +89,9 @@ class FilmSystem(StiffSystem):
         self._at_latest = film.deposit_from[: n + 1].copy()
         self._at_old = self._at_new = self._at_latest
         self._laid = None  # (t, state) up to which the substrate is laid
+        #: what each cell laid where, for taking a share back (`kernels.lay_step`)
+        self._ledger = np.zeros((n, LEDGER_ENTRIES, 3))
+        self._ledger_depth = np.zeros(n, dtype=np.int64)
         #: (t, theta) of the measured angle at the last accepted step ends of this phase,
         #: for the slip phase's rate (`angle_trend_rate`)
         self._angle_history: list[tuple[float, float]] = []
@@ -309,8 +316,9 @@ class FilmSystem(StiffSystem):
             y = integrator.dense(t) if t < integrator.t else integrator.y
         if self._laid is None:  # the start: the solute in film thinner than the cut-off is laid
             kernels.lay_in_place(
-                self.substrate, y[: film.nz], film.cell_factor, film.xi_face, y[film.i_radius], film.cutoff, False
-            )
+                self.substrate, y[: film.nz], film.cell_factor, film.xi_face, y[film.i_radius], film.cutoff, False,
+                self._ledger, self._ledger_depth,
+            )  # fmt: skip
             self._laid = (t, y.copy())
             return
         if t < self._laid[0]:  # a restart before what is laid (not met in a run): from here
@@ -323,6 +331,7 @@ class FilmSystem(StiffSystem):
             self.substrate, self._rates_old, self._rates_new, self._at_old, self._at_new,
             y_laid[: film.nz], y[: film.nz], y_laid[film.i_deposit], y[film.i_deposit],
             film.cell_factor, film.xi_face, film.cutoff, y_laid[film.i_radius], y[film.i_radius],
+            self._ledger, self._ledger_depth,
         )  # fmt: skip
         self._laid = (t, np.array(y, copy=True))
 

@@ -256,16 +256,16 @@ def test_the_film_error_needs_an_even_number_of_cells_to_halve():
             agreement.validity_map([1e-3], [0.1], n_cells=n_cells, film_error=True)
 
 
-@pytest.mark.slow  # one film to the end of drying at 32 and at 16 cells: ~10 s
+@pytest.mark.slow  # one film to the end of drying at 64 and at 32 cells
 def test_the_deposits_film_error_is_the_difference_from_the_coarser_film():
     import thinfilm
     from comparisons import agreement
 
     scene = Scene(k_ev=1e-2, theta_r=0.3)
-    table = agreement.deposit_comparison([scene.k_ev], [scene.theta_r], n_cells=32, workers=1, film_error=True)
+    table = agreement.deposit_comparison([scene.k_ev], [scene.theta_r], n_cells=64, workers=1, film_error=True)
     red = reduced.simulate(scene)
     fine, coarse = (thinfilm.simulate(scene, n_cells=n, rtol=rtol, angle="fit", progress=False)
-                    for n, rtol in ((32, 1e-5), (16, 4e-5)))  # fmt: skip
+                    for n, rtol in ((64, 1e-5), (32, 4e-5)))  # fmt: skip
     r_s = [float(reduced.ring_table(film)["innermost_ring_radius"]) for film in (fine, coarse)]
     row = table.isel(k_ev=0, theta_r=0)
     assert float(row.innermost_ring_film_error) == abs(r_s[0] - r_s[1]) and np.isfinite(r_s).all()

@@ -139,8 +139,8 @@ def test_pinned_drop_converges_in_the_grid_at_second_order():
 def test_pinned_solute_inside_r_converges_in_the_grid_at_second_order():
     """The solute inside r = 0.5 and 0.9 of the pinned drop (deposit and liquid) at V = 0.2,
     n_cells = 100, 200, 400, 800, rtol 1e-6: monotone from n_cells = 100, observed orders
-    1.7..2.6 (measured F(0.5): 0.248064, 0.248461, 0.248557, 0.248579, orders 2.05, 2.10;
-    F(0.9): 0.658414 .. 0.658923, orders 2.26, 2.25). With the evaporation taper of the
+    1.7..2.6 (measured F(0.5): 0.248085, 0.248464, 0.248558, 0.248579, orders 2.01, 2.13;
+    F(0.9): 0.658420, 0.658823, 0.658906, 0.658923, orders 2.28, 2.27). With the evaporation taper of the
     cell-mean height instead of its mean over the cell the sequence had no order (F(0.9):
     0.655885, 0.658292, 0.658941, 0.658922: it turns back at 800). About 2 s."""
     values = []

@@ -101,11 +101,46 @@ def _edge_at(i, dry, edge, outer_dry, xi_face):
 
 
 @njit(cache=True)
-def lay_in_place(substrate, z, cell_factor, xi_face, radius, cutoff, wet):
-    """Lay each cell's solute where it is: the share in its dry part (``wet`` False) or in
-    its wet part (True), spread evenly over that part (the film linear between the face
-    heights, `dry_edges`). The dry parts at the start of a run; the wet parts at its end,
-    what the film still holds drying in place."""
+def _lay_cell(substrate, ledger, depth, i, amount, a, b):
+    """Lay a cell's `amount` over the radii a .. b, and note it on the cell's ledger (its
+    last entry widened once the ledger is full)."""
+    _spread(substrate, amount, a, b)
+    lo, hi = min(a, b), max(a, b)
+    k = depth[i]
+    if k == ledger.shape[1]:
+        k -= 1
+        ledger[i, k, 0] = min(ledger[i, k, 0], lo)
+        ledger[i, k, 1] = max(ledger[i, k, 1], hi)
+        ledger[i, k, 2] += amount
+        return
+    ledger[i, k, 0] = lo
+    ledger[i, k, 1] = hi
+    ledger[i, k, 2] = amount
+    depth[i] = k + 1
+
+
+@njit(cache=True)
+def _take_back(substrate, ledger, depth, i, amount, a, b):
+    """Take `amount` (> 0) back from what cell i laid, last laid first, from where it was
+    laid; what the ledger does not hold, off the radii a .. b."""
+    while amount > 0.0 and depth[i] > 0:
+        k = depth[i] - 1
+        taken = min(amount, ledger[i, k, 2])
+        _spread(substrate, -taken, ledger[i, k, 0], ledger[i, k, 1])
+        ledger[i, k, 2] -= taken
+        amount -= taken
+        if not ledger[i, k, 2] > 0.0:
+            depth[i] = k
+    if amount > 0.0:
+        _spread(substrate, -amount, a, b)
+
+
+@njit(cache=True)
+def lay_in_place(substrate, z, cell_factor, xi_face, radius, cutoff, wet, ledger, depth):
+    """Lay each cell's solute where it is: the share in its dry part (``wet`` False, noted
+    on the cells' ledgers, `lay_step`) or in its wet part (True), spread evenly over that
+    part (the film linear between the face heights, `dry_edges`). The dry parts at the
+    start of a run; the wet parts at its end, what the film still holds drying in place."""
     n = cell_factor.shape[0]
     dry, edge, outer_dry = dry_edges(z, cell_factor, xi_face, radius, cutoff)
     for i in range(n - 1):
@@ -118,13 +153,16 @@ def lay_in_place(substrate, z, cell_factor, xi_face, radius, cutoff, wet):
                 outer = edge[i]
             else:
                 inner = edge[i]
-        _spread(substrate, share * z[2 * i + 1], inner * radius, outer * radius)
+        if wet:
+            _spread(substrate, share * z[2 * i + 1], inner * radius, outer * radius)
+        else:
+            _lay_cell(substrate, ledger, depth, i, share * z[2 * i + 1], inner * radius, outer * radius)
 
 
 @njit(cache=True)
 def lay_step(
     substrate, rates_old, rates_new, at_old, at_new, z_old, z_new, deposit_old, deposit_new,
-    cell_factor, xi_face, cutoff, radius_old, radius_new,
+    cell_factor, xi_face, cutoff, radius_old, radius_new, ledger, depth,
 ):  # fmt: skip
     """Lay on `substrate` the growth of the deposited solute, D + sum f_i m_i, over a part
     of a step from the state (z_old, D = deposit_old, R = radius_old) to (z_new,
@@ -132,7 +170,12 @@ def lay_step(
 
     - A cell partly dry at either end (or whose dry fraction changed) lays the change of
       its share in its dry part, f_i m_i, exactly, over the radii its dry edge swept
-      (`dry_edges`; from the face it entered by, or to the face it left by).
+      (`dry_edges`; from the face it entered by, or to the face it left by). Each cell
+      keeps a ledger of what it laid where (`ledger[i, k] = (from, to, amount)`, `depth`
+      entries, its last widened once full): a share that falls (the film thickening
+      again, as a receding line's band does, or the cell's solute leaving through its dry
+      edge) is taken back from there, the last laid first, so that the deposit never
+      goes negative where the edge has since moved on.
     - A cell dry throughout at both ends holds solute that no longer flows, counted as
       deposited already: what it lost went to D, and is neither laid again nor taken off.
     - The rest of the growth of D, the solute the faces left on the substrate (and what a
@@ -167,13 +210,16 @@ def lay_step(
             side = outer_a[i]
         if not (0.0 < dry_a[i] < 1.0 or 0.0 < dry_b[i] < 1.0):
             # wet to dry (or back) within the step: over the whole cell
-            _spread(substrate, amount, xi_face[i] * radius_old, xi_face[i + 1] * radius_new)
-            continue
-        outer_a[i] = side
-        outer_b[i] = side
-        a = _edge_at(i, dry_a, edge_a, outer_a, xi_face) * radius_old
-        b = _edge_at(i, dry_b, edge_b, outer_b, xi_face) * radius_new
-        _spread(substrate, amount, a, b)
+            a, b = xi_face[i] * radius_old, xi_face[i + 1] * radius_new
+        else:
+            outer_a[i] = side
+            outer_b[i] = side
+            a = _edge_at(i, dry_a, edge_a, outer_a, xi_face) * radius_old
+            b = _edge_at(i, dry_b, edge_b, outer_b, xi_face) * radius_new
+        if amount > 0.0:
+            _lay_cell(substrate, ledger, depth, i, amount, a, b)
+        else:
+            _take_back(substrate, ledger, depth, i, -amount, a, b)
     # the faces' deposits: trapezoidal shares, each over the radii its place swept
     total = 0.0
     for j in range(n_faces):
