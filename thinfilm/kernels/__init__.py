@@ -7,7 +7,7 @@ package's own (`thinfilm.kernels._film` holds `evaluate` and its inlined steps).
 from ._film import dry_deposit, evaluate
 from ._layout import BAND_ROWS, KL, KU
 from ._linalg import bordered_solve, factor, factor_bordered, solve
-from ._steps import admissible, dry_edges, error_norm, lay_in_place, lay_step, thickest_face
+from ._steps import admissible, error_norm, lay_in_place, lay_step, thickest_face
 
 __all__ = [
     "BAND_ROWS",
@@ -16,7 +16,6 @@ __all__ = [
     "admissible",
     "bordered_solve",
     "dry_deposit",
-    "dry_edges",
     "error_norm",
     "evaluate",
     "factor",
