@@ -26,8 +26,12 @@ from .stiff import Event, StiffSystem
 LINE_WEIGHT = 10.0
 
 #: entries of each cell's ledger of what it laid where (`thinfilm.kernels.lay_step`): a
-#: share taken back is taken from the last ones first
-LEDGER_ENTRIES = 32
+#: share taken back is taken from the last ones first. Measured, with the entries that
+#: continue one another joined: at most 175 (theta_R = 0.08, n_cells = 200), 342 (Fig. 2
+#: scene, 200), 155 (pinned, 400); with 32 and the oldest joined the late-depinning
+#: scene's deposit had a bin of -2e-4 R0^-2 between rings. 256 floats x 3 a cell: 20 MB at
+#: n_cells = 3200
+LEDGER_ENTRIES = 256
 
 #: the events of a run: the end of drying (the film nowhere thicker than DRY_HEIGHT cut-off
 #: heights), V = volume_end, a stick/slip switch; the names sort in this order, which

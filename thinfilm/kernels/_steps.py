@@ -100,19 +100,38 @@ def _edge_at(i, dry, edge, outer_dry, xi_face):
     return xi_face[i] if at_inner else xi_face[i + 1]
 
 
+#: how close in density a ledger entry must be to the last one to be joined to it
+LEDGER_JOIN = 0.05
+
+
 @njit(cache=True)
 def _lay_cell(substrate, ledger, depth, i, amount, a, b):
-    """Lay a cell's `amount` over the radii a .. b, and note it on the cell's ledger (its
-    last entry widened once the ledger is full)."""
+    """Lay a cell's `amount` over the radii a .. b, and note it on the cell's ledger.
+
+    An entry that continues the last one (the edge swept on from where it stopped) at a
+    density within `LEDGER_JOIN` of it is joined to it: a take-back spread evenly over the
+    two is then within that of what they laid. A full ledger first joins its two oldest
+    entries (taken back last), so that the recent ones, taken back first, stay exact."""
     _spread(substrate, amount, a, b)
     lo, hi = min(a, b), max(a, b)
     k = depth[i]
+    if k > 0 and hi - lo > 1e-12:
+        top_lo, top_hi, top_amount = ledger[i, k - 1, 0], ledger[i, k - 1, 1], ledger[i, k - 1, 2]
+        width = top_hi - top_lo
+        if width > 1e-12 and (abs(top_hi - lo) < 1e-12 or abs(top_lo - hi) < 1e-12):
+            density, top_density = amount / (hi - lo), top_amount / width
+            if abs(density - top_density) <= LEDGER_JOIN * max(density, top_density):
+                ledger[i, k - 1, 0] = min(top_lo, lo)
+                ledger[i, k - 1, 1] = max(top_hi, hi)
+                ledger[i, k - 1, 2] = top_amount + amount
+                return
     if k == ledger.shape[1]:
+        ledger[i, 0, 0] = min(ledger[i, 0, 0], ledger[i, 1, 0])
+        ledger[i, 0, 1] = max(ledger[i, 0, 1], ledger[i, 1, 1])
+        ledger[i, 0, 2] += ledger[i, 1, 2]
+        for m in range(1, k - 1):
+            ledger[i, m, :] = ledger[i, m + 1, :]
         k -= 1
-        ledger[i, k, 0] = min(ledger[i, k, 0], lo)
-        ledger[i, k, 1] = max(ledger[i, k, 1], hi)
-        ledger[i, k, 2] += amount
-        return
     ledger[i, k, 0] = lo
     ledger[i, k, 1] = hi
     ledger[i, k, 2] = amount
@@ -172,7 +191,7 @@ def lay_step(
       its share in its dry part, f_i m_i, exactly, over the radii its dry edge swept
       (`dry_edges`; from the face it entered by, or to the face it left by). Each cell
       keeps a ledger of what it laid where (`ledger[i, k] = (from, to, amount)`, `depth`
-      entries, its last widened once full): a share that falls (the film thickening
+      entries, its two oldest joined once full): a share that falls (the film thickening
       again, as a receding line's band does, or the cell's solute leaving through its dry
       edge) is taken back from there, the last laid first, so that the deposit never
       goes negative where the edge has since moved on.
