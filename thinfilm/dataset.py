@@ -16,6 +16,7 @@ from reduced.contract import (
 )
 from reduced.contract import series_attrs as attrs_of
 
+from . import kernels
 from .film import ThinFilmPDE, friction_of
 from .record import RunRecord
 
@@ -28,23 +29,23 @@ RECORDED_PACKAGES = ("numpy", "numba", "scipy", "xarray", "py-pde")
 def deposit_density(record: RunRecord, film: ThinFilmPDE, final_state) -> tuple[np.ndarray, np.ndarray]:
     """Solute on the substrate per unit area, on a fixed radial grid of n_cells bins.
 
-    The solute left on the substrate during the run is where the solver's system laid
-    it (`thinfilm.film_system.FilmSystem.record_until`: at the faces where it was left,
-    spread over the radii they swept in each step). The closed-form end: what the film
-    still holds when the run ends (every cell thinner than the cut-off, or V =
-    volume_end) dries where it is, each cell's solute spread evenly over the area of its
-    annulus, xi_i R <= r <= xi_{i+1} R; `final_state` None (a failed run) leaves it out.
-    Returns the bin edges (R0) and the density (fraction of the initial mass per R0^2).
+    The solute laid during the run is where the solver's system laid it
+    (`thinfilm.film_system.FilmSystem.record_until`: the growth of the deposited solute,
+    D + sum f_i m_i, along the paths of the dry edges that laid it). The closed-form end:
+    what the film still holds in its wet parts when the run ends (every cell thinner than
+    twice the cut-off, or V = volume_end) dries where it is, each cell's share spread
+    evenly over the wet part of its annulus (`thinfilm.kernels.lay_in_place`; the dry
+    shares were laid already); `final_state` None (a failed run) leaves it out. Returns
+    the bin edges (R0) and the density (fraction of the initial mass per R0^2).
     """
     edges = record.substrate_edges
     mass = record.substrate.copy()
     if final_state is not None:
-        cell_edges = film.xi_face * final_state[film.i_radius]
-        solute = np.append(final_state[film.sl_m], 0.0)  # the line cell holds none
-        # the solute inside each bin edge, from the solute inside each cell edge (linear in r^2)
-        inside_cells = np.concatenate([[0.0], np.cumsum(solute)])
-        inside_bins = np.interp(edges**2, cell_edges**2, inside_cells)
-        mass += np.diff(inside_bins)
+        no_ledger = np.zeros((film.n, 1, 3)), np.zeros(film.n, dtype=np.int64)
+        kernels.lay_in_place(
+            mass, final_state[: film.nz], film.cell_factor, film.xi_face, final_state[film.i_radius], film.cutoff, True,
+            *no_ledger,
+        )  # fmt: skip
     ring_area = math.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
     return edges, mass / ring_area
 

@@ -25,6 +25,14 @@ from .stiff import Event, StiffSystem
 #: every step (measured: at rtol=1e-5 this weight takes their error from 5e-4 to 1.5e-4).
 LINE_WEIGHT = 10.0
 
+#: entries of each cell's ledger of what it laid where (`thinfilm.kernels.lay_step`): a
+#: share taken back is taken from the last ones first. Measured, with the entries that
+#: continue one another joined: at most 175 (theta_R = 0.08, n_cells = 200), 342 (Fig. 2
+#: scene, 200), 155 (pinned, 400); with 32 and the oldest joined the late-depinning
+#: scene's deposit had a bin of -2e-4 R0^-2 between rings. 256 floats x 3 a cell: 20 MB at
+#: n_cells = 3200
+LEDGER_ENTRIES = 256
+
 #: the events of a run: the end of drying (the film nowhere thicker than DRY_HEIGHT cut-off
 #: heights), V = volume_end, a stick/slip switch; the names sort in this order, which
 #: decides a tie
@@ -81,13 +89,13 @@ class FilmSystem(StiffSystem):
         # last step
         self._rates_latest = np.zeros(2 * n + 1)
         self._rates_old = self._rates_new = self._rates_latest
-        # the cells' dry fractions, likewise: a cell dry at both ends lays exactly what it lost
-        self._dry_latest = np.zeros(n)
-        self._dry_old = self._dry_new = self._dry_latest
         # where the faces' deposits are left (xi), likewise: the dry edge inside a cell moves
         self._at_latest = film.deposit_from[: n + 1].copy()
         self._at_old = self._at_new = self._at_latest
-        self._laid = None  # (t, deposit, radius) up to which the substrate is laid
+        self._laid = None  # (t, state) up to which the substrate is laid
+        #: what each cell laid where, for taking a share back (`kernels.lay_step`)
+        self._ledger = np.zeros((n, LEDGER_ENTRIES, 3))
+        self._ledger_depth = np.zeros(n, dtype=np.int64)
         #: (t, theta) of the measured angle at the last accepted step ends of this phase,
         #: for the slip phase's rate (`angle_trend_rate`)
         self._angle_history: list[tuple[float, float]] = []
@@ -122,7 +130,6 @@ class FilmSystem(StiffSystem):
             self._extras = extras
             self._speed_row = film.speed_row(y, self.k_cl)
         self._rates_latest = self.work.deposit.copy()
-        self._dry_latest = self.work.dry.copy()
         self._at_latest = self.work.deposit_at[: film.n + 1].copy()
         return f.copy()
 
@@ -286,7 +293,6 @@ class FilmSystem(StiffSystem):
     def integrator_started(self, integrator):
         # the last evaluation was at the start
         self._rates_new = self._rates_latest
-        self._dry_new = self._dry_latest
         self._at_new = self._at_latest
         self._angle_history = [(integrator.t, self.film.angle(integrator.y))]
         self._trend_points = 3 if integrator.method == "ros2" else 4
@@ -294,7 +300,6 @@ class FilmSystem(StiffSystem):
     def step_accepted(self, integrator):
         # the last evaluation was at the end of the step
         self._rates_old, self._rates_new = self._rates_new, self._rates_latest
-        self._dry_old, self._dry_new = self._dry_new, self._dry_latest
         self._at_old, self._at_new = self._at_new, self._at_latest
         self._angle_history.append((integrator.t, self.film.angle(integrator.y)))
         del self._angle_history[: -self._trend_points]
@@ -303,30 +308,36 @@ class FilmSystem(StiffSystem):
         """Lay the solute deposited since the last call, up to t inside the current step
         (where the state is `y`, if given: a run goes on from it after an event).
 
-        A cell dry throughout at both ends of the step lays what its solute fell by; the
-        rest of the increment of D is shared among the faces and cells in proportion to the
-        trapezoidal mean of their deposition rates at the two ends of the step, and laid
-        over the radii each swept in the step: xi R of where a face's deposit is left (the
-        face, or where the film of the partly dry cell it leaves crosses the cut-off, from
-        its place at one end of the step to that at the other), or a cell's annulus, its
-        content spread evenly over it (`thinfilm.kernels.dry_deposit`).
+        What is laid is the growth of the deposited solute, D and each cell's share in its
+        dry fraction (`ThinFilmPDE.deposited`), between the two states, along the paths of
+        the dry edges that laid it (`thinfilm.kernels.lay_step`): each cell's share
+        exactly, over the radii its edge swept; the solute the faces left, by the
+        trapezoid of their deposition rates at the step's ends, over the radii of where
+        they left it. The start lays the cells' shares in their dry parts where they are.
         """
         film = self.film
         if y is None:
             y = integrator.dense(t) if t < integrator.t else integrator.y
-        if self._laid is None or t < self._laid[0]:  # a (re)start: nothing to lay yet
-            self._laid = (t, y[film.i_deposit], y[film.i_radius], y[film.sl_m].copy())
+        if self._laid is None:  # the start: the solute in film thinner than the cut-off is laid
+            kernels.lay_in_place(
+                self.substrate, y[: film.nz], film.cell_factor, film.xi_face, y[film.i_radius], film.cutoff, False,
+                self._ledger, self._ledger_depth,
+            )  # fmt: skip
+            self._laid = (t, y.copy())
+            return
+        if t < self._laid[0]:  # a restart before what is laid (not met in a run): from here
+            self._laid = (t, np.array(y, copy=True))
             return
         if t == self._laid[0]:
             return
-        deposit, radius, solute = y[film.i_deposit], y[film.i_radius], y[film.sl_m]
-        t_laid, deposit_laid, radius_laid, solute_laid = self._laid
+        t_laid, y_laid = self._laid
         kernels.lay_step(
             self.substrate, self._rates_old, self._rates_new, self._at_old, self._at_new,
-            film.deposit_from, film.deposit_to, self._dry_old, self._dry_new, solute_laid, solute,
-            deposit - deposit_laid, radius_laid, radius,
+            y_laid[: film.nz], y[: film.nz], y_laid[film.i_deposit], y[film.i_deposit],
+            film.cell_factor, film.xi_face, film.cutoff, y_laid[film.i_radius], y[film.i_radius],
+            self._ledger, self._ledger_depth,
         )  # fmt: skip
-        self._laid = (t, deposit, radius, solute.copy())
+        self._laid = (t, np.array(y, copy=True))
 
     # ------------------------------------------------------------------------ words and numbers
     def describe(self, t, y) -> str:
