@@ -48,6 +48,12 @@ def test_the_end_of_drying_lays_every_bit_of_solute():
     assert abs(1.0 - thinfilm.cumulative_deposit(ds, [1.0])[0]) < 1e-12
 
 
+def angle_at(ds, volumes) -> np.ndarray:
+    """The film's contact angle at the given volumes (interpolated in V between outputs)."""
+    order = np.argsort(ds["volume"].values)
+    return np.interp(volumes, ds["volume"].values[order], ds["contact_angle"].values[order])
+
+
 def observed(values, ratio):
     """Differences of successive levels and the observed orders between them."""
     differences = np.diff(np.asarray(values, dtype=float), axis=0)
@@ -62,14 +68,25 @@ def test_fig2_rings_converge_in_rtol_at_first_order():
     global error proportional to rtol). Measured ring 2: 0.714193, 0.714271, 0.714280
     (orders 0.96, 0.95, 0.94 for rings 2-4); before the slip phase's end was read off the
     angle's step-end values: 0.714913, 0.713965, 0.714286, no order. About 13 s."""
-    rings = []
+    rings, angles = [], []
     for rtol in (1e-5, 1e-6, 1e-7):
         ds = thinfilm.simulate(FIG2, n_cells=200, rtol=rtol, output_interval=0.05, progress=False)
         rings.append(thinfilm.ring_table(ds)["radius_pin"].values[1:4])
+        angles.append(angle_at(ds, (0.8, 0.5)))
     differences, orders = observed(rings, 10.0)
     assert np.all(np.sign(differences[0]) == np.sign(differences[1])), differences
     assert np.all((orders > 0.6) & (orders < 1.6)), orders
     assert np.all(np.abs(differences[-1]) < 2e-5)  # measured 8.5e-6 .. 1.1e-5
+    # the spacings Delta L of rings 2-3 and 3-4: measured orders 0.91, 1.14; last differences
+    # -2.1e-6, 3.6e-7
+    differences, orders = observed(-np.diff(rings, axis=1), 10.0)
+    assert np.all(np.sign(differences[0]) == np.sign(differences[1])), differences
+    assert np.all((orders > 0.6) & (orders < 1.6)), orders
+    # theta at V = 0.8 and 0.5 (in the second and third cycles): monotone, within 1e-7 from
+    # 1e-6 to 1e-7 (measured 1.5e-9, 3.9e-8; orders 1.70, 0.33: near its time error's floor)
+    differences, orders = observed(angles, 10.0)
+    assert np.all(np.sign(differences[0]) == np.sign(differences[1])), differences
+    assert np.all(np.abs(differences[-1]) < 1e-7), differences
 
 
 @pytest.mark.slow
@@ -81,16 +98,24 @@ def test_fig2_rings_converge_in_the_grid_at_first_order():
     1.00; rings 3, 4: 1.00, 1.04 and 1.00, 0.95). At N = 100 the band thinner than the
     cut-off, ~ cutoff / theta_R wide, is inside the line cell: ring 2's first difference
     is smaller than its second. About 12 s."""
-    rings = []
+    rings, angles = [], []
     for n in (100, 200, 400, 800):
         ds = thinfilm.simulate(
             FIG2, n_cells=n, rtol=1e-9, method="ros34pw2", volume_end=0.01, output_interval=0.05, progress=False
         )
         rings.append(thinfilm.ring_table(ds)["radius_pin"].values[1:4])
+        angles.append(angle_at(ds, (0.8, 0.5)))
     differences, orders = observed(rings, 2.0)
     assert np.all(np.sign(differences) == np.sign(differences[0])), differences
     assert np.all((orders[1:] > 0.7) & (orders[1:] < 1.4)), orders
     assert np.all(np.abs(differences[-1]) < 1e-5)  # measured 3.5e-6 .. 6.8e-6
+    # the spacings Delta L of rings 2-3 and 3-4, monotone from 100 at first order (measured
+    # 1.24, 1.60, then 0.82, 0.91); theta at V = 0.8 and 0.5 at second order (2.09, 3.00,
+    # then 2.19, 2.05)
+    for values, low, high in ((-np.diff(rings, axis=1), 0.7, 1.4), (angles, 1.6, 3.3)):
+        differences, orders = observed(values, 2.0)
+        assert np.all(np.sign(differences) == np.sign(differences[0])), differences
+        assert np.all((orders[1:] > low) & (orders[1:] < high)), orders
 
 
 @pytest.mark.slow
@@ -134,6 +159,22 @@ def test_pinned_drop_converges_in_the_grid_at_second_order():
         differences, orders = observed(values, 2.0)
         assert np.all(np.sign(differences) == np.sign(differences[0])), differences
         assert np.all((orders > 1.6) & (orders < 3.3)), orders
+
+
+@pytest.mark.slow
+def test_pinned_drop_converges_in_rtol():
+    """The pinned drop at n_cells = 200 for rtol = 1e-5 .. 1e-8 (ROS2): the height at the axis
+    at V = 0.25 and the angle at V = 0.3 converge monotonically, observed orders per decade
+    0.3..1.5 (measured h(0): 0.76, 0.46; theta(0.3): 0.87, 0.58; the last differences 1.9e-8
+    and 4.6e-8, 3e-7 relative). About 8 s."""
+    values = []
+    for rtol in (1e-5, 1e-6, 1e-7, 1e-8):
+        ds = thinfilm.simulate(PINNED, n_cells=200, rtol=rtol, volume_end=0.25, output_interval=0.01, progress=False)
+        values.append((ds["film_height"].values[-1, 0], angle_at(ds, 0.3)))
+    differences, orders = observed(values, 10.0)
+    assert np.all(np.sign(differences) == np.sign(differences[0])), differences
+    assert np.all((orders > 0.3) & (orders < 1.5)), orders
+    assert np.all(np.abs(differences[-1]) < 1e-7), differences
 
 
 def test_pinned_solute_inside_r_converges_in_the_grid_at_second_order():
