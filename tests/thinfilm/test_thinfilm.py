@@ -124,12 +124,13 @@ def test_local_angle_rings_near_reduced(k_ev):
 
 @pytest.mark.slow
 def test_ring_radii_converge_with_the_grid():
-    """Pinning radii of rings 2 and 3 (angle="fit", k_ev = 1e-3, cut-off 2e-2, rtol 1e-7)
-    against N = 400: errors 3.7e-5, 1.6e-5, 8.8e-6 (ring 2) and 5.4e-5, 2.7e-5, 1.3e-5
-    (ring 3) at N = 50, 100, 200 (measured), a fitted order near 1; the time error at
-    this rtol is below 1e-6. Runs about 40 s."""
+    """Pinning radii of rings 2 and 3 (angle="fit", k_ev = 1e-3, cut-off 2e-2; ROS34PW2 at
+    rtol 1e-9, whose time error is below 1e-6) against N = 400: errors 3.4e-5, 1.7e-5,
+    6.2e-6 (ring 2) and 5.3e-5, 2.8e-5, 1.0e-5 (ring 3) at N = 50, 100, 200 (measured;
+    ROS2 at rtol 1e-7 gave 3.7e-5, 1.6e-5, 8.8e-6 and 5.4e-5, 2.7e-5, 1.3e-5 in three times
+    the CPU), fitted orders 1.23, 1.20. About 10 s."""
     scene = reduced.Scene(k_ev=1e-3)
-    numerics = dict(cutoff_height=2e-2, rtol=1e-7, atol=1e-12, volume_end=0.05, progress=False)
+    numerics = dict(cutoff_height=2e-2, rtol=1e-9, atol=1e-12, volume_end=0.05, progress=False, method="ros34pw2")
     reference = pinning_radii(thinfilm.simulate(scene, n_cells=400, **numerics), 3)
     sizes = np.array([50, 100, 200])
     errors = np.array(
