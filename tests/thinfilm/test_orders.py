@@ -67,10 +67,11 @@ def test_fig2_rings_converge_in_rtol_at_first_order():
     observed order in rtol 0.6..1.6 per decade (the integrator's error control keeps the
     global error proportional to rtol). Measured ring 2: 0.714193, 0.714271, 0.714280
     (orders 0.96, 0.95, 0.94 for rings 2-4); before the slip phase's end was read off the
-    angle's step-end values: 0.714913, 0.713965, 0.714286, no order. About 13 s."""
+    angle's step-end values: 0.714913, 0.713965, 0.714286, no order. About 15 s."""
     rings, angles = [], []
     for rtol in (1e-5, 1e-6, 1e-7):
-        ds = thinfilm.simulate(FIG2, n_cells=200, rtol=rtol, output_interval=0.05, progress=False)
+        # to V = 0.01, past ring 4 (the same rings to the bit as a run to the end, in 2/3 of the time)
+        ds = thinfilm.simulate(FIG2, n_cells=200, rtol=rtol, volume_end=0.01, output_interval=0.05, progress=False)
         rings.append(thinfilm.ring_table(ds)["radius_pin"].values[1:4])
         angles.append(angle_at(ds, (0.8, 0.5)))
     differences, orders = observed(rings, 10.0)
