@@ -141,6 +141,34 @@ def test_fig2_rings_with_the_third_order_method_converge_in_rtol():
 
 
 @pytest.mark.slow
+def test_fig2_innermost_ring_converges_in_the_grid_and_in_rtol():
+    """R_S of the Fig. 2 scene, to the end of drying with ROS34PW2 (7 rings at every level).
+    In N at rtol 1e-9 (N = 100 .. 800): 0.0340188, 0.0340196, 0.0340237, 0.0340255,
+    monotone from N = 100, order 1.19 from N = 200 (the first difference, 8.8e-7, is smaller
+    than the second: at N = 100 the band thinner than the cut-off is inside the line cell);
+    in rtol at N = 200 (1e-8, 1e-9, 1e-10): 0.0340176, 0.0340196, 0.0340197, order 1.64 per
+    decade. At rtol 1e-8 the time error (2e-6) hides the grid's: R_S turned in N there
+    (0.0340186, 0.0340176, 0.0340213). About 20 s."""
+
+    def r_s(n_cells, rtol):
+        ds = thinfilm.simulate(FIG2, n_cells=n_cells, rtol=rtol, method="ros34pw2", progress=False)
+        rings = thinfilm.ring_table(ds)
+        assert rings.sizes["ring"] == 7
+        return float(rings["innermost_ring_radius"])
+
+    in_grid = [r_s(n, 1e-9) for n in (100, 200, 400, 800)]
+    differences, orders = observed(in_grid, 2.0)
+    assert np.all(differences > 0), differences
+    assert 0.7 < orders[-1] < 1.8, orders
+    assert differences[-1] < 4e-6, differences  # measured 1.8e-6
+    in_rtol = [r_s(200, 1e-8), in_grid[1], r_s(200, 1e-10)]
+    differences, orders = observed(in_rtol, 10.0)
+    assert np.all(differences > 0), differences
+    assert 1.0 < orders[0] < 2.5, orders
+    assert differences[-1] < 2e-7, differences  # measured 4.6e-8
+
+
+@pytest.mark.slow
 def test_pinned_drop_converges_in_the_grid_at_second_order():
     """The pinned drop to V = 0.25 at rtol 1e-7 on n_cells = 200, 400, 800, 1600: the
     height at the axis and the angle at V = 0.3 converge monotonically, observed orders
