@@ -445,8 +445,7 @@ def film_against_fem(
         if coarser is not None and n == 2 * coarser.shape[1]:
             # the film's own estimate: its cells merged in pairs (means with the weight r)
             # against the coarser grid, |difference| / (2^2 - 1) at its formal order
-            area = 0.5 * (faces[1:] ** 2 - faces[:-1] ** 2)
-            merged = (heights[:, 0::2] * area[0::2] + heights[:, 1::2] * area[1::2]) / (area[0::2] + area[1::2])
+            merged = np.array([_merged_means(h, faces, coarser.shape[1]) for h in heights])
             own[i] = np.max(np.abs(merged - coarser), axis=1) / 3.0
         coarser = heights
     with np.errstate(divide="ignore", invalid="ignore"):

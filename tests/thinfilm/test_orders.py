@@ -180,8 +180,7 @@ def test_pinned_drop_converges_in_the_grid_at_second_order():
     for n in (200, 400, 800, 1600):
         ds = thinfilm.simulate(PINNED, n_cells=n, rtol=1e-7, volume_end=0.25, output_interval=0.01, progress=False)
         heights.append(ds["film_height"].values[-1, 0])
-        order = np.argsort(ds["volume"].values)
-        angles.append(np.interp(0.3, ds["volume"].values[order], ds["contact_angle"].values[order]))
+        angles.append(angle_at(ds, 0.3))
     # the angle from 200 to 800: at 1600 its difference, -4.7e-8 (3.4e-7 relative, rtol 1e-7
     # and 1e-8 alike), turns, 20 times below the one before
     for values in (heights, angles[:3]):

@@ -638,7 +638,7 @@ def evaluate(
     overtaken. Solute a face carries into the line cell or into a cell dry throughout is
     left at the face, or, if it leaves a partly dry cell, where that cell's film crosses
     the cut-off (`deposit_at`); a cell dry throughout lays down what it still holds at
-    dry_rate (100 J/cutoff, `thinfilm.film.DRY_DEPOSIT_RATE`), over its annulus: both move
+    dry_rate (`thinfilm.film.DRY_DEPOSIT_RATE` J/cutoff), over its annulus: both move
     solute that counts as deposited already from the cells to D. Rates at the faces, then
     the cells, go to deposit_out. As the grid is refined this converges, at second order,
     to one sharp rule whatever the number of cells across the tapered band: solute is
