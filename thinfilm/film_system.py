@@ -174,10 +174,15 @@ class FilmSystem(StiffSystem):
         )  # fmt: skip
         return out
 
-    def error_norm(self, y, y_new, k1, k2, h, rtol, atol):
-        # RMS over the cells, but R and V each on their own: diluted among the cells the
-        # line position would be far less accurate than asked
-        return kernels.error_norm(y, y_new, k1, k2, h, rtol, atol, self.film.nz, LINE_WEIGHT, self.work.dry)
+    def error_norm(self, y, y_new, k1, k2, h, rtol, atol, kinked=True):
+        # RMS over the cells, but R, V and (if kinked) the deposited share each on their
+        # own: diluted among the cells the line position would be far less accurate than
+        # asked. The deposited share has a kink wherever the dry edge enters a cell
+        film = self.film
+        return kernels.error_norm(
+            y, y_new, k1, k2, h, rtol, atol, film.nz, LINE_WEIGHT, self.work.dry,
+            film.cell_factor, film.xi_face, film.cutoff if kinked else 0.0,
+        )  # fmt: skip
 
     def admissible(self, y):
         return kernels.admissible(y, self.film.nz)

@@ -212,8 +212,15 @@ class RosenbrockIntegrator:
             kappa.append(gamma * system.solve(rate))
         y_new = self.y + h * sum(m[i] * kappa[i] for i in range(4))
         error = h * sum((m[i] - m_hat[i]) * kappa[i] for i in range(4))
-        # the systems' norms take the error as 0.5 h (k1 + k2)
-        err_norm = system.error_norm(self.y, y_new, 2.0 * error / h, np.zeros_like(error), h, self.rtol, self.atol)
+        # the systems' norms take the error as 0.5 h (k1 + k2). The quantities only
+        # piecewise smooth in time are left out: where a stage crosses a kink this
+        # estimate, built for a third-order method, is unreliable. Measured, the film's
+        # deposited share held in it (pinned drop, rtol 1e-7) rejected 55 %, 87 %, 114 %,
+        # 136 % as many steps as it accepted at n_cells = 100 .. 800 (and 45 % on the
+        # Fig. 2 scene at 800), against 1.6 .. 7 % with ROS2
+        err_norm = system.error_norm(
+            self.y, y_new, 2.0 * error / h, np.zeros_like(error), h, self.rtol, self.atol, kinked=False
+        )
         return y_new, kappa[0] / gamma, err_norm
 
     def _reject(self, factor):

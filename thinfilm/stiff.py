@@ -74,8 +74,12 @@ class StiffSystem:
         """(I - gh J)^-1 r with the last factorisation, as a new array."""
         raise NotImplementedError
 
-    def error_norm(self, y, y_new, k1, k2, h, rtol, atol) -> float:
-        """Scaled RMS norm of a ROS2 step's error estimate h (k1 + k2) / 2."""
+    def error_norm(self, y, y_new, k1, k2, h, rtol, atol, kinked=True) -> float:
+        """Scaled RMS norm of a ROS2 step's error estimate h (k1 + k2) / 2.
+
+        `kinked` says whether to hold the quantities that are only piecewise smooth in
+        time, as the system defines them (none here): a method whose estimate assumes
+        more smoothness leaves them out (`thinfilm.integrator.RosenbrockIntegrator`)."""
         scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_new))
         error = 0.5 * h * (k1 + k2) / scale
         norm = float(np.sqrt(np.mean(error * error)))

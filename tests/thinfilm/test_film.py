@@ -194,7 +194,7 @@ class _VanDerPol:
     def admissible(self, y):
         return True
 
-    def error_norm(self, y, y_new, k1, k2, h, rtol, atol):
+    def error_norm(self, y, y_new, k1, k2, h, rtol, atol, kinked=True):
         return 0.0
 
 

@@ -205,6 +205,28 @@ def test_pinned_drop_converges_in_rtol():
     assert np.all(np.abs(differences[-1]) < 1e-7), differences
 
 
+@pytest.mark.slow
+def test_pinned_deposit_converges_in_rtol():
+    """The pinned drop at n_cells = 200 to V = 0.25 for rtol = 1e-4 .. 1e-7 (ROS2): the
+    deposited fraction and F(0.9) converge monotonically, observed orders per decade
+    0.6..1.5 (measured: deposited fraction 0.2575418, 0.2575046, 0.2575008, 0.2575001,
+    orders 0.98, 0.77; F(0.9) 0.6897468, 0.6897678, 0.6897702, 0.6897704, orders 0.94,
+    1.19), and F(0.5) moves by less than 3e-7 (its solute is mostly still in the film,
+    held by the cells' norm; measured -1.8e-7, -1.4e-7, -6.2e-8). With the deposited
+    share out of the error norm the deposited fraction moved by -2.7e-5, +9.9e-6, -7.6e-6
+    from rtol 1e-5 to 1e-8: a floor that did not fall with rtol. About 2 s."""
+    values = []
+    for rtol in (1e-4, 1e-5, 1e-6, 1e-7):
+        ds = thinfilm.simulate(PINNED, n_cells=200, rtol=rtol, volume_end=0.25, output_interval=0.01, progress=False)
+        deposit = thinfilm.cumulative_deposit(ds, np.array([0.9, 0.5]))
+        values.append([float(ds["deposited_fraction"].values[-1]), *deposit])
+    values = np.array(values)
+    differences, orders = observed(values[:, :2], 10.0)
+    assert np.all(np.sign(differences) == np.sign(differences[0])), differences
+    assert np.all((orders > 0.6) & (orders < 1.5)), orders
+    assert np.all(np.abs(np.diff(values[:, 2])) < 3e-7), values[:, 2]
+
+
 def test_pinned_solute_inside_r_converges_in_the_grid_at_second_order():
     """The solute inside r = 0.5 and 0.9 of the pinned drop (deposit and liquid) at V = 0.2,
     n_cells = 100, 200, 400, 800, rtol 1e-6: monotone from n_cells = 100, observed orders

@@ -90,6 +90,18 @@ def dry_edges(z, cell_factor, xi_face, radius, cutoff):
 
 
 @njit(cache=True)
+def deposited_share(y, cell_factor, xi_face, cutoff, nz):
+    """The solute on the substrate of state y (initial mass): D and each cell's content in
+    its dry fraction, as `thinfilm.film.Film.deposited`."""
+    n = cell_factor.shape[0]
+    dry = dry_edges(y[:nz], cell_factor, xi_face, y[nz], cutoff)[0]
+    total = y[nz + 3]
+    for i in range(n - 1):
+        total += dry[i] * y[2 * i + 1]
+    return total
+
+
+@njit(cache=True)
 def _edge_at(i, dry, edge, outer_dry, xi_face):
     """Where the dry edge of cell i is (xi), for a cell partly dry, or wet or dry throughout
     with the edge's side `outer_dry[i]`: a wet cell's edge is at the face towards its dry
@@ -275,7 +287,7 @@ def _nearest(places, rates, xi):
 
 
 @njit(cache=True)
-def error_norm(y, y_new, k1, k2, h, rtol, atol, nz, line_weight, dry):
+def error_norm(y, y_new, k1, k2, h, rtol, atol, nz, line_weight, dry, cell_factor, xi_face, cutoff):
     """Scaled error of a ROS2 step (embedded first-order solution y + h k1): RMS over
     the cells, and R and V (indices nz, nz + 1) each on their own times line_weight.
 
@@ -287,7 +299,17 @@ def error_norm(y, y_new, k1, k2, h, rtol, atol, nz, line_weight, dry):
     cells upstream. The onset of that decay is a kink in time (the dry fraction starts
     linearly as the edge enters the cell) whose size grows with the number of cells:
     held in the norm, the cells inside the edge rejected 22 % of the steps at
-    n_cells = 1600 on the pinned drop."""
+    n_cells = 1600 on the pinned drop.
+
+    The deposit is controlled as a whole instead: the deposited share of the solute (D
+    and the cells' dry shares, `deposited_share`) enters on its own, to rtol of all the
+    solute (which is 1; relative to itself it would hold the first, tiny deposits far
+    tighter than anything else and cost 2-3.6x the steps). Without it nothing held the
+    time error of the solute being laid: on the pinned drop (n_cells = 200, V = 0.25) the
+    deposited fraction moved by -2.7e-5, +9.9e-6, -7.6e-6 from rtol 1e-5 to 1e-8, a floor
+    that did not fall with rtol; with it by -3.9e-6, -6.6e-7, -4.9e-8, at 459 steps
+    instead of 435 at rtol 1e-5. A cutoff of 0 leaves it out (no dry edge, or a method
+    whose estimate a kink in time misleads)."""
     total = 0.0
     n = dry.shape[0]
     for i in range(nz):
@@ -308,5 +330,13 @@ def error_norm(y, y_new, k1, k2, h, rtol, atol, nz, line_weight, dry):
         scale = atol + rtol * max(abs(y[i]), abs(y_new[i]))
         e = abs(0.5 * h * (k1[i] + k2[i]) / scale) * line_weight
         if not e <= norm:  # also when e or norm is NaN
+            norm = e if not math.isnan(norm) else norm
+    if cutoff > 0.0:
+        # the deposited share of the solute, to rtol of all of it (which is 1): the
+        # embedded solution is y_new less the error estimate 0.5 h (k1 + k2)
+        low = y_new - 0.5 * h * (k1 + k2)
+        high = deposited_share(y_new, cell_factor, xi_face, cutoff, nz)
+        e = abs(high - deposited_share(low, cell_factor, xi_face, cutoff, nz)) / (atol + rtol)
+        if not e <= norm:
             norm = e if not math.isnan(norm) else norm
     return norm if math.isfinite(norm) else math.inf
