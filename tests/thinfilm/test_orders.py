@@ -247,7 +247,8 @@ def test_pinned_solute_inside_r_converges_in_the_grid_at_second_order():
 def pinned_to_the_end():
     """The pinned drop (k_ev = 1e-3, default cut-off 1e-3) to the end of drying on
     n_cells = 100, 200, 400, 800 at rtol 1e-7: the deposited fraction at V = 0.5, 0.25, 0.1
-    and F(0.5), F(0.9) at the end, one row per grid. About 12 s."""
+    and F(0.5), F(0.9) at the end, one row per grid. About 23 s (16,200-16,700 steps each:
+    twice those of the norm without the deposited share, which the end of drying costs)."""
     rows = []
     for n in (100, 200, 400, 800):
         ds = thinfilm.simulate(PINNED, n_cells=n, rtol=1e-7, output_interval=0.01, progress=False)
