@@ -147,8 +147,16 @@ class RosenbrockIntegrator:
             if not np.isfinite(err_norm):
                 self._reject(0.25)
                 continue
-            if err_norm > 1.0 or not system.admissible(y_new):
+            if err_norm > 1.0:
                 self._reject(max(0.2, 0.9 * err_norm**-self.exponent))  # err_norm is finite here
+                continue
+            if not system.admissible(y_new):
+                # an accurate step that left the domain (a cell emptied): shorter, whatever
+                # the error says. The error's factor alone is ~1 for err_norm just below 1,
+                # and the step was tried again at the same size without end (measured: the
+                # Fig. 2 scene at n_cells = 1600, V = 1.7e-5, 100,000 rejections at
+                # h = 1.43e-6 and counting)
+                self._reject(0.5)
                 continue
             factor = min(4.0, max(0.2, 0.9 * max(err_norm, 1e-10) ** -self.exponent))
             # a step size that would grow by less than FREEZE_GROWTH is kept, and with it the

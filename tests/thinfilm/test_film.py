@@ -198,6 +198,41 @@ class _VanDerPol:
         return 0.0
 
 
+class _Decay(_VanDerPol):
+    """y' = -y, admissible only while y > 0.6, its every step's error 0.81 of the tolerance:
+    a step that leaves the domain with an error the controller would keep the size for."""
+
+    def evaluate(self, t, y, want_jacobian):
+        self.jacobian = -np.eye(1)
+        return -y
+
+    def factor(self, gamma_h):
+        self.matrix = np.eye(1) - gamma_h * self.jacobian
+        return True
+
+    calls = 0
+
+    def admissible(self, y):
+        self.calls += 1
+        if self.calls > 100:  # the same step tried again and again
+            raise RuntimeError("the step was retried at the same size")
+        return bool(y[0] > 0.6)
+
+    def error_norm(self, y, y_new, k1, k2, h, rtol, atol, kinked=True):
+        return 0.81
+
+
+def test_a_step_that_leaves_the_domain_is_retried_shorter():
+    """A step outside the domain (`admissible` False) is halved, whatever its error: the
+    error's factor 0.9 * 0.81^-1/2 = 1 had the Fig. 2 scene at n_cells = 1600 retry the
+    same step without end late in drying. ROS2 from y = 1 at h = 1: its stage
+    1 - h / (1 + gamma h) = 0.63 is admissible, its step (0.47) is not; at h = 1/2 both are
+    (0.73, 0.64)."""
+    integrator = RosenbrockIntegrator(_Decay(), np.array([1.0]), 0.0, 1e-3, 1e-6, 1.0, "ros2")
+    integrator.step()
+    assert integrator.n_rejected == 1 and integrator.t == 0.5
+
+
 @pytest.mark.parametrize(("method", "low", "high"), [("ros2", 1.4, 2.2), ("ros34pw2", 2.6, 3.3)])
 def test_rosenbrock_methods_reach_their_order(method, low, high):
     """Fixed steps 1/50 .. 1/400 to t = 1 on van der Pol (mu = 5): observed order of y(1)

@@ -41,6 +41,19 @@ def test_pinned_drop_is_clean_conserved_and_rarely_rejects(n_cells):
     assert ds.attrs["rejected_steps"] <= 0.2 * ds.attrs["steps"]
 
 
+@pytest.mark.slow
+def test_fig2_scene_dries_to_the_end_on_a_fine_grid():
+    """The Fig. 2 scene at n_cells = 1600 (rtol 1e-5) to the end of drying: completed,
+    conserved to 1e-12, at most 20 % of the steps rejected (measured 8,306 steps, 219
+    rejected, 7.5 s). Late in drying (V = 1.7e-5) a step left the domain with an error of
+    0.81 of the tolerance, and the controller tried it again at the same size without end
+    (`test_a_step_that_leaves_the_domain_is_retried_shorter`)."""
+    ds = thinfilm.simulate(FIG2, n_cells=1600, progress=False)
+    assert ds.attrs["outcome"] == 0, ds.attrs["outcome_message"]
+    assert ds.attrs["max_volume_error"] < 1e-12 and ds.attrs["max_solute_error"] < 1e-12
+    assert ds.attrs["rejected_steps"] <= 0.2 * ds.attrs["steps"]
+
+
 def test_the_end_of_drying_lays_every_bit_of_solute():
     """To the end of drying the deposit F(r) reaches 1 at r = R0 to round-off (measured
     1e-15 for the pinned drop at n_cells = 200)."""
