@@ -80,13 +80,21 @@ def test_fig2_rings_converge_in_rtol_at_first_order():
     observed order in rtol 0.6..1.6 per decade (the integrator's error control keeps the
     global error proportional to rtol). Measured ring 2: 0.714193, 0.714271, 0.714280
     (orders 0.96, 0.95, 0.94 for rings 2-4); before the slip phase's end was read off the
-    angle's step-end values: 0.714913, 0.713965, 0.714286, no order. About 15 s."""
-    rings, angles = [], []
+    angle's step-end values: 0.714913, 0.713965, 0.714286, no order. The deposit too: the
+    deposited fraction at V = 0.5, 0.25, 0.1 and F(0.5), F(0.9) at V = 0.01 (deposit and
+    liquid) converge monotonically at orders 0.6..1.6 (measured 0.91, 1.09, 0.93, 0.88,
+    0.98; last differences -2.9e-7, -2.8e-7, -1.7e-7, +1.0e-7, +1.8e-7); from rtol 1e-4
+    the deposited fraction at V = 0.1 and F(0.5) turn once, at 2e-6 and 9e-6. About 15 s."""
+    rings, angles, deposits = [], [], []
     for rtol in (1e-5, 1e-6, 1e-7):
         # to V = 0.01, past ring 4 (the same rings to the bit as a run to the end, in 2/3 of the time)
         ds = thinfilm.simulate(FIG2, n_cells=200, rtol=rtol, volume_end=0.01, output_interval=0.05, progress=False)
         rings.append(thinfilm.ring_table(ds)["radius_pin"].values[1:4])
         angles.append(angle_at(ds, (0.8, 0.5)))
+        order = np.argsort(ds["volume"].values)
+        volume, deposited = ds["volume"].values[order], ds["deposited_fraction"].values[order]
+        inside = thinfilm.cumulative_deposit(ds, np.array([0.5, 0.9]))
+        deposits.append([*np.interp([0.5, 0.25, 0.1], volume, deposited), *inside])
     differences, orders = observed(rings, 10.0)
     assert np.all(np.sign(differences[0]) == np.sign(differences[1])), differences
     assert np.all((orders > 0.6) & (orders < 1.6)), orders
@@ -101,6 +109,9 @@ def test_fig2_rings_converge_in_rtol_at_first_order():
     differences, orders = observed(angles, 10.0)
     assert np.all(np.sign(differences[0]) == np.sign(differences[1])), differences
     assert np.all(np.abs(differences[-1]) < 1e-7), differences
+    differences, orders = observed(deposits, 10.0)
+    assert np.all(np.sign(differences[0]) == np.sign(differences[1])), differences
+    assert np.all((orders > 0.6) & (orders < 1.6)), orders
 
 
 @pytest.mark.slow
