@@ -144,6 +144,28 @@ def test_fig2_rings_converge_in_the_grid_at_first_order():
 
 
 @pytest.mark.slow
+def test_fig2_deposit_converges_in_the_grid():
+    """The Fig. 2 scene's deposited fraction at V = 0.5, 0.25, 0.1 and F(0.5) at V = 0.01
+    (deposit and liquid; ROS2, rtol 1e-5, whose time error is 2e-6 .. 4e-6,
+    `test_fig2_rings_converge_in_rtol_at_first_order`), n_cells = 200 .. 1600: monotone
+    from 200, observed orders 1.2..4.5 (measured 3.43, 1.59; 2.47, 1.48; 1.89, 3.31; 4.04,
+    1.92; at rtol 1e-6 and N = 3200 the next orders are 1.78, 1.79, 1.86, 1.82). At N = 100
+    the band thinner than the cut-off is inside the line cell, and the first differences
+    have the other sign. F(r) over the first slip's band, r = 0.8 .. 0.95, is not monotone
+    (F(0.9): 0.90138, 0.90020, 0.89876, 0.89896, 0.89856 to N = 3200; "Known limits" in
+    thinfilm/README.md). About 10 s."""
+    values = []
+    for n in (200, 400, 800, 1600):
+        ds = thinfilm.simulate(FIG2, n_cells=n, rtol=1e-5, volume_end=0.01, output_interval=0.05, progress=False)
+        order = np.argsort(ds["volume"].values)
+        volume, deposited = ds["volume"].values[order], ds["deposited_fraction"].values[order]
+        values.append([*np.interp([0.5, 0.25, 0.1], volume, deposited), *thinfilm.cumulative_deposit(ds, [0.5])])
+    differences, orders = observed(values, 2.0)
+    assert np.all(np.sign(differences) == np.sign(differences[0])), differences
+    assert np.all((orders > 1.2) & (orders < 4.5)), orders
+
+
+@pytest.mark.slow
 def test_fig2_rings_with_the_third_order_method_converge_in_rtol():
     """ROS34PW2 on the Fig. 2 scene at n_cells = 200, rtol 1e-6 .. 1e-9: ring 2 monotone,
     observed order 0.7..1.6 per decade (measured 0.71430694, 0.71427313, 0.71427080,
