@@ -264,7 +264,9 @@ def benchmark_against_revision(against: str = PREVIOUS_RELEASE, repeats: int = 5
                 order = ("old", "new") if i % 2 else ("new", "old")
                 for name in (*order, "new to the end"):
                     simulate = runs["new" if name.startswith("new") else name]
-                    kwargs = {} if name == "new to the end" else fields
+                    kwargs = fields
+                    if name == "new to the end":  # the case's tolerance, to its own end of drying
+                        kwargs = {key: value for key, value in fields.items() if key != "volume_end"}
                     start = time.perf_counter()
                     ds = simulate(scene, n_cells=n_cells, progress=False, **kwargs)
                     times[(case, name)].append(time.perf_counter() - start)

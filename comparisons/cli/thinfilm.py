@@ -38,8 +38,20 @@ THINFILM_HELP = {
 }
 
 
-#: what `multiring thinfilm --converge` estimates
+#: what `multiring thinfilm --converge` estimates unless --quantities says otherwise
 CONVERGE_QUANTITIES = ("ring_radius", "innermost_ring_radius", "contact_angle")
+
+
+def quantity_list(text: str) -> tuple[str, ...]:
+    """``--quantities``: names of `thinfilm.convergence.QUANTITIES`, comma separated."""
+    names = tuple(name.strip() for name in text.split(",") if name.strip())
+    unknown = [name for name in names if name not in thinfilm.convergence.QUANTITIES]
+    if unknown or not names:
+        raise argparse.ArgumentTypeError(
+            f"{unknown[0] if unknown else text!r} is not a quantity; give some of"
+            f" {', '.join(thinfilm.convergence.QUANTITIES)}, comma separated"
+        )
+    return names
 
 
 def add_thinfilm_arguments(parser: argparse.ArgumentParser) -> None:
@@ -86,8 +98,8 @@ def command(args: argparse.Namespace) -> int:
             flush=True,
         )
         convergence = thinfilm.converge(
-            scene, CONVERGE_QUANTITIES, target=args.target, budget=args.budget, refine=args.refine,
-            model=model, numerics=numerics,
+            scene, args.quantities, target=args.target, budget=args.budget, refine=args.refine,
+            error=args.error, model=model, numerics=numerics,
         )  # fmt: skip
         ds = convergence.dataset
     else:
@@ -143,11 +155,24 @@ def register(subparsers) -> None:
     group.add_argument(
         "--converge",
         action="store_true",
-        help="refine from the given numerics until the estimated errors of the rings, R_S and theta(V) reach"
-        " --target, and print the estimates (the dataset carries them)",
+        help="refine from the given numerics until the estimated errors of --quantities (the rings, R_S and"
+        " theta(V)) reach --target, and print the estimates (the dataset carries them)",
     )
     group.add_argument(
-        "--target", type=float, default=1e-4, help="relative error estimate to stop at (1) (default: 1e-4)"
+        "--quantities",
+        type=quantity_list,
+        default=CONVERGE_QUANTITIES,
+        metavar="Q[,Q...]",
+        help=f"what to estimate, of {', '.join(thinfilm.convergence.QUANTITIES)}"
+        f" (default: {','.join(CONVERGE_QUANTITIES)})",
+    )
+    group.add_argument("--target", type=float, default=1e-4, help="error estimate to stop at (1) (default: 1e-4)")
+    group.add_argument(
+        "--error",
+        choices=thinfilm.convergence.ERROR_KINDS,
+        default="relative",
+        help="judge the estimates relative to each value, or absolute (for the deposit, a fraction of"
+        " all the solute) (default: relative)",
     )
     group.add_argument(
         "--budget", type=float, default=60.0, help="CPU seconds the refinement may take (s) (default: 60)"

@@ -176,3 +176,19 @@ def test_thinfilm_converge_prints_and_writes_the_estimates(tmp_path, capsys):
         error, finest = ds["contact_angle_error"].values, ds["contact_angle_finest"].values
         assert error[0] / finest[0] <= 1e-2 and np.isnan(finest[1])
     assert "contact_angle[1]       not measured" in out
+
+
+def test_thinfilm_converge_estimates_the_deposit_as_an_absolute_error(tmp_path, capsys):
+    """--quantities picks what to estimate and --error absolute judges F(r), a fraction of
+    the solute, by its absolute error; an unknown quantity is one line and status 2."""
+    args = ["thinfilm", "--theta-r", "0", "--volume-end", "0.45", "--n-cells", "32", "--converge", "--no-figure"]
+    args += ["--quantities", "cumulative_deposit", "--error", "absolute", "--refine", "n_cells", "--target", "1e-3"]
+    assert main([*args, "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "every absolute estimate <= 0.001" in out and "cumulative_deposit[1]" in out
+    assert "ring_radius" not in out.split("quantity")[-1]
+    with xr.open_dataset(tmp_path / "thinfilm.nc", engine="h5netcdf") as ds:
+        assert np.all(ds["cumulative_deposit_error"].values <= 1e-3)
+    assert main(["thinfilm", "--converge", "--quantities", "ring_radius,F"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--quantities" in err[0] and "'F' is not a quantity" in err[0]
