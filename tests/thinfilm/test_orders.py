@@ -61,10 +61,15 @@ def test_the_end_of_drying_lays_every_bit_of_solute():
     assert abs(1.0 - thinfilm.cumulative_deposit(ds, [1.0])[0]) < 1e-12
 
 
-def angle_at(ds, volumes) -> np.ndarray:
-    """The film's contact angle at the given volumes (interpolated in V between outputs)."""
+def at_volumes(ds, name, volumes) -> np.ndarray:
+    """The film's `name` (a series in time) at the given volumes, interpolated in V between outputs."""
     order = np.argsort(ds["volume"].values)
-    return np.interp(volumes, ds["volume"].values[order], ds["contact_angle"].values[order])
+    return np.interp(volumes, ds["volume"].values[order], ds[name].values[order])
+
+
+def angle_at(ds, volumes) -> np.ndarray:
+    """The film's contact angle at the given volumes."""
+    return at_volumes(ds, "contact_angle", volumes)
 
 
 def observed(values, ratio):
@@ -91,10 +96,8 @@ def test_fig2_rings_converge_in_rtol_at_first_order():
         ds = thinfilm.simulate(FIG2, n_cells=200, rtol=rtol, volume_end=0.01, output_interval=0.05, progress=False)
         rings.append(thinfilm.ring_table(ds)["radius_pin"].values[1:4])
         angles.append(angle_at(ds, (0.8, 0.5)))
-        order = np.argsort(ds["volume"].values)
-        volume, deposited = ds["volume"].values[order], ds["deposited_fraction"].values[order]
         inside = thinfilm.cumulative_deposit(ds, np.array([0.5, 0.9]))
-        deposits.append([*np.interp([0.5, 0.25, 0.1], volume, deposited), *inside])
+        deposits.append([*at_volumes(ds, "deposited_fraction", [0.5, 0.25, 0.1]), *inside])
     differences, orders = observed(rings, 10.0)
     assert np.all(np.sign(differences[0]) == np.sign(differences[1])), differences
     assert np.all((orders > 0.6) & (orders < 1.6)), orders
@@ -157,9 +160,8 @@ def test_fig2_deposit_converges_in_the_grid():
     values = []
     for n in (200, 400, 800, 1600):
         ds = thinfilm.simulate(FIG2, n_cells=n, rtol=1e-5, volume_end=0.01, output_interval=0.05, progress=False)
-        order = np.argsort(ds["volume"].values)
-        volume, deposited = ds["volume"].values[order], ds["deposited_fraction"].values[order]
-        values.append([*np.interp([0.5, 0.25, 0.1], volume, deposited), *thinfilm.cumulative_deposit(ds, [0.5])])
+        fractions = at_volumes(ds, "deposited_fraction", [0.5, 0.25, 0.1])
+        values.append([*fractions, *thinfilm.cumulative_deposit(ds, [0.5])])
     differences, orders = observed(values, 2.0)
     assert np.all(np.sign(differences) == np.sign(differences[0])), differences
     assert np.all((orders > 1.2) & (orders < 4.5)), orders
@@ -298,9 +300,7 @@ def pinned_to_the_end():
     rows = []
     for n in (100, 200, 400, 800):
         ds = thinfilm.simulate(PINNED, n_cells=n, rtol=1e-7, output_interval=0.01, progress=False)
-        order = np.argsort(ds["volume"].values)
-        volume, deposited = ds["volume"].values[order], ds["deposited_fraction"].values[order]
-        fractions = [np.interp(v, volume, deposited) for v in (0.5, 0.25, 0.1)]
+        fractions = at_volumes(ds, "deposited_fraction", [0.5, 0.25, 0.1])
         rows.append([*fractions, *thinfilm.cumulative_deposit(ds, np.array([0.5, 0.9]))])
     return np.array(rows)
 
