@@ -7,6 +7,7 @@ import math
 import numpy as np
 import xarray as xr
 from matplotlib.lines import Line2D
+from matplotlib.ticker import FuncFormatter
 
 from reduced.plotting import pyplot
 
@@ -205,6 +206,29 @@ def draw_work_precision_thinfilm(ds: xr.Dataset):
     return fig
 
 
+def label_points(ax, x, y, texts, colour) -> None:
+    """Label each point of a series, above and below it in turn: the levels of a series whose
+    runs cost about the same (a coarse grid's, set by overheads) lie close together."""
+    for k, (xi, yi, text) in enumerate(zip(x, y, texts)):
+        offset = (4, 4) if k % 2 == 0 else (4, -10)
+        ax.annotate(text, (xi, yi), textcoords="offset points", xytext=offset, fontsize=7, color=colour)
+
+
+def _seconds(value, _position) -> str:
+    """A time axis's tick label: plain numbers at 1, 2 and 5 times a power of ten, no other."""
+    if not value > 0:
+        return ""
+    mantissa = value / 10.0 ** math.floor(math.log10(value) + 1e-9)
+    return f"{value:g}" if any(abs(mantissa - m) < 1e-6 for m in (1.0, 2.0, 5.0)) else ""
+
+
+def plain_time_axis(ax) -> None:
+    """Label a logarithmic time axis of less than a few decades at 1, 2, 5 x 10^k in plain
+    numbers: matplotlib labels every minor tick of so short an axis, and they overlap."""
+    ax.xaxis.set_major_formatter(FuncFormatter(_seconds))
+    ax.xaxis.set_minor_formatter(FuncFormatter(_seconds))
+
+
 def draw_work_precision_estimated(ds: xr.Dataset):
     """The film's estimated ring error against CPU time, refining the grid and the tolerance."""
     plt = pyplot()
@@ -216,10 +240,10 @@ def draw_work_precision_estimated(ds: xr.Dataset):
         sel = ds.estimate_refine.values == refine
         x, y = ds.estimate_cpu_time.values[sel], np.clip(ds.estimate_error.values[sel], 1e-12, None)
         ax.loglog(x, y, "o-", color=f"C{j}", label=label)
-        for level, xi, yi in zip(ds.estimate_level.values[sel], x, y):
-            text = f"{int(level)}" if refine == "n_cells" else f"{level:.0e}"
-            ax.annotate(text, (xi, yi), textcoords="offset points", xytext=(4, 4), fontsize=7, color=f"C{j}")
+        levels = ds.estimate_level.values[sel]
+        label_points(ax, x, y, [f"{int(v)}" if refine == "n_cells" else f"{v:.0e}" for v in levels], f"C{j}")
     ax.margins(x=0.15, y=0.25)
+    plain_time_axis(ax)
     ax.set(
         xlabel="CPU time of one run (s)",
         ylabel="estimated relative error of rings 2-4 (1)",
@@ -249,9 +273,8 @@ def draw_work_precision_pinned(ds: xr.Dataset):
         x = ds.pinned_cpu_time.values[sel]
         y = np.clip(ds.pinned_estimated_error.values[sel], 1e-13, None)
         ax.loglog(x, y, "-", color=colour, marker=marker, label=label.format(**names) + ", estimated")
-        for level, xi, yi in zip(ds.pinned_level.values[sel], x, y):
-            text = f"{level:.0e}" if series == "film rtol" else f"{int(level)}"
-            ax.annotate(text, (xi, yi), textcoords="offset points", xytext=(4, 4), fontsize=7, color=colour)
+        levels = ds.pinned_level.values[sel]
+        label_points(ax, x, y, [f"{v:.0e}" if series == "film rtol" else f"{int(v)}" for v in levels], colour)
         if series != "fem":
             against = np.clip(ds.pinned_error_against_fem.values[sel], 1e-13, None)
             ax.loglog(
@@ -264,6 +287,7 @@ def draw_work_precision_pinned(ds: xr.Dataset):
                 label=label.split(" (")[0] + ", against the FE",
             )
     ax.margins(x=0.15, y=0.25)
+    plain_time_axis(ax)
     ax.set(
         xlabel="CPU time of one run (s)",
         ylabel=f"error of h at V = {ds.attrs['pinned_volume']:g} (R0, max over cells)",

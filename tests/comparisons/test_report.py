@@ -493,3 +493,10 @@ def test_the_ring_section_on_the_engine_gives_the_serial_loops_numbers():
             np.testing.assert_array_equal(got.series_film_error, error / radius)
             assert float(got.series_max_profile_deviation) == agreement.worst_deviation(film)
     assert np.isfinite(ds.ring_film_error.values[1, 1:]).all()  # the slipping scene's rings 2-4 have their error
+
+
+def test_a_short_time_axis_is_labelled_at_1_2_5_in_plain_numbers():
+    """The work-precision charts' CPU-time axes (often under a decade long, where matplotlib
+    labels every minor tick and the labels run into each other)."""
+    labels = [cost._seconds(v, None) for v in (0.02, 0.03, 0.05, 0.1, 0.4, 1.0, 2.0, 3.0, 50.0, 0.0)]
+    assert labels == ["0.02", "", "0.05", "0.1", "", "1", "2", "", "50", ""]
