@@ -404,7 +404,8 @@ def test_converge_gives_the_pinned_deposit_to_1e5_within_ten_seconds():
     """`thinfilm.converge` on F(0.5), F(0.9) of the pinned drop at the end of drying, from
     n_cells = 400 at rtol 3e-6, to an absolute 1e-5 (F is a fraction of the solute): the
     target on the third level (N = 1600) with trusted orders 1.7..2.7 (measured 6.4e-6,
-    2.7e-6; orders 2.02, 2.32; 5.05 s CPU on the quiet machine, 15 s allowed for a loaded
+    2.7e-6; orders 2.02, 2.32; 5.05 s CPU on the quiet machine, 6.17 s since the error norm
+    holds the deposited share (6.5e-6, 2.5e-6; orders 2.00, 2.44), 15 s allowed for a loaded
     one), and its extrapolation within twice its estimate of the reference, Richardson's
     extrapolation of N = 800, 1600, 3200 at rtol 1e-7 (0.2328622, 0.6496683; measured
     3e-7, 5e-7 off). Refining from N = 100 at rtol 1e-7 took 18.7 s to the same target."""
