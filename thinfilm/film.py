@@ -43,7 +43,7 @@ Deposit. Film thinner than the evaporation cut-off is the drop's dry edge: solut
 into it is left on the substrate where it enters, and solute it overtakes as the drop
 thins is on the substrate where it is: a cell's share of its content in its dry fraction,
 between the face heights, counts as deposited (`thinfilm.kernels.evaluate`,
-`thinfilm.kernels.dry_deposit`), so that the deposit follows the edge across a cell and
+`thinfilm.kernels.deposited_share`), so that the deposit follows the edge across a cell and
 converges at second order with the grid; a cell dry throughout lays down what it still
 holds at DRY_DEPOSIT_RATE times the rate at which such a film evaporates. The outermost
 cell is always at the line: solute that enters it is deposited where its film crosses
@@ -309,9 +309,8 @@ class ThinFilmPDE(pde.PDEBase):
 
     def deposited(self, y) -> float:
         """The solute on the substrate (initial mass): D and the share of each cell's
-        content in its dry fraction (`kernels.dry_deposit`)."""
-        in_dry_cells = kernels.dry_deposit(y[: self.nz], self.cell_factor, y[self.i_radius], self.cutoff)
-        return float(y[self.i_deposit] + in_dry_cells)
+        content in its dry fraction (`kernels.deposited_share`)."""
+        return float(kernels.deposited_share(y, self.cell_factor, self.xi_face, self.cutoff, self.nz))
 
     def mean_height(self, y) -> float:
         """The film's mean height over the wetted disc (R0), V V0 / (pi R^2)."""

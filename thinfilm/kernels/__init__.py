@@ -4,10 +4,10 @@ Callers use the names below and the layout constants; the underscore modules are
 package's own (`thinfilm.kernels._film` holds `evaluate` and its inlined steps).
 """
 
-from ._film import dry_deposit, evaluate
+from ._film import evaluate
 from ._layout import BAND_ROWS, KL, KU
 from ._linalg import bordered_solve, factor, factor_bordered, solve
-from ._steps import admissible, error_norm, lay_in_place, lay_step, thickest_face
+from ._steps import admissible, deposited_share, error_norm, lay_in_place, lay_step, thickest_face
 
 __all__ = [
     "BAND_ROWS",
@@ -15,7 +15,7 @@ __all__ = [
     "KU",
     "admissible",
     "bordered_solve",
-    "dry_deposit",
+    "deposited_share",
     "error_norm",
     "evaluate",
     "factor",

@@ -247,7 +247,7 @@ def _left_fraction(j, n, phi, dry_receiver):
     """The fraction of face j's advected solute left on the substrate at the face: all of
     it if it flows into the line cell or into a cell dry throughout, none into a wet or a
     partly dry cell (whose content counts as deposited in the share of its dry fraction,
-    `dry_deposit`)."""
+    `thinfilm.kernels.deposited_share`)."""
     if j == n - 1 and phi > 0.0:
         return 1.0
     if dry_receiver == 1.0:
@@ -487,7 +487,7 @@ def _dry_cell_deposit(
     """Lay down the solute a cell dry throughout still holds, at the rate dry_rate; return
     dD'/dR with its R derivative added to `dep_dradius`.
 
-    That solute already counts as deposited (`dry_deposit`: the share f_i = 1 of its
+    That solute already counts as deposited (`deposited_share`: the share f_i = 1 of its
     content), so this moves it from the cell to D without changing the deposited total."""
     n = dry.shape[0]
     for i in range(n - 1):
@@ -505,32 +505,6 @@ def _dry_cell_deposit(
         col_radius[row] += sink / radius  # dry_rate ~ 1/R
         dep_dradius -= sink / radius
     return dep_dradius
-
-
-@njit(cache=True)
-def dry_deposit(z, cell_factor, radius, cutoff):
-    """The solute the cells hold in their dry fractions, sum f_i m_i (initial mass): on the
-    substrate already.
-
-    A cell's solute is its content spread evenly over the cell; the share f_i of it in the
-    dry part (the film, linear between the face heights, thinner than the cut-off) is
-    where the dry edge has overtaken it. So the deposit follows the edge smoothly as it
-    crosses a cell, instead of coming in a lump as the edge enters one (a drain of the
-    whole cell at a rate ~ f_i had the deposited fraction turn with the grid). The
-    deposited fraction of a state is D + this."""
-    n = cell_factor.shape[0]
-    if not cutoff > 0.0:
-        return 0.0
-    r2 = radius * radius
-    h = np.empty(n)
-    for i in range(n):
-        h[i] = z[2 * i] * cell_factor[i] / r2
-    dry = np.zeros(n)
-    _dry_fractions(h, cutoff, dry)
-    total = 0.0
-    for i in range(n - 1):
-        total += dry[i] * z[2 * i + 1]
-    return total
 
 
 @njit(cache=True, inline="always")
@@ -633,7 +607,7 @@ def evaluate(
     mobility h^3). Each cell's dry fraction f_i (returned in `dry`) is the part of it
     where the film, linear between the face heights, is thinner than the cut-off. A cell's
     solute is its content spread evenly over the cell, and the share f_i of it is on the
-    substrate already (`dry_deposit`; the deposited fraction of a state is D + sum f_i
+    substrate already (`thinfilm.kernels.deposited_share`; the deposited fraction of a state is D + sum f_i
     m_i): as the dry edge sweeps across a cell the deposit grows with the part it has
     overtaken. Solute a face carries into the line cell or into a cell dry throughout is
     left at the face, or, if it leaves a partly dry cell, where that cell's film crosses

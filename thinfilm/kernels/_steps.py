@@ -91,8 +91,15 @@ def dry_edges(z, cell_factor, xi_face, radius, cutoff):
 
 @njit(cache=True)
 def deposited_share(y, cell_factor, xi_face, cutoff, nz):
-    """The solute on the substrate of state y (initial mass): D and each cell's content in
-    its dry fraction, as `thinfilm.film.Film.deposited`."""
+    """The solute on the substrate of state y (initial mass): D and the solute the cells
+    hold in their dry fractions, sum f_i m_i, which is on the substrate already.
+
+    A cell's solute is its content spread evenly over the cell; the share f_i of it in the
+    dry part (the film, linear between the face heights, thinner than the cut-off) is
+    where the dry edge has overtaken it. So the deposit follows the edge smoothly as it
+    crosses a cell, instead of coming in a lump as the edge enters one (a drain of the
+    whole cell at a rate ~ f_i had the deposited fraction turn with the grid). The dry
+    fractions are those of the right-hand side (`dry_edges`, `thinfilm.kernels.evaluate`)."""
     n = cell_factor.shape[0]
     dry = dry_edges(y[:nz], cell_factor, xi_face, y[nz], cutoff)[0]
     total = y[nz + 3]
