@@ -196,6 +196,7 @@ def draw_work_precision_thinfilm(ds: xr.Dataset):
             for n, xi, yi in zip(ds.film_n_cells.values[sel], x, y):
                 ax.loglog(xi, yi, markers[int(n)], color=f"C{j}", ms=7)
         ax.margins(x=0.15, y=0.2)
+        plain_time_axis(ax)
         ax.set(xlabel="wall time of one run (s)", ylabel=labels[name])
         ax.set_title(f"thin film: {name.replace('_', ' ')}", fontsize="medium")
         handles = [Line2D([], [], color=f"C{j}", label=f"rtol = {rtol:g}") for j, rtol in enumerate(rtols)]
