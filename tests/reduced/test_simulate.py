@@ -90,11 +90,14 @@ def test_slip_only_matches_scipy_reference():
         Scene(theta_r=0.32),
         Scene(theta_r=0.08, k_ev=1e-4),
         Scene(theta_r=0.3, k_ev=0.01),
+        Scene(theta_r=0.2, alpha=math.inf, k_ev=4e-7),
     ],
-    ids=["default", "pinned", "theta_r=0.32", "k_ev=1e-4", "accumulating"],
+    ids=["default", "pinned", "theta_r=0.32", "k_ev=1e-4", "accumulating", "mm water drop"],
 )
 def test_ring_radii_converge(scene):
-    # default tolerances against a tight-tolerance run: 1e-6 relative
+    # default tolerances against a tight-tolerance run: 1e-6 relative. The millimetre water
+    # drop's k_ev (4e-7) is where the pinnings' conditioning starts to show: its radii are
+    # 2.3e-7 off at the default rtol (README, "How the reduced model is solved")
     default = run_summary(scene)
     tight = run_summary(scene, TIGHT)
     n = min(default["ring_count"], tight["ring_count"])
