@@ -54,7 +54,10 @@ class Numerics:
         Near the innermost ring the stick-slip cycles shrink geometrically towards an
         accumulation point (infinitely many switches in finite time). Once a full cycle
         moves the line by less than accumulation_rtol * R, the limit R_S is extrapolated
-        (Aitken) from the last three cycles and the run goes on in slip.
+        (Aitken) from the last three cycles and the run goes on in slip. A line that depins
+        at theta_R within 10 accumulation_rtol * R of R_h, the radius below which a slip
+        from theta_R no longer raises the angle (Eq. 20's R_S, the limit of the cycles),
+        has accumulated there: R_S = R_h.
     cycle_resolution : float
         Where theta_R is within a few per mille of theta_e, each stick-slip cycle moves the
         line by Delta L = R (1 - (theta_R / theta_e)^(1/3)) (Eq. 15), and a run would need

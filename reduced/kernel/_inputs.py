@@ -10,8 +10,10 @@ from ..contract.scene import capillary_speed
 from ._layout import (
     N_NUMERICS,
     N_PARAMS,
+    P_ANGULAR,
     P_B,
     P_FREE_RATE,
+    P_LOG_ANGLE_RATIO,
     P_LOG_THETA0,
     P_LOG_THETAR,
     P_SWITCHES,
@@ -63,6 +65,8 @@ def fill_parameters(p, theta_0, theta_e, theta_r, k_ev, C, w_slip, w_stick, w_co
     p[P_W_CONSTANT] = w_constant
     p[P_SWITCHES] = switches
     p[P_FREE_RATE] = free_line_rate(p[P_B], theta_e, w_slip if switches != 0.0 else w_constant)
+    p[P_LOG_ANGLE_RATIO] = p[P_LOG_THETA0] - math.log(theta_e)
+    p[P_ANGULAR] = 0.0
     return p
 
 

@@ -52,12 +52,17 @@ INVARIANT_BROKEN = int(Outcome.INVARIANT_BROKEN)
 
 # layout of the parameter vector: the scene's terms, then the friction law's weight
 # w = 1 / (1 + k_cl) of each state (`P_WEIGHTS + state`), whether the line switches, and
-# the relaxation rate of a line that moves freely (`_inputs.free_line_rate`)
+# the relaxation rate of a line that moves freely (`_inputs.free_line_rate`), then the two below
 P_THETA0, P_THETAE2, P_LOG_THETA0, P_LOG_THETAR, P_B, P_WEIGHTS = range(6)
 P_W_SLIP, P_W_STICK, P_W_CONSTANT = P_WEIGHTS + SLIP, P_WEIGHTS + STICK, P_WEIGHTS + CONSTANT
 P_SWITCHES = P_WEIGHTS + 3
 P_FREE_RATE = P_WEIGHTS + 4
-N_PARAMS = P_FREE_RATE + 1
+# ln(theta_0 / theta_e), and 1.0 where the state variable is the angle's distance to
+# theta_e, z = ln(theta_e / theta), instead of rho = ln R (`_model.state_rho`): the
+# kernel sets it in the copy of ``p`` its slip phases use
+P_LOG_ANGLE_RATIO = P_WEIGHTS + 5
+P_ANGULAR = P_WEIGHTS + 6
+N_PARAMS = P_ANGULAR + 1
 # layout of the numerics vector
 (Q_RTOL, Q_ATOL, Q_MAX_STEP, Q_SIGMA_END, Q_ACC_RTOL, Q_MAX_STEPS, Q_MAX_EVENTS, Q_CYCLE_RESOLUTION) = range(8)
 N_NUMERICS = 8

@@ -15,6 +15,9 @@ whose free line relaxes faster than `STIFF_SCENE_RATE` per unit of ln V at R0
 (`_inputs.free_line_rate`, `method_of`) takes Rodas4 in the other states as well, once
 a phase has taken `STIFF_PHASE_STEPS` stiff DOP853 steps: the short slips between stick
 phases keep DOP853, whose order-7 dense output locates the next pinning more accurately.
+Where the scene's drop dries slowly (`angular_slips`), a slip's state variable is z =
+ln(theta_e / theta) instead of rho (`_model`), converted at its switches; the table
+holds rho.
 ``info[I_METHOD]`` records the scene's choice and ``info[I_STIFF_STEPS]`` the Rodas4
 steps. A line whose theta_R is theta_e never pins (`pinning_possible`). After every
 accepted step `_events.first_switch` locates the earliest switch of Eq. 10 inside it (on
@@ -23,7 +26,8 @@ with the friction weight the law gives that state (`_model.friction_weight`): th
 machine knows no law by name. A truly pinned line (stick weight 0, alpha = inf) keeps its
 radius, and its stick phase is solved in closed form (`pinned_stick_phase`). When the
 stick-slip cycles accumulate towards the innermost ring, their limit is extrapolated
-(`accumulation`) and the line slips from there to the end. Where the scene's cycles
+(`accumulation`), or taken as the rings' end where the line depins next to it
+(`at_rings_end`), and the line slips from there to the end. Where the scene's cycles
 are finer than ``q[Q_CYCLE_RESOLUTION]`` R (Eq. 15, `cycles_fine`), the first full cycle
 is resolved and the rest averaged: the line is held at theta_R in closed form
 (`held_phase`) down to `held_end`, and slips from there without pinning again. A run
@@ -82,6 +86,7 @@ from ._layout import (
     MAX_STEPS,
     N_COLS,
     N_INFO,
+    P_ANGULAR,
     P_B,
     P_FREE_RATE,
     P_LOG_THETA0,
@@ -106,7 +111,18 @@ from ._layout import (
     kernel_jit,
     kernel_jit_inline,
 )
-from ._model import angle_margin, friction_weight, rho_jacobian, rhs, second_derivative, stick_rate_margin
+from ._model import (
+    angle_margin,
+    friction_weight,
+    log_theta_slope,
+    rho_jacobian,
+    rho_slope,
+    rhs,
+    second_derivative,
+    state_rho,
+    state_variable,
+    stick_rate_margin,
+)
 from ._stepper import N_DENSE, N_STAGES_EXTENDED, adaptive_step
 
 INITIAL_STEP = 1e-3
@@ -122,6 +138,10 @@ NARROW_SLIP = 1000.0
 # switching events left of ``q[Q_MAX_EVENTS]`` at which a depinning begins the averaged cycles:
 # pinnings and depinnings alternate, so one of the last two events before the limit depins
 EVENT_RESERVE = 2
+# a depinning within this many accumulation_rtol R of the rings' end ends the cycles (`at_rings_end`)
+RINGS_END_NEAR = 10.0
+# B theta_e^4 above which slips take the angular state variable (`angular_slips`)
+ANGULAR_FROM = 1e4
 
 
 @kernel_jit
@@ -152,22 +172,24 @@ def _room(table, n):
 
 
 @kernel_jit
-def _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals):
-    """Append a sample with its slope f_rho (growing the table when full); return the table and new count.
+def _record(table, n, sigma, y, tt, state, f_y, w, p, evals):
+    """Append a sample at state variable y with slope f_y (growing the table when full); return the table and count.
 
-    The second derivative costs one evaluation; a pinned line (w = 0) records zero slopes.
+    The table holds rho = ln R and its derivatives whatever the phase's coordinates
+    (`_model.state_rho`). The second derivative costs one evaluation; a pinned line (w = 0)
+    records zero slopes.
     """
     table = _room(table, n)
     table[n, COL_SIGMA] = sigma
-    table[n, COL_RHO] = rho
+    table[n, COL_RHO] = state_rho(sigma, y, p)
     table[n, COL_TIME] = tt
     table[n, COL_STATE] = state
     if w == 0.0:
         table[n, COL_DRHO] = 0.0
         table[n, COL_D2RHO] = 0.0
     else:
-        table[n, COL_DRHO] = f_rho
-        table[n, COL_D2RHO] = second_derivative(sigma, rho, w, p)
+        table[n, COL_DRHO] = rho_slope(f_y, p)
+        table[n, COL_D2RHO] = second_derivative(sigma, y, w, p)
         evals[0] += 1
     return table, n + 1
 
@@ -211,6 +233,39 @@ def accumulation(last_radii, count, radius, acc_rtol):
     if d1 > d2 > 0.0:
         return count, last_radii[2] - d2 * d2 / (d1 - d2)
     return count, last_radii[2]
+
+
+@kernel_jit
+def angular_slips(p):
+    """Whether the scene's slips take the angular state variable z = ln(theta_e / theta): B theta_e^4 > `ANGULAR_FROM`.
+
+    Near a pinning theta_e^2 - theta^2 is ~1 / (12 B theta_e^2 R), and the slip rate's
+    margin, whose slope in ln R is ~B theta_e^4 R, inherits from rho the rounding of the
+    difference of the squares: at k_ev = 1e-8 and 1e-10 (theta_R = theta_e / 2) the ring
+    radii moved with the tolerance by up to 6e-6 without converging. In z the gap is
+    -theta_e^2 expm1(-2 z), exact to rounding. Above ~k_ev = 1e-6 (B theta_e^4 < 1e4) rho
+    is as accurate, and cheaper: a slip in z costs about 1.15 times as much per step.
+    """
+    return p[P_B] * p[P_THETAE2] * p[P_THETAE2] > ANGULAR_FROM
+
+
+@kernel_jit
+def at_rings_end(sigma, rho, radius, acc_rtol, p):
+    """Whether a depinning at (sigma, rho) is at theta_R within `RINGS_END_NEAR` acc_rtol R of `held_end`.
+
+    The cycles accumulate at R_h = exp(held_end), where a slip from theta_R stops raising
+    the angle (Eq. 20's R_S; where the extrapolation of `accumulation` fires, it agrees with
+    R_h to 13 digits). Closer than that, the next cycles move the line by less than the
+    steps resolve: the next slip found no pinning, or one at rounding level, and whether the
+    rule of `accumulation` fired depended on it (at k_ev 6e-9, theta_R = 0.94 theta_e, the
+    last depinning lay 1.4e-7 R above R_h).
+    """
+    if not abs(angle_margin(sigma, rho, p)) < 1e-9:
+        return False
+    end = held_end(rho, p)
+    if not end < rho:
+        return False
+    return radius - math.exp(end) < RINGS_END_NEAR * acc_rtol * radius
 
 
 @kernel_jit
@@ -340,7 +395,7 @@ def _method(family, state, narrow_slip, method, stiff_count, sigma, rho, f_rho, 
         return DOP853, stiff_count, h
     if state == STICK or stiff_count >= STIFF_PHASE_STEPS:
         return RODAS4, stiff_count, h
-    if state == SLIP and narrow_slip and -1.0 - 3.0 * f_rho < 0.0 and not angle_margin(sigma, rho, p) > 0.0:
+    if state == SLIP and narrow_slip and log_theta_slope(f_rho, p) < 0.0 and not angle_margin(sigma, rho, p) > 0.0:
         return RODAS4, stiff_count, h
     return DOP853, stiff_count + 1, STIFF_ON / rate
 
@@ -399,15 +454,22 @@ def _advance(
 
 
 @kernel_jit_inline
-def _next_state(state, rho, tt, depinning_radii, depinnings, q, info):
-    """The state after a switch out of `state`; a depinning is noted for the accumulation rule.
+def _next_state(state, sigma, rho, tt, depinning_radii, depinnings, q, p, info):
+    """The state after a switch out of `state`; a depinning is noted for the accumulation rules.
+
+    The cycles have accumulated where `accumulation` extrapolates their limit, or where the
+    line depins at theta_R within `RINGS_END_NEAR` accumulation_rtol of `held_end`, the
+    radius below which a slip from theta_R no longer raises the angle: R_S is that radius.
 
     Returns the new state, the depinning count and whether the switches have accumulated
     (then R_S and its time are written into ``info``).
     """
     if state != STICK:
         return STICK, depinnings, False
-    depinnings, r_acc = accumulation(depinning_radii, depinnings, math.exp(rho), q[Q_ACC_RTOL])
+    radius = math.exp(rho)
+    depinnings, r_acc = accumulation(depinning_radii, depinnings, radius, q[Q_ACC_RTOL])
+    if math.isnan(r_acc) and depinnings >= 2 and at_rings_end(sigma, rho, radius, q[Q_ACC_RTOL], p):
+        r_acc = math.exp(held_end(rho, p))
     if math.isnan(r_acc):
         return SLIP, depinnings, False
     info[I_R_ACC] = r_acc
@@ -451,14 +513,20 @@ def integrate(p, q):
     k_rho, k_t, dense_rho, dense_t, evals = _work_space()
     refused = np.zeros(1, dtype=np.int64)  # depinnings refused on the quasi-static line (`first_switch`)
 
+    # a slip phase takes the angular state variable z = ln(theta_e / theta) (`_model.state_rho`):
+    # near a pinning theta_e^2 - theta^2 is ~1 / (B R), and rho would hold it only to its
+    # rounding times ~B
+    p_slip = p.copy()
+    p_slip[P_ANGULAR] = 1.0 if angular_slips(p) else 0.0
     sigma = 0.0
-    rho = 0.0
     tt = 0.0
     state = initial_state(p)
+    pp = p_slip if state == SLIP else p
+    y = state_variable(sigma, 0.0, pp)  # the state variable: rho, or z in slip
     w = friction_weight(state, p)
-    f_rho, f_t = rhs(sigma, rho, w, p)
+    f_rho, f_t = rhs(sigma, y, w, pp)
     evals[0] += 1
-    table, n = _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals)
+    table, n = _record(table, n, sigma, y, tt, state, f_rho, w, pp, evals)
 
     steps = 0
     events = 0
@@ -484,18 +552,16 @@ def integrate(p, q):
             outcome = MAX_EVENTS
             break
         if state == STICK and pinned_stick:
-            sigma, tt, switched = pinned_stick_phase(sigma, rho, tt, sigma_end, p)
+            sigma, tt, switched = pinned_stick_phase(sigma, y, tt, sigma_end, p)
             steps += 1
-            table, n = _record(table, n, sigma, rho, tt, state, 0.0, 0.0, p, evals)
+            table, n = _record(table, n, sigma, y, tt, state, 0.0, 0.0, p, evals)
             if not switched:
                 break
         else:
             h = min(h, max_step, sigma_end - sigma)
-            method, stiff_count, h = _method(
-                family, state, narrow_slip, method, stiff_count, sigma, rho, f_rho, h, w, p
-            )
-            status, step_rejected, switched, sigma, rho, tt, f_rho, f_t, h = _advance(
-                method, state, pin_allowed, sigma, rho, tt, f_rho, f_t, h, h_of_state, w, p, rtol, atol,
+            method, stiff_count, h = _method(family, state, narrow_slip, method, stiff_count, sigma, y, f_rho, h, w, pp)
+            status, step_rejected, switched, sigma, y, tt, f_rho, f_t, h = _advance(
+                method, state, pin_allowed, sigma, y, tt, f_rho, f_t, h, h_of_state, w, pp, rtol, atol,
                 k_rho, k_t, dense_rho, dense_t, evals, refused,
             )  # fmt: skip
             rejected += step_rejected
@@ -504,10 +570,11 @@ def integrate(p, q):
                 break
             steps += 1
             stiff_steps += method == RODAS4
-            table, n = _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals)
+            table, n = _record(table, n, sigma, y, tt, state, f_rho, w, pp, evals)
         if switched:
             events += 1
-            state, depinnings, accumulated = _next_state(state, rho, tt, depinning_radii, depinnings, q, info)
+            rho = state_rho(sigma, y, pp)
+            state, depinnings, accumulated = _next_state(state, sigma, rho, tt, depinning_radii, depinnings, q, p, info)
             if accumulated:
                 pin_allowed = False
                 outcome = ACCUMULATED
@@ -522,12 +589,16 @@ def integrate(p, q):
                 pin_allowed = False
                 # the line leaves the quasi-static held line: where its slip is stiff, Rodas4 at once
                 stiff_count = STIFF_PHASE_STEPS
+            pp = p_slip if state == SLIP else p
+            y = state_variable(sigma, rho, pp)
             w = friction_weight(state, p)
             h = h_of_state[state]
             method = DOP853
-            f_rho, f_t = rhs(sigma, rho, w, p)
+            f_rho, f_t = rhs(sigma, y, w, pp)
             evals[0] += 1
-            table, n = _record(table, n, sigma, rho, tt, state, f_rho, w, p, evals)
+            # the new state's first sample keeps rho itself: a round trip through z could
+            # move it by its rounding, above the old state's last sample
+            table, n = _record(table, n, sigma, rho, tt, state, rho_slope(f_rho, pp), w, p, evals)
 
     info[I_OUTCOME] = outcome
     info[I_STEPS] = steps

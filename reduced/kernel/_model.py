@@ -18,6 +18,17 @@ Since sign(d theta/dt) = sign(3 d rho/ds - 1), the switches of Eq. 10 are the ze
     STICK_RATE:  3 (1/4 + B X) w_stick - 1            (stick -> slip as d theta/dt turns positive)
     SLIP_RATE:   3 (1/4 + B X) w_slip - 1             (slip -> stick as d theta/dt falls to 0)
 
+The state variable is rho, or, where ``p[P_ANGULAR]`` is set (the slips of a slowly
+drying drop, `_machine.angular_slips`), the angle's distance to theta_e,
+
+    z = ln(theta_e / theta),   rho = (ln(theta_0 / theta_e) - sigma + z) / 3,
+    d z / d sigma = 1 + 3 d rho / d sigma,   theta_e^2 - theta^2 = -theta_e^2 expm1(-2 z),
+
+which near a pinning holds theta_e^2 - theta^2 to rounding where rho leaves it to the
+difference of two squares. Every function here takes the state variable y of its ``p``;
+`state_rho` and `state_variable` convert, and `second_derivative` gives d^2 rho / d sigma^2
+in either.
+
 One evaluation of the right-hand side, as the kernel counts them (``info[I_RHS_EVALS]``),
 is one call of `rhs` or of `second_derivative`; the switching functions are not counted.
 """
@@ -28,7 +39,9 @@ import math
 
 from ._layout import (
     ANGLE,
+    P_ANGULAR,
     P_B,
+    P_LOG_ANGLE_RATIO,
     P_LOG_THETA0,
     P_LOG_THETAR,
     P_THETA0,
@@ -48,47 +61,101 @@ def friction_weight(state, p):
 
 
 @kernel_jit
-def rhs(sigma, rho, w, p):
-    """(d rho / d sigma, d t / d sigma) at friction weight w, with two exponentials."""
-    big_r = math.exp(rho)
-    v_over_r = math.exp(-sigma - rho)
+def state_rho(sigma, y, p):
+    """rho = ln R of the state variable y: y itself, or from z = ln(theta_e / theta) where ``p[P_ANGULAR]``."""
+    if p[P_ANGULAR] != 0.0:
+        return (p[P_LOG_ANGLE_RATIO] - sigma + y) / 3.0
+    return y
+
+
+@kernel_jit
+def state_variable(sigma, rho, p):
+    """The state variable of rho = ln R in the coordinates of ``p`` (the inverse of `state_rho`)."""
+    if p[P_ANGULAR] != 0.0:
+        return 3.0 * rho + sigma - p[P_LOG_ANGLE_RATIO]
+    return rho
+
+
+@kernel_jit
+def rho_slope(f, p):
+    """d rho / d sigma from the state variable's slope f."""
+    return (f - 1.0) / 3.0 if p[P_ANGULAR] != 0.0 else f
+
+
+@kernel_jit
+def log_theta_slope(f, p):
+    """d ln theta / d sigma from the state variable's slope f: its sign is that of d theta/dt."""
+    return -f if p[P_ANGULAR] != 0.0 else -1.0 - 3.0 * f
+
+
+@kernel_jit
+def _angular_shape(sigma, z, p):
+    """(R, theta^2, theta_e^2 - theta^2) at z = ln(theta_e / theta), the last without cancellation."""
+    big_r = math.exp((p[P_LOG_ANGLE_RATIO] - sigma + z) / 3.0)
+    below = -math.expm1(-2.0 * z)  # 1 - theta^2 / theta_e^2
+    return big_r, p[P_THETAE2] * (1.0 - below), p[P_THETAE2] * below
+
+
+@kernel_jit
+def rhs(sigma, y, w, p):
+    """(d y / d sigma, d t / d sigma) at friction weight w, y = rho (two exponentials) or z (``p[P_ANGULAR]``).
+
+    In the angular coordinates d z / d sigma = 1 + 3 d rho / d sigma = (1 - 3 w / 4) - 3 B X w,
+    the negative of the slip rate's margin in the same operations (`slip_rate_margin`).
+    """
+    if p[P_ANGULAR] != 0.0:
+        big_r, t2, gap = _angular_shape(sigma, y, p)
+        # V / R = theta R^2 / theta_0
+        return (1.0 - 0.75 * w) - 3.0 * p[P_B] * t2 * gap * big_r * w, math.sqrt(t2) * big_r * big_r / p[P_THETA0]
+    big_r = math.exp(y)
+    v_over_r = math.exp(-sigma - y)
     theta = p[P_THETA0] * v_over_r / (big_r * big_r)
     t2 = theta * theta
     return -(0.25 + p[P_B] * t2 * (p[P_THETAE2] - t2) * big_r) * w, v_over_r
 
 
 @kernel_jit
-def _terms(sigma, rho, p):
-    """theta, X and the partial derivatives of X in sigma and rho."""
-    theta = p[P_THETA0] * math.exp(-sigma - 3.0 * rho)
-    big_r = math.exp(rho)
-    t2 = theta * theta
-    x = t2 * (p[P_THETAE2] - t2) * big_r
+def _terms(sigma, y, p):
+    """theta, X and the partial derivatives of X in sigma and rho at the state variable y."""
+    if p[P_ANGULAR] != 0.0:
+        big_r, t2, gap = _angular_shape(sigma, y, p)
+        theta = math.sqrt(t2)
+    else:
+        theta = p[P_THETA0] * math.exp(-sigma - 3.0 * y)
+        big_r = math.exp(y)
+        t2 = theta * theta
+        gap = p[P_THETAE2] - t2
+    x = t2 * gap * big_r
     x_sigma = big_r * t2 * (4.0 * t2 - 2.0 * p[P_THETAE2])
     x_rho = big_r * t2 * (11.0 * t2 - 5.0 * p[P_THETAE2])
     return theta, x, x_sigma, x_rho
 
 
 @kernel_jit
-def second_derivative(sigma, rho, w, p):
-    """d^2 rho / d sigma^2 along the solution at friction weight w."""
-    _theta, x, x_sigma, x_rho = _terms(sigma, rho, p)
+def second_derivative(sigma, y, w, p):
+    """d^2 rho / d sigma^2 along the solution at friction weight w (at the state variable y, in either coordinates)."""
+    _theta, x, x_sigma, x_rho = _terms(sigma, y, p)
     f = -(0.25 + p[P_B] * x) * w
     return -p[P_B] * w * (x_sigma + x_rho * f)
 
 
 @kernel_jit
-def angle_margin(sigma, rho, p):
+def angle_margin(sigma, y, p):
     """ln theta - ln theta_R: positive while the angle is above the receding angle."""
-    return p[P_LOG_THETA0] - sigma - 3.0 * rho - p[P_LOG_THETAR]
+    if p[P_ANGULAR] != 0.0:
+        return (p[P_LOG_THETA0] - p[P_LOG_ANGLE_RATIO] - p[P_LOG_THETAR]) - y
+    return p[P_LOG_THETA0] - sigma - 3.0 * y - p[P_LOG_THETAR]
 
 
 @kernel_jit
-def _capillary_term(sigma, rho, p):
+def _capillary_term(sigma, y, p):
     """B X of the module docstring."""
-    theta = p[P_THETA0] * math.exp(-sigma - 3.0 * rho)
+    if p[P_ANGULAR] != 0.0:
+        big_r, t2, gap = _angular_shape(sigma, y, p)
+        return p[P_B] * t2 * gap * big_r
+    theta = p[P_THETA0] * math.exp(-sigma - 3.0 * y)
     t2 = theta * theta
-    return p[P_B] * t2 * (p[P_THETAE2] - t2) * math.exp(rho)
+    return p[P_B] * t2 * (p[P_THETAE2] - t2) * math.exp(y)
 
 
 @kernel_jit
@@ -133,11 +200,17 @@ def switching(kind, sigma, rho, p):
 
 
 @kernel_jit
-def rho_jacobian(sigma, rho, w, p):
-    """(d f_rho / d rho, d f_rho / d sigma, V / R) of `rhs`: the Jacobian the Rosenbrock step needs.
+def rho_jacobian(sigma, y, w, p):
+    """(d f_y / d y, d f_y / d sigma, V / R) of `rhs`: the Jacobian the Rosenbrock step needs.
 
-    f_t = V / R has d f_t / d rho = d f_t / d sigma = -V / R. Not counted as an evaluation
-    (like the switching functions): it shares no work with `rhs`, but costs less than one.
+    In rho, f_t = V / R has d f_t / d rho = d f_t / d sigma = -V / R; in the angular
+    coordinates (f_z = 1 + 3 f_rho, rho = (ln(theta_0 / theta_e) - sigma + z) / 3) d f_z / d z
+    is d f_rho / d rho, d f_z / d sigma = 3 d f_rho / d sigma - d f_rho / d rho, and f_t has
+    -V / 3R and -2 V / 3R (`_stepper.rosenbrock_step`). Not counted as an evaluation (like
+    the switching functions): it shares no work with `rhs`, but costs less than one.
     """
-    _theta, _x, x_sigma, x_rho = _terms(sigma, rho, p)
-    return -p[P_B] * w * x_rho, -p[P_B] * w * x_sigma, math.exp(-sigma - rho)
+    theta, _x, x_sigma, x_rho = _terms(sigma, y, p)
+    if p[P_ANGULAR] != 0.0:
+        big_r = math.exp(state_rho(sigma, y, p))
+        return -p[P_B] * w * x_rho, p[P_B] * w * (x_rho - 3.0 * x_sigma), theta * big_r * big_r / p[P_THETA0]
+    return -p[P_B] * w * x_rho, -p[P_B] * w * x_sigma, math.exp(-sigma - y)

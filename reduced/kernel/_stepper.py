@@ -20,8 +20,8 @@ import math
 import numpy as np
 
 from . import _dop853
-from ._layout import COMPLETED, NON_FINITE, STEP_TOO_SMALL, kernel_jit, kernel_jit_inline
-from ._model import rho_jacobian, rhs
+from ._layout import COMPLETED, NON_FINITE, P_ANGULAR, STEP_TOO_SMALL, kernel_jit, kernel_jit_inline
+from ._model import rho_jacobian, rhs, state_rho
 
 N_STAGES = 12
 # the stages of a step, the derivative at its end and the dense output's three extra stages
@@ -68,10 +68,24 @@ def dop853_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals):
 
 
 @kernel_jit
-def error_norm(h, rho, new_rho, tt, new_t, rtol, atol, k_rho, k_t):
-    """scipy's DOP853 error norm of the step just taken (accept when below 1)."""
-    sc_rho = atol + rtol * max(abs(rho), abs(new_rho))
+def error_scales(sigma, h, y, new_y, tt, new_t, p, rtol, atol):
+    """The error scales of the state variable and of t over a step: atol + rtol max(|start|, |end|).
+
+    A step in the angular coordinates (``p[P_ANGULAR]``, z = ln(theta_e / theta)) is held to
+    the accuracy it would have in rho: z's error at fixed sigma is 3 times rho's, so its
+    scale is 3 (atol + rtol max |rho|).
+    """
     sc_t = atol + rtol * max(abs(tt), abs(new_t))
+    if p[P_ANGULAR] != 0.0:
+        rho = state_rho(sigma, y, p)
+        new_rho = state_rho(sigma + h, new_y, p)
+        return 3.0 * (atol + rtol * max(abs(rho), abs(new_rho))), sc_t
+    return atol + rtol * max(abs(y), abs(new_y)), sc_t
+
+
+@kernel_jit
+def error_norm(h, sc_rho, sc_t, k_rho, k_t):
+    """scipy's DOP853 error norm of the step just taken (accept when below 1), at the scales `error_scales` gives."""
     e5r = 0.0
     e5t = 0.0
     e3r = 0.0
@@ -187,6 +201,13 @@ def rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals):
     [[a, 0], [-V/R, 0]], so each stage's linear system is solved in closed form.
     """
     a, a_sigma, v_over_r = rho_jacobian(sigma, rho, w, p)
+    # d f_t / d y and d f_t / d sigma (`_model.rho_jacobian`)
+    if p[P_ANGULAR] != 0.0:
+        t_y = -v_over_r / 3.0
+        t_sigma = -2.0 * v_over_r / 3.0
+    else:
+        t_y = -v_over_r
+        t_sigma = -v_over_r
     fac = 1.0 / (ROS_GAMMA * h)
     e_rho = fac - a
     g_rho = f_rho
@@ -207,9 +228,9 @@ def rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals):
             g_t += c_t / h
         hd = h * _ROS_D[s]
         g_rho += hd * a_sigma
-        g_t -= hd * v_over_r
+        g_t += hd * t_sigma
         k_rho[s] = g_rho / e_rho
-        k_t[s] = (g_t - v_over_r * k_rho[s]) / fac
+        k_t[s] = (g_t + t_y * k_rho[s]) / fac
     evals[0] += N_ROS_STAGES - 1
     new_rho = rho
     new_t = tt
@@ -233,10 +254,10 @@ def _trial(rosenbrock, sigma, rho, tt, f_rho, f_t, h, w, p, rtol, atol, k_rho, k
     """
     if not rosenbrock:
         new_rho, new_t = dop853_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals)
-        return new_rho, new_t, error_norm(h, rho, new_rho, tt, new_t, rtol, atol, k_rho, k_t)
+        sc_rho, sc_t = error_scales(sigma, h, rho, new_rho, tt, new_t, p, rtol, atol)
+        return new_rho, new_t, error_norm(h, sc_rho, sc_t, k_rho, k_t)
     new_rho, new_t, err_rho, err_t = rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals)
-    sc_rho = atol + rtol * max(abs(rho), abs(new_rho))
-    sc_t = atol + rtol * max(abs(tt), abs(new_t))
+    sc_rho, sc_t = error_scales(sigma, h, rho, new_rho, tt, new_t, p, rtol, atol)
     return new_rho, new_t, math.sqrt(0.5 * ((err_rho / sc_rho) ** 2 + (err_t / sc_t) ** 2))
 
 

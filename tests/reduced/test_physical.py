@@ -155,9 +155,10 @@ def test_accumulation_micro_rings_merge_into_the_solid_circle():
     assert np.flatnonzero(~visible).tolist() == [16, 17, 18]
     last = rings.radius_pin.values[15]
     assert np.all(last - rings.radius_pin.values[16:] < reduced.contract.RESOLUTION)
-    # they are the last visible ring's inner edge, and R_S is the innermost of them: Eq. 20's
-    # g(theta_R) to 1e-10 (measured), where the last visible ring itself is 5 % outside it
-    assert float(rings.innermost_ring_radius) == rings.radius_pin.values[18]
+    # they are the last visible ring's inner edge, and the last depins within 1e-6 of the
+    # rings' end, so R_S is that end: Eq. 20's g(theta_R), where the last visible ring itself
+    # is 5 % outside it
+    assert float(rings.innermost_ring_radius) == pytest.approx(rings.radius_pin.values[18], rel=1e-10)
     eq20 = reduced.theory.innermost_ring_radius(Scene(theta_r=0.32))
     assert float(rings.innermost_ring_radius) == pytest.approx(eq20, rel=1e-8)
     assert last / eq20 - 1 > 0.04

@@ -120,6 +120,26 @@ def test_tolerance_controls_the_error():
     assert errors[2] < 1e-7
 
 
+@pytest.mark.parametrize("theta_r", [0.2, 0.396])
+def test_slowly_drying_pinnings_converge_monotonically_in_rtol(theta_r):
+    # at k_ev = 1e-8 a pinning is set by theta_e^2 - theta^2 ~ 1 / (B R); in rho it carried
+    # the rounding of the difference of the squares and the radii moved by up to ~1e-6 with
+    # rtol, changing direction 1 to 4 times from 1e-8 to 1e-14. The slips' angular state
+    # variable holds it exactly: the radii move one way (measured: by 1e-8 to 3e-8 of R a
+    # decade down to rtol 1e-11, then by less)
+    scene = Scene(theta_r=theta_r, alpha=math.inf, k_ev=1e-8)
+    radii = np.array(
+        [
+            run_summary(scene, Numerics(rtol=r, atol=r * 1e-2, max_events=40, throw=False))["radius_pin"][:20]
+            for r in (1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
+        ]
+    )
+    steps = np.diff(radii, axis=0)
+    for ring in (1, 5, 10, 19):
+        assert np.all(steps[:, ring] < 0) or np.all(steps[:, ring] > 0), (ring, steps[:, ring])
+    assert np.max(np.abs(radii[2] / radii[-1] - 1)) < 5e-6  # the default rtol against 1e-12
+
+
 @pytest.mark.parametrize("alpha", [100.0, math.inf])
 def test_innermost_ring_radius_matches_eq_20(alpha):
     # theta_R = 0.3 > theta_c = 0.283: R_S = g(theta_R) (Eq. 20), within 0.5 %
@@ -209,10 +229,29 @@ def test_accumulation_is_detected_and_extrapolated_to_eq_20():
     assert r_s < float(rings.radius_pin[-1])
     assert r_s == pytest.approx(theory.innermost_ring_radius(scene), rel=1e-7)
     assert ds.volume.values[-1] < 1e-24
-    # resolving every cycle instead (the default) never reaches the limit
+    # resolving the cycles at the default accumulation_rtol (1e-7), the line depins within
+    # 10 accumulation_rtol of the rings' end R_h (`_machine.at_rings_end`), and R_S is R_h:
+    # Eq. 20 to rounding
     resolved = simulate(scene)
-    assert resolved.attrs["outcome"] == reduced.Outcome.COMPLETED
-    assert float(ring_table(resolved).radius_pin[-1]) > r_s
+    assert resolved.attrs["outcome"] == reduced.Outcome.ACCUMULATED
+    r_end = float(ring_table(resolved).innermost_ring_radius)
+    assert r_end == pytest.approx(theory.innermost_ring_radius(scene), rel=1e-12)
+    assert r_end < float(ring_table(resolved).radius_pin[-1]) < r_end * (1 + 1e-6)
+
+
+def test_cycles_that_end_at_the_rings_end_have_accumulated():
+    # theta_R = 0.94 theta_e, k_ev = 5.7e-9, pinned: the cycles shrink towards R_h = 2.25e-7
+    # and the last depinning lies 1.4e-7 R above it, where the next slip finds no pinning;
+    # the extrapolation from three cycles never fired (it had, on a cycle at rounding level)
+    scene = Scene(
+        theta_0=0.36339902509263117, theta_e=0.6422988818505027, theta_r=0.6013059746106806,
+        k_ev=5.679588368916631e-09, alpha=math.inf,
+    )  # fmt: skip
+    ds = simulate(scene)
+    assert ds.attrs["outcome"] == reduced.Outcome.ACCUMULATED, ds.attrs["outcome_message"]
+    assert ds.attrs["accumulation_radius"] == pytest.approx(theory.innermost_ring_radius(scene), rel=1e-12)
+    # a line that depins far from R_h is not affected: the paper's default scene
+    assert simulate(Scene()).attrs["outcome"] == reduced.Outcome.COMPLETED
 
 
 def test_failure_keeps_what_was_computed():
