@@ -119,6 +119,7 @@ from ._model import (
     rho_slope,
     rhs,
     second_derivative,
+    slip_angle_margin,
     state_rho,
     state_variable,
     stick_rate_margin,
@@ -395,7 +396,7 @@ def _method(family, state, narrow_slip, method, stiff_count, sigma, rho, f_rho, 
         return DOP853, stiff_count, h
     if state == STICK or stiff_count >= STIFF_PHASE_STEPS:
         return RODAS4, stiff_count, h
-    if state == SLIP and narrow_slip and log_theta_slope(f_rho, p) < 0.0 and not angle_margin(sigma, rho, p) > 0.0:
+    if state == SLIP and narrow_slip and log_theta_slope(f_rho, p) < 0.0 and not slip_angle_margin(sigma, rho, p) > 0.0:
         return RODAS4, stiff_count, h
     return DOP853, stiff_count + 1, STIFF_ON / rate
 

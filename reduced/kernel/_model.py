@@ -49,6 +49,7 @@ from ._layout import (
     P_W_SLIP,
     P_W_STICK,
     P_WEIGHTS,
+    SLIP_RATE,
     STICK_RATE,
     kernel_jit,
 )
@@ -102,11 +103,12 @@ def rhs(sigma, y, w, p):
 
     In the angular coordinates d z / d sigma = 1 + 3 d rho / d sigma = (1 - 3 w / 4) - 3 B X w,
     the negative of the slip rate's margin in the same operations (`slip_rate_margin`).
+    Each function here keeps rho's body in line and calls the angular one: as one body with
+    both, the functions grew past what LLVM inlines, and the default scene (rho only) took
+    1.05 times as long.
     """
     if p[P_ANGULAR] != 0.0:
-        big_r, t2, gap = _angular_shape(sigma, y, p)
-        # V / R = theta R^2 / theta_0
-        return (1.0 - 0.75 * w) - 3.0 * p[P_B] * t2 * gap * big_r * w, math.sqrt(t2) * big_r * big_r / p[P_THETA0]
+        return _angular_rhs(sigma, y, w, p)
     big_r = math.exp(y)
     v_over_r = math.exp(-sigma - y)
     theta = p[P_THETA0] * v_over_r / (big_r * big_r)
@@ -115,20 +117,34 @@ def rhs(sigma, y, w, p):
 
 
 @kernel_jit
+def _angular_rhs(sigma, z, w, p):
+    """`rhs` in the angular coordinates."""
+    big_r, t2, gap = _angular_shape(sigma, z, p)
+    # V / R = theta R^2 / theta_0
+    return (1.0 - 0.75 * w) - 3.0 * p[P_B] * t2 * gap * big_r * w, math.sqrt(t2) * big_r * big_r / p[P_THETA0]
+
+
+@kernel_jit
 def _terms(sigma, y, p):
     """theta, X and the partial derivatives of X in sigma and rho at the state variable y."""
     if p[P_ANGULAR] != 0.0:
-        big_r, t2, gap = _angular_shape(sigma, y, p)
-        theta = math.sqrt(t2)
-    else:
-        theta = p[P_THETA0] * math.exp(-sigma - 3.0 * y)
-        big_r = math.exp(y)
-        t2 = theta * theta
-        gap = p[P_THETAE2] - t2
-    x = t2 * gap * big_r
+        return _angular_terms(sigma, y, p)
+    theta = p[P_THETA0] * math.exp(-sigma - 3.0 * y)
+    big_r = math.exp(y)
+    t2 = theta * theta
+    x = t2 * (p[P_THETAE2] - t2) * big_r
     x_sigma = big_r * t2 * (4.0 * t2 - 2.0 * p[P_THETAE2])
     x_rho = big_r * t2 * (11.0 * t2 - 5.0 * p[P_THETAE2])
     return theta, x, x_sigma, x_rho
+
+
+@kernel_jit
+def _angular_terms(sigma, z, p):
+    """`_terms` in the angular coordinates."""
+    big_r, t2, gap = _angular_shape(sigma, z, p)
+    x_sigma = big_r * t2 * (4.0 * t2 - 2.0 * p[P_THETAE2])
+    x_rho = big_r * t2 * (11.0 * t2 - 5.0 * p[P_THETAE2])
+    return math.sqrt(t2), t2 * gap * big_r, x_sigma, x_rho
 
 
 @kernel_jit
@@ -140,32 +156,40 @@ def second_derivative(sigma, y, w, p):
 
 
 @kernel_jit
-def angle_margin(sigma, y, p):
-    """ln theta - ln theta_R: positive while the angle is above the receding angle."""
-    if p[P_ANGULAR] != 0.0:
-        return (p[P_LOG_THETA0] - p[P_LOG_ANGLE_RATIO] - p[P_LOG_THETAR]) - y
-    return p[P_LOG_THETA0] - sigma - 3.0 * y - p[P_LOG_THETAR]
+def angle_margin(sigma, rho, p):
+    """ln theta - ln theta_R in rho: positive while the angle is above the receding angle.
+
+    The switching functions of a stick phase (evaluated at both ends of every step) take rho
+    alone; with a branch for the angular coordinates in them the default scene took 1.04
+    times as long. A slip's own use is `slip_angle_margin`.
+    """
+    return p[P_LOG_THETA0] - sigma - 3.0 * rho - p[P_LOG_THETAR]
 
 
 @kernel_jit
-def _capillary_term(sigma, y, p):
-    """B X of the module docstring."""
+def slip_angle_margin(sigma, y, p):
+    """`angle_margin` at the state variable y of ``p``'s coordinates (a slip's)."""
     if p[P_ANGULAR] != 0.0:
-        big_r, t2, gap = _angular_shape(sigma, y, p)
-        return p[P_B] * t2 * gap * big_r
-    theta = p[P_THETA0] * math.exp(-sigma - 3.0 * y)
+        return (p[P_LOG_THETA0] - p[P_LOG_ANGLE_RATIO] - p[P_LOG_THETAR]) - y
+    return angle_margin(sigma, y, p)
+
+
+@kernel_jit
+def _capillary_term(sigma, rho, p):
+    """B X of the module docstring, in rho."""
+    theta = p[P_THETA0] * math.exp(-sigma - 3.0 * rho)
     t2 = theta * theta
-    return p[P_B] * t2 * (p[P_THETAE2] - t2) * math.exp(y)
+    return p[P_B] * t2 * (p[P_THETAE2] - t2) * math.exp(rho)
 
 
 @kernel_jit
 def stick_rate_margin(sigma, rho, p):
-    """3 d rho/ds - 1 in stick: negative while the angle of the sticking line falls."""
+    """3 d rho/ds - 1 in stick (in rho, a stick phase's state): negative while the sticking angle falls."""
     return 3.0 * (0.25 + _capillary_term(sigma, rho, p)) * p[P_W_STICK] - 1.0
 
 
 @kernel_jit
-def slip_rate_margin(sigma, rho, p):
+def slip_rate_margin(sigma, y, p):
     """3 d rho/ds - 1 in slip: positive while the slipping angle rises.
 
     Written as 3 B X w - (1 - 3 w / 4), which for a frictionless slip (w = 1) is 3 B X - 1/4
@@ -173,7 +197,15 @@ def slip_rate_margin(sigma, rho, p):
     more bits where the switch is located.
     """
     w = p[P_W_SLIP]
-    return 3.0 * _capillary_term(sigma, rho, p) * w - (1.0 - 0.75 * w)
+    return 3.0 * _capillary_term(sigma, y, p) * w - (1.0 - 0.75 * w)
+
+
+@kernel_jit
+def angular_slip_rate_margin(sigma, z, p):
+    """`slip_rate_margin` in the angular coordinates."""
+    w = p[P_W_SLIP]
+    big_r, t2, gap = _angular_shape(sigma, z, p)
+    return 3.0 * p[P_B] * t2 * gap * big_r * w - (1.0 - 0.75 * w)
 
 
 @kernel_jit
@@ -191,12 +223,19 @@ def slow_angle_drift(sigma, rho, p):
 
 @kernel_jit
 def switching(kind, sigma, rho, p):
-    """The switching function `kind` (ANGLE, STICK_RATE or SLIP_RATE) at (sigma, rho)."""
+    """The switching function `kind` (ANGLE, STICK_RATE, SLIP_RATE, or ANGULAR_SLIP_RATE at z) at (sigma, rho).
+
+    The angular coordinates' slip rate is a kind of its own, not a branch on ``p``: the
+    Illinois iterations of a switch call this function dozens of times, and a branch on
+    ``p`` here cost the default scene (rho only) 1.04 times its time.
+    """
     if kind == ANGLE:
         return angle_margin(sigma, rho, p)
     if kind == STICK_RATE:
         return stick_rate_margin(sigma, rho, p)
-    return slip_rate_margin(sigma, rho, p)
+    if kind == SLIP_RATE:
+        return slip_rate_margin(sigma, rho, p)
+    return angular_slip_rate_margin(sigma, rho, p)
 
 
 @kernel_jit
@@ -209,8 +248,15 @@ def rho_jacobian(sigma, y, w, p):
     -V / 3R and -2 V / 3R (`_stepper.rosenbrock_step`). Not counted as an evaluation (like
     the switching functions): it shares no work with `rhs`, but costs less than one.
     """
-    theta, _x, x_sigma, x_rho = _terms(sigma, y, p)
     if p[P_ANGULAR] != 0.0:
-        big_r = math.exp(state_rho(sigma, y, p))
-        return -p[P_B] * w * x_rho, p[P_B] * w * (x_rho - 3.0 * x_sigma), theta * big_r * big_r / p[P_THETA0]
+        return _angular_rho_jacobian(sigma, y, w, p)
+    _theta, _x, x_sigma, x_rho = _terms(sigma, y, p)
     return -p[P_B] * w * x_rho, -p[P_B] * w * x_sigma, math.exp(-sigma - y)
+
+
+@kernel_jit
+def _angular_rho_jacobian(sigma, z, w, p):
+    """`rho_jacobian` in the angular coordinates."""
+    theta, _x, x_sigma, x_rho = _angular_terms(sigma, z, p)
+    big_r = math.exp(state_rho(sigma, z, p))
+    return -p[P_B] * w * x_rho, p[P_B] * w * (x_rho - 3.0 * x_sigma), theta * big_r * big_r / p[P_THETA0]
