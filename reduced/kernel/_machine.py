@@ -245,7 +245,8 @@ def angular_slips(p):
     difference of the squares: at k_ev = 1e-8 and 1e-10 (theta_R = theta_e / 2) the ring
     radii moved with the tolerance by up to 6e-6 without converging. In z the gap is
     -theta_e^2 expm1(-2 z), exact to rounding. Above ~k_ev = 1e-6 (B theta_e^4 < 1e4) rho
-    is as accurate, and cheaper: a slip in z costs about 1.15 times as much per step.
+    is as accurate (at k_ev 1e-3 both gave the radii within 3.2e-9) and keeps the runs'
+    bits there: the default and the paper's scenes.
     """
     return p[P_B] * p[P_THETAE2] * p[P_THETAE2] > ANGULAR_FROM
 
