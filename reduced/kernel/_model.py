@@ -102,10 +102,9 @@ def rhs(sigma, y, w, p):
     """(d y / d sigma, d t / d sigma) at friction weight w, y = rho (two exponentials) or z (``p[P_ANGULAR]``).
 
     In the angular coordinates d z / d sigma = 1 + 3 d rho / d sigma = (1 - 3 w / 4) - 3 B X w,
-    the negative of the slip rate's margin in the same operations (`slip_rate_margin`).
-    Each function here keeps rho's body in line and calls the angular one: as one body with
-    both, the functions grew past what LLVM inlines, and the default scene (rho only) took
-    1.05 times as long.
+    the negative of the slip rate's margin in the same operations
+    (`angular_slip_rate_margin`). The functions here keep rho's body as it was before the
+    angular coordinates, so that runs in rho keep their bits, and call the angular one.
     """
     if p[P_ANGULAR] != 0.0:
         return _angular_rhs(sigma, y, w, p)
@@ -157,11 +156,9 @@ def second_derivative(sigma, y, w, p):
 
 @kernel_jit
 def angle_margin(sigma, rho, p):
-    """ln theta - ln theta_R in rho: positive while the angle is above the receding angle.
+    """ln theta - ln theta_R in rho (a stick phase's state): positive while the angle is above the receding angle.
 
-    The switching functions of a stick phase (evaluated at both ends of every step) take rho
-    alone; with a branch for the angular coordinates in them the default scene took 1.04
-    times as long. A slip's own use is `slip_angle_margin`.
+    A slip, whose state may be z, takes `slip_angle_margin`.
     """
     return p[P_LOG_THETA0] - sigma - 3.0 * rho - p[P_LOG_THETAR]
 
@@ -189,15 +186,15 @@ def stick_rate_margin(sigma, rho, p):
 
 
 @kernel_jit
-def slip_rate_margin(sigma, y, p):
-    """3 d rho/ds - 1 in slip: positive while the slipping angle rises.
+def slip_rate_margin(sigma, rho, p):
+    """3 d rho/ds - 1 in slip, in rho: positive while the slipping angle rises.
 
     Written as 3 B X w - (1 - 3 w / 4), which for a frictionless slip (w = 1) is 3 B X - 1/4
     in the same operations: the difference of two numbers near 1/4, not near 1, keeps two
     more bits where the switch is located.
     """
     w = p[P_W_SLIP]
-    return 3.0 * _capillary_term(sigma, y, p) * w - (1.0 - 0.75 * w)
+    return 3.0 * _capillary_term(sigma, rho, p) * w - (1.0 - 0.75 * w)
 
 
 @kernel_jit
@@ -223,11 +220,9 @@ def slow_angle_drift(sigma, rho, p):
 
 @kernel_jit
 def switching(kind, sigma, rho, p):
-    """The switching function `kind` (ANGLE, STICK_RATE, SLIP_RATE, or ANGULAR_SLIP_RATE at z) at (sigma, rho).
+    """The switching function `kind` at (sigma, y): ANGLE, STICK_RATE, SLIP_RATE in rho, ANGULAR_SLIP_RATE in z.
 
-    The angular coordinates' slip rate is a kind of its own, not a branch on ``p``: the
-    Illinois iterations of a switch call this function dozens of times, and a branch on
-    ``p`` here cost the default scene (rho only) 1.04 times its time.
+    `_events.first_switch` evaluates a slip in the angular coordinates as ANGULAR_SLIP_RATE.
     """
     if kind == ANGLE:
         return angle_margin(sigma, rho, p)
