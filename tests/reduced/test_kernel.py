@@ -5,6 +5,7 @@ These tests look inside `reduced.kernel` (its private modules), as the kernel's 
 
 import dataclasses
 import json
+import math
 import os
 import subprocess
 import sys
@@ -272,6 +273,49 @@ def test_rodas4_jacobian_and_dense_output():
     slope = np.polyfit(np.log(steps), np.log(errors), 1)[0]
     assert slope == pytest.approx(4.0, abs=0.3)
     assert errors[1] < 1e-6
+
+
+def test_the_angular_coordinates_are_the_same_model():
+    # a slip of a slowly drying drop in z = ln(theta_e / theta): the same vector field,
+    # switching function and Jacobian as in rho, at the same point
+    p, _q = kernel_inputs(Scene(theta_r=0.2, alpha=math.inf, k_ev=1e-8), Numerics())
+    assert _kernel.angular_slips(p)
+    pz = p.copy()
+    pz[_layout.P_ANGULAR] = 1.0
+    w = p[_layout.P_W_SLIP]
+    sigma, rho = 0.45, -0.1  # theta = 0.4 e^-0.15, well inside (theta_R, theta_e)
+    z = _model.state_variable(sigma, rho, pz)
+    assert z == pytest.approx(math.log(0.4 / (0.4 * math.exp(-sigma - 3 * rho))), rel=1e-12)
+    assert _model.state_rho(sigma, z, pz) == pytest.approx(rho, abs=1e-15)
+    f_rho, f_t = _model.rhs(sigma, rho, w, p)
+    f_z, f_t_z = _model.rhs(sigma, z, w, pz)
+    assert f_z == pytest.approx(1.0 + 3.0 * f_rho, rel=1e-12) and f_t_z == pytest.approx(f_t, rel=1e-12)
+    assert _model.rho_slope(f_z, pz) == pytest.approx(f_rho, rel=1e-12)
+    assert _model.log_theta_slope(f_z, pz) == pytest.approx(-1.0 - 3.0 * f_rho, rel=1e-12)
+    assert _model.second_derivative(sigma, z, w, pz) == pytest.approx(
+        _model.second_derivative(sigma, rho, w, p), rel=1e-10
+    )
+    g = _model.switching(_layout.SLIP_RATE, sigma, rho, p)
+    assert _model.switching(_layout.ANGULAR_SLIP_RATE, sigma, z, pz) == pytest.approx(g, rel=1e-12)
+    assert _model.slip_angle_margin(sigma, z, pz) == pytest.approx(_model.angle_margin(sigma, rho, p), rel=1e-12)
+    # the angular Jacobian against central differences of the angular right-hand side
+    eps = 1e-7
+    a, a_sigma, v_over_r = _model.rho_jacobian(sigma, z, w, pz)
+    d_z = (_model.rhs(sigma, z + eps, w, pz)[0] - _model.rhs(sigma, z - eps, w, pz)[0]) / (2 * eps)
+    d_sigma = (_model.rhs(sigma + eps, z, w, pz)[0] - _model.rhs(sigma - eps, z, w, pz)[0]) / (2 * eps)
+    assert a == pytest.approx(d_z, rel=1e-6) and a_sigma == pytest.approx(d_sigma, rel=1e-6)
+    assert v_over_r == pytest.approx(f_t, rel=1e-12)
+    # near theta_e the gap keeps its digits in z: at z = 1e-12 rho's difference of squares
+    # has ~4 significant digits left, z's all of them
+    z_near = 1e-12
+    rho_near = _model.state_rho(sigma, z_near, pz)
+    in_rho = 3.0 * _model._capillary_term(sigma, rho_near, p) * w
+    in_z = _model.switching(_layout.ANGULAR_SLIP_RATE, sigma, z_near, pz) + (1.0 - 0.75 * w)
+    gap = -p[_layout.P_THETAE2] * math.expm1(-2 * z_near)
+    big_r = math.exp(rho_near)
+    t2 = p[_layout.P_THETAE2] - gap
+    assert in_z == pytest.approx(3.0 * p[_layout.P_B] * t2 * gap * big_r * w, rel=1e-13)
+    assert in_rho != pytest.approx(in_z, rel=1e-8)  # rho's gap: measured 6.8e-5 off
 
 
 def test_a_stiff_creeping_stick_is_integrated_implicitly():
