@@ -17,9 +17,7 @@ import numpy as np
 
 from ._layout import (
     ANGLE,
-    ANGULAR_SLIP_RATE,
     N_SWITCHING,
-    P_ANGULAR,
     P_LOG_THETAR,
     SLIP,
     SLIP_RATE,
@@ -28,7 +26,7 @@ from ._layout import (
     kernel_jit,
     kernel_jit_inline,
 )
-from ._model import slip_angle_margin, slow_angle_drift, switching
+from ._model import angle_margin, slow_angle_drift, switching
 from ._stepper import dense_output, dense_value, dop853_step, rosenbrock_dense_output, rosenbrock_step
 
 DOP853, RODAS4 = 0, 1  # the step a phase is integrated with (`_machine`)
@@ -228,10 +226,8 @@ def first_switch(
         direction = watched_direction(kind, state, has_theta_r, pin_allowed)
         if direction == UNWATCHED:
             continue
-        # the function evaluated: a slip in the angular coordinates has its own slip rate
-        evaluated = ANGULAR_SLIP_RATE if kind == SLIP_RATE and p[P_ANGULAR] != 0.0 else kind
-        g0 = switching(evaluated, sigma, rho, p)
-        g1 = switching(evaluated, sigma + h, new_rho, p)
+        g0 = switching(kind, sigma, rho, p)
+        g1 = switching(kind, sigma + h, new_rho, p)
         if kind == STICK_RATE and g0 > 0.0 and g1 > 0.0:
             # past a refused crossing: the line depins at the step's end once that is no
             # longer the error of a stiff line on its quasi-static line
@@ -254,7 +250,7 @@ def first_switch(
             dense_built = True
         tau, r, t = locate_with(
             method,
-            evaluated,
+            kind,
             sigma,
             rho,
             tt,
@@ -273,7 +269,7 @@ def first_switch(
             dense_t,
             evals,
         )
-        if kind == SLIP_RATE and has_theta_r and not slip_angle_margin(sigma + tau, r, p) > 0.0:
+        if kind == SLIP_RATE and has_theta_r and not angle_margin(sigma + tau, r, p) > 0.0:
             continue
         if kind == STICK_RATE and method == RODAS4 and not slow_angle_drift(sigma + tau, r, p) > 0.0:
             refused[0] += 1

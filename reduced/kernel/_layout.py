@@ -40,8 +40,6 @@ SLIP, STICK, CONSTANT = STATE_SLIP, STATE_STICK, STATE_CONSTANT
 # d theta/dt turns positive, the slip rate d theta/dt reaches zero
 ANGLE, STICK_RATE, SLIP_RATE = 0, 1, 2
 N_SWITCHING = 3
-# SLIP_RATE as evaluated in a slip's angular coordinates (`_model.switching`)
-ANGULAR_SLIP_RATE = 3
 
 # outcome codes, as plain integers for the compiled code (`Outcome` is the vocabulary)
 COMPLETED = int(Outcome.COMPLETED)

@@ -27,7 +27,7 @@ machine knows no law by name. A truly pinned line (stick weight 0, alpha = inf) 
 radius, and its stick phase is solved in closed form (`pinned_stick_phase`). When the
 stick-slip cycles accumulate towards the innermost ring, their limit is extrapolated
 (`accumulation`), or taken as the rings' end where the line depins next to it
-(`at_rings_end`), and the line slips from there to the end. Where the scene's cycles
+(`rings_end`), and the line slips from there to the end. Where the scene's cycles
 are finer than ``q[Q_CYCLE_RESOLUTION]`` R (Eq. 15, `cycles_fine`), the first full cycle
 is resolved and the rest averaged: the line is held at theta_R in closed form
 (`held_phase`) down to `held_end`, and slips from there without pinning again. A run
@@ -119,7 +119,6 @@ from ._model import (
     rho_slope,
     rhs,
     second_derivative,
-    slip_angle_margin,
     state_rho,
     state_variable,
     stick_rate_margin,
@@ -139,7 +138,7 @@ NARROW_SLIP = 1000.0
 # switching events left of ``q[Q_MAX_EVENTS]`` at which a depinning begins the averaged cycles:
 # pinnings and depinnings alternate, so one of the last two events before the limit depins
 EVENT_RESERVE = 2
-# a depinning within this many accumulation_rtol R of the rings' end ends the cycles (`at_rings_end`)
+# a depinning within this many accumulation_rtol R of the rings' end ends the cycles (`rings_end`)
 RINGS_END_NEAR = 10.0
 # B theta_e^4 above which slips take the angular state variable (`angular_slips`)
 ANGULAR_FROM = 1e4
@@ -252,8 +251,8 @@ def angular_slips(p):
 
 
 @kernel_jit
-def at_rings_end(sigma, rho, radius, acc_rtol, p):
-    """Whether a depinning at (sigma, rho) is at theta_R within `RINGS_END_NEAR` acc_rtol R of `held_end`.
+def rings_end(sigma, rho, radius, acc_rtol, p):
+    """R_h = exp(`held_end`) where a depinning at theta_R lies within `RINGS_END_NEAR` acc_rtol R of it, else NaN.
 
     The cycles accumulate at R_h = exp(held_end), where a slip from theta_R stops raising
     the angle (Eq. 20's R_S; where the extrapolation of `accumulation` fires, it agrees with
@@ -263,11 +262,12 @@ def at_rings_end(sigma, rho, radius, acc_rtol, p):
     last depinning lay 1.4e-7 R above R_h).
     """
     if not abs(angle_margin(sigma, rho, p)) < 1e-9:
-        return False
+        return math.nan
     end = held_end(rho, p)
     if not end < rho:
-        return False
-    return radius - math.exp(end) < RINGS_END_NEAR * acc_rtol * radius
+        return math.nan
+    r_h = math.exp(end)
+    return r_h if radius - r_h < RINGS_END_NEAR * acc_rtol * radius else math.nan
 
 
 @kernel_jit
@@ -397,7 +397,7 @@ def _method(family, state, narrow_slip, method, stiff_count, sigma, rho, f_rho, 
         return DOP853, stiff_count, h
     if state == STICK or stiff_count >= STIFF_PHASE_STEPS:
         return RODAS4, stiff_count, h
-    if state == SLIP and narrow_slip and log_theta_slope(f_rho, p) < 0.0 and not slip_angle_margin(sigma, rho, p) > 0.0:
+    if state == SLIP and narrow_slip and log_theta_slope(f_rho, p) < 0.0 and not angle_margin(sigma, rho, p) > 0.0:
         return RODAS4, stiff_count, h
     return DOP853, stiff_count + 1, STIFF_ON / rate
 
@@ -470,8 +470,8 @@ def _next_state(state, sigma, rho, tt, depinning_radii, depinnings, q, p, info):
         return STICK, depinnings, False
     radius = math.exp(rho)
     depinnings, r_acc = accumulation(depinning_radii, depinnings, radius, q[Q_ACC_RTOL])
-    if math.isnan(r_acc) and depinnings >= 2 and at_rings_end(sigma, rho, radius, q[Q_ACC_RTOL], p):
-        r_acc = math.exp(held_end(rho, p))
+    if math.isnan(r_acc) and depinnings >= 2:
+        r_acc = rings_end(sigma, rho, radius, q[Q_ACC_RTOL], p)
     if math.isnan(r_acc):
         return SLIP, depinnings, False
     info[I_R_ACC] = r_acc

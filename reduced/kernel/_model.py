@@ -49,7 +49,6 @@ from ._layout import (
     P_W_SLIP,
     P_W_STICK,
     P_WEIGHTS,
-    SLIP_RATE,
     STICK_RATE,
     kernel_jit,
 )
@@ -102,9 +101,9 @@ def rhs(sigma, y, w, p):
     """(d y / d sigma, d t / d sigma) at friction weight w, y = rho (two exponentials) or z (``p[P_ANGULAR]``).
 
     In the angular coordinates d z / d sigma = 1 + 3 d rho / d sigma = (1 - 3 w / 4) - 3 B X w,
-    the negative of the slip rate's margin in the same operations
-    (`angular_slip_rate_margin`). The functions here keep rho's body as it was before the
-    angular coordinates, so that runs in rho keep their bits, and call the angular one.
+    the negative of the slip rate's margin in the same operations (`slip_rate_margin`).
+    The functions here keep rho's body as it was before the angular coordinates, so that
+    runs in rho keep their bits, and call the angular one.
     """
     if p[P_ANGULAR] != 0.0:
         return _angular_rhs(sigma, y, w, p)
@@ -155,20 +154,11 @@ def second_derivative(sigma, y, w, p):
 
 
 @kernel_jit
-def angle_margin(sigma, rho, p):
-    """ln theta - ln theta_R in rho (a stick phase's state): positive while the angle is above the receding angle.
-
-    A slip, whose state may be z, takes `slip_angle_margin`.
-    """
-    return p[P_LOG_THETA0] - sigma - 3.0 * rho - p[P_LOG_THETAR]
-
-
-@kernel_jit
-def slip_angle_margin(sigma, y, p):
-    """`angle_margin` at the state variable y of ``p``'s coordinates (a slip's)."""
+def angle_margin(sigma, y, p):
+    """ln theta - ln theta_R at the state variable y: positive while the angle is above the receding angle."""
     if p[P_ANGULAR] != 0.0:
         return (p[P_LOG_THETA0] - p[P_LOG_ANGLE_RATIO] - p[P_LOG_THETAR]) - y
-    return angle_margin(sigma, y, p)
+    return p[P_LOG_THETA0] - sigma - 3.0 * y - p[P_LOG_THETAR]
 
 
 @kernel_jit
@@ -186,23 +176,18 @@ def stick_rate_margin(sigma, rho, p):
 
 
 @kernel_jit
-def slip_rate_margin(sigma, rho, p):
-    """3 d rho/ds - 1 in slip, in rho: positive while the slipping angle rises.
+def slip_rate_margin(sigma, y, p):
+    """3 d rho/ds - 1 in slip at the state variable y: positive while the slipping angle rises.
 
     Written as 3 B X w - (1 - 3 w / 4), which for a frictionless slip (w = 1) is 3 B X - 1/4
     in the same operations: the difference of two numbers near 1/4, not near 1, keeps two
     more bits where the switch is located.
     """
     w = p[P_W_SLIP]
-    return 3.0 * _capillary_term(sigma, rho, p) * w - (1.0 - 0.75 * w)
-
-
-@kernel_jit
-def angular_slip_rate_margin(sigma, z, p):
-    """`slip_rate_margin` in the angular coordinates."""
-    w = p[P_W_SLIP]
-    big_r, t2, gap = _angular_shape(sigma, z, p)
-    return 3.0 * p[P_B] * t2 * gap * big_r * w - (1.0 - 0.75 * w)
+    if p[P_ANGULAR] != 0.0:
+        big_r, t2, gap = _angular_shape(sigma, y, p)
+        return 3.0 * p[P_B] * t2 * gap * big_r * w - (1.0 - 0.75 * w)
+    return 3.0 * _capillary_term(sigma, y, p) * w - (1.0 - 0.75 * w)
 
 
 @kernel_jit
@@ -220,17 +205,12 @@ def slow_angle_drift(sigma, rho, p):
 
 @kernel_jit
 def switching(kind, sigma, rho, p):
-    """The switching function `kind` at (sigma, y): ANGLE, STICK_RATE, SLIP_RATE in rho, ANGULAR_SLIP_RATE in z.
-
-    `_events.first_switch` evaluates a slip in the angular coordinates as ANGULAR_SLIP_RATE.
-    """
+    """The switching function `kind` (ANGLE, STICK_RATE or SLIP_RATE) at (sigma, y); STICK_RATE in rho only."""
     if kind == ANGLE:
         return angle_margin(sigma, rho, p)
     if kind == STICK_RATE:
         return stick_rate_margin(sigma, rho, p)
-    if kind == SLIP_RATE:
-        return slip_rate_margin(sigma, rho, p)
-    return angular_slip_rate_margin(sigma, rho, p)
+    return slip_rate_margin(sigma, rho, p)
 
 
 @kernel_jit

@@ -197,8 +197,9 @@ def rosenbrock_step(sigma, rho, tt, f_rho, f_t, h, w, p, k_rho, k_t, evals):
 
     Fills the stage increments ``k_rho``, ``k_t`` (the first `N_ROS_STAGES`; five
     evaluations of the right-hand side and the Jacobian at the start) and returns the new
-    (rho, t) and the error estimate of each. The Jacobian of (f_rho, f_t) in (rho, t) is
-    [[a, 0], [-V/R, 0]], so each stage's linear system is solved in closed form.
+    (rho, t) and the error estimate of each. The Jacobian of (f_y, f_t) in (y, t) is
+    [[a, 0], [t_y, 0]] (t_y = -V/R in rho, -V/3R in z), so each stage's linear system is
+    solved in closed form.
     """
     a, a_sigma, v_over_r = rho_jacobian(sigma, rho, w, p)
     # d f_t / d y and d f_t / d sigma (`_model.rho_jacobian`)

@@ -296,8 +296,8 @@ def test_the_angular_coordinates_are_the_same_model():
         _model.second_derivative(sigma, rho, w, p), rel=1e-10
     )
     g = _model.switching(_layout.SLIP_RATE, sigma, rho, p)
-    assert _model.switching(_layout.ANGULAR_SLIP_RATE, sigma, z, pz) == pytest.approx(g, rel=1e-12)
-    assert _model.slip_angle_margin(sigma, z, pz) == pytest.approx(_model.angle_margin(sigma, rho, p), rel=1e-12)
+    assert _model.switching(_layout.SLIP_RATE, sigma, z, pz) == pytest.approx(g, rel=1e-12)
+    assert _model.angle_margin(sigma, z, pz) == pytest.approx(_model.angle_margin(sigma, rho, p), rel=1e-12)
     # the angular Jacobian against central differences of the angular right-hand side
     eps = 1e-7
     a, a_sigma, v_over_r = _model.rho_jacobian(sigma, z, w, pz)
@@ -310,7 +310,7 @@ def test_the_angular_coordinates_are_the_same_model():
     z_near = 1e-12
     rho_near = _model.state_rho(sigma, z_near, pz)
     in_rho = 3.0 * _model._capillary_term(sigma, rho_near, p) * w
-    in_z = _model.switching(_layout.ANGULAR_SLIP_RATE, sigma, z_near, pz) + (1.0 - 0.75 * w)
+    in_z = _model.switching(_layout.SLIP_RATE, sigma, z_near, pz) + (1.0 - 0.75 * w)
     gap = -p[_layout.P_THETAE2] * math.expm1(-2 * z_near)
     big_r = math.exp(rho_near)
     t2 = p[_layout.P_THETAE2] - gap

@@ -230,7 +230,7 @@ def test_accumulation_is_detected_and_extrapolated_to_eq_20():
     assert r_s == pytest.approx(theory.innermost_ring_radius(scene), rel=1e-7)
     assert ds.volume.values[-1] < 1e-24
     # resolving the cycles at the default accumulation_rtol (1e-7), the line depins within
-    # 10 accumulation_rtol of the rings' end R_h (`_machine.at_rings_end`), and R_S is R_h:
+    # 10 accumulation_rtol of the rings' end R_h (`_machine.rings_end`), and R_S is R_h:
     # Eq. 20 to rounding
     resolved = simulate(scene)
     assert resolved.attrs["outcome"] == reduced.Outcome.ACCUMULATED
